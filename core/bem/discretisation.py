@@ -1,0 +1,159 @@
+"""Nodes, quadratic elements and collocation points of a mesh (the double-node layout).
+
+Row layout
+----------
+Every segment owns its ``2·n_elements + 1`` nodes, listed in travel order; segments follow
+in mesh order.  A corner (the junction of two segments) therefore appears twice: as the
+last node of one segment and the first node of the next, each copy with its own normal,
+condition, displacement and traction ("double node").
+
+Collocation
+-----------
+Interior nodes of a segment are collocated at the node itself.  The two end nodes of a
+segment are collocated inside their element, at ξ = ∓2/3 (partially discontinuous
+collocation), so that the two copies of a corner give independent equations whatever the
+conditions on either side, and the boundary is smooth at every collocation point (free
+term ½δ_ij).  Nodal interpolation stays continuous within a segment.
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from .geometry import element_map
+from .mesh import Mesh
+
+__all__ = ["Discretisation", "discretise", "shape", "dshape", "END_COLLOCATION"]
+
+END_COLLOCATION = 2.0 / 3.0
+
+
+def shape(xi):
+    """Quadratic shape functions at ξ, shape ``xi.shape + (3,)`` (nodes at ξ = −1, 0, 1)."""
+    xi = np.asarray(xi, float)
+    return np.stack([0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0)], -1)
+
+
+def dshape(xi):
+    """Derivatives dN/dξ of the quadratic shape functions."""
+    xi = np.asarray(xi, float)
+    return np.stack([xi - 0.5, -2.0 * xi, xi + 0.5], -1)
+
+
+@attrs.frozen(eq=False)
+class Discretisation:
+    """Arrays describing the discretised boundary (internal; see module docstring)."""
+
+    nodes: np.ndarray  # (N, 2) mm
+    normals: np.ndarray  # (N, 2) outward
+    tangents: np.ndarray  # (N, 2) direction of travel
+    elem_nodes: np.ndarray  # (E, 3) node rows of each element
+    base: np.ndarray  # (E, 2) element map parameters, see geometry.element_map
+    lin: np.ndarray  # (E, 2)
+    radius: np.ndarray  # (E,)
+    theta0: np.ndarray  # (E,)
+    dtheta: np.ndarray  # (E,)
+    jac: np.ndarray  # (E,) ds/dξ, constant on each element (mm)
+    segment_slices: tuple[slice, ...]
+    elem_segment: np.ndarray  # (E,)
+    colloc_points: np.ndarray  # (N, 2)
+    colloc_elem: np.ndarray  # (N,) element holding the collocation point
+    colloc_xi: np.ndarray  # (N,)
+    colloc_on_node: np.ndarray  # (N,) bool
+    u_known: np.ndarray  # (N, 2) bool, local (n, t) components with displacement prescribed
+    bc_values: np.ndarray  # (N, 2) prescribed local values (mm or MPa)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.nodes)
+
+    def geometry(self, elem, xi):
+        """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
+        x, dx = element_map(
+            self.base[elem], self.lin[elem], self.radius[elem], self.theta0[elem], self.dtheta[elem], xi
+        )
+        t = dx / self.jac[elem][..., None]
+        n = np.stack([t[..., 1], -t[..., 0]], -1)
+        return x, t, n
+
+    def project(self, points):
+        """Closest point of every element to every point: (ξ*, distance), each (M, E)."""
+        p = np.asarray(points, float)[:, None, :]
+        # lines
+        d = self.lin[None]
+        s_line = np.einsum("mei,mei->me", p - self.base[None], d) / np.maximum(
+            np.einsum("ei,ei->e", self.lin, self.lin), 1e-300
+        )
+        # arcs: angle relative to the element's mid angle, wrapped to (−π, π]
+        q = p - self.base[None]
+        phi = np.arctan2(q[..., 1], q[..., 0])
+        mid = self.theta0 + 0.5 * self.dtheta
+        rel = (phi - mid + np.pi) % (2.0 * np.pi) - np.pi
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_arc = 0.5 + rel / self.dtheta
+        s = np.where(self.radius[None] > 0.0, s_arc, s_line)
+        xi = 2.0 * np.clip(np.nan_to_num(s), 0.0, 1.0) - 1.0
+        x, _ = element_map(
+            self.base[None], self.lin[None], self.radius[None], self.theta0[None], self.dtheta[None], xi
+        )
+        return xi, np.linalg.norm(x - p, axis=-1)
+
+
+def discretise(mesh: Mesh) -> Discretisation:
+    """Build nodes, elements, collocation points and local conditions for ``mesh``."""
+    params = {k: [] for k in ("base", "lin", "radius", "theta0", "dtheta")}
+    elem_nodes, elem_segment, slices = [], [], []
+    colloc_elem, colloc_xi, colloc_on_node = [], [], []
+    offset = e_offset = 0
+    for k, seg in enumerate(mesh.segments):
+        n = seg.n_elements
+        for key, val in seg.curve.element_params(n).items():
+            params[key].append(val)
+        elem_nodes.append(offset + 2 * np.arange(n)[:, None] + np.arange(3)[None, :])
+        elem_segment.append(np.full(n, k))
+        slices.append(slice(offset, offset + 2 * n + 1))
+        # collocation: node j of the segment lies in element (j-1)//2 (junctions: either)
+        j = np.arange(2 * n + 1)
+        e_loc = np.minimum(j // 2, n - 1)
+        xi = (j - 2 * e_loc - 1).astype(float)
+        xi[0], xi[-1] = -END_COLLOCATION, END_COLLOCATION
+        on = np.ones(2 * n + 1, bool)
+        on[0] = on[-1] = False
+        colloc_elem.append(e_offset + e_loc)
+        colloc_xi.append(xi)
+        colloc_on_node.append(on)
+        offset += 2 * n + 1
+        e_offset += n
+    p = {k: np.concatenate(v) for k, v in params.items()}
+    jac = 0.5 * (np.abs(p["radius"] * p["dtheta"]) + np.linalg.norm(p["lin"], axis=1))
+    elem_nodes = np.concatenate(elem_nodes)
+    n_nodes = offset
+
+    partial = Discretisation(
+        nodes=np.zeros((0, 2)), normals=np.zeros((0, 2)), tangents=np.zeros((0, 2)),
+        elem_nodes=elem_nodes, jac=jac, segment_slices=tuple(slices),
+        elem_segment=np.concatenate(elem_segment), colloc_points=np.zeros((0, 2)),
+        colloc_elem=np.concatenate(colloc_elem), colloc_xi=np.concatenate(colloc_xi),
+        colloc_on_node=np.concatenate(colloc_on_node),
+        u_known=np.zeros((0, 2), bool), bc_values=np.zeros((0, 2)), **p,
+    )
+    # node coordinates and frames, exact on the curve
+    e_all = np.repeat(np.arange(len(elem_nodes)), 3)
+    xi_all = np.tile([-1.0, 0.0, 1.0], len(elem_nodes))
+    x, t, nrm = partial.geometry(e_all, xi_all)
+    nodes = np.zeros((n_nodes, 2))
+    tangents = np.zeros((n_nodes, 2))
+    normals = np.zeros((n_nodes, 2))
+    rows = elem_nodes.ravel()
+    nodes[rows], tangents[rows], normals[rows] = x, t, nrm
+    cp, _, _ = partial.geometry(partial.colloc_elem, partial.colloc_xi)
+
+    u_known = np.zeros((n_nodes, 2), bool)
+    values = np.zeros((n_nodes, 2))
+    for seg, sl in zip(mesh.segments, slices):
+        u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
+    return attrs.evolve(
+        partial, nodes=nodes, normals=normals, tangents=tangents, colloc_points=cp,
+        u_known=u_known, bc_values=values,
+    )

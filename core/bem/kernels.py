@@ -1,0 +1,77 @@
+"""Kelvin fundamental solution for 2D plane strain: kernels U, T (BIE) and D, S (stress).
+
+All functions are vectorised over a leading axis.  ``r`` is ``x − p`` (field point minus
+source point, mm) and ``n`` the outward unit normal at the field point; ``mu`` is the shear
+modulus (MPa).  Index conventions follow Brebbia & Dominguez: the first index is the
+direction of the unit load at the source point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["kelvin_U", "kelvin_T", "kelvin_D", "kelvin_S", "STRESS_INDEX"]
+
+STRESS_INDEX = ((0, 0), (1, 1), (0, 1))  # (xx, yy, xy)
+_EYE = np.eye(2)
+
+
+def _geometry(r):
+    rr = np.sqrt(np.einsum("...i,...i->...", r, r))
+    return rr, r / rr[..., None]
+
+
+def kelvin_U(r, nu, mu):
+    """Displacement kernel U_ij (mm/N per mm thickness), shape (..., 2, 2)."""
+    rr, dr = _geometry(r)
+    c = 1.0 / (8.0 * np.pi * mu * (1.0 - nu))
+    return c * (
+        (3.0 - 4.0 * nu) * np.log(1.0 / rr)[..., None, None] * _EYE
+        + dr[..., :, None] * dr[..., None, :]
+    )
+
+
+def kelvin_T(r, n, nu):
+    """Traction kernel T_ij (1/mm), shape (..., 2, 2)."""
+    rr, dr = _geometry(r)
+    drdn = np.einsum("...i,...i->...", dr, n)
+    a = 1.0 - 2.0 * nu
+    c = -1.0 / (4.0 * np.pi * (1.0 - nu) * rr)
+    rirj = dr[..., :, None] * dr[..., None, :]
+    anti = dr[..., :, None] * n[..., None, :] - n[..., :, None] * dr[..., None, :]
+    return c[..., None, None] * (drdn[..., None, None] * (a * _EYE + 2.0 * rirj) - a * anti)
+
+
+def kelvin_D(r, nu):
+    """Kernel D_kij giving stress from traction, shape (..., 2 [k], 3 [xx, yy, xy])."""
+    rr, dr = _geometry(r)
+    a = 1.0 - 2.0 * nu
+    c = 1.0 / (4.0 * np.pi * (1.0 - nu) * rr)
+    out = np.empty(r.shape[:-1] + (2, 3))
+    for m, (i, j) in enumerate(STRESS_INDEX):
+        for k in range(2):
+            val = a * (_EYE[k, i] * dr[..., j] + _EYE[k, j] * dr[..., i] - _EYE[i, j] * dr[..., k])
+            out[..., k, m] = c * (val + 2.0 * dr[..., i] * dr[..., j] * dr[..., k])
+    return out
+
+
+def kelvin_S(r, n, nu, mu):
+    """Kernel S_kij giving stress from displacement, shape (..., 2 [k], 3 [xx, yy, xy])."""
+    rr, dr = _geometry(r)
+    drdn = np.einsum("...i,...i->...", dr, n)
+    a = 1.0 - 2.0 * nu
+    c = mu / (2.0 * np.pi * (1.0 - nu) * rr * rr)
+    out = np.empty(r.shape[:-1] + (2, 3))
+    for m, (i, j) in enumerate(STRESS_INDEX):
+        for k in range(2):
+            d_ik, d_jk, d_ij = _EYE[i, k], _EYE[j, k], _EYE[i, j]
+            ri, rj, rk = dr[..., i], dr[..., j], dr[..., k]
+            ni, nj, nk = n[..., i], n[..., j], n[..., k]
+            val = (
+                2.0 * drdn * (a * d_ij * rk + nu * (d_ik * rj + d_jk * ri) - 4.0 * ri * rj * rk)
+                + 2.0 * nu * (ni * rj * rk + nj * ri * rk)
+                + a * (2.0 * nk * ri * rj + nj * d_ik + ni * d_jk)
+                - (1.0 - 4.0 * nu) * nk * d_ij
+            )
+            out[..., k, m] = c * val
+    return out

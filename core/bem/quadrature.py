@@ -1,0 +1,97 @@
+"""Quadrature rules for the BEM: Gauss–Legendre, log-weighted Gauss, graded subdivision.
+
+All rules are cached; they are computed once per process.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from scipy.linalg import eigh_tridiagonal
+
+__all__ = ["gauss", "gauss01", "log_gauss", "graded_breakpoints"]
+
+
+@lru_cache(maxsize=None)
+def gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre rule with ``n`` points on [-1, 1] (points, weights)."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    x.setflags(write=False)
+    w.setflags(write=False)
+    return x, w
+
+
+@lru_cache(maxsize=None)
+def gauss01(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre rule with ``n`` points on [0, 1] (points, weights)."""
+    x, w = gauss(n)
+    x01, w01 = 0.5 * (x + 1.0), 0.5 * w
+    x01.setflags(write=False)
+    w01.setflags(write=False)
+    return x01, w01
+
+
+@lru_cache(maxsize=None)
+def log_gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss rule for ``∫_0^1 f(x) ln(1/x) dx``, exact for polynomials of degree < 2n.
+
+    The recurrence coefficients come from the Stieltjes procedure on a discretised weight
+    (composite Gauss on geometrically shrinking intervals towards 0, where ``ln(1/x)`` is
+    smooth on each piece); the rule then follows by Golub–Welsch.  Accurate to round-off
+    for ``n <= 16``.
+    """
+    xg, wg = gauss(24)
+    pieces_x, pieces_w = [], []
+    a, b = 0.5, 1.0
+    for _ in range(70):
+        xs = a + (b - a) * 0.5 * (xg + 1.0)
+        pieces_x.append(xs)
+        pieces_w.append(0.5 * (b - a) * wg * -np.log(xs))
+        a, b = 0.5 * a, a
+    # remaining [0, b]: its mass (~ b ln(1/b)) is far below round-off
+    x = np.concatenate(pieces_x)
+    w = np.concatenate(pieces_w)
+
+    alpha = np.zeros(n)
+    beta = np.zeros(n)
+    p_prev = np.zeros_like(x)
+    p = np.ones_like(x)
+    norm_prev = 1.0
+    for k in range(n):
+        norm = np.sum(w * p * p)
+        alpha[k] = np.sum(w * x * p * p) / norm
+        beta[k] = norm if k == 0 else norm / norm_prev
+        p_next = (x - alpha[k]) * p - (beta[k] if k > 0 else 0.0) * p_prev
+        # rescale to keep the discrete polynomials O(1); ratios are unaffected
+        scale = np.sqrt(np.sum(w * p_next * p_next))
+        p_prev, p = p / scale, p_next / scale
+        norm_prev = norm / scale**2
+    nodes, vecs = eigh_tridiagonal(alpha, np.sqrt(beta[1:]))
+    weights = beta[0] * vecs[0, :] ** 2
+    nodes.setflags(write=False)
+    weights.setflags(write=False)
+    return nodes, weights
+
+
+def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0) -> np.ndarray:
+    """Breakpoints in [-1, 1] for an element seen from a point close to it.
+
+    The point lies at distance ``delta`` (in units of the element coordinate ξ) from the
+    element point ``xi_star``.  Subintervals grow geometrically away from ``xi_star`` so that
+    each is no longer than ``ratio`` times its distance to the point: an ``n``-point Gauss
+    rule on each then converges like a regular one.
+    """
+    delta = max(float(delta), 1e-9)
+    xs = min(max(float(xi_star), -1.0), 1.0)
+    right = [xs]
+    b = xs
+    while b < 1.0 - 1e-14:
+        b = min(1.0, b + ratio * np.hypot(delta, b - xs))
+        right.append(b)
+    left = []
+    b = xs
+    while b > -1.0 + 1e-14:
+        b = max(-1.0, b - ratio * np.hypot(delta, xs - b))
+        left.append(b)
+    return np.array(left[::-1] + right)

@@ -1,0 +1,217 @@
+"""Solving the BIE for a mesh and evaluating stresses on and inside the boundary."""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+
+from .assembly import assemble_discretisation
+from .discretisation import Discretisation, discretise, dshape, shape
+from .integration import quadrature_entries
+from .kernels import kelvin_D, kelvin_S
+from .mesh import Mesh
+
+__all__ = ["solve", "Solution"]
+
+
+def _check_material(E, nu):
+    if not (np.isfinite(E) and E > 0.0):
+        raise ValueError(f"Young's modulus E must be positive (MPa), got {E!r}")
+    if not (-1.0 < nu < 0.5):
+        raise ValueError(f"Poisson ratio nu must be in (-1, 0.5), got {nu!r}")
+
+
+def _tensor(s):
+    """(K, 3) Voigt (xx, yy, xy) → (K, 2, 2)."""
+    return np.stack([np.stack([s[:, 0], s[:, 2]], -1), np.stack([s[:, 2], s[:, 1]], -1)], -2)
+
+
+@attrs.frozen(eq=False)
+class Solution:
+    """Boundary solution of a plane-strain BEM problem.
+
+    Row layout: the rows of ``nodes``, ``normals``, ``displacement``, ``traction`` and
+    ``boundary_stress`` are the nodes of each segment in travel order, segment after segment
+    in mesh order (``2·n_elements + 1`` rows per segment).  A corner — where a segment ends
+    and the next begins — has two rows, the last of one segment and the first of the next:
+    same coordinates, but each copy carries its own segment's normal, traction and stress
+    (the displacement of the copies agrees to discretisation accuracy).
+    ``segment_slices[k]`` selects the rows of segment ``k``; its first and last rows are the
+    segment's end nodes.
+
+    Attributes
+    ----------
+    nodes : (n, 2) node coordinates, mm
+    normals : (n, 2) outward unit normals
+    tangents : (n, 2) unit tangents in the direction of travel
+    displacement : (n, 2) x/y displacement, mm
+    traction : (n, 2) x/y traction on the boundary (σ·n), MPa
+    boundary_stress : (n, 3) stress (σxx, σyy, σxy) at the nodes, MPa
+    segment_slices : tuple of slices, one per segment
+    E, nu : material (MPa, –)
+    """
+
+    nodes: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    displacement: np.ndarray
+    traction: np.ndarray
+    boundary_stress: np.ndarray
+    segment_slices: tuple[slice, ...]
+    E: float
+    nu: float
+    disc: Discretisation = attrs.field(repr=False)
+
+    def _boundary_state(self, elem, xi):
+        """Stress, displacement and du/ds at (element, ξ) pairs from the nodal solution."""
+        d = self.disc
+        nodes3 = d.elem_nodes[elem]
+        N, dN = shape(xi), dshape(xi)
+        u = np.einsum("ka,kai->ki", N, self.displacement[nodes3])
+        t = np.einsum("ka,kai->ki", N, self.traction[nodes3])
+        duds = np.einsum("ka,kai->ki", dN, self.displacement[nodes3]) / d.jac[elem][:, None]
+        _, tan, nrm = d.geometry(elem, xi)
+        return _stress_from_boundary(t, duds, nrm, tan, self.E, self.nu), u, duds, tan
+
+    def stress_at(self, points) -> np.ndarray:
+        """Stress (σxx, σyy, σxy, MPa) at interior points by the Somigliana identity.
+
+        Parameters
+        ----------
+        points : (m, 2) array_like
+            Points strictly inside the domain (mm).  Points on or outside the boundary give
+            meaningless values.
+
+        Returns
+        -------
+        (m, 3) array, MPa
+
+        Notes
+        -----
+        Elements closer than 0.3 element lengths to a point are integrated on a graded
+        subdivision.  In addition the uniform stress state fitted at the nearest boundary
+        point (its boundary stress, displacement and displacement gradient) is subtracted
+        from the boundary data and added back analytically; this leaves the identity
+        unchanged but removes the near-singularity, so points at 1 % of an element length
+        from the boundary are as accurate as the boundary solution itself.
+        """
+        d = self.disc
+        p = np.atleast_2d(np.asarray(points, float))
+        nu, E = self.nu, self.E
+        mu = E / (2.0 * (1.0 + nu))
+        xi_star, dist = d.project(p)
+        near_e = np.argmin(dist, axis=1)
+        near_xi = xi_star[np.arange(len(p)), near_e]
+        x0, _, _ = d.geometry(near_e, near_xi)
+        s0, u0, duds0, t0 = self._boundary_state(near_e, near_xi)
+        S0 = _tensor(s0)
+        # displacement gradient of the uniform state: strain (plane strain) plus rotation
+        exx = ((1 - nu * nu) * s0[:, 0] - nu * (1 + nu) * s0[:, 1]) / E
+        eyy = ((1 - nu * nu) * s0[:, 1] - nu * (1 + nu) * s0[:, 0]) / E
+        exy = (1 + nu) / E * s0[:, 2]
+        eps = _tensor(np.stack([exx, eyy, exy], -1))
+        resid = duds0 - np.einsum("kij,kj->ki", eps, t0)
+        omega = resid[:, 1] * t0[:, 0] - resid[:, 0] * t0[:, 1]
+        grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
+
+        pid, eid, xi, w = quadrature_entries(d, p)
+        x, _, nrm = d.geometry(eid, xi)
+        nodes3 = d.elem_nodes[eid]
+        N = shape(xi)
+        du = np.einsum("ka,kai->ki", N, self.displacement[nodes3]) - (
+            u0[pid] + np.einsum("kij,kj->ki", grad[pid], x - x0[pid])
+        )
+        dt = np.einsum("ka,kai->ki", N, self.traction[nodes3]) - np.einsum("kij,kj->ki", S0[pid], nrm)
+        r = x - p[pid]
+        wj = w * d.jac[eid]
+        val = np.einsum("kcm,kc->km", kelvin_D(r, nu), dt) - np.einsum("kcm,kc->km", kelvin_S(r, nrm, nu, mu), du)
+        out = np.stack([np.bincount(pid, wj * val[:, m], minlength=len(p)) for m in range(3)], -1)
+        return out + s0
+
+
+def _stress_from_boundary(t, duds, nrm, tan, E, nu):
+    """Boundary stress (K, 3) from traction and tangential displacement derivative (plane strain)."""
+    s_nn = np.einsum("ki,ki->k", t, nrm)
+    s_nt = np.einsum("ki,ki->k", t, tan)
+    e_tt = np.einsum("ki,ki->k", duds, tan)
+    s_tt = E / (1.0 - nu * nu) * e_tt + nu / (1.0 - nu) * s_nn
+    n, s = nrm, tan
+    sxx = s_nn * n[:, 0] ** 2 + s_tt * s[:, 0] ** 2 + 2.0 * s_nt * n[:, 0] * s[:, 0]
+    syy = s_nn * n[:, 1] ** 2 + s_tt * s[:, 1] ** 2 + 2.0 * s_nt * n[:, 1] * s[:, 1]
+    sxy = s_nn * n[:, 0] * n[:, 1] + s_tt * s[:, 0] * s[:, 1] + s_nt * (n[:, 0] * s[:, 1] + n[:, 1] * s[:, 0])
+    return np.stack([sxx, syy, sxy], -1)
+
+
+def solve(mesh: Mesh, E: float, nu: float) -> Solution:
+    """Solve the plane-strain elastostatic problem on ``mesh``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        Closed counter-clockwise chain of segments with their boundary conditions.
+    E : float
+        Young's modulus, MPa.
+    nu : float
+        Poisson ratio.
+
+    Returns
+    -------
+    Solution
+        Nodal displacements (mm), tractions and stresses (MPa); see :class:`Solution` for
+        the row layout (corner nodes appear once per adjoining segment).
+
+    Raises
+    ------
+    ValueError
+        For an invalid material or a problem without enough supports (singular system).
+
+    Examples
+    --------
+    Uniaxial stress in a unit square held by rollers on the left and bottom sides:
+
+    >>> from core.bem import Line, Segment, Mesh, solve, Roller, NormalStress, Free
+    >>> sq = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    >>> bcs = [Roller(), NormalStress(10.0), Free(), Roller()]
+    >>> mesh = Mesh([Segment(Line(sq[k], sq[(k + 1) % 4]), 2, bcs[k]) for k in range(4)])
+    >>> sol = solve(mesh, E=1000.0, nu=0.3)
+    >>> print(sol.stress_at([(0.5, 0.5)]).round(6))
+    [[10. -0.  0.]]
+    """
+    _check_material(E, nu)
+    disc = discretise(mesh)
+    H, G = assemble_discretisation(disc, E, nu)
+    n = disc.n_nodes
+    # local frame columns Q_k = [n_k, t_k]: global = Q · local
+    Q = np.stack([disc.normals, disc.tangents], -1)  # (N, 2 [global], 2 [local])
+    Hl = np.einsum("rkj,kjc->rkc", H.reshape(2 * n, n, 2), Q).reshape(2 * n, 2 * n)
+    Gl = np.einsum("rkj,kjc->rkc", G.reshape(2 * n, n, 2), Q).reshape(2 * n, 2 * n)
+    known_u = disc.u_known.ravel()
+    vals = disc.bc_values.ravel()
+    A = np.where(known_u[None, :], -Gl, Hl)
+    rhs = Gl[:, ~known_u] @ vals[~known_u] - Hl[:, known_u] @ vals[known_u]
+    try:
+        x = np.linalg.solve(A, rhs)
+    except np.linalg.LinAlgError as exc:
+        raise ValueError("BEM system is singular: the boundary conditions do not prevent rigid-body motion") from exc
+    if np.linalg.cond(A, 1) > 1e13:
+        raise ValueError("BEM system is singular: the boundary conditions do not prevent rigid-body motion")
+    u_loc = np.where(known_u, vals, x).reshape(n, 2)
+    t_loc = np.where(known_u, x, vals).reshape(n, 2)
+    u = np.einsum("kjc,kc->kj", Q, u_loc)
+    t = np.einsum("kjc,kc->kj", Q, t_loc)
+
+    # nodal stress: average over the (one or two) elements of each node within its segment
+    e_all = np.repeat(np.arange(len(disc.elem_nodes)), 3)
+    xi_all = np.tile([-1.0, 0.0, 1.0], len(disc.elem_nodes))
+    rows = disc.elem_nodes.ravel()
+    N3 = dshape(xi_all)
+    duds = np.einsum("ka,kai->ki", N3, u[disc.elem_nodes[e_all]]) / disc.jac[e_all][:, None]
+    acc = np.zeros((n, 2))
+    np.add.at(acc, rows, duds)
+    acc /= np.bincount(rows, minlength=n)[:, None]
+    stress = _stress_from_boundary(t, acc, disc.normals, disc.tangents, E, nu)
+    return Solution(
+        nodes=disc.nodes, normals=disc.normals, tangents=disc.tangents, displacement=u,
+        traction=t, boundary_stress=stress, segment_slices=disc.segment_slices, E=float(E),
+        nu=float(nu), disc=disc,
+    )
