@@ -1,0 +1,325 @@
+"""The case file (SPEC §9.1): TOML → frozen attrs classes, strictly typed.
+
+Keys carry their unit in their name; unknown keys, wrong types (no ``"2.5"`` → 2.5, no
+3.9 → 3, no ``true`` → 1.0) and impossible values are errors naming the field. Plugin
+names are resolved through the registry by :func:`check_case`.
+
+>>> case = loads('[global]\\nmodel = "global_axisym"\\n[[interface.segments]]\\nmodel = "screw"\\n')
+>>> case.interface.segments[0].initial_ingrowth_mm
+0.48
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import attrs
+import cattrs
+from attrs import validators as v
+from cattrs.gen import make_dict_structure_fn, make_dict_unstructure_fn, override
+
+from core.errors import InputError
+from core.materials import Material
+
+SIDES = ("medial", "lateral", "both")
+WALLS = ("roller", "fixed")
+MESHES = ("coarse", "default", "fine")
+LOCAL_MODES = ("database", "direct")
+SMOOTH = "smooth"
+
+
+class FieldError(ValueError):
+    """A validator's complaint about one field (``field`` is its key, ``reason`` the text)."""
+
+    def __init__(self, field: str, reason: str):
+        self.field, self.reason = field, reason
+        super().__init__(f"{field}: {reason}")
+
+
+def _named(check):
+    """Turn a validator's ValueError into a FieldError carrying the field's key."""
+    def wrapped(instance, attribute, value):
+        try:
+            check(instance, attribute, value)
+        except FieldError:
+            raise
+        except ValueError as exc:
+            key = {"from_": "from", "global_": "global"}.get(attribute.name, attribute.name)
+            raise FieldError(key, str(exc)) from None
+    return wrapped
+
+
+def _nonneg(instance, attribute, value):
+    if not value >= 0:
+        raise ValueError(f"must be >= 0 ({attribute.metadata.get('unit', '')}), got {value}")
+
+
+def _positive(instance, attribute, value):
+    if not value > 0:
+        raise ValueError(f"must be > 0 ({attribute.metadata.get('unit', '')}), got {value}")
+
+
+def _fraction(instance, attribute, value):
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"must be a fraction in [0, 1], got {value}")
+
+
+def _one_of(choices):
+    def check(instance, attribute, value):
+        if value not in choices:
+            raise ValueError(f"must be one of {', '.join(map(repr, choices))}, got {value!r}")
+    return check
+
+
+def _f(default, unit, doc, validator=None):
+    return attrs.field(default=default, validator=_named(validator) if validator else None,
+                       metadata={"unit": unit, "doc": doc})
+
+
+Distribution = tuple[tuple[float, float], ...]
+
+
+def _interference_ok(instance, attribute, value):
+    if isinstance(value, tuple):
+        if not value:
+            raise ValueError("a distribution needs at least one [s_fraction, value] pair")
+        s = [p[0] for p in value]
+        if any(not 0.0 <= x <= 1.0 for x in s):
+            raise ValueError("s_fraction values must lie in [0, 1]")
+        if any(b <= a for a, b in zip(s, s[1:])):
+            raise ValueError("s_fraction values must increase")
+        if any(p[1] < 0 for p in value):
+            raise ValueError("interference values must be >= 0 mm")
+    elif value is not None and not value >= 0:
+        raise ValueError(f"must be >= 0 (mm), got {value}")
+
+
+@attrs.frozen
+class GlobalSection:
+    model: str = attrs.field(metadata={"doc": "registered global plugin"})
+    variant: str = _f("A", "", "global_sideplate: A (no abductor) | B (abductor)", _one_of(("A", "B")))
+    implant_material: str = _f("titanium", "", "steel | titanium | bone | a [materials] name")
+    mesh: str = _f("default", "", "coarse | default | fine", _one_of(MESHES))
+    params: dict[str, float] = attrs.field(factory=dict, metadata={"doc": "geometry overrides (mm)"})
+
+
+@attrs.frozen
+class Loads:
+    moment_Nmm: float = _f(80000.0, "N*mm", "couple at the stem top (medial compression > 0)")
+    axial_N: float = _f(0.0, "N", "axial load on the stem top, downward > 0")
+    abductor_axial_N: float = _f(0.0, "N", "variant B: abductor pull on the trochanter, proximal > 0")
+    abductor_moment_Nmm: float = _f(0.0, "N*mm", "variant B: couple on the trochanter")
+
+
+@attrs.frozen
+class SegmentSpec:
+    side: str = _f("both", "", "medial | lateral | both", _one_of(SIDES))
+    from_: float = _f(0.0, "1", "start, fraction of interface length from the proximal end", _fraction)
+    to: float = _f(1.0, "1", "end, fraction of interface length from the proximal end", _fraction)
+    model: str = _f("screw", "", "registered local plugin, or 'smooth'")
+    initial_ingrowth_mm: float = _f(0.48, "mm", "initial ingrowth", _nonneg)
+    wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded)", _one_of(WALLS))
+    interference_mm: float | None = _f(None, "mm", "overrides [interface] interference_mm", _interference_ok)
+    coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f", v.optional(_nonneg))
+
+    @to.validator
+    def _order(self, attribute, value):
+        if not value > self.from_:
+            raise FieldError("to", f"must be > from ({self.from_}), got {value}")
+
+
+@attrs.frozen
+class InterfaceSection:
+    segments: tuple[SegmentSpec, ...] = attrs.field(metadata={"doc": "cover [0, 1] per side"})
+    interference_mm: float | Distribution = _f(0.01, "mm", "radial overclosure, or [[s, value], ...]",
+                                               _interference_ok)
+    initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _nonneg)
+    coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)", _nonneg)
+    tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
+    k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
+    max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
+
+    @segments.validator
+    def _cover(self, attribute, value):
+        check_coverage(value)
+
+
+@attrs.frozen
+class RemodelingSection:
+    s0_minus: float = _f(0.00044, "1", "lazy zone lower threshold", _nonneg)
+    s0_plus: float = _f(0.00132, "1", "lazy zone upper threshold", _nonneg)
+    rate_K: float = _f(1.0, "mm/time", "rate constant K", _positive)
+    stimulus_factor: float = _f(1.0, "1", "loading factor lambda", _positive)
+    micromotion_critical_mm: float = _f(0.1, "mm", "critical micromotion Mc", _positive)
+    periosteal: bool = _f(True, "", "periosteal surfaces remodel")
+    max_step_interface_mm: float = _f(0.01, "mm", "largest interface ingrowth change per iteration", _positive)
+    max_step_free_mm: float = _f(0.1, "mm", "largest free-surface move per iteration", _positive)
+    stimulus: str = _f("volumetric", "", "registered stimulus function")
+    sampling_depth_mm: float = _f(0.005, "mm", "local models: stimulus sampling depth d_s", _positive)
+
+    @s0_plus.validator
+    def _above(self, attribute, value):
+        if not value >= self.s0_minus:
+            raise FieldError("s0_plus", f"must be >= s0_minus ({self.s0_minus}), got {value}")
+
+
+@attrs.frozen
+class RunSection:
+    max_iterations: int = _f(300, "", "stop after this many iterations", _positive)
+    local: str = _f("database", "", "database | direct", _one_of(LOCAL_MODES))
+    database_step_MPa: float = _f(1.0, "MPa", "stress grid step of the databases", _positive)
+    max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
+
+
+@attrs.frozen
+class Case:
+    """A whole case: global model, loads, interface segments, remodeling, run control."""
+
+    global_: GlobalSection
+    interface: InterfaceSection
+    title: str = ""
+    loads: Loads = attrs.field(factory=Loads)
+    remodeling: RemodelingSection = attrs.field(factory=RemodelingSection)
+    run: RunSection = attrs.field(factory=RunSection)
+    materials: dict[str, Material] = attrs.field(factory=dict)
+
+
+def check_coverage(segments) -> None:
+    """Segments must cover [0, 1] per side without gap or overlap (FieldError naming one)."""
+    for side in ("medial", "lateral"):
+        mine = sorted(((s.from_, s.to, i) for i, s in enumerate(segments) if s.side in (side, "both")))
+        if not mine:
+            raise FieldError("segments", f"no segment covers the {side} side")
+        end = 0.0
+        for start, stop, i in mine:
+            if abs(start - end) > 1e-9:
+                what = "overlaps the previous segment" if start < end else "leaves a gap after"
+                raise FieldError(f"segments[{i}]", f"{side} side, from {start} to {stop}: {what}"
+                                 f" the segment ending at {end}")
+            end = stop
+        if abs(end - 1.0) > 1e-9:
+            raise FieldError("segments", f"the {side} side is covered only up to {end}, not to 1")
+
+
+# --- strict converter -----------------------------------------------------------------
+
+def _strict(kind, accept):
+    def hook(value, _type):
+        if isinstance(value, bool) and kind is not bool or not isinstance(value, accept):
+            raise TypeError(f"expected {kind.__name__}, got {type(value).__name__} {value!r}")
+        return kind(value)
+    return hook
+
+
+def _interference(value, _type):
+    if isinstance(value, (list, tuple)):
+        pairs = []
+        for p in value:
+            if not (isinstance(p, (list, tuple)) and len(p) == 2):
+                raise TypeError(f"expected [s_fraction, value] pairs, got {p!r}")
+            pairs.append(tuple(_strict(float, (int, float))(x, float) for x in p))
+        return tuple(pairs)
+    return _strict(float, (int, float))(value, float)
+
+
+def _make_converter() -> cattrs.Converter:
+    c = cattrs.Converter(forbid_extra_keys=True, detailed_validation=True)
+    c.register_structure_hook(float, _strict(float, (int, float)))
+    c.register_structure_hook(int, _strict(int, int))
+    c.register_structure_hook(bool, _strict(bool, bool))
+    c.register_structure_hook(str, _strict(str, str))
+    c.register_structure_hook(float | Distribution, _interference)
+    c.register_structure_hook(float | None, lambda x, t: None if x is None else _strict(float, (int, float))(x, t))
+    c.register_unstructure_hook(float | Distribution,
+                                lambda x: [list(p) for p in x] if isinstance(x, tuple) else x)
+    for cls, renames in ((SegmentSpec, {"from_": "from"}), (Case, {"global_": "global"})):
+        ov = {k: override(rename=r) for k, r in renames.items()}
+        c.register_structure_hook(cls, make_dict_structure_fn(cls, c, _cattrs_forbid_extra_keys=True, **ov))
+        c.register_unstructure_hook(cls, make_dict_unstructure_fn(cls, c, **ov))
+    return c
+
+
+converter = _make_converter()
+
+
+def _path_to_field(path: str) -> str:
+    path = path.removeprefix("$").removeprefix(".")
+    path = path.replace("global_", "global").replace("from_", "from")
+    return path.replace("['", ".").replace("']", "")
+
+
+def _first_error(exc: BaseException) -> tuple[str, str]:
+    """(field, reason) of the first leaf error of a cattrs exception tree."""
+    msgs = cattrs.transform_error(exc, path="$", format_exception=_format)
+    msg = msgs[0] if msgs else str(exc)
+    reason, _, where = msg.rpartition(" @ ")
+    field = _path_to_field(where)
+    if "\x00" in reason:  # a FieldError: its key completes the path
+        key, reason = reason.split("\x00", 1)
+        field = f"{field}.{key}" if field else key
+    return field, reason
+
+
+def _format(exc: BaseException, type_) -> str:
+    if isinstance(exc, cattrs.ForbiddenExtraKeysError):
+        return f"unknown key(s) {', '.join(sorted(exc.extra_fields))}"
+    if isinstance(exc, FieldError):
+        return f"{exc.field}\x00{exc.reason}"
+    if isinstance(exc, KeyError):
+        return "required, but missing"
+    if isinstance(exc, (TypeError, ValueError)) and str(exc):
+        return str(exc)
+    return cattrs.v.format_exception(exc, type_)
+
+
+def structure(data: dict[str, Any], file: str = "<case>") -> Case:
+    """Build a :class:`Case` from parsed TOML; InputError naming file and field on failure."""
+    try:
+        return converter.structure(data, Case)
+    except cattrs.ClassValidationError as exc:
+        field, reason = _first_error(exc)
+        raise InputError(reason, file=file, field=field) from None
+    except FieldError as exc:  # a validator of the top-level class
+        raise InputError(exc.reason, file=file, field=exc.field) from None
+    except (TypeError, ValueError) as exc:
+        raise InputError(str(exc), file=file) from None
+
+
+def unstructure(case: Case) -> dict[str, Any]:
+    """The TOML-shaped dict of ``case`` (inverse of :func:`structure`)."""
+    data = converter.unstructure(case)
+    _drop_none(data)
+    return data
+
+
+def _drop_none(d):
+    if isinstance(d, dict):
+        for k in [k for k, x in d.items() if x is None]:
+            del d[k]
+        for x in d.values():
+            _drop_none(x)
+    elif isinstance(d, list):
+        for x in d:
+            _drop_none(x)
+
+
+def loads(text: str, file: str = "<case>") -> Case:
+    """Parse TOML text into a Case (no registry checks)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", file=file) from None
+    return structure(data, file)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and structure a case file (no registry checks; see :func:`check_case`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", file=str(path)) from None
+    return loads(text, str(path))

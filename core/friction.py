@@ -1,0 +1,48 @@
+"""Interlock shear capacity S_max and the effective friction f_eff (SPEC §3.6, eqs. 7–8).
+
+Stresses in MPa, ingrowth h in mm, k in MPa/mm, angles in radians.
+
+>>> round(float(wedge_s_max(0.48, 10.0, 0.3, np.pi / 6, 600.0)), 2)
+1086.4
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+P_REF_MPA = 1.0
+"""Below this rest pressure f_eff is S_max / (1 MPa) (eq. 8)."""
+
+
+def wedge_s_max(h, pressure, f, theta, k):
+    """Eq. 7: S_max = (P + k·h)(cosθ + f·sinθ)/(sinθ − f·cosθ) for a wedge of half-angle θ.
+
+    ``theta`` may be an array (bead: the flank angle at the front). Raises ValueError where
+    f ≥ tan θ (the wedge would self-lock: no finite interlock).
+    """
+    theta = np.asarray(theta, dtype=float)
+    f = np.asarray(f, dtype=float)
+    denom = np.sin(theta) - f * np.cos(theta)
+    if np.any(denom <= 0.0):
+        raise ValueError(f"Coulomb f must be < tan(theta) = {np.min(np.tan(theta)):.4g}")
+    num = (np.asarray(pressure, dtype=float) + k * np.asarray(h, dtype=float))
+    return num * (np.cos(theta) + f * np.sin(theta)) / denom
+
+
+def capped_s_max(s_max_plugin, h, h_min, pressure, f, tau_cap):
+    """S_max seen by the interface: the plugin's value limited to τ_cap, f·P if resorbed.
+
+    A site with h < h_min has no interlock (S_max = f·P). Never negative: an open site
+    (P ≤ 0) carries nothing.
+    """
+    p = np.asarray(pressure, dtype=float)
+    s = np.where(np.asarray(h) < h_min, np.asarray(f) * p, np.asarray(s_max_plugin, dtype=float))
+    return np.clip(s, 0.0, tau_cap)
+
+
+def effective_friction(s_max, pressure):
+    """Eq. 8: f_eff = S_max/P for P ≥ 1 MPa, S_max/(1 MPa) for 0 < P < 1 MPa, 0 for P ≤ 0."""
+    p = np.asarray(pressure, dtype=float)
+    s = np.maximum(np.asarray(s_max, dtype=float), 0.0)
+    out = s / np.maximum(p, P_REF_MPA)
+    return np.where(p > 0.0, out, 0.0)

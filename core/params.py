@@ -1,0 +1,28 @@
+"""Helpers to declare model parameters as attrs fields with unit, doc and range."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import attrs
+
+
+def _range_validator(gt=None, ge=None, lt=None, le=None):
+    def check(instance, attribute, value):
+        bad = ((gt is not None and not value > gt) or (ge is not None and not value >= ge)
+               or (lt is not None and not value < lt) or (le is not None and not value <= le))
+        if bad:
+            bounds = [f"{op} {b}" for op, b in (("> ", gt), (">=", ge), ("< ", lt), ("<=", le))
+                      if b is not None]
+            raise ValueError(f"{attribute.name} must be {' and '.join(b.replace('  ', ' ') for b in bounds)}"
+                             f" ({attribute.metadata.get('unit', '')}), got {value!r}")
+    return check
+
+
+def param(default: Any, unit: str, doc: str, *, gt=None, ge=None, lt=None, le=None) -> Any:
+    """An attrs field for a model parameter: default, unit, one-line doc, optional range."""
+    validators = []
+    if any(b is not None for b in (gt, ge, lt, le)):
+        validators.append(_range_validator(gt, ge, lt, le))
+    return attrs.field(default=default, validator=validators or None,
+                       metadata={"unit": unit, "doc": doc})

@@ -1,0 +1,155 @@
+"""The plugin manager: built-in and third-party plugins, looked up by name.
+
+Built-in plugins are listed by module name in :data:`BUILTIN_PLUGINS` and loaded exactly
+like third-party ones (entry-point group ``hipstab``): by importing a module whose hook
+implementations are then registered. Core holds no static import of any plugin.
+
+>>> reg = get_registry()
+>>> "screw" in reg.local_models and "global_axisym" in reg.global_models
+True
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import types
+from typing import Any
+
+import attrs
+import pluggy
+
+from core import hookspecs
+from core.errors import PluginAPIError, UnknownPluginError
+
+BUILTIN_PLUGINS: tuple[str, ...] = (
+    "core.stimuli",
+    "plugins.screw",
+    "plugins.bead",
+    "plugins.slot",
+    "plugins.global_axisym",
+    "plugins.global_sideplate",
+)
+"""Modules loaded by :func:`create_plugin_manager` before third-party entry points."""
+
+ENTRY_POINT_GROUP = hookspecs.PROJECT
+
+
+def _check_api_version(module: types.ModuleType) -> None:
+    if module.__name__ == "core.stimuli":
+        return
+    declared = getattr(module, "HIPSTAB_API_VERSION", None)
+    if declared != hookspecs.API_VERSION:
+        raise PluginAPIError(
+            f"plugin {module.__name__!r} declares HIPSTAB_API_VERSION={declared!r}, "
+            f"this hipstab needs {hookspecs.API_VERSION}"
+        )
+
+
+class _CheckedPluginManager(pluggy.PluginManager):
+    def register(self, plugin: Any, name: str | None = None) -> str | None:
+        if isinstance(plugin, types.ModuleType):
+            _check_api_version(plugin)
+        return super().register(plugin, name)
+
+
+def create_plugin_manager(
+    builtins: tuple[str, ...] = BUILTIN_PLUGINS, entry_points: bool = True
+) -> pluggy.PluginManager:
+    """Return a plugin manager with the hook specs, built-ins and entry-point plugins.
+
+    Raises :class:`PluginAPIError` for a plugin of another API version or a hook
+    implementation that matches no specification (a misspelt hook).
+    """
+    pm = _CheckedPluginManager(hookspecs.PROJECT)
+    pm.add_hookspecs(hookspecs)
+    for modname in builtins:
+        pm.register(importlib.import_module(modname), name=modname)
+    if entry_points:
+        pm.load_setuptools_entrypoints(ENTRY_POINT_GROUP)
+    try:
+        pm.check_pending()
+    except pluggy.PluginValidationError as exc:
+        raise PluginAPIError(f"unknown hook (misspelt?): {exc}") from exc
+    return pm
+
+
+def _collect(results: list, what: str) -> dict[str, Any]:
+    found: dict[str, Any] = {}
+    for result in results:
+        for cls in result or ():
+            name = getattr(cls, "name", None)
+            if not isinstance(name, str) or not name:
+                raise PluginAPIError(f"{what} {cls!r} has no 'name'")
+            if name in found and found[name] is not cls:
+                raise PluginAPIError(f"two plugins provide the {what} {name!r}")
+            found[name] = cls
+    return found
+
+
+@attrs.frozen
+class Registry:
+    """Name → class lookups built from one plugin manager."""
+
+    pm: pluggy.PluginManager
+    local_models: dict[str, type]
+    global_models: dict[str, type]
+    stimuli: dict[str, Any]
+
+    @classmethod
+    def from_plugin_manager(cls, pm: pluggy.PluginManager) -> Registry:
+        stimuli: dict[str, Any] = {}
+        for d in pm.hook.hipstab_stimulus_functions():
+            stimuli.update(d or {})
+        return cls(
+            pm=pm,
+            local_models=_collect(pm.hook.hipstab_local_models(), "local model"),
+            global_models=_collect(pm.hook.hipstab_global_models(), "global model"),
+            stimuli=stimuli,
+        )
+
+    def local_model(self, name: str) -> type:
+        """The local interface model class called ``name``."""
+        return _lookup(self.local_models, name, "local model")
+
+    def global_model(self, name: str) -> type:
+        """The global model class called ``name``."""
+        return _lookup(self.global_models, name, "global model")
+
+    def stimulus(self, name: str):
+        """The stimulus function called ``name``."""
+        return _lookup(self.stimuli, name, "stimulus")
+
+
+def _lookup(table: dict[str, Any], name: str, what: str) -> Any:
+    try:
+        return table[name]
+    except KeyError:
+        known = ", ".join(sorted(table)) or "none"
+        raise UnknownPluginError(f"unknown {what} {name!r} (known: {known})") from None
+
+
+@functools.cache
+def get_registry() -> Registry:
+    """The process-wide registry (built once, on first use)."""
+    return Registry.from_plugin_manager(create_plugin_manager())
+
+
+def model_parameters(cls: type) -> list[dict[str, Any]]:
+    """Describe a model class's attrs parameters: name, default, unit, doc."""
+    rows = []
+    for f in attrs.fields(cls):
+        if not f.init:
+            continue
+        default = f.default
+        if isinstance(default, attrs.Factory):  # type: ignore[arg-type]
+            default = default.factory()
+        rows.append(
+            {
+                "name": f.name,
+                "default": default,
+                "unit": f.metadata.get("unit", ""),
+                "doc": f.metadata.get("doc", ""),
+            }
+        )
+    return rows

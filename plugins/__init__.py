@@ -1,0 +1,1 @@
+"""hipstab's built-in plugins. Each subpackage imports core, never another plugin."""

@@ -1,0 +1,108 @@
+"""The cavity between two sintered beads (dissertation §4.2b; SPEC §3.4).
+
+Cell coordinates (mm): x along the implant surface with x = 0 the cavity's mid line, y
+into the bone, bead tops on y = 0. The bead of radius r is centred at (d/2, -r); the
+wall B→C is the bead's arc from the front up to its top C = (d/2, 0).
+
+S_max. Eq. 7 holds for a straight flank of half-angle θ (measured from the normal to the
+implant surface). On the bead the flank's angle changes with depth: at the front depth h
+the arc point is (d/2 - a, -h) with a = sqrt(r² - (r - h)²) and its tangent is
+(r - h, a), so the flank makes the angle θ_eff with the y axis, tan θ_eff = (r - h)/a,
+and eq. 7 is used with θ = θ_eff(h). Near the top (h → 0) the flank lies flat (θ_eff → 90°, S_max → f(P + k h):
+friction only); toward the equator (h → r) it stands upright (θ_eff → 0) and the wedge
+locks once tan θ_eff ≤ f: the interlock is then limited only by the bone's shear
+strength, S_max = ∞ here and τ_cap after core's cap.
+
+>>> m = BeadModel()
+>>> [p.n_elements for p in m.mesh_plans()]
+[20, 21, 23]
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import attrs
+import numpy as np
+
+from core.errors import NotBuiltError
+from core.friction import wedge_s_max
+from core.params import param
+from core.protocols import MeshPlan
+
+TABLE_3 = (  # dissertation Table 3: h_b range → element counts
+    (0.005, 0.02, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.02, 0.10, (("AB", 3), ("BC", 4), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.10, 0.25, (("AB", 2), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 7))),
+)
+
+
+@attrs.frozen
+class BeadModel:
+    """Half cavity between beads of radius r at centre distance d, bone block above."""
+
+    name: ClassVar[str] = "bead"
+    version: ClassVar[str] = "1"
+
+    bead_radius_mm: float = param(0.25, "mm", "bead (or wire) radius r", gt=0)
+    center_distance_mm: float = param(0.6, "mm", "centre distance d of neighbouring beads", gt=0)
+    block_height_mm: float = param(0.5, "mm", "bone block height above the bead tops", gt=0)
+    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0)
+    h_min: float = param(0.005, "mm", "resorbed below this ingrowth", gt=0)
+    h_max: float = param(0.25, "mm", "fully grown in above this ingrowth (= r)", gt=0)
+
+    @center_distance_mm.validator
+    def _gap(self, attribute, value):
+        if not value > 2 * self.bead_radius_mm:
+            raise ValueError(f"center_distance_mm ({value}) must exceed the bead diameter")
+
+    @property
+    def initial_ingrowths(self) -> tuple[float, float]:
+        return (self.h_min, self.h_max)
+
+    def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
+        plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_3)
+        if plan == "fine":
+            return tuple(p.refined(2) for p in plans)
+        if plan != "default":
+            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
+        return plans
+
+    def flank_angle(self, h):
+        """θ_eff (radians) of the arc's tangent against the implant normal at depth h."""
+        r = self.bead_radius_mm
+        h = np.clip(np.asarray(h, dtype=float), 0.0, r)
+        a = np.sqrt(np.maximum(r * r - (r - h) ** 2, 0.0))
+        return np.arctan2(r - h, a)
+
+    def wall_point(self, h: float) -> np.ndarray:
+        r, d = self.bead_radius_mm, self.center_distance_mm
+        h = min(max(h, 0.0), r)
+        return np.array([d / 2 - math.sqrt(max(r * r - (r - h) ** 2, 0.0)), -h])
+
+    def initial_front(self, h: float, n: int) -> np.ndarray:
+        a = np.array([0.0, -h])
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return a + t * (self.wall_point(h) - a)
+
+    def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
+        r, d = self.bead_radius_mm, self.center_distance_mm
+        c = np.array([d / 2, -r])
+        v = np.asarray(point, dtype=float) - c
+        ang = np.clip(math.atan2(v[1], v[0]), math.pi / 2, math.pi)  # top .. equator
+        return c + r * np.array([math.cos(ang), math.sin(ang)])
+
+    def depth_at_wall(self, point: np.ndarray) -> float:
+        return float(-np.asarray(point)[1])
+
+    def outline(self, front, wall, sigma_x, sigma_y):
+        raise NotBuiltError("bead cell outline: the BEM local model is not built yet")
+
+    def s_max(self, h, pressure, f):
+        theta = self.flank_angle(h)
+        f = np.broadcast_to(np.asarray(f, dtype=float), np.shape(theta))
+        locked = np.tan(theta) <= f
+        safe = np.where(locked, math.pi / 2, theta)
+        finite = wedge_s_max(h, pressure, f, safe, self.k_MPa_per_mm)
+        return np.where(locked, np.inf, finite)

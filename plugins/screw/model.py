@@ -1,0 +1,98 @@
+"""The screw-thread half cell (dissertation §3.4, §4.2a; SPEC §3.3).
+
+Cell coordinates (mm): x along the implant axis, y into the bone, tip line y = 0. The
+thread valley is at (0, -H), the flank runs to the tip (H·tanθ, 0); the bone fills the
+block 0 ≤ y ≤ block height and the V between flank and symmetry line x = 0 down to the
+front at depth h. Outline A→B front (free), B→C flank (roller or fixed), C→D cell side
+(σx), D→E top (σy), E→A symmetry (roller).
+
+S_max (eq. 7). A bone tooth of depth h wedged in the V carries shear S by sliding out
+along the flank: resolving the flank reaction (normal N, friction f·N) against the
+interface pre-stress P plus the elastic wedging stress k·h of the ingrown tooth gives
+S_max = (P + k·h)(cosθ + f·sinθ)/(sinθ − f·cosθ), finite only for f < tanθ.
+
+>>> m = ScrewModel()
+>>> [p.n_elements for p in m.mesh_plans()]
+[20, 25, 26]
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import attrs
+import numpy as np
+
+from core.errors import NotBuiltError
+from core.friction import wedge_s_max
+from core.params import param
+from core.protocols import MeshPlan
+
+TABLE_2 = (  # dissertation Table 2: h_b range → element counts
+    (0.02, 0.15, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.15, 0.35, (("AB", 3), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 8))),
+    (0.35, 0.48, (("AB", 1), ("BC", 8), ("CD", 6), ("DE", 2), ("EA", 9))),
+)
+
+
+@attrs.frozen
+class ScrewModel:
+    """One screw thread (tooth height H, half angle θ) with the bone block above it."""
+
+    name: ClassVar[str] = "screw"
+    version: ClassVar[str] = "1"
+
+    tooth_height_mm: float = param(0.5, "mm", "tooth height H", gt=0)
+    half_angle_deg: float = param(30.0, "deg", "tooth half angle θ (2θ = tooth angle)", gt=0, lt=90)
+    block_height_mm: float = param(1.0, "mm", "bone block height above the tip line", gt=0)
+    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0)
+    h_min: float = param(0.02, "mm", "resorbed below this ingrowth", gt=0)
+    h_max: float = param(0.48, "mm", "fully grown in above this ingrowth", gt=0)
+
+    @property
+    def theta(self) -> float:
+        return math.radians(self.half_angle_deg)
+
+    @property
+    def half_pitch(self) -> float:
+        """Half the thread pitch, H·tanθ (mm)."""
+        return self.tooth_height_mm * math.tan(self.theta)
+
+    @property
+    def initial_ingrowths(self) -> tuple[float, float]:
+        return (self.h_min, self.h_max)
+
+    def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
+        plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_2)
+        if plan == "fine":
+            return tuple(p.refined(2) for p in plans)
+        if plan != "default":
+            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
+        return plans
+
+    def wall_point(self, h: float) -> np.ndarray:
+        """The flank point at depth h below the tip line."""
+        H = self.tooth_height_mm
+        return np.array([(H - h) * math.tan(self.theta), -h])
+
+    def initial_front(self, h: float, n: int) -> np.ndarray:
+        a = np.array([0.0, -h])
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return a + t * (self.wall_point(h) - a)
+
+    def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
+        H = self.tooth_height_mm
+        p0, p1 = np.array([0.0, -H]), np.array([self.half_pitch, 0.0])
+        d = p1 - p0
+        t = np.clip(np.dot(np.asarray(point) - p0, d) / np.dot(d, d), 0.0, 1.0)
+        return p0 + t * d
+
+    def depth_at_wall(self, point: np.ndarray) -> float:
+        return float(-np.asarray(point)[1])
+
+    def outline(self, front, wall, sigma_x, sigma_y):
+        raise NotBuiltError("screw cell outline: the BEM local model is not built yet")
+
+    def s_max(self, h, pressure, f):
+        return wedge_s_max(h, pressure, f, self.theta, self.k_MPa_per_mm)

@@ -1,0 +1,98 @@
+"""A rectangular slot in the implant surface (dissertation §3.2–3.3, Table 1; SPEC §3.5).
+
+Cell coordinates (mm): x along the implant surface with x = 0 the slot's mid line, y into
+the bone, the slot mouth on y = 0. The slot wall is x = width/2 for -depth ≤ y ≤ 0; the
+implant surface outside the slot (roller) runs to the cell side x = pitch/2. Ingrowth X
+is measured at the wall (X_b, point B) and at the mid line (X_m); X_m < 0 means the bone
+surface retreated above the slot mouth.
+
+S_max (bone-plug shear). The slot's walls are normal to the implant surface (θ = 0), so
+eq. 7's wedge locks: bone in the slot is a plug that can only be sheared off at the mouth.
+Per unit interface length the plug occupies the fraction w/p of the interface and shears
+at the bone's plug shear strength τ_plug; it carries its full capacity once its bearing
+depth on the wall reaches the slot width (bearing stress ≤ τ_plug over depth X_b against
+shear τ_plug over width w). Elsewhere the interface carries Coulomb friction f·P:
+S_max = f·P + (w/p)·τ_plug·min(1, X_b/w), capped at τ_cap by core.
+
+>>> m = SlotModel()
+>>> round(float(m.s_max(0.1, 10.0, 0.3)), 3)
+15.5
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import attrs
+import numpy as np
+
+from core.errors import NotBuiltError
+from core.params import param
+from core.protocols import MeshPlan
+
+CORNERS = ("none", "sharp", "rounded")
+
+
+@attrs.frozen
+class SlotModel:
+    """Half cell of a rectangular slot with the bone block above the implant surface."""
+
+    name: ClassVar[str] = "slot"
+    version: ClassVar[str] = "1"
+
+    width_mm: float = param(0.2, "mm", "slot width w", gt=0)
+    depth_mm: float = param(0.2, "mm", "slot depth", gt=0)
+    pitch_mm: float = param(0.4, "mm", "cell pitch p (slot to slot)", gt=0)
+    block_height_mm: float = param(0.4, "mm", "bone block height above the implant surface", gt=0)
+    plug_shear_MPa: float = param(50.0, "MPa", "shear strength of the bone plug", gt=0)
+    corner: str = attrs.field(default="none", validator=attrs.validators.in_(CORNERS),
+                              metadata={"unit": "", "doc": "slot-mouth corner variant: none | sharp | rounded"})
+    corner_cavity_radius_mm: float = param(0.02, "mm", "radius of the 3/4-circle corner cavity", gt=0)
+    corner_rounding_mm: float = param(0.005, "mm", "rounding radius of the rounded corner", gt=0)
+    h_min: float = param(0.005, "mm", "resorbed below this ingrowth", gt=0)
+
+    @pitch_mm.validator
+    def _pitch(self, attribute, value):
+        if not value > self.width_mm:
+            raise ValueError(f"pitch_mm ({value}) must exceed width_mm ({self.width_mm})")
+
+    @property
+    def h_max(self) -> float:
+        """0.96 × depth (mm)."""
+        return 0.96 * self.depth_mm
+
+    @property
+    def initial_ingrowths(self) -> tuple[float, float]:
+        return (self.h_min, self.h_max)
+
+    def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
+        counts = (("AB", 4), ("BC", 4), ("CD", 2), ("DE", 4), ("EF", 2), ("FA", 6))
+        plans = (MeshPlan(self.h_min, self.h_max, counts),)
+        if plan == "fine":
+            return tuple(p.refined(2) for p in plans)
+        if plan != "default":
+            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
+        return plans
+
+    def wall_point(self, h: float) -> np.ndarray:
+        return np.array([self.width_mm / 2, -min(max(h, 0.0), self.depth_mm)])
+
+    def initial_front(self, h: float, n: int) -> np.ndarray:
+        a = np.array([0.0, -h])
+        t = np.linspace(0.0, 1.0, n)[:, None]
+        return a + t * (self.wall_point(h) - a)
+
+    def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
+        return self.wall_point(-float(np.asarray(point)[1]))
+
+    def depth_at_wall(self, point: np.ndarray) -> float:
+        return float(-np.asarray(point)[1])
+
+    def outline(self, front, wall, sigma_x, sigma_y):
+        raise NotBuiltError("slot cell outline: the BEM local model is not built yet")
+
+    def s_max(self, h, pressure, f):
+        h = np.asarray(h, dtype=float)
+        engaged = np.clip(h / self.width_mm, 0.0, 1.0)
+        plug = (self.width_mm / self.pitch_mm) * self.plug_shear_MPa * engaged
+        return np.asarray(f, dtype=float) * np.asarray(pressure, dtype=float) + plug

@@ -1,0 +1,60 @@
+"""``hipstab plugins`` and ``hipstab validate``: output and exit codes."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from core.cli import main
+
+ROOT = Path(__file__).resolve().parents[3]
+GOOD = ROOT / "cases" / "examples" / "mixed_coating.toml"
+
+
+def test_plugins_lists_five(capsys):
+    assert main(["plugins", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["local"]) >= {"screw", "bead", "slot"}
+    assert set(data["global"]) >= {"global_axisym", "global_sideplate"}
+    assert any(p["name"] == "tooth_height_mm" and p["unit"] == "mm"
+               for p in data["local"]["screw"]["parameters"])
+
+
+def test_validate_good(capsys):
+    assert main(["validate", str(GOOD)]) == 0
+    assert "ok" in capsys.readouterr().out
+
+
+BAD = {
+    "unknown_plugin": ('model = "screw"', 'model = "scerw"', "interface.segments[0].model"),
+    "unknown_global": ('model = "global_sideplate"', 'model = "global_3d"', "global.model"),
+    "wrong_type": ("coulomb_f = 0.3", 'coulomb_f = "0.3"', "interface.coulomb_f"),
+    "unknown_key": ("coulomb_f = 0.3", "coulomb_f = 0.3\nfrictoin = 1.0", "interface"),
+    "overlap": ("from = 0.38\nto = 1.0", "from = 0.30\nto = 1.0", "interface.segments[2]"),
+    "negative_length": ("interference_mm = 0.01", "interference_mm = -0.01", "interface.interference_mm"),
+    "fraction": ("from = 0.38\nto = 1.0", "from = 0.38\nto = 1.2", "interface.segments[2].to"),
+    "self_locking_f": ("coulomb_f = 0.3", "coulomb_f = 0.6", "interface.coulomb_f"),
+    "unknown_material": ('"titanium"', '"unobtainium"', "global.implant_material"),
+    "bad_param": ('mesh = "coarse"', 'mesh = "coarse"\nparams = { no_such = 1.0 }', "global.params"),
+}
+
+
+@pytest.mark.parametrize("what", sorted(BAD))
+def test_validate_bad_exit_2_one_line(what, tmp_path, capsys):
+    old, new, field = BAD[what]
+    text = GOOD.read_text()
+    assert old in text
+    bad = tmp_path / f"{what}.toml"
+    bad.write_text(text.replace(old, new, 1))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(bad) in err and f": {field}:" in err, err
+
+
+def test_console_script_help_is_quick_and_explains():
+    out = subprocess.run([sys.executable, "-m", "core.cli", "--help"], capture_output=True,
+                         text=True, check=True).stdout
+    assert "validate" in out and "plugins" in out and "loop" in out

@@ -1,0 +1,68 @@
+"""The plugin registry: built-ins, API version, misspelt hooks, lookups by name."""
+
+import sys
+import types
+
+import attrs
+import pytest
+
+from core.errors import PluginAPIError, UnknownPluginError
+from core.hookspecs import API_VERSION, hookimpl
+from core.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager, get_registry
+
+
+def _fake_plugin(monkeypatch, name, version=API_VERSION, **hooks):
+    mod = types.ModuleType(name)
+    mod.HIPSTAB_API_VERSION = version
+    for hook, fn in hooks.items():
+        setattr(mod, hook, hookimpl(fn))
+    monkeypatch.setitem(sys.modules, name, mod)
+    return name
+
+
+def test_builtins_listed():
+    reg = get_registry()
+    assert set(reg.local_models) >= {"screw", "bead", "slot"}
+    assert set(reg.global_models) >= {"global_axisym", "global_sideplate"}
+    assert "volumetric" in reg.stimuli
+
+
+def test_unknown_name_lists_known():
+    with pytest.raises(UnknownPluginError, match=r"known: bead, screw, slot"):
+        get_registry().local_model("scerw")
+
+
+def test_misspelt_hook_is_caught(monkeypatch):
+    name = _fake_plugin(monkeypatch, "fake_misspelt", hipstab_local_modles=lambda: [])
+    with pytest.raises(PluginAPIError, match="hipstab_local_modles"):
+        create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False)
+
+
+def test_other_api_version_is_refused(monkeypatch):
+    name = _fake_plugin(monkeypatch, "fake_old", version=API_VERSION + 1)
+    with pytest.raises(PluginAPIError, match="HIPSTAB_API_VERSION"):
+        create_plugin_manager(builtins=(name,), entry_points=False)
+
+
+def test_third_party_model_is_found(monkeypatch):
+    @attrs.frozen
+    class Groove:
+        name = "groove"
+        version = "0"
+
+    name = _fake_plugin(monkeypatch, "fake_groove", hipstab_local_models=lambda: [Groove])
+    reg = Registry.from_plugin_manager(
+        create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False))
+    assert reg.local_model("groove") is Groove
+
+
+def test_duplicate_names_are_refused(monkeypatch):
+    @attrs.frozen
+    class Screw2:
+        name = "screw"
+        version = "0"
+
+    name = _fake_plugin(monkeypatch, "fake_dup", hipstab_local_models=lambda: [Screw2])
+    with pytest.raises(PluginAPIError, match="two plugins"):
+        Registry.from_plugin_manager(
+            create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False))
