@@ -33,15 +33,6 @@ N_LOG = 8
 N_SING = 10
 
 
-def _scatter(n_rows, n_cols, pid, nodes3, block):
-    """Sum ``block[K, i, j, a]`` into a (2·n_rows, 2·n_cols) matrix."""
-    rows = 2 * pid[:, None, None, None] + np.arange(2)[None, :, None, None]
-    cols = 2 * nodes3[:, None, None, :] + np.arange(2)[None, None, :, None]
-    flat = (rows * (2 * n_cols) + cols).ravel()
-    blk = np.broadcast_to(block, (len(pid), 2, 2, 3)).ravel()
-    return np.bincount(flat, blk, minlength=4 * n_rows * n_cols).reshape(2 * n_rows, 2 * n_cols)
-
-
 def _singular_pairs(disc: Discretisation):
     """Pairs (collocation row, element, ξc, own local node or −1) with the point on the element."""
     p_list, e_list, xi_list, a_list = [], [], [], []
@@ -64,86 +55,81 @@ def _singular_pairs(disc: Discretisation):
 
 
 def _singular_blocks(disc, p, e, xic, a, nu, mu):
-    """G and H contributions of the singular pairs, as per-entry blocks (K, 2, 2, 3)."""
+    """G and H blocks (P, 2, 2, 3) of the singular pairs (collocation point on the element)."""
     cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
     eta_l, w_l = log_gauss(N_LOG)
     eta_g, w_g = gauss01(N_SING)
+    P = len(p)
     jac = disc.jac[e]
-    xc = disc.colloc_points[p]
-    g_parts, h_parts, idx_parts = [], [], []
-    for sigma in (1.0, -1.0):
-        ell = 1.0 - sigma * xic  # length in ξ of the part on this side
-        wlen = ell * jac
-        ell = np.where(ell > 0.0, ell, 2.0)  # empty side: harmless points, zero weight
-        # log-weighted part of G: kernel cu·δ_ij·ln(1/η)
-        xi = xic[:, None] + sigma * ell[:, None] * eta_l
-        wt = wlen[:, None] * w_l
-        g = wt[..., None, None, None] * cu * np.eye(2)[None, None, :, :, None] * shape(xi)[:, :, None, None, :]
-        g_parts.append(g.reshape(-1, 2, 2, 3))
-        h_parts.append(np.zeros_like(g_parts[-1]))
-        idx_parts.append(np.repeat(np.arange(len(p)), N_LOG))
-        # regular part on this side
-        xi = xic[:, None] + sigma * ell[:, None] * eta_g
-        wt = wlen[:, None] * w_g
-        x, t, n = disc.geometry(e[:, None], xi)
-        r = x - xc[:, None, :]
-        u = kelvin_U(r, nu, mu) - (cu * np.log(1.0 / eta_g))[None, :, None, None] * np.eye(2)
-        N = shape(xi)
-        g = wt[..., None, None, None] * u[..., None] * N[:, :, None, None, :]
-        tk = kelvin_T(r, n, nu)
-        h = tk[..., None] * N[:, :, None, None, :]
-        # off-node collocation: subtract the 1/(ξ−ξc) part of the CPV
-        _, tc, nc = disc.geometry(e, xic)
-        coef = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu)) * (
-            tc[:, :, None] * nc[:, None, :] - tc[:, None, :] * nc[:, :, None]
-        )
-        Nc = shape(xic)
-        sub = coef[:, None, :, :, None] * Nc[:, None, None, None, :] / ((xi - xic[:, None]) * jac[:, None])[..., None, None, None]
-        off = (a < 0)[:, None, None, None, None]
-        h = np.where(off, h - sub, h)
-        # node collocation: drop the node's own shape function (rigid-body identity later)
-        own = (np.arange(3)[None, :] == a[:, None])[:, None, None, None, :]
-        h = np.where(own, 0.0, h) * wt[..., None, None, None]
-        g_parts.append(g.reshape(-1, 2, 2, 3))
-        h_parts.append(h.reshape(-1, 2, 2, 3))
-        idx_parts.append(np.repeat(np.arange(len(p)), N_SING))
-    # analytic CPV and free term for the off-node pairs (one entry per pair)
+    sides = np.array([1.0, -1.0])
+    ell = 1.0 - sides[None, :] * xic[:, None]  # (P, 2): length in ξ of the part on each side
+    wlen = ell * jac[:, None]
+    ell = np.where(ell > 0.0, ell, 2.0)  # empty side: harmless points, zero weight
+    # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
+    xi_l = xic[:, None, None] + (sides[None, :] * ell)[..., None] * eta_l  # (P, 2, Ql)
+    glog = cu * np.einsum("ps,q,psqa->pa", wlen, w_l, shape(xi_l))
+    # regular remainder on both sides
+    xi = xic[:, None, None] + (sides[None, :] * ell)[..., None] * eta_g  # (P, 2, Qg)
+    wt = (wlen[..., None] * w_g).reshape(P, -1)
+    xi = xi.reshape(P, -1)
+    x, _, n = disc.geometry(e[:, None], xi)
+    r = x - disc.colloc_points[p][:, None, :]
+    U = kelvin_U(r, nu, mu)
+    lg = cu * np.log(1.0 / np.tile(eta_g, 2))
+    U[..., 0, 0] -= lg
+    U[..., 1, 1] -= lg
+    wn = wt[..., None] * shape(xi)  # (P, Q, 3)
+    Q = xi.shape[1]
+    G = np.matmul(U.reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
+    G += np.eye(2)[None, :, :, None] * glog[:, None, None, :]
+    H = np.matmul(kelvin_T(r, n, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
+    # off-node collocation: CPV = ∫ [f − g(ξc)/(ξ−ξc)] dξ + g(ξc) ln((1−ξc)/(1+ξc)), plus ½δ_ij
+    off = a < 0
     _, tc, nc = disc.geometry(e, xic)
     coef = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu)) * (
         tc[:, :, None] * nc[:, None, :] - tc[:, None, :] * nc[:, :, None]
     )
-    with np.errstate(divide="ignore"):
-        logterm = np.where(a < 0, np.log((1.0 - xic) / (1.0 + xic)), 0.0)
     Nc = shape(xic)
-    h = (coef * logterm[:, None, None] + 0.5 * np.eye(2))[..., None] * Nc[:, None, None, :]
-    h = np.where((a < 0)[:, None, None, None], h, 0.0)
-    g_parts.append(np.zeros_like(h))
-    h_parts.append(h)
-    idx_parts.append(np.arange(len(p)))
-    idx = np.concatenate(idx_parts)
-    return idx, np.concatenate(g_parts), np.concatenate(h_parts)
+    with np.errstate(divide="ignore"):
+        logterm = np.where(off, np.log((1.0 - xic) / (1.0 + xic)), 0.0)
+    subtracted = np.sum(wt / ((xi - xic[:, None]) * jac[:, None]), axis=1)
+    scal = np.where(off, logterm - subtracted, 0.0)
+    H += (coef * scal[:, None, None] + 0.5 * np.eye(2) * off[:, None, None])[..., None] * Nc[:, None, None, :]
+    # node collocation: drop the node's own shape function (rigid-body identity later)
+    H[np.arange(P)[~off], :, :, a[~off]] = 0.0
+    return G, H
+
+
+def _to_nodes(loc, elem_nodes, n):
+    """Element-local blocks (Nc, E, 2, 2, 3) → matrix (2·Nc, 2·n) over node columns."""
+    out = np.zeros((loc.shape[0], 2, n, 2))
+    for a in range(3):  # for fixed a every node occurs at most once, so += is safe
+        out[:, :, elem_nodes[:, a], :] += loc[..., a].transpose(0, 2, 1, 3)
+    return out.reshape(2 * loc.shape[0], 2 * n)
 
 
 def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     """H and G (each (2N, 2N)) of a discretised boundary; see :func:`assemble`."""
     mu = E / (2.0 * (1.0 + nu))
     n = disc.n_nodes
+    n_el = len(disc.elem_nodes)
     sp, se, sxi, sa = _singular_pairs(disc)
-    skip = np.zeros((n, len(disc.elem_nodes)), bool)
+    skip = np.zeros((n, n_el), bool)
     skip[sp, se] = True
 
-    pid, eid, xi, w = quadrature_entries(disc, disc.colloc_points, skip)
-    x, _, nrm = disc.geometry(eid, xi)
-    r = x - disc.colloc_points[pid]
-    wj = (w * disc.jac[eid])[:, None, None, None]
-    N = shape(xi)[:, None, None, :]
-    nodes3 = disc.elem_nodes[eid]
-    G = _scatter(n, n, pid, nodes3, wj * kelvin_U(r, nu, mu)[..., None] * N)
-    H = _scatter(n, n, pid, nodes3, wj * kelvin_T(r, nrm, nu)[..., None] * N)
+    Gloc = np.zeros((n, n_el, 2, 2, 3))
+    Hloc = np.zeros((n, n_el, 2, 2, 3))
+    for pp, pe, xi, w in quadrature_entries(disc, disc.colloc_points, skip):
+        x, _, nrm = disc.geometry(pe[:, None], xi)
+        r = x - disc.colloc_points[pp][:, None, :]
+        wn = (w * disc.jac[pe][:, None])[..., None] * shape(xi)  # (P, Q, 3)
+        P, Q = xi.shape
+        Gloc[pp, pe] = np.matmul(kelvin_U(r, nu, mu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
+        Hloc[pp, pe] = np.matmul(kelvin_T(r, nrm, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
 
-    k, gs, hs = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
-    G += _scatter(n, n, sp[k], disc.elem_nodes[se[k]], gs)
-    H += _scatter(n, n, sp[k], disc.elem_nodes[se[k]], hs)
+    Gloc[sp, se], Hloc[sp, se] = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
+    G = _to_nodes(Gloc, disc.elem_nodes, n)
+    H = _to_nodes(Hloc, disc.elem_nodes, n)
 
     # rigid-body identity for the diagonal blocks of node-collocated rows
     on = np.nonzero(disc.colloc_on_node)[0]

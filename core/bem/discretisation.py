@@ -18,6 +18,8 @@ term ½δ_ij).  Nodal interpolation stays continuous within a segment.
 
 from __future__ import annotations
 
+import functools
+
 import attrs
 import numpy as np
 
@@ -41,7 +43,7 @@ def dshape(xi):
     return np.stack([xi - 0.5, -2.0 * xi, xi + 0.5], -1)
 
 
-@attrs.frozen(eq=False)
+@attrs.define(eq=False, frozen=True, slots=False)
 class Discretisation:
     """Arrays describing the discretised boundary (internal; see module docstring)."""
 
@@ -68,13 +70,30 @@ class Discretisation:
     def n_nodes(self) -> int:
         return len(self.nodes)
 
+    @functools.cached_property
+    def _table(self):
+        jac = self.jac
+        return np.column_stack([
+            self.base, self.lin, self.radius, self.theta0, self.dtheta,
+            0.5 * self.radius * self.dtheta / jac, 0.5 * self.lin / jac[:, None],
+        ])
+
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
-        x, dx = element_map(
-            self.base[elem], self.lin[elem], self.radius[elem], self.theta0[elem], self.dtheta[elem], xi
-        )
-        t = dx / self.jac[elem][..., None]
-        n = np.stack([t[..., 1], -t[..., 0]], -1)
+        elem, xi = np.broadcast_arrays(elem, xi)
+        P = self._table[elem]
+        s = 0.5 * (xi + 1.0)
+        th = P[..., 5] + s * P[..., 6]
+        c, sn = np.cos(th), np.sin(th)
+        x = np.empty(xi.shape + (2,))
+        t = np.empty(xi.shape + (2,))
+        x[..., 0] = P[..., 0] + P[..., 4] * c + s * P[..., 2]
+        x[..., 1] = P[..., 1] + P[..., 4] * sn + s * P[..., 3]
+        t[..., 0] = P[..., 8] - P[..., 7] * sn
+        t[..., 1] = P[..., 9] + P[..., 7] * c
+        n = np.empty_like(t)
+        n[..., 0] = t[..., 1]
+        n[..., 1] = -t[..., 0]
         return x, t, n
 
     def project(self, points):

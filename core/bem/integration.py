@@ -15,13 +15,12 @@ from .quadrature import gauss, graded_breakpoints
 
 __all__ = ["quadrature_entries"]
 
-N_REG, RHO_REG = 8, 1.0
-N_NEAR, RHO_NEAR = 16, 0.3
-N_SUB = 8
+TIERS = ((3.0, 5), (1.0, 8), (0.3, 16))  # (minimum distance / element length, Gauss points)
+N_SUB = 8  # Gauss points per subinterval of a graded subdivision
 
 
 def quadrature_entries(disc, points, skip=None):
-    """Flattened quadrature entries ``(point, element, ξ, weight)`` for all pairs.
+    """Quadrature rules for all (point, element) pairs, grouped by rule length.
 
     Parameters
     ----------
@@ -32,28 +31,35 @@ def quadrature_entries(disc, points, skip=None):
 
     Returns
     -------
-    pid, eid, xi, w : arrays of equal length.  ``w`` is the weight in ξ (multiply by the
-    element Jacobian for arc length).
+    list of ``(pair_p, pair_e, xi, w)``: per group, the point and element indices (P,) of
+    its pairs and their rules ``xi``, ``w`` (P, Q).  ``w`` is the weight in ξ (multiply by
+    the element Jacobian for arc length); padding entries have zero weight.
     """
     xi_star, dist = disc.project(points)
     rho = dist / (2.0 * disc.jac[None, :])
     keep = np.ones(rho.shape, bool) if skip is None else ~skip
-    out = []
-    for mask, n in ((keep & (rho >= RHO_REG), N_REG), (keep & (rho < RHO_REG) & (rho >= RHO_NEAR), N_NEAR)):
-        p, e = np.nonzero(mask)
-        xg, wg = gauss(n)
-        out.append((np.repeat(p, n), np.repeat(e, n), np.tile(xg, len(p)), np.tile(wg, len(p))))
-    p, e = np.nonzero(keep & (rho < RHO_NEAR))
+    groups = []
+    upper = np.inf
+    for lower, n in TIERS:
+        p, e = np.nonzero(keep & (rho >= lower) & (rho < upper))
+        upper = lower
+        if len(p):
+            xg, wg = gauss(n)
+            groups.append((p, e, np.broadcast_to(xg, (len(p), n)), np.broadcast_to(wg, (len(p), n))))
+    p, e = np.nonzero(keep & (rho < upper))
     if len(p):
         xg, wg = gauss(N_SUB)
-        xs, ws, counts = [], [], []
+        rules = []
         for pk, ek in zip(p.tolist(), e.tolist()):
             b = graded_breakpoints(xi_star[pk, ek], dist[pk, ek] / disc.jac[ek])
             half = 0.5 * np.diff(b)
             mid = 0.5 * (b[1:] + b[:-1])
-            xs.append((mid[:, None] + half[:, None] * xg).ravel())
-            ws.append((half[:, None] * wg).ravel())
-            counts.append(xs[-1].size)
-        counts = np.array(counts)
-        out.append((np.repeat(p, counts), np.repeat(e, counts), np.concatenate(xs), np.concatenate(ws)))
-    return tuple(np.concatenate(parts) for parts in zip(*out))
+            rules.append(((mid[:, None] + half[:, None] * xg).ravel(), (half[:, None] * wg).ravel()))
+        q = max(len(x) for x, _ in rules)
+        xi = np.ones((len(p), q))
+        w = np.zeros((len(p), q))
+        for k, (x, wk) in enumerate(rules):
+            xi[k, : len(x)] = x
+            w[k, : len(x)] = wk
+        groups.append((p, e, xi, w))
+    return groups

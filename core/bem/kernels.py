@@ -23,23 +23,34 @@ def _geometry(r):
 
 def kelvin_U(r, nu, mu):
     """Displacement kernel U_ij (mm/N per mm thickness), shape (..., 2, 2)."""
-    rr, dr = _geometry(r)
+    r2 = r[..., 0] ** 2 + r[..., 1] ** 2
+    inv = 1.0 / r2
     c = 1.0 / (8.0 * np.pi * mu * (1.0 - nu))
-    return c * (
-        (3.0 - 4.0 * nu) * np.log(1.0 / rr)[..., None, None] * _EYE
-        + dr[..., :, None] * dr[..., None, :]
-    )
+    diag = -0.5 * (3.0 - 4.0 * nu) * np.log(r2)
+    out = np.empty(r.shape[:-1] + (2, 2))
+    out[..., 0, 0] = c * (diag + r[..., 0] ** 2 * inv)
+    out[..., 1, 1] = c * (diag + r[..., 1] ** 2 * inv)
+    out[..., 0, 1] = out[..., 1, 0] = c * r[..., 0] * r[..., 1] * inv
+    return out
 
 
 def kelvin_T(r, n, nu):
     """Traction kernel T_ij (1/mm), shape (..., 2, 2)."""
-    rr, dr = _geometry(r)
-    drdn = np.einsum("...i,...i->...", dr, n)
+    rx, ry = r[..., 0], r[..., 1]
+    nx, ny = n[..., 0], n[..., 1]
+    r2 = rx * rx + ry * ry
     a = 1.0 - 2.0 * nu
-    c = -1.0 / (4.0 * np.pi * (1.0 - nu) * rr)
-    rirj = dr[..., :, None] * dr[..., None, :]
-    anti = dr[..., :, None] * n[..., None, :] - n[..., :, None] * dr[..., None, :]
-    return c[..., None, None] * (drdn[..., None, None] * (a * _EYE + 2.0 * rirj) - a * anti)
+    c = -1.0 / (4.0 * np.pi * (1.0 - nu) * r2)  # includes 1/r of the kernel and of r·n
+    rn = rx * nx + ry * ny  # r ∂r/∂n
+    two_over = 2.0 / r2
+    anti = a * (rx * ny - ry * nx)  # a (r_x n_y − r_y n_x), r times the unit-vector form
+    out = np.empty(r.shape[:-1] + (2, 2))
+    out[..., 0, 0] = c * rn * (a + two_over * rx * rx)
+    out[..., 1, 1] = c * rn * (a + two_over * ry * ry)
+    off = c * rn * two_over * rx * ry
+    out[..., 0, 1] = off - c * anti
+    out[..., 1, 0] = off + c * anti
+    return out
 
 
 def kelvin_D(r, nu):

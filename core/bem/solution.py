@@ -114,19 +114,23 @@ class Solution:
         omega = resid[:, 1] * t0[:, 0] - resid[:, 0] * t0[:, 1]
         grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
 
-        pid, eid, xi, w = quadrature_entries(d, p)
-        x, _, nrm = d.geometry(eid, xi)
-        nodes3 = d.elem_nodes[eid]
-        N = shape(xi)
-        du = np.einsum("ka,kai->ki", N, self.displacement[nodes3]) - (
-            u0[pid] + np.einsum("kij,kj->ki", grad[pid], x - x0[pid])
-        )
-        dt = np.einsum("ka,kai->ki", N, self.traction[nodes3]) - np.einsum("kij,kj->ki", S0[pid], nrm)
-        r = x - p[pid]
-        wj = w * d.jac[eid]
-        val = np.einsum("kcm,kc->km", kelvin_D(r, nu), dt) - np.einsum("kcm,kc->km", kelvin_S(r, nrm, nu, mu), du)
-        out = np.stack([np.bincount(pid, wj * val[:, m], minlength=len(p)) for m in range(3)], -1)
-        return out + s0
+        out = s0.copy()
+        for pp, pe, xi, w in quadrature_entries(d, p):
+            x, _, nrm = d.geometry(pe[:, None], xi)
+            nodes3 = d.elem_nodes[pe]
+            N = shape(xi)
+            du = np.einsum("kqa,kai->kqi", N, self.displacement[nodes3]) - (
+                u0[pp][:, None, :] + np.einsum("kij,kqj->kqi", grad[pp], x - x0[pp][:, None, :])
+            )
+            dt = np.einsum("kqa,kai->kqi", N, self.traction[nodes3]) - np.einsum("kij,kqj->kqi", S0[pp], nrm)
+            r = x - p[pp][:, None, :]
+            wj = w * d.jac[pe][:, None]
+            val = np.einsum("kqcm,kqc,kq->km", kelvin_D(r, nu), dt, wj) - np.einsum(
+                "kqcm,kqc,kq->km", kelvin_S(r, nrm, nu, mu), du, wj
+            )
+            for m in range(3):
+                out[:, m] += np.bincount(pp, val[:, m], minlength=len(p))
+        return out
 
 
 def _stress_from_boundary(t, duds, nrm, tan, E, nu):
@@ -140,6 +144,22 @@ def _stress_from_boundary(t, duds, nrm, tan, E, nu):
     syy = s_nn * n[:, 1] ** 2 + s_tt * s[:, 1] ** 2 + 2.0 * s_nt * n[:, 1] * s[:, 1]
     sxy = s_nn * n[:, 0] * n[:, 1] + s_tt * s[:, 0] * s[:, 1] + s_nt * (n[:, 0] * s[:, 1] + n[:, 1] * s[:, 0])
     return np.stack([sxx, syy, sxy], -1)
+
+
+def _check_supported(disc):
+    """Raise unless the prescribed displacement components exclude all rigid-body motions."""
+    k, c = np.nonzero(disc.u_known)
+    d = np.where((c == 0)[:, None], disc.normals[k], disc.tangents[k])
+    x = disc.nodes[k]
+    # component d·(a + ω e_z × x) of the rigid motion (a_x, a_y, ω)
+    M = np.stack([d[:, 0], d[:, 1], d[:, 1] * x[:, 0] - d[:, 0] * x[:, 1]], -1)
+    size = np.ptp(disc.nodes, axis=0).max()
+    M[:, 2] /= size
+    if len(M) < 3 or np.linalg.svd(M, compute_uv=False)[-1] < 1e-8 * np.sqrt(len(M)):
+        raise ValueError(
+            "BEM problem is not supported against rigid-body motion: prescribe displacement "
+            "components (Roller, Fixed, Displacement) that block both translations and the rotation"
+        )
 
 
 def solve(mesh: Mesh, E: float, nu: float) -> Solution:
@@ -183,18 +203,15 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     n = disc.n_nodes
     # local frame columns Q_k = [n_k, t_k]: global = Q · local
     Q = np.stack([disc.normals, disc.tangents], -1)  # (N, 2 [global], 2 [local])
-    Hl = np.einsum("rkj,kjc->rkc", H.reshape(2 * n, n, 2), Q).reshape(2 * n, 2 * n)
-    Gl = np.einsum("rkj,kjc->rkc", G.reshape(2 * n, n, 2), Q).reshape(2 * n, 2 * n)
+    H3, G3 = H.reshape(2 * n, n, 2, 1), G.reshape(2 * n, n, 2, 1)
+    Hl = (H3[:, :, 0] * Q[:, 0, :] + H3[:, :, 1] * Q[:, 1, :]).reshape(2 * n, 2 * n)
+    Gl = (G3[:, :, 0] * Q[:, 0, :] + G3[:, :, 1] * Q[:, 1, :]).reshape(2 * n, 2 * n)
     known_u = disc.u_known.ravel()
     vals = disc.bc_values.ravel()
     A = np.where(known_u[None, :], -Gl, Hl)
     rhs = Gl[:, ~known_u] @ vals[~known_u] - Hl[:, known_u] @ vals[known_u]
-    try:
-        x = np.linalg.solve(A, rhs)
-    except np.linalg.LinAlgError as exc:
-        raise ValueError("BEM system is singular: the boundary conditions do not prevent rigid-body motion") from exc
-    if np.linalg.cond(A, 1) > 1e13:
-        raise ValueError("BEM system is singular: the boundary conditions do not prevent rigid-body motion")
+    _check_supported(disc)
+    x = np.linalg.solve(A, rhs)
     u_loc = np.where(known_u, vals, x).reshape(n, 2)
     t_loc = np.where(known_u, x, vals).reshape(n, 2)
     u = np.einsum("kjc,kc->kj", Q, u_loc)
