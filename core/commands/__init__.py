@@ -1,0 +1,1 @@
+"""Subcommands of ``hipstab`` beyond the foundation's; each module has ``register(subparsers)``."""
