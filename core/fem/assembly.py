@@ -1,0 +1,138 @@
+"""Stiffness assembly (plane strain with thickness, or axisymmetric) and line loads.
+
+DOFs are interleaved: node a has DOFs 2a (x or r) and 2a+1 (y or z). Axisymmetric quantities
+are integrated over the full circumference (factor 2π r), so nodal forces are total ring forces
+in N, the same unit as plane-strain forces (which include the element thickness).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .element import EDGES, gauss_1d, gauss_shape, line_shape, shape
+from .material import elasticity
+from .mesh import Mesh
+
+
+def kinematics(geom: np.ndarray, dN: np.ndarray):
+    """Jacobian determinants (E, P) and physical gradients (E, P, 8, 2)."""
+    J = np.einsum("eai,pak->epik", geom, dN)  # dx_i/dxi_k
+    det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+    inv = np.empty_like(J)
+    inv[..., 0, 0] = J[..., 1, 1] / det
+    inv[..., 1, 1] = J[..., 0, 0] / det
+    inv[..., 0, 1] = -J[..., 0, 1] / det
+    inv[..., 1, 0] = -J[..., 1, 0] / det
+    grad = np.einsum("pak,epkj->epaj", dN, inv)
+    return det, grad
+
+
+def strain_operator(geom: np.ndarray, N: np.ndarray, grad: np.ndarray, axisym: bool) -> np.ndarray:
+    """B matrices (E, P, 4, 16) mapping element DOFs to [ε_xx, ε_yy, γ_xy, ε_zz|ε_θθ]."""
+    E, P = grad.shape[:2]
+    B = np.zeros((E, P, 4, 16))
+    B[:, :, 0, 0::2] = grad[..., 0]
+    B[:, :, 1, 1::2] = grad[..., 1]
+    B[:, :, 2, 0::2] = grad[..., 1]
+    B[:, :, 2, 1::2] = grad[..., 0]
+    if axisym:
+        r = np.einsum("pa,ea->ep", N, geom[..., 0])
+        B[:, :, 3, 0::2] = N[None, :, :] / r[..., None]
+    return B
+
+
+def element_dofs(elements: np.ndarray) -> np.ndarray:
+    """(E, 16) interleaved global DOFs of each element."""
+    d = np.empty((len(elements), 16), dtype=np.int64)
+    d[:, 0::2] = 2 * elements
+    d[:, 1::2] = 2 * elements + 1
+    return d
+
+
+def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
+              mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
+    """Global stiffness (2N × 2N, N/mm) from per-element E (MPa) and ν.
+
+    ``mask`` restricts assembly to a subset of elements (e.g. one region).
+    """
+    sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
+    geom = mesh.geom[sel]
+    _, w, N, dN = gauss_shape(order)
+    det, grad = kinematics(geom, dN)
+    if np.any(det <= 0):
+        raise ValueError("element with non-positive Jacobian (inverted or clockwise element)")
+    B = strain_operator(geom, N, grad, axisym)
+    D = elasticity(np.asarray(E, float)[sel], np.asarray(nu, float)[sel])
+    if axisym:
+        r = np.einsum("pa,ea->ep", N, geom[..., 0])
+        wt = det * w[None, :] * 2 * np.pi * r
+    else:
+        wt = det * w[None, :] * mesh.thickness[sel][:, None]
+    Ke = np.einsum("epki,ekl,eplj,ep->eij", B, D, B, wt, optimize=True)
+    dofs = element_dofs(mesh.elements[sel])
+    rows = np.repeat(dofs, 16, axis=1).ravel()
+    cols = np.tile(dofs, (1, 16)).ravel()
+    n = 2 * mesh.n_nodes
+    return sp.coo_matrix((Ke.ravel(), (rows, cols)), shape=(n, n)).tocsr()
+
+
+def edge_weights(xy: np.ndarray, axisym: bool, thickness: np.ndarray | float = 1.0,
+                 order: int = 4) -> np.ndarray:
+    """∫ N_i dA of each node of 3-node edges (k, 3, 2) → (k, 3) in mm².
+
+    dA = t ds (plane strain) or 2π r ds (axisymmetric). These are the consistent nodal
+    weights of a uniform traction, and the tributary areas of node-to-node contact.
+    """
+    xi, w = gauss_1d(order)
+    N, dN = line_shape(xi)
+    x = np.einsum("pa,kai->kpi", N, xy)
+    dx = np.einsum("pa,kai->kpi", dN, xy)
+    ds = np.linalg.norm(dx, axis=-1)
+    fac = 2 * np.pi * x[..., 0] if axisym else np.broadcast_to(np.asarray(thickness, float).reshape(-1, 1), ds.shape)
+    return np.einsum("pa,kp,p->ka", N, ds * fac, w)
+
+
+def traction_load(mesh: Mesh, edges: np.ndarray, traction, axisym: bool,
+                  thickness=1.0) -> np.ndarray:
+    """Nodal forces (N, 2) of a uniform traction vector (MPa) on edges given as node triples."""
+    edges = np.asarray(edges, dtype=np.int64)
+    W = edge_weights(mesh.nodes[edges], axisym, thickness)
+    f = np.zeros((mesh.n_nodes, 2))
+    t = np.asarray(traction, float)
+    for k in range(3):
+        np.add.at(f, edges[:, k], W[:, k, None] * t[None, :])
+    return f
+
+
+def pressure_load(mesh: Mesh, edges: np.ndarray, p: float, axisym: bool, thickness=1.0) -> np.ndarray:
+    """Nodal forces (N, 2) of a normal pressure p (MPa, positive pushing into the body).
+
+    Edges are node triples ordered counter-clockwise around the loaded body (body on the left).
+    """
+    edges = np.asarray(edges, dtype=np.int64)
+    xy = mesh.nodes[edges]
+    xi, w = gauss_1d(4)
+    N, dN = line_shape(xi)
+    x = np.einsum("pa,kai->kpi", N, xy)
+    dx = np.einsum("pa,kai->kpi", dN, xy)
+    inward = np.stack([-dx[..., 1], dx[..., 0]], axis=-1)  # left normal × |ds/dxi|
+    fac = 2 * np.pi * x[..., 0] if axisym else np.asarray(thickness, float)
+    fe = p * np.einsum("pa,kpi,kp,p->kai", N, inward, np.broadcast_to(fac, x.shape[:2]), w)
+    f = np.zeros((mesh.n_nodes, 2))
+    for k in range(3):
+        np.add.at(f, edges[:, k], fe[:, k])
+    return f
+
+
+def boundary_edges(mesh: Mesh, mask: np.ndarray | None = None) -> np.ndarray:
+    """Node triples of element edges used by one element only (within ``mask``)."""
+    sel = np.ones(mesh.n_elements, bool) if mask is None else mask
+    tri = mesh.elements[sel][:, EDGES].reshape(-1, 3)
+    key = np.sort(tri[:, [0, 2]], axis=1)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return tri[cnt[inv.ravel()] == 1]
+
+
+__all__ = ["stiffness", "edge_weights", "traction_load", "pressure_load", "boundary_edges",
+           "kinematics", "strain_operator", "element_dofs", "shape"]

@@ -1,0 +1,176 @@
+"""Two-state global analysis: rest (interference only) and peak (interference + load).
+
+The peak state starts from the rest state: friction slip in the peak state is measured from
+the rest configuration, and the micromotion is the tangential relative displacement between
+rest and peak (spec §2, §5.5).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+
+import attrs
+import numpy as np
+
+from core.materials import Material
+from core.stimuli import volumetric
+
+from ..contact.solver import ContactState, solve_contact
+from ..fem.assembly import stiffness
+from ..fem.recovery import nodal_fields, rotate
+from .protocol import GlobalGeometry, GlobalModel
+
+
+@attrs.frozen(eq=False)
+class StateResult:
+    """One solved state: per interface pair (m,) and nodal bone fields."""
+
+    contact: ContactState
+    sigma_t: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_tt in the bone at the pair"})
+    sigma_n: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_nn in the bone at the pair"})
+    stress: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "(N, 4) nodal bone stress"})
+    strain: np.ndarray = attrs.field(metadata={"doc": "(N, 4) nodal bone strain"})
+
+    @property
+    def u(self) -> np.ndarray:
+        return self.contact.u
+
+    status = property(lambda self: self.contact.status)
+    pressure = property(lambda self: self.contact.pressure)
+    shear = property(lambda self: self.contact.shear)
+    slip = property(lambda self: self.contact.slip)
+
+
+@attrs.frozen(eq=False)
+class GlobalResult:
+    """Result of :func:`two_state_analysis` (spec §5.5)."""
+
+    equilibrium: bool
+    reason: str
+    rest: StateResult | None
+    peak: StateResult | None
+    micromotion: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "|tangential rel. displacement| rest→peak"})
+    sigma_x: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "Δσ_tt = peak − rest"})
+    sigma_y: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "Δσ_nn = peak − rest"})
+    stimulus: Mapping[str, np.ndarray] = attrs.field(metadata={"doc": "S per free-surface node"})
+    f_eff: np.ndarray
+    interference: np.ndarray
+    timings: Mapping[str, float]
+
+
+def stimulus_components(strain: np.ndarray, stress: np.ndarray, axisym: bool):
+    """Convert FEM Voigt arrays (k, 4) to the stimulus-hook layout (tensor shear).
+
+    Plane strain: (exx, eyy, exy), (sxx, syy, sxy); axisymmetric: (err, ezz, erz, ett) and the
+    matching stresses.
+    """
+    e = strain.copy()
+    e[:, 2] *= 0.5
+    return (e, stress) if axisym else (e[:, :3], stress[:, :3])
+
+
+def _state(geometry: GlobalGeometry, contact: ContactState, E, nu) -> StateResult:
+    mesh = geometry.mesh
+    nf = nodal_fields(mesh, contact.u, E, nu, geometry.axisymmetric, mesh.region_mask("bone"))
+    pr = geometry.interface.pairs
+    st, sn = rotate(nf.stress[pr.bone], pr.tangent, pr.normal)
+    return StateResult(contact=contact, sigma_t=st, sigma_n=sn, stress=nf.stress, strain=nf.strain)
+
+
+def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
+                       max_slip: float = 1.0, stimulus_factor: float = 1.0,
+                       stimulus: Callable[..., np.ndarray] = volumetric,
+                       n_increments: int = 1) -> GlobalResult:
+    """Rest and peak states of one geometry.
+
+    Parameters
+    ----------
+    f_eff
+        Coulomb coefficient per interface pair (m,) or a scalar.
+    interference
+        Radial overclosure δ per pair (mm, > 0 = interference), or a scalar.
+    loads
+        Peak-state external nodal forces (N_nodes, 2) in N, e.g. ``model.loads(geometry, ...)``.
+    max_slip
+        Slip (mm) in either state beyond which the fixation counts as failed.
+    stimulus
+        S(strain_amplitude, stress_amplitude, factor), the hook signature of
+        ``hipstab_stimulus_functions``; default λ·|tr Δε|.
+    n_increments
+        Load increments from rest to peak (friction is path dependent; 1 = one step).
+    """
+    t0 = time.perf_counter()
+    m = len(geometry.interface)
+    f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    delta = np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    E, nu = geometry.element_materials()
+    K = stiffness(geometry.mesh, E, nu, geometry.axisymmetric)
+    t_asm = time.perf_counter() - t0
+    pairs = geometry.interface.pairs
+    n = K.shape[0]
+    nan = np.full(m, np.nan)
+    timings = {"assembly_s": t_asm, "factorisation_s": 0.0, "contact_s": 0.0, "contact_iterations": 0}
+
+    def finish(ok, reason, rest, peak):
+        if rest is not None and peak is not None:
+            mm = np.abs(peak.contact.slip)
+            sx, sy = peak.sigma_t - rest.sigma_t, peak.sigma_n - rest.sigma_n
+            de, dsig = peak.strain - rest.strain, peak.stress - rest.stress
+            stim = {}
+            for k, s in geometry.surfaces.items():
+                e, sg = stimulus_components(de[s.nodes], dsig[s.nodes], geometry.axisymmetric)
+                stim[k] = np.asarray(stimulus(e, sg, stimulus_factor), float)
+        else:
+            mm, sx, sy = nan, nan, nan
+            stim = {k: np.full(len(s.nodes), np.nan) for k, s in geometry.surfaces.items()}
+        timings["total_s"] = time.perf_counter() - t0
+        return GlobalResult(equilibrium=ok, reason=reason, rest=rest, peak=peak, micromotion=mm,
+                            sigma_x=sx, sigma_y=sy, stimulus=stim, f_eff=f_eff, interference=delta,
+                            timings=dict(timings))
+
+    def account(c: ContactState):
+        timings["factorisation_s"] += c.timings["factorisation_s"]
+        timings["contact_s"] += c.timings["contact_s"]
+        timings["contact_iterations"] += c.iterations
+
+    rest_c = solve_contact(K, np.zeros(n), geometry.fixed_dofs, pairs, -delta, f_eff, max_slip=max_slip)
+    account(rest_c)
+    if not rest_c.converged:
+        return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu), None)
+    rest = _state(geometry, rest_c, E, nu)
+    f = np.asarray(loads, float).ravel()
+    cur = rest_c
+    for k in range(1, n_increments + 1):
+        cur = solve_contact(K, f * k / n_increments, geometry.fixed_dofs, pairs, -delta, f_eff,
+                            u_ref=cur.u, status0=cur.status_code, psi0=np.sign(cur.force_t) * -1.0,
+                            max_slip=max_slip)
+        account(cur)
+        if not cur.converged:
+            return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
+    peak_c = attrs.evolve(cur, slip=pairs.operators(n)[1] @ (cur.u - rest_c.u))
+    if np.abs(peak_c.slip).max(initial=0.0) > max_slip:
+        return finish(False, f"peak state: slip exceeds max_slip {max_slip} mm", rest,
+                      _state(geometry, peak_c, E, nu))
+    return finish(True, "equilibrium", rest, _state(geometry, peak_c, E, nu))
+
+
+def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mapping[str, float],
+            interference_mm: float | Callable[[np.ndarray], np.ndarray],
+            f_eff, max_slip: float = 1.0, **kwargs) -> tuple[GlobalGeometry, GlobalResult]:
+    """Build a model and run one two-state analysis (the ``hipstab analyze`` entry point).
+
+    ``interference_mm`` is a number or a callable of the arc-length fraction s (array);
+    ``f_eff`` is a number, an (m,) array or a callable ``f(side, s)`` on arrays.
+
+    >>> from plugins.global_axisym.model import AxisymModel  # doctest: +SKIP
+    >>> geo, res = analyze(AxisymModel(), "coarse", Material(2e5, 0.29), {"axial_N": 1e4},
+    ...                    0.01, 1.0)  # doctest: +SKIP
+    """
+    geometry = model.build(mesh_level, implant)
+    itf = geometry.interface
+    delta = interference_mm(itf.s) if callable(interference_mm) else interference_mm
+    mu = f_eff(itf.side, itf.s) if callable(f_eff) else f_eff
+    result = two_state_analysis(geometry, mu, delta, model.loads(geometry, **loads),
+                                max_slip=max_slip, **kwargs)
+    return geometry, result

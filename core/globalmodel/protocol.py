@@ -1,0 +1,97 @@
+"""The GlobalModel protocol and the value types a global model builds.
+
+Conventions: mm, N, MPa; x (or r) medial→lateral, y (or z) distal→proximal; compression < 0.
+Regions: ``bone`` (remodels), ``stem`` (implant), ``plate`` (side plates: bone material, own
+geometry, DOFs shared with the bone, never connected to the stem).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import attrs
+import numpy as np
+
+from ..contact.pairs import ContactPairs
+from core.materials import Material
+from ..fem.mesh import Mesh
+
+MESH_LEVELS = ("coarse", "default", "fine")
+
+
+def _arr(dtype):
+    return lambda a: np.asarray(a, dtype=dtype)
+
+
+@attrs.frozen(eq=False)
+class Interface:
+    """Bone–stem interface: node pairs plus where each pair sits."""
+
+    pairs: ContactPairs
+    side: np.ndarray = attrs.field(converter=_arr(str), metadata={"doc": "'medial' | 'lateral' per pair"})
+    s: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "1", "doc": "arc-length fraction from the proximal end"})
+
+    def __len__(self) -> int:
+        return len(self.side)
+
+
+@attrs.frozen(eq=False)
+class Surface:
+    """A remodeling surface: ordered bone nodes (bone on the left) and outward unit normals."""
+
+    name: str
+    nodes: np.ndarray = attrs.field(converter=_arr(np.int64))
+    normals: np.ndarray = attrs.field(converter=_arr(float))
+
+
+@attrs.frozen(eq=False)
+class GlobalGeometry:
+    """Everything a two-state analysis needs about one global model geometry."""
+
+    mesh: Mesh
+    axisymmetric: bool
+    materials: Mapping[str, Material] = attrs.field(metadata={"doc": "region name → material"})
+    interface: Interface
+    surfaces: Mapping[str, Surface] = attrs.field(metadata={"doc": "free remodeling surfaces by name"})
+    fixed_dofs: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "DOFs with u = 0"})
+    load_sets: Mapping[str, np.ndarray] = attrs.field(factory=dict, metadata={"doc": "named ordered node sets (loads, supports)"})
+    info: Mapping[str, Any] = attrs.field(factory=dict, metadata={"doc": "dimensions, element counts"})
+
+    def element_materials(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-element E (MPa) and ν from the region materials."""
+        E = np.empty(self.mesh.n_elements)
+        nu = np.empty(self.mesh.n_elements)
+        for name in self.mesh.region_names:
+            mat = self.materials[name]
+            msk = self.mesh.region_mask(name)
+            E[msk], nu[msk] = mat.E_MPa, mat.nu
+        return E, nu
+
+
+@runtime_checkable
+class GlobalModel(Protocol):
+    """A global (cm-scale) FEM model of bone, stem and interface.
+
+    Instances are frozen attrs classes whose fields are the geometry parameters (mm).
+    """
+
+    name: ClassVar[str]
+    version: ClassVar[str]
+
+    def build(self, mesh_level: str, implant: Material) -> GlobalGeometry:
+        """Mesh, regions, interface pairs, surfaces and supports for ``mesh_level``."""
+        ...
+
+    def loads(self, geometry: GlobalGeometry, **load_kwargs: float) -> np.ndarray:
+        """Nodal forces (N_nodes, 2) in N of the peak-state external load."""
+        ...
+
+    def moved(self, geometry: GlobalGeometry,
+              surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
+        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name."""
+        ...
+
+    def metadata(self) -> dict[str, Any]:
+        """Derived dimensions and other plain-JSON facts about the model."""
+        ...
