@@ -51,7 +51,7 @@ class Mesh:
             if not isinstance(s, Segment):
                 raise ValueError(f"Mesh: expected Segment, got {type(s).__name__}")
         pts = np.array([s.curve.start for s in segs] + [s.curve.end for s in segs])
-        size = float(np.linalg.norm(pts.max(0) - pts.min(0)))
+        size = max(float(np.linalg.norm(pts.max(0) - pts.min(0))), max(s.curve.length for s in segs))
         for k, s in enumerate(segs):
             nxt = segs[(k + 1) % len(segs)]
             gap = float(np.linalg.norm(s.curve.end - nxt.curve.start))

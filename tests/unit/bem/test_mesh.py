@@ -1,0 +1,88 @@
+import numpy as np
+import pytest
+
+from core.bem import Arc, Fixed, Free, Line, Mesh, NormalStress, Roller, Segment
+from core.bem.discretisation import discretise
+
+from core.bem.benchmarks import lame_quarter, rectangle
+
+
+def test_open_chain_rejected():
+    segs = [
+        Segment(Line((0, 0), (1, 0)), 1, Free()),
+        Segment(Line((1, 0), (1, 1)), 1, Free()),
+        Segment(Line((1, 1), (0, 1.01)), 1, Free()),
+        Segment(Line((0, 1), (0, 0)), 1, Roller()),
+    ]
+    with pytest.raises(ValueError, match="not closed"):
+        Mesh(segs)
+
+
+def test_clockwise_chain_rejected():
+    c = [(0, 0), (0, 1), (1, 1), (1, 0)]
+    segs = [Segment(Line(c[k], c[(k + 1) % 4]), 1, Free()) for k in range(4)]
+    with pytest.raises(ValueError, match="counter-clockwise"):
+        Mesh(segs)
+
+
+def test_clockwise_arc_chain_rejected():
+    # full circle travelled clockwise
+    with pytest.raises(ValueError, match="counter-clockwise"):
+        Mesh([Segment(Arc((0, 0), 1.0, 2 * np.pi, 0.0), 4, Fixed())])
+
+
+def test_closure_tolerance_is_relative():
+    s = 1e-3  # a 1 µm cell closes with a 1e-15 mm gap
+    c = [(0, 0), (s, 0), (s, s), (0, s)]
+    Mesh([Segment(Line(c[k], c[(k + 1) % 4]), 1, Free()) for k in range(3)]
+         + [Segment(Line((0, s), (1e-15, 0)), 1, Roller())])
+
+
+@pytest.mark.parametrize("bad", [
+    lambda: Segment(Line((0, 0), (1, 0)), 0, Free()),
+    lambda: Line((1, 1), (1, 1)),
+    lambda: Arc((0, 0), -1.0, 0, 1),
+    lambda: Arc((0, 0), 1.0, 0, 0),
+    lambda: Segment(Line((0, 0), (1, 0)), 1, "free"),
+    lambda: Mesh([]),
+])
+def test_invalid_values_rejected(bad):
+    with pytest.raises((ValueError, TypeError)):
+        bad()
+
+
+def test_value_objects_are_frozen():
+    line = Line((0, 0), (1, 0))
+    with pytest.raises(AttributeError):
+        line.p0 = (1, 1)
+    assert Line([0, 0], [1, 0]) == line
+
+
+def test_area_of_lame_quarter():
+    assert lame_quarter(2).area == pytest.approx(np.pi / 4 * (4 - 1))
+
+
+def test_nodes_lie_on_curves_and_normals_point_out():
+    d = discretise(lame_quarter(3))
+    r = np.linalg.norm(d.nodes, axis=1)
+    outer, bore = d.segment_slices[1], d.segment_slices[3]
+    assert np.allclose(r[outer], 2.0) and np.allclose(r[bore], 1.0)
+    assert np.allclose(d.normals[outer], d.nodes[outer] / 2.0)
+    assert np.allclose(d.normals[bore], -d.nodes[bore])
+    # collocation points of segment ends lie inside their element, on the curve
+    rc = np.linalg.norm(d.colloc_points, axis=1)
+    assert np.allclose(rc[bore], 1.0)
+    assert not d.colloc_on_node[bore.start] and not d.colloc_on_node[bore.stop - 1]
+
+
+def test_row_layout_double_nodes():
+    m = rectangle(2.0, 1.0, 1.0, 1.0, n=(1, 2, 3, 4))
+    d = discretise(m)
+    sizes = [sl.stop - sl.start for sl in d.segment_slices]
+    assert sizes == [3, 5, 7, 9]
+    assert d.segment_slices[0].start == 0 and d.segment_slices[-1].stop == d.n_nodes
+    for k, sl in enumerate(d.segment_slices):
+        nxt = d.segment_slices[(k + 1) % 4]
+        assert np.allclose(d.nodes[sl.stop - 1], d.nodes[nxt.start])  # corner copies
+    assert np.allclose(d.normals[d.segment_slices[0]], [0, -1])
+    assert np.allclose(d.normals[d.segment_slices[1]], [1, 0])
