@@ -1,24 +1,31 @@
-"""Frictional node-to-node contact by a primal-dual active-set (semismooth Newton) method.
+"""Frictional node-to-node contact: augmented Lagrangian + semismooth Newton.
 
 Unknowns: displacements u, normal contact forces λ ≥ 0 (N, on the bone along +n) and friction
-forces z (N; the friction force on the bone is −z·t, on the stem +z·t). Equations:
+forces z (N; the friction force on the bone is −z·t, on the stem +z·t); g = g0 + G u is the
+gap, Δs = T (u − u_ref) the slip since the reference state. Laws per pair: g ≥ 0, λ ≥ 0,
+λ g = 0; |z| ≤ μ λ, Δs = 0 if |z| < μ λ, else z = μ λ sign(Δs).
 
-    K u − Gᵀλ + Tᵀz = f                                 (equilibrium)
-    C_n = λ − max(0, λ − c g) = 0                       (no penetration, no tension)
-    C_t = max(μ λ̂, |z + c Δs|)·z − μ λ̂ (z + c Δs) = 0   (Coulomb, λ̂ = λ − c g)
+Algorithm (outer/inner):
 
-with g = g0 + G u, Δs = T (u − u_ref). The Newton step of these NCP functions (Hüeber,
-Stadler & Wohlmuth 2008) is an active-set step: open pairs get λ = z = 0, closed pairs g = 0;
-sticking pairs Δs = 0, slipping pairs z = μ ψ λ with ψ = sign(z + c Δs). Each step is one
-sparse LU solve of the saddle-point system. Iteration stops when every pair satisfies the
-contact and friction laws within the tolerances (penetration ≤ ``tol_gap`` mm, tension and
-friction excess ≤ ``tol_force`` × load scale), which at an active-set fixed point holds to
-round-off.
+* outer: augmented-Lagrangian (Uzawa) updates λ̄ ← max(0, λ̄ − ρ g), z̄ ← proj_[−b, b](z̄ + ρ Δs)
+  with the Coulomb bound b = μ λ̄ taken from the current normal multipliers (Tresca fixed
+  point, so the converged state satisfies Coulomb's law with the converged pressure);
+* inner: for fixed (λ̄, z̄, b) the equilibrium K u = f + Gᵀ λ(u) − Tᵀ z(u) is the stationarity
+  condition of a convex piecewise-quadratic potential; it is solved by a semismooth
+  (generalised) Newton method whose Jacobian K + ρ Gᵀ A G + ρ Tᵀ S T carries the active normal
+  set A and the stick set S, with an Armijo line search on the potential (globally convergent).
 
-No regularisation is added: the stem is supported only through contact, so if all pairs slip
-or open, the saddle-point matrix is singular (stem rigid-body mode) and the solve is reported
-as a failure ("friction capacity exceeded"), as are active-set cycling, non-convergence and
-slip beyond ``max_slip``.
+Stopping: the multiplier change per outer step, divided by ρ (i.e. the constraint violation:
+penetration on closed pairs, slip on sticking pairs, in mm), is ≤ ``tol_gap`` (default 1e-7 mm,
+1e-5 of a 0.01 mm interference) and the inner force residual ≤ ``tol_force`` × load scale.
+
+Failure (never a silent state): the stem is supported only through contact. When the load
+exceeds the friction capacity, the potential is unbounded below along the stem's rigid-body
+mode; the Newton iterates then slide beyond ``max_slip`` (default 1 mm) and the solve is
+reported as failed ("friction capacity exceeded"). The Newton *step* uses a tiny
+Levenberg–Marquardt shift (1e-10 × mean stiffness) only when its Jacobian is singular (every
+pair slipping or open); the shift never enters the equations being solved, so it cannot hide
+a failure. Non-convergence of either loop is also reported.
 """
 
 from __future__ import annotations
@@ -69,33 +76,23 @@ class ContactState:
         return self.force_t / self.area
 
 
-class ContactFailure(Exception):
-    """Raised internally when no equilibrium can be found; carries the reason."""
-
-
-def _factor(A: sp.csc_matrix):
+def _lu(H: sp.csc_matrix, shift: float):
     try:
-        lu = spla.splu(A, permc_spec="COLAMD")
-    except RuntimeError as exc:  # "Factor is exactly singular"
-        raise ContactFailure(str(exc)) from None
-    d = np.abs(lu.U.diagonal())
-    if d.min() <= 1e-13 * d.max():
-        raise ContactFailure("singular system")
-    return lu
-
-
-def _violation(idx, status, new, lam_hat, q, mu) -> np.ndarray:
-    """How strongly each proposed status change is demanded (N), for the cautious mode."""
-    normal = (new[idx] == OPEN) != (status[idx] == OPEN)
-    fric = np.abs(np.abs(q[idx]) - mu[idx] * lam_hat[idx])
-    return np.where(normal, np.abs(lam_hat[idx]), fric)
+        lu = spla.splu(H)
+        d = np.abs(lu.U.diagonal())
+        if d.min() > 1e-12 * d.max():
+            return lu, False
+    except RuntimeError:
+        pass
+    n = H.shape[0]
+    return spla.splu((H + shift * sp.identity(n, format="csc")).tocsc()), True
 
 
 def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: ContactPairs,
                   g0: np.ndarray, mu: np.ndarray, u_ref: np.ndarray | None = None,
-                  status0: np.ndarray | None = None, max_slip: float = 1.0,
-                  tol_gap: float = 1e-9, tol_force: float = 1e-9, max_iter: int = 400,
-                  psi0: np.ndarray | None = None, c_t_factor: float = 1e-6) -> ContactState:
+                  lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
+                  max_slip: float = 1.0, tol_gap: float = 1e-7, tol_force: float = 1e-9,
+                  rho_factor: float = 1.0, max_outer: int = 300, max_newton: int = 50) -> ContactState:
     """Solve the frictional contact problem for loads f (2N,) with u[fixed] = 0.
 
     Parameters
@@ -105,132 +102,95 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
     mu
         Coulomb coefficient per pair (≥ 0).
     u_ref
-        State from which slip is measured (the rest state for the peak solve); default 0.
-    status0
-        Initial guess of the pair status codes (default: all stick).
+        State from which slip is measured and the iteration starts (the rest state for the
+        peak solve); default 0.
+    lam0, z0
+        Starting multipliers (N), e.g. the rest state's forces for the peak solve.
     """
     t0 = time.perf_counter()
     n = K.shape[0]
     m = len(pairs)
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
     mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
     u_ref = np.zeros(n) if u_ref is None else np.asarray(u_ref, float)
     f = np.asarray(f, float).ravel()
     fr = free_dofs(n, fixed)
     G, T = pairs.operators(n)
     Gf, Tf = G[:, fr].tocsr(), T[:, fr].tocsr()
-    Kff = sp.csr_matrix(K)[fr][:, fr]
-    c = float(np.mean(np.abs(sp.csr_matrix(K).diagonal()[np.concatenate([2 * pairs.bone, 2 * pairs.bone + 1])])))
-    c_t = c_t_factor * c
-    fscale = max(np.abs(f).max(), c * max(np.abs(g0).max(), 1e-6))
+    Kc = sp.csr_matrix(K)
+    Kff = Kc[fr][:, fr].tocsr()
+    c = float(np.mean(np.abs(Kc.diagonal()[np.concatenate([2 * pairs.bone, 2 * pairs.bone + 1])])))
+    rho = rho_factor * c
+    shift = 1e-10 * float(np.mean(np.abs(Kff.diagonal())))
+    ff = f[fr]
+    fscale = max(np.abs(ff).max(initial=0.0), c * max(np.abs(g0).max(initial=0.0), 1e-6))
     sref = T @ u_ref
-    status = np.full(m, STICK) if status0 is None else np.asarray(status0).copy()
-    psi = np.ones(m) if psi0 is None else np.where(np.asarray(psi0) < 0, -1.0, 1.0)
-    seen: set[bytes] = set()
-    prev_status, prev_psi = status.copy(), psi.copy()
-    recent: list[int] = []  # tabu list of the cautious mode
-    t_factor = 0.0
-    eye = sp.identity(m, format="csr")
-    zero = sp.csr_matrix((m, m))
-    u = np.zeros(n)
-    lam = np.zeros(m)
-    z = np.zeros(m)
+    x = u_ref[fr].copy()
+    lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
+    z_bar = np.zeros(m) if z0 is None else np.asarray(z0, float).copy()
+    timings = {"factorisation_s": 0.0, "newton_steps": 0}
 
-    def state(reason: str, ok: bool, it: int) -> ContactState:
-        g = g0 + G @ u
-        return ContactState(u=u.copy(), force_n=lam.copy(), force_t=-z.copy(), gap=g, slip=T @ u - sref,
-                            status_code=status.copy(), area=pairs.area, converged=ok, reason=reason,
-                            iterations=it, timings={"factorisation_s": t_factor,
-                                                    "contact_s": time.perf_counter() - t0})
+    def forces(x, lam_bar, z_bar, b):
+        g = g0 + Gf @ x
+        ds = Tf @ x - sref
+        lam = np.maximum(0.0, lam_bar - rho * g)
+        w = z_bar + rho * ds
+        z = np.clip(w, -b, b)
+        return g, ds, lam, w, z
 
-    cautious = False  # after a cycle: change one pair per step (the most violated one)
-    for it in range(1, max_iter + 1):
-        key = status.tobytes() + (psi * (status == SLIP)).tobytes()
-        if key in seen:
-            if cautious:
-                return state("active-set iteration cycles (no converged contact state)", False, it)
-            cautious = True
-            seen.clear()
-            status, psi = prev_status, prev_psi
-            key = status.tobytes() + (psi * (status == SLIP)).tobytes()
-        seen.add(key)
-        act = status != OPEN
-        stk = status == STICK
-        slp = status == SLIP
-        Da = sp.diags(act.astype(float))
-        Di = sp.diags((~act).astype(float))
-        Ds = sp.diags(stk.astype(float))
-        Dl = sp.diags(slp.astype(float))
-        Dz = sp.diags((~(stk | slp)).astype(float))  # open: z = 0
-        # constraint rows scaled by c so that all blocks are in N/mm-compatible units
-        A = sp.bmat([
-            [Kff, -Gf.T, Tf.T],
-            [c * (Da @ Gf), Di, zero],
-            [c * (Ds @ Tf), -(Dl @ sp.diags(mu * psi)), Dl + Dz],
-        ], format="csc")
-        rhs = np.concatenate([f[fr], -c * act * g0, c * stk * sref])
-        t1 = time.perf_counter()
-        try:
-            lu = _factor(A)
-        except ContactFailure:
-            t_factor += time.perf_counter() - t1
-            if not cautious and it > 1:
-                # the full active-set step overshot into a set without support: retry from
-                # the previous set changing one pair per step
-                cautious = True
-                seen.clear()
-                status, psi = prev_status, prev_psi
-                continue
-            lam[:] = 0.0
-            return state("no equilibrium: friction capacity exceeded — every interface pair slips "
-                         "or opens, so the stem's rigid-body motion is unrestrained", False, it)
-        x = lu.solve(rhs)
-        t_factor += time.perf_counter() - t1
+    def potential(x, lam_bar, z_bar, b):
+        _, _, lam, w, _ = forces(x, lam_bar, z_bar, b)
+        aw = np.abs(w)
+        h = np.where(aw <= b, 0.5 * w**2, b * aw - 0.5 * b**2)
+        return 0.5 * x @ (Kff @ x) - ff @ x + (0.5 * lam @ lam + h.sum()) / rho
+
+    def result(reason, ok, it):
         u = np.zeros(n)
-        u[fr] = x[: len(fr)]
-        lam = x[len(fr): len(fr) + m]
-        z = x[len(fr) + m:]
-        g = g0 + G @ u
-        ds = T @ u - sref
-        if not np.all(np.isfinite(x)) or np.abs(ds).max(initial=0.0) > 1e3 * max_slip:
-            return state("no equilibrium: friction capacity exceeded (unbounded slip)", False, it)
-        # KKT check of every pair
-        tf = tol_force * fscale
-        ok_open = np.all(g[~act] >= -tol_gap)
-        ok_closed = np.all(lam[act] >= -tf)
-        ok_stick = np.all(np.abs(z[stk]) <= mu[stk] * lam[stk] + tf)
-        ok_slip = np.all(psi[slp] * ds[slp] >= -tol_gap)
-        if ok_open and ok_closed and ok_stick and ok_slip:
-            res = np.abs(Kff @ u[fr] - Gf.T @ lam + Tf.T @ z - f[fr]).max() / fscale
-            if res > 1e-6:
-                return state(f"equilibrium residual {res:.2e} too large (ill-conditioned system)", False, it)
-            if np.abs(ds).max(initial=0.0) > max_slip:
-                return state(f"slip {np.abs(ds).max():.3g} mm exceeds max_slip {max_slip} mm", False, it)
-            return state("converged", True, it)
-        # active-set (semismooth Newton) update
-        lam_hat = lam - c * g
-        new = np.full(m, OPEN)
-        closed = lam_hat > 0
-        q = z + c_t * ds
-        slipping = closed & (np.abs(q) > mu * lam_hat)
-        new[closed] = STICK
-        new[slipping] = SLIP
-        new_psi = np.where(slipping, np.sign(q), psi)
-        if cautious:
-            changed = np.flatnonzero((new != status) | ((new == SLIP) & (new_psi != psi)))
-            if len(changed):
-                margin = _violation(changed, status, new, lam_hat, q, mu)
-                fresh = [k for k in range(len(changed)) if changed[k] not in recent]
-                pool = fresh if fresh else list(range(len(changed)))
-                keep = changed[pool[int(np.argmax(margin[pool]))]]
-                recent.append(int(keep))
-                del recent[:-3]
-                new2 = status.copy()
-                new2[keep] = new[keep]
-                psi2 = psi.copy()
-                psi2[keep] = new_psi[keep]
-                new, new_psi = new2, psi2
-        prev_status, prev_psi = status, psi
-        psi = new_psi
-        status = new
-    return state(f"contact iterations did not converge in {max_iter} steps", False, max_iter)
+        u[fr] = x
+        g, ds, lam, w, z = forces(x, lam_bar, z_bar, mu * lam_bar)
+        code = np.where(lam_bar <= 0.0, OPEN, np.where(np.abs(z_bar) < mu * lam_bar * (1 - 1e-9), STICK, SLIP))
+        timings["contact_s"] = time.perf_counter() - t0
+        return ContactState(u=u, force_n=lam_bar.copy(), force_t=-z_bar.copy(), gap=g0 + G @ u,
+                            slip=T @ u - sref, status_code=code, area=pairs.area, converged=ok,
+                            reason=reason, iterations=it, timings=dict(timings))
+
+    for outer in range(1, max_outer + 1):
+        b = mu * lam_bar
+        for _ in range(max_newton):  # semismooth Newton on the convex penalised problem
+            g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
+            F = Kff @ x - ff - Gf.T @ lam + Tf.T @ z
+            if np.abs(F).max() <= tol_force * fscale:
+                break
+            A = sp.diags(((lam_bar - rho * g) > 0).astype(float))
+            S = sp.diags((np.abs(w) <= b).astype(float))
+            H = (Kff + rho * (Gf.T @ A @ Gf) + rho * (Tf.T @ S @ Tf)).tocsc()
+            t1 = time.perf_counter()
+            lu, _ = _lu(H, shift)
+            d = -lu.solve(F)
+            timings["factorisation_s"] += time.perf_counter() - t1
+            timings["newton_steps"] += 1
+            p0 = potential(x, lam_bar, z_bar, b)
+            slope = F @ d
+            step = 1.0
+            while step > 1e-8 and potential(x + step * d, lam_bar, z_bar, b) > p0 + 1e-4 * step * slope + 1e-14 * abs(p0):
+                step *= 0.5
+            x = x + step * d
+            if np.abs(Tf @ x - sref).max(initial=0.0) > 10 * max_slip:
+                lam_bar, z_bar = lam, z
+                return result("no equilibrium: friction capacity exceeded — the stem slides "
+                              f"beyond {10 * max_slip:g} mm (all pairs slip or open, the stem's "
+                              "rigid-body motion is unrestrained)", False, outer)
+        else:
+            return result(f"Newton iteration did not converge in {max_newton} steps", False, outer)
+        g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
+        change = max(np.abs(lam - lam_bar).max(initial=0.0), np.abs(z - z_bar).max(initial=0.0))
+        bound_change = np.abs(mu * lam - b).max(initial=0.0)
+        lam_bar, z_bar = lam, z
+        if change <= rho * tol_gap and bound_change <= rho * tol_gap:
+            slip = np.abs(Tf @ x - sref).max(initial=0.0)
+            if slip > max_slip:
+                return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer)
+            return result("converged", True, outer)
+    return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer)

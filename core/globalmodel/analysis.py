@@ -143,8 +143,7 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     cur = rest_c
     for k in range(1, n_increments + 1):
         cur = solve_contact(K, f * k / n_increments, geometry.fixed_dofs, pairs, -delta, f_eff,
-                            u_ref=cur.u, status0=cur.status_code, psi0=np.sign(cur.force_t) * -1.0,
-                            max_slip=max_slip)
+                            u_ref=cur.u, lam0=cur.force_n, z0=-cur.force_t, max_slip=max_slip)
         account(cur)
         if not cur.converged:
             return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
