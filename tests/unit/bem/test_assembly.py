@@ -1,0 +1,91 @@
+"""Properties of the assembled H and G matrices."""
+
+import numpy as np
+import pytest
+
+from core.bem import solve
+from core.bem.assembly import assemble
+from core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell, uniform_displacement
+
+
+@pytest.mark.parametrize("mesh", [
+    rectangle(2.0, 1.0, 1.0, 1.0, n=(1, 3, 2, 4)), lame_quarter(3), kirsch_quarter(), thread_cell(),
+], ids=["rectangle", "lame", "kirsch", "thread"])
+def test_rigid_body_row_sums_vanish(mesh):
+    H, G = assemble(mesh, E, NU)
+    n = H.shape[1] // 2
+    sums = H.reshape(2 * n, n, 2).sum(axis=1)  # H times a unit translation in x, y
+    assert np.abs(sums).max() < 1e-9 * np.abs(H).max()
+    assert np.all(np.isfinite(G)) and np.all(np.isfinite(H))
+
+
+def test_bie_satisfied_by_exact_uniform_field():
+    """H u = G t for the nodal values of an exact solution (checks every block, not just sums)."""
+    sx, sy, sxy = 3.0, -1.0, 2.0
+    mesh = rectangle(1.5, 1.0, sx, sy, n=(2, 3, 2, 1))
+    H, G = assemble(mesh, E, NU)
+    sol = solve(mesh, E, NU)  # only for the node coordinates and normals
+    nu, mu = NU, E / (2 * (1 + NU))
+    exx = ((1 - nu**2) * sx - nu * (1 + nu) * sy) / E
+    eyy = ((1 - nu**2) * sy - nu * (1 + nu) * sx) / E
+    grad = np.array([[exx, sxy / (2 * mu)], [sxy / (2 * mu), eyy]])
+    u = sol.nodes @ grad.T
+    t = sol.normals @ np.array([[sx, sxy], [sxy, sy]]).T
+    res = H @ u.ravel() - G @ t.ravel()
+    assert np.abs(res).max() < 1e-9 * np.abs(G @ t.ravel()).max()
+
+
+def test_lame_rows_consistent_with_exact_solution():
+    """On curved boundaries H u − G t is a discretisation residual that shrinks like h³."""
+    from core.bem.benchmarks import lame_exact
+
+    res = []
+    for n in (2, 4):
+        mesh = lame_quarter(n)
+        H, G = assemble(mesh, E, NU)
+        sol = solve(mesh, E, NU)
+        ur, stress = lame_exact(sol.nodes)
+        r = np.linalg.norm(sol.nodes, axis=1)
+        u = sol.nodes * (ur / r)[:, None]
+        s = stress
+        t = np.stack([s[:, 0] * sol.normals[:, 0] + s[:, 2] * sol.normals[:, 1],
+                      s[:, 2] * sol.normals[:, 0] + s[:, 1] * sol.normals[:, 1]], -1)
+        res.append(np.abs(H @ u.ravel() - G @ t.ravel()).max())
+    assert res[1] < res[0] / 4
+
+
+def test_thread_cell_equilibrium():
+    """Resultant force and moment of the boundary tractions vanish."""
+    for bonded in (False, True):
+        sol = solve(thread_cell(n=(4, 2, 6, 2, 6), bonded=bonded, sx=-3.0, sy=-10.0), E, NU)
+        d = sol.disc
+        from core.bem.discretisation import shape
+        from core.bem.quadrature import gauss
+
+        xg, wg = gauss(6)
+        e = np.repeat(np.arange(len(d.elem_nodes)), 6)
+        xi = np.tile(xg, len(d.elem_nodes))
+        x, _, _ = d.geometry(e, xi)
+        t = np.einsum("ka,kai->ki", shape(xi), sol.traction[d.elem_nodes[e]])
+        w = np.tile(wg, len(d.elem_nodes)) * d.jac[e]
+        force = (w[:, None] * t).sum(0)
+        moment = np.sum(w * (x[:, 0] * t[:, 1] - x[:, 1] * t[:, 0]))
+        scale = 10.0 * 1.0  # σy times the cell size
+        assert np.abs(force).max() < 1e-3 * scale, force
+        assert abs(moment) < 1e-3 * scale, moment
+
+
+def test_unsupported_problem_rejected():
+    from core.bem import Free, Line, Mesh, NormalStress, Segment
+
+    c = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    mesh = Mesh([Segment(Line(c[k], c[(k + 1) % 4]), 1, NormalStress(1.0) if k % 2 else Free()) for k in range(4)])
+    with pytest.raises(ValueError, match="rigid-body"):
+        solve(mesh, E, NU)
+
+
+def test_material_validated():
+    with pytest.raises(ValueError):
+        solve(rectangle(1, 1, 1, 1), -1.0, 0.3)
+    with pytest.raises(ValueError):
+        solve(rectangle(1, 1, 1, 1), 1.0, 0.5)
