@@ -8,6 +8,7 @@ dask, the engines) are imported inside the commands so ``hipstab --help`` stays 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -64,7 +65,6 @@ def build_parser() -> argparse.ArgumentParser:
         description="Predict the long-term stability of cementless hip implants "
                     "(local BEM ingrowth + global FEM contact + remodeling feedback).",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--quiet", action="store_true", help="no progress bars")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("plugins", help="list registered local and global models with parameters")
@@ -75,7 +75,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("case", type=Path, metavar="CASE.toml")
     p.set_defaults(func=_cmd_validate)
 
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
     return parser
+
+
+COMMAND_MODULES = ("core.commands.feedback",)
+"""Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,47 @@
+"""Interface ingrowth increments per site group, from a database or by direct simulation.
+
+Each group is one (local model, wall) pair; its lookup object answers
+``increment(h, sigma_x, sigma_y, micromotion, dt) -> (h_new, info)`` vectorised over sites,
+``info["clamped"]`` counting stresses clamped to the grid.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from core.case import Case
+
+
+def local_settings(case: Case):
+    """Local-simulation settings implied by a case's remodeling section."""
+    from core.local import LocalSettings
+    from core.remodeling import RemodelingLaw
+
+    r = case.remodeling
+    law = RemodelingLaw(s0_minus=r.s0_minus, s0_plus=r.s0_plus, rate_K=r.rate_K,
+                        stimulus_factor=r.stimulus_factor,
+                        micromotion_critical_mm=r.micromotion_critical_mm)
+    return LocalSettings(law=law, sampling_depth_mm=r.sampling_depth_mm)
+
+
+def make_increment(case: Case, groups, mode: str, *, build: bool = True,
+                   quiet: bool = False) -> Callable:
+    """The ``increment(group, h, sx, sy, M, dt) -> (h_new, n_clamped)`` function of a run."""
+    from core import database
+
+    settings = local_settings(case)
+    lookups = []
+    for model, wall in groups:
+        if mode == "direct":
+            lookups.append(database.DirectLookup(model, wall, settings))
+        else:
+            path = database.ensure_database(model, wall, settings, case.run.database_step_MPa,
+                                            build=build, quiet=quiet)
+            lookups.append(database.DatabaseLookup.open(path, model=model, wall=wall,
+                                                        settings=settings))
+
+    def increment(g, h, sx, sy, m, dt):
+        h_new, info = lookups[g].increment(h, sx, sy, m, dt)
+        return h_new, int(info.get("clamped", 0))
+
+    return increment

@@ -1,0 +1,229 @@
+"""One feedback iteration (SPEC §6): analysis, checks, Δt, increments, motion, friction.
+
+The iteration is a pure function of (context, state, geometry): the same inputs give the
+same record, which is what makes a resumed run equal an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from typing import Any, Callable
+
+import attrs
+import numpy as np
+
+from core.fem.quality import check_quality
+from core.globalmodel.analysis import stimulus_components, two_state_analysis
+from core.remodeling import RemodelingLaw, rate
+
+from .sites import Sites, site_f_eff, site_s_max
+from .state import IterationRecord, LoopState
+
+ACTIVE_MM = 1e-9
+"""A site or node moving less than this in one step counts as at rest (mm)."""
+DT_START = 1.0
+DT_MAX = 1e7
+ADJUST_ROUNDS = 6
+
+
+@attrs.frozen(eq=False)
+class Context:
+    """What stays fixed during a run."""
+
+    model: Any
+    sites: Sites
+    loads: np.ndarray
+    law: RemodelingLaw
+    stimulus: Callable
+    increment: Callable  # (group, h, sigma_x, sigma_y, micromotion, dt) -> (h_new, clamped)
+    tau_cap: float
+    max_slip: float
+    max_step_interface: float
+    max_step_free: float
+    periosteal: bool
+    max_time: float
+    quality_threshold: float = 0.2
+
+
+def initial_state(ctx: Context, f_eff0: float) -> LoopState:
+    s = ctx.sites
+    m = len(s)
+    return LoopState(iteration=0, time=0.0, h=s.h_init.copy(),
+                     f_eff=np.where(s.coated, f_eff0, s.coulomb_f), detached=np.zeros(m, bool),
+                     gap=np.zeros(m), dt_scale=1.0, last_dh=np.zeros(m), dt=DT_START)
+
+
+def _surface_rates(ctx: Context, geometry, result) -> dict[str, np.ndarray]:
+    out = {}
+    for name in geometry.surfaces:
+        u = rate(result.stimulus[name], ctx.law)
+        if not ctx.periosteal and name.startswith("periosteal"):
+            u = np.zeros_like(u)
+        out[name] = u
+    return out
+
+
+def _interface_stimulus(ctx: Context, geometry, result) -> np.ndarray:
+    bone = geometry.interface.pairs.bone
+    de = result.peak.strain[bone] - result.rest.strain[bone]
+    ds = result.peak.stress[bone] - result.rest.stress[bone]
+    e, sg = stimulus_components(de, ds, geometry.axisymmetric)
+    return np.asarray(ctx.stimulus(e, sg, ctx.law.stimulus_factor), float)
+
+
+def _increments(ctx: Context, state: LoopState, result, dt: float):
+    """Ingrowth increments (mm) of attached coated sites over dt, and the clamp count."""
+    s = ctx.sites
+    dh = np.zeros(len(s))
+    clamped = 0
+    for g in range(len(s.groups)):
+        idx = np.flatnonzero((s.group == g) & ~state.detached)
+        if idx.size == 0:
+            continue
+        h_new, n_clamped = ctx.increment(g, state.h[idx], result.sigma_x[idx], result.sigma_y[idx],
+                                         result.micromotion[idx], dt)
+        dh[idx] = np.asarray(h_new) - state.h[idx]
+        clamped += int(n_clamped)
+    return dh, clamped
+
+
+def _choose_dt(ctx, state, result, u_free, detached_u):
+    """Δt from the movement limits, scaled by ``state.dt_scale`` (SPEC §2)."""
+    lim_i = ctx.max_step_interface * state.dt_scale
+    lim_f = ctx.max_step_free * state.dt_scale
+    speeds = [np.abs(u).max(initial=0.0) for u in u_free.values()]
+    vmax = max(speeds, default=0.0)
+    vdet = np.abs(detached_u).max(initial=0.0)
+    dt_cap = min(DT_MAX, ctx.max_time - state.time)
+    if vmax > 0:
+        dt_cap = min(dt_cap, lim_f / vmax)
+    if vdet > 0:
+        dt_cap = min(dt_cap, lim_i / vdet)
+    dt = min(max(state.dt, 1e-12) * 2.0, dt_cap)
+    dh, clamped = _increments(ctx, state, result, dt)
+    for _ in range(ADJUST_ROUNDS):
+        big = np.abs(dh).max(initial=0.0)
+        if big > lim_i * 1.0000001:
+            dt *= 0.9 * lim_i / big
+        elif 0 < big < 0.5 * lim_i and dt < dt_cap:
+            dt = min(dt_cap, dt * min(4.0, 0.9 * lim_i / big))
+        else:
+            break
+        dh, clamped = _increments(ctx, state, result, dt)
+    return dt, dh, clamped
+
+
+def _smooth(values: np.ndarray) -> np.ndarray:
+    """Light 1-2-1 smoothing of a nodal quantity along a surface (end nodes kept)."""
+    if len(values) < 3:
+        return values
+    out = values.copy()
+    out[1:-1] = 0.25 * values[:-2] + 0.5 * values[1:-1] + 0.25 * values[2:]
+    return out
+
+
+def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
+    """Run one iteration; returns its record, the next state and the next geometry.
+
+    ``record.status`` is "running" or the stop status (failure, equilibrium, distortion).
+    """
+    t0 = _time.perf_counter()
+    s = ctx.sites
+    k = state.iteration + 1
+    delta = np.where(state.detached, -state.gap, s.interference)
+    f_now = np.where(state.detached, 0.0, state.f_eff)
+    result = two_state_analysis(geometry, f_now, delta, ctx.loads, max_slip=ctx.max_slip,
+                                stimulus_factor=ctx.law.stimulus_factor, stimulus=ctx.stimulus)
+    t_global = _time.perf_counter() - t0
+    pairs_xy = geometry.mesh.nodes[geometry.interface.pairs.bone]
+    nodes_now = geometry.mesh.nodes
+    if not result.equilibrium:
+        rec = _record(k, state, "failure", result.reason, result, geometry, s, state.h, state.f_eff,
+                      np.full(len(s), np.nan), {}, {}, 0.0, 0, t_global, 0.0, pairs_xy, nodes_now)
+        return rec, state, geometry
+
+    u_free = _surface_rates(ctx, geometry, result)
+    s_itf = _interface_stimulus(ctx, geometry, result)
+    u_det = np.where(state.detached, rate(s_itf, ctx.law), 0.0)
+    t1 = _time.perf_counter()
+    dt, dh, clamped = _choose_dt(ctx, state, result, u_free, u_det)
+    t_local = _time.perf_counter() - t1
+
+    moving_free = any(np.abs(u).max(initial=0.0) * dt > ACTIVE_MM for u in u_free.values())
+    moving_itf = np.abs(dh).max(initial=0.0) > ACTIVE_MM or np.abs(u_det * dt).max(initial=0.0) > ACTIVE_MM
+    p_rest = result.rest.pressure
+    if not (moving_free or moving_itf):
+        smax = site_s_max(s, state.h, p_rest, ctx.tau_cap)
+        rec = _record(k, state, "equilibrium", "every site in the lazy zone or stopped", result,
+                      geometry, s, state.h, state.f_eff, smax, u_free, {}, 0.0, clamped,
+                      t_global, t_local, pairs_xy, nodes_now)
+        return rec, state, geometry
+
+    # interface: new ingrowth, detachment of sites that keep resorbing, re-contact
+    h_new = np.clip(state.h + dh, 0.0, np.where(s.coated, s.h_max, 0.0))
+    detach = s.coated & ~state.detached & (h_new <= s.h_min) & (dh < 0)
+    gap = np.where(state.detached, state.gap - u_det * dt, 0.0)
+    reattach = state.detached & (gap <= 0.0)
+    detached = (state.detached & ~reattach) | detach
+    gap = np.where(detached, np.maximum(gap, 0.0), 0.0)
+    h_new = np.where(reattach, s.h_min, h_new)
+
+    # free surfaces: move along the outward normal, smoothly
+    disp = {}
+    for name, surf in geometry.surfaces.items():
+        disp[name] = _smooth(u_free[name] * dt)[:, None] * surf.normals
+    new_geometry = ctx.model.moved(geometry, disp)
+    ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
+
+    smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
+    f_new = site_f_eff(s, smax, p_rest)
+    active = (np.abs(dh) > ACTIVE_MM) & (np.abs(state.last_dh) > ACTIVE_MM)
+    flips = np.count_nonzero(active & (np.sign(dh) != np.sign(state.last_dh)))
+    n_active = max(np.count_nonzero(active), 1)
+    scale = state.dt_scale * 0.5 if flips > 0.2 * n_active else min(1.0, state.dt_scale * 1.25)
+    new_state = LoopState(iteration=k, time=state.time + dt, h=h_new, f_eff=f_new,
+                          detached=detached, gap=gap, dt_scale=max(scale, 1.0 / 64), last_dh=dh,
+                          dt=dt)
+    status, reason = "running", ""
+    if not ok:
+        status, reason = "distortion", f"worst scaled Jacobian of the bone mesh {worst:.3f} < {ctx.quality_threshold}"
+    rec = _record(k, new_state, status, reason, result, geometry, s, h_new, f_new, smax, u_free,
+                  disp, dt, clamped, t_global, t_local, pairs_xy, nodes_now, worst=worst)
+    if status == "distortion":
+        return rec, new_state, geometry
+    return rec, new_state, new_geometry
+
+
+def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u_free, disp, dt,
+            clamped, t_global, t_local, pairs_xy, nodes, worst=np.nan) -> IterationRecord:
+    m = len(sites)
+    nan = np.full(m, np.nan)
+    rest, peak = result.rest, result.peak
+
+    def get(obj, name):
+        return np.asarray(getattr(obj, name), float) if obj is not None else nan
+
+    site = {
+        "h": np.asarray(h, float), "f_eff": np.asarray(f_eff, float), "s_max": np.asarray(smax, float),
+        "pressure_rest": get(rest, "pressure"), "pressure_peak": get(peak, "pressure"),
+        "shear_peak": get(peak, "shear"), "micromotion": np.asarray(result.micromotion, float),
+        "sigma_x": np.asarray(result.sigma_x, float), "sigma_y": np.asarray(result.sigma_y, float),
+        "status": (np.asarray(peak.contact.status_code) if peak is not None else np.full(m, -1)).astype(np.int8),
+        "detached": np.asarray(state.detached, np.int8), "gap": np.asarray(state.gap, float),
+        "x": pairs_xy[:, 0].copy(), "y": pairs_xy[:, 1].copy(),
+    }
+    surf = {}
+    for name, sf in geometry.surfaces.items():
+        surf[name] = {
+            "position": nodes[sf.nodes].copy(),
+            "stimulus": np.asarray(result.stimulus[name], float),
+            "U": np.asarray(u_free.get(name, np.zeros(len(sf.nodes))), float),
+            "displacement": np.asarray(disp.get(name, np.zeros((len(sf.nodes), 2))), float),
+        }
+    scalars = {"time": float(state.time), "dt": float(dt), "dt_scale": float(state.dt_scale),
+               "clamped": float(clamped), "t_global_s": t_global, "t_local_s": t_local,
+               "worst_jacobian": float(worst),
+               "contact_iterations": float(result.timings.get("contact_iterations", 0))}
+    return IterationRecord(iteration=k, time=float(state.time), dt=float(dt), status=status,
+                           reason=reason, state=state, sites=site, surfaces=surf,
+                           mesh_nodes=nodes.copy(), scalars=scalars, result=result, geometry=geometry)

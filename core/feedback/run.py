@@ -1,0 +1,200 @@
+"""Driving a feedback run: set-up, the iteration loop, resume, observers (SPEC §6, §8)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from core import __version__
+from core.case import Case, structure, unstructure
+from core.errors import InputError
+from core.hookspecs import hookimpl
+from core.registry import get_registry
+from core.remodeling import RemodelingLaw
+from core.resolve import ResolvedCase, resolve
+
+from .history import History, RunLock
+from .loop import Context, initial_state, iterate
+from .sites import build_sites
+from .state import IterationRecord, LoopState
+
+HISTORY = "history.zarr"
+
+
+def _law(case: Case) -> RemodelingLaw:
+    r = case.remodeling
+    return RemodelingLaw(s0_minus=r.s0_minus, s0_plus=r.s0_plus, rate_K=r.rate_K,
+                         stimulus_factor=r.stimulus_factor,
+                         micromotion_critical_mm=r.micromotion_critical_mm)
+
+
+def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
+          increment: Callable | None = None):
+    """(context, initial geometry) of a case; ``increment`` overrides the lookups (tests)."""
+    case = resolved.case
+    model = resolved.global_model
+    geometry = model.build(case.global_.mesh, resolved.implant)
+    itf = geometry.interface
+    sites = build_sites(resolved, itf.side, itf.s)
+    if increment is None:
+        from .lookups import make_increment
+
+        increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
+    ld = case.loads
+    loads = model.loads(geometry, moment_Nmm=ld.moment_Nmm, axial_N=ld.axial_N,
+                        abductor_axial_N=ld.abductor_axial_N,
+                        abductor_moment_Nmm=ld.abductor_moment_Nmm)
+    r = case.remodeling
+    ctx = Context(model=model, sites=sites, loads=loads, law=_law(case), stimulus=resolved.stimulus,
+                  increment=increment, tau_cap=case.interface.tau_cap_MPa,
+                  max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
+                  max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
+                  max_time=case.run.max_time)
+    return ctx, geometry
+
+
+class _HistoryObserver:
+    def __init__(self, history: History):
+        self.history = history
+
+    @hookimpl
+    def hipstab_iteration(self, state):
+        self.history.write(state)
+
+
+class _ProgressObserver:
+    def __init__(self, total: int, quiet: bool, start: int = 0):
+        from rich.progress import Progress
+
+        self.progress = Progress(disable=quiet, transient=False)
+        self.task = self.progress.add_task("feedback", total=total, completed=start)
+
+    @hookimpl
+    def hipstab_iteration(self, state):
+        self.progress.update(self.task, advance=1,
+                             description=f"iteration {state.iteration} t={state.time:.3g} {state.status}")
+
+    @hookimpl
+    def hipstab_run_end(self, summary):
+        self.progress.stop()
+
+
+def _replay(ctx: Context, geometry, history: History, n: int):
+    """Geometry after the accepted moves of the first n committed rows (bit-identical)."""
+    statuses = history.statuses(n)
+    names = list(geometry.surfaces)
+    for i in range(n):
+        if statuses[i] != "running":
+            break
+        disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in names}
+        geometry = ctx.model.moved(geometry, disp)
+    return geometry
+
+
+def _state_from_row(history: History, n: int) -> LoopState:
+    i = n - 1
+    sc = {k: float(history.group[f"scalars/{k}"][i]) for k in ("time", "dt", "dt_scale")}
+    row = {k: np.asarray(history.group[f"sites/{k}"][i]) for k in ("h", "f_eff", "detached", "gap", "dh")}
+    return LoopState(iteration=n, time=sc["time"], h=row["h"], f_eff=row["f_eff"],
+                     detached=row["detached"].astype(bool), gap=row["gap"], dt_scale=sc["dt_scale"],
+                     last_dh=row["dh"], dt=sc["dt"])
+
+
+def _loop(ctx, state, geometry, case, out: Path, history: History, observers, quiet: bool,
+          t_start: float) -> dict[str, Any]:
+    pm = get_registry().pm
+    for obs in observers:
+        pm.register(obs)
+    try:
+        status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
+        timings = {"global": 0.0, "local": 0.0}
+        prior = history.statuses()
+        if prior and prior[-1] != "running":  # a finished run: nothing to iterate
+            status = prior[-1]
+            reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
+        else:
+            while state.iteration < case.run.max_iterations:
+                rec, state, geometry = iterate(ctx, state, geometry)
+                timings["global"] += rec.scalars["t_global_s"]
+                timings["local"] += rec.scalars["t_local_s"]
+                pm.hook.hipstab_iteration(state=rec)
+                if rec.status != "running":
+                    status, reason = rec.status, rec.reason
+                    break
+                if state.time >= ctx.max_time:
+                    status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
+                    break
+        history.group.attrs.update({"final_status": status, "final_reason": reason})
+        from .summary import write_outputs
+
+        summary = write_outputs(out, history, ctx, status=status, reason=reason,
+                                timings={**timings, "total": time.perf_counter() - t_start})
+        pm.hook.hipstab_run_end(summary=summary)
+        return summary
+    finally:
+        for obs in observers:
+            pm.unregister(obs)
+
+
+def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
+        quiet: bool = False, file: str = "<case>", increment: Callable | None = None) -> dict:
+    """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
+
+    ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
+    holds a history is refused (use :func:`resume`); a directory in use by a live run is
+    refused (lock).
+    """
+    t0 = time.perf_counter()
+    out = Path(out)
+    resolved = resolve(case, file)
+    mode = local or case.run.local
+    if (out / HISTORY).exists():
+        raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
+    with RunLock(out):
+        ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
+        attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
+                 "local_mode": mode, "case_file": file,
+                 "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
+                 "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
+                 "geometry_info": _jsonable(dict(geometry.info))}
+        history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
+                                 n_sites=len(ctx.sites),
+                                 surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
+                                 n_nodes=geometry.mesh.n_nodes)
+        state = initial_state(ctx, case.interface.initial_f_eff)
+        get_registry().pm.hook.hipstab_run_start(case=case, out=out)
+        obs = [_HistoryObserver(history), _ProgressObserver(case.run.max_iterations, quiet)]
+        return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
+
+
+def load_run_case(out: Path) -> tuple[Case, History]:
+    history = History.open(Path(out) / HISTORY, mode="r+")
+    a = history.attrs
+    return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
+
+
+def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None) -> dict:
+    """Continue a killed run from its last committed iteration; same result as uninterrupted."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    if not (out / HISTORY).exists():
+        raise InputError(f"no {HISTORY} to resume", file=str(out))
+    with RunLock(out):
+        case, history = load_run_case(out)
+        resolved = resolve(case, history.attrs.get("case_file", str(out)))
+        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment)
+        n = history.n_committed
+        if n == 0:
+            state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
+        else:
+            state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
+        obs = [_HistoryObserver(history), _ProgressObserver(case.run.max_iterations, quiet, n)]
+        return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
+
+
+def _jsonable(x):
+    return json.loads(json.dumps(x, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))

@@ -1,0 +1,120 @@
+"""summary.json and the plots of a run, re-drawn from the history alone (SPEC §8)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import metrics as M
+from .history import History
+
+
+def compute_summary(history: History, geometry0, status: str, reason: str,
+                    timings: dict[str, float]) -> dict[str, Any]:
+    n = history.n_committed
+    a = history.attrs
+    side = np.asarray(a["site_side"])
+    s = np.asarray(a["site_s"])
+    h_min = np.asarray(a["h_min"])
+    group = np.asarray(a["site_group"])
+    out: dict[str, Any] = {"status": status, "reason": reason, "iterations": n,
+                           "time": float(history.scalar("time")[-1]) if n else 0.0}
+    met: dict[str, Any] = {}
+    surfs = geometry0.surfaces
+    if n:
+        last = n - 1
+        pos = {k: history.surface(k, "position") for k in surfs}
+        final = {k: pos[k][last] + history.surface(k, "displacement")[last] for k in surfs}
+
+        def lost(name):
+            if name not in surfs:
+                return 0.0
+            return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
+
+        met["calcar_resorption_mm2"] = lost("calcar") if "calcar" in surfs else lost("bone_top")
+        met["lateral_corner_resorption_mm2"] = lost("lateral_corner")
+        h = history.site("h")[last]
+        detached = history.site("detached")[last].astype(bool)
+        x, y = history.site("x")[last], history.site("y")[last]
+        resorbed = ((group >= 0) & (h < h_min)) | detached
+        lengths = M.interface_length(side, s, x, y, resorbed)
+        if geometry0.axisymmetric:
+            lengths = {"medial": lengths.get("medial", 0.0), "lateral": lengths.get("medial", 0.0)}
+        met["interface_resorbed_length_mm"] = lengths
+        stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
+        y_tip = float(stem_y.min())
+        hump = {}
+        for name, surf in surfs.items():
+            if not name.startswith("periosteal"):
+                continue
+            d = np.einsum("ij,ij->i", final[name] - pos[name][0], surf.normals)
+            near = np.abs(pos[name][0][:, 1] - y_tip) <= M.TIP_WINDOW_MM
+            value = float(np.max(np.where(near, d, -np.inf), initial=0.0))
+            value = max(value, 0.0)
+            sides = ("medial", "lateral") if name == "periosteal" else (name.split("_")[-1],)
+            for sd in sides:
+                hump[sd] = value
+        met["periosteal_hump_mm"] = hump
+        mesh = geometry0.mesh
+        bone = mesh.region_mask("bone")
+        el = mesh.elements[bone]
+        n0, n1 = history.mesh_nodes(0), _final_nodes(history, geometry0, last)
+        a0, a1 = M.element_areas(n0, el), M.element_areas(n1, el)
+        y_top = float(n0[mesh.region_nodes("bone"), 1].max())
+        zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
+        met["bone_area_change_mm2_by_gruen_zone"] = {
+            str(z): float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+        area = geometry0.interface.pairs.area
+        smax = history.site("s_max")
+        cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
+        met["load_capacity_N"] = {"initial": cap[0], "last": cap[1]}
+        met["clamped_lookups"] = int(np.nansum(history.scalar("clamped")))
+    out["metrics"] = met
+    out["clamped_lookups"] = met.get("clamped_lookups", 0)
+    out["timings"] = {k: float(v) for k, v in timings.items()}
+    return out
+
+
+def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
+    """Mesh nodes after the last accepted move (the last row's nodes + its surface moves)."""
+    nodes = history.mesh_nodes(last).copy()
+    if history.statuses()[last] == "running":
+        for name, surf in geometry0.surfaces.items():
+            nodes[surf.nodes] += history.surface(name, "displacement")[last]
+    return nodes
+
+
+def write_outputs(out: Path, history: History, ctx, *, status: str, reason: str,
+                  timings: dict[str, float]) -> dict[str, Any]:
+    """Write summary.json and the PNG plots; returns the summary."""
+    from core.materials import BONE
+
+    geometry0 = ctx.model.build(_mesh_level(history), _implant(history))
+    summary = compute_summary(history, geometry0, status, reason, timings)
+    tmp = out / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    tmp.replace(out / "summary.json")
+    from .plots import draw_all
+
+    draw_all(out, history, geometry0)
+    return summary
+
+
+def _case(history: History):
+    from core.case import structure
+
+    return structure(json.loads(history.attrs["case_json"]))
+
+
+def _mesh_level(history: History) -> str:
+    return _case(history).global_.mesh
+
+
+def _implant(history: History):
+    from core.resolve import materials_of
+
+    case = _case(history)
+    return materials_of(case)[case.global_.implant_material]
