@@ -102,10 +102,11 @@ def _singular_blocks(disc, p, e, xic, a, nu, mu):
 
 def _to_nodes(loc, elem_nodes, n):
     """Element-local blocks (Nc, E, 2, 2, 3) → matrix (2·Nc, 2·n) over node columns."""
-    out = np.zeros((loc.shape[0], 2, n, 2))
-    for a in range(3):  # for fixed a every node occurs at most once, so += is safe
-        out[:, :, elem_nodes[:, a], :] += loc[..., a].transpose(0, 2, 1, 3)
-    return out.reshape(2 * loc.shape[0], 2 * n)
+    nc, ne = loc.shape[:2]
+    conn = np.zeros((ne * 3, n))
+    conn[np.arange(ne * 3), elem_nodes.ravel()] = 1.0
+    out = loc.transpose(0, 2, 3, 1, 4).reshape(nc * 4, ne * 3) @ conn  # (p, i, j) × node
+    return out.reshape(nc, 2, 2, n).transpose(0, 1, 3, 2).reshape(2 * nc, 2 * n)
 
 
 def assemble_discretisation(disc: Discretisation, E: float, nu: float):
@@ -120,10 +121,9 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     Gloc = np.zeros((n, n_el, 2, 2, 3))
     Hloc = np.zeros((n, n_el, 2, 2, 3))
     for pp, pe, xi, w in quadrature_entries(disc, disc.colloc_points, skip):
-        x, _, nrm = disc.geometry(pe[:, None], xi)
+        x, nrm, wn = disc.rule_geometry(pe, xi, w)  # wn: (P, Q, 3)
         r = x - disc.colloc_points[pp][:, None, :]
-        wn = (w * disc.jac[pe][:, None])[..., None] * shape(xi)  # (P, Q, 3)
-        P, Q = xi.shape
+        P, Q = x.shape[:2]
         Gloc[pp, pe] = np.matmul(kelvin_U(r, nu, mu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
         Hloc[pp, pe] = np.matmul(kelvin_T(r, nrm, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
 

@@ -96,26 +96,36 @@ class Discretisation:
         n[..., 1] = -t[..., 0]
         return x, t, n
 
+    def rule_geometry(self, pe, xi, w):
+        """Points, normals and weighted shape functions ``w·J·N`` for pairs on elements ``pe``.
+
+        ``xi``, ``w`` are either one rule (Q,) shared by all pairs — geometry is then
+        evaluated once per element — or per-pair rules (P, Q).
+        """
+        if xi.ndim == 1:
+            x, _, n = self.geometry(np.arange(len(self.jac))[:, None], xi[None, :])
+            wn = (self.jac[:, None] * w)[..., None] * shape(xi)
+            return x[pe], n[pe], wn[pe]
+        x, _, n = self.geometry(pe[:, None], xi)
+        return x, n, (w * self.jac[pe][:, None])[..., None] * shape(xi)
+
     def project(self, points):
         """Closest point of every element to every point: (ξ*, distance), each (M, E)."""
         p = np.asarray(points, float)[:, None, :]
-        # lines
-        d = self.lin[None]
-        s_line = np.einsum("mei,mei->me", p - self.base[None], d) / np.maximum(
-            np.einsum("ei,ei->e", self.lin, self.lin), 1e-300
-        )
-        # arcs: angle relative to the element's mid angle, wrapped to (−π, π]
-        q = p - self.base[None]
-        phi = np.arctan2(q[..., 1], q[..., 0])
-        mid = self.theta0 + 0.5 * self.dtheta
-        rel = (phi - mid + np.pi) % (2.0 * np.pi) - np.pi
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s_arc = 0.5 + rel / self.dtheta
-        s = np.where(self.radius[None] > 0.0, s_arc, s_line)
-        xi = 2.0 * np.clip(np.nan_to_num(s), 0.0, 1.0) - 1.0
-        x, _ = element_map(
-            self.base[None], self.lin[None], self.radius[None], self.theta0[None], self.dtheta[None], xi
-        )
+        q = p - self.base[None]  # (M, E, 2)
+        s = np.empty(q.shape[:2])
+        line = self.radius == 0.0
+        if line.any():
+            d = self.lin[line]
+            s[:, line] = np.einsum("mei,ei->me", q[:, line], d) / np.einsum("ei,ei->e", d, d)
+        arc = ~line
+        if arc.any():
+            # angle relative to the element's mid angle, wrapped to (−π, π]
+            phi = np.arctan2(q[:, arc, 1], q[:, arc, 0])
+            mid = self.theta0[arc] + 0.5 * self.dtheta[arc]
+            s[:, arc] = 0.5 + ((phi - mid + np.pi) % (2.0 * np.pi) - np.pi) / self.dtheta[arc]
+        xi = 2.0 * np.clip(s, 0.0, 1.0) - 1.0
+        x, _, _ = self.geometry(np.arange(len(self.jac))[None, :], xi)
         return xi, np.linalg.norm(x - p, axis=-1)
 
 

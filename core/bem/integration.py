@@ -32,8 +32,10 @@ def quadrature_entries(disc, points, skip=None):
     Returns
     -------
     list of ``(pair_p, pair_e, xi, w)``: per group, the point and element indices (P,) of
-    its pairs and their rules ``xi``, ``w`` (P, Q).  ``w`` is the weight in ξ (multiply by
-    the element Jacobian for arc length); padding entries have zero weight.
+    its pairs and their rule: ``xi``, ``w`` of shape (Q,) when the group shares one rule
+    (so element geometry can be evaluated once per element), else (P, Q).  ``w`` is the
+    weight in ξ (multiply by the element Jacobian for arc length); padding entries of
+    graded rules have zero weight.
     """
     xi_star, dist = disc.project(points)
     rho = dist / (2.0 * disc.jac[None, :])
@@ -45,7 +47,7 @@ def quadrature_entries(disc, points, skip=None):
         upper = lower
         if len(p):
             xg, wg = gauss(n)
-            groups.append((p, e, np.broadcast_to(xg, (len(p), n)), np.broadcast_to(wg, (len(p), n))))
+            groups.append((p, e, xg, wg))
     p, e = np.nonzero(keep & (rho < upper))
     if len(p):
         xg, wg = gauss(N_SUB)

@@ -5,6 +5,7 @@ All rules are cached; they are computed once per process.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -84,14 +85,16 @@ def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0) -> np.n
     """
     delta = max(float(delta), 1e-9)
     xs = min(max(float(xi_star), -1.0), 1.0)
+    hypot = math.hypot
     right = [xs]
     b = xs
     while b < 1.0 - 1e-14:
-        b = min(1.0, b + ratio * np.hypot(delta, b - xs))
+        b = min(1.0, b + ratio * hypot(delta, b - xs))
         right.append(b)
     left = []
     b = xs
     while b > -1.0 + 1e-14:
-        b = max(-1.0, b - ratio * np.hypot(delta, xs - b))
+        b = max(-1.0, b - ratio * hypot(delta, xs - b))
         left.append(b)
-    return np.array(left[::-1] + right)
+    left.reverse()
+    return np.array(left + right)

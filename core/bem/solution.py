@@ -116,15 +116,15 @@ class Solution:
 
         out = s0.copy()
         for pp, pe, xi, w in quadrature_entries(d, p):
-            x, _, nrm = d.geometry(pe[:, None], xi)
+            x, nrm, wn = d.rule_geometry(pe, xi, w)
             nodes3 = d.elem_nodes[pe]
-            N = shape(xi)
+            N = np.broadcast_to(shape(xi), x.shape[:2] + (3,))
+            wj = np.broadcast_to(w, x.shape[:2]) * d.jac[pe][:, None]
             du = np.einsum("kqa,kai->kqi", N, self.displacement[nodes3]) - (
                 u0[pp][:, None, :] + np.einsum("kij,kqj->kqi", grad[pp], x - x0[pp][:, None, :])
             )
             dt = np.einsum("kqa,kai->kqi", N, self.traction[nodes3]) - np.einsum("kij,kqj->kqi", S0[pp], nrm)
             r = x - p[pp][:, None, :]
-            wj = w * d.jac[pe][:, None]
             val = np.einsum("kqcm,kqc,kq->km", kelvin_D(r, nu), dt, wj) - np.einsum(
                 "kqcm,kqc,kq->km", kelvin_S(r, nrm, nu, mu), du, wj
             )
@@ -144,6 +144,33 @@ def _stress_from_boundary(t, duds, nrm, tan, E, nu):
     syy = s_nn * n[:, 1] ** 2 + s_tt * s[:, 1] ** 2 + 2.0 * s_nt * n[:, 1] * s[:, 1]
     sxy = s_nn * n[:, 0] * n[:, 1] + s_tt * s[:, 0] * s[:, 1] + s_nt * (n[:, 0] * s[:, 1] + n[:, 1] * s[:, 0])
     return np.stack([sxx, syy, sxy], -1)
+
+
+_D5 = np.array([
+    [-25, 48, -36, 16, -3], [-3, -10, 18, -6, 1], [1, -8, 0, 8, -1], [-1, 6, -18, 10, 3], [3, -16, 36, -48, 25],
+]) / 12.0
+_D3 = np.array([[-3, 4, -1], [-1, 0, 1], [1, -4, 3]]) / 2.0
+
+
+def _nodal_tangential_derivative(disc, u):
+    """du/ds at the nodes (N, 2) from the nodal values of each segment.
+
+    The nodes of a segment are equally spaced in arc length (equal elements, exact
+    geometry), so du/ds is the derivative of the quartic through five consecutive nodes
+    (centred where possible, one-sided at the segment ends): nodal values are O(h³)
+    accurate and the quartic does not add the O(h²) error of differentiating one
+    quadratic element.  Segments of one element use their quadratic.
+    """
+    out = np.empty_like(u)
+    for sl in disc.segment_slices:
+        m = sl.stop - sl.start
+        h = disc.jac[disc.colloc_elem[sl.start]]  # node spacing in arc length
+        stencil, width = (_D5, 5) if m >= 5 else (_D3, 3)
+        j = np.arange(m)
+        k = np.clip(j - width // 2, 0, m - width)
+        idx = k[:, None] + np.arange(width)[None, :]
+        out[sl] = np.einsum("jw,jwi->ji", stencil[j - k], u[sl][idx]) / h
+    return out
 
 
 def _check_supported(disc):
@@ -217,16 +244,8 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     u = np.einsum("kjc,kc->kj", Q, u_loc)
     t = np.einsum("kjc,kc->kj", Q, t_loc)
 
-    # nodal stress: average over the (one or two) elements of each node within its segment
-    e_all = np.repeat(np.arange(len(disc.elem_nodes)), 3)
-    xi_all = np.tile([-1.0, 0.0, 1.0], len(disc.elem_nodes))
-    rows = disc.elem_nodes.ravel()
-    N3 = dshape(xi_all)
-    duds = np.einsum("ka,kai->ki", N3, u[disc.elem_nodes[e_all]]) / disc.jac[e_all][:, None]
-    acc = np.zeros((n, 2))
-    np.add.at(acc, rows, duds)
-    acc /= np.bincount(rows, minlength=n)[:, None]
-    stress = _stress_from_boundary(t, acc, disc.normals, disc.tangents, E, nu)
+    duds = _nodal_tangential_derivative(disc, u)
+    stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
     return Solution(
         nodes=disc.nodes, normals=disc.normals, tangents=disc.tangents, displacement=u,
         traction=t, boundary_stress=stress, segment_slices=disc.segment_slices, E=float(E),

@@ -47,10 +47,15 @@ def test_boundary_conditions_hold(lame8):
     assert np.allclose(sol.displacement[sol.segment_slices[2], 0], 0.0, atol=1e-15)
 
 
-def test_interior_stress_including_near_boundary(lame8):
-    sol, _, _ = lame8
-    elem_bore = (np.pi / 2) / 8 * 1.0  # bore element length (a = 1)
-    elem_out = (np.pi / 2) / 8 * 2.0
+def test_interior_stress_including_near_boundary():
+    """Somigliana stress down to 1 % of an element length from either arc.
+
+    Close to the boundary the interior stress tends to the stress implied by the element
+    interpolation of the boundary data (error O(h²)), hence the finer ring here.
+    """
+    sol = solve(lame_quarter(8), E, NU)
+    elem_bore = (np.pi / 2) / 16 * 1.0  # bore element length (a = 1)
+    elem_out = (np.pi / 2) / 16 * 2.0
     r = np.array([1.5, 1.0 + 0.01 * elem_bore, 2.0 - 0.01 * elem_out, 1.0 + 0.1 * elem_bore])
     for th in (0.3, np.pi / 4 + 0.05, 1.2):
         pts = np.stack([r * np.cos(th), r * np.sin(th)], -1)
