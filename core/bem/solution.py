@@ -221,8 +221,12 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     >>> bcs = [Roller(), NormalStress(10.0), Free(), Roller()]
     >>> mesh = Mesh([Segment(Line(sq[k], sq[(k + 1) % 4]), 2, bcs[k]) for k in range(4)])
     >>> sol = solve(mesh, E=1000.0, nu=0.3)
-    >>> print(sol.stress_at([(0.5, 0.5)]).round(6))
-    [[10. -0.  0.]]
+    >>> print(sol.stress_at([(0.5, 0.5)]).round(6) + 0.0)  # sxx, syy, sxy in MPa
+    [[10.  0.  0.]]
+    >>> rows = sol.segment_slices[1]  # the loaded side x = 1, its nodes in travel order
+    >>> print(sol.nodes[rows][[0, -1]], sol.normals[rows][0])
+    [[1. 0.]
+     [1. 1.]] [ 1. -0.]
     """
     _check_material(E, nu)
     disc = discretise(mesh)
