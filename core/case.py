@@ -172,6 +172,8 @@ class RunSection:
     local: str = _f("database", "", "database | direct", _one_of(LOCAL_MODES))
     database_step_MPa: float = _f(1.0, "MPa", "stress grid step of the databases", _positive)
     max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
+    min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
+                                    "Jacobian falls below this", _fraction)
 
 
 @attrs.frozen

@@ -8,9 +8,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import inspect
+
 import attrs
 
-from core.case import SMOOTH, Case
+from core.case import SMOOTH, Case, Loads
 from core.errors import InputError, UnknownPluginError
 from core.materials import BUILTIN_MATERIALS, Material
 from core.registry import Registry, get_registry
@@ -35,6 +37,24 @@ class ResolvedCase:
     bone: Material
     segments: tuple[ResolvedSegment, ...]
     stimulus: Any
+    loads: dict[str, float]
+
+
+def _model_loads(gmodel, case: Case, file: str) -> dict[str, float]:
+    """The case's [loads] that the global model's ``loads`` method takes; a load the model
+    does not take is an error unless it keeps its default value."""
+    params = inspect.signature(gmodel.loads).parameters
+    accepted = {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY or
+                (p.kind is p.POSITIONAL_OR_KEYWORD and n != "geometry")}
+    defaults = attrs.asdict(Loads())
+    out = {}
+    for name, value in attrs.asdict(case.loads).items():
+        if name in accepted:
+            out[name] = value
+        elif value != defaults[name]:
+            raise InputError(f"{gmodel.name} takes no load {name!r} (it takes: "
+                             f"{', '.join(sorted(accepted))})", file=file, field=f"loads.{name}")
+    return out
 
 
 def _build(cls, kwargs: dict, file: str, field: str):
@@ -104,4 +124,5 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
                 where = f"{field}.coulomb_f" if spec.coulomb_f is not None else "interface.coulomb_f"
                 raise InputError(f"{spec.model}: {exc}", file=file, field=where) from None
         segs.append(ResolvedSegment(i, spec, model, f, interference))
-    return ResolvedCase(case, gmodel, mats[g.implant_material], mats["bone"], tuple(segs), stim)
+    return ResolvedCase(case, gmodel, mats[g.implant_material], mats["bone"], tuple(segs), stim,
+                        _model_loads(gmodel, case, file))

@@ -21,6 +21,7 @@ from .history import History, RunLock
 from .loop import Context, initial_state, iterate
 from .sites import build_sites
 from .state import IterationRecord, LoopState
+from .vtu import VtuObserver
 
 HISTORY = "history.zarr"
 
@@ -44,16 +45,13 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         from .lookups import make_increment
 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
-    ld = case.loads
-    loads = model.loads(geometry, moment_Nmm=ld.moment_Nmm, axial_N=ld.axial_N,
-                        abductor_axial_N=ld.abductor_axial_N,
-                        abductor_moment_Nmm=ld.abductor_moment_Nmm)
+    loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
     ctx = Context(model=model, sites=sites, loads=loads, law=_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap_MPa,
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
-                  max_time=case.run.max_time)
+                  max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian)
     return ctx, geometry
 
 
@@ -167,7 +165,8 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
         get_registry().pm.hook.hipstab_run_start(case=case, out=out)
-        obs = [_HistoryObserver(history), _ProgressObserver(case.run.max_iterations, quiet)]
+        obs = [_HistoryObserver(history), VtuObserver(out),
+               _ProgressObserver(case.run.max_iterations, quiet)]
         return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
 
 
@@ -192,7 +191,8 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        obs = [_HistoryObserver(history), _ProgressObserver(case.run.max_iterations, quiet, n)]
+        obs = [_HistoryObserver(history), VtuObserver(out),
+               _ProgressObserver(case.run.max_iterations, quiet, n)]
         return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
 
 

@@ -1,0 +1,60 @@
+"""ParaView output of a run: ``vtu/iter_NNNN.vtu`` per iteration and ``vtu/run.pvd``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from core.hookspecs import hookimpl
+
+
+def iteration_mesh(rec):
+    """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields."""
+    import meshio
+
+    g, res = rec.geometry, rec.result
+    mesh = g.mesh
+    n = mesh.n_nodes
+    pts = np.column_stack([mesh.nodes, np.zeros(n)])
+    data = {}
+    for name, st in (("rest", res.rest), ("peak", res.peak)):
+        if st is not None:
+            data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(n)])
+            data[f"stress_{name}"] = np.nan_to_num(st.stress)
+    stim = np.full(n, np.nan)
+    vel = np.full(n, np.nan)
+    for name, sf in g.surfaces.items():
+        stim[sf.nodes] = rec.surfaces[name]["stimulus"]
+        vel[sf.nodes] = rec.surfaces[name]["U"]
+    data["stimulus"], data["U"] = stim, vel
+    bone = g.interface.pairs.bone
+    for key in ("h", "f_eff", "s_max", "pressure_rest", "micromotion"):
+        arr = np.full(n, np.nan)
+        arr[bone] = rec.sites[key]
+        data[f"interface_{key}"] = arr
+    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
+                       cell_data={"region": [mesh.region.astype(np.int32)]})
+
+
+class VtuObserver:
+    """Writes one VTU per iteration and keeps a ParaView .pvd time series index."""
+
+    def __init__(self, out: Path):
+        self.dir = Path(out) / "vtu"
+        self.dir.mkdir(parents=True, exist_ok=True)
+
+    @hookimpl
+    def hipstab_iteration(self, state):
+        if state.result is None or state.geometry is None:
+            return
+        iteration_mesh(state).write(self.dir / f"iter_{state.iteration:04d}.vtu")
+        self._write_pvd()
+
+    def _write_pvd(self):
+        files = sorted(self.dir.glob("iter_*.vtu"))
+        rows = "\n".join(f'    <DataSet timestep="{int(p.stem.split("_")[1])}" file="{p.name}"/>'
+                         for p in files)
+        (self.dir / "run.pvd").write_text(
+            '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
+            f"{rows}\n  </Collection>\n</VTKFile>\n")

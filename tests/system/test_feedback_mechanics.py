@@ -1,0 +1,124 @@
+"""The feedback scheduler's mechanics on the coarse axisymmetric model.
+
+The interface increments come from a simple analytic stand-in (growth under interface
+compression, resorption under tension) so these tests exercise the scheduler — history,
+resume, lock, stop statuses — fast; the real local models are used in
+``test_feedback_real.py``.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from core.case import loads
+from core.errors import InputError
+from core.feedback import resume, run
+from core.feedback.history import History
+
+BASE = """
+[global]
+model = "global_axisym"
+mesh = "coarse"
+implant_material = "steel"
+[loads]
+axial_N = {axial}
+[interface]
+interference_mm = {delta}
+coulomb_f = {f}
+initial_f_eff = {f0}
+[[interface.segments]]
+model = "screw"
+initial_ingrowth_mm = 0.25
+[remodeling]
+s0_minus = {s0m}
+s0_plus = {s0p}
+[run]
+max_iterations = {n}
+min_scaled_jacobian = {jac}
+"""
+
+
+def make_case(axial=10000.0, delta=0.01, f=0.3, f0=1.0, s0m=0.00044, s0p=0.00132, n=4, jac=0.2):
+    return loads(BASE.format(axial=axial, delta=delta, f=f, f0=f0, s0m=s0m, s0p=s0p, n=n, jac=jac))
+
+
+def grow_or_resorb(g, h, sx, sy, m, dt):
+    rate = np.where(sy < 0, 2e-4, -2e-4) * np.clip(1 - m / 0.1, 0, 1) ** (sy < 0)
+    return np.clip(h + rate * dt, 0.02, 0.48), 0
+
+
+class Killed(Exception):
+    pass
+
+
+def killing_after(n_calls):
+    calls = {"n": 0}
+
+    def inc(*args):
+        calls["n"] += 1
+        if calls["n"] > n_calls:
+            raise Killed()
+        return grow_or_resorb(*args)
+
+    return inc
+
+
+def test_small_case_runs_to_a_stop(tmp_path):
+    s = run(make_case(n=3), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    assert s["status"] == "max_iterations" and s["iterations"] == 3
+    for name in ("summary.json", "outline.png", "smax.png", "ingrowth.png", "history.png"):
+        assert (tmp_path / "r" / name).exists(), name
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["metrics"]["load_capacity_N"]["initial"] > 0
+
+
+def test_resume_after_kill_equals_uninterrupted(tmp_path):
+    case = make_case(n=4)
+    counter = killing_after(10**9)
+    run(case, tmp_path / "full", increment=counter, quiet=True)
+    total = counter.__closure__[0].cell_contents["n"]
+    with pytest.raises(Killed):
+        run(case, tmp_path / "killed", increment=killing_after(total // 2), quiet=True)
+    part = History.open(tmp_path / "killed" / "history.zarr")
+    assert 0 < part.n_committed < 4
+    assert not (tmp_path / "killed" / "run.lock").exists()
+    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+    a = History.open(tmp_path / "full" / "history.zarr")
+    b = History.open(tmp_path / "killed" / "history.zarr")
+    assert a.n_committed == b.n_committed == 4
+    for name in ("h", "f_eff", "s_max", "pressure_rest", "sigma_x"):
+        assert a.site(name).tobytes() == b.site(name).tobytes(), name
+    assert a.group["mesh_nodes"][:].tobytes() == b.group["mesh_nodes"][:].tobytes()
+
+
+def test_second_run_into_same_directory_is_refused(tmp_path):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "run.lock").write_text(json.dumps({"pid": __import__("os").getpid()}))
+    with pytest.raises(InputError, match="another run"):
+        run(make_case(n=1), out, increment=grow_or_resorb, quiet=True)
+
+
+def test_existing_history_is_not_overwritten(tmp_path):
+    run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    with pytest.raises(InputError, match="resume"):
+        run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+
+
+def test_no_interference_no_friction_fails_mechanically(tmp_path):
+    s = run(make_case(delta=0.0, f=0.0, f0=0.0), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    assert s["status"] == "failure" and s["iterations"] == 1
+    assert s["reason"]
+
+
+def test_everything_in_the_lazy_zone_stops_at_once(tmp_path):
+    def still(g, h, sx, sy, m, dt):
+        return h.copy(), 0
+
+    s = run(make_case(s0m=0.0, s0p=1.0), tmp_path / "r", increment=still, quiet=True)
+    assert s["status"] == "equilibrium" and s["iterations"] == 1
+
+
+def test_distortion_stop(tmp_path):
+    s = run(make_case(jac=1.0), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    assert s["status"] == "distortion" and s["iterations"] == 1
