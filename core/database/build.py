@@ -1,0 +1,278 @@
+"""Building an ingrowth database: one task per chunk, written by the worker, resumable.
+
+The client creates (or checks) the store, reads the ``done`` mask and submits one task
+per chunk that is not done. A task runs the local simulation for its grid points and
+both start ingrowths, resamples each trajectory onto the database's time grid and writes
+its chunk of every data array itself; ``done`` is written last. Only a few counters go
+back to the client. A killed build leaves whole chunks (zarr writes chunk files
+atomically) and chunks marked not done; running the same build again computes exactly
+those, and, the computation being deterministic, the stored bytes equal those of an
+uninterrupted build.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import attrs
+import numpy as np
+import zarr
+
+from core.database.grid import StressGrid, TimeGrid, chunk_slices
+from core.database.identity import identity
+from core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
+                                 read_done, verify_done_data)
+from core.errors import InputError
+
+CHUNK_SIGMA_Y = 8
+"""σy values per chunk (one σx row each): 61 × 8 = 488 tasks for the default grid."""
+
+
+def default_simulate() -> Callable:
+    """``core.local.simulate``, imported when first needed."""
+    from core.local import simulate
+
+    return simulate
+
+
+def default_settings():
+    """``core.local.LocalSettings()``, imported when first needed."""
+    from core.local import LocalSettings
+
+    return LocalSettings()
+
+
+@attrs.frozen
+class BuildSpec:
+    """Everything a build task needs (picklable: sent once per task to the workers)."""
+
+    path: str
+    model: Any
+    wall: str
+    settings: Any
+    simulate: Callable
+    times: TimeGrid
+
+
+@attrs.frozen
+class ChunkReport:
+    """What a finished task reports back: counts, never data."""
+
+    row: int
+    col0: int
+    points: int
+    seconds: float
+    statuses: tuple[tuple[str, int], ...]
+    steps: int
+
+
+def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkReport:
+    """Simulate and write one chunk (σx row ``row``, σy columns ``col0:col1``)."""
+    start = time.perf_counter()
+    root = zarr.open_group(spec.path, mode="r+")
+    sx = float(root["sigma_x"][row])
+    sy = np.asarray(root["sigma_y"][col0:col1])
+    h_init = np.asarray(root["h_init"][:])
+    t_grid = np.asarray(root["t"][:])
+    shape = (col1 - col0, h_init.size)
+    h_b = np.empty(shape + (t_grid.size,))
+    h_m = np.empty_like(h_b)
+    t_end = np.empty(shape)
+    status = np.empty(shape, dtype="i1")
+    steps = np.empty(shape, dtype="i4")
+    for j, sigma_y in enumerate(sy):
+        for k, h0 in enumerate(h_init):
+            try:
+                res = spec.simulate(spec.model, sx, float(sigma_y), float(h0), spec.wall,
+                                    spec.settings, micromotion_mm=0.0, t_end=spec.times.t_max)
+            except Exception as exc:
+                raise RuntimeError(f"local simulation failed at sigma_x={sx}, "
+                                   f"sigma_y={float(sigma_y)}, h0={float(h0)}: {exc}") from exc
+            t = np.asarray(res.t, float)
+            h_b[j, k] = np.interp(t_grid, t, np.asarray(res.h_b, float))
+            h_m[j, k] = np.interp(t_grid, t, np.asarray(res.h_m, float))
+            t_end[j, k] = t[-1]
+            status[j, k] = STATUS_CODES[res.status]
+            steps[j, k] = res.steps
+    region = (slice(row, row + 1), slice(col0, col1))
+    root["h_b"][region] = h_b[None]
+    root["h_m"][region] = h_m[None]
+    root["t_end"][region] = t_end[None]
+    root["status"][region] = status[None]
+    root["steps"][region] = steps[None]
+    root["done"][region] = np.ones((1, col1 - col0), dtype="u1")  # last: marks the chunk whole
+    names, counts = np.unique(status, return_counts=True)
+    inverse = {v: k for k, v in STATUS_CODES.items()}
+    return ChunkReport(row, col0, int(status.size), time.perf_counter() - start,
+                       tuple((inverse[int(n)], int(c)) for n, c in zip(names, counts)),
+                       int(steps.sum()))
+
+
+@attrs.frozen
+class BuildResult:
+    """Summary of one build call."""
+
+    path: Path
+    chunks_total: int
+    chunks_computed: int
+    chunks_repaired: int
+    seconds: float
+    task_seconds: float
+    statuses: dict[str, int]
+    problems: tuple[str, ...] = ()
+
+
+def prepare_store(path: Path, ident: dict, grid: StressGrid, times: TimeGrid, h_init,
+                  chunk_y: int, force: bool) -> tuple[list[tuple[int, int, int]], int, list[str]]:
+    """Create the store or check the existing one; return the chunks still to compute.
+
+    Returns ``(pending chunks, repaired count, problems)``: a chunk whose ``done`` flag or
+    data does not decode is recomputed and named in ``problems`` (never silently reused).
+    """
+    problems: list[str] = []
+    fresh = force or not path.exists()
+    if not fresh:
+        if not (path / "zarr.json").is_file() and not any(path.iterdir()):
+            fresh = True  # an empty directory
+        else:
+            try:
+                root = open_store(path, mode="r")
+            except InputError as exc:
+                if "never all created" not in exc.reason:
+                    raise InputError(f"{exc.reason}; use --force to rebuild from scratch",
+                                     file=str(path)) from None
+                fresh = True  # killed while creating the layout: nothing computed yet
+            else:
+                try:
+                    check_identity(root, ident, path)
+                except InputError as exc:
+                    raise InputError(f"{exc.reason}; use --force to overwrite it",
+                                     file=exc.file, field=exc.field) from None
+    if fresh:
+        create_store(path, ident, grid, times, h_init, chunk_y)
+        return chunk_slices(grid.n, grid.n, chunk_y), 0, problems
+    root = open_store(path, mode="r")
+    done, problems = read_done(root, path)
+    bad = verify_done_data(root, path, done)
+    for i, j0 in bad:
+        problems.append(f"chunk (row {i}, columns {j0}…) marked done but its data are "
+                        "missing or corrupt")
+        done[i, j0:j0 + chunk_y] = False
+    pending = [(i, j0, j1) for i, j0, j1 in chunk_slices(grid.n, grid.n, chunk_y)
+               if not done[i, j0:j1].all()]
+    return pending, len(problems), problems
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        with Client(scheduler) as client:
+            yield client
+        return
+    with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None,
+                      processes=True) as cluster, Client(cluster) as client:
+        yield client
+
+
+def _progress(enabled: bool):
+    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
+                               TimeElapsedColumn, TimeRemainingColumn)
+
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                    TimeElapsedColumn(), TimeRemainingColumn(), disable=not enabled,
+                    transient=False)
+
+
+def build_database(model, path: Path | str, *, wall: str = "roller", settings=None,
+                   step: float = 1.0, times: TimeGrid = TimeGrid(), workers: int = 2,
+                   scheduler: str | None = None, client=None, simulate: Callable | None = None,
+                   force: bool = False, progress: bool = True,
+                   chunk_y: int = CHUNK_SIGMA_Y) -> BuildResult:
+    """Build (or finish building) the database of ``model`` at ``path``.
+
+    Parameters
+    ----------
+    model
+        A local plugin model instance.
+    path
+        Where the zarr store goes (a directory).
+    settings
+        ``core.local.LocalSettings`` (default: its defaults).
+    step
+        Stress grid spacing, MPa (grid −30…30 MPa).
+    workers
+        Local dask workers (one thread each); ``0`` runs the tasks in this process.
+    scheduler
+        Address of a running dask scheduler (``tcp://host:port``), instead of a local cluster.
+    client
+        An existing ``distributed.Client`` to use (tests share one).
+    simulate
+        The trajectory function (default ``core.local.simulate``).
+    force
+        Overwrite a store built for something else, or a damaged one.
+
+    Raises
+    ------
+    InputError
+        The store exists with other attributes (without ``force``), or is damaged.
+    """
+    path = Path(path)
+    settings = default_settings() if settings is None else settings
+    simulate = default_simulate() if simulate is None else simulate
+    if wall not in ("roller", "fixed"):
+        raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
+    grid = StressGrid(step=step)
+    ident = identity(model, wall, settings, grid, times, min(chunk_y, grid.n))
+    started = time.perf_counter()
+    pending, repaired, problems = prepare_store(path, ident, grid, times,
+                                                tuple(model.initial_ingrowths),
+                                                min(chunk_y, grid.n), force)
+    spec = BuildSpec(str(path), model, wall, settings, simulate, times)
+    total = len(chunk_slices(grid.n, grid.n, min(chunk_y, grid.n)))
+    statuses: dict[str, int] = {}
+    task_seconds = 0.0
+
+    def record(rep: ChunkReport):
+        nonlocal task_seconds
+        task_seconds += rep.seconds
+        for name, count in rep.statuses:
+            statuses[name] = statuses.get(name, 0) + count
+
+    with _progress(progress) as bar:
+        task = bar.add_task(f"{model.name} database ({grid.n}×{grid.n}×2)",
+                            total=total, completed=total - len(pending))
+        if pending and workers == 0 and scheduler is None and client is None:
+            for chunk in pending:
+                record(compute_chunk(spec, *chunk))
+                bar.advance(task)
+        elif pending:
+            from distributed import as_completed
+
+            ctx = contextlib.nullcontext(client) if client is not None else _client(scheduler, workers)
+            with ctx as cl:
+                spec_future = cl.scatter(spec, broadcast=True)
+                futures = [cl.submit(compute_chunk, spec_future, *chunk, pure=False,
+                                     key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
+                           for chunk in pending]
+                try:
+                    for fut in as_completed(futures):
+                        record(fut.result())
+                        bar.advance(task)
+                finally:
+                    cl.cancel(futures)
+    return BuildResult(path, total, len(pending), repaired, time.perf_counter() - started,
+                       task_seconds, statuses, tuple(problems))
+
+
+def time_grid_from_attrs(grid_attrs: dict) -> TimeGrid:
+    """The :class:`TimeGrid` recorded in a store's ``grid`` attribute."""
+    t = grid_attrs["time"]
+    return TimeGrid(t_min=t["t_min"], t_max=t["t_max"], n_geometric=t["n_geometric"])
+
+
