@@ -26,10 +26,11 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from core.errors import NotBuiltError
+from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
 from core.friction import wedge_s_max
+from core.local.front import element_curves
 from core.params import param
-from core.protocols import MeshPlan
+from core.protocols import CellSegment, MeshPlan
 
 TABLE_3 = (  # dissertation Table 3: h_b range → element counts
     (0.005, 0.02, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
@@ -96,8 +97,33 @@ class BeadModel:
     def depth_at_wall(self, point: np.ndarray) -> float:
         return float(-np.asarray(point)[1])
 
+    def clip_to_cell(self, points) -> np.ndarray:
+        """Points moved back into the bone (x ≥ 0, outside the bead), mm."""
+        p = np.array(points, dtype=float, copy=True).reshape(-1, 2)
+        p[:, 0] = np.maximum(p[:, 0], 0.0)
+        r, d = self.bead_radius_mm, self.center_distance_mm
+        c = np.array([d / 2, -r])
+        v = p - c
+        dist = np.linalg.norm(v, axis=1)
+        inside = dist < r
+        p[inside] = c + v[inside] * (r / dist[inside])[:, None]
+        return p
+
     def outline(self, front, wall, sigma_x, sigma_y):
-        raise NotBuiltError("bead cell outline: the BEM local model is not built yet")
+        """A→B front (Free, one segment per element), B→C bead arc up to the top C = (d/2, 0),
+        C→D cell side (σx), D→E top (σy), E→A symmetry; counter-clockwise."""
+        front = np.asarray(front, dtype=float)
+        r, d, top = self.bead_radius_mm, self.center_distance_mm, self.block_height_mm
+        a, b = front[0], front[-1]
+        centre = (d / 2, -r)
+        phi_b = math.atan2(b[1] - centre[1], b[0] - centre[0])
+        c, dd, e = np.array([d / 2, 0.0]), np.array([d / 2, top]), np.array([0.0, top])
+        bead_bc = Fixed() if wall == "fixed" else Roller()
+        return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
+                + (CellSegment("BC", "wall", Arc(centre, r, phi_b, math.pi / 2), bead_bc),
+                   CellSegment("CD", "side", Line(c, dd), NormalStress(sigma_x)),
+                   CellSegment("DE", "top", Line(dd, e), NormalStress(sigma_y)),
+                   CellSegment("EA", "symmetry", Line(e, a), Roller())))
 
     def s_max(self, h, pressure, f):
         theta = self.flank_angle(h)

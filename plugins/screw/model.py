@@ -24,10 +24,11 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from core.errors import NotBuiltError
+from core.bem import Fixed, Free, Line, NormalStress, Roller
 from core.friction import wedge_s_max
+from core.local.front import element_curves
 from core.params import param
-from core.protocols import MeshPlan
+from core.protocols import CellSegment, MeshPlan
 
 TABLE_2 = (  # dissertation Table 2: h_b range → element counts
     (0.02, 0.15, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
@@ -91,8 +92,30 @@ class ScrewModel:
     def depth_at_wall(self, point: np.ndarray) -> float:
         return float(-np.asarray(point)[1])
 
+    def clip_to_cell(self, points) -> np.ndarray:
+        """Points moved back into the bone V (x ≥ 0, above the flank), mm."""
+        p = np.array(points, dtype=float, copy=True).reshape(-1, 2)
+        p[:, 0] = np.maximum(p[:, 0], 0.0)
+        H, t = self.tooth_height_mm, math.tan(self.theta)
+        below = p[:, 1] < -H + p[:, 0] / t
+        for k in np.nonzero(below)[0]:
+            p[k] = self.slide_to_wall(p[k])
+        return p
+
     def outline(self, front, wall, sigma_x, sigma_y):
-        raise NotBuiltError("screw cell outline: the BEM local model is not built yet")
+        """A→B front (one Free segment per element), B→C flank, C→D side (σx), D→E top (σy),
+        E→A symmetry; counter-clockwise with the bone on the left."""
+        front = np.asarray(front, dtype=float)
+        a, b = front[0], front[-1]
+        c = np.array([self.half_pitch, 0.0])
+        d = np.array([self.half_pitch, self.block_height_mm])
+        e = np.array([0.0, self.block_height_mm])
+        flank_bc = Fixed() if wall == "fixed" else Roller()
+        return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
+                + (CellSegment("BC", "wall", Line(b, c), flank_bc),
+                   CellSegment("CD", "side", Line(c, d), NormalStress(sigma_x)),
+                   CellSegment("DE", "top", Line(d, e), NormalStress(sigma_y)),
+                   CellSegment("EA", "symmetry", Line(e, a), Roller())))
 
     def s_max(self, h, pressure, f):
         return wedge_s_max(h, pressure, f, self.theta, self.k_MPa_per_mm)

@@ -21,14 +21,16 @@ S_max = f·P + (w/p)·τ_plug·min(1, X_b/w), capped at τ_cap by core.
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import attrs
 import numpy as np
 
-from core.errors import NotBuiltError
+from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from core.local.front import element_curves
 from core.params import param
-from core.protocols import MeshPlan
+from core.protocols import CellSegment, MeshPlan
 
 CORNERS = ("none", "sharp", "rounded")
 
@@ -66,7 +68,10 @@ class SlotModel:
         return (self.h_min, self.h_max)
 
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
-        counts = (("AB", 4), ("BC", 4), ("CD", 2), ("DE", 4), ("EF", 2), ("FA", 6))
+        # 26 elements as the dissertation's slot mesh (§3.2); the corner cavity adds 4
+        counts = (("AB", 4), ("BC", 4), ("CD", 4), ("DE", 4), ("EF", 4), ("FA", 6))
+        if self.corner != "none":
+            counts = counts + (("CV", 4),)
         plans = (MeshPlan(self.h_min, self.h_max, counts),)
         if plan == "fine":
             return tuple(p.refined(2) for p in plans)
@@ -88,8 +93,63 @@ class SlotModel:
     def depth_at_wall(self, point: np.ndarray) -> float:
         return float(-np.asarray(point)[1])
 
-    def outline(self, front, wall, sigma_x, sigma_y):
-        raise NotBuiltError("slot cell outline: the BEM local model is not built yet")
+    def cavity_arc(self) -> Arc:
+        """The initial corner cavity: wall point P1 → around the mouth corner → surface P2.
+
+        Sharp corner: the three-quarter circle of radius ρc about the corner (w/2, 0).
+        Rounded corner (implant corner rounded with radius ρr, centre (w/2 + ρr, −ρr)): the
+        cavity is concentric with the rounding, radius ρc, so the bone keeps ρc − ρr of
+        clearance from the rounded implant edge; its ends are where that circle meets the
+        wall and the implant surface (a 241° arc for the defaults).
+        """
+        R, w = self.corner_cavity_radius_mm, self.width_mm
+        rr = self.corner_rounding_mm if self.corner == "rounded" else 0.0
+        cx, cy = w / 2 + rr, -rr
+        q = math.sqrt(R * R - rr * rr)
+        a1 = math.atan2(-rr - q - cy, w / 2 - cx)          # on the wall x = w/2, below
+        a2 = math.atan2(0.0 - cy, cx + q - cx)             # on the surface y = 0, right
+        return Arc((cx, cy), R, a1, a2 - 2 * math.pi)      # clockwise: bone on the left
+
+    def initial_surfaces(self, h: float) -> tuple[np.ndarray, ...]:
+        """Extra remodeling surfaces: the corner cavity (none without a corner variant)."""
+        if self.corner == "none":
+            return ()
+        n = 2 * dict(self.mesh_plans()[0].counts)["CV"] + 1
+        return (self.cavity_arc().point(np.linspace(0.0, 1.0, n)),)
+
+    def clip_to_cell(self, points) -> np.ndarray:
+        """Points moved back into the bone (out of the implant around the slot), mm."""
+        p = np.array(points, dtype=float, copy=True).reshape(-1, 2)
+        w2 = self.width_mm / 2
+        p[:, 0] = np.clip(p[:, 0], 0.0, self.pitch_mm / 2)
+        p[:, 1] = np.maximum(p[:, 1], -self.depth_mm)
+        inside = (p[:, 1] < 0.0) & (p[:, 0] > w2)
+        to_wall = inside & (p[:, 0] - w2 < -p[:, 1])
+        p[to_wall, 0] = w2
+        p[inside & ~to_wall, 1] = 0.0
+        return p
+
+    def outline(self, front, wall, sigma_x, sigma_y, surfaces=()):
+        """A→B front, B→C slot wall (fixed/roller) [, C→C' corner cavity (Free, remodeling)],
+        C→D implant surface (roller), D→E side (σx), E→F top (σy), F→A symmetry; CCW."""
+        front = np.asarray(front, dtype=float)
+        w2, p2, top = self.width_mm / 2, self.pitch_mm / 2, self.block_height_mm
+        a, b = front[0], front[-1]
+        wall_bc = Fixed() if wall == "fixed" else Roller()
+        if self.corner == "none":
+            c0 = c1 = np.array([w2, 0.0])
+            cavity = ()
+        else:
+            cav = np.asarray(surfaces[0] if surfaces else self.initial_surfaces(0.0)[0], float)
+            c0, c1 = cav[0], cav[-1]
+            cavity = tuple(CellSegment("CV", "front", cv, Free()) for cv in element_curves(cav))
+        d, e, f = np.array([p2, 0.0]), np.array([p2, top]), np.array([0.0, top])
+        return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
+                + (CellSegment("BC", "wall", Line(b, c0), wall_bc),) + cavity
+                + (CellSegment("CD", "implant", Line(c1, d), Roller()),
+                   CellSegment("DE", "side", Line(d, e), NormalStress(sigma_x)),
+                   CellSegment("EF", "top", Line(e, f), NormalStress(sigma_y)),
+                   CellSegment("FA", "symmetry", Line(f, a), Roller())))
 
     def s_max(self, h, pressure, f):
         h = np.asarray(h, dtype=float)

@@ -1,0 +1,112 @@
+"""From a plugin's cell outline to a BEM mesh, and reading the surfaces back out of a solution.
+
+A plugin's :meth:`outline` returns :class:`core.protocols.CellSegment` s. Remodeling
+surfaces have role ``"front"`` and come as one segment per quadratic element (their nodes
+are the moving nodes); every other segment gets its element count from the mesh plan by
+name. Consecutive front segments with the same name form one surface: ``"AB"`` is the
+main front (A on the symmetry line, B on the wall); others (e.g. the slot's corner cavity
+``"CV"``) are extra remodeling surfaces whose ends slide on their neighbouring segments.
+"""
+
+from __future__ import annotations
+
+import math
+
+import attrs
+import numpy as np
+
+from core.bem import Arc, Line, Mesh, Segment
+from core.protocols import MeshPlan
+
+MAIN = "AB"
+
+
+@attrs.frozen
+class SurfaceRun:
+    """Where one remodeling surface sits in the cell: segment indices and its neighbours."""
+
+    name: str
+    first: int
+    last: int
+    before: int   # index of the segment ending at the surface's start
+    after: int    # index of the segment starting at the surface's end
+
+
+def surface_runs(cell) -> list[SurfaceRun]:
+    """The remodeling surfaces of an outline, in outline order (main front first)."""
+    runs, k, n = [], 0, len(cell)
+    while k < n:
+        if cell[k].role == "front":
+            j = k
+            while j + 1 < n and cell[j + 1].role == "front" and cell[j + 1].name == cell[k].name:
+                j += 1
+            runs.append(SurfaceRun(cell[k].name, k, j, (k - 1) % n, (j + 1) % n))
+            k = j + 1
+        else:
+            k += 1
+    if not runs or runs[0].name != MAIN:
+        raise ValueError("a local cell outline must start with the front 'AB' (role 'front')")
+    return runs
+
+
+def build_mesh(cell, plan: MeshPlan) -> Mesh:
+    """The BEM mesh of an outline: fronts one element per segment, the rest from ``plan``."""
+    return Mesh([Segment(c.curve, 1 if c.role == "front" else plan.count(c.name), c.bc)
+                 for c in cell])
+
+
+def surface_state(solution, run: SurfaceRun):
+    """(nodes, outward normals) of a remodeling surface (2·n + 1 rows) from a solution."""
+    nodes, normals = [], []
+    for k in range(run.first, run.last + 1):
+        sl = solution.segment_slices[k]
+        x, nv = solution.nodes[sl], solution.normals[sl]
+        if nodes:
+            normals[-1] = normals[-1] + nv[0]      # junction: average the two copies
+            nodes.extend(x[1:])
+            normals.extend(nv[1:])
+        else:
+            nodes.extend(x)
+            normals.extend(nv)
+    nodes, normals = np.array(nodes), np.array(normals)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return nodes, normals
+
+
+def intersect_curve(point, direction, curve) -> np.ndarray | None:
+    """Nearest intersection of the line ``point + s·direction`` with the full line/circle of
+    ``curve``; None when they do not meet (parallel line, missed circle)."""
+    p = np.asarray(point, float)
+    d = np.asarray(direction, float)
+    d = d / np.linalg.norm(d)
+    if isinstance(curve, Line):
+        a, b = curve.start, curve.end
+        w = b - a
+        det = d[0] * (-w[1]) + w[0] * d[1]
+        if abs(det) < 1e-9 * np.linalg.norm(w):
+            return None
+        rhs = a - p
+        s = (rhs[0] * (-w[1]) + w[0] * rhs[1]) / det
+        return p + s * d
+    if isinstance(curve, Arc):
+        c = np.array(curve.center)
+        f = p - c
+        bq = f @ d
+        disc = bq * bq - (f @ f - curve.radius ** 2)
+        if disc < 0:
+            return None
+        roots = (-bq - math.sqrt(disc), -bq + math.sqrt(disc))
+        s = min(roots, key=abs)
+        return p + s * d
+    raise TypeError(f"unsupported curve {type(curve).__name__}")
+
+
+def project_curve(point, curve) -> np.ndarray:
+    """Closest point of the full line/circle of ``curve`` to ``point``."""
+    p = np.asarray(point, float)
+    if isinstance(curve, Line):
+        a, w = curve.start, curve.end - curve.start
+        return a + ((p - a) @ w) / (w @ w) * w
+    c = np.array(curve.center)
+    v = p - c
+    return c + curve.radius * v / np.linalg.norm(v)

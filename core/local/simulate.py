@@ -1,0 +1,126 @@
+"""The local remodeling loop (SPEC §3.2): solve the cell, sample S, move the fronts, repeat.
+
+One step: build the BEM mesh of the cell for the current fronts (element counts from the
+mesh plan of the current ingrowth range), solve under σx on the cell side and σy on the
+top, sample the stimulus at every front node (:mod:`.sampling`), turn it into the surface
+velocity U of eq. 5 (deposition scaled by eq. 6 for a micromotion), choose Δt from the
+movement limit (:mod:`.stepping`) and move every node by U·Δt along its outward normal.
+The front's ends stay on their supports: A on the symmetry line, B on the implant wall
+(where the moved front's tangent line meets the wall, then ``model.slide_to_wall``), the
+ends of extra surfaces on their neighbouring segments. The moved nodes are smoothed
+lightly, kept inside the cell (``model.clip_to_cell`` when the model has it) and re-seeded
+at equal arc length along a spline through them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from core.bem import solve
+from core.protocols import plan_for
+from core.remodeling import effective_rate, rate
+
+from .cell import MAIN, build_mesh, intersect_curve, project_curve, surface_runs, surface_state
+from .front import resample, smooth_increments
+from .sampling import surface_stimulus
+from .stepping import StepControl
+
+SMOOTHING = 0.25
+"""Weight of the 3-point smoothing applied to nodal moves each step."""
+
+
+def _nodes_for(plan, name, default):
+    counts = dict(plan.counts)
+    return 2 * counts[name] + 1 if name in counts else default
+
+
+def _outline(model, front, extras, wall, sx, sy):
+    if extras:
+        return model.outline(front, wall, sx, sy, surfaces=extras)
+    return model.outline(front, wall, sx, sy)
+
+
+def _moved_end(moved, neighbour, at_start):
+    """Where the moved surface's end tangent line meets its neighbouring segment's curve."""
+    p, q = (moved[0], moved[1]) if at_start else (moved[-1], moved[-2])
+    hit = intersect_curve(p, p - q, neighbour.curve)
+    if hit is None or np.linalg.norm(hit - p) > 3.0 * np.linalg.norm(p - q):
+        hit = project_curve(p, neighbour.curve)
+    return hit
+
+
+def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
+    moved = nodes + smooth_increments(u[:, None] * dt * normals, SMOOTHING)
+    start = _moved_end(moved, cell[run.before], True)
+    end = _moved_end(moved, cell[run.after], False)
+    if is_main:
+        start = np.array([0.0, start[1]])           # A stays on the symmetry line x = 0
+        end = np.asarray(model.slide_to_wall(end), float)
+    moved[0], moved[-1] = start, end
+    clip = getattr(model, "clip_to_cell", None)
+    if clip is not None:
+        moved[1:-1] = clip(moved[1:-1])
+    return moved
+
+
+def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
+    """The loop behind :func:`core.local.simulate`; returns the fields of a LocalResult."""
+    law, mat = settings.law, settings.material
+    plans = model.mesh_plans(settings.plan)
+    plan = plan_for(plans, h0)
+    front = np.asarray(model.initial_front(h0, _nodes_for(plan, MAIN, 3)), float)
+    extras = tuple(np.asarray(s, float) for s in getattr(model, "initial_surfaces", lambda h: ())(h0))
+    ctrl = StepControl(settings.max_step_mm)
+    t, steps, status = 0.0, 0, None
+    ts, hbs, hms = [0.0], [model.depth_at_wall(front[-1])], [-front[0, 1]]
+    fronts, surfaces = [front.copy()], [tuple(s.copy() for s in extras)]
+    stimulus = np.full(len(front), np.nan)
+
+    while True:
+        try:
+            cell = _outline(model, front, extras, wall, sigma_x, sigma_y)
+            runs = surface_runs(cell)
+            sol = solve(build_mesh(cell, plan), mat.E_MPa, mat.nu)
+            states = [surface_state(sol, r) for r in runs]
+            stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law)
+                     for x, n in states]
+        except ValueError:
+            if status is None:      # an unmeshable cell mid-run is a bug, not a result
+                raise
+            break                   # a stopped front past its bound: keep the last stimulus
+        stimulus = stims[0]
+        if status is not None:      # stopped after the last move: stimulus now on the final front
+            break
+        us = [effective_rate(rate(s, law), micromotion_mm, law.micromotion_critical_mm) for s in stims]
+        u_max = max(float(np.max(np.abs(u))) for u in us)
+        if t >= t_end:
+            status = "time_limit"
+        elif u_max <= settings.tolerance_mm_per_time or ctrl.pinned:
+            status = "equilibrium"
+        elif steps >= settings.max_steps:
+            status = "step_limit"
+        if status is not None:
+            break
+        dt = ctrl.dt(u_max, t, t_end)
+        moved = [_move_surface(model, cell, r, x, n, u, dt, r.name == MAIN and k == 0)
+                 for k, (r, (x, n), u) in enumerate(zip(runs, states, us))]
+        h_b, h_m = model.depth_at_wall(moved[0][-1]), -float(moved[0][0, 1])
+        ctrl.accept(dt, h_b - hbs[-1], h_m - hms[-1])
+        t = t_end if t + dt >= t_end else t + dt
+        steps += 1
+        plan = plan_for(plans, min(max(h_b, plans[0].h_lo), plans[-1].h_hi))
+        front = resample(moved[0], _nodes_for(plan, MAIN, len(front)))
+        extras = tuple(resample(m, _nodes_for(plan, r.name, len(m))) for r, m in zip(runs[1:], moved[1:]))
+        ts.append(t), hbs.append(h_b), hms.append(h_m)
+        fronts.append(front.copy()), surfaces.append(tuple(s.copy() for s in extras))
+        if h_b > model.h_max:
+            status = "full"
+        elif h_b < model.h_min:
+            status = "resorbed"
+        elif t >= t_end:
+            status = "time_limit"
+    return dict(t=np.array(ts), h_b=np.array(hbs), h_m=np.array(hms), status=status,
+                steps=steps, fronts=tuple(fronts), stimulus=np.asarray(stimulus),
+                surfaces=tuple(surfaces))
