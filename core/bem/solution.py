@@ -250,6 +250,8 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
 
     duds = _nodal_tangential_derivative(disc, u)
     stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
+    for arr in (disc.nodes, disc.normals, disc.tangents, u, t, stress):
+        arr.setflags(write=False)
     return Solution(
         nodes=disc.nodes, normals=disc.normals, tangents=disc.tangents, displacement=u,
         traction=t, boundary_stress=stress, segment_slices=disc.segment_slices, E=float(E),
