@@ -4,7 +4,7 @@ The public contract used by the database code: :class:`LocalSettings`,
 :class:`LocalResult` and :func:`simulate`. The pieces live in small modules:
 :mod:`.front` (arcs through node triples, re-seeding), :mod:`.cell` (outline → BEM mesh),
 :mod:`.sampling` (stimulus at depth d_s), :mod:`.stepping` (movement-limited Δt),
-:mod:`.simulate` (the loop), :mod:`.plot` (front shapes).
+:mod:`.loop` (the loop), :mod:`.plot` (front shapes).
 
 >>> from plugins.screw.model import ScrewModel
 >>> res = simulate(ScrewModel(), 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
@@ -105,7 +105,7 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
     ValueError
         For an ``h0`` outside the model's range, an unknown wall condition or t_end < 0.
     """
-    from .simulate import run
+    from .loop import run
 
     if wall not in ("roller", "fixed"):
         raise ValueError(f"wall must be 'roller' or 'fixed', got {wall!r}")
