@@ -190,7 +190,8 @@ def _progress(enabled: bool):
 
 
 def build_database(model, path: Path | str, *, wall: str = "roller", settings=None,
-                   step: float = 1.0, times: TimeGrid = TimeGrid(), workers: int = 2,
+                   step: float = 1.0, grid: StressGrid | None = None,
+                   times: TimeGrid = TimeGrid(), workers: int = 2,
                    scheduler: str | None = None, client=None, simulate: Callable | None = None,
                    force: bool = False, progress: bool = True,
                    chunk_y: int = CHUNK_SIGMA_Y) -> BuildResult:
@@ -206,6 +207,8 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         ``core.local.LocalSettings`` (default: its defaults).
     step
         Stress grid spacing, MPa (grid −30…30 MPa).
+    grid
+        A stress grid other than −30…30 MPa in ``step`` (quick looks, tests).
     workers
         Local dask workers (one thread each); ``0`` runs the tasks in this process.
     scheduler
@@ -227,7 +230,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     simulate = default_simulate() if simulate is None else simulate
     if wall not in ("roller", "fixed"):
         raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
-    grid = StressGrid(step=step)
+    grid = StressGrid(step=step) if grid is None else grid
     ident = identity(model, wall, settings, grid, times, min(chunk_y, grid.n))
     started = time.perf_counter()
     pending, repaired, problems = prepare_store(path, ident, grid, times,

@@ -69,7 +69,7 @@ def _coefficients(model, sigma_x, sigma_y, wall, law):
 def simulate(model, sigma_x, sigma_y, h0, wall="roller", settings=SyntheticSettings(), *,
              micromotion_mm=0.0, t_end=math.inf) -> SyntheticResult:
     """Exact trajectory of the synthetic front from ``h0`` (see the module docstring)."""
-    if settings.delay_s:
+    if getattr(settings, "delay_s", 0.0):
         time.sleep(settings.delay_s)
     law = settings.law
     aA, aB, w = _coefficients(model, sigma_x, sigma_y, wall, law)

@@ -1,0 +1,172 @@
+"""``hipstab db``: build, describe, query and plot ingrowth databases (SPEC §4, §9).
+
+Exit codes follow :mod:`core.cli`: bad input (unknown plugin, a store built for other
+attributes, a damaged store) raises :class:`InputError` → exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import sys
+from pathlib import Path
+
+from core.errors import InputError
+
+BRANCH_NAMES = {-1: "equilibrium", 0: "growth", 1: "resorption"}
+
+
+def _pairs(items: list[str], option: str) -> dict:
+    out = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        if not sep or not name:
+            raise InputError(f"expected NAME=VALUE, got {item!r}", field=option)
+        try:
+            out[name] = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            out[name] = text
+    return out
+
+
+def _make(cls, values: dict, option: str):
+    try:
+        return cls(**values)
+    except TypeError as exc:
+        raise InputError(f"{exc}", field=option) from None
+    except ValueError as exc:
+        raise InputError(str(exc), field=option) from None
+
+
+def model_and_settings(args):
+    """The model instance and local settings the build options describe."""
+    from core.local import LocalSettings
+    from core.materials import BONE
+    from core.registry import get_registry
+    from core.remodeling import RemodelingLaw
+
+    import attrs
+
+    model = _make(get_registry().local_model(args.plugin), _pairs(args.param, "--param"),
+                  "--param")
+    law = _make(RemodelingLaw, _pairs(args.law, "--law"), "--law")
+    bone = _make(type(BONE), {**attrs.asdict(BONE), **_pairs(args.bone, "--bone")}, "--bone")
+    settings = _make(LocalSettings, {"law": law, "material": bone, "plan": args.plan,
+                                     **_pairs(args.setting, "--setting")}, "--setting")
+    return model, settings
+
+
+def cmd_build(args) -> int:
+    from core.database.build import build_database
+
+    model, settings = model_and_settings(args)
+    if args.workers < 0:
+        raise InputError("must be >= 0 (0: run in this process)", field="--workers")
+    result = build_database(model, args.out, wall=args.wall, settings=settings,
+                            step=args.step, workers=args.workers, scheduler=args.scheduler,
+                            force=args.force, progress=not getattr(args, "quiet", False))
+    for problem in result.problems:
+        print(f"hipstab: warning: {args.out}: {problem} (recomputed)", file=sys.stderr)
+    print(json.dumps({"path": str(result.path), "chunks_total": result.chunks_total,
+                      "chunks_computed": result.chunks_computed,
+                      "chunks_repaired": result.chunks_repaired,
+                      "seconds": round(result.seconds, 3),
+                      "status_counts": result.statuses}, indent=2))
+    return 0
+
+
+def cmd_info(args) -> int:
+    from core.database.info import database_info
+
+    print(json.dumps(database_info(args.path), indent=2))
+    return 0
+
+
+def query(path, sigma_x: float, sigma_y: float, h: float, dt: float,
+          micromotion: float = 0.0) -> dict:
+    """One lookup as a JSON-able dict (what ``hipstab db query`` prints)."""
+    import numpy as np
+
+    from core.database.lookup import DatabaseLookup
+
+    if dt < 0:
+        raise InputError(f"must be >= 0, got {dt}", field="--dt")
+    lookup = DatabaseLookup.open(path)
+    h_new, info = lookup.increment(h, sigma_x, sigma_y, micromotion, dt)
+    ix, _, _ = lookup._axis(lookup.sigma_x, np.asarray([sigma_x], float))
+    iy, _, _ = lookup._axis(lookup.sigma_y, np.asarray([sigma_y], float))
+    corners = []
+    for c, (di, dj) in enumerate(((0, 0), (1, 0), (0, 1), (1, 1))):
+        corners.append({"sigma_x": float(lookup.sigma_x[ix[0] + di]),
+                        "sigma_y": float(lookup.sigma_y[iy[0] + dj]),
+                        "weight": float(info.weights[c]),
+                        "branch": BRANCH_NAMES[int(info.branch[c])],
+                        "final_h_growth_branch": float(lookup.final[ix[0] + di, iy[0] + dj, 0]),
+                        "final_h_resorption_branch": float(lookup.final[ix[0] + di, iy[0] + dj, 1])})
+    return {"h": h, "h_new": float(h_new), "dh": float(h_new) - h, "dt": dt,
+            "sigma_x": sigma_x, "sigma_y": sigma_y, "micromotion": micromotion,
+            "equilibrium": bool(info.equilibrium), "clamped": info.clamped,
+            "corners": corners}
+
+
+def cmd_query(args) -> int:
+    print(json.dumps(query(args.path, args.sigma_x, args.sigma_y, args.h, args.dt,
+                           args.micromotion), indent=2))
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from core.database.plot import plot_final_ingrowth
+
+    print(plot_final_ingrowth(args.path, args.out))
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add the ``db`` command group (build, info, query, plot) to ``subparsers``."""
+    db = subparsers.add_parser("db", help="ingrowth databases: build, info, query, plot")
+    sub = db.add_subparsers(dest="db_command", required=True, metavar="DB_COMMAND")
+
+    p = sub.add_parser("build", help="build (or resume building) a database on dask")
+    p.add_argument("plugin", metavar="PLUGIN", help="a registered local model (screw, bead, ...)")
+    p.add_argument("--step", type=float, default=1.0, metavar="MPA",
+                   help="stress grid step over -30…30 MPa (default 1)")
+    p.add_argument("--wall", choices=("roller", "fixed"), default="roller")
+    p.add_argument("--plan", choices=("default", "fine"), default="default",
+                   help="BEM mesh plan")
+    p.add_argument("--out", type=Path, required=True, metavar="PATH", help="zarr store to write")
+    p.add_argument("--scheduler", metavar="ADDR", help="a running dask scheduler, tcp://host:port")
+    p.add_argument("--workers", type=int, default=2, metavar="N",
+                   help="local cluster workers (default 2; 0 = in this process)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite a store built for other attributes, or a damaged one")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="model parameter override (repeatable)")
+    p.add_argument("--law", action="append", metavar="NAME=VALUE",
+                   help="remodeling law override: s0_minus, s0_plus, rate_K, ...")
+    p.add_argument("--bone", action="append", metavar="NAME=VALUE",
+                   help="bone material override: E_MPa, nu")
+    p.add_argument("--setting", action="append", metavar="NAME=VALUE",
+                   help="local simulation setting: sampling_depth_mm, max_step_mm, ...")
+    p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                   help="no progress bar")
+    p.set_defaults(func=cmd_build)
+
+    p = sub.add_parser("info", help="grid, parameters, completeness and size (JSON)")
+    p.add_argument("path", type=Path, metavar="PATH")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("query", help="one ingrowth increment (JSON)")
+    p.add_argument("path", type=Path, metavar="PATH")
+    p.add_argument("--sigma-x", type=float, required=True, metavar="SX", help="MPa")
+    p.add_argument("--sigma-y", type=float, required=True, metavar="SY", help="MPa")
+    p.add_argument("--h", type=float, required=True, metavar="H", help="current ingrowth, mm")
+    p.add_argument("--dt", type=float, required=True, metavar="DT", help="remodeling time")
+    p.add_argument("--micromotion", type=float, default=0.0, metavar="M", help="mm")
+    p.set_defaults(func=cmd_query)
+
+    p = sub.add_parser("plot", help="final ingrowth over the stress grid, per branch (PNG)")
+    p.add_argument("path", type=Path, metavar="PATH")
+    p.add_argument("--out", type=Path, required=True, metavar="PNG")
+    p.set_defaults(func=cmd_plot)
