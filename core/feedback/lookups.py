@@ -35,13 +35,15 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
         if mode == "direct":
             lookups.append(database.DirectLookup(model, wall, settings))
         else:
-            path = database.ensure_database(model, wall, settings, case.run.database_step_MPa,
-                                            build=build, quiet=quiet)
-            lookups.append(database.DatabaseLookup.open(path, model=model, wall=wall,
-                                                        settings=settings))
+            step = case.run.database_step_MPa
+            path = database.ensure_database(model, wall, settings, step, build=build,
+                                            progress=not quiet)
+            # the cache path is keyed by a digest of the identity attributes; open() still
+            # refuses an incomplete or damaged store
+            lookups.append(database.DatabaseLookup.open(path))
 
     def increment(g, h, sx, sy, m, dt):
         h_new, info = lookups[g].increment(h, sx, sy, m, dt)
-        return h_new, int(info.get("clamped", 0))
+        return h_new, int(info.clamped)
 
     return increment
