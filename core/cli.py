@@ -80,7 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMAND_MODULES = ("core.commands.analyze", "core.commands.feedback")
+COMMAND_MODULES = ("core.commands.local", "core.commands.db", "core.commands.analyze",
+                   "core.commands.feedback")
 """Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 
