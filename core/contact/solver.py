@@ -150,7 +150,8 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
         u = np.zeros(n)
         u[fr] = x
         g, ds, lam, w, z = forces(x, lam_bar, z_bar, mu * lam_bar)
-        code = np.where(lam_bar <= 0.0, OPEN, np.where(np.abs(z_bar) < mu * lam_bar * (1 - 1e-9), STICK, SLIP))
+        # closed pairs stick when their slip is within the constraint tolerance
+        code = np.where(lam_bar <= 0.0, OPEN, np.where(np.abs(ds) <= 10 * tol_gap, STICK, SLIP))
         timings["contact_s"] = time.perf_counter() - t0
         return ContactState(u=u, force_n=lam_bar.copy(), force_t=-z_bar.copy(), gap=g0 + G @ u,
                             slip=T @ u - sref, status_code=code, area=pairs.area, converged=ok,
