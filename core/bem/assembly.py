@@ -24,7 +24,7 @@ import numpy as np
 
 from .discretisation import Discretisation, discretise, shape
 from .integration import quadrature_entries
-from .kernels import kelvin_T, kelvin_U
+from .kernels import kelvin_T, kelvin_U, kelvin_UT
 from .quadrature import gauss01, log_gauss
 
 __all__ = ["assemble", "assemble_discretisation"]
@@ -35,22 +35,15 @@ N_SING = 10
 
 def _singular_pairs(disc: Discretisation):
     """Pairs (collocation row, element, ξc, own local node or −1) with the point on the element."""
-    p_list, e_list, xi_list, a_list = [], [], [], []
-    n_el = len(disc.elem_nodes)
-    for p in range(disc.n_nodes):
-        if not disc.colloc_on_node[p]:
-            p_list.append(p)
-            e_list.append(disc.colloc_elem[p])
-            xi_list.append(disc.colloc_xi[p])
-            a_list.append(-1)
-    # node collocation: every element holding the node
-    e_idx, a_idx = np.divmod(np.arange(3 * n_el), 3)
-    rows = disc.elem_nodes[e_idx, a_idx]
+    off = np.nonzero(~disc.colloc_on_node)[0]
+    # node collocation: every element holding the node (two at a junction inside a segment)
+    e_idx, a_idx = np.divmod(np.arange(disc.elem_nodes.size), 3)
+    rows = disc.elem_nodes.ravel()
     on = disc.colloc_on_node[rows]
-    p_arr = np.concatenate([np.array(p_list, int), rows[on]])
-    e_arr = np.concatenate([np.array(e_list, int), e_idx[on]])
-    xi_arr = np.concatenate([np.array(xi_list, float), a_idx[on] - 1.0])
-    a_arr = np.concatenate([np.array(a_list, int), a_idx[on]])
+    p_arr = np.concatenate([off, rows[on]])
+    e_arr = np.concatenate([disc.colloc_elem[off], e_idx[on]])
+    xi_arr = np.concatenate([disc.colloc_xi[off], a_idx[on] - 1.0])
+    a_arr = np.concatenate([np.full(len(off), -1), a_idx[on]])
     return p_arr, e_arr, xi_arr, a_arr
 
 
@@ -124,8 +117,9 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
         x, nrm, wn = disc.rule_geometry(pe, xi, w)  # wn: (P, Q, 3)
         r = x - disc.colloc_points[pp][:, None, :]
         P, Q = x.shape[:2]
-        Gloc[pp, pe] = np.matmul(kelvin_U(r, nu, mu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
-        Hloc[pp, pe] = np.matmul(kelvin_T(r, nrm, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
+        blocks = np.matmul(kelvin_UT(r, nrm, nu, mu).transpose(0, 2, 1), wn)  # (P, 8, 3)
+        Gloc[pp, pe] = blocks[:, :4].reshape(P, 2, 2, 3)
+        Hloc[pp, pe] = blocks[:, 4:].reshape(P, 2, 2, 3)
 
     Gloc[sp, se], Hloc[sp, se] = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
     G = _to_nodes(Gloc, disc.elem_nodes, n)

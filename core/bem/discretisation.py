@@ -80,18 +80,18 @@ class Discretisation:
 
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
-        elem, xi = np.broadcast_arrays(elem, xi)
-        P = self._table[elem]
+        P = np.moveaxis(self._table[elem], -1, 0)  # (10, *elem.shape)
         s = 0.5 * (xi + 1.0)
-        th = P[..., 5] + s * P[..., 6]
+        th = P[5] + s * P[6]
         c, sn = np.cos(th), np.sin(th)
-        x = np.empty(xi.shape + (2,))
-        t = np.empty(xi.shape + (2,))
-        x[..., 0] = P[..., 0] + P[..., 4] * c + s * P[..., 2]
-        x[..., 1] = P[..., 1] + P[..., 4] * sn + s * P[..., 3]
-        t[..., 0] = P[..., 8] - P[..., 7] * sn
-        t[..., 1] = P[..., 9] + P[..., 7] * c
-        n = np.empty_like(t)
+        shp = np.broadcast_shapes(np.shape(elem), np.shape(xi))
+        x = np.empty(shp + (2,))
+        t = np.empty(shp + (2,))
+        n = np.empty(shp + (2,))
+        x[..., 0] = P[0] + P[4] * c + s * P[2]
+        x[..., 1] = P[1] + P[4] * sn + s * P[3]
+        t[..., 0] = P[8] - P[7] * sn
+        t[..., 1] = P[9] + P[7] * c
         n[..., 0] = t[..., 1]
         n[..., 1] = -t[..., 0]
         return x, t, n

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["kelvin_U", "kelvin_T", "kelvin_D", "kelvin_S", "STRESS_INDEX"]
+__all__ = ["kelvin_U", "kelvin_T", "kelvin_UT", "kelvin_D", "kelvin_S", "STRESS_INDEX"]
 
 STRESS_INDEX = ((0, 0), (1, 1), (0, 1))  # (xx, yy, xy)
 _EYE = np.eye(2)
@@ -50,6 +50,31 @@ def kelvin_T(r, n, nu):
     off = c * rn * two_over * rx * ry
     out[..., 0, 1] = off - c * anti
     out[..., 1, 0] = off + c * anti
+    return out
+
+
+def kelvin_UT(r, n, nu, mu):
+    """U and T together, shape (..., 8): U00, U01, U10, U11, T00, T01, T10, T11 (one pass)."""
+    rx, ry = r[..., 0], r[..., 1]
+    nx, ny = n[..., 0], n[..., 1]
+    r2 = rx * rx + ry * ry
+    inv = 1.0 / r2
+    rxx, ryy, rxy = rx * rx * inv, ry * ry * inv, rx * ry * inv
+    out = np.empty(r.shape[:-1] + (8,))
+    cu = 1.0 / (8.0 * np.pi * mu * (1.0 - nu))
+    diag = (-0.5 * (3.0 - 4.0 * nu)) * np.log(r2)
+    out[..., 0] = cu * (diag + rxx)
+    out[..., 3] = cu * (diag + ryy)
+    out[..., 1] = out[..., 2] = cu * rxy
+    a = 1.0 - 2.0 * nu
+    ct = (-1.0 / (4.0 * np.pi * (1.0 - nu))) * inv
+    crn = ct * (rx * nx + ry * ny)
+    anti = (ct * a) * (rx * ny - ry * nx)
+    out[..., 4] = crn * (a + 2.0 * rxx)
+    out[..., 7] = crn * (a + 2.0 * ryy)
+    off = 2.0 * crn * rxy
+    out[..., 5] = off - anti
+    out[..., 6] = off + anti
     return out
 
 
