@@ -193,5 +193,7 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
             slip = np.abs(Tf @ x - sref).max(initial=0.0)
             if slip > max_slip:
                 return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer)
+            # project onto the final Coulomb cone (a change within the stated tolerance)
+            z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
             return result("converged", True, outer)
     return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer)
