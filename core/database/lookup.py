@@ -41,6 +41,11 @@ from core.errors import InputError
 from core.remodeling import micromotion_factor
 
 
+ROW_STRIDE = 8.0
+"""Offset between consecutive trajectories in the keyed array (> any ingrowth range, mm):
+all trajectories become one sorted array, so one ``searchsorted`` inverts them all."""
+
+
 @attrs.frozen(eq=False)
 class IncrementInfo:
     """What happened at each site during one increment.
@@ -99,6 +104,12 @@ class DatabaseLookup:
     direction: np.ndarray  # (nx, ny, 2): +1 grows, -1 resorbs, 0 stays
     final: np.ndarray    # (nx, ny, 2): final h_b
     critical_mm: float
+    keyed: np.ndarray = attrs.field(init=False)  # mono + ROW_STRIDE · row: one sorted array
+
+    def __attrs_post_init__(self):
+        rows = np.arange(self.mono.size // self.t.size, dtype=float)[:, None]
+        keyed = self.mono.reshape(-1, self.t.size) + ROW_STRIDE * rows
+        object.__setattr__(self, "keyed", keyed.reshape(-1))
 
     @classmethod
     def open(cls, path: Path | str, expected: dict[str, Any] | None = None,
@@ -141,9 +152,9 @@ class DatabaseLookup:
                    direction, flip[..., 0] * mono[..., -1], float(critical_mm))
 
     def _axis(self, grid: np.ndarray, values: np.ndarray):
-        clipped = np.clip(values, grid[0], grid[-1])
+        clipped = np.minimum(np.maximum(values, grid[0]), grid[-1])
         pos = (clipped - grid[0]) / (grid[1] - grid[0])
-        i0 = np.clip(np.floor(pos).astype(np.intp), 0, grid.size - 2)
+        i0 = np.minimum(pos.astype(np.intp), grid.size - 2)  # pos >= 0: truncation = floor
         return i0, pos - i0, clipped != values
 
     def increment(self, h, sigma_x, sigma_y, micromotion, dt):
@@ -151,54 +162,51 @@ class DatabaseLookup:
         shape, (h, sx, sy, m, dt) = _flat_inputs(h, sigma_x, sigma_y, micromotion, dt)
         ix, wx, cx = self._axis(self.sigma_x, sx)
         iy, wy, cy = self._axis(self.sigma_y, sy)
-        I = np.stack((ix, ix + 1, ix, ix + 1), axis=1)
-        J = np.stack((iy, iy, iy + 1, iy + 1), axis=1)
-        W = np.stack(((1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy), axis=1)
-        hq = np.clip(h, self.h_init.min(), self.h_init.max())[:, None]
-        end_lo, end_hi = self.final[I, J, 0], self.final[I, J, 1]
-        use_lo = (self.direction[I, J, 0] > 0) & (hq < end_lo)
-        use_hi = (self.direction[I, J, 1] < 0) & (hq > end_hi)
+        ny, nt = self.sigma_y.size, self.t.size
+        point = (ix * ny + iy)[:, None] + np.array([0, ny, 1, ny + 1])  # the 4 grid points
+        ux, uy = (1 - wx)[:, None], (1 - wy)[:, None]
+        W = np.concatenate((ux * uy, wx[:, None] * uy, ux * wy[:, None],
+                            (wx * wy)[:, None]), axis=1)
+        hq = np.minimum(np.maximum(h, self.h_init.min()), self.h_init.max())[:, None]
+        final = self.final.reshape(-1, 2)[point]
+        direction = self.direction.reshape(-1, 2)[point]
+        end_lo, end_hi = final[..., 0], final[..., 1]
+        use_lo = (direction[..., 0] > 0) & (hq < end_lo)
+        use_hi = (direction[..., 1] < 0) & (hq > end_hi)
         both = use_lo & use_hi
-        upper_half = hq >= 0.5 * (end_lo + end_hi)
-        use_lo &= ~(both & upper_half)
-        use_hi &= ~(both & ~upper_half)
+        if both.any():
+            upper_half = hq >= 0.5 * (end_lo + end_hi)
+            use_lo &= ~(both & upper_half)
+            use_hi &= ~(both & ~upper_half)
         active = use_lo | use_hi
-        B = np.where(use_hi, 1, 0)
-        sign = np.where(use_hi, -1.0, 1.0)
+        sign = 1.0 - 2.0 * use_hi
         q = sign * hq
-        nt = self.t.size
+        row = 2 * point + use_hi
+        base = row * nt
         g = self.mono.reshape(-1)
-        row = ((I * self.sigma_y.size + J) * 2 + B) * nt  # flat offset of each trajectory
-        # bisection for the last sample with g <= q (g is non-decreasing along t)
-        lo = np.zeros(q.shape, np.intp)
-        hi = np.full(q.shape, nt - 1, np.intp)
-        at_end = g[row + hi] <= q
-        lo[at_end] = nt - 1
-        for _ in range(max(1, int(nt - 1).bit_length())):
-            mid = (lo + hi) >> 1
-            below = g[row + mid] <= q
-            lo = np.where(below, mid, lo)
-            hi = np.where(below, hi, mid)
-        k = np.minimum(lo, nt - 2)
-        g0, g1 = g[row + k], g[row + k + 1]
-        t0, t1 = self.t[k], self.t[k + 1]
+        # last sample with g <= q, all trajectories at once through the keyed array
+        k = np.searchsorted(self.keyed, q + ROW_STRIDE * row, side="right") - 1 - base
+        k = np.minimum(np.maximum(k, 0), nt - 2)
+        g0, g1 = g[base + k], g[base + k + 1]
         rising = g1 > g0
-        frac = np.where(rising, (q - g0) / np.where(rising, g1 - g0, 1.0), 0.0)
-        tau = np.where(at_end, self.t[-1], t0 + np.clip(frac, 0.0, 1.0) * (t1 - t0))
+        frac = np.minimum(np.maximum((q - g0) / np.where(rising, g1 - g0, 1.0), 0.0), 1.0)
+        frac = np.where(rising, frac, 1.0)
+        t0 = self.t[k]
+        tau = t0 + frac * (self.t[k + 1] - t0)
         factor = micromotion_factor(m, self.critical_mm)[:, None]
         tau_new = tau + dt[:, None] * np.where(use_lo, factor, 1.0)
-        j = np.clip(np.searchsorted(self.t, tau_new, side="right") - 1, 0, nt - 2)
-        s0, s1 = self.t[j], self.t[j + 1]
-        f = np.clip((tau_new - s0) / (s1 - s0), 0.0, 1.0)
-        a0 = g[row + j]
-        h_corner = sign * (a0 + f * (g[row + j + 1] - a0))
+        j = np.minimum(np.searchsorted(self.t, tau_new, side="right") - 1, nt - 2)
+        s0 = self.t[j]
+        f = np.minimum((tau_new - s0) / (self.t[j + 1] - s0), 1.0)
+        a0 = g[base + j]
+        h_corner = sign * (a0 + f * (g[base + j + 1] - a0))
         delta = np.where(active, h_corner - hq, 0.0)
         h_new = h + (W * delta).sum(axis=1)
         clamped = cx | cy
         info = IncrementInfo(
             clamped=int(clamped.sum()), clamped_mask=clamped.reshape(shape),
             equilibrium=(~(active & (W > 0))).all(axis=1).reshape(shape),
-            branch=np.where(active, B, -1).astype(np.int8).reshape(shape + (4,)),
+            branch=np.where(active, use_hi, -1).astype(np.int8).reshape(shape + (4,)),
             weights=W.reshape(shape + (4,)))
         return h_new.reshape(shape), info
 
