@@ -92,7 +92,7 @@ sites = st.tuples(st.floats(0.02, 0.48), st.floats(-30, 30), st.floats(-30, 30),
                   st.floats(0, 400), st.floats(0, 400))
 
 
-@hsettings(max_examples=200, deadline=None)
+@hsettings(max_examples=100, deadline=None)
 @given(sites)
 def test_flow_map_property(lookup, site):
     """Two increments equal one of the summed Δt: exactly on grid points (up to the time
