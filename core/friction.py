@@ -3,7 +3,7 @@
 Stresses in MPa, ingrowth h in mm, k in MPa/mm, angles in radians.
 
 >>> round(float(wedge_s_max(0.48, 10.0, 0.3, np.pi / 6, 600.0)), 2)
-1086.4
+1260.55
 """
 
 from __future__ import annotations

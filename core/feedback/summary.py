@@ -41,8 +41,9 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         x, y = history.site("x")[last], history.site("y")[last]
         resorbed = ((group >= 0) & (h < h_min)) | detached
         lengths = M.interface_length(side, s, x, y, resorbed)
-        if geometry0.axisymmetric:
-            lengths = {"medial": lengths.get("medial", 0.0), "lateral": lengths.get("medial", 0.0)}
+        if geometry0.axisymmetric:  # one interface: report it for both sides
+            one = sum(lengths.values())
+            lengths = {"medial": one, "lateral": one}
         met["interface_resorbed_length_mm"] = lengths
         stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
         y_tip = float(stem_y.min())

@@ -122,3 +122,34 @@ def test_everything_in_the_lazy_zone_stops_at_once(tmp_path):
 def test_distortion_stop(tmp_path):
     s = run(make_case(jac=1.0), tmp_path / "r", increment=grow_or_resorb, quiet=True)
     assert s["status"] == "distortion" and s["iterations"] == 1
+
+
+def test_mixed_segments_screw_bead_smooth(tmp_path):
+    """A per-side segment table: each site gets its segment's model; smooth sites keep f."""
+    from pathlib import Path
+
+    from core.case import load_case
+
+    case = load_case(Path(__file__).resolve().parents[2] / "cases" / "examples" / "mixed_coating.toml")
+    import attrs
+
+    case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2))
+    seen = set()
+
+    def inc(g, h, sx, sy, m, dt):
+        seen.add(g)
+        return grow_or_resorb(g, h, sx, sy, m, dt)
+
+    s = run(case, tmp_path / "r", increment=inc, quiet=True)
+    assert s["iterations"] >= 1
+    h = History.open(tmp_path / "r" / "history.zarr")
+    group = np.asarray(h.attrs["site_group"])
+    side = np.asarray(h.attrs["site_side"])
+    sfrac = np.asarray(h.attrs["site_s"])
+    assert seen == {0, 1}
+    # proximal 38 %: screw medially, bead laterally; distal: smooth (-1)
+    assert set(group[(side == "medial") & (sfrac < 0.37)]) == {group[(side == "medial") & (sfrac < 0.37)][0]}
+    assert group[(side == "medial") & (sfrac < 0.37)][0] != group[(side == "lateral") & (sfrac < 0.37)][0]
+    assert (group[sfrac > 0.39] == -1).all()
+    f = h.site("f_eff")[-1]
+    assert np.allclose(f[group == -1], 0.3)

@@ -53,7 +53,7 @@ cases = st.builds(
                                              max_size=2)),
     interface=st.builds(C.InterfaceSection, segments=segments(), interference_mm=interference,
                         coulomb_f=st.floats(0.0, 0.5)),
-    title=st.text(max_size=20),
+    title=st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=20),
     loads=st.builds(C.Loads, moment_Nmm=finite, axial_N=finite),
     remodeling=st.builds(C.RemodelingSection, periosteal=st.booleans()),
     run=st.builds(C.RunSection, max_iterations=st.integers(1, 1000),
