@@ -6,7 +6,7 @@ Usage (from the repository root)::
     python bench/database.py sample --plugin screw   # mean cost of one trajectory (random
                                                      # points of the 1 MPa grid) → full-build time
     python bench/database.py efficiency              # 1 → 2 workers on a real 3×3 sub-grid
-    python bench/database.py error --db A.zarr [--db B.zarr] [--sites 24]
+    python bench/database.py error --db A.zarr [--db B.zarr] [--sites 24] [--on-grid]
                                                      # lookup vs direct simulation, mm
 
 Each prints one JSON object per measurement.
@@ -115,6 +115,9 @@ def bench_error(args):
         r = np.random.default_rng(args.seed)
         h = r.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo), n)
         sx, sy = r.uniform(-25, 0, n), r.uniform(-30, -5, n)
+        if args.on_grid:  # isolates the error that does not come from stress interpolation
+            sx, sy = lookup.sigma_x[np.abs(lookup.sigma_x[:, None] - sx).argmin(0)], \
+                lookup.sigma_y[np.abs(lookup.sigma_y[:, None] - sy).argmin(0)]
         dt = r.uniform(50, 500, n)
         t0 = time.perf_counter()
         got, info = lookup.increment(h, sx, sy, 0.0, dt)
@@ -125,7 +128,7 @@ def bench_error(args):
         t_direct = time.perf_counter() - t0
         err = np.abs(got - want)
         emit(bench="database_error", db=str(db), step_MPa=lookup.attrs["grid"]["step_MPa"],
-             sites=n, max_abs_mm=round(float(err.max()), 5),
+             sites=n, on_grid=args.on_grid, max_abs_mm=round(float(err.max()), 5),
              median_abs_mm=round(float(np.median(err)), 5),
              median_abs_increment_direct_mm=round(float(np.median(np.abs(want - h))), 5),
              lookup_s=round(t_lookup, 5), direct_s=round(t_direct, 1),
@@ -151,6 +154,7 @@ def main(argv=None):
     s.add_argument("--db", action="append", required=True)
     s.add_argument("--sites", type=int, default=24)
     s.add_argument("--seed", type=int, default=2)
+    s.add_argument("--on-grid", action="store_true", help="stresses snapped to grid points")
     s.set_defaults(func=bench_error)
     args = p.parse_args(argv)
     args.func(args)

@@ -1,0 +1,41 @@
+"""The real screw cell (core.local.simulate) through the database, on a 2 × 2 stress grid.
+
+Slow (tens of seconds of BEM): runs with ``HIPSTAB_SLOW_TESTS=1``. The database error over
+the full stress range is measured by ``bench/database.py error``.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from core.database.build import build_database
+from core.database.grid import StressGrid
+from core.database.lookup import DatabaseLookup, DirectLookup
+
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not os.environ.get("HIPSTAB_SLOW_TESTS"),
+                                 reason="set HIPSTAB_SLOW_TESTS=1 (BEM builds, ~1 min)")]
+
+
+def test_real_screw_database_against_direct_simulation(tmp_path, screw):
+    local = pytest.importorskip("core.local")
+    path = tmp_path / "screw.zarr"
+    grid = StressGrid(step=10.0, sigma_min=-20.0, sigma_max=-10.0)
+    build_database(screw, path, settings=local.LocalSettings(), grid=grid, workers=0,
+                   progress=False)
+    lookup = DatabaseLookup.open(path)
+    assert lookup.final[1, 1, 0] > 0.02  # σx = σy = -10 MPa: grows from 0.02 mm
+    # on a grid point, from a state on the stored growth trajectory: the stored trajectory
+    i = j = 1
+    h_b = lookup.mono[i, j, 0]
+    k = int(np.argmax(h_b > 0.5 * (h_b[0] + h_b[-1])))
+    dt = lookup.t[k + 20] - lookup.t[k]
+    h_new, _ = lookup.increment(h_b[k], -10.0, -10.0, 0.0, dt)
+    assert h_new == pytest.approx(h_b[k + 20], abs=1e-12)
+    # the direct simulation restarts from a flat front at that depth: close, not equal
+    direct, _ = DirectLookup(screw, "roller", local.LocalSettings()).increment(
+        h_b[k], -10.0, -10.0, 0.0, dt)
+    assert abs(direct - h_new) < 0.25 * abs(h_new - h_b[k]) + 0.005
