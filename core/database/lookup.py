@@ -139,6 +139,22 @@ class DatabaseLookup:
                                read_array(root, "h_init", path), h_b, critical)
 
     @classmethod
+    def for_model(cls, model, wall: str = "roller", settings=None, step: float = 1.0, *,
+                  build: bool = True, **build_options) -> DatabaseLookup:
+        """The lookup a case run uses: the cached database for these arguments (built if
+        missing, unless ``build=False``), checked against them attribute by attribute."""
+        from core.database.build import CHUNK_SIGMA_Y, default_settings
+        from core.database.cache import ensure_database
+        from core.database.grid import StressGrid, TimeGrid
+        from core.database.identity import identity
+
+        settings = default_settings() if settings is None else settings
+        path = ensure_database(model, wall, settings, step, build=build, **build_options)
+        grid = StressGrid(step=step)
+        expected = identity(model, wall, settings, grid, TimeGrid(), min(CHUNK_SIGMA_Y, grid.n))
+        return cls.open(path, expected=expected)
+
+    @classmethod
     def from_arrays(cls, path, attributes, sigma_x, sigma_y, t, h_init, h_b,
                     critical_mm) -> DatabaseLookup:
         start, final = h_b[..., 0], h_b[..., -1]

@@ -189,3 +189,5 @@ def test_ensure_database_builds_into_the_cache_or_names_the_command(tmp_path, mo
     assert (path / "done" / "c" / "0" / "0").stat().st_mtime_ns == stamp
     other = database_path(screw, "roller", settings, 10)
     assert other != path
+    lookup = DatabaseLookup.for_model(screw, "fixed", settings, 10, build=False)
+    assert lookup.attrs["wall"] == "fixed"

@@ -35,7 +35,14 @@ def test_real_screw_database_against_direct_simulation(tmp_path, screw):
     dt = lookup.t[k + 20] - lookup.t[k]
     h_new, _ = lookup.increment(h_b[k], -10.0, -10.0, 0.0, dt)
     assert h_new == pytest.approx(h_b[k + 20], abs=1e-12)
-    # the direct simulation restarts from a flat front at that depth: close, not equal
-    direct, _ = DirectLookup(screw, "roller", local.LocalSettings()).increment(
-        h_b[k], -10.0, -10.0, 0.0, dt)
-    assert abs(direct - h_new) < 0.25 * abs(h_new - h_b[k]) + 0.005
+    # direct simulation from the branch's own start (same flat initial front) = database
+    direct = DirectLookup(screw, "roller", local.LocalSettings())
+    h0 = float(lookup.h_init[0])
+    d_start, _ = direct.increment(h0, -10.0, -10.0, 0.0, lookup.t[k])
+    db_start, _ = lookup.increment(h0, -10.0, -10.0, 0.0, lookup.t[k])
+    assert abs(d_start - db_start) < 2e-3
+    # restarted mid-way from a flat front at h, the direct simulation moves the same way but
+    # not by the same amount: the database remembers the evolved front shape (measured in
+    # bench/database.py error --on-grid; here ~70% more growth for the flat restart)
+    d_mid, _ = direct.increment(h_b[k], -10.0, -10.0, 0.0, dt)
+    assert np.sign(d_mid - h_b[k]) == np.sign(h_new - h_b[k])
