@@ -174,6 +174,21 @@ def test_two_worker_local_cluster_build(tmp_path, screw, settings, built):
     assert store_bytes(path) == store_bytes(built)
 
 
+def test_finish_a_killed_build_on_a_running_scheduler(tmp_path, screw, settings, built):
+    from distributed import LocalCluster
+
+    path = tmp_path / "remote.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        build_database(screw, path, settings=settings, step=10, workers=0,
+                       simulate=FailAfter(40), progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
+                      host="127.0.0.1") as cluster:
+        result = build_database(screw, path, settings=settings, step=10, simulate=simulate,
+                                scheduler=cluster.scheduler_address, progress=False)
+    assert 0 < result.chunks_computed < 7
+    assert store_bytes(path) == store_bytes(built)
+
+
 def test_ensure_database_builds_into_the_cache_or_names_the_command(tmp_path, monkeypatch,
                                                                     screw, settings):
     monkeypatch.setenv("HIPSTAB_CACHE", str(tmp_path / "cache"))
