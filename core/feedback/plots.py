@@ -45,15 +45,21 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
     fig, ax = plt.subplots(figsize=(5, 8))
     stem = boundary_edges(mesh.elements[mesh.region_mask("stem")])
     bone = boundary_edges(mesh.elements[mesh.region_mask("bone")])
+    moved = np.abs(n1 - n0).max(initial=0.0)
+    size = np.ptp(n0, axis=0).max()
+    # remodeling moves are sub-millimetre: magnify them so the pattern can be seen
+    mag = float(max(1.0, np.floor(0.03 * size / moved))) if moved > 0 else 1.0
+    shown = n0 + mag * (n1 - n0)
     _draw_edges(ax, n0, stem, colors="0.5", linewidths=1.0, label="stem")
     _draw_edges(ax, n0, bone, colors="tab:blue", linewidths=0.8, label="bone, initial")
-    _draw_edges(ax, n1, bone, colors="tab:red", linewidths=0.8, label=f"bone, iteration {n}")
+    _draw_edges(ax, shown, bone, colors="tab:red", linewidths=0.8,
+                label=f"bone, iteration {n}" + (f" (changes ×{mag:g})" if mag > 1 else ""))
     ax.autoscale()
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm]  (medial ← → lateral)" if not geometry0.axisymmetric else "r [mm]")
     ax.set_ylabel("y [mm] (proximal ↑)")
     ax.legend(loc="lower right", fontsize=7)
-    ax.set_title("bone outline, initial and last")
+    ax.set_title(f"bone outline, initial and last (largest move {moved:.3g} mm)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
