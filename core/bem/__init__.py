@@ -2,6 +2,28 @@
 
 Knows nothing about bone or implants.  Units: mm and MPa throughout.
 
+Method, in one paragraph: the boundary is a closed counter-clockwise chain of segments
+(straight :class:`Line` or circular :class:`Arc`), each divided into equal 3-node
+quadratic elements mapped exactly (arcs by angle).  Displacement and traction are
+interpolated quadratically, continuous within a segment.  Every segment owns its end
+nodes, so a corner carries two nodes ("double node"), one per side, each with its own
+normal, condition and traction.  Interior nodes are collocated at the node; segment end
+nodes are collocated inside their element at ξ = ±2/3, which keeps the two copies of a
+corner independent for any pair of conditions.  Singular integrals: log-weighted Gauss
+for ``ln r`` in U; rigid-body identity for the diagonal of H at node collocation points;
+analytic subtraction of the Cauchy principal value (plus the ½ free term) at the off-node
+points; graded subdivision for elements near a collocation or interior point.
+Boundary stress: traction plus the tangential strain from a five-node derivative of the
+displacement along the segment (plane-strain Hooke).  Interior stress: Somigliana (D, S
+kernels) with the uniform state of the nearest boundary point subtracted.
+
+Boundary conditions are imposed in the local (outward normal, tangent) frame of each
+node; :class:`Traction` and :class:`Displacement` take global x/y components.
+
+Limitations: corner rows converge more slowly than the rest (the end-node displacement is
+extrapolated from ξ = ±2/3); stress singularities at re-entrant or mixed-condition corners
+are not resolved, only approximated; points passed to ``stress_at`` must lie strictly inside.
+
 Modules: :mod:`.geometry` (curves), :mod:`.conditions` (boundary conditions), :mod:`.mesh`
 (segments, closed chain), :mod:`.discretisation` (nodes, elements, collocation, double
 nodes), :mod:`.quadrature`, :mod:`.kernels` (Kelvin U, T, D, S), :mod:`.integration`

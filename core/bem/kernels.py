@@ -111,3 +111,41 @@ def kelvin_S(r, n, nu, mu):
             )
             out[..., k, m] = c * val
     return out
+
+
+def somigliana_integrand(r, n, t, u, nu, mu):
+    """``Σ_k D_kij t_k − S_kij u_k`` in one pass, shape (..., 3 [xx, yy, xy]).
+
+    Same as contracting :func:`kelvin_D` with the traction ``t`` and :func:`kelvin_S` with
+    the displacement ``u``, without forming the (…, 2, 3) kernels.
+    """
+    rx, ry = r[..., 0], r[..., 1]
+    r2 = rx * rx + ry * ry
+    rr = np.sqrt(r2)
+    ex, ey = rx / rr, ry / rr
+    nx, ny = n[..., 0], n[..., 1]
+    tx, ty = t[..., 0], t[..., 1]
+    ux, uy = u[..., 0], u[..., 1]
+    a = 1.0 - 2.0 * nu
+    cd = 1.0 / (4.0 * np.pi * (1.0 - nu) * rr)
+    cs = mu / (2.0 * np.pi * (1.0 - nu) * r2)
+    te = tx * ex + ty * ey
+    ue = ux * ex + uy * ey
+    un = ux * nx + uy * ny
+    drdn = ex * nx + ey * ny
+    out = np.empty(r.shape[:-1] + (3,))
+    for m, (ti, tj, ei, ej, ui, uj, ni, nj, diag) in enumerate((
+        (tx, tx, ex, ex, ux, ux, nx, nx, 1.0),
+        (ty, ty, ey, ey, uy, uy, ny, ny, 1.0),
+        (tx, ty, ex, ey, ux, uy, nx, ny, 0.0),
+    )):
+        eiej = ei * ej
+        d = cd * (a * (ti * ej + tj * ei - diag * te) + 2.0 * eiej * te)
+        s = cs * (
+            2.0 * drdn * (a * diag * ue + nu * (ui * ej + uj * ei) - 4.0 * eiej * ue)
+            + 2.0 * nu * (ni * ej + nj * ei) * ue
+            + a * (2.0 * un * eiej + nj * ui + ni * uj)
+            - (1.0 - 4.0 * nu) * un * diag
+        )
+        out[..., m] = d - s
+    return out

@@ -8,7 +8,7 @@ import numpy as np
 from .assembly import assemble_discretisation
 from .discretisation import Discretisation, discretise, dshape, shape
 from .integration import quadrature_entries
-from .kernels import kelvin_D, kelvin_S
+from .kernels import somigliana_integrand
 from .mesh import Mesh
 
 __all__ = ["solve", "Solution"]
@@ -120,14 +120,12 @@ class Solution:
             nodes3 = d.elem_nodes[pe]
             N = np.broadcast_to(shape(xi), x.shape[:2] + (3,))
             wj = np.broadcast_to(w, x.shape[:2]) * d.jac[pe][:, None]
-            du = np.einsum("kqa,kai->kqi", N, self.displacement[nodes3]) - (
-                u0[pp][:, None, :] + np.einsum("kij,kqj->kqi", grad[pp], x - x0[pp][:, None, :])
+            du = np.matmul(N, self.displacement[nodes3]) - (
+                u0[pp][:, None, :] + np.matmul(x - x0[pp][:, None, :], grad[pp].transpose(0, 2, 1))
             )
-            dt = np.einsum("kqa,kai->kqi", N, self.traction[nodes3]) - np.einsum("kij,kqj->kqi", S0[pp], nrm)
+            dt = np.matmul(N, self.traction[nodes3]) - np.matmul(nrm, S0[pp])  # S0 symmetric
             r = x - p[pp][:, None, :]
-            val = np.einsum("kqcm,kqc,kq->km", kelvin_D(r, nu), dt, wj) - np.einsum(
-                "kqcm,kqc,kq->km", kelvin_S(r, nrm, nu, mu), du, wj
-            )
+            val = np.einsum("kq,kqm->km", wj, somigliana_integrand(r, nrm, dt, du, nu, mu))
             for m in range(3):
                 out[:, m] += np.bincount(pp, val[:, m], minlength=len(p))
         return out

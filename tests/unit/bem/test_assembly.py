@@ -89,3 +89,16 @@ def test_material_validated():
         solve(rectangle(1, 1, 1, 1), -1.0, 0.3)
     with pytest.raises(ValueError):
         solve(rectangle(1, 1, 1, 1), 1.0, 0.5)
+
+
+def test_fused_somigliana_integrand_matches_kernels():
+    from core.bem.kernels import kelvin_D, kelvin_S, somigliana_integrand
+
+    rng = np.random.default_rng(0)
+    r = rng.normal(size=(50, 2))
+    n = rng.normal(size=(50, 2))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    t, u = rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
+    mu = E / (2 * (1 + NU))
+    ref = np.einsum("kcm,kc->km", kelvin_D(r, NU), t) - np.einsum("kcm,kc->km", kelvin_S(r, n, NU, mu), u)
+    assert np.allclose(somigliana_integrand(r, n, t, u, NU, mu), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
