@@ -23,7 +23,6 @@ import functools
 import attrs
 import numpy as np
 
-from .geometry import element_map
 from .mesh import Mesh
 
 __all__ = ["Discretisation", "discretise", "shape", "dshape", "END_COLLOCATION"]

@@ -5,7 +5,7 @@ import pytest
 
 from core.bem import solve
 from core.bem.assembly import assemble
-from core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell, uniform_displacement
+from core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell
 
 
 @pytest.mark.parametrize("mesh", [

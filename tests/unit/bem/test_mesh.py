@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from core.bem import Arc, Fixed, Free, Line, Mesh, NormalStress, Roller, Segment
+from core.bem import Arc, Fixed, Free, Line, Mesh, Roller, Segment
 from core.bem.discretisation import discretise
 
 from core.bem.benchmarks import lame_quarter, rectangle
@@ -86,3 +86,17 @@ def test_row_layout_double_nodes():
         assert np.allclose(d.nodes[sl.stop - 1], d.nodes[nxt.start])  # corner copies
     assert np.allclose(d.normals[d.segment_slices[0]], [0, -1])
     assert np.allclose(d.normals[d.segment_slices[1]], [1, 0])
+
+
+def test_element_geometry_matches_reference_map_and_is_exact():
+    from core.bem.geometry import element_map
+
+    d = discretise(lame_quarter(2))
+    e = np.repeat(np.arange(len(d.jac)), 5)
+    xi = np.tile(np.linspace(-1, 1, 5), len(d.jac))
+    x, t, n = d.geometry(e, xi)
+    xr, dxr = element_map(d.base[e], d.lin[e], d.radius[e], d.theta0[e], d.dtheta[e], xi)
+    assert np.allclose(x, xr) and np.allclose(t, dxr / d.jac[e][:, None])
+    arcs = d.radius[e] > 0
+    assert np.allclose(np.linalg.norm(x[arcs], axis=1), d.radius[e][arcs])  # exact arc
+    assert np.allclose(np.einsum("ki,ki->k", t, n), 0.0)

@@ -1,7 +1,6 @@
 """Uniform stress patch: quadratic elements on straight sides reproduce it to round-off."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings, strategies as st
 
 from core.bem import Displacement, Fixed, Line, Mesh, Segment, Traction, solve
