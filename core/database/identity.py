@@ -27,7 +27,8 @@ FORMAT = "hipstab-ingrowth-db"
 FORMAT_VERSION = 1
 
 IDENTITY_KEYS = ("format", "format_version", "plugin", "plugin_version", "parameters", "wall",
-                 "settings", "code_version", "grid")
+                 "material", "law", "mesh_plan", "sampling_depth_mm", "settings", "code_version",
+                 "grid")
 """Attributes that must agree between a store and the case (or build) that uses it."""
 
 
@@ -60,6 +61,11 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
         "plugin_version": str(model.version),
         "parameters": attrs.asdict(model),
         "wall": wall,
+        # the settings the SPEC names, repeated at the top for readers of the attributes
+        "material": settings.material,
+        "law": settings.law,
+        "mesh_plan": settings.plan,
+        "sampling_depth_mm": settings.sampling_depth_mm,
         "settings": settings,
         "code_version": core.__version__,
         "grid": {

@@ -51,7 +51,8 @@ def test_layout_and_attributes(built, screw, settings):
     for key in ("plugin", "plugin_version", "parameters", "wall", "settings", "code_version",
                 "created", "grid", "status_codes"):
         assert key in a
-    assert a["settings"]["law"]["s0_plus"] == 0.00132 and a["settings"]["plan"] == "default"
+    assert a["settings"]["law"]["s0_plus"] == 0.00132 and a["mesh_plan"] == "default"
+    assert a["law"] == a["settings"]["law"] and a["material"] == {"E_MPa": 18000.0, "nu": 0.28}
     assert a["settings"]["sampling_depth_mm"] == 0.005 and a["grid"]["step_MPa"] == 10.0
     t = root["t"][:]
     assert t[0] == 0 and np.all(np.diff(t) > 0)
@@ -112,9 +113,9 @@ def test_mismatching_store_is_refused(tmp_path, screw, settings, built):
     law = attrs.evolve(settings.law, s0_plus=0.0015)
     other = attrs.evolve(settings, law=law)
     expected = identity(screw, "roller", other, StressGrid(step=10), TimeGrid(), 7)
-    with pytest.raises(InputError, match=r"settings\.law\.s0_plus") as err:
+    with pytest.raises(InputError, match=r"law\.s0_plus = 0\.00132, the case needs 0\.0015") as err:
         DatabaseLookup.open(built, expected=expected)
-    assert err.value.field == "settings.law.s0_plus" and str(built) in str(err.value)
+    assert err.value.field == "law.s0_plus" and str(built) in str(err.value)
     params = identity(attrs.evolve(screw, block_height_mm=2.0), "roller", settings,
                       StressGrid(step=10), TimeGrid(), 7)
     with pytest.raises(InputError, match="parameters.block_height_mm"):

@@ -55,7 +55,7 @@ def test_build_refuses_a_store_built_for_something_else(built, capsys):
             "--workers", "0"]
     args = parser().parse_args(argv)
     assert args.quiet is True
-    with pytest.raises(InputError, match="database built for settings"):
+    with pytest.raises(InputError, match="database built for"):
         args.func(args)
     with pytest.raises(InputError, match="--param"):
         args = parser().parse_args(["db", "build", "screw", "--param", "nope", "--out", "x"])
