@@ -40,10 +40,15 @@ def _singular_pairs(disc: Discretisation):
     e_idx, a_idx = np.divmod(np.arange(disc.elem_nodes.size), 3)
     rows = disc.elem_nodes.ravel()
     on = disc.colloc_on_node[rows]
-    p_arr = np.concatenate([off, rows[on]])
-    e_arr = np.concatenate([disc.colloc_elem[off], e_idx[on]])
-    xi_arr = np.concatenate([disc.colloc_xi[off], a_idx[on] - 1.0])
-    a_arr = np.concatenate([np.full(len(off), -1), a_idx[on]])
+    # shared corners: row a is collocated at the corner, which also starts the first
+    # element of the next segment (its node b there counts as a's own node)
+    ca = np.array([a for a, _ in disc.corner_pairs], int)
+    cb = np.array([b for _, b in disc.corner_pairs], int)
+    ce = np.nonzero(disc.elem_nodes[:, 0][None, :] == cb[:, None])[1] if len(cb) else np.zeros(0, int)
+    p_arr = np.concatenate([off, rows[on], ca])
+    e_arr = np.concatenate([disc.colloc_elem[off], e_idx[on], ce])
+    xi_arr = np.concatenate([disc.colloc_xi[off], a_idx[on] - 1.0, np.full(len(ca), -1.0)])
+    a_arr = np.concatenate([np.full(len(off), -1), a_idx[on], np.zeros(len(ca), int)])
     return p_arr, e_arr, xi_arr, a_arr
 
 

@@ -64,6 +64,12 @@ class Discretisation:
     colloc_on_node: np.ndarray  # (N,) bool
     u_known: np.ndarray  # (N, 2) bool, local (n, t) components with displacement prescribed
     bc_values: np.ndarray  # (N, 2) prescribed local values (mm or MPa)
+    # corners with one shared displacement: (a, b) = (last node of a segment, first of the
+    # next); row a is collocated at the corner, row b is dropped; the shared displacement
+    # is u = u_p + null @ w (constraints from both sides' prescribed components)
+    corner_pairs: tuple[tuple[int, int], ...] = ()
+    corner_up: tuple[np.ndarray, ...] = ()
+    corner_null: tuple[np.ndarray, ...] = ()
 
     @property
     def n_nodes(self) -> int:
@@ -181,7 +187,53 @@ def discretise(mesh: Mesh) -> Discretisation:
     values = np.zeros((n_nodes, 2))
     for seg, sl in zip(mesh.segments, slices):
         u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
+
+    pairs, ups, nulls = [], [], []
+    colloc_elem, colloc_xi, colloc_on = partial.colloc_elem.copy(), partial.colloc_xi.copy(), partial.colloc_on_node.copy()
+    for k, sl in enumerate(slices):
+        a, b = sl.stop - 1, slices[(k + 1) % len(slices)].start
+        shared = _shared_corner(normals, tangents, u_known, values, a, b)
+        if shared is None:
+            continue
+        pairs.append((a, b))
+        ups.append(shared[0])
+        nulls.append(shared[1])
+        colloc_on[a] = True
+        colloc_xi[a] = 1.0  # the corner itself, end of the last element of segment k
+        cp[a] = nodes[a]
     return attrs.evolve(
         partial, nodes=nodes, normals=normals, tangents=tangents, colloc_points=cp,
-        u_known=u_known, bc_values=values,
+        u_known=u_known, bc_values=values, colloc_elem=colloc_elem, colloc_xi=colloc_xi,
+        colloc_on_node=colloc_on, corner_pairs=tuple(pairs), corner_up=tuple(ups),
+        corner_null=tuple(nulls),
     )
+
+
+def _shared_corner(normals, tangents, u_known, values, a, b):
+    """``(u_p, null)`` if corner copies a, b can share one displacement, else None.
+
+    Sharing needs exactly two unknowns at the corner (its one collocation point gives two
+    equations): the free directions of the shared displacement plus the traction
+    components that are unknown because their displacement is prescribed.  That holds
+    for free/loaded–anything-but-doubly-supported corners; e.g. a roller beside a fixed
+    side, two fixed sides or two collinear rollers keep independent copies with off-node
+    collocation (their displacement is prescribed anyway, or their extra traction unknown
+    needs the second equation).
+    """
+    rows, vals = [], []
+    for node in (a, b):
+        for c, d in enumerate((normals[node], tangents[node])):
+            if u_known[node, c]:
+                rows.append(d)
+                vals.append(values[node, c])
+    if not rows:
+        return np.zeros(2), np.eye(2)
+    C, v = np.array(rows), np.array(vals)
+    _, sv, vt = np.linalg.svd(C)
+    rank = int(np.sum(sv > 1e-8 * sv[0]))
+    if (2 - rank) + len(rows) != 2:
+        return None
+    up = np.linalg.lstsq(C, v, rcond=1e-8)[0]
+    if np.abs(C @ up - v).max() > 1e-9 * (1.0 + np.abs(v).max()):
+        return None  # inconsistent prescribed displacements: keep the copies apart
+    return up, vt[rank:].T

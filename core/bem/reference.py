@@ -33,14 +33,17 @@ def assemble_reference(mesh, E: float, nu: float, epsabs: float = 1e-13, epsrel:
         x, _, nn = disc.geometry(np.array([e]), np.array([float(xi)]))
         return x[0] - xc, nn[0]
 
+    partner = dict(disc.corner_pairs)  # shared corner: row a owns the copy b as well
     for p in range(n):
         xc = disc.colloc_points[p]
+        own = {p, partner.get(p, p)}
         for e, nodes3 in enumerate(disc.elem_nodes):
             jac = disc.jac[e]
+            held = [k for k in range(3) if nodes3[k] in own]
             if disc.colloc_elem[p] == e:
                 xic = disc.colloc_xi[p]
-            elif p in nodes3:
-                xic = float(np.nonzero(nodes3 == p)[0][0] - 1)
+            elif held and disc.colloc_on_node[p]:
+                xic = float(held[0] - 1)
             else:
                 xic = None
             pts = None if xic is None or abs(xic) == 1.0 else [xic]
@@ -60,7 +63,7 @@ def assemble_reference(mesh, E: float, nu: float, epsabs: float = 1e-13, epsrel:
                         if xic is None:
                             H[row, col] += quad(ft, -1, 1, **opts)[0]
                         elif disc.colloc_on_node[p]:
-                            if nodes3[a] != p:  # own block from the rigid-body identity below
+                            if nodes3[a] not in own:  # own block from the rigid-body identity below
                                 H[row, col] += quad(ft, -1, 1, points=pts, **opts)[0]
                         else:
                             cpv = quad(lambda xi: ft(xi) * (xi - xic), -1, 1, weight="cauchy", wvar=xic, **opts)[0]

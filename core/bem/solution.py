@@ -239,12 +239,35 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     vals = disc.bc_values.ravel()
     A = np.where(known_u[None, :], -Gl, Hl)
     rhs = Gl[:, ~known_u] @ vals[~known_u] - Hl[:, known_u] @ vals[known_u]
+    # shared corners: one displacement u = u_p + null·w for both copies, one row block
+    keep_cols = np.ones(2 * n, bool)
+    keep_rows = np.ones(2 * n, bool)
+    extra = []
+    for (a, b), up, null in zip(disc.corner_pairs, disc.corner_up, disc.corner_null):
+        cols = np.r_[2 * a: 2 * a + 2, 2 * b: 2 * b + 2]
+        kn = known_u[cols]
+        rhs += Hl[:, cols[kn]] @ vals[cols[kn]]  # their u enters through u_p instead
+        keep_cols[cols[~kn]] = False
+        Hab = H[:, 2 * a: 2 * a + 2] + H[:, 2 * b: 2 * b + 2]
+        rhs -= Hab @ up
+        extra.append(Hab @ null)
+        keep_rows[2 * b: 2 * b + 2] = False
+    if extra:
+        A = np.concatenate([A[:, keep_cols]] + extra, axis=1)[keep_rows]
+        rhs = rhs[keep_rows]
     _check_supported(disc)
-    x = np.linalg.solve(A, rhs)
+    z = np.linalg.solve(A, rhs)
+    x = np.zeros(2 * n)
+    x[keep_cols] = z[: int(keep_cols.sum())]
     u_loc = np.where(known_u, vals, x).reshape(n, 2)
     t_loc = np.where(known_u, x, vals).reshape(n, 2)
     u = np.einsum("kjc,kc->kj", Q, u_loc)
     t = np.einsum("kjc,kc->kj", Q, t_loc)
+    offset = int(keep_cols.sum())
+    for (a, b), up, null in zip(disc.corner_pairs, disc.corner_up, disc.corner_null):
+        k = null.shape[1]
+        u[a] = u[b] = up + null @ z[offset: offset + k]
+        offset += k
 
     duds = _nodal_tangential_derivative(disc, u)
     stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)

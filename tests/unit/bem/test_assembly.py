@@ -54,25 +54,36 @@ def test_lame_rows_consistent_with_exact_solution():
     assert res[1] < res[0] / 4
 
 
-def test_thread_cell_equilibrium():
-    """Resultant force and moment of the boundary tractions vanish."""
-    for bonded in (False, True):
-        sol = solve(thread_cell(n=(4, 2, 6, 2, 6), bonded=bonded, sx=-3.0, sy=-10.0), E, NU)
-        d = sol.disc
-        from core.bem.discretisation import shape
-        from core.bem.quadrature import gauss
+def _resultants(sol):
+    from core.bem.discretisation import shape
+    from core.bem.quadrature import gauss
 
-        xg, wg = gauss(6)
-        e = np.repeat(np.arange(len(d.elem_nodes)), 6)
-        xi = np.tile(xg, len(d.elem_nodes))
-        x, _, _ = d.geometry(e, xi)
-        t = np.einsum("ka,kai->ki", shape(xi), sol.traction[d.elem_nodes[e]])
-        w = np.tile(wg, len(d.elem_nodes)) * d.jac[e]
-        force = (w[:, None] * t).sum(0)
-        moment = np.sum(w * (x[:, 0] * t[:, 1] - x[:, 1] * t[:, 0]))
-        scale = 10.0 * 1.0  # σy times the cell size
-        assert np.abs(force).max() < 1e-3 * scale, force
-        assert abs(moment) < 1e-3 * scale, moment
+    d = sol.disc
+    xg, wg = gauss(6)
+    e = np.repeat(np.arange(len(d.elem_nodes)), 6)
+    xi = np.tile(xg, len(d.elem_nodes))
+    x, _, _ = d.geometry(e, xi)
+    t = np.einsum("ka,kai->ki", shape(xi), sol.traction[d.elem_nodes[e]])
+    w = np.tile(wg, len(d.elem_nodes)) * d.jac[e]
+    return (w[:, None] * t).sum(0), np.sum(w * (x[:, 0] * t[:, 1] - x[:, 1] * t[:, 0]))
+
+
+@pytest.mark.parametrize("bonded", [False, True])
+def test_thread_cell_equilibrium(bonded):
+    """Resultant force and moment of the boundary tractions vanish, to discretisation error.
+
+    The flank corner B is a stress singularity (free surface against a support), so the
+    tractions near it converge slowly; the imbalance is small and shrinks with refinement.
+    """
+    plan = np.array((4, 2, 6, 2, 6))
+    load = 3.0 * 1.0 + 10.0 * 0.5 * np.tan(np.pi / 6)  # |σx|·side + |σy|·top, N/mm
+    errors = []
+    for k in (1, 2):
+        sol = solve(thread_cell(n=tuple(k * plan), bonded=bonded, sx=-3.0, sy=-10.0), E, NU)
+        force, moment = _resultants(sol)
+        errors.append(np.abs(force).max() / load)
+        assert abs(moment) < 1e-3 * load
+    assert errors[0] < 5e-3 and errors[1] < 0.6 * errors[0], errors
 
 
 def test_unsupported_problem_rejected():

@@ -70,14 +70,14 @@ def test_convergence_rate():
     Quadratic interpolation of a smooth field has nodal-value error O(h³) and derivative
     error O(h²); the boundary stress takes the tangential derivative of the displacement,
     so it converges about one order lower.  The maximum stress error sits at the corner
-    rows, where the end-node displacement comes from an off-node collocation point
-    (measured slopes 2.74 and 1.79 for h = 1/2 … 1/16); the bounds leave margin for the
-    pre-asymptotic range of the coarsest meshes.
+    rows (the one-sided derivative at a corner); measured slopes 2.89 and 1.81 for
+    h = 1/4 … 1/32, rising towards 3 and 2 on the finer pairs.  The bounds leave margin
+    for the pre-asymptotic range of the coarsest meshes.
     """
-    ns = np.array([2, 4, 8, 16])
+    ns = np.array([4, 8, 16, 32])
     errs = np.array([_errors(n)[1:] for n in ns])
     h = 1.0 / ns
     slope_u = np.polyfit(np.log(h), np.log(errs[:, 0]), 1)[0]
     slope_s = np.polyfit(np.log(h), np.log(errs[:, 1]), 1)[0]
-    assert slope_u >= 2.5, f"displacement convergence slope {slope_u:.2f}"
-    assert slope_s >= 1.5, f"stress convergence slope {slope_s:.2f}"
+    assert slope_u >= 2.7, f"displacement convergence slope {slope_u:.2f}"
+    assert slope_s >= 1.6, f"stress convergence slope {slope_s:.2f}"

@@ -69,10 +69,29 @@ def test_nodes_lie_on_curves_and_normals_point_out():
     assert np.allclose(r[outer], 2.0) and np.allclose(r[bore], 1.0)
     assert np.allclose(d.normals[outer], d.nodes[outer] / 2.0)
     assert np.allclose(d.normals[bore], -d.nodes[bore])
-    # collocation points of segment ends lie inside their element, on the curve
+    # every collocation point lies on the curve of its segment
     rc = np.linalg.norm(d.colloc_points, axis=1)
-    assert np.allclose(rc[bore], 1.0)
-    assert not d.colloc_on_node[bore.start] and not d.colloc_on_node[bore.stop - 1]
+    assert np.allclose(rc[bore], 1.0) and np.allclose(rc[outer], 2.0)
+
+
+def test_corner_copies_share_displacement_where_possible():
+    from core.bem import Fixed
+    from core.bem.benchmarks import kirsch_quarter
+
+    d = discretise(lame_quarter(2))  # roller/free/roller/pressure: every corner shared
+    assert d.corner_pairs == ((4, 5), (13, 14), (18, 19), (27, 0))
+    for a, b in d.corner_pairs:
+        assert d.colloc_on_node[a] and np.allclose(d.colloc_points[a], d.nodes[a])
+    # collinear rollers (Kirsch split line) and fixed–fixed corners keep separate copies,
+    # collocated inside their elements
+    dk = discretise(kirsch_quarter())
+    first = dk.segment_slices[1].start
+    assert all(b != first for _, b in dk.corner_pairs)
+    assert not dk.colloc_on_node[first]
+    c = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    df = discretise(Mesh([Segment(Line(c[k], c[(k + 1) % 4]), 1, Fixed() if k < 2 else Free()) for k in range(4)]))
+    assert (2, 3) not in df.corner_pairs  # fixed–fixed at (1, 0)
+    assert (5, 6) in df.corner_pairs  # fixed–free at (1, 1)
 
 
 def test_row_layout_double_nodes():
