@@ -7,9 +7,10 @@ Method, in one paragraph: the boundary is a closed counter-clockwise chain of se
 quadratic elements mapped exactly (arcs by angle).  Displacement and traction are
 interpolated quadratically, continuous within a segment.  Every segment owns its end
 nodes, so a corner carries two nodes ("double node"), one per side, each with its own
-normal, condition and traction.  Interior nodes are collocated at the node; segment end
-nodes are collocated inside their element at ξ = ±2/3, which keeps the two copies of a
-corner independent for any pair of conditions.  Singular integrals: log-weighted Gauss
+normal, condition and traction.  Interior nodes are collocated at the node.  A corner
+with exactly two unknowns shares one displacement between its copies and is collocated
+at the corner; other corners (e.g. fixed–fixed) keep independent copies collocated
+inside their elements at ξ = ±2/3.  Singular integrals: log-weighted Gauss
 for ``ln r`` in U; rigid-body identity for the diagonal of H at node collocation points;
 analytic subtraction of the Cauchy principal value (plus the ½ free term) at the off-node
 points; graded subdivision for elements near a collocation or interior point.
@@ -20,9 +21,12 @@ kernels) with the uniform state of the nearest boundary point subtracted.
 Boundary conditions are imposed in the local (outward normal, tangent) frame of each
 node; :class:`Traction` and :class:`Displacement` take global x/y components.
 
-Limitations: corner rows converge more slowly than the rest (the end-node displacement is
-extrapolated from ξ = ±2/3); stress singularities at re-entrant or mixed-condition corners
-are not resolved, only approximated; points passed to ``stress_at`` must lie strictly inside.
+Limitations: corner rows converge more slowly than the rest (one-sided derivative, and
+tractions oscillate mildly next to a corner); stress singularities at re-entrant or
+mixed-condition corners are not resolved, only approximated; curves are lines and arcs
+only (a moving front must be built from them); self-intersection and holes
+(multiply-connected domains) are not supported; points passed to ``stress_at`` must lie
+strictly inside.
 
 Modules: :mod:`.geometry` (curves), :mod:`.conditions` (boundary conditions), :mod:`.mesh`
 (segments, closed chain), :mod:`.discretisation` (nodes, elements, collocation, double

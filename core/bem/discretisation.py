@@ -7,13 +7,22 @@ in mesh order.  A corner (the junction of two segments) therefore appears twice:
 last node of one segment and the first node of the next, each copy with its own normal,
 condition, displacement and traction ("double node").
 
-Collocation
------------
-Interior nodes of a segment are collocated at the node itself.  The two end nodes of a
-segment are collocated inside their element, at ξ = ∓2/3 (partially discontinuous
-collocation), so that the two copies of a corner give independent equations whatever the
-conditions on either side, and the boundary is smooth at every collocation point (free
-term ½δ_ij).  Nodal interpolation stays continuous within a segment.
+Collocation and corners
+-----------------------
+Interior nodes of a segment are collocated at the node itself.  At a corner the two
+copies have two tractions (one per side) and, physically, one displacement:
+
+* *Shared corner* — when the corner has exactly two unknowns (free directions of the
+  common displacement plus traction components left unknown by prescribed displacement
+  components), both copies carry one common displacement, constrained by every
+  displacement component prescribed on either side, and the corner is collocated once,
+  at the corner point (its free term comes from the rigid-body identity).  This covers
+  free/loaded–anything, roller–roller at an angle, fixed–free/loaded, …
+* *Independent copies* — otherwise (fixed–fixed, fixed–roller, collinear rollers, …) each
+  copy keeps its own unknowns and is collocated inside its element at ξ = ∓2/3, where the
+  boundary is smooth (free term ½δ_ij), so the two copies give independent equations.
+
+Nodal interpolation stays continuous within a segment.
 """
 
 from __future__ import annotations

@@ -34,8 +34,10 @@ class Solution:
     ``boundary_stress`` are the nodes of each segment in travel order, segment after segment
     in mesh order (``2·n_elements + 1`` rows per segment).  A corner — where a segment ends
     and the next begins — has two rows, the last of one segment and the first of the next:
-    same coordinates, but each copy carries its own segment's normal, traction and stress
-    (the displacement of the copies agrees to discretisation accuracy).
+    same coordinates, but each copy carries its own segment's normal, traction and stress.
+    The displacement of the two copies is identical where the corner could be solved with
+    one shared displacement (see :mod:`core.bem.discretisation`), otherwise it agrees to
+    discretisation accuracy.
     ``segment_slices[k]`` selects the rows of segment ``k``; its first and last rows are the
     segment's end nodes.
 
