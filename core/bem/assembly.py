@@ -99,12 +99,13 @@ def _singular_blocks(disc, p, e, xic, a, nu, mu):
 
 
 def _to_nodes(loc, elem_nodes, n):
-    """Element-local blocks (Nc, E, 2, 2, 3) → matrix (2·Nc, 2·n) over node columns."""
+    """Element-local blocks (Nc, E, 8, 3) → matrices G, H (2·Nc, 2·n) over node columns."""
     nc, ne = loc.shape[:2]
     conn = np.zeros((ne * 3, n))
     conn[np.arange(ne * 3), elem_nodes.ravel()] = 1.0
-    out = loc.transpose(0, 2, 3, 1, 4).reshape(nc * 4, ne * 3) @ conn  # (p, i, j) × node
-    return out.reshape(nc, 2, 2, n).transpose(0, 1, 3, 2).reshape(2 * nc, 2 * n)
+    out = loc.transpose(0, 2, 1, 3).reshape(nc * 8, ne * 3) @ conn  # (p, kind, i, j) × node
+    out = out.reshape(nc, 2, 2, 2, n).transpose(1, 0, 2, 4, 3).reshape(2, 2 * nc, 2 * n)
+    return out[0], out[1]
 
 
 def assemble_discretisation(disc: Discretisation, E: float, nu: float):
@@ -116,26 +117,20 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     skip = np.zeros((n, n_el), bool)
     skip[sp, se] = True
 
-    Gloc = np.zeros((n, n_el, 2, 2, 3))
-    Hloc = np.zeros((n, n_el, 2, 2, 3))
+    # element-local blocks: [G00, G01, G10, G11, H00, H01, H10, H11] × local node
+    loc = np.zeros((n, n_el, 8, 3))
     for pp, pe, xi, w in quadrature_entries(disc, disc.colloc_points, skip):
         x, nrm, wn = disc.rule_geometry(pe, xi, w)  # wn: (P, Q, 3)
         r = x - disc.colloc_points[pp][:, None, :]
-        P, Q = x.shape[:2]
-        blocks = np.matmul(kelvin_UT(r, nrm, nu, mu).transpose(0, 2, 1), wn)  # (P, 8, 3)
-        Gloc[pp, pe] = blocks[:, :4].reshape(P, 2, 2, 3)
-        Hloc[pp, pe] = blocks[:, 4:].reshape(P, 2, 2, 3)
-
-    Gloc[sp, se], Hloc[sp, se] = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
-    G = _to_nodes(Gloc, disc.elem_nodes, n)
-    H = _to_nodes(Hloc, disc.elem_nodes, n)
+        loc[pp, pe] = np.matmul(kelvin_UT(r, nrm, nu, mu).transpose(0, 2, 1), wn)
+    gs, hs = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
+    loc[sp, se] = np.concatenate([gs.reshape(-1, 4, 3), hs.reshape(-1, 4, 3)], axis=1)
+    G, H = _to_nodes(loc, disc.elem_nodes, n)
 
     # rigid-body identity for the diagonal blocks of node-collocated rows
     on = np.nonzero(disc.colloc_on_node)[0]
-    rows = (2 * on[:, None] + np.arange(2)).ravel()
-    Hr = H[rows].reshape(len(on), 2, n, 2)
-    diag = -Hr.sum(axis=2)  # (P, 2 [i], 2 [j]); own block is still zero
-    H[rows[:, None], (2 * np.repeat(on, 2)[:, None] + np.arange(2))] = diag.reshape(-1, 2)
+    H4 = H.reshape(n, 2, n, 2)
+    H4[on, :, on, :] = -H4[on].sum(axis=2)  # own block is still zero when summed
     return H, G
 
 

@@ -233,16 +233,26 @@ def _shared_corner(normals, tangents, u_known, values, a, b):
     for node in (a, b):
         for c, d in enumerate((normals[node], tangents[node])):
             if u_known[node, c]:
-                rows.append(d)
-                vals.append(values[node, c])
+                rows.append((float(d[0]), float(d[1])))
+                vals.append(float(values[node, c]))
     if not rows:
         return np.zeros(2), np.eye(2)
-    C, v = np.array(rows), np.array(vals)
-    _, sv, vt = np.linalg.svd(C)
-    rank = int(np.sum(sv > 1e-8 * sv[0]))
+    # rows are unit vectors: rank 2 iff some row is not parallel to the first
+    (d1x, d1y), v1 = rows[0], vals[0]
+    cross = [abs(d1x * dy - d1y * dx) for dx, dy in rows]
+    k = int(np.argmax(cross))
+    rank = 2 if cross[k] > 1e-8 else 1
     if (2 - rank) + len(rows) != 2:
         return None
-    up = np.linalg.lstsq(C, v, rcond=1e-8)[0]
-    if np.abs(C @ up - v).max() > 1e-9 * (1.0 + np.abs(v).max()):
+    if rank == 2:
+        (dkx, dky), vk = rows[k], vals[k]
+        det = d1x * dky - d1y * dkx
+        up = np.array([(v1 * dky - d1y * vk) / det, (d1x * vk - v1 * dkx) / det])
+        null = np.zeros((2, 0))
+    else:
+        up = v1 * np.array([d1x, d1y])
+        null = np.array([[-d1y], [d1x]])
+    resid = max(abs(dx * up[0] + dy * up[1] - v) for (dx, dy), v in zip(rows, vals))
+    if resid > 1e-9 * (1.0 + max(abs(v) for v in vals)):
         return None  # inconsistent prescribed displacements: keep the copies apart
-    return up, vt[rank:].T
+    return up, null
