@@ -75,10 +75,11 @@ class Discretisation:
     bc_values: np.ndarray  # (N, 2) prescribed local values (mm or MPa)
     # corners with one shared displacement: (a, b) = (last node of a segment, first of the
     # next); row a is collocated at the corner, row b is dropped; the shared displacement
-    # is u = u_p + null @ w (constraints from both sides' prescribed components)
+    # is u = u_p + null @ w (constraints from both sides' prescribed components);
+    # corner_up (K, 2) stacks u_p, corner_null (2K, W) the null-space bases block-diagonally
     corner_pairs: tuple[tuple[int, int], ...] = ()
-    corner_up: tuple[np.ndarray, ...] = ()
-    corner_null: tuple[np.ndarray, ...] = ()
+    corner_up: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 2)))
+    corner_null: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 0)))
 
     @property
     def n_nodes(self) -> int:
@@ -213,9 +214,19 @@ def discretise(mesh: Mesh) -> Discretisation:
     return attrs.evolve(
         partial, nodes=nodes, normals=normals, tangents=tangents, colloc_points=cp,
         u_known=u_known, bc_values=values, colloc_elem=colloc_elem, colloc_xi=colloc_xi,
-        colloc_on_node=colloc_on, corner_pairs=tuple(pairs), corner_up=tuple(ups),
-        corner_null=tuple(nulls),
+        colloc_on_node=colloc_on, corner_pairs=tuple(pairs), corner_up=np.array(ups).reshape(-1, 2),
+        corner_null=_block_diag(nulls),
     )
+
+
+def _block_diag(blocks):
+    """Block-diagonal (2K, Σ k) matrix of (2, k) blocks."""
+    out = np.zeros((2 * len(blocks), sum(b.shape[1] for b in blocks)))
+    col = 0
+    for c, b in enumerate(blocks):
+        out[2 * c: 2 * c + 2, col: col + b.shape[1]] = b
+        col += b.shape[1]
+    return out
 
 
 def _shared_corner(normals, tangents, u_known, values, a, b):

@@ -51,17 +51,13 @@ def quadrature_entries(disc, points, skip=None):
     p, e = np.nonzero(keep & (rho < upper))
     if len(p):
         xg, wg = gauss(N_SUB)
-        rules = []
-        for pk, ek in zip(p.tolist(), e.tolist()):
-            b = graded_breakpoints(xi_star[pk, ek], dist[pk, ek] / disc.jac[ek])
-            half = 0.5 * np.diff(b)
-            mid = 0.5 * (b[1:] + b[:-1])
-            rules.append(((mid[:, None] + half[:, None] * xg).ravel(), (half[:, None] * wg).ravel()))
-        q = max(len(x) for x, _ in rules)
-        xi = np.ones((len(p), q))
-        w = np.zeros((len(p), q))
-        for k, (x, wk) in enumerate(rules):
-            xi[k, : len(x)] = x
-            w[k, : len(x)] = wk
+        delta = (dist[p, e] / disc.jac[e]).tolist()
+        cuts = [graded_breakpoints(xs, dl, as_list=True) for xs, dl in zip(xi_star[p, e].tolist(), delta)]
+        width = max(len(c) for c in cuts)
+        b = np.array([c + [c[-1]] * (width - len(c)) for c in cuts])  # pad: empty intervals
+        half = 0.5 * np.diff(b, axis=1)
+        mid = 0.5 * (b[:, 1:] + b[:, :-1])
+        xi = (mid[..., None] + half[..., None] * xg).reshape(len(p), -1)
+        w = (half[..., None] * wg).reshape(len(p), -1)
         groups.append((p, e, xi, w))
     return groups

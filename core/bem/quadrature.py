@@ -75,13 +75,14 @@ def log_gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return nodes, weights
 
 
-def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0) -> np.ndarray:
+def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0, as_list: bool = False):
     """Breakpoints in [-1, 1] for an element seen from a point close to it.
 
     The point lies at distance ``delta`` (in units of the element coordinate ξ) from the
     element point ``xi_star``.  Subintervals grow geometrically away from ``xi_star`` so that
     each is no longer than ``ratio`` times its distance to the point: an ``n``-point Gauss
-    rule on each then converges like a regular one.
+    rule on each then converges like a regular one.  Returns an array, or a list if
+    ``as_list``.
     """
     delta = max(float(delta), 1e-9)
     xs = min(max(float(xi_star), -1.0), 1.0)
@@ -97,4 +98,4 @@ def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0) -> np.n
         b = max(-1.0, b - ratio * hypot(delta, xs - b))
         left.append(b)
     left.reverse()
-    return np.array(left + right)
+    return left + right if as_list else np.array(left + right)

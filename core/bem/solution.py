@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import attrs
 import numpy as np
 
@@ -152,6 +154,27 @@ _D5 = np.array([
 _D3 = np.array([[-3, 4, -1], [-1, 0, 1], [1, -4, 3]]) / 2.0
 
 
+@functools.lru_cache(maxsize=64)
+def _stencils(plan: tuple[int, ...]):
+    """Node indices (N, 5) and weights (N, 5) of the du/dξ stencils for element counts ``plan``."""
+    idx, wts = [], []
+    start = 0
+    for n_el in plan:
+        m = 2 * n_el + 1
+        stencil, width = (_D5, 5) if m >= 5 else (_D3, 3)
+        j = np.arange(m)
+        k = np.clip(j - width // 2, 0, m - width)
+        ix = start + k[:, None] + np.arange(width)[None, :]
+        wt = stencil[j - k]
+        if width < 5:
+            ix = np.pad(ix, ((0, 0), (0, 5 - width)), mode="edge")
+            wt = np.pad(wt, ((0, 0), (0, 5 - width)))
+        idx.append(ix)
+        wts.append(wt)
+        start += m
+    return np.concatenate(idx), np.concatenate(wts)
+
+
 def _nodal_tangential_derivative(disc, u):
     """du/ds at the nodes (N, 2) from the nodal values of each segment.
 
@@ -161,16 +184,10 @@ def _nodal_tangential_derivative(disc, u):
     accurate and the quartic does not add the O(h²) error of differentiating one
     quadratic element.  Segments of one element use their quadratic.
     """
-    out = np.empty_like(u)
-    for sl in disc.segment_slices:
-        m = sl.stop - sl.start
-        h = disc.jac[disc.colloc_elem[sl.start]]  # node spacing in arc length
-        stencil, width = (_D5, 5) if m >= 5 else (_D3, 3)
-        j = np.arange(m)
-        k = np.clip(j - width // 2, 0, m - width)
-        idx = k[:, None] + np.arange(width)[None, :]
-        out[sl] = np.einsum("jw,jwi->ji", stencil[j - k], u[sl][idx]) / h
-    return out
+    plan = tuple((sl.stop - sl.start - 1) // 2 for sl in disc.segment_slices)
+    idx, wts = _stencils(plan)
+    h = disc.jac[disc.colloc_elem]  # node spacing in arc length, per node
+    return np.einsum("nw,nwi->ni", wts, u[idx]) / h[:, None]
 
 
 def _check_supported(disc):
@@ -244,18 +261,17 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     # shared corners: one displacement u = u_p + null·w for both copies, one row block
     keep_cols = np.ones(2 * n, bool)
     keep_rows = np.ones(2 * n, bool)
-    extra = []
-    for (a, b), up, null in zip(disc.corner_pairs, disc.corner_up, disc.corner_null):
-        cols = np.r_[2 * a: 2 * a + 2, 2 * b: 2 * b + 2]
+    if disc.corner_pairs:
+        ca, cb = np.array(disc.corner_pairs).T
+        cols = np.stack([2 * ca, 2 * ca + 1, 2 * cb, 2 * cb + 1], -1).ravel()
         kn = known_u[cols]
         rhs += Hl[:, cols[kn]] @ vals[cols[kn]]  # their u enters through u_p instead
         keep_cols[cols[~kn]] = False
-        Hab = H[:, 2 * a: 2 * a + 2] + H[:, 2 * b: 2 * b + 2]
-        rhs -= Hab @ up
-        extra.append(Hab @ null)
-        keep_rows[2 * b: 2 * b + 2] = False
-    if extra:
-        A = np.concatenate([A[:, keep_cols]] + extra, axis=1)[keep_rows]
+        H3 = H.reshape(2 * n, n, 2)
+        Hab = (H3[:, ca] + H3[:, cb]).reshape(2 * n, -1)  # (2N, 2K)
+        rhs -= Hab @ disc.corner_up.ravel()
+        keep_rows[np.stack([2 * cb, 2 * cb + 1], -1).ravel()] = False
+        A = np.concatenate([A[:, keep_cols], Hab @ disc.corner_null], axis=1)[keep_rows]
         rhs = rhs[keep_rows]
     _check_supported(disc)
     z = np.linalg.solve(A, rhs)
@@ -265,11 +281,10 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     t_loc = np.where(known_u, x, vals).reshape(n, 2)
     u = np.einsum("kjc,kc->kj", Q, u_loc)
     t = np.einsum("kjc,kc->kj", Q, t_loc)
-    offset = int(keep_cols.sum())
-    for (a, b), up, null in zip(disc.corner_pairs, disc.corner_up, disc.corner_null):
-        k = null.shape[1]
-        u[a] = u[b] = up + null @ z[offset: offset + k]
-        offset += k
+    if disc.corner_pairs:
+        shared = disc.corner_up + (disc.corner_null @ z[int(keep_cols.sum()):]).reshape(-1, 2)
+        u[ca] = shared
+        u[cb] = shared
 
     duds = _nodal_tangential_derivative(disc, u)
     stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
