@@ -144,16 +144,13 @@ class Discretisation:
         return xi, np.linalg.norm(x - p, axis=-1)
 
 
-def discretise(mesh: Mesh) -> Discretisation:
-    """Build nodes, elements, collocation points and local conditions for ``mesh``."""
-    params = {k: [] for k in ("base", "lin", "radius", "theta0", "dtheta")}
+@functools.lru_cache(maxsize=64)
+def _topology(plan: tuple[int, ...]):
+    """Index arrays that depend only on the element counts: elements, slices, collocation."""
     elem_nodes, elem_segment, slices = [], [], []
     colloc_elem, colloc_xi, colloc_on_node = [], [], []
     offset = e_offset = 0
-    for k, seg in enumerate(mesh.segments):
-        n = seg.n_elements
-        for key, val in seg.curve.element_params(n).items():
-            params[key].append(val)
+    for k, n in enumerate(plan):
         elem_nodes.append(offset + 2 * np.arange(n)[:, None] + np.arange(3)[None, :])
         elem_segment.append(np.full(n, k))
         slices.append(slice(offset, offset + 2 * n + 1))
@@ -169,17 +166,26 @@ def discretise(mesh: Mesh) -> Discretisation:
         colloc_on_node.append(on)
         offset += 2 * n + 1
         e_offset += n
-    p = {k: np.concatenate(v) for k, v in params.items()}
+    out = tuple(np.concatenate(v) for v in (elem_nodes, elem_segment, colloc_elem, colloc_xi, colloc_on_node))
+    for arr in out:
+        arr.setflags(write=False)
+    return out + (tuple(slices),)
+
+
+def discretise(mesh: Mesh) -> Discretisation:
+    """Build nodes, elements, collocation points and local conditions for ``mesh``."""
+    plan = tuple(seg.n_elements for seg in mesh.segments)
+    elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, slices = _topology(plan)
+    params = [seg.curve.element_params(seg.n_elements) for seg in mesh.segments]
+    p = {k: np.concatenate([q[k] for q in params]) for k in params[0]}
     jac = 0.5 * (np.abs(p["radius"] * p["dtheta"]) + np.linalg.norm(p["lin"], axis=1))
-    elem_nodes = np.concatenate(elem_nodes)
-    n_nodes = offset
+    n_nodes = slices[-1].stop
 
     partial = Discretisation(
         nodes=np.zeros((0, 2)), normals=np.zeros((0, 2)), tangents=np.zeros((0, 2)),
-        elem_nodes=elem_nodes, jac=jac, segment_slices=tuple(slices),
-        elem_segment=np.concatenate(elem_segment), colloc_points=np.zeros((0, 2)),
-        colloc_elem=np.concatenate(colloc_elem), colloc_xi=np.concatenate(colloc_xi),
-        colloc_on_node=np.concatenate(colloc_on_node),
+        elem_nodes=elem_nodes, jac=jac, segment_slices=slices,
+        elem_segment=elem_segment, colloc_points=np.zeros((0, 2)),
+        colloc_elem=colloc_elem0, colloc_xi=colloc_xi0, colloc_on_node=colloc_on0,
         u_known=np.zeros((0, 2), bool), bc_values=np.zeros((0, 2)), **p,
     )
     # node coordinates and frames, exact on the curve
@@ -199,7 +205,7 @@ def discretise(mesh: Mesh) -> Discretisation:
         u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
 
     pairs, ups, nulls = [], [], []
-    colloc_elem, colloc_xi, colloc_on = partial.colloc_elem.copy(), partial.colloc_xi.copy(), partial.colloc_on_node.copy()
+    colloc_elem, colloc_xi, colloc_on = colloc_elem0, colloc_xi0.copy(), colloc_on0.copy()
     for k, sl in enumerate(slices):
         a, b = sl.stop - 1, slices[(k + 1) % len(slices)].start
         shared = _shared_corner(normals, tangents, u_known, values, a, b)
