@@ -23,7 +23,7 @@ import numpy as np
 import zarr
 
 from core.database.grid import StressGrid, TimeGrid, chunk_slices
-from core.database.identity import identity
+from core.database.identity import IDENTITY_KEYS, code_fingerprint, identity
 from core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
 from core.errors import InputError
@@ -148,9 +148,12 @@ def prepare_store(path: Path, ident: dict, grid: StressGrid, times: TimeGrid, h_
                 fresh = True  # killed while creating the layout: nothing computed yet
             else:
                 try:
-                    check_identity(root, ident, path)
+                    check_identity(root, ident, path, IDENTITY_KEYS + ("code_fingerprint",))
                 except InputError as exc:
-                    raise InputError(f"{exc.reason}; use --force to overwrite it",
+                    hint = (" (the local physics code changed since this store was started: "
+                            "chunks of both versions must not be mixed)"
+                            if exc.field == "code_fingerprint" else "")
+                    raise InputError(f"{exc.reason}{hint}; use --force to overwrite it",
                                      file=exc.file, field=exc.field) from None
     if fresh:
         create_store(path, ident, grid, times, h_init, chunk_y)
@@ -232,6 +235,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
     grid = StressGrid(step=step) if grid is None else grid
     ident = identity(model, wall, settings, grid, times, min(chunk_y, grid.n))
+    ident["code_fingerprint"] = code_fingerprint(model)
     started = time.perf_counter()
     pending, repaired, problems = prepare_store(path, ident, grid, times,
                                                 tuple(model.initial_ingrowths),

@@ -88,6 +88,13 @@ def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.
                          f"{build_command(model, wall, settings, step, path)}",
                          file=str(path), field="database")
     path.parent.mkdir(parents=True, exist_ok=True)
-    build_database(model, path, wall=wall, settings=settings, step=step, workers=workers,
+    options = dict(wall=wall, settings=settings, step=step, workers=workers,
                    scheduler=scheduler, progress=progress, simulate=simulate)
+    try:
+        build_database(model, path, **options)
+    except InputError as exc:
+        if exc.field != "code_fingerprint":
+            raise
+        # an unfinished cache entry started by other code: ours to restart from scratch
+        build_database(model, path, force=True, **options)
     return path

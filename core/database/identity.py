@@ -13,8 +13,11 @@ grid. ``created`` is recorded but never compared.
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 import math
+import sys
+from pathlib import Path
 from typing import Any
 
 import attrs
@@ -77,6 +80,34 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
             "chunk_sigma_y": chunk_y,
         },
     })
+
+
+PHYSICS_MODULES = ("core.local", "core.bem", "core.remodeling", "core.materials", "core.stimuli",
+                   "core.protocols", "core.friction")
+
+
+def code_fingerprint(model) -> str:
+    """Hash of the source of the local physics a build runs: the package of the model class
+    and :data:`PHYSICS_MODULES` (an injected trajectory function is not covered).
+
+    A build only resumes a store made by the same code (otherwise chunks computed before and
+    after an edit would be mixed); ``code_version`` alone does not change with every edit.
+    """
+    files: set[Path] = set()
+    module = sys.modules.get(type(model).__module__)
+    if getattr(module, "__file__", None):
+        files |= set(Path(module.__file__).parent.glob("*.py"))
+    for name in PHYSICS_MODULES:
+        try:
+            path = Path(importlib.import_module(name).__file__)
+        except ImportError:
+            continue
+        files |= set(path.parent.glob("*.py")) if path.name == "__init__.py" else {path}
+    h = hashlib.sha256()
+    for f in sorted(files):
+        h.update(f"{f.parent.name}/{f.name}\n".encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def digest(ident: dict[str, Any]) -> str:

@@ -35,6 +35,7 @@ def database_info(path: Path | str) -> dict[str, Any]:
         "parameters": attributes.get("parameters"),
         "settings": attributes.get("settings"),
         "code_version": attributes.get("code_version"),
+        "code_fingerprint": attributes.get("code_fingerprint"),
         "created": attributes.get("created"),
         "grid": {**attributes.get("grid", {}),
                  "sigma_x_MPa": [float(v) for v in read_array(root, "sigma_x", path)[[0, -1]]],

@@ -131,6 +131,20 @@ def test_mismatching_store_is_refused(tmp_path, screw, settings, built):
     assert store_bytes(path) == store_bytes(built)
 
 
+def test_resume_refuses_a_store_started_by_other_code(tmp_path, screw, settings, monkeypatch):
+    import core.database.build as build_module
+
+    path = tmp_path / "edited.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        build_database(screw, path, settings=settings, step=10, workers=0,
+                       simulate=FailAfter(20), progress=False)
+    monkeypatch.setattr(build_module, "code_fingerprint", lambda model: "edited")
+    with pytest.raises(InputError, match="local physics code changed") as err:
+        build_database(screw, path, settings=settings, step=10, workers=0, simulate=simulate,
+                       progress=False)
+    assert err.value.field == "code_fingerprint"
+
+
 def test_corrupt_and_truncated_stores_are_reported(tmp_path, screw, settings, built):
     import shutil
 
