@@ -100,10 +100,10 @@ def _singular_blocks(disc, p, e, xic, a, nu, mu):
 
 def _to_nodes(loc, elem_nodes, n):
     """Element-local blocks (Nc, E, 8, 3) → matrices G, H (2·Nc, 2·n) over node columns."""
-    nc, ne = loc.shape[:2]
-    conn = np.zeros((ne * 3, n))
-    conn[np.arange(ne * 3), elem_nodes.ravel()] = 1.0
-    out = loc.transpose(0, 2, 1, 3).reshape(nc * 8, ne * 3) @ conn  # (p, kind, i, j) × node
+    nc = loc.shape[0]
+    out = np.zeros((nc, 8, n))
+    for a in range(3):  # for fixed a every node occurs at most once, so += is safe
+        out[:, :, elem_nodes[:, a]] += loc[:, :, :, a].transpose(0, 2, 1)
     out = out.reshape(nc, 2, 2, 2, n).transpose(1, 0, 2, 4, 3).reshape(2, 2 * nc, 2 * n)
     return out[0], out[1]
 

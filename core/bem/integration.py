@@ -15,7 +15,7 @@ from .quadrature import gauss, graded_breakpoints
 
 __all__ = ["quadrature_entries"]
 
-TIERS = ((3.0, 5), (1.0, 8), (0.3, 16))  # (minimum distance / element length, Gauss points)
+TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
 N_SUB = 8  # Gauss points per subinterval of a graded subdivision
 
 
