@@ -16,6 +16,7 @@ from core.case import SMOOTH, Case, Loads
 from core.errors import InputError, UnknownPluginError
 from core.materials import BUILTIN_MATERIALS, Material
 from core.registry import Registry, get_registry
+from core.remodeling import RemodelingLaw
 
 
 @attrs.frozen
@@ -67,6 +68,14 @@ def _build(cls, kwargs: dict, file: str, field: str):
         return cls(**kwargs)
     except (TypeError, ValueError) as exc:
         raise InputError(str(exc), file=file, field=field) from None
+
+
+def remodeling_law(case: Case) -> RemodelingLaw:
+    """The rate-law parameters of a case's [remodeling] section."""
+    r = case.remodeling
+    return RemodelingLaw(s0_minus=r.s0_minus, s0_plus=r.s0_plus, rate_K=r.rate_K,
+                         stimulus_factor=r.stimulus_factor,
+                         micromotion_critical_mm=r.micromotion_critical_mm)
 
 
 def materials_of(case: Case) -> dict[str, Material]:

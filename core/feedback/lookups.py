@@ -15,13 +15,9 @@ from core.case import Case
 def local_settings(case: Case):
     """Local-simulation settings implied by a case's remodeling section."""
     from core.local import LocalSettings
-    from core.remodeling import RemodelingLaw
+    from core.resolve import remodeling_law
 
-    r = case.remodeling
-    law = RemodelingLaw(s0_minus=r.s0_minus, s0_plus=r.s0_plus, rate_K=r.rate_K,
-                        stimulus_factor=r.stimulus_factor,
-                        micromotion_critical_mm=r.micromotion_critical_mm)
-    return LocalSettings(law=law, sampling_depth_mm=r.sampling_depth_mm)
+    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm)
 
 
 def make_increment(case: Case, groups, mode: str, *, build: bool = True,

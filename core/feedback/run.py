@@ -14,8 +14,7 @@ from core.case import Case, structure, unstructure
 from core.errors import InputError
 from core.hookspecs import hookimpl
 from core.registry import get_registry
-from core.remodeling import RemodelingLaw
-from core.resolve import ResolvedCase, resolve
+from core.resolve import ResolvedCase, remodeling_law, resolve
 
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
@@ -24,13 +23,6 @@ from .state import IterationRecord, LoopState
 from .vtu import VtuObserver
 
 HISTORY = "history.zarr"
-
-
-def _law(case: Case) -> RemodelingLaw:
-    r = case.remodeling
-    return RemodelingLaw(s0_minus=r.s0_minus, s0_plus=r.s0_plus, rate_K=r.rate_K,
-                         stimulus_factor=r.stimulus_factor,
-                         micromotion_critical_mm=r.micromotion_critical_mm)
 
 
 def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
@@ -47,7 +39,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
-    ctx = Context(model=model, sites=sites, loads=loads, law=_law(case), stimulus=resolved.stimulus,
+    ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap_MPa,
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,

@@ -1,0 +1,87 @@
+"""Run the dissertation's 26 cases (cases/table6..8) and print the summary table.
+
+    python examples/run_dissertation_cases.py --out runs/cases [--mesh coarse]
+        [--max-iterations 100] [--db-step 5] [--jobs 2] [--only table7]
+
+``--mesh``, ``--max-iterations`` and ``--db-step`` override the case files (the shipped
+cases use the default mesh, 300 iterations and the 1 MPa databases); the overrides are
+printed with the table so a reader knows what was run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import attrs
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_one(path: str, out: str, mesh: str | None, iters: int | None, step: float | None) -> dict:
+    from core.case import load_case
+    from core.feedback import run
+
+    case = load_case(path)
+    g, r = case.global_, case.run
+    case = attrs.evolve(case, global_=attrs.evolve(g, mesh=mesh or g.mesh),
+                        run=attrs.evolve(r, max_iterations=iters or r.max_iterations,
+                                         database_step_MPa=step or r.database_step_MPa))
+    t0 = time.perf_counter()
+    summary = run(case, out, quiet=True, file=path)
+    summary["wall_s"] = time.perf_counter() - t0
+    return summary
+
+
+def row(name: str, s: dict) -> str:
+    m = s.get("metrics", {})
+    irl = m.get("interface_resorbed_length_mm", {})
+    hump = m.get("periosteal_hump_mm", {})
+    cap = m.get("load_capacity_N", {})
+    return (f"| {name} | {s['status']} | {s['iterations']} | {m.get('calcar_resorption_mm2', 0):.3f} | "
+            f"{m.get('lateral_corner_resorption_mm2', 0):.3f} | "
+            f"{irl.get('medial', 0):.1f} / {irl.get('lateral', 0):.1f} | "
+            f"{hump.get('medial', 0):.4f} / {hump.get('lateral', 0):.4f} | "
+            f"{cap.get('initial', 0) / 1e3:.1f} → {cap.get('last', 0) / 1e3:.1f} | {s['wall_s']:.0f} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "cases")
+    ap.add_argument("--mesh", default=None)
+    ap.add_argument("--max-iterations", type=int, default=None)
+    ap.add_argument("--db-step", type=float, default=None)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--only", default=None, help="table6 | table7 | table8")
+    args = ap.parse_args()
+    paths = sorted((ROOT / "cases").glob("table*/case*.toml"),
+                   key=lambda p: (p.parent.name, int(p.stem[4:])))
+    if args.only:
+        paths = [p for p in paths if p.parent.name == args.only]
+    jobs = {}
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for p in paths:
+            out = args.out / p.parent.name / p.stem
+            if (out / "summary.json").exists():
+                continue
+            jobs[p] = pool.submit(run_one, str(p), str(out), args.mesh, args.max_iterations, args.db_step)
+        for p, fut in jobs.items():
+            s = fut.result()
+            s.pop("timings", None)
+            (args.out / p.parent.name / p.stem / "summary_with_wall.json").write_text(json.dumps(s, indent=2))
+    print(f"overrides: mesh={args.mesh} max_iterations={args.max_iterations} db_step={args.db_step}")
+    print("| case | status | iterations | calcar mm² | lateral corner mm² | interface resorbed mm (med / lat) "
+          "| periosteal hump mm (med / lat) | load capacity kN (initial → last) | run s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for p in paths:
+        d = args.out / p.parent.name / p.stem
+        f = d / "summary_with_wall.json"
+        if f.exists():
+            print(row(f"{p.parent.name}/{p.stem}", json.loads(f.read_text())))
+
+
+if __name__ == "__main__":
+    main()
