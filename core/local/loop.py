@@ -56,7 +56,10 @@ def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
     start = _moved_end(moved, cell[run.before], True)
     end = _moved_end(moved, cell[run.after], False)
     if is_main:
-        start = np.array([0.0, start[1]])           # A stays on the symmetry line x = 0
+        # A stays on the symmetry line x = 0, and by symmetry the front crosses it
+        # perpendicularly: zero slope at A (one-sided quadratic, dy/dx = 0)
+        y_a = (4.0 * moved[1, 1] - moved[2, 1]) / 3.0 if len(moved) >= 3 else start[1]
+        start = np.array([0.0, y_a])
         end = np.asarray(model.slide_to_wall(end), float)
     moved[0], moved[-1] = start, end
     clip = getattr(model, "clip_to_cell", None)

@@ -24,7 +24,7 @@ def test_run_writes_outputs(tmp_path, capsys):
     assert {"h_b", "h_m", "status"} <= set(summary)
     assert (tmp_path / "trajectory.csv").read_text().startswith("t,h_b,h_m")
     assert (tmp_path / "shapes.png").stat().st_size > 1000
-    assert float(capsys.readouterr().out) == pytest.approx(summary["h_b"])
+    assert float(capsys.readouterr().out) == pytest.approx(summary["h_b"], abs=5e-7)  # printed to 6 decimals
 
 
 @pytest.mark.parametrize("plugin,h0", [("nosuch", 0.1), ("screw", 0.7), ("bead", 0.001)])
