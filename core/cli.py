@@ -10,7 +10,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
+
+# Small dense solves (BEM cells) run several times slower with multi-threaded BLAS on a
+# busy machine; the parallelism hipstab wants is across processes (dask workers).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 from pathlib import Path
 
 from core.errors import InputError
