@@ -47,6 +47,18 @@ class MeshPlan:
         return attrs.evolve(self, counts=tuple((s, n * factor) for s, n in self.counts))
 
 
+MESH_PLANS = ("default", "fine")
+
+
+def select_plans(plans: tuple[MeshPlan, ...], plan: str) -> tuple[MeshPlan, ...]:
+    """A plugin's tabulated plans for ``plan`` = "default", or all twice as fine for "fine"."""
+    if plan == "fine":
+        return tuple(p.refined(2) for p in plans)
+    if plan != "default":
+        raise ValueError(f"unknown mesh plan {plan!r} (known: {', '.join(MESH_PLANS)})")
+    return plans
+
+
 def plan_for(plans: tuple[MeshPlan, ...], h_b: float) -> MeshPlan:
     """The plan of ``plans`` (sorted, contiguous) whose range holds ``h_b`` (clamped)."""
     for plan in plans:

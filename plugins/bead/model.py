@@ -30,7 +30,7 @@ from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
 from core.friction import wedge_s_max
 from core.local.front import element_curves
 from core.params import param
-from core.protocols import CellSegment, MeshPlan
+from core.protocols import CellSegment, MeshPlan, select_plans
 
 TABLE_3 = (  # dissertation Table 3: h_b range → element counts
     (0.005, 0.02, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
@@ -64,11 +64,7 @@ class BeadModel:
 
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
         plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_3)
-        if plan == "fine":
-            return tuple(p.refined(2) for p in plans)
-        if plan != "default":
-            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
-        return plans
+        return select_plans(plans, plan)
 
     def flank_angle(self, h):
         """θ_eff (radians) of the arc's tangent against the implant normal at depth h."""

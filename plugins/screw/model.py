@@ -28,7 +28,7 @@ from core.bem import Fixed, Free, Line, NormalStress, Roller
 from core.friction import wedge_s_max
 from core.local.front import element_curves
 from core.params import param
-from core.protocols import CellSegment, MeshPlan
+from core.protocols import CellSegment, MeshPlan, select_plans
 
 TABLE_2 = (  # dissertation Table 2: h_b range → element counts
     (0.02, 0.15, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
@@ -66,11 +66,7 @@ class ScrewModel:
 
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
         plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_2)
-        if plan == "fine":
-            return tuple(p.refined(2) for p in plans)
-        if plan != "default":
-            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
-        return plans
+        return select_plans(plans, plan)
 
     def wall_point(self, h: float) -> np.ndarray:
         """The flank point at depth h below the tip line."""

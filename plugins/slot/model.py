@@ -30,7 +30,7 @@ import numpy as np
 from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
 from core.local.front import element_curves
 from core.params import param
-from core.protocols import CellSegment, MeshPlan
+from core.protocols import CellSegment, MeshPlan, select_plans
 
 CORNERS = ("none", "sharp", "rounded")
 
@@ -73,11 +73,7 @@ class SlotModel:
         if self.corner != "none":
             counts = counts + (("CV", 4),)
         plans = (MeshPlan(self.h_min, self.h_max, counts),)
-        if plan == "fine":
-            return tuple(p.refined(2) for p in plans)
-        if plan != "default":
-            raise ValueError(f"unknown mesh plan {plan!r} (known: default, fine)")
-        return plans
+        return select_plans(plans, plan)
 
     def wall_point(self, h: float) -> np.ndarray:
         return np.array([self.width_mm / 2, -min(max(h, 0.0), self.depth_mm)])
