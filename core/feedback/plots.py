@@ -107,6 +107,14 @@ def draw_ingrowth(path: Path, history: History) -> None:
     plt.close(fig)
 
 
+def _row_means(a: np.ndarray) -> np.ndarray:
+    """Mean of each row over its finite entries (NaN for a row with none, silently)."""
+    a = np.asarray(a, float)
+    ok = np.isfinite(a)
+    n = ok.sum(axis=1)
+    return np.where(n > 0, np.where(ok, a, 0.0).sum(axis=1) / np.maximum(n, 1), np.nan)
+
+
 def draw_history(path: Path, history: History) -> None:
     plt = _pyplot()
     it = np.arange(1, history.n_committed + 1)
@@ -114,8 +122,8 @@ def draw_history(path: Path, history: History) -> None:
     h = history.site("h")
     smax = history.site("s_max")
     panels = ((history.scalar("time"), "remodeling time"), (history.scalar("dt"), "Δt"),
-              (np.nanmean(h, axis=1) if len(h) else [], "mean ingrowth [mm]"),
-              (np.nanmean(smax, axis=1) if len(smax) else [], "mean S_max [MPa]"))
+              (_row_means(h) if len(h) else [], "mean ingrowth [mm]"),
+              (_row_means(smax) if len(smax) else [], "mean S_max [MPa]"))
     for ax, (y, label) in zip(axes.ravel(), panels):
         ax.plot(it, y, ".-")
         ax.set_xlabel("iteration")
