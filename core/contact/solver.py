@@ -41,6 +41,8 @@ from ..fem.solve import free_dofs
 from .pairs import ContactPairs
 
 OPEN, STICK, SLIP = 0, 1, 2
+STALL_TOL = 1e-5
+"""Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
 STATUS_NAMES = np.array(["open", "stick", "slip"])
 
 
@@ -177,6 +179,11 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
             step = 1.0
             while step > 1e-8 and potential(x + step * d, lam_bar, z_bar, b) > p0 + 1e-4 * step * slope + 1e-14 * abs(p0):
                 step *= 0.5
+            if step <= 1e-8 and np.abs(F).max() <= STALL_TOL * fscale:
+                # the potential's decrease has fallen below its round-off: the line search
+                # cannot tell better from worse. Equilibrium holds to STALL_TOL of the load
+                # scale; the outer loop still enforces the constraint tolerance tol_gap.
+                break
             x = x + step * d
             if np.abs(Tf @ x - sref).max(initial=0.0) > 10 * max_slip:
                 lam_bar, z_bar = lam, z
