@@ -52,49 +52,74 @@ def _singular_pairs(disc: Discretisation):
     return p_arr, e_arr, xi_arr, a_arr
 
 
-def _singular_blocks(disc, p, e, xic, a, nu, mu):
-    """G and H blocks (P, 2, 2, 3) of the singular pairs (collocation point on the element)."""
-    cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
+_SETUP_CACHE: dict = {}
+
+
+def _singular_setup(disc):
+    """Everything of the singular pairs that depends only on the topology (element counts
+    and shared corners), cached across meshes of the same layout (a moving front)."""
+    plan = tuple((sl.stop - sl.start - 1) // 2 for sl in disc.segment_slices)
+    key = (plan, disc.corner_pairs)
+    hit = _SETUP_CACHE.get(key)
+    if hit is not None:
+        return hit
+    p, e, xic, a = _singular_pairs(disc)
     eta_l, w_l = log_gauss(N_LOG)
     eta_g, w_g = gauss01(N_SING)
     P = len(p)
-    jac = disc.jac[e]
     sides = np.array([1.0, -1.0])
-    ell = 1.0 - sides[None, :] * xic[:, None]  # (P, 2): length in ξ of the part on each side
-    wlen = ell * jac[:, None]
-    ell = np.where(ell > 0.0, ell, 2.0)  # empty side: harmless points, zero weight
-    # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
+    ell0 = 1.0 - sides[None, :] * xic[:, None]  # (P, 2): length in ξ of the part on each side
+    ell = np.where(ell0 > 0.0, ell0, 2.0)  # empty side: harmless points, zero weight
     xi_l = xic[:, None, None] + (sides[None, :] * ell)[..., None] * eta_l  # (P, 2, Ql)
-    glog = cu * np.einsum("ps,q,psqa->pa", wlen, w_l, shape(xi_l))
+    shape_l = np.einsum("q,psqa->psa", w_l, shape(xi_l))
+    xi = (xic[:, None, None] + (sides[None, :] * ell)[..., None] * eta_g).reshape(P, -1)
+    wt0 = (ell0[..., None] * w_g).reshape(P, -1)  # weight in ξ; × jac for arc length
+    off = a < 0
+    with np.errstate(divide="ignore"):
+        logterm = np.where(off, np.log((1.0 - xic) / (1.0 + xic)), 0.0)
+    subtracted = np.sum(wt0 / (xi - xic[:, None]), axis=1)  # the jacobian cancels
+    scal = np.where(off, logterm - subtracted, 0.0)
+    out = dict(p=p, e=e, xic=xic, a=a, ell0=ell0, shape_l=shape_l, xi=xi, wt0=wt0,
+               shape_q=shape(xi), lg=np.log(1.0 / np.tile(eta_g, 2)), off=off, scal=scal,
+               Nc=shape(xic), eye_off=0.5 * np.eye(2) * off[:, None, None],
+               on_rows=np.arange(P)[~off], on_a=a[~off])
+    if len(_SETUP_CACHE) > 64:
+        _SETUP_CACHE.clear()
+    _SETUP_CACHE[key] = out
+    return out
+
+
+def _singular_blocks(disc, nu, mu, c=None):
+    """G and H blocks (P, 2, 2, 3) of the singular pairs (collocation point on the element)."""
+    c = _singular_setup(disc) if c is None else c
+    p, e, xic = c["p"], c["e"], c["xic"]
+    cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
+    P = len(p)
+    jac = disc.jac[e]
+    # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
+    glog = cu * np.einsum("ps,psa->pa", c["ell0"] * jac[:, None], c["shape_l"])
     # regular remainder on both sides
-    xi = xic[:, None, None] + (sides[None, :] * ell)[..., None] * eta_g  # (P, 2, Qg)
-    wt = (wlen[..., None] * w_g).reshape(P, -1)
-    xi = xi.reshape(P, -1)
+    xi = c["xi"]
+    wt = c["wt0"] * jac[:, None]
     x, _, n = disc.geometry(e[:, None], xi)
     r = x - disc.colloc_points[p][:, None, :]
     U = kelvin_U(r, nu, mu)
-    lg = cu * np.log(1.0 / np.tile(eta_g, 2))
+    lg = cu * c["lg"]
     U[..., 0, 0] -= lg
     U[..., 1, 1] -= lg
-    wn = wt[..., None] * shape(xi)  # (P, Q, 3)
+    wn = wt[..., None] * c["shape_q"]  # (P, Q, 3)
     Q = xi.shape[1]
     G = np.matmul(U.reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
     G += np.eye(2)[None, :, :, None] * glog[:, None, None, :]
     H = np.matmul(kelvin_T(r, n, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
     # off-node collocation: CPV = ∫ [f − g(ξc)/(ξ−ξc)] dξ + g(ξc) ln((1−ξc)/(1+ξc)), plus ½δ_ij
-    off = a < 0
     _, tc, nc = disc.geometry(e, xic)
     coef = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu)) * (
         tc[:, :, None] * nc[:, None, :] - tc[:, None, :] * nc[:, :, None]
     )
-    Nc = shape(xic)
-    with np.errstate(divide="ignore"):
-        logterm = np.where(off, np.log((1.0 - xic) / (1.0 + xic)), 0.0)
-    subtracted = np.sum(wt / ((xi - xic[:, None]) * jac[:, None]), axis=1)
-    scal = np.where(off, logterm - subtracted, 0.0)
-    H += (coef * scal[:, None, None] + 0.5 * np.eye(2) * off[:, None, None])[..., None] * Nc[:, None, None, :]
+    H += (coef * c["scal"][:, None, None] + c["eye_off"])[..., None] * c["Nc"][:, None, None, :]
     # node collocation: drop the node's own shape function (rigid-body identity later)
-    H[np.arange(P)[~off], :, :, a[~off]] = 0.0
+    H[c["on_rows"], :, :, c["on_a"]] = 0.0
     return G, H
 
 
@@ -113,7 +138,8 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     mu = E / (2.0 * (1.0 + nu))
     n = disc.n_nodes
     n_el = len(disc.elem_nodes)
-    sp, se, sxi, sa = _singular_pairs(disc)
+    setup = _singular_setup(disc)
+    sp, se = setup["p"], setup["e"]
     skip = np.zeros((n, n_el), bool)
     skip[sp, se] = True
 
@@ -123,7 +149,7 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
         x, nrm, wn = disc.rule_geometry(pe, xi, w)  # wn: (P, Q, 3)
         r = x - disc.colloc_points[pp][:, None, :]
         loc[pp, pe] = np.matmul(kelvin_UT(r, nrm, nu, mu).transpose(0, 2, 1), wn)
-    gs, hs = _singular_blocks(disc, sp, se, sxi, sa, nu, mu)
+    gs, hs = _singular_blocks(disc, nu, mu, setup)
     loc[sp, se] = np.concatenate([gs.reshape(-1, 4, 3), hs.reshape(-1, 4, 3)], axis=1)
     G, H = _to_nodes(loc, disc.elem_nodes, n)
 

@@ -39,6 +39,12 @@ __all__ = ["Discretisation", "discretise", "shape", "dshape", "END_COLLOCATION"]
 END_COLLOCATION = 2.0 / 3.0
 
 
+def _gauss_points(n):
+    from .quadrature import gauss
+
+    return gauss(n)[0]
+
+
 def shape(xi):
     """Quadratic shape functions at ξ, shape ``xi.shape + (3,)`` (nodes at ξ = −1, 0, 1)."""
     xi = np.asarray(xi, float)
@@ -88,14 +94,14 @@ class Discretisation:
     @functools.cached_property
     def _table(self):
         jac = self.jac
-        return np.column_stack([
+        return np.ascontiguousarray(np.column_stack([
             self.base, self.lin, self.radius, self.theta0, self.dtheta,
             0.5 * self.radius * self.dtheta / jac, 0.5 * self.lin / jac[:, None],
-        ])
+        ]).T)  # (10, E)
 
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
-        P = np.moveaxis(self._table[elem], -1, 0)  # (10, *elem.shape)
+        P = self._table[:, elem]  # (10, *elem.shape)
         s = 0.5 * (xi + 1.0)
         th = P[5] + s * P[6]
         c, sn = np.cos(th), np.sin(th)
@@ -111,6 +117,24 @@ class Discretisation:
         n[..., 1] = -t[..., 0]
         return x, t, n
 
+    @functools.cached_property
+    def _shared_rules(self):
+        """Geometry of every element at the points of each shared Gauss rule, evaluated in
+        one pass for all the rule lengths of :mod:`.integration` (cached per mesh)."""
+        from .integration import TIERS
+        from .quadrature import gauss
+
+        sizes = [n for _, n in TIERS]
+        xi = np.concatenate([gauss(n)[0] for n in sizes])
+        x, _, nrm = self.geometry(np.arange(len(self.jac))[:, None], xi[None, :])
+        out, q = {}, 0
+        for n in sizes:
+            xg, wg = gauss(n)
+            wn = (self.jac[:, None] * wg)[..., None] * shape(xg)
+            out[n] = (x[:, q:q + n], nrm[:, q:q + n], wn)
+            q += n
+        return out
+
     def rule_geometry(self, pe, xi, w):
         """Points, normals and weighted shape functions ``w·J·N`` for pairs on elements ``pe``.
 
@@ -118,30 +142,39 @@ class Discretisation:
         evaluated once per element — or per-pair rules (P, Q).
         """
         if xi.ndim == 1:
+            cached = self._shared_rules.get(len(xi))
+            if cached is not None and xi is _gauss_points(len(xi)):
+                x, n, wn = cached
+                return x[pe], n[pe], wn[pe]
             x, _, n = self.geometry(np.arange(len(self.jac))[:, None], xi[None, :])
             wn = (self.jac[:, None] * w)[..., None] * shape(xi)
             return x[pe], n[pe], wn[pe]
         x, _, n = self.geometry(pe[:, None], xi)
         return x, n, (w * self.jac[pe][:, None])[..., None] * shape(xi)
 
+    @functools.cached_property
+    def _project_table(self):
+        line = self.radius == 0.0
+        lin2 = np.einsum("ei,ei->e", self.lin, self.lin)
+        inv_lin2 = np.where(line, 1.0 / np.where(line, lin2, 1.0), 0.0)
+        mid = self.theta0 + 0.5 * self.dtheta
+        inv_dth = np.where(line, 0.0, 1.0 / np.where(line, 1.0, self.dtheta))
+        return line, self.lin * inv_lin2[:, None], mid, inv_dth
+
     def project(self, points):
         """Closest point of every element to every point: (ξ*, distance), each (M, E)."""
         p = np.asarray(points, float)[:, None, :]
         q = p - self.base[None]  # (M, E, 2)
-        s = np.empty(q.shape[:2])
-        line = self.radius == 0.0
-        if line.any():
-            d = self.lin[line]
-            s[:, line] = np.einsum("mei,ei->me", q[:, line], d) / np.einsum("ei,ei->e", d, d)
-        arc = ~line
-        if arc.any():
-            # angle relative to the element's mid angle, wrapped to (−π, π]
-            phi = np.arctan2(q[:, arc, 1], q[:, arc, 0])
-            mid = self.theta0[arc] + 0.5 * self.dtheta[arc]
-            s[:, arc] = 0.5 + ((phi - mid + np.pi) % (2.0 * np.pi) - np.pi) / self.dtheta[arc]
+        line, lin_scaled, mid, inv_dth = self._project_table
+        s_line = q[..., 0] * lin_scaled[:, 0] + q[..., 1] * lin_scaled[:, 1]
+        # arcs: angle relative to the element's mid angle, wrapped to (−π, π]
+        phi = np.arctan2(q[..., 1], q[..., 0])
+        s_arc = 0.5 + ((phi - mid + np.pi) % (2.0 * np.pi) - np.pi) * inv_dth
+        s = np.where(line, s_line, s_arc)
         xi = 2.0 * np.clip(s, 0.0, 1.0) - 1.0
         x, _, _ = self.geometry(np.arange(len(self.jac))[None, :], xi)
-        return xi, np.linalg.norm(x - p, axis=-1)
+        d = x - p
+        return xi, np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
 
 
 @functools.lru_cache(maxsize=64)

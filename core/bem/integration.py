@@ -13,7 +13,7 @@ import numpy as np
 
 from .quadrature import gauss, graded_breakpoints
 
-__all__ = ["quadrature_entries"]
+__all__ = ["quadrature_entries", "quadrature_flat"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
 N_SUB = 8  # Gauss points per subinterval of a graded subdivision
@@ -61,3 +61,64 @@ def quadrature_entries(disc, points, skip=None):
         w = (half[..., None] * wg).reshape(len(p), -1)
         groups.append((p, e, xi, w))
     return groups
+
+
+def quadrature_flat(disc, points, skip=None, projection=None):
+    """All quadrature points of all (point, element) pairs in one flat list.
+
+    Same rules as :func:`quadrature_entries` (same tiers, same graded subdivisions, padding
+    dropped), but concatenated so that kernels are evaluated in one vectorised pass.
+
+    Returns
+    -------
+    ``(pair_p, pair_e, starts, entry_p, entry_e, xi, w)``: the pairs (P,), the index of
+    each pair's first entry in the flat arrays (P,) — entries of one pair are contiguous,
+    pairs in the order of ``pair_p``/``pair_e`` — and per entry (T,) the point, the
+    element, ξ and the weight in ξ.
+    """
+    xi_star, dist = disc.project(points) if projection is None else projection
+    rho = dist / (2.0 * disc.jac[None, :])
+    if skip is not None:
+        rho = np.where(skip, -1.0, rho)
+    # tier index per pair: 0..len(TIERS)-1 regular, len(TIERS) graded, -1 skipped
+    bounds = np.array([lower for lower, _ in TIERS])
+    tier = np.searchsorted(-bounds, -rho, side="left")  # rho >= bounds[k] → tier ≤ k
+    if skip is not None:
+        tier = np.where(skip, -1, tier)
+    pp_all, pe_all, xi_all, w_all, cnt_all = [], [], [], [], []
+    for k, (_, n) in enumerate(TIERS):
+        p, e = np.nonzero(tier == k)
+        if len(p):
+            xg, wg = gauss(n)
+            pp_all.append(p)
+            pe_all.append(e)
+            xi_all.append(np.tile(xg, len(p)))
+            w_all.append(np.tile(wg, len(p)))
+            cnt_all.append(np.full(len(p), n))
+    p, e = np.nonzero(tier == len(TIERS))
+    if len(p):
+        xg, wg = gauss(N_SUB)
+        delta = (dist[p, e] / disc.jac[e]).tolist()
+        cuts = [graded_breakpoints(xs, dl, as_list=True) for xs, dl in zip(xi_star[p, e].tolist(), delta)]
+        lens = np.array([len(c) for c in cuts])
+        b = np.concatenate(cuts)
+        first = np.r_[0, np.cumsum(lens)[:-1]]
+        lo = np.delete(b, first + lens - 1)   # interval starts: each pair's cuts but its last
+        hi = np.delete(b, first)              # interval ends: each pair's cuts but its first
+        n_int = lens - 1
+        half = 0.5 * (hi - lo)
+        mid = 0.5 * (hi + lo)
+        pp_all.append(p)
+        pe_all.append(e)
+        xi_all.append((mid[:, None] + half[:, None] * xg).ravel())
+        w_all.append((half[:, None] * wg).ravel())
+        cnt_all.append(n_int * N_SUB)
+    if not pp_all:
+        z = np.zeros(0, int)
+        return z, z, z, z, z, np.zeros(0), np.zeros(0)
+    pair_p = np.concatenate(pp_all)
+    pair_e = np.concatenate(pe_all)
+    cnt = np.concatenate(cnt_all)
+    starts = np.r_[0, np.cumsum(cnt)[:-1]]
+    return (pair_p, pair_e, starts, np.repeat(pair_p, cnt), np.repeat(pair_e, cnt),
+            np.concatenate(xi_all), np.concatenate(w_all))

@@ -9,7 +9,7 @@ import numpy as np
 
 from .assembly import assemble_discretisation
 from .discretisation import Discretisation, discretise, dshape, shape
-from .integration import quadrature_entries
+from .integration import quadrature_flat
 from .kernels import somigliana_integrand
 from .mesh import Mesh
 
@@ -119,19 +119,19 @@ class Solution:
         grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
 
         out = s0.copy()
-        for pp, pe, xi, w in quadrature_entries(d, p):
-            x, nrm, wn = d.rule_geometry(pe, xi, w)
-            nodes3 = d.elem_nodes[pe]
-            N = np.broadcast_to(shape(xi), x.shape[:2] + (3,))
-            wj = np.broadcast_to(w, x.shape[:2]) * d.jac[pe][:, None]
-            du = np.matmul(N, self.displacement[nodes3]) - (
-                u0[pp][:, None, :] + np.matmul(x - x0[pp][:, None, :], grad[pp].transpose(0, 2, 1))
-            )
-            dt = np.matmul(N, self.traction[nodes3]) - np.matmul(nrm, S0[pp])  # S0 symmetric
-            r = x - p[pp][:, None, :]
-            val = np.einsum("kq,kqm->km", wj, somigliana_integrand(r, nrm, dt, du, nu, mu))
+        _, _, _, qp, qe, xi, w = quadrature_flat(d, p, projection=(xi_star, dist))
+        if len(qp):
+            x, _, nrm = d.geometry(qe, xi)
+            nodes3 = d.elem_nodes[qe]
+            N = shape(xi)  # (T, 3)
+            wj = w * d.jac[qe]
+            du = np.einsum("ka,kai->ki", N, self.displacement[nodes3]) - (
+                u0[qp] + np.einsum("kij,kj->ki", grad[qp], x - x0[qp]))
+            dt = np.einsum("ka,kai->ki", N, self.traction[nodes3]) - np.einsum(
+                "kij,kj->ki", S0[qp], nrm)  # S0 symmetric
+            val = somigliana_integrand(x - p[qp], nrm, dt, du, nu, mu) * wj[:, None]
             for m in range(3):
-                out[:, m] += np.bincount(pp, val[:, m], minlength=len(p))
+                out[:, m] += np.bincount(qp, val[:, m], minlength=len(p))
         return out
 
 
