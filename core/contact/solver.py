@@ -159,8 +159,12 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
                             slip=T @ u - sref, status_code=code, area=pairs.area, converged=ok,
                             reason=reason, iterations=it, timings=dict(timings))
 
+    b = mu * lam_bar
     for outer in range(1, max_outer + 1):
-        b = mu * lam_bar
+        # fixed point on the Coulomb bound b = μ·λ; with large μ (interlocked sites) the
+        # plain update can cycle, so it is under-relaxed once it has not converged quickly
+        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else 0.25)
+        b = (1.0 - omega) * b + omega * mu * lam_bar
         for _ in range(max_newton):  # semismooth Newton on the convex penalised problem
             g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
             F = Kff @ x - ff - Gf.T @ lam + Tf.T @ z

@@ -21,6 +21,8 @@ from .state import IterationRecord, LoopState
 
 ACTIVE_MM = 1e-9
 """A site or node moving less than this in one step counts as at rest (mm)."""
+GAP_MIN_MM = 1e-4
+"""Gap (mm) a site opens when it detaches: contact is lost, not left touching at zero gap."""
 DT_START = 1.0
 DT_MAX = 1e7
 ADJUST_ROUNDS = 6
@@ -162,7 +164,10 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     # interface: new ingrowth, detachment of sites that keep resorbing, re-contact
     h_new = np.clip(state.h + dh, 0.0, np.where(s.coated, s.h_max, 0.0))
     detach = s.coated & ~state.detached & (h_new <= s.h_min) & (dh < 0)
-    gap = np.where(state.detached, state.gap - u_det * dt, 0.0)
+    # a detaching site opens by what its bone resorbed past h_min (at least GAP_MIN_MM, so
+    # contact there is really lost); a detached site's gap follows its free-surface rate
+    gap = np.where(state.detached, state.gap - u_det * dt,
+                   np.maximum(s.h_min - h_new, GAP_MIN_MM))
     reattach = state.detached & (gap <= 0.0)
     detached = (state.detached & ~reattach) | detach
     gap = np.where(detached, np.maximum(gap, 0.0), 0.0)
