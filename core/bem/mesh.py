@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+import math
+
 import attrs
-import numpy as np
 
 from .conditions import Displacement, Fixed, Free, NormalStress, Roller, Traction
 from .geometry import Arc, Line
 
 __all__ = ["Segment", "Mesh"]
+
+
+def _ends(curve):
+    """(start, end) of a curve as float pairs (for the chain checks only)."""
+    if isinstance(curve, Line):
+        return curve.p0, curve.p1
+    (cx, cy), r = curve.center, curve.radius
+    return ((cx + r * math.cos(curve.theta0), cy + r * math.sin(curve.theta0)),
+            (cx + r * math.cos(curve.theta1), cy + r * math.sin(curve.theta1)))
 
 _BCS = (Traction, NormalStress, Displacement, Roller, Fixed, Free)
 CLOSURE_TOL = 1e-9  # relative to the bounding-box diagonal
@@ -50,15 +60,18 @@ class Mesh:
         for s in segs:
             if not isinstance(s, Segment):
                 raise ValueError(f"Mesh: expected Segment, got {type(s).__name__}")
-        pts = np.array([s.curve.start for s in segs] + [s.curve.end for s in segs])
-        size = max(float(np.linalg.norm(pts.max(0) - pts.min(0))), max(s.curve.length for s in segs))
+        ends = [_ends(s.curve) for s in segs]  # plain floats: this runs for every mesh
+        xs = [p[0] for e in ends for p in e]
+        ys = [p[1] for e in ends for p in e]
+        size = max(math.hypot(max(xs) - min(xs), max(ys) - min(ys)), max(s.curve.length for s in segs))
         for k, s in enumerate(segs):
-            nxt = segs[(k + 1) % len(segs)]
-            gap = float(np.linalg.norm(s.curve.end - nxt.curve.start))
+            nxt = (k + 1) % len(segs)
+            (ex, ey), (sx, sy) = ends[k][1], ends[nxt][0]
+            gap = math.hypot(ex - sx, ey - sy)
             if gap > CLOSURE_TOL * size:
                 raise ValueError(
                     f"Mesh: chain not closed: segment {k} ends at {tuple(s.curve.end)} but "
-                    f"segment {(k + 1) % len(segs)} starts at {tuple(nxt.curve.start)} (gap {gap:.3g} mm)"
+                    f"segment {nxt} starts at {tuple(segs[nxt].curve.start)} (gap {gap:.3g} mm)"
                 )
         area = sum(s.curve.area_term() for s in segs)
         if not area > 0.0:
