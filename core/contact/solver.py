@@ -94,7 +94,7 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
                   g0: np.ndarray, mu: np.ndarray, u_ref: np.ndarray | None = None,
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                   max_slip: float = 1.0, tol_gap: float = 1e-7, tol_force: float = 1e-9,
-                  rho_factor: float = 1.0, max_outer: int = 300, max_newton: int = 50) -> ContactState:
+                  rho_factor: float = 1.0, max_outer: int = 600, max_newton: int = 50) -> ContactState:
     """Solve the frictional contact problem for loads f (2N,) with u[fixed] = 0.
 
     Parameters
@@ -163,7 +163,7 @@ def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: Conta
     for outer in range(1, max_outer + 1):
         # fixed point on the Coulomb bound b = μ·λ; with large μ (interlocked sites) the
         # plain update can cycle, so it is under-relaxed once it has not converged quickly
-        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else 0.25)
+        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
         b = (1.0 - omega) * b + omega * mu * lam_bar
         for _ in range(max_newton):  # semismooth Newton on the convex penalised problem
             g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
