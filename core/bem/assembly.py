@@ -145,10 +145,20 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
 
     # element-local blocks: [G00, G01, G10, G11, H00, H01, H10, H11] × local node
     loc = np.zeros((n, n_el, 8, 3))
-    for pp, pe, xi, w in quadrature_entries(disc, disc.colloc_points, skip):
-        x, nrm, wn = disc.rule_geometry(pe, xi, w)  # wn: (P, Q, 3)
-        r = x - disc.colloc_points[pp][:, None, :]
-        loc[pp, pe] = np.matmul(kelvin_UT(r, nrm, nu, mu).transpose(0, 2, 1), wn)
+    # the kernel of every group in one pass (elementwise), then one reduction per group
+    groups = quadrature_entries(disc, disc.colloc_points, skip)
+    if groups:
+        parts = [disc.rule_geometry(pe, xi, w) for pp, pe, xi, w in groups]
+        rs = [(x - disc.colloc_points[pp][:, None, :]).reshape(-1, 2)
+              for (pp, _, _, _), (x, _, _) in zip(groups, parts)]
+        ns = [nrm.reshape(-1, 2) for _, nrm, _ in parts]
+        K = kelvin_UT(np.concatenate(rs), np.concatenate(ns), nu, mu)
+        q0 = 0
+        for (pp, pe, _, _), (x, _, wn) in zip(groups, parts):
+            P, Q = x.shape[:2]
+            k = K[q0:q0 + P * Q].reshape(P, Q, 8)
+            q0 += P * Q
+            loc[pp, pe] = np.matmul(k.transpose(0, 2, 1), wn)
     gs, hs = _singular_blocks(disc, nu, mu, setup)
     loc[sp, se] = np.concatenate([gs.reshape(-1, 4, 3), hs.reshape(-1, 4, 3)], axis=1)
     G, H = _to_nodes(loc, disc.elem_nodes, n)

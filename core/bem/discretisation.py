@@ -93,29 +93,11 @@ class Discretisation:
 
     @functools.cached_property
     def _table(self):
-        jac = self.jac
-        return np.ascontiguousarray(np.column_stack([
-            self.base, self.lin, self.radius, self.theta0, self.dtheta,
-            0.5 * self.radius * self.dtheta / jac, 0.5 * self.lin / jac[:, None],
-        ]).T)  # (10, E)
+        return _geometry_table(self.base, self.lin, self.radius, self.theta0, self.dtheta, self.jac)
 
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
-        P = self._table[:, elem]  # (10, *elem.shape)
-        s = 0.5 * (xi + 1.0)
-        th = P[5] + s * P[6]
-        c, sn = np.cos(th), np.sin(th)
-        shp = np.broadcast_shapes(np.shape(elem), np.shape(xi))
-        x = np.empty(shp + (2,))
-        t = np.empty(shp + (2,))
-        n = np.empty(shp + (2,))
-        x[..., 0] = P[0] + P[4] * c + s * P[2]
-        x[..., 1] = P[1] + P[4] * sn + s * P[3]
-        t[..., 0] = P[8] - P[7] * sn
-        t[..., 1] = P[9] + P[7] * c
-        n[..., 0] = t[..., 1]
-        n[..., 1] = -t[..., 0]
-        return x, t, n
+        return _geometry(self._table, elem, xi)
 
     @functools.cached_property
     def _shared_rules(self):
@@ -177,6 +159,32 @@ class Discretisation:
         return xi, np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
 
 
+def _geometry_table(base, lin, radius, theta0, dtheta, jac):
+    """(10, E) per-element constants of the exact element map (lines and arcs at once)."""
+    return np.ascontiguousarray(np.column_stack([
+        base, lin, radius, theta0, dtheta, 0.5 * radius * dtheta / jac, 0.5 * lin / jac[:, None],
+    ]).T)
+
+
+def _geometry(table, elem, xi):
+    """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
+    P = table[:, elem]  # (10, *elem.shape)
+    s = 0.5 * (xi + 1.0)
+    th = P[5] + s * P[6]
+    c, sn = np.cos(th), np.sin(th)
+    shp = np.broadcast_shapes(np.shape(elem), np.shape(xi))
+    x = np.empty(shp + (2,))
+    t = np.empty(shp + (2,))
+    n = np.empty(shp + (2,))
+    x[..., 0] = P[0] + P[4] * c + s * P[2]
+    x[..., 1] = P[1] + P[4] * sn + s * P[3]
+    t[..., 0] = P[8] - P[7] * sn
+    t[..., 1] = P[9] + P[7] * c
+    n[..., 0] = t[..., 1]
+    n[..., 1] = -t[..., 0]
+    return x, t, n
+
+
 @functools.lru_cache(maxsize=64)
 def _topology(plan: tuple[int, ...]):
     """Index arrays that depend only on the element counts: elements, slices, collocation."""
@@ -214,23 +222,19 @@ def discretise(mesh: Mesh) -> Discretisation:
     jac = 0.5 * (np.abs(p["radius"] * p["dtheta"]) + np.linalg.norm(p["lin"], axis=1))
     n_nodes = slices[-1].stop
 
-    partial = Discretisation(
-        nodes=np.zeros((0, 2)), normals=np.zeros((0, 2)), tangents=np.zeros((0, 2)),
-        elem_nodes=elem_nodes, jac=jac, segment_slices=slices,
-        elem_segment=elem_segment, colloc_points=np.zeros((0, 2)),
-        colloc_elem=colloc_elem0, colloc_xi=colloc_xi0, colloc_on_node=colloc_on0,
-        u_known=np.zeros((0, 2), bool), bc_values=np.zeros((0, 2)), **p,
-    )
-    # node coordinates and frames, exact on the curve
-    e_all = np.repeat(np.arange(len(elem_nodes)), 3)
-    xi_all = np.tile([-1.0, 0.0, 1.0], len(elem_nodes))
-    x, t, nrm = partial.geometry(e_all, xi_all)
+    # node coordinates and frames (exact on the curve) and collocation points, one pass
+    n_el = len(elem_nodes)
+    table = _geometry_table(p["base"], p["lin"], p["radius"], p["theta0"], p["dtheta"], jac)
+    e_all = np.concatenate([np.repeat(np.arange(n_el), 3), colloc_elem0])
+    xi_all = np.concatenate([np.tile([-1.0, 0.0, 1.0], n_el), colloc_xi0])
+    x, t, nrm = _geometry(table, e_all, xi_all)
+    m = 3 * n_el
     nodes = np.zeros((n_nodes, 2))
     tangents = np.zeros((n_nodes, 2))
     normals = np.zeros((n_nodes, 2))
     rows = elem_nodes.ravel()
-    nodes[rows], tangents[rows], normals[rows] = x, t, nrm
-    cp, _, _ = partial.geometry(partial.colloc_elem, partial.colloc_xi)
+    nodes[rows], tangents[rows], normals[rows] = x[:m], t[:m], nrm[:m]
+    cp = x[m:]
 
     u_known = np.zeros((n_nodes, 2), bool)
     values = np.zeros((n_nodes, 2))
@@ -250,11 +254,12 @@ def discretise(mesh: Mesh) -> Discretisation:
         colloc_on[a] = True
         colloc_xi[a] = 1.0  # the corner itself, end of the last element of segment k
         cp[a] = nodes[a]
-    return attrs.evolve(
-        partial, nodes=nodes, normals=normals, tangents=tangents, colloc_points=cp,
-        u_known=u_known, bc_values=values, colloc_elem=colloc_elem, colloc_xi=colloc_xi,
-        colloc_on_node=colloc_on, corner_pairs=tuple(pairs), corner_up=np.array(ups).reshape(-1, 2),
-        corner_null=_block_diag(nulls),
+    return Discretisation(
+        nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac,
+        segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
+        colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
+        u_known=u_known, bc_values=values, corner_pairs=tuple(pairs),
+        corner_up=np.array(ups).reshape(-1, 2), corner_null=_block_diag(nulls), **p,
     )
 
 
