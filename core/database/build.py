@@ -8,6 +8,12 @@ back to the client. A killed build leaves whole chunks (zarr writes chunk files
 atomically) and chunks marked not done; running the same build again computes exactly
 those, and, the computation being deterministic, the stored bytes equal those of an
 uninterrupted build.
+
+Sign symmetry: for the bundled plugins the trajectory at (−σx, −σy) is the one at
+(σx, σy), bit for bit (see :func:`mirror_symmetric`), so a task copies a point whose
+mirror point is already done instead of simulating it, and the rows σx > 0 are submitted
+once their mirror rows are complete: a full grid costs half the simulations, and the
+stored bytes are those of computing every point.
 """
 
 from __future__ import annotations
@@ -56,6 +62,7 @@ class BuildSpec:
     settings: Any
     simulate: Callable
     times: TimeGrid
+    mirror: bool = False
 
 
 @attrs.frozen
@@ -84,7 +91,26 @@ def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkRepor
     t_end = np.empty(shape)
     status = np.empty(shape, dtype="i1")
     steps = np.empty(shape, dtype="i4")
+    n_x, n_y = root["sigma_x"].shape[0], root["sigma_y"].shape[0]
+    mirror_done = None
+    if spec.mirror:  # the mirror point (−σx, −σy) of (row, j) is (n_x−1−row, n_y−1−j)
+        mirror_done = np.asarray(root["done"][n_x - 1 - row, n_y - col1:n_y - col0])[::-1]
     for j, sigma_y in enumerate(sy):
+        jj = col0 + j
+        mj = n_y - 1 - jj
+        if spec.mirror and n_x - 1 - row == row and col0 <= mj < jj:
+            # mirror in this chunk and already computed here (centre row σx = 0)
+            for arr in (h_b, h_m, t_end, status, steps):
+                arr[j] = arr[mj - col0]
+            continue
+        if mirror_done is not None and mirror_done[j]:
+            mi = n_x - 1 - row
+            h_b[j] = root["h_b"][mi, mj]
+            h_m[j] = root["h_m"][mi, mj]
+            t_end[j] = root["t_end"][mi, mj]
+            status[j] = root["status"][mi, mj]
+            steps[j] = root["steps"][mi, mj]
+            continue
         for k, h0 in enumerate(h_init):
             try:
                 res = spec.simulate(spec.model, sx, float(sigma_y), float(h0), spec.wall,
@@ -110,6 +136,46 @@ def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkRepor
     return ChunkReport(row, col0, int(status.size), time.perf_counter() - start,
                        tuple((inverse[int(n)], int(c)) for n, c in zip(names, counts)),
                        int(steps.sum()))
+
+
+SIGN_SYMMETRIC_PLUGINS = ("screw", "bead", "slot")
+"""Plugins whose cell is linear in the applied stresses (normal stresses on the side and
+top, linear supports): loading with (−σx, −σy) negates every displacement, traction and
+strain exactly, and S = λ·|tr Δε| is unchanged, so the trajectory is the same, bit for
+bit (LU with the same pivots on a negated right-hand side). A third-party model can
+declare ``sign_symmetric = True`` (or False) itself."""
+
+
+def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
+    """True when the trajectory at (−σx, −σy) may be copied from the one at (σx, σy).
+
+    Only for the real local simulation (``core.local.simulate``, micromotion 0 as in every
+    build, sign-invariant stimulus), a grid symmetric about 0 and a sign-symmetric model.
+    The copy is exact, so a build gives the same bytes with or without it and in any
+    order; it halves the work of a full grid.
+    """
+    if simulate is not default_simulate():
+        return False
+    values = grid.values
+    if not np.array_equal(values, -values[::-1]):
+        return False
+    flag = getattr(model, "sign_symmetric", None)
+    return bool(flag) if flag is not None else getattr(model, "name", None) in SIGN_SYMMETRIC_PLUGINS
+
+
+def _mirror_order(pending, n):
+    """Split pending chunks into those to run now (rows σx ≤ 0, and mirror rows whose
+    partner row is complete) and, per row, those that wait for their partner row."""
+    pending_rows = {c[0] for c in pending}
+    ready, waiting = [], {}
+    for chunk in pending:
+        row = chunk[0]
+        partner = n - 1 - row
+        if row > partner and partner in pending_rows:
+            waiting.setdefault(row, []).append(chunk)
+        else:
+            ready.append(chunk)
+    return ready, waiting
 
 
 @attrs.frozen
@@ -240,7 +306,8 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     pending, repaired, problems = prepare_store(path, ident, grid, times,
                                                 tuple(model.initial_ingrowths),
                                                 min(chunk_y, grid.n), force)
-    spec = BuildSpec(str(path), model, wall, settings, simulate, times)
+    spec = BuildSpec(str(path), model, wall, settings, simulate, times,
+                     mirror_symmetric(model, simulate, grid))
     total = len(chunk_slices(grid.n, grid.n, min(chunk_y, grid.n)))
     statuses: dict[str, int] = {}
     task_seconds = 0.0
@@ -251,11 +318,13 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         for name, count in rep.statuses:
             statuses[name] = statuses.get(name, 0) + count
 
+    # second-half rows wait for their mirror rows (see mirror_symmetric)
+    ready, waiting = _mirror_order(pending, grid.n) if spec.mirror else (list(pending), {})
     with _progress(progress) as bar:
         task = bar.add_task(f"{model.name} database ({grid.n}×{grid.n}×2)",
                             total=total, completed=total - len(pending))
         if pending and workers == 0 and scheduler is None and client is None:
-            for chunk in pending:
+            for chunk in ready + [c for row in sorted(waiting) for c in waiting[row]]:
                 record(compute_chunk(spec, *chunk))
                 bar.advance(task)
         elif pending:
@@ -264,13 +333,28 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             ctx = contextlib.nullcontext(client) if client is not None else _client(scheduler, workers)
             with ctx as cl:
                 spec_future = cl.scatter(spec, broadcast=True)
-                futures = [cl.submit(compute_chunk, spec_future, *chunk, pure=False,
+
+                def submit(chunk):
+                    return cl.submit(compute_chunk, spec_future, *chunk, pure=False,
                                      key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
-                           for chunk in pending]
+
+                futures = [submit(chunk) for chunk in ready]
+                left = {}  # pending chunks per row that a waiting (mirror) row depends on
+                for chunk in pending:
+                    if grid.n - 1 - chunk[0] in waiting:
+                        left[chunk[0]] = left.get(chunk[0], 0) + 1
+                queue = as_completed(futures)
                 try:
-                    for fut in as_completed(futures):
-                        record(fut.result())
+                    for fut in queue:
+                        rep = fut.result()
+                        record(rep)
                         bar.advance(task)
+                        if rep.row in left:
+                            left[rep.row] -= 1
+                            if left[rep.row] == 0:
+                                for chunk in waiting.pop(grid.n - 1 - rep.row):
+                                    futures.append(submit(chunk))
+                                    queue.add(futures[-1])
                 finally:
                     cl.cancel(futures)
     return BuildResult(path, total, len(pending), repaired, time.perf_counter() - started,
