@@ -153,3 +153,24 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
     assert (group[sfrac > 0.39] == -1).all()
     f = h.site("f_eff")[-1]
     assert np.allclose(f[group == -1], 0.3)
+
+
+def test_a_plugin_observer_sees_every_iteration(tmp_path):
+    from core.hookspecs import hookimpl
+    from core.registry import get_registry
+
+    seen = []
+
+    class Observer:
+        @hookimpl
+        def hipstab_iteration(self, state):
+            seen.append((state.iteration, float(np.mean(state.sites["h"]))))
+
+    pm = get_registry().pm
+    obs = Observer()
+    pm.register(obs)
+    try:
+        s = run(make_case(n=3), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    finally:
+        pm.unregister(obs)
+    assert [i for i, _ in seen] == [1, 2, 3] == list(range(1, s["iterations"] + 1))
