@@ -25,7 +25,3 @@ class UnknownPluginError(InputError, LookupError):
 
 class PluginAPIError(HipstabError):
     """A plugin built for another hook API version, or with a misspelt hook."""
-
-
-class NotBuiltError(HipstabError, NotImplementedError):
-    """A capability declared by a plugin whose physics is not implemented yet."""

@@ -1,12 +1,10 @@
 """The real screw cell (core.local.simulate) through the database, on a 2 × 2 stress grid.
 
-Slow (tens of seconds of BEM): runs with ``HIPSTAB_SLOW_TESTS=1``. The database error over
-the full stress range is measured by ``bench/database.py error``.
+Slow (tens of seconds of BEM; marked ``slow``, which CI runs). The database error over the
+full stress range is measured by ``bench/database.py error``.
 """
 
 from __future__ import annotations
-
-import os
 
 import numpy as np
 import pytest
@@ -15,13 +13,12 @@ from core.database.build import build_database
 from core.database.grid import StressGrid
 from core.database.lookup import DatabaseLookup, DirectLookup
 
-pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not os.environ.get("HIPSTAB_SLOW_TESTS"),
-                                 reason="set HIPSTAB_SLOW_TESTS=1 (BEM builds, ~1 min)")]
+pytestmark = pytest.mark.slow
 
 
 def test_real_screw_database_against_direct_simulation(tmp_path, screw):
-    local = pytest.importorskip("core.local")
+    import core.local as local
+
     path = tmp_path / "screw.zarr"
     grid = StressGrid(step=10.0, sigma_min=-20.0, sigma_max=-10.0)
     build_database(screw, path, settings=local.LocalSettings(), grid=grid, workers=0,
