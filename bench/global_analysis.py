@@ -4,7 +4,6 @@ Prints assembly, factorisation and contact-iteration times and peak Python memor
 (tracemalloc). Usage: PYTHONPATH=. python bench/global_analysis.py [repeats]
 """
 
-import statistics
 import sys
 import time
 import tracemalloc

@@ -16,7 +16,6 @@ import numpy as np
 
 SegmentRole = Literal["front", "wall", "side", "top", "symmetry", "implant"]
 WallCondition = Literal["roller", "fixed"]
-SEGMENT_NAMES = ("AB", "BC", "CD", "DE", "EA")
 
 
 def _counts_valid(instance, attribute, value):

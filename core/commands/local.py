@@ -8,7 +8,6 @@ final h_b. Bad input (unknown plugin, h0 outside the model's range, a bad settin
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from pathlib import Path

@@ -27,7 +27,6 @@ that bound's increment. No Python loop runs over sites.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable

@@ -19,7 +19,7 @@ from core.resolve import ResolvedCase, remodeling_law, resolve
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
 from .sites import build_sites
-from .state import IterationRecord, LoopState
+from .state import LoopState
 from .vtu import VtuObserver
 
 HISTORY = "history.zarr"

@@ -8,7 +8,6 @@ import attrs
 import numpy as np
 
 STATUSES = ("running", "equilibrium", "failure", "distortion", "max_iterations")
-SITE_ATTACHED, SITE_DETACHED = 0, 1
 
 
 @attrs.frozen(eq=False)

@@ -91,7 +91,6 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
 def write_outputs(out: Path, history: History, ctx, *, status: str, reason: str,
                   timings: dict[str, float]) -> dict[str, Any]:
     """Write summary.json and the PNG plots; returns the summary."""
-    from core.materials import BONE
 
     geometry0 = ctx.model.build(_mesh_level(history), _implant(history))
     summary = compute_summary(history, geometry0, status, reason, timings)

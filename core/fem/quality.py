@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .assembly import kinematics
 from .element import REF_NODES, gauss_quad, shape
 from .mesh import Mesh
 

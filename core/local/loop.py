@@ -14,7 +14,6 @@ at equal arc length along a spline through them.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

@@ -106,7 +106,7 @@ class SideplateModel:
         b.add_block("plate", xp, yb, d["w_p"], group="bone", own_geometry=True)
         mesh = b.build()
         xy = mesh.nodes
-        yb_n, ys_n = _fine(yb), _fine(ys)
+        yb_n = _fine(yb)
         yi = yb_n[yb_n >= tip - 1e-9][::-1]
         sides = {}
         for side, x, nrm in (("medial", -r, (-1.0, 0.0)), ("lateral", r, (1.0, 0.0))):

@@ -1,7 +1,7 @@
 """Properties of the remodeling law (eq. 5), micromotion factor (eq. 6) and stimulus."""
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from core.remodeling import RemodelingLaw, effective_rate, micromotion_factor, rate

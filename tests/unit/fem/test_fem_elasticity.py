@@ -1,7 +1,6 @@
 """FEM verification: patch test, cantilever, thick cylinder (Lamé), convergence rate."""
 
 import numpy as np
-import pytest
 
 from core.fem import MeshBuilder, boundary_edges, nodal_fields, pressure_load, solve_linear, stiffness
 

@@ -1,6 +1,5 @@
 """The local remodeling loop: lazy zone, bounds, time limit, micromotion, cell invariants."""
 
-import math
 
 import numpy as np
 import pytest
