@@ -99,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"hipstab: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
+        sys.stdout = open(os.devnull, "w")
+        return 0
     except KeyboardInterrupt:
         print("hipstab: interrupted (run the same command again to resume)", file=sys.stderr)
         return 130

@@ -12,10 +12,10 @@ def _range_validator(gt=None, ge=None, lt=None, le=None):
         bad = ((gt is not None and not value > gt) or (ge is not None and not value >= ge)
                or (lt is not None and not value < lt) or (le is not None and not value <= le))
         if bad:
-            bounds = [f"{op} {b}" for op, b in (("> ", gt), (">=", ge), ("< ", lt), ("<=", le))
-                      if b is not None]
-            raise ValueError(f"{attribute.name} must be {' and '.join(b.replace('  ', ' ') for b in bounds)}"
-                             f" ({attribute.metadata.get('unit', '')}), got {value!r}")
+            bounds = " and ".join(f"{op} {b}" for op, b in ((">", gt), (">=", ge), ("<", lt), ("<=", le))
+                                  if b is not None)
+            raise ValueError(f"{attribute.name} must be {bounds} ({attribute.metadata.get('unit', '')}), "
+                             f"got {value!r}")
     return check
 
 

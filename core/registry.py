@@ -36,8 +36,6 @@ ENTRY_POINT_GROUP = hookspecs.PROJECT
 
 
 def _check_api_version(module: types.ModuleType) -> None:
-    if module.__name__ == "core.stimuli":
-        return
     declared = getattr(module, "HIPSTAB_API_VERSION", None)
     if declared != hookspecs.API_VERSION:
         raise PluginAPIError(

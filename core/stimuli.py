@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.hookspecs import hookimpl
+from core.hookspecs import API_VERSION, hookimpl
+
+HIPSTAB_API_VERSION = API_VERSION
 
 DEFAULT_STIMULUS = "volumetric"
 

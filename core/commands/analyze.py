@@ -27,7 +27,7 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     t_build = time.perf_counter() - t0
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
-    f_eff = np.where(sites.coated, case.interface.initial_f_eff, sites.coulomb_f)
+    f_eff = sites.initial_f_eff(case.interface.initial_f_eff)
     result = two_state_analysis(geometry, f_eff, sites.interference,
                                 model.loads(geometry, **resolved.loads),
                                 max_slip=case.interface.max_slip_mm,

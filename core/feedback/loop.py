@@ -51,7 +51,7 @@ def initial_state(ctx: Context, f_eff0: float) -> LoopState:
     s = ctx.sites
     m = len(s)
     return LoopState(iteration=0, time=0.0, h=s.h_init.copy(),
-                     f_eff=np.where(s.coated, f_eff0, s.coulomb_f), detached=np.zeros(m, bool),
+                     f_eff=s.initial_f_eff(f_eff0), detached=np.zeros(m, bool),
                      gap=np.zeros(m), dt_scale=1.0, last_dh=np.zeros(m), dt=DT_START)
 
 

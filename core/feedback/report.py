@@ -8,8 +8,7 @@ from pathlib import Path
 from core.resolve import resolve
 
 from .run import load_run_case
-from .summary import compute_summary
-from .plots import draw_all
+from .summary import write_outputs
 
 
 def report(out: str | Path) -> dict:
@@ -18,12 +17,6 @@ def report(out: str | Path) -> dict:
     resolved = resolve(case, str(out))
     geometry0 = resolved.global_model.build(case.global_.mesh, resolved.implant)
     a = history.attrs
-    old = {}
-    if (out / "summary.json").exists():
-        old = json.loads((out / "summary.json").read_text())
-    status = a.get("final_status", "running")
-    summary = compute_summary(history, geometry0, status, a.get("final_reason", ""),
-                              old.get("timings", {}))
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    draw_all(out, history, geometry0)
-    return summary
+    old = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
+    return write_outputs(out, history, geometry0, status=a.get("final_status", "running"),
+                         reason=a.get("final_reason", ""), timings=old.get("timings", {}))

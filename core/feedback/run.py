@@ -94,7 +94,7 @@ def _state_from_row(history: History, n: int) -> LoopState:
                      last_dh=row["dh"], dt=sc["dt"])
 
 
-def _loop(ctx, state, geometry, case, out: Path, history: History, observers, quiet: bool,
+def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, observers,
           t_start: float) -> dict[str, Any]:
     pm = get_registry().pm
     for obs in observers:
@@ -121,7 +121,7 @@ def _loop(ctx, state, geometry, case, out: Path, history: History, observers, qu
         history.group.attrs.update({"final_status": status, "final_reason": reason})
         from .summary import write_outputs
 
-        summary = write_outputs(out, history, ctx, status=status, reason=reason,
+        summary = write_outputs(out, history, geometry0, status=status, reason=reason,
                                 timings={**timings, "total": time.perf_counter() - t_start})
         pm.hook.hipstab_run_end(summary=summary)
         return summary
@@ -159,7 +159,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
         get_registry().pm.hook.hipstab_run_start(case=case, out=out)
         obs = [_HistoryObserver(history), VtuObserver(out),
                _ProgressObserver(case.run.max_iterations, quiet)]
-        return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
+        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
@@ -185,7 +185,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
         obs = [_HistoryObserver(history), VtuObserver(out),
                _ProgressObserver(case.run.max_iterations, quiet, n)]
-        return _loop(ctx, state, geometry, case, out, history, obs, quiet, t0)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 
 
 def _jsonable(x):

@@ -44,6 +44,10 @@ class Sites:
     def coated(self) -> np.ndarray:
         return self.group >= 0
 
+    def initial_f_eff(self, f_eff0: float) -> np.ndarray:
+        """The case's initial f_eff on coated sites; smooth sites keep their plain f."""
+        return np.where(self.coated, f_eff0, self.coulomb_f)
+
 
 def segment_of(resolved: ResolvedCase, side: str, s: float) -> int:
     """Index of the segment that holds (side, s); a boundary point goes to the distal one

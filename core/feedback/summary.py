@@ -88,33 +88,17 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
     return nodes
 
 
-def write_outputs(out: Path, history: History, ctx, *, status: str, reason: str,
+def write_outputs(out: Path, history: History, geometry0, *, status: str, reason: str,
                   timings: dict[str, float]) -> dict[str, Any]:
-    """Write summary.json and the PNG plots; returns the summary."""
+    """Write summary.json (atomically) and the PNG plots; returns the summary.
 
-    geometry0 = ctx.model.build(_mesh_level(history), _implant(history))
+    ``geometry0`` is the run's initial geometry (surfaces, regions, initial normals).
+    """
+    from .plots import draw_all
+
     summary = compute_summary(history, geometry0, status, reason, timings)
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))
     tmp.replace(out / "summary.json")
-    from .plots import draw_all
-
     draw_all(out, history, geometry0)
     return summary
-
-
-def _case(history: History):
-    from core.case import structure
-
-    return structure(json.loads(history.attrs["case_json"]))
-
-
-def _mesh_level(history: History) -> str:
-    return _case(history).global_.mesh
-
-
-def _implant(history: History):
-    from core.resolve import materials_of
-
-    case = _case(history)
-    return materials_of(case)[case.global_.implant_material]

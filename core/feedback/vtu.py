@@ -11,17 +11,11 @@ from core.hookspecs import hookimpl
 
 def iteration_mesh(rec):
     """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields."""
-    import meshio
+    from core.globalmodel.report import analysis_mesh
 
-    g, res = rec.geometry, rec.result
-    mesh = g.mesh
-    n = mesh.n_nodes
-    pts = np.column_stack([mesh.nodes, np.zeros(n)])
+    g = rec.geometry
+    n = g.mesh.n_nodes
     data = {}
-    for name, st in (("rest", res.rest), ("peak", res.peak)):
-        if st is not None:
-            data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(n)])
-            data[f"stress_{name}"] = np.nan_to_num(st.stress)
     stim = np.full(n, np.nan)
     vel = np.full(n, np.nan)
     for name, sf in g.surfaces.items():
@@ -33,8 +27,7 @@ def iteration_mesh(rec):
         arr = np.full(n, np.nan)
         arr[bone] = rec.sites[key]
         data[f"interface_{key}"] = arr
-    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
-                       cell_data={"region": [mesh.region.astype(np.int32)]})
+    return analysis_mesh(rec.result, g, data)
 
 
 class VtuObserver:

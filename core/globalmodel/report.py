@@ -72,8 +72,8 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
     return paths
 
 
-def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
-    """ParaView file: quad8 cells, peak/rest displacement and bone stress as point data."""
+def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
+    """meshio quad8 mesh with rest/peak displacement and bone stress (plus ``extra`` point data)."""
     import meshio
 
     mesh = geometry.mesh
@@ -83,8 +83,14 @@ def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
         if st is not None:
             data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(mesh.n_nodes)])
             data[f"stress_{name}"] = np.nan_to_num(st.stress)
-    meshio.write(str(path), meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
-                                        cell_data={"region": [mesh.region.astype(np.int32)]}))
+    data.update(extra or {})
+    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
+                       cell_data={"region": [mesh.region.astype(np.int32)]})
+
+
+def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
+    """ParaView file: quad8 cells, peak/rest displacement and bone stress as point data."""
+    analysis_mesh(result, geometry).write(str(path))
 
 
 def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
