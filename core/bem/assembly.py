@@ -23,8 +23,9 @@ from __future__ import annotations
 import numpy as np
 
 from .discretisation import Discretisation, discretise, shape
-from .integration import quadrature_entries
-from .kernels import kelvin_T, kelvin_U, kelvin_UT
+from numba import njit
+
+from .integration import _map, element_blocks, kelvin_ut_point
 from .quadrature import gauss01, log_gauss
 
 __all__ = ["assemble", "assemble_discretisation"]
@@ -81,56 +82,79 @@ def _singular_setup(disc):
     scal = np.where(off, logterm - subtracted, 0.0)
     out = dict(p=p, e=e, xic=xic, a=a, ell0=ell0, shape_l=shape_l, xi=xi, wt0=wt0,
                shape_q=shape(xi), lg=np.log(1.0 / np.tile(eta_g, 2)), off=off, scal=scal,
-               Nc=shape(xic), eye_off=0.5 * np.eye(2) * off[:, None, None],
-               on_rows=np.arange(P)[~off], on_a=a[~off])
+               Nc=shape(xic))
     if len(_SETUP_CACHE) > 64:
         _SETUP_CACHE.clear()
     _SETUP_CACHE[key] = out
     return out
 
 
-def _singular_blocks(disc, nu, mu, c=None):
-    """G and H blocks (P, 2, 2, 3) of the singular pairs (collocation point on the element)."""
-    c = _singular_setup(disc) if c is None else c
-    p, e, xic = c["p"], c["e"], c["xic"]
+@njit(cache=True)
+def _singular_into(loc, colloc, table, jac, p_idx, e_idx, xic, a_idx, ell0, shape_l, xi, wt0,
+                   shape_q, lg, scal, Nc, off, nu, mu):
+    """Overwrite ``loc[p, e]`` of the singular pairs with their G and H blocks."""
     cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
-    P = len(p)
-    jac = disc.jac[e]
-    # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
-    glog = cu * np.einsum("ps,psa->pa", c["ell0"] * jac[:, None], c["shape_l"])
-    # regular remainder on both sides
-    xi = c["xi"]
-    wt = c["wt0"] * jac[:, None]
-    x, _, n = disc.geometry(e[:, None], xi)
-    r = x - disc.colloc_points[p][:, None, :]
-    U = kelvin_U(r, nu, mu)
-    lg = cu * c["lg"]
-    U[..., 0, 0] -= lg
-    U[..., 1, 1] -= lg
-    wn = wt[..., None] * c["shape_q"]  # (P, Q, 3)
-    Q = xi.shape[1]
-    G = np.matmul(U.reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
-    G += np.eye(2)[None, :, :, None] * glog[:, None, None, :]
-    H = np.matmul(kelvin_T(r, n, nu).reshape(P, Q, 4).transpose(0, 2, 1), wn).reshape(P, 2, 2, 3)
-    # off-node collocation: CPV = ∫ [f − g(ξc)/(ξ−ξc)] dξ + g(ξc) ln((1−ξc)/(1+ξc)), plus ½δ_ij
-    _, tc, nc = disc.geometry(e, xic)
-    coef = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu)) * (
-        tc[:, :, None] * nc[:, None, :] - tc[:, None, :] * nc[:, :, None]
-    )
-    H += (coef * c["scal"][:, None, None] + c["eye_off"])[..., None] * c["Nc"][:, None, None, :]
-    # node collocation: drop the node's own shape function (rigid-body identity later)
-    H[c["on_rows"], :, :, c["on_a"]] = 0.0
-    return G, H
+    cpv = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu))
+    for k in range(p_idx.size):
+        p, e = p_idx[k], e_idx[k]
+        J = jac[e]
+        px, py = colloc[p, 0], colloc[p, 1]
+        blk = np.zeros((8, 3))
+        # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
+        for a in range(3):
+            g = cu * J * (ell0[k, 0] * shape_l[k, 0, a] + ell0[k, 1] * shape_l[k, 1, a])
+            blk[0, a] += g
+            blk[3, a] += g
+        # regular remainder on both sides
+        for q in range(xi.shape[1]):
+            x, y, nx, ny = _map(table, e, xi[k, q])
+            k8 = kelvin_ut_point(x - px, y - py, nx, ny, nu, mu)
+            w = wt0[k, q] * J
+            for c in range(8):
+                kc = k8[c] - (cu * lg[q] if c == 0 or c == 3 else 0.0)
+                for a in range(3):
+                    blk[c, a] += kc * w * shape_q[k, q, a]
+        if off[k]:
+            # off-node collocation: CPV = ∫ [f − g(ξc)/(ξ−ξc)] dξ + g(ξc) ln((1−ξc)/(1+ξc)), + ½δ_ij
+            _, _, nx, ny = _map(table, e, xic[k])
+            tx, ty = -ny, nx
+            anti = cpv * (tx * ny - ty * nx) * scal[k]  # coef[0, 1] = −coef[1, 0]
+            for a in range(3):
+                blk[4, a] += 0.5 * Nc[k, a]
+                blk[7, a] += 0.5 * Nc[k, a]
+                blk[5, a] += anti * Nc[k, a]
+                blk[6, a] -= anti * Nc[k, a]
+        else:
+            # node collocation: drop the node's own shape function (rigid-body identity later)
+            for c in range(4, 8):
+                blk[c, a_idx[k]] = 0.0
+        loc[p, e] = blk
 
 
-def _to_nodes(loc, elem_nodes, n):
-    """Element-local blocks (Nc, E, 8, 3) → matrices G, H (2·Nc, 2·n) over node columns."""
-    nc = loc.shape[0]
-    out = np.zeros((nc, 8, n))
-    for a in range(3):  # for fixed a every node occurs at most once, so += is safe
-        out[:, :, elem_nodes[:, a]] += loc[:, :, :, a].transpose(0, 2, 1)
-    out = out.reshape(nc, 2, 2, 2, n).transpose(1, 0, 2, 4, 3).reshape(2, 2 * nc, 2 * n)
-    return out[0], out[1]
+@njit(cache=True)
+def _scatter(loc, elem_nodes, n, on_node):
+    """Element-local blocks (M, E, 8, 3) → H, G (2M, 2n) over node columns, with the
+    rigid-body identity on the diagonal blocks of node-collocated rows."""
+    M, E = loc.shape[0], loc.shape[1]
+    G = np.zeros((2 * M, 2 * n))
+    H = np.zeros((2 * M, 2 * n))
+    for p in range(M):
+        for e in range(E):
+            for a in range(3):
+                col = 2 * elem_nodes[e, a]
+                for i in range(2):
+                    for j in range(2):
+                        G[2 * p + i, col + j] += loc[p, e, 2 * i + j, a]
+                        H[2 * p + i, col + j] += loc[p, e, 4 + 2 * i + j, a]
+    for p in range(M):
+        if on_node[p]:  # own block is still zero when summed
+            for i in range(2):
+                for j in range(2):
+                    acc = 0.0
+                    for k in range(n):
+                        acc += H[2 * p + i, 2 * k + j]
+                    H[2 * p + i, 2 * p + j] = -acc
+    return H, G
 
 
 def assemble_discretisation(disc: Discretisation, E: float, nu: float):
@@ -144,29 +168,12 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     skip[sp, se] = True
 
     # element-local blocks: [G00, G01, G10, G11, H00, H01, H10, H11] × local node
-    loc = np.zeros((n, n_el, 8, 3))
-    # the kernel of every group in one pass (elementwise), then one reduction per group
-    groups = quadrature_entries(disc, disc.colloc_points, skip)
-    if groups:
-        parts = [disc.rule_geometry(pe, xi, w) for pp, pe, xi, w in groups]
-        rs = [(x - disc.colloc_points[pp][:, None, :]).reshape(-1, 2)
-              for (pp, _, _, _), (x, _, _) in zip(groups, parts)]
-        ns = [nrm.reshape(-1, 2) for _, nrm, _ in parts]
-        K = kelvin_UT(np.concatenate(rs), np.concatenate(ns), nu, mu)
-        q0 = 0
-        for (pp, pe, _, _), (x, _, wn) in zip(groups, parts):
-            P, Q = x.shape[:2]
-            k = K[q0:q0 + P * Q].reshape(P, Q, 8)
-            q0 += P * Q
-            loc[pp, pe] = np.matmul(k.transpose(0, 2, 1), wn)
-    gs, hs = _singular_blocks(disc, nu, mu, setup)
-    loc[sp, se] = np.concatenate([gs.reshape(-1, 4, 3), hs.reshape(-1, 4, 3)], axis=1)
-    G, H = _to_nodes(loc, disc.elem_nodes, n)
-
-    # rigid-body identity for the diagonal blocks of node-collocated rows
-    on = np.nonzero(disc.colloc_on_node)[0]
-    H4 = H.reshape(n, 2, n, 2)
-    H4[on, :, on, :] = -H4[on].sum(axis=2)  # own block is still zero when summed
+    loc = element_blocks(disc, disc.colloc_points, skip, nu, mu)
+    c = setup
+    _singular_into(loc, disc.colloc_points, disc.table, disc.jac, sp, se, c["xic"], c["a"],
+                   c["ell0"], c["shape_l"], c["xi"], c["wt0"], c["shape_q"], c["lg"], c["scal"],
+                   c["Nc"], c["off"], float(nu), float(mu))
+    H, G = _scatter(loc, disc.elem_nodes, n, disc.colloc_on_node)
     return H, G
 
 

@@ -39,12 +39,6 @@ __all__ = ["Discretisation", "discretise", "shape", "dshape", "END_COLLOCATION"]
 END_COLLOCATION = 2.0 / 3.0
 
 
-def _gauss_points(n):
-    from .quadrature import gauss
-
-    return gauss(n)[0]
-
-
 def shape(xi):
     """Quadratic shape functions at ξ, shape ``xi.shape + (3,)`` (nodes at ξ = −1, 0, 1)."""
     xi = np.asarray(xi, float)
@@ -92,47 +86,13 @@ class Discretisation:
         return len(self.nodes)
 
     @functools.cached_property
-    def _table(self):
+    def table(self) -> np.ndarray:
+        """(10, E) per-element constants of the exact element map (see :func:`_geometry_table`)."""
         return _geometry_table(self.base, self.lin, self.radius, self.theta0, self.dtheta, self.jac)
 
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
-        return _geometry(self._table, elem, xi)
-
-    @functools.cached_property
-    def _shared_rules(self):
-        """Geometry of every element at the points of each shared Gauss rule, evaluated in
-        one pass for all the rule lengths of :mod:`.integration` (cached per mesh)."""
-        from .integration import TIERS
-        from .quadrature import gauss
-
-        sizes = [n for _, n in TIERS]
-        xi = np.concatenate([gauss(n)[0] for n in sizes])
-        x, _, nrm = self.geometry(np.arange(len(self.jac))[:, None], xi[None, :])
-        out, q = {}, 0
-        for n in sizes:
-            xg, wg = gauss(n)
-            wn = (self.jac[:, None] * wg)[..., None] * shape(xg)
-            out[n] = (x[:, q:q + n], nrm[:, q:q + n], wn)
-            q += n
-        return out
-
-    def rule_geometry(self, pe, xi, w):
-        """Points, normals and weighted shape functions ``w·J·N`` for pairs on elements ``pe``.
-
-        ``xi``, ``w`` are either one rule (Q,) shared by all pairs — geometry is then
-        evaluated once per element — or per-pair rules (P, Q).
-        """
-        if xi.ndim == 1:
-            cached = self._shared_rules.get(len(xi))
-            if cached is not None and xi is _gauss_points(len(xi)):
-                x, n, wn = cached
-                return x[pe], n[pe], wn[pe]
-            x, _, n = self.geometry(np.arange(len(self.jac))[:, None], xi[None, :])
-            wn = (self.jac[:, None] * w)[..., None] * shape(xi)
-            return x[pe], n[pe], wn[pe]
-        x, _, n = self.geometry(pe[:, None], xi)
-        return x, n, (w * self.jac[pe][:, None])[..., None] * shape(xi)
+        return _geometry(self.table, elem, xi)
 
     @functools.cached_property
     def _project_table(self):
@@ -160,7 +120,11 @@ class Discretisation:
 
 
 def _geometry_table(base, lin, radius, theta0, dtheta, jac):
-    """(10, E) per-element constants of the exact element map (lines and arcs at once)."""
+    """(10, E) per-element constants of the exact element map (lines and arcs at once).
+
+    Rows: base x, y; lin x, y; radius; θ0; Δθ; ½·radius·Δθ/J; ½·lin x, y/J — the point is
+    ``base + radius·(cos θ, sin θ) + s·lin`` at ``θ = θ0 + s·Δθ``, ``s = (ξ+1)/2``.
+    """
     return np.ascontiguousarray(np.column_stack([
         base, lin, radius, theta0, dtheta, 0.5 * radius * dtheta / jac, 0.5 * lin / jac[:, None],
     ]).T)

@@ -1,124 +1,280 @@
-"""Quadrature entries for regular and nearly singular (point, element) pairs.
+"""Regular and nearly singular (point, element) integrals, compiled with numba.
 
 A pair is integrated with a plain Gauss rule when the point is far from the element
 (distance ≥ ``RHO_REG`` element lengths), a longer rule when it is moderately close, and a
 graded subdivision (see :func:`~core.bem.quadrature.graded_breakpoints`) when closer than
-``RHO_NEAR`` element lengths — so that interior points down to ~1e-3 element lengths from the
-boundary are integrated to near round-off.
+``0.3`` element lengths — so that interior points down to ~1e-3 element lengths from the
+boundary are integrated to near round-off.  The tier of a pair depends only on its
+distance ``ρ`` (in element lengths) from the closest point of the element.
+
+Two consumers, each one compiled loop over all pairs (the BEM meshes here are small, so
+the cost is per-call overhead, not flops; numpy's per-array calls dominated before):
+
+* :func:`element_blocks` — the U and T integrals against each shape function for the
+  assembly of G and H (pairs flagged singular are skipped, integrated elsewhere);
+* :func:`somigliana_sum` — the interior stress of the Somigliana identity, with the
+  uniform state of each point's nearest boundary point subtracted (see
+  :meth:`core.bem.Solution.stress_at`).
+
+Element geometry is the exact map of :mod:`.discretisation` (table rows: base x/y, lin
+x/y, radius, θ0, Δθ, ½·radius·Δθ/J, ½·lin/J), kernels are those of :mod:`.kernels`.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
-from .quadrature import gauss, graded_breakpoints
+from .quadrature import MAX_BREAKPOINTS, gauss, graded_into
 
-__all__ = ["quadrature_entries", "quadrature_flat"]
+__all__ = ["TIERS", "N_SUB", "element_blocks", "somigliana_sum", "kelvin_ut_point",
+           "somigliana_point"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
 N_SUB = 8  # Gauss points per subinterval of a graded subdivision
 
 
-def quadrature_entries(disc, points, skip=None):
-    """Quadrature rules for all (point, element) pairs, grouped by rule length.
+def _rule_tables():
+    """Concatenated Gauss rules of the tiers, their offsets and sizes, the graded rule."""
+    xs = [gauss(n)[0] for _, n in TIERS]
+    ws = [gauss(n)[1] for _, n in TIERS]
+    sizes = np.array([n for _, n in TIERS], np.int64)
+    offsets = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
+    lower = np.array([lo for lo, _ in TIERS])
+    xg, wg = gauss(N_SUB)
+    return (lower, np.concatenate(xs), np.concatenate(ws), offsets, sizes,
+            np.ascontiguousarray(xg), np.ascontiguousarray(wg))
+
+
+_RULES = _rule_tables()
+
+
+@njit(cache=True, inline="always")
+def _map(table, e, xi):
+    """Point (x, y) and unit normal (nx, ny) of element ``e`` at ξ."""
+    s = 0.5 * (xi + 1.0)
+    th = table[5, e] + s * table[6, e]
+    c, sn = math.cos(th), math.sin(th)
+    x = table[0, e] + table[4, e] * c + s * table[2, e]
+    y = table[1, e] + table[4, e] * sn + s * table[3, e]
+    tx = table[8, e] - table[7, e] * sn
+    ty = table[9, e] + table[7, e] * c
+    return x, y, ty, -tx
+
+
+@njit(cache=True)
+def kelvin_ut_point(rx, ry, nx, ny, nu, mu):
+    """U00, U01, U10, U11, T00, T01, T10, T11 at one (r = x − p, n): see :mod:`.kernels`."""
+    r2 = rx * rx + ry * ry
+    inv = 1.0 / r2
+    rxx, ryy, rxy = rx * rx * inv, ry * ry * inv, rx * ry * inv
+    cu = 1.0 / (8.0 * math.pi * mu * (1.0 - nu))
+    diag = (-0.5 * (3.0 - 4.0 * nu)) * math.log(r2)
+    a = 1.0 - 2.0 * nu
+    ct = (-1.0 / (4.0 * math.pi * (1.0 - nu))) * inv
+    crn = ct * (rx * nx + ry * ny)
+    anti = (ct * a) * (rx * ny - ry * nx)
+    off = 2.0 * crn * rxy
+    return (cu * (diag + rxx), cu * rxy, cu * rxy, cu * (diag + ryy),
+            crn * (a + 2.0 * rxx), off - anti, off + anti, crn * (a + 2.0 * ryy))
+
+
+@njit(cache=True, inline="always")
+def _add_ut(out, p, e, table, xi, wj, px, py, nu, mu):
+    x, y, nx, ny = _map(table, e, xi)
+    k = kelvin_ut_point(x - px, y - py, nx, ny, nu, mu)
+    n0 = 0.5 * xi * (xi - 1.0) * wj
+    n1 = (1.0 - xi * xi) * wj
+    n2 = 0.5 * xi * (xi + 1.0) * wj
+    for c in range(8):
+        out[p, e, c, 0] += k[c] * n0
+        out[p, e, c, 1] += k[c] * n1
+        out[p, e, c, 2] += k[c] * n2
+
+
+@njit(cache=True)
+def _element_blocks(points, xi_star, dist, skip, table, jac, rule_x, rule_n, rule_wn, nu, mu,
+                    lower, gx, gw, goff, gsize, sx, sw):
+    M, E = xi_star.shape
+    out = np.zeros((M, E, 8, 3))
+    buf = np.empty(MAX_BREAKPOINTS)
+    n_tiers = lower.size
+    for p in range(M):
+        px, py = points[p, 0], points[p, 1]
+        for e in range(E):
+            if skip[p, e]:
+                continue
+            J = jac[e]
+            rho = dist[p, e] / (2.0 * J)
+            tier = n_tiers
+            for k in range(n_tiers):
+                if rho >= lower[k]:
+                    tier = k
+                    break
+            if tier < n_tiers:  # geometry and weighted shape functions tabulated per element
+                for q in range(goff[tier], goff[tier] + gsize[tier]):
+                    k8 = kelvin_ut_point(rule_x[e, q, 0] - px, rule_x[e, q, 1] - py,
+                                         rule_n[e, q, 0], rule_n[e, q, 1], nu, mu)
+                    for c in range(8):
+                        for a in range(3):
+                            out[p, e, c, a] += k8[c] * rule_wn[e, q, a]
+            else:
+                nb = graded_into(buf, xi_star[p, e], dist[p, e] / J, 1.0)
+                for i in range(nb - 1):
+                    half = 0.5 * (buf[i + 1] - buf[i])
+                    mid = 0.5 * (buf[i + 1] + buf[i])
+                    for q in range(sx.size):
+                        _add_ut(out, p, e, table, mid + half * sx[q], half * sw[q] * J,
+                                px, py, nu, mu)
+    return out
+
+
+def element_blocks(disc, points, skip, nu, mu):
+    """U and T integrals of every (point, element) pair against the element's shape functions.
 
     Parameters
     ----------
     disc : Discretisation
     points : (M, 2) array, mm
-    skip : (M, E) bool array, optional
-        Pairs to leave out (the singular ones, integrated elsewhere).
+    skip : (M, E) bool array
+        Pairs to leave at zero (the singular ones, integrated elsewhere).
+    nu, mu : Poisson ratio, shear modulus (MPa)
 
     Returns
     -------
-    list of ``(pair_p, pair_e, xi, w)``: per group, the point and element indices (P,) of
-    its pairs and their rule: ``xi``, ``w`` of shape (Q,) when the group shares one rule
-    (so element geometry can be evaluated once per element), else (P, Q).  ``w`` is the
-    weight in ξ (multiply by the element Jacobian for arc length); padding entries of
-    graded rules have zero weight.
+    (M, E, 8, 3) array: ``[p, e, c, a] = ∫_e K_c(x − p_p) N_a ds`` for the kernel
+    components c = U00, U01, U10, U11, T00, T01, T10, T11 and local node a.
     """
-    xi_star, dist = disc.project(points)
-    rho = dist / (2.0 * disc.jac[None, :])
-    keep = np.ones(rho.shape, bool) if skip is None else ~skip
-    groups = []
-    upper = np.inf
-    for lower, n in TIERS:
-        p, e = np.nonzero(keep & (rho >= lower) & (rho < upper))
-        upper = lower
-        if len(p):
-            xg, wg = gauss(n)
-            groups.append((p, e, xg, wg))
-    p, e = np.nonzero(keep & (rho < upper))
-    if len(p):
-        xg, wg = gauss(N_SUB)
-        delta = (dist[p, e] / disc.jac[e]).tolist()
-        cuts = [graded_breakpoints(xs, dl, as_list=True) for xs, dl in zip(xi_star[p, e].tolist(), delta)]
-        width = max(len(c) for c in cuts)
-        b = np.array([c + [c[-1]] * (width - len(c)) for c in cuts])  # pad: empty intervals
-        half = 0.5 * np.diff(b, axis=1)
-        mid = 0.5 * (b[:, 1:] + b[:, :-1])
-        xi = (mid[..., None] + half[..., None] * xg).reshape(len(p), -1)
-        w = (half[..., None] * wg).reshape(len(p), -1)
-        groups.append((p, e, xi, w))
-    return groups
+    pts = np.ascontiguousarray(points, float)
+    xi_star, dist = disc.project(pts)
+    x, nrm, wn = tier_geometry(disc)
+    return _element_blocks(pts, xi_star, dist, np.ascontiguousarray(skip), disc.table,
+                           disc.jac, x, nrm, wn, float(nu), float(mu), *_RULES)
 
 
-def quadrature_flat(disc, points, skip=None, projection=None):
-    """All quadrature points of all (point, element) pairs in one flat list.
+def tier_geometry(disc):
+    """Points, normals (E, Q, 2) and weighted shape functions ``w·J·N`` (E, Q, 3) of every
+    element at the concatenated Gauss points of the tiers (cached on ``disc``)."""
+    cached = disc.__dict__.get("_tier_geometry")
+    if cached is None:
+        _, gx, gw = _RULES[:3]
+        x, _, nrm = disc.geometry(np.arange(len(disc.jac))[:, None], gx[None, :])
+        from .discretisation import shape
 
-    Same rules as :func:`quadrature_entries` (same tiers, same graded subdivisions, padding
-    dropped), but concatenated so that kernels are evaluated in one vectorised pass.
+        wn = (disc.jac[:, None] * gw)[..., None] * shape(gx)
+        cached = disc.__dict__["_tier_geometry"] = (np.ascontiguousarray(x), np.ascontiguousarray(nrm), wn)
+    return cached
+
+
+@njit(cache=True)
+def somigliana_point(rx, ry, nx, ny, tx, ty, ux, uy, nu, mu):
+    """``Σ_k D_kij t_k − S_kij u_k`` (xx, yy, xy) at one field point: see :mod:`.kernels`."""
+    r2 = rx * rx + ry * ry
+    rr = math.sqrt(r2)
+    ex, ey = rx / rr, ry / rr
+    a = 1.0 - 2.0 * nu
+    cd = 1.0 / (4.0 * math.pi * (1.0 - nu) * rr)
+    cs = mu / (2.0 * math.pi * (1.0 - nu) * r2)
+    te = tx * ex + ty * ey
+    ue = ux * ex + uy * ey
+    un = ux * nx + uy * ny
+    drdn = ex * nx + ey * ny
+    res = np.empty(3)
+    for m in range(3):
+        if m == 0:
+            ti, tj, ei, ej, ui, uj, ni, nj, dg = tx, tx, ex, ex, ux, ux, nx, nx, 1.0
+        elif m == 1:
+            ti, tj, ei, ej, ui, uj, ni, nj, dg = ty, ty, ey, ey, uy, uy, ny, ny, 1.0
+        else:
+            ti, tj, ei, ej, ui, uj, ni, nj, dg = tx, ty, ex, ey, ux, uy, nx, ny, 0.0
+        eiej = ei * ej
+        d = cd * (a * (ti * ej + tj * ei - dg * te) + 2.0 * eiej * te)
+        s = cs * (
+            2.0 * drdn * (a * dg * ue + nu * (ui * ej + uj * ei) - 4.0 * eiej * ue)
+            + 2.0 * nu * (ni * ej + nj * ei) * ue
+            + a * (2.0 * un * eiej + nj * ui + ni * uj)
+            - (1.0 - 4.0 * nu) * un * dg
+        )
+        res[m] = d - s
+    return res[0], res[1], res[2]
+
+
+@njit(cache=True, inline="always")
+def _add_somigliana(out, p, e, table, xi, wj, px, py, nodes3, disp, trac, u0, grad, s0, x0,
+                    nu, mu):
+    x, y, nx, ny = _map(table, e, xi)
+    n0 = 0.5 * xi * (xi - 1.0)
+    n1 = 1.0 - xi * xi
+    n2 = 0.5 * xi * (xi + 1.0)
+    i0, i1, i2 = nodes3[e, 0], nodes3[e, 1], nodes3[e, 2]
+    dx, dy = x - x0[p, 0], y - x0[p, 1]
+    ux = (n0 * disp[i0, 0] + n1 * disp[i1, 0] + n2 * disp[i2, 0]
+          - (u0[p, 0] + grad[p, 0, 0] * dx + grad[p, 0, 1] * dy))
+    uy = (n0 * disp[i0, 1] + n1 * disp[i1, 1] + n2 * disp[i2, 1]
+          - (u0[p, 1] + grad[p, 1, 0] * dx + grad[p, 1, 1] * dy))
+    tx = (n0 * trac[i0, 0] + n1 * trac[i1, 0] + n2 * trac[i2, 0]
+          - (s0[p, 0] * nx + s0[p, 2] * ny))
+    ty = (n0 * trac[i0, 1] + n1 * trac[i1, 1] + n2 * trac[i2, 1]
+          - (s0[p, 2] * nx + s0[p, 1] * ny))
+    a, b, c = somigliana_point(x - px, y - py, nx, ny, tx, ty, ux, uy, nu, mu)
+    out[p, 0] += a * wj
+    out[p, 1] += b * wj
+    out[p, 2] += c * wj
+
+
+@njit(cache=True)
+def _somigliana_sum(points, xi_star, dist, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
+                    nu, mu, lower, gx, gw, goff, gsize, sx, sw):
+    M, E = xi_star.shape
+    out = np.zeros((M, 3))
+    buf = np.empty(MAX_BREAKPOINTS)
+    n_tiers = lower.size
+    for p in range(M):
+        px, py = points[p, 0], points[p, 1]
+        for e in range(E):
+            J = jac[e]
+            rho = dist[p, e] / (2.0 * J)
+            tier = n_tiers
+            for k in range(n_tiers):
+                if rho >= lower[k]:
+                    tier = k
+                    break
+            if tier < n_tiers:
+                for q in range(goff[tier], goff[tier] + gsize[tier]):
+                    _add_somigliana(out, p, e, table, gx[q], gw[q] * J, px, py, nodes3, disp,
+                                    trac, u0, grad, s0, x0, nu, mu)
+            else:
+                nb = graded_into(buf, xi_star[p, e], dist[p, e] / J, 1.0)
+                for i in range(nb - 1):
+                    half = 0.5 * (buf[i + 1] - buf[i])
+                    mid = 0.5 * (buf[i + 1] + buf[i])
+                    for q in range(sx.size):
+                        _add_somigliana(out, p, e, table, mid + half * sx[q], half * sw[q] * J,
+                                        px, py, nodes3, disp, trac, u0, grad, s0, x0, nu, mu)
+    return out
+
+
+def somigliana_sum(disc, points, projection, displacement, traction, u0, grad, s0, x0, nu, mu):
+    """Boundary integral of the Somigliana identity at interior points, uniform state removed.
+
+    Parameters
+    ----------
+    disc : Discretisation
+    points : (M, 2) interior points, mm
+    projection : ``(ξ*, distance)`` of every (point, element) pair, from ``disc.project``
+    displacement, traction : (N, 2) nodal solution (mm, MPa)
+    u0, grad, s0, x0 : per point, the uniform state subtracted: displacement (M, 2) at the
+        reference point x0 (M, 2), displacement gradient (M, 2, 2), stress (M, 3) Voigt
+    nu, mu : Poisson ratio, shear modulus (MPa)
 
     Returns
     -------
-    ``(pair_p, pair_e, starts, entry_p, entry_e, xi, w)``: the pairs (P,), the index of
-    each pair's first entry in the flat arrays (P,) — entries of one pair are contiguous,
-    pairs in the order of ``pair_p``/``pair_e`` — and per entry (T,) the point, the
-    element, ξ and the weight in ξ.
+    (M, 3) array: ``∫ D·(t − σ0·n) − S·(u − u0 − ∇u0·(x − x0)) ds`` (xx, yy, xy), MPa.
     """
-    xi_star, dist = disc.project(points) if projection is None else projection
-    rho = dist / (2.0 * disc.jac[None, :])
-    if skip is not None:
-        rho = np.where(skip, -1.0, rho)
-    # tier index per pair: 0..len(TIERS)-1 regular, len(TIERS) graded, -1 skipped
-    bounds = np.array([lower for lower, _ in TIERS])
-    tier = np.searchsorted(-bounds, -rho, side="left")  # rho >= bounds[k] → tier ≤ k
-    if skip is not None:
-        tier = np.where(skip, -1, tier)
-    pp_all, pe_all, xi_all, w_all, cnt_all = [], [], [], [], []
-    for k, (_, n) in enumerate(TIERS):
-        p, e = np.nonzero(tier == k)
-        if len(p):
-            xg, wg = gauss(n)
-            pp_all.append(p)
-            pe_all.append(e)
-            xi_all.append(np.tile(xg, len(p)))
-            w_all.append(np.tile(wg, len(p)))
-            cnt_all.append(np.full(len(p), n))
-    p, e = np.nonzero(tier == len(TIERS))
-    if len(p):
-        xg, wg = gauss(N_SUB)
-        delta = (dist[p, e] / disc.jac[e]).tolist()
-        cuts = [graded_breakpoints(xs, dl, as_list=True) for xs, dl in zip(xi_star[p, e].tolist(), delta)]
-        lens = np.array([len(c) for c in cuts])
-        b = np.concatenate(cuts)
-        first = np.r_[0, np.cumsum(lens)[:-1]]
-        lo = np.delete(b, first + lens - 1)   # interval starts: each pair's cuts but its last
-        hi = np.delete(b, first)              # interval ends: each pair's cuts but its first
-        n_int = lens - 1
-        half = 0.5 * (hi - lo)
-        mid = 0.5 * (hi + lo)
-        pp_all.append(p)
-        pe_all.append(e)
-        xi_all.append((mid[:, None] + half[:, None] * xg).ravel())
-        w_all.append((half[:, None] * wg).ravel())
-        cnt_all.append(n_int * N_SUB)
-    if not pp_all:
-        z = np.zeros(0, int)
-        return z, z, z, z, z, np.zeros(0), np.zeros(0)
-    pair_p = np.concatenate(pp_all)
-    pair_e = np.concatenate(pe_all)
-    cnt = np.concatenate(cnt_all)
-    starts = np.r_[0, np.cumsum(cnt)[:-1]]
-    return (pair_p, pair_e, starts, np.repeat(pair_p, cnt), np.repeat(pair_e, cnt),
-            np.concatenate(xi_all), np.concatenate(w_all))
+    c = np.ascontiguousarray
+    xi_star, dist = projection
+    return _somigliana_sum(c(points, float), c(xi_star), c(dist), disc.table, disc.jac,
+                           disc.elem_nodes, c(displacement), c(traction), c(u0), c(grad),
+                           c(s0), c(x0), float(nu), float(mu), *_RULES)

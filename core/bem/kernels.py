@@ -1,6 +1,7 @@
 """Kelvin fundamental solution for 2D plane strain: kernels U, T (BIE) and D, S (stress).
 
-All functions are vectorised over a leading axis.  ``r`` is ``x − p`` (field point minus
+All functions are vectorised over a leading axis (the compiled loops of
+:mod:`.integration` evaluate the same U, T and D·t − S·u pointwise, checked against these).  ``r`` is ``x − p`` (field point minus
 source point, mm) and ``n`` the outward unit normal at the field point; ``mu`` is the shear
 modulus (MPa).  Index conventions follow Brebbia & Dominguez: the first index is the
 direction of the unit load at the source point.
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["kelvin_U", "kelvin_T", "kelvin_UT", "kelvin_D", "kelvin_S", "STRESS_INDEX"]
+__all__ = ["kelvin_U", "kelvin_T", "kelvin_D", "kelvin_S", "STRESS_INDEX"]
 
 STRESS_INDEX = ((0, 0), (1, 1), (0, 1))  # (xx, yy, xy)
 _EYE = np.eye(2)
@@ -53,31 +54,6 @@ def kelvin_T(r, n, nu):
     return out
 
 
-def kelvin_UT(r, n, nu, mu):
-    """U and T together, shape (..., 8): U00, U01, U10, U11, T00, T01, T10, T11 (one pass)."""
-    rx, ry = r[..., 0], r[..., 1]
-    nx, ny = n[..., 0], n[..., 1]
-    r2 = rx * rx + ry * ry
-    inv = 1.0 / r2
-    rxx, ryy, rxy = rx * rx * inv, ry * ry * inv, rx * ry * inv
-    out = np.empty(r.shape[:-1] + (8,))
-    cu = 1.0 / (8.0 * np.pi * mu * (1.0 - nu))
-    diag = (-0.5 * (3.0 - 4.0 * nu)) * np.log(r2)
-    out[..., 0] = cu * (diag + rxx)
-    out[..., 3] = cu * (diag + ryy)
-    out[..., 1] = out[..., 2] = cu * rxy
-    a = 1.0 - 2.0 * nu
-    ct = (-1.0 / (4.0 * np.pi * (1.0 - nu))) * inv
-    crn = ct * (rx * nx + ry * ny)
-    anti = (ct * a) * (rx * ny - ry * nx)
-    out[..., 4] = crn * (a + 2.0 * rxx)
-    out[..., 7] = crn * (a + 2.0 * ryy)
-    off = 2.0 * crn * rxy
-    out[..., 5] = off - anti
-    out[..., 6] = off + anti
-    return out
-
-
 def kelvin_D(r, nu):
     """Kernel D_kij giving stress from traction, shape (..., 2 [k], 3 [xx, yy, xy])."""
     rr, dr = _geometry(r)
@@ -110,42 +86,4 @@ def kelvin_S(r, n, nu, mu):
                 - (1.0 - 4.0 * nu) * nk * d_ij
             )
             out[..., k, m] = c * val
-    return out
-
-
-def somigliana_integrand(r, n, t, u, nu, mu):
-    """``Σ_k D_kij t_k − S_kij u_k`` in one pass, shape (..., 3 [xx, yy, xy]).
-
-    Same as contracting :func:`kelvin_D` with the traction ``t`` and :func:`kelvin_S` with
-    the displacement ``u``, without forming the (…, 2, 3) kernels.
-    """
-    rx, ry = r[..., 0], r[..., 1]
-    r2 = rx * rx + ry * ry
-    rr = np.sqrt(r2)
-    ex, ey = rx / rr, ry / rr
-    nx, ny = n[..., 0], n[..., 1]
-    tx, ty = t[..., 0], t[..., 1]
-    ux, uy = u[..., 0], u[..., 1]
-    a = 1.0 - 2.0 * nu
-    cd = 1.0 / (4.0 * np.pi * (1.0 - nu) * rr)
-    cs = mu / (2.0 * np.pi * (1.0 - nu) * r2)
-    te = tx * ex + ty * ey
-    ue = ux * ex + uy * ey
-    un = ux * nx + uy * ny
-    drdn = ex * nx + ey * ny
-    out = np.empty(r.shape[:-1] + (3,))
-    for m, (ti, tj, ei, ej, ui, uj, ni, nj, diag) in enumerate((
-        (tx, tx, ex, ex, ux, ux, nx, nx, 1.0),
-        (ty, ty, ey, ey, uy, uy, ny, ny, 1.0),
-        (tx, ty, ex, ey, ux, uy, nx, ny, 0.0),
-    )):
-        eiej = ei * ej
-        d = cd * (a * (ti * ej + tj * ei - diag * te) + 2.0 * eiej * te)
-        s = cs * (
-            2.0 * drdn * (a * diag * ue + nu * (ui * ej + uj * ei) - 4.0 * eiej * ue)
-            + 2.0 * nu * (ni * ej + nj * ei) * ue
-            + a * (2.0 * un * eiej + nj * ui + ni * uj)
-            - (1.0 - 4.0 * nu) * un * diag
-        )
-        out[..., m] = d - s
     return out

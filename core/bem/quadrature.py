@@ -9,9 +9,10 @@ import math
 from functools import lru_cache
 
 import numpy as np
+from numba import njit
 from scipy.linalg import eigh_tridiagonal
 
-__all__ = ["gauss", "gauss01", "log_gauss", "graded_breakpoints"]
+__all__ = ["gauss", "gauss01", "log_gauss", "graded_breakpoints", "graded_into", "MAX_BREAKPOINTS"]
 
 
 @lru_cache(maxsize=None)
@@ -75,27 +76,48 @@ def log_gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     return nodes, weights
 
 
-def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0, as_list: bool = False):
+MAX_BREAKPOINTS = 256
+"""Buffer size for :func:`graded_into` at ratio 1 (≤ 70 breakpoints are ever needed there)."""
+
+
+@njit(cache=True)
+def graded_into(buf, xi_star, delta, ratio):
+    """Write the breakpoints of :func:`graded_breakpoints` into ``buf``; return their count."""
+    delta = max(delta, 1e-9)
+    xs = min(max(xi_star, -1.0), 1.0)
+    n = 0
+    b = xs
+    while b > -1.0 + 1e-14:  # left of xs, descending
+        b = max(-1.0, b - ratio * math.hypot(delta, xs - b))
+        if n >= buf.size:
+            raise ValueError("graded_into: breakpoint buffer too small")
+        buf[n] = b
+        n += 1
+    for i in range(n // 2):  # ascending
+        buf[i], buf[n - 1 - i] = buf[n - 1 - i], buf[i]
+    b = xs
+    buf[n] = xs
+    n += 1
+    while b < 1.0 - 1e-14:
+        b = min(1.0, b + ratio * math.hypot(delta, b - xs))
+        if n >= buf.size:
+            raise ValueError("graded_into: breakpoint buffer too small")
+        buf[n] = b
+        n += 1
+    return n
+
+
+def graded_breakpoints(xi_star: float, delta: float, ratio: float = 1.0) -> np.ndarray:
     """Breakpoints in [-1, 1] for an element seen from a point close to it.
 
     The point lies at distance ``delta`` (in units of the element coordinate ξ) from the
     element point ``xi_star``.  Subintervals grow geometrically away from ``xi_star`` so that
     each is no longer than ``ratio`` times its distance to the point: an ``n``-point Gauss
-    rule on each then converges like a regular one.  Returns an array, or a list if
-    ``as_list``.
+    rule on each then converges like a regular one.  (Compiled: :func:`graded_into` is
+    what the integration loops call.)
     """
-    delta = max(float(delta), 1e-9)
-    xs = min(max(float(xi_star), -1.0), 1.0)
-    hypot = math.hypot
-    right = [xs]
-    b = xs
-    while b < 1.0 - 1e-14:
-        b = min(1.0, b + ratio * hypot(delta, b - xs))
-        right.append(b)
-    left = []
-    b = xs
-    while b > -1.0 + 1e-14:
-        b = max(-1.0, b - ratio * hypot(delta, xs - b))
-        left.append(b)
-    left.reverse()
-    return left + right if as_list else np.array(left + right)
+    if not ratio > 0.0:
+        raise ValueError(f"ratio must be positive, got {ratio!r}")
+    buf = np.empty(int(MAX_BREAKPOINTS / min(ratio, 1.0)) + 16)
+    n = graded_into(buf, float(xi_star), float(delta), float(ratio))
+    return buf[:n].copy()

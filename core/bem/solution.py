@@ -6,11 +6,11 @@ import functools
 
 import attrs
 import numpy as np
+from numba import njit
 
 from .assembly import assemble_discretisation
 from .discretisation import Discretisation, discretise, dshape, shape
-from .integration import quadrature_flat
-from .kernels import somigliana_integrand
+from .integration import somigliana_sum
 from .mesh import Mesh
 
 __all__ = ["solve", "Solution"]
@@ -108,7 +108,6 @@ class Solution:
         near_xi = xi_star[np.arange(len(p)), near_e]
         x0, _, _ = d.geometry(near_e, near_xi)
         s0, u0, duds0, t0 = self._boundary_state(near_e, near_xi)
-        S0 = _tensor(s0)
         # displacement gradient of the uniform state: strain (plane strain) plus rotation
         exx = ((1 - nu * nu) * s0[:, 0] - nu * (1 + nu) * s0[:, 1]) / E
         eyy = ((1 - nu * nu) * s0[:, 1] - nu * (1 + nu) * s0[:, 0]) / E
@@ -118,21 +117,8 @@ class Solution:
         omega = resid[:, 1] * t0[:, 0] - resid[:, 0] * t0[:, 1]
         grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
 
-        out = s0.copy()
-        _, _, _, qp, qe, xi, w = quadrature_flat(d, p, projection=(xi_star, dist))
-        if len(qp):
-            x, _, nrm = d.geometry(qe, xi)
-            nodes3 = d.elem_nodes[qe]
-            N = shape(xi)  # (T, 3)
-            wj = w * d.jac[qe]
-            du = np.einsum("ka,kai->ki", N, self.displacement[nodes3]) - (
-                u0[qp] + np.einsum("kij,kj->ki", grad[qp], x - x0[qp]))
-            dt = np.einsum("ka,kai->ki", N, self.traction[nodes3]) - np.einsum(
-                "kij,kj->ki", S0[qp], nrm)  # S0 symmetric
-            val = somigliana_integrand(x - p[qp], nrm, dt, du, nu, mu) * wj[:, None]
-            for m in range(3):
-                out[:, m] += np.bincount(qp, val[:, m], minlength=len(p))
-        return out
+        return s0 + somigliana_sum(d, p, (xi_star, dist), self.displacement, self.traction,
+                                   u0, grad, s0, x0, nu, mu)
 
 
 def _stress_from_boundary(t, duds, nrm, tan, E, nu):
@@ -188,6 +174,18 @@ def _nodal_tangential_derivative(disc, u):
     idx, wts = _stencils(plan)
     h = disc.jac[disc.colloc_elem]  # node spacing in arc length, per node
     return np.einsum("nw,nwi->ni", wts, u[idx]) / h[:, None]
+
+
+@njit(cache=True)
+def _to_local(M, Q):
+    """Columns of ``M`` (·, 2N) from global x/y to each node's local (n, t) components."""
+    out = np.empty_like(M)
+    for r in range(M.shape[0]):
+        for k in range(Q.shape[0]):
+            a, b = M[r, 2 * k], M[r, 2 * k + 1]
+            out[r, 2 * k] = a * Q[k, 0, 0] + b * Q[k, 1, 0]
+            out[r, 2 * k + 1] = a * Q[k, 0, 1] + b * Q[k, 1, 1]
+    return out
 
 
 def _check_supported(disc):
@@ -251,9 +249,7 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     n = disc.n_nodes
     # local frame columns Q_k = [n_k, t_k]: global = Q · local
     Q = np.stack([disc.normals, disc.tangents], -1)  # (N, 2 [global], 2 [local])
-    H3, G3 = H.reshape(2 * n, n, 2, 1), G.reshape(2 * n, n, 2, 1)
-    Hl = (H3[:, :, 0] * Q[:, 0, :] + H3[:, :, 1] * Q[:, 1, :]).reshape(2 * n, 2 * n)
-    Gl = (G3[:, :, 0] * Q[:, 0, :] + G3[:, :, 1] * Q[:, 1, :]).reshape(2 * n, 2 * n)
+    Hl, Gl = _to_local(H, Q), _to_local(G, Q)
     known_u = disc.u_known.ravel()
     vals = disc.bc_values.ravel()
     A = np.where(known_u[None, :], -Gl, Hl)

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from numba import njit
 
 from core.bem import Arc, Line
 
@@ -50,29 +50,83 @@ def element_curves(nodes: np.ndarray) -> list[Arc | Line]:
     return [arc_through(nodes[k], nodes[k + 1], nodes[k + 2]) for k in range(0, len(nodes) - 2, 2)]
 
 
-def _spline(points: np.ndarray):
-    chord = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))]
-    keep = np.r_[True, np.diff(chord) > 1e-12 * max(chord[-1], 1e-300)]
-    pts, s = points[keep], chord[keep]
-    if len(pts) < 2:
-        raise ValueError("front collapsed to a point")
-    if len(pts) == 2:
-        return lambda q: pts[0] + (q / s[-1])[:, None] * (pts[1] - pts[0]), s[-1]
-    return CubicSpline(s, pts, axis=0, bc_type="natural"), s[-1]
+@njit(cache=True)
+def _natural_spline_dense(pts, s, m):
+    """``m`` points at equal chord-parameter spacing on the natural cubic spline through
+    ``pts`` (K, 2) at parameters ``s`` (increasing, K ≥ 2)."""
+    K = s.size
+    # second derivatives Mk: natural ends M0 = M_{K-1} = 0, tridiagonal (Thomas) inside
+    M = np.zeros((K, 2))
+    if K > 2:
+        n = K - 2
+        diag = np.empty(n)
+        rhs = np.empty((n, 2))
+        for i in range(n):
+            h0, h1 = s[i + 1] - s[i], s[i + 2] - s[i + 1]
+            diag[i] = 2.0 * (h0 + h1)
+            for c in range(2):
+                rhs[i, c] = 6.0 * ((pts[i + 2, c] - pts[i + 1, c]) / h1 - (pts[i + 1, c] - pts[i, c]) / h0)
+        for i in range(1, n):  # forward sweep; sub- and super-diagonal are h_i
+            h = s[i + 1] - s[i]
+            w = h / diag[i - 1]
+            diag[i] -= w * h
+            for c in range(2):
+                rhs[i, c] -= w * rhs[i - 1, c]
+        for i in range(n - 1, -1, -1):
+            for c in range(2):
+                up = (s[i + 2] - s[i + 1]) * M[i + 2, c] if i + 1 < n else 0.0
+                M[i + 1, c] = (rhs[i, c] - up) / diag[i]
+    out = np.empty((m, 2))
+    k = 0
+    total = s[K - 1]
+    for j in range(m):
+        q = total * j / (m - 1)
+        while k < K - 2 and q > s[k + 1]:
+            k += 1
+        h = s[k + 1] - s[k]
+        a, b = (s[k + 1] - q) / h, (q - s[k]) / h
+        for c in range(2):
+            out[j, c] = (a * pts[k, c] + b * pts[k + 1, c]
+                         + ((a * a * a - a) * M[k, c] + (b * b * b - b) * M[k + 1, c]) * h * h / 6.0)
+    return out
+
+
+@njit(cache=True)
+def _equal_arc(dense, n_nodes):
+    """``n_nodes`` points at equal arc length along the polyline ``dense``."""
+    m = dense.shape[0]
+    arc = np.zeros(m)
+    for j in range(1, m):
+        arc[j] = arc[j - 1] + math.hypot(dense[j, 0] - dense[j - 1, 0], dense[j, 1] - dense[j - 1, 1])
+    out = np.empty((n_nodes, 2))
+    k = 0
+    for i in range(n_nodes):
+        target = arc[m - 1] * i / (n_nodes - 1)
+        while k < m - 2 and target > arc[k + 1]:
+            k += 1
+        span = arc[k + 1] - arc[k]
+        w = (target - arc[k]) / span if span > 0.0 else 0.0
+        w = min(max(w, 0.0), 1.0)
+        for c in range(2):
+            out[i, c] = dense[k, c] + w * (dense[k + 1, c] - dense[k, c])
+    return out
 
 
 def resample(points, n_nodes: int, oversample: int = 40) -> np.ndarray:
     """``n_nodes`` points at equal arc length along the smooth curve through ``points``.
 
-    The curve is a natural cubic spline in chord length; its ends are kept exactly.
+    The curve is a natural cubic spline in chord length (points closer than 1e-12 of
+    the total chord dropped), sampled at ``oversample`` points per node for its arc
+    length; its ends are kept exactly.
     """
     points = np.asarray(points, float)
-    f, total = _spline(points)
-    q = np.linspace(0.0, total, oversample * max(n_nodes, len(points)))
-    dense = f(q)
-    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(dense, axis=0), axis=1))]
-    target = np.linspace(0.0, arc[-1], n_nodes)
-    out = np.stack([np.interp(target, arc, dense[:, i]) for i in range(2)], -1)
+    chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(points, axis=0).T))]
+    keep = np.r_[True, np.diff(chord) > 1e-12 * max(chord[-1], 1e-300)]
+    if keep.sum() < 2:
+        raise ValueError("front collapsed to a point")
+    dense = _natural_spline_dense(np.ascontiguousarray(points[keep]), chord[keep],
+                                  oversample * max(n_nodes, len(points)))
+    out = _equal_arc(dense, n_nodes)
     out[0], out[-1] = points[0], points[-1]
     return out
 

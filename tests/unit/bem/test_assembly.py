@@ -102,8 +102,9 @@ def test_material_validated():
         solve(rectangle(1, 1, 1, 1), 1.0, 0.5)
 
 
-def test_fused_somigliana_integrand_matches_kernels():
-    from core.bem.kernels import kelvin_D, kelvin_S, somigliana_integrand
+def test_compiled_somigliana_integrand_matches_kernels():
+    from core.bem.integration import somigliana_point
+    from core.bem.kernels import kelvin_D, kelvin_S
 
     rng = np.random.default_rng(0)
     r = rng.normal(size=(50, 2))
@@ -112,4 +113,19 @@ def test_fused_somigliana_integrand_matches_kernels():
     t, u = rng.normal(size=(50, 2)), rng.normal(size=(50, 2))
     mu = E / (2 * (1 + NU))
     ref = np.einsum("kcm,kc->km", kelvin_D(r, NU), t) - np.einsum("kcm,kc->km", kelvin_S(r, n, NU, mu), u)
-    assert np.allclose(somigliana_integrand(r, n, t, u, NU, mu), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+    got = np.array([somigliana_point(*r[k], *n[k], *t[k], *u[k], NU, mu) for k in range(50)])
+    assert np.allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+def test_compiled_ut_kernel_matches_kernels():
+    from core.bem.integration import kelvin_ut_point
+    from core.bem.kernels import kelvin_T, kelvin_U
+
+    rng = np.random.default_rng(1)
+    r = rng.normal(size=(50, 2))
+    n = rng.normal(size=(50, 2))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    mu = E / (2 * (1 + NU))
+    ref = np.concatenate([kelvin_U(r, NU, mu).reshape(50, 4), kelvin_T(r, n, NU).reshape(50, 4)], 1)
+    got = np.array([kelvin_ut_point(*r[k], *n[k], NU, mu) for k in range(50)])
+    assert np.allclose(got, ref, rtol=1e-12, atol=1e-14 * np.abs(ref).max())
