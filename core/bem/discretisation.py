@@ -94,30 +94,6 @@ class Discretisation:
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
         return _geometry(self.table, elem, xi)
 
-    @functools.cached_property
-    def _project_table(self):
-        line = self.radius == 0.0
-        lin2 = np.einsum("ei,ei->e", self.lin, self.lin)
-        inv_lin2 = np.where(line, 1.0 / np.where(line, lin2, 1.0), 0.0)
-        mid = self.theta0 + 0.5 * self.dtheta
-        inv_dth = np.where(line, 0.0, 1.0 / np.where(line, 1.0, self.dtheta))
-        return line, self.lin * inv_lin2[:, None], mid, inv_dth
-
-    def project(self, points):
-        """Closest point of every element to every point: (ξ*, distance), each (M, E)."""
-        p = np.asarray(points, float)[:, None, :]
-        q = p - self.base[None]  # (M, E, 2)
-        line, lin_scaled, mid, inv_dth = self._project_table
-        s_line = q[..., 0] * lin_scaled[:, 0] + q[..., 1] * lin_scaled[:, 1]
-        # arcs: angle relative to the element's mid angle, wrapped to (−π, π]
-        phi = np.arctan2(q[..., 1], q[..., 0])
-        s_arc = 0.5 + ((phi - mid + np.pi) % (2.0 * np.pi) - np.pi) * inv_dth
-        s = np.where(line, s_line, s_arc)
-        xi = 2.0 * np.clip(s, 0.0, 1.0) - 1.0
-        x, _, _ = self.geometry(np.arange(len(self.jac))[None, :], xi)
-        d = x - p
-        return xi, np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
-
 
 def _geometry_table(base, lin, radius, theta0, dtheta, jac):
     """(10, E) per-element constants of the exact element map (lines and arcs at once).

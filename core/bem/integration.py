@@ -29,8 +29,8 @@ from numba import njit
 
 from .quadrature import MAX_BREAKPOINTS, gauss, graded_into
 
-__all__ = ["TIERS", "N_SUB", "element_blocks", "somigliana_sum", "kelvin_ut_point",
-           "somigliana_point"]
+__all__ = ["TIERS", "N_SUB", "element_blocks", "somigliana_sum", "nearest_boundary",
+           "kelvin_ut_point", "somigliana_point"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
 N_SUB = 8  # Gauss points per subinterval of a graded subdivision
@@ -64,6 +64,55 @@ def _map(table, e, xi):
     return x, y, ty, -tx
 
 
+@njit(cache=True, inline="always")
+def _project(table, e, px, py):
+    """Closest point of element ``e`` to (px, py): its ξ and the distance (mm)."""
+    qx, qy = px - table[0, e], py - table[1, e]
+    if table[4, e] == 0.0:  # line
+        lx, ly = table[2, e], table[3, e]
+        s = (qx * lx + qy * ly) / (lx * lx + ly * ly)
+    else:  # arc: angle relative to the element's mid angle, wrapped to (−π, π]
+        mid = table[5, e] + 0.5 * table[6, e]
+        s = 0.5 + ((math.atan2(qy, qx) - mid + math.pi) % (2.0 * math.pi) - math.pi) / table[6, e]
+    xi = 2.0 * min(max(s, 0.0), 1.0) - 1.0
+    x, y, _, _ = _map(table, e, xi)
+    return xi, math.hypot(x - px, y - py)
+
+
+@njit(cache=True)
+def nearest_boundary(points, table):
+    """Per point the closest element and its ξ there: (element (M,), ξ (M,))."""
+    M, E = points.shape[0], table.shape[1]
+    elem = np.zeros(M, np.int64)
+    xis = np.zeros(M)
+    for p in range(M):
+        best = np.inf
+        for e in range(E):
+            xi, d = _project(table, e, points[p, 0], points[p, 1])
+            if d < best:
+                best, elem[p], xis[p] = d, e, xi
+    return elem, xis
+
+
+@njit(cache=True)
+def tier_geometry(table, jac, gx, gw):
+    """Points, normals (E, Q, 2) and weighted shape functions ``w·J·N`` (E, Q, 3) of every
+    element at the concatenated Gauss points ``gx`` (weights ``gw``) of the tiers."""
+    E, Q = table.shape[1], gx.size
+    x = np.empty((E, Q, 2))
+    nrm = np.empty((E, Q, 2))
+    wn = np.empty((E, Q, 3))
+    for e in range(E):
+        for q in range(Q):
+            xi = gx[q]
+            x[e, q, 0], x[e, q, 1], nrm[e, q, 0], nrm[e, q, 1] = _map(table, e, xi)
+            w = gw[q] * jac[e]
+            wn[e, q, 0] = 0.5 * xi * (xi - 1.0) * w
+            wn[e, q, 1] = (1.0 - xi * xi) * w
+            wn[e, q, 2] = 0.5 * xi * (xi + 1.0) * w
+    return x, nrm, wn
+
+
 @njit(cache=True)
 def kelvin_ut_point(rx, ry, nx, ny, nu, mu):
     """U00, U01, U10, U11, T00, T01, T10, T11 at one (r = x − p, n): see :mod:`.kernels`."""
@@ -95,9 +144,9 @@ def _add_ut(out, p, e, table, xi, wj, px, py, nu, mu):
 
 
 @njit(cache=True)
-def _element_blocks(points, xi_star, dist, skip, table, jac, rule_x, rule_n, rule_wn, nu, mu,
-                    lower, gx, gw, goff, gsize, sx, sw):
-    M, E = xi_star.shape
+def _element_blocks(points, skip, table, jac, nu, mu, lower, gx, gw, goff, gsize, sx, sw):
+    M, E = points.shape[0], table.shape[1]
+    rule_x, rule_n, rule_wn = tier_geometry(table, jac, gx, gw)
     out = np.zeros((M, E, 8, 3))
     buf = np.empty(MAX_BREAKPOINTS)
     n_tiers = lower.size
@@ -107,7 +156,8 @@ def _element_blocks(points, xi_star, dist, skip, table, jac, rule_x, rule_n, rul
             if skip[p, e]:
                 continue
             J = jac[e]
-            rho = dist[p, e] / (2.0 * J)
+            xi_star, dist = _project(table, e, px, py)
+            rho = dist / (2.0 * J)
             tier = n_tiers
             for k in range(n_tiers):
                 if rho >= lower[k]:
@@ -121,7 +171,7 @@ def _element_blocks(points, xi_star, dist, skip, table, jac, rule_x, rule_n, rul
                         for a in range(3):
                             out[p, e, c, a] += k8[c] * rule_wn[e, q, a]
             else:
-                nb = graded_into(buf, xi_star[p, e], dist[p, e] / J, 1.0)
+                nb = graded_into(buf, xi_star, dist / J, 1.0)
                 for i in range(nb - 1):
                     half = 0.5 * (buf[i + 1] - buf[i])
                     mid = 0.5 * (buf[i + 1] + buf[i])
@@ -147,25 +197,8 @@ def element_blocks(disc, points, skip, nu, mu):
     (M, E, 8, 3) array: ``[p, e, c, a] = ∫_e K_c(x − p_p) N_a ds`` for the kernel
     components c = U00, U01, U10, U11, T00, T01, T10, T11 and local node a.
     """
-    pts = np.ascontiguousarray(points, float)
-    xi_star, dist = disc.project(pts)
-    x, nrm, wn = tier_geometry(disc)
-    return _element_blocks(pts, xi_star, dist, np.ascontiguousarray(skip), disc.table,
-                           disc.jac, x, nrm, wn, float(nu), float(mu), *_RULES)
-
-
-def tier_geometry(disc):
-    """Points, normals (E, Q, 2) and weighted shape functions ``w·J·N`` (E, Q, 3) of every
-    element at the concatenated Gauss points of the tiers (cached on ``disc``)."""
-    cached = disc.__dict__.get("_tier_geometry")
-    if cached is None:
-        _, gx, gw = _RULES[:3]
-        x, _, nrm = disc.geometry(np.arange(len(disc.jac))[:, None], gx[None, :])
-        from .discretisation import shape
-
-        wn = (disc.jac[:, None] * gw)[..., None] * shape(gx)
-        cached = disc.__dict__["_tier_geometry"] = (np.ascontiguousarray(x), np.ascontiguousarray(nrm), wn)
-    return cached
+    return _element_blocks(np.ascontiguousarray(points, float), np.ascontiguousarray(skip),
+                           disc.table, disc.jac, float(nu), float(mu), *_RULES)
 
 
 @njit(cache=True)
@@ -225,9 +258,9 @@ def _add_somigliana(out, p, e, table, xi, wj, px, py, nodes3, disp, trac, u0, gr
 
 
 @njit(cache=True)
-def _somigliana_sum(points, xi_star, dist, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
+def _somigliana_sum(points, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
                     nu, mu, lower, gx, gw, goff, gsize, sx, sw):
-    M, E = xi_star.shape
+    M, E = points.shape[0], table.shape[1]
     out = np.zeros((M, 3))
     buf = np.empty(MAX_BREAKPOINTS)
     n_tiers = lower.size
@@ -235,7 +268,8 @@ def _somigliana_sum(points, xi_star, dist, table, jac, nodes3, disp, trac, u0, g
         px, py = points[p, 0], points[p, 1]
         for e in range(E):
             J = jac[e]
-            rho = dist[p, e] / (2.0 * J)
+            xi_star, dist = _project(table, e, px, py)
+            rho = dist / (2.0 * J)
             tier = n_tiers
             for k in range(n_tiers):
                 if rho >= lower[k]:
@@ -246,7 +280,7 @@ def _somigliana_sum(points, xi_star, dist, table, jac, nodes3, disp, trac, u0, g
                     _add_somigliana(out, p, e, table, gx[q], gw[q] * J, px, py, nodes3, disp,
                                     trac, u0, grad, s0, x0, nu, mu)
             else:
-                nb = graded_into(buf, xi_star[p, e], dist[p, e] / J, 1.0)
+                nb = graded_into(buf, xi_star, dist / J, 1.0)
                 for i in range(nb - 1):
                     half = 0.5 * (buf[i + 1] - buf[i])
                     mid = 0.5 * (buf[i + 1] + buf[i])
@@ -256,14 +290,13 @@ def _somigliana_sum(points, xi_star, dist, table, jac, nodes3, disp, trac, u0, g
     return out
 
 
-def somigliana_sum(disc, points, projection, displacement, traction, u0, grad, s0, x0, nu, mu):
+def somigliana_sum(disc, points, displacement, traction, u0, grad, s0, x0, nu, mu):
     """Boundary integral of the Somigliana identity at interior points, uniform state removed.
 
     Parameters
     ----------
     disc : Discretisation
     points : (M, 2) interior points, mm
-    projection : ``(ξ*, distance)`` of every (point, element) pair, from ``disc.project``
     displacement, traction : (N, 2) nodal solution (mm, MPa)
     u0, grad, s0, x0 : per point, the uniform state subtracted: displacement (M, 2) at the
         reference point x0 (M, 2), displacement gradient (M, 2, 2), stress (M, 3) Voigt
@@ -274,7 +307,6 @@ def somigliana_sum(disc, points, projection, displacement, traction, u0, grad, s
     (M, 3) array: ``∫ D·(t − σ0·n) − S·(u − u0 − ∇u0·(x − x0)) ds`` (xx, yy, xy), MPa.
     """
     c = np.ascontiguousarray
-    xi_star, dist = projection
-    return _somigliana_sum(c(points, float), c(xi_star), c(dist), disc.table, disc.jac,
+    return _somigliana_sum(c(points, float), disc.table, disc.jac,
                            disc.elem_nodes, c(displacement), c(traction), c(u0), c(grad),
                            c(s0), c(x0), float(nu), float(mu), *_RULES)

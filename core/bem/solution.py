@@ -10,7 +10,7 @@ from numba import njit
 
 from .assembly import assemble_discretisation
 from .discretisation import Discretisation, discretise, dshape, shape
-from .integration import somigliana_sum
+from .integration import nearest_boundary, somigliana_sum
 from .mesh import Mesh
 
 __all__ = ["solve", "Solution"]
@@ -103,9 +103,7 @@ class Solution:
         p = np.atleast_2d(np.asarray(points, float))
         nu, E = self.nu, self.E
         mu = E / (2.0 * (1.0 + nu))
-        xi_star, dist = d.project(p)
-        near_e = np.argmin(dist, axis=1)
-        near_xi = xi_star[np.arange(len(p)), near_e]
+        near_e, near_xi = nearest_boundary(p, d.table)
         x0, _, _ = d.geometry(near_e, near_xi)
         s0, u0, duds0, t0 = self._boundary_state(near_e, near_xi)
         # displacement gradient of the uniform state: strain (plane strain) plus rotation
@@ -117,8 +115,8 @@ class Solution:
         omega = resid[:, 1] * t0[:, 0] - resid[:, 0] * t0[:, 1]
         grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
 
-        return s0 + somigliana_sum(d, p, (xi_star, dist), self.displacement, self.traction,
-                                   u0, grad, s0, x0, nu, mu)
+        return s0 + somigliana_sum(d, p, self.displacement, self.traction, u0, grad, s0, x0,
+                                   nu, mu)
 
 
 def _stress_from_boundary(t, duds, nrm, tan, E, nu):
