@@ -157,8 +157,9 @@ def discretise(mesh: Mesh) -> Discretisation:
     """Build nodes, elements, collocation points and local conditions for ``mesh``."""
     plan = tuple(seg.n_elements for seg in mesh.segments)
     elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, slices = _topology(plan)
-    params = [seg.curve.element_params(seg.n_elements) for seg in mesh.segments]
-    p = {k: np.concatenate([q[k] for q in params]) for k in params[0]}
+    rows = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
+    p = dict(base=rows[:, 0:2], lin=rows[:, 2:4], radius=rows[:, 4], theta0=rows[:, 5],
+             dtheta=rows[:, 6])
     jac = 0.5 * (np.abs(p["radius"] * p["dtheta"]) + np.linalg.norm(p["lin"], axis=1))
     n_nodes = slices[-1].stop
 

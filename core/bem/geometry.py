@@ -58,17 +58,12 @@ class Line:
         (x0, y0), (x1, y1) = self.p0, self.p1
         return 0.5 * (x0 * y1 - x1 * y0)
 
-    def element_params(self, n: int) -> dict[str, np.ndarray]:
-        """Per-element parameters of the unified map (see :func:`element_map`)."""
-        s = np.linspace(0.0, 1.0, n + 1)
-        pts = self.point(s)
-        return {
-            "base": pts[:-1],
-            "lin": pts[1:] - pts[:-1],
-            "radius": np.zeros(n),
-            "theta0": np.zeros(n),
-            "dtheta": np.zeros(n),
-        }
+    def element_params(self, n: int) -> list[tuple[float, ...]]:
+        """Per-element parameters ``(base x, base y, lin x, lin y, radius, θ0, Δθ)`` of the
+        unified map (see :func:`element_map`), one tuple per element."""
+        (x0, y0), (x1, y1) = self.p0, self.p1
+        dx, dy = (x1 - x0) / n, (y1 - y0) / n
+        return [(x0 + k * dx, y0 + k * dy, dx, dy, 0.0, 0.0, 0.0) for k in range(n)]
 
 
 @attrs.frozen
@@ -121,16 +116,12 @@ class Arc:
             - r * cy * (math.cos(t1) - math.cos(t0))
         )
 
-    def element_params(self, n: int) -> dict[str, np.ndarray]:
-        """Per-element parameters of the unified map (see :func:`element_map`)."""
-        th = np.linspace(self.theta0, self.theta1, n + 1)
-        return {
-            "base": np.tile(np.array(self.center), (n, 1)),
-            "lin": np.zeros((n, 2)),
-            "radius": np.full(n, self.radius),
-            "theta0": th[:-1],
-            "dtheta": np.diff(th),
-        }
+    def element_params(self, n: int) -> list[tuple[float, ...]]:
+        """Per-element parameters ``(base x, base y, lin x, lin y, radius, θ0, Δθ)`` of the
+        unified map (see :func:`element_map`), one tuple per element."""
+        (cx, cy), r, t0 = self.center, self.radius, self.theta0
+        d = (self.theta1 - t0) / n
+        return [(cx, cy, 0.0, 0.0, r, t0 + k * d, d) for k in range(n)]
 
 
 def element_map(base, lin, radius, theta0, dtheta, xi):

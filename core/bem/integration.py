@@ -12,7 +12,7 @@ the cost is per-call overhead, not flops; numpy's per-array calls dominated befo
 
 * :func:`element_blocks` — the U and T integrals against each shape function for the
   assembly of G and H (pairs flagged singular are skipped, integrated elsewhere);
-* :func:`somigliana_sum` — the interior stress of the Somigliana identity, with the
+* :func:`interior_stress` — the interior stress of the Somigliana identity, with the
   uniform state of each point's nearest boundary point subtracted (see
   :meth:`core.bem.Solution.stress_at`).
 
@@ -29,7 +29,7 @@ from numba import njit
 
 from .quadrature import MAX_BREAKPOINTS, gauss, graded_into
 
-__all__ = ["TIERS", "N_SUB", "element_blocks", "somigliana_sum", "nearest_boundary",
+__all__ = ["TIERS", "N_SUB", "element_blocks", "interior_stress", "nearest_boundary",
            "kelvin_ut_point", "somigliana_point"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
@@ -290,23 +290,71 @@ def _somigliana_sum(points, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
     return out
 
 
-def somigliana_sum(disc, points, displacement, traction, u0, grad, s0, x0, nu, mu):
-    """Boundary integral of the Somigliana identity at interior points, uniform state removed.
+@njit(cache=True)
+def _uniform_states(points, table, jac, nodes3, disp, trac, E, nu):
+    """Per point, the uniform state fitted at its nearest boundary point: that point x0,
+    displacement u0, displacement gradient (strain plus rotation) and stress (Voigt)."""
+    M = points.shape[0]
+    elem, xis = nearest_boundary(points, table)
+    x0 = np.empty((M, 2))
+    u0 = np.empty((M, 2))
+    s0 = np.empty((M, 3))
+    grad = np.empty((M, 2, 2))
+    for p in range(M):
+        e, xi = elem[p], xis[p]
+        x, y, nx, ny = _map(table, e, xi)
+        tx, ty = -ny, nx
+        N = (0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0))
+        dN = (xi - 0.5, -2.0 * xi, xi + 0.5)
+        u = np.zeros(2)
+        t = np.zeros(2)
+        du = np.zeros(2)
+        for a in range(3):
+            k = nodes3[e, a]
+            for c in range(2):
+                u[c] += N[a] * disp[k, c]
+                t[c] += N[a] * trac[k, c]
+                du[c] += dN[a] * disp[k, c] / jac[e]
+        # boundary stress from traction and tangential strain (plane strain Hooke)
+        s_nn = t[0] * nx + t[1] * ny
+        s_nt = t[0] * tx + t[1] * ty
+        s_tt = E / (1.0 - nu * nu) * (du[0] * tx + du[1] * ty) + nu / (1.0 - nu) * s_nn
+        sxx = s_nn * nx * nx + s_tt * tx * tx + 2.0 * s_nt * nx * tx
+        syy = s_nn * ny * ny + s_tt * ty * ty + 2.0 * s_nt * ny * ty
+        sxy = s_nn * nx * ny + s_tt * tx * ty + s_nt * (nx * ty + ny * tx)
+        exx = ((1.0 - nu * nu) * sxx - nu * (1.0 + nu) * syy) / E
+        eyy = ((1.0 - nu * nu) * syy - nu * (1.0 + nu) * sxx) / E
+        exy = (1.0 + nu) / E * sxy
+        # rotation: what of du/ds the strain does not explain
+        rx = du[0] - (exx * tx + exy * ty)
+        ry = du[1] - (exy * tx + eyy * ty)
+        omega = ry * tx - rx * ty
+        x0[p, 0], x0[p, 1] = x, y
+        u0[p, 0], u0[p, 1] = u[0], u[1]
+        s0[p, 0], s0[p, 1], s0[p, 2] = sxx, syy, sxy
+        grad[p, 0, 0], grad[p, 0, 1] = exx, exy - omega
+        grad[p, 1, 0], grad[p, 1, 1] = exy + omega, eyy
+    return x0, u0, s0, grad
+
+
+def interior_stress(disc, points, displacement, traction, E, nu):
+    """Stress (M, 3: xx, yy, xy; MPa) at interior points by the Somigliana identity.
+
+    The uniform state fitted at each point's nearest boundary point is subtracted from the
+    boundary data and added back analytically (see :meth:`core.bem.Solution.stress_at`).
 
     Parameters
     ----------
     disc : Discretisation
     points : (M, 2) interior points, mm
     displacement, traction : (N, 2) nodal solution (mm, MPa)
-    u0, grad, s0, x0 : per point, the uniform state subtracted: displacement (M, 2) at the
-        reference point x0 (M, 2), displacement gradient (M, 2, 2), stress (M, 3) Voigt
-    nu, mu : Poisson ratio, shear modulus (MPa)
-
-    Returns
-    -------
-    (M, 3) array: ``∫ D·(t − σ0·n) − S·(u − u0 − ∇u0·(x − x0)) ds`` (xx, yy, xy), MPa.
+    E, nu : Young's modulus (MPa), Poisson ratio
     """
     c = np.ascontiguousarray
-    return _somigliana_sum(c(points, float), disc.table, disc.jac,
-                           disc.elem_nodes, c(displacement), c(traction), c(u0), c(grad),
-                           c(s0), c(x0), float(nu), float(mu), *_RULES)
+    pts = c(points, float)
+    disp, trac = c(displacement), c(traction)
+    x0, u0, s0, grad = _uniform_states(pts, disc.table, disc.jac, disc.elem_nodes, disp, trac,
+                                       float(E), float(nu))
+    mu = E / (2.0 * (1.0 + nu))
+    return s0 + _somigliana_sum(pts, disc.table, disc.jac, disc.elem_nodes, disp, trac, u0,
+                                grad, s0, x0, float(nu), float(mu), *_RULES)

@@ -9,8 +9,8 @@ import numpy as np
 from numba import njit
 
 from .assembly import assemble_discretisation
-from .discretisation import Discretisation, discretise, dshape, shape
-from .integration import nearest_boundary, somigliana_sum
+from .discretisation import Discretisation, discretise
+from .integration import interior_stress
 from .mesh import Mesh
 
 __all__ = ["solve", "Solution"]
@@ -21,11 +21,6 @@ def _check_material(E, nu):
         raise ValueError(f"Young's modulus E must be positive (MPa), got {E!r}")
     if not (-1.0 < nu < 0.5):
         raise ValueError(f"Poisson ratio nu must be in (-1, 0.5), got {nu!r}")
-
-
-def _tensor(s):
-    """(K, 3) Voigt (xx, yy, xy) → (K, 2, 2)."""
-    return np.stack([np.stack([s[:, 0], s[:, 2]], -1), np.stack([s[:, 2], s[:, 1]], -1)], -2)
 
 
 @attrs.frozen(eq=False)
@@ -66,17 +61,6 @@ class Solution:
     nu: float
     disc: Discretisation = attrs.field(repr=False)
 
-    def _boundary_state(self, elem, xi):
-        """Stress, displacement and du/ds at (element, ξ) pairs from the nodal solution."""
-        d = self.disc
-        nodes3 = d.elem_nodes[elem]
-        N, dN = shape(xi), dshape(xi)
-        u = np.einsum("ka,kai->ki", N, self.displacement[nodes3])
-        t = np.einsum("ka,kai->ki", N, self.traction[nodes3])
-        duds = np.einsum("ka,kai->ki", dN, self.displacement[nodes3]) / d.jac[elem][:, None]
-        _, tan, nrm = d.geometry(elem, xi)
-        return _stress_from_boundary(t, duds, nrm, tan, self.E, self.nu), u, duds, tan
-
     def stress_at(self, points) -> np.ndarray:
         """Stress (σxx, σyy, σxy, MPa) at interior points by the Somigliana identity.
 
@@ -99,24 +83,8 @@ class Solution:
         unchanged but removes the near-singularity, so points at 1 % of an element length
         from the boundary are as accurate as the boundary solution itself.
         """
-        d = self.disc
         p = np.atleast_2d(np.asarray(points, float))
-        nu, E = self.nu, self.E
-        mu = E / (2.0 * (1.0 + nu))
-        near_e, near_xi = nearest_boundary(p, d.table)
-        x0, _, _ = d.geometry(near_e, near_xi)
-        s0, u0, duds0, t0 = self._boundary_state(near_e, near_xi)
-        # displacement gradient of the uniform state: strain (plane strain) plus rotation
-        exx = ((1 - nu * nu) * s0[:, 0] - nu * (1 + nu) * s0[:, 1]) / E
-        eyy = ((1 - nu * nu) * s0[:, 1] - nu * (1 + nu) * s0[:, 0]) / E
-        exy = (1 + nu) / E * s0[:, 2]
-        eps = _tensor(np.stack([exx, eyy, exy], -1))
-        resid = duds0 - np.einsum("kij,kj->ki", eps, t0)
-        omega = resid[:, 1] * t0[:, 0] - resid[:, 0] * t0[:, 1]
-        grad = eps + omega[:, None, None] * np.array([[0.0, -1.0], [1.0, 0.0]])
-
-        return s0 + somigliana_sum(d, p, self.displacement, self.traction, u0, grad, s0, x0,
-                                   nu, mu)
+        return interior_stress(self.disc, p, self.displacement, self.traction, self.E, self.nu)
 
 
 def _stress_from_boundary(t, duds, nrm, tan, E, nu):
