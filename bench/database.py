@@ -5,7 +5,10 @@ Usage (from the repository root)::
     python bench/database.py lookup                  # µs per site, vectorised over 64 sites
     python bench/database.py sample --plugin screw   # mean cost of one trajectory (random
                                                      # points of the 1 MPa grid) → full-build time
-    python bench/database.py efficiency              # 1 → 2 workers on a real 3×3 sub-grid
+    python bench/database.py full [--plugin screw --plugin bead]
+                                                     # the real default 61×61×2 build, 2 workers:
+                                                     # wall time vs the 10-minute target
+    python bench/database.py efficiency              # 1 → 2 workers on a real 7×7 sub-grid
     python bench/database.py error --db A.zarr [--db B.zarr] [--sites 24] [--on-grid]
                                                      # lookup vs direct simulation, mm
 
@@ -83,11 +86,35 @@ def bench_sample(args):
          full_build_2_workers_min_ideal=round(FULL_TRAJECTORIES * mean / 120, 1))
 
 
+TARGET_MIN = 10.0
+"""Full-build target per local model on this 2-core machine (issue 5)."""
+
+
+def bench_full(args):
+    from core.local import LocalSettings
+
+    for name in args.plugin or ["screw", "bead"]:
+        model = get_registry().local_model(name)()
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            res = build_database(model, Path(tmp) / "db.zarr", settings=LocalSettings(),
+                                 step=1.0, workers=args.workers, progress=False)
+            wall = time.perf_counter() - t0
+            import zarr
+
+            steps = int(np.asarray(zarr.open_group(str(Path(tmp) / "db.zarr"), mode="r")["steps"]).sum())
+        emit(bench="full_build", plugin=name, grid="61x61x2", workers=args.workers,
+             wall_s=round(wall, 1), wall_min=round(wall / 60, 2),
+             ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
+             workers_busy=round(res.task_seconds / (args.workers * wall), 3),
+             stored_steps=steps, statuses=res.statuses)
+
+
 def bench_efficiency(args):
     from core.local import LocalSettings
 
     model = get_registry().local_model(args.plugin)()
-    grid = StressGrid(step=10.0, sigma_min=-20.0, sigma_max=0.0)
+    grid = StressGrid(step=5.0, sigma_min=-30.0, sigma_max=0.0)
     wall = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp:
@@ -147,6 +174,10 @@ def main(argv=None):
     s.add_argument("--points", type=int, default=8)
     s.add_argument("--seed", type=int, default=1)
     s.set_defaults(func=bench_sample)
+    s = sub.add_parser("full")
+    s.add_argument("--plugin", action="append", help="default: screw and bead")
+    s.add_argument("--workers", type=int, default=2)
+    s.set_defaults(func=bench_full)
     s = sub.add_parser("efficiency")
     s.add_argument("--plugin", default="screw")
     s.set_defaults(func=bench_efficiency)

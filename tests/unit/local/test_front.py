@@ -3,6 +3,8 @@
 import math
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from core.bem import Arc, Line
 from core.local.front import arc_through, element_curves, resample, smooth_increments
@@ -37,3 +39,20 @@ def test_smoothing_keeps_ends_and_uniform_moves():
     z = np.array([[0, 0], [0, 1], [0, -1], [0, 1], [0, 0]], float)
     s = smooth_increments(z, 0.25)
     assert np.abs(s[1:-1]).max() < 1 and np.allclose(s[[0, -1]], z[[0, -1]])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 17), st.integers(0, 2**32 - 1))
+def test_compiled_natural_spline_equals_scipy(k, seed):
+    """The re-seeding spline is scipy's natural CubicSpline (a straight line for 2 points)."""
+    from scipy.interpolate import CubicSpline
+
+    from core.local.front import _natural_spline_dense
+
+    rng = np.random.default_rng(seed)
+    s = np.r_[0.0, np.cumsum(rng.uniform(0.05, 1.0, k - 1))]
+    pts = rng.normal(size=(k, 2))
+    q = np.linspace(0.0, s[-1], 97)
+    ref = (CubicSpline(s, pts, axis=0, bc_type="natural")(q) if k > 2
+           else pts[0] + (q / s[-1])[:, None] * (pts[1] - pts[0]))
+    assert np.allclose(_natural_spline_dense(pts, s, 97), ref, rtol=0, atol=1e-12 * (1 + np.abs(ref).max()))
