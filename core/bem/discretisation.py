@@ -148,6 +148,11 @@ def _topology(plan: tuple[int, ...]):
         offset += 2 * n + 1
         e_offset += n
     out = tuple(np.concatenate(v) for v in (elem_nodes, elem_segment, colloc_elem, colloc_xi, colloc_on_node))
+    # the (element, ξ) pairs of every element's three nodes, then of the collocation points
+    n_el = e_offset
+    e_all = np.concatenate([np.repeat(np.arange(n_el), 3), out[2]])
+    xi_all = np.concatenate([np.tile([-1.0, 0.0, 1.0], n_el), out[3]])
+    out = out + (e_all, xi_all)
     for arr in out:
         arr.setflags(write=False)
     return out + (tuple(slices),)
@@ -156,7 +161,8 @@ def _topology(plan: tuple[int, ...]):
 def discretise(mesh: Mesh) -> Discretisation:
     """Build nodes, elements, collocation points and local conditions for ``mesh``."""
     plan = tuple(seg.n_elements for seg in mesh.segments)
-    elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, slices = _topology(plan)
+    (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all,
+     slices) = _topology(plan)
     rows = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
     p = dict(base=rows[:, 0:2], lin=rows[:, 2:4], radius=rows[:, 4], theta0=rows[:, 5],
              dtheta=rows[:, 6])
@@ -166,8 +172,6 @@ def discretise(mesh: Mesh) -> Discretisation:
     # node coordinates and frames (exact on the curve) and collocation points, one pass
     n_el = len(elem_nodes)
     table = _geometry_table(p["base"], p["lin"], p["radius"], p["theta0"], p["dtheta"], jac)
-    e_all = np.concatenate([np.repeat(np.arange(n_el), 3), colloc_elem0])
-    xi_all = np.concatenate([np.tile([-1.0, 0.0, 1.0], n_el), colloc_xi0])
     x, t, nrm = _geometry(table, e_all, xi_all)
     m = 3 * n_el
     nodes = np.zeros((n_nodes, 2))
@@ -184,9 +188,12 @@ def discretise(mesh: Mesh) -> Discretisation:
 
     pairs, ups, nulls = [], [], []
     colloc_elem, colloc_xi, colloc_on = colloc_elem0, colloc_xi0.copy(), colloc_on0.copy()
+    ends = [i for sl in slices for i in (sl.start, sl.stop - 1)]
+    frames = (normals[ends].tolist(), tangents[ends].tolist(), u_known[ends].tolist(),
+              values[ends].tolist())
     for k, sl in enumerate(slices):
         a, b = sl.stop - 1, slices[(k + 1) % len(slices)].start
-        shared = _shared_corner(normals, tangents, u_known, values, a, b)
+        shared = _shared_corner(*frames, 2 * k + 1, 2 * ((k + 1) % len(slices)))
         if shared is None:
             continue
         pairs.append((a, b))
@@ -217,6 +224,9 @@ def _block_diag(blocks):
 def _shared_corner(normals, tangents, u_known, values, a, b):
     """``(u_p, null)`` if corner copies a, b can share one displacement, else None.
 
+    ``normals``, ``tangents``, ``u_known``, ``values``: per-node rows as Python lists
+    (this runs for every junction of every mesh: plain floats are faster than numpy here).
+
     Sharing needs exactly two unknowns at the corner (its one collocation point gives two
     equations): the free directions of the shared displacement plus the traction
     components that are unknown because their displacement is prescribed.  That holds
@@ -228,15 +238,15 @@ def _shared_corner(normals, tangents, u_known, values, a, b):
     rows, vals = [], []
     for node in (a, b):
         for c, d in enumerate((normals[node], tangents[node])):
-            if u_known[node, c]:
-                rows.append((float(d[0]), float(d[1])))
-                vals.append(float(values[node, c]))
+            if u_known[node][c]:
+                rows.append((d[0], d[1]))
+                vals.append(values[node][c])
     if not rows:
         return np.zeros(2), np.eye(2)
     # rows are unit vectors: rank 2 iff some row is not parallel to the first
     (d1x, d1y), v1 = rows[0], vals[0]
     cross = [abs(d1x * dy - d1y * dx) for dx, dy in rows]
-    k = int(np.argmax(cross))
+    k = max(range(len(cross)), key=cross.__getitem__)
     rank = 2 if cross[k] > 1e-8 else 1
     if (2 - rank) + len(rows) != 2:
         return None

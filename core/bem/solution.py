@@ -154,16 +154,32 @@ def _to_local(M, Q):
     return out
 
 
+@njit(cache=True)
+def _rigid_body_margin(u_known, normals, tangents, nodes):
+    """Smallest singular value (/√K) of the K prescribed components' response to the rigid
+    motions (a_x, a_y, ω): zero when some rigid-body motion is left free."""
+    K = 0
+    for i in range(u_known.shape[0]):
+        K += u_known[i, 0] + u_known[i, 1]
+    if K < 3:
+        return 0.0
+    size = max(nodes[:, 0].max() - nodes[:, 0].min(), nodes[:, 1].max() - nodes[:, 1].min())
+    M = np.empty((K, 3))
+    r = 0
+    for i in range(u_known.shape[0]):
+        for c in range(2):
+            if u_known[i, c]:
+                dx, dy = (normals[i, 0], normals[i, 1]) if c == 0 else (tangents[i, 0], tangents[i, 1])
+                # component d·(a + ω e_z × x) of the rigid motion
+                M[r, 0], M[r, 1] = dx, dy
+                M[r, 2] = (dy * nodes[i, 0] - dx * nodes[i, 1]) / size
+                r += 1
+    return np.linalg.svd(M, full_matrices=False)[1][-1] / np.sqrt(K)
+
+
 def _check_supported(disc):
     """Raise unless the prescribed displacement components exclude all rigid-body motions."""
-    k, c = np.nonzero(disc.u_known)
-    d = np.where((c == 0)[:, None], disc.normals[k], disc.tangents[k])
-    x = disc.nodes[k]
-    # component d·(a + ω e_z × x) of the rigid motion (a_x, a_y, ω)
-    M = np.stack([d[:, 0], d[:, 1], d[:, 1] * x[:, 0] - d[:, 0] * x[:, 1]], -1)
-    size = np.ptp(disc.nodes, axis=0).max()
-    M[:, 2] /= size
-    if len(M) < 3 or np.linalg.svd(M, compute_uv=False)[-1] < 1e-8 * np.sqrt(len(M)):
+    if _rigid_body_margin(disc.u_known, disc.normals, disc.tangents, disc.nodes) < 1e-8:
         raise ValueError(
             "BEM problem is not supported against rigid-body motion: prescribe displacement "
             "components (Roller, Fixed, Displacement) that block both translations and the rotation"
