@@ -65,6 +65,7 @@ class Discretisation:
     theta0: np.ndarray  # (E,)
     dtheta: np.ndarray  # (E,)
     jac: np.ndarray  # (E,) ds/dξ, constant on each element (mm)
+    table: np.ndarray  # (10, E) constants of the exact element map, see _geometry_table
     segment_slices: tuple[slice, ...]
     elem_segment: np.ndarray  # (E,)
     colloc_points: np.ndarray  # (N, 2)
@@ -84,11 +85,6 @@ class Discretisation:
     @property
     def n_nodes(self) -> int:
         return len(self.nodes)
-
-    @functools.cached_property
-    def table(self) -> np.ndarray:
-        """(10, E) per-element constants of the exact element map (see :func:`_geometry_table`)."""
-        return _geometry_table(self.base, self.lin, self.radius, self.theta0, self.dtheta, self.jac)
 
     def geometry(self, elem, xi):
         """Points, unit tangents and outward normals at (element, ξ) pairs (broadcast)."""
@@ -203,7 +199,7 @@ def discretise(mesh: Mesh) -> Discretisation:
         colloc_xi[a] = 1.0  # the corner itself, end of the last element of segment k
         cp[a] = nodes[a]
     return Discretisation(
-        nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac,
+        nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac, table=table,
         segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
         colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
         u_known=u_known, bc_values=values, corner_pairs=tuple(pairs),

@@ -21,25 +21,24 @@ COLLINEAR_TOL = 1e-7
 
 def arc_through(p0, p1, p2) -> Arc | Line:
     """The circular arc from ``p0`` through ``p1`` to ``p2`` (a Line when collinear)."""
-    p0, p1, p2 = (np.asarray(p, float) for p in (p0, p1, p2))
-    chord = p2 - p0
-    L = float(np.hypot(*chord))
-    cross = chord[0] * (p1 - p0)[1] - chord[1] * (p1 - p0)[0]
-    if abs(cross) <= COLLINEAR_TOL * L * L:
-        return Line(tuple(p0), tuple(p2))
+    (x0, y0), (x1, y1), (x2, y2) = ((float(p[0]), float(p[1])) for p in (p0, p1, p2))
+    ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x0, y2 - y0   # a = p1 − p0, b = chord p2 − p0
+    cross = bx * ay - by * ax
+    if abs(cross) <= COLLINEAR_TOL * (bx * bx + by * by):
+        return Line((x0, y0), (x2, y2))
     # circumcentre
-    a, b = p1 - p0, p2 - p0
-    d = 2.0 * (a[0] * b[1] - a[1] * b[0])
-    ux = (b[1] * (a @ a) - a[1] * (b @ b)) / d
-    uy = (a[0] * (b @ b) - b[0] * (a @ a)) / d
-    c = p0 + np.array([ux, uy])
-    r = float(np.hypot(ux, uy))
-    a0, a1, a2 = (math.atan2(*(p - c)[::-1]) for p in (p0, p1, p2))
+    d = 2.0 * (ax * by - ay * bx)
+    aa, bb = ax * ax + ay * ay, bx * bx + by * by
+    ux = (by * aa - ay * bb) / d
+    uy = (ax * bb - bx * aa) / d
+    cx, cy = x0 + ux, y0 + uy
+    r = math.hypot(ux, uy)
+    a0, a1, a2 = (math.atan2(y - cy, x - cx) for x, y in ((x0, y0), (x1, y1), (x2, y2)))
     two_pi = 2.0 * math.pi
     sweep = (a2 - a0) % two_pi
     if (a1 - a0) % two_pi < sweep:        # p1 lies on the counter-clockwise way round
-        return Arc(tuple(c), r, a0, a0 + sweep)
-    return Arc(tuple(c), r, a0, a0 - (two_pi - sweep))
+        return Arc((cx, cy), r, a0, a0 + sweep)
+    return Arc((cx, cy), r, a0, a0 - (two_pi - sweep))
 
 
 def element_curves(nodes: np.ndarray) -> list[Arc | Line]:
