@@ -31,8 +31,10 @@ strictly inside.
 Modules: :mod:`.geometry` (curves), :mod:`.conditions` (boundary conditions), :mod:`.mesh`
 (segments, closed chain), :mod:`.discretisation` (nodes, elements, collocation, double
 nodes), :mod:`.quadrature`, :mod:`.kernels` (Kelvin U, T, D, S), :mod:`.integration`
-(regular / nearly singular rules), :mod:`.assembly` (H, G), :mod:`.solution` (solve,
-boundary and interior stress).
+(regular / nearly singular rules and the interior stress), :mod:`.assembly` (H, G),
+:mod:`.solution` (solve, boundary and interior stress).  The loops over (point, element)
+pairs are compiled with numba (a first call in a fresh checkout compiles them, ≈ 15 s;
+later processes load them from ``__pycache__``).
 """
 
 from .conditions import Displacement, Fixed, Free, NormalStress, Roller, Traction

@@ -25,7 +25,7 @@ import numpy as np
 from .discretisation import Discretisation, discretise, shape
 from numba import njit
 
-from .integration import _map, element_blocks, kelvin_ut_point
+from .integration import _map, kelvin_ut_point, regular_into, scatter_block
 from .quadrature import gauss01, log_gauss
 
 __all__ = ["assemble", "assemble_discretisation"]
@@ -90,9 +90,9 @@ def _singular_setup(disc):
 
 
 @njit(cache=True)
-def _singular_into(loc, colloc, table, jac, p_idx, e_idx, xic, a_idx, ell0, shape_l, xi, wt0,
-                   shape_q, lg, scal, Nc, off, nu, mu):
-    """Overwrite ``loc[p, e]`` of the singular pairs with their G and H blocks."""
+def _singular_into(G, H, colloc, table, jac, elem_nodes, p_idx, e_idx, xic, a_idx, ell0, shape_l,
+                   xi, wt0, shape_q, lg, scal, Nc, off, nu, mu):
+    """Add the G and H blocks of the singular pairs (collocation point on the element)."""
     cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
     cpv = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu))
     for k in range(p_idx.size):
@@ -124,28 +124,15 @@ def _singular_into(loc, colloc, table, jac, p_idx, e_idx, xic, a_idx, ell0, shap
                 blk[7, a] += 0.5 * Nc[k, a]
                 blk[5, a] += anti * Nc[k, a]
                 blk[6, a] -= anti * Nc[k, a]
-        else:
-            # node collocation: drop the node's own shape function (rigid-body identity later)
-            for c in range(4, 8):
-                blk[c, a_idx[k]] = 0.0
-        loc[p, e] = blk
+        # node collocation: the node's own shape function is left out of H (rigid-body
+        # identity below)
+        scatter_block(G, H, p, elem_nodes[e], blk, -1 if off[k] else a_idx[k])
 
 
 @njit(cache=True)
-def _scatter(loc, elem_nodes, n, on_node):
-    """Element-local blocks (M, E, 8, 3) → H, G (2M, 2n) over node columns, with the
-    rigid-body identity on the diagonal blocks of node-collocated rows."""
-    M, E = loc.shape[0], loc.shape[1]
-    G = np.zeros((2 * M, 2 * n))
-    H = np.zeros((2 * M, 2 * n))
-    for p in range(M):
-        for e in range(E):
-            for a in range(3):
-                col = 2 * elem_nodes[e, a]
-                for i in range(2):
-                    for j in range(2):
-                        G[2 * p + i, col + j] += loc[p, e, 2 * i + j, a]
-                        H[2 * p + i, col + j] += loc[p, e, 4 + 2 * i + j, a]
+def _rigid_body_diagonal(H, on_node):
+    """Diagonal blocks of node-collocated rows from the rigid-body identity (row sums 0)."""
+    M, n = H.shape[0] // 2, H.shape[1] // 2
     for p in range(M):
         if on_node[p]:  # own block is still zero when summed
             for i in range(2):
@@ -154,7 +141,6 @@ def _scatter(loc, elem_nodes, n, on_node):
                     for k in range(n):
                         acc += H[2 * p + i, 2 * k + j]
                     H[2 * p + i, 2 * p + j] = -acc
-    return H, G
 
 
 def assemble_discretisation(disc: Discretisation, E: float, nu: float):
@@ -167,13 +153,14 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     skip = np.zeros((n, n_el), bool)
     skip[sp, se] = True
 
-    # element-local blocks: [G00, G01, G10, G11, H00, H01, H10, H11] × local node
-    loc = element_blocks(disc, disc.colloc_points, skip, nu, mu)
+    G = np.zeros((2 * n, 2 * n))
+    H = np.zeros((2 * n, 2 * n))
+    regular_into(G, H, disc, disc.colloc_points, skip, nu, mu)
     c = setup
-    _singular_into(loc, disc.colloc_points, disc.table, disc.jac, sp, se, c["xic"], c["a"],
-                   c["ell0"], c["shape_l"], c["xi"], c["wt0"], c["shape_q"], c["lg"], c["scal"],
-                   c["Nc"], c["off"], float(nu), float(mu))
-    H, G = _scatter(loc, disc.elem_nodes, n, disc.colloc_on_node)
+    _singular_into(G, H, disc.colloc_points, disc.table, disc.jac, disc.elem_nodes, sp, se,
+                   c["xic"], c["a"], c["ell0"], c["shape_l"], c["xi"], c["wt0"], c["shape_q"],
+                   c["lg"], c["scal"], c["Nc"], c["off"], float(nu), float(mu))
+    _rigid_body_diagonal(H, disc.colloc_on_node)
     return H, G
 
 

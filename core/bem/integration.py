@@ -1,17 +1,17 @@
 """Regular and nearly singular (point, element) integrals, compiled with numba.
 
-A pair is integrated with a plain Gauss rule when the point is far from the element
-(distance ≥ ``RHO_REG`` element lengths), a longer rule when it is moderately close, and a
-graded subdivision (see :func:`~core.bem.quadrature.graded_breakpoints`) when closer than
-``0.3`` element lengths — so that interior points down to ~1e-3 element lengths from the
-boundary are integrated to near round-off.  The tier of a pair depends only on its
-distance ``ρ`` (in element lengths) from the closest point of the element.
+A pair is integrated by the tier of its distance ρ (in element lengths) from the closest
+point of the element (:data:`TIERS`): 4 Gauss points at ρ ≥ 6, 6 at ρ ≥ 2.5, 8 at ρ ≥ 1,
+16 at ρ ≥ 0.3, and closer a graded subdivision (see
+:func:`~core.bem.quadrature.graded_breakpoints`) with 8 points per subinterval — so that
+interior points down to ~1e-3 element lengths from the boundary are integrated to near
+round-off.
 
 Two consumers, each one compiled loop over all pairs (the BEM meshes here are small, so
 the cost is per-call overhead, not flops; numpy's per-array calls dominated before):
 
-* :func:`element_blocks` — the U and T integrals against each shape function for the
-  assembly of G and H (pairs flagged singular are skipped, integrated elsewhere);
+* :func:`regular_into` — the U and T integrals against each shape function, added into
+  G and H (pairs flagged singular are skipped, integrated elsewhere);
 * :func:`interior_stress` — the interior stress of the Somigliana identity, with the
   uniform state of each point's nearest boundary point subtracted (see
   :meth:`core.bem.Solution.stress_at`).
@@ -29,7 +29,7 @@ from numba import njit
 
 from .quadrature import MAX_BREAKPOINTS, gauss, graded_into
 
-__all__ = ["TIERS", "N_SUB", "element_blocks", "interior_stress", "nearest_boundary",
+__all__ = ["TIERS", "N_SUB", "regular_into", "scatter_block", "interior_stress", "nearest_boundary",
            "kelvin_ut_point", "somigliana_point"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
@@ -131,23 +131,38 @@ def kelvin_ut_point(rx, ry, nx, ny, nu, mu):
 
 
 @njit(cache=True, inline="always")
-def _add_ut(out, p, e, table, xi, wj, px, py, nu, mu):
+def _add_ut(blk, table, e, xi, wj, px, py, nu, mu):
     x, y, nx, ny = _map(table, e, xi)
     k = kelvin_ut_point(x - px, y - py, nx, ny, nu, mu)
     n0 = 0.5 * xi * (xi - 1.0) * wj
     n1 = (1.0 - xi * xi) * wj
     n2 = 0.5 * xi * (xi + 1.0) * wj
     for c in range(8):
-        out[p, e, c, 0] += k[c] * n0
-        out[p, e, c, 1] += k[c] * n1
-        out[p, e, c, 2] += k[c] * n2
+        blk[c, 0] += k[c] * n0
+        blk[c, 1] += k[c] * n1
+        blk[c, 2] += k[c] * n2
+
+
+@njit(cache=True, inline="always")
+def scatter_block(G, H, p, nodes3, blk, skip_h_node):
+    """Add a pair's block ``blk`` (8 [U00…U11, T00…T11], 3 [local node]) into the rows of
+    collocation point ``p`` and the columns of the element's nodes ``nodes3`` (H of local
+    node ``skip_h_node`` left out; −1: none)."""
+    for a in range(3):
+        col = 2 * nodes3[a]
+        for i in range(2):
+            for j in range(2):
+                G[2 * p + i, col + j] += blk[2 * i + j, a]
+                if a != skip_h_node:
+                    H[2 * p + i, col + j] += blk[4 + 2 * i + j, a]
 
 
 @njit(cache=True)
-def _element_blocks(points, skip, table, jac, nu, mu, lower, gx, gw, goff, gsize, sx, sw):
+def _regular_into(G, H, points, skip, table, jac, elem_nodes, nu, mu,
+                  lower, gx, gw, goff, gsize, sx, sw):
     M, E = points.shape[0], table.shape[1]
     rule_x, rule_n, rule_wn = tier_geometry(table, jac, gx, gw)
-    out = np.zeros((M, E, 8, 3))
+    blk = np.empty((8, 3))
     buf = np.empty(MAX_BREAKPOINTS)
     n_tiers = lower.size
     for p in range(M):
@@ -163,42 +178,40 @@ def _element_blocks(points, skip, table, jac, nu, mu, lower, gx, gw, goff, gsize
                 if rho >= lower[k]:
                     tier = k
                     break
+            blk[:] = 0.0
             if tier < n_tiers:  # geometry and weighted shape functions tabulated per element
                 for q in range(goff[tier], goff[tier] + gsize[tier]):
                     k8 = kelvin_ut_point(rule_x[e, q, 0] - px, rule_x[e, q, 1] - py,
                                          rule_n[e, q, 0], rule_n[e, q, 1], nu, mu)
                     for c in range(8):
                         for a in range(3):
-                            out[p, e, c, a] += k8[c] * rule_wn[e, q, a]
+                            blk[c, a] += k8[c] * rule_wn[e, q, a]
             else:
                 nb = graded_into(buf, xi_star, dist / J, 1.0)
                 for i in range(nb - 1):
                     half = 0.5 * (buf[i + 1] - buf[i])
                     mid = 0.5 * (buf[i + 1] + buf[i])
                     for q in range(sx.size):
-                        _add_ut(out, p, e, table, mid + half * sx[q], half * sw[q] * J,
+                        _add_ut(blk, table, e, mid + half * sx[q], half * sw[q] * J,
                                 px, py, nu, mu)
-    return out
+            scatter_block(G, H, p, elem_nodes[e], blk, -1)
 
 
-def element_blocks(disc, points, skip, nu, mu):
-    """U and T integrals of every (point, element) pair against the element's shape functions.
+def regular_into(G, H, disc, points, skip, nu, mu):
+    """Add the U (to G) and T (to H) integrals of every non-skipped (point, element) pair.
 
     Parameters
     ----------
+    G, H : (2M, 2N) arrays, modified in place: row 2p + i is the equation of point p for
+        unit-load direction i, column 2k + j the x/y component j of node k
     disc : Discretisation
     points : (M, 2) array, mm
     skip : (M, E) bool array
-        Pairs to leave at zero (the singular ones, integrated elsewhere).
+        Pairs to leave out (the singular ones, integrated elsewhere).
     nu, mu : Poisson ratio, shear modulus (MPa)
-
-    Returns
-    -------
-    (M, E, 8, 3) array: ``[p, e, c, a] = ∫_e K_c(x − p_p) N_a ds`` for the kernel
-    components c = U00, U01, U10, U11, T00, T01, T10, T11 and local node a.
     """
-    return _element_blocks(np.ascontiguousarray(points, float), np.ascontiguousarray(skip),
-                           disc.table, disc.jac, float(nu), float(mu), *_RULES)
+    _regular_into(G, H, np.ascontiguousarray(points, float), np.ascontiguousarray(skip),
+                  disc.table, disc.jac, disc.elem_nodes, float(nu), float(mu), *_RULES)
 
 
 @njit(cache=True)
