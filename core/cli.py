@@ -87,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMAND_MODULES = ("core.commands.local", "core.commands.db", "core.commands.analyze",
-                   "core.commands.feedback")
+                   "core.commands.feedback", "core.commands.sweep")
 """Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 

@@ -33,6 +33,7 @@ from core.database.identity import IDENTITY_KEYS, code_fingerprint, identity
 from core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
 from core.errors import InputError
+from core.scaleout import dask_client, progress_bar
 
 CHUNK_SIGMA_Y = 8
 """σy values per chunk (one σx row each): 61 × 8 = 488 tasks for the default grid."""
@@ -236,28 +237,6 @@ def prepare_store(path: Path, ident: dict, grid: StressGrid, times: TimeGrid, h_
     return pending, len(problems), problems
 
 
-@contextlib.contextmanager
-def _client(scheduler: str | None, workers: int):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        with Client(scheduler) as client:
-            yield client
-        return
-    with LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=None,
-                      processes=True) as cluster, Client(cluster) as client:
-        yield client
-
-
-def _progress(enabled: bool):
-    from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn,
-                               TimeElapsedColumn, TimeRemainingColumn)
-
-    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                    TimeElapsedColumn(), TimeRemainingColumn(), disable=not enabled,
-                    transient=False)
-
-
 def build_database(model, path: Path | str, *, wall: str = "roller", settings=None,
                    step: float = 1.0, grid: StressGrid | None = None,
                    times: TimeGrid = TimeGrid(), workers: int = 2,
@@ -320,7 +299,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
 
     # second-half rows wait for their mirror rows (see mirror_symmetric)
     ready, waiting = _mirror_order(pending, grid.n) if spec.mirror else (list(pending), {})
-    with _progress(progress) as bar:
+    with progress_bar(progress) as bar:
         task = bar.add_task(f"{model.name} database ({grid.n}×{grid.n}×2)",
                             total=total, completed=total - len(pending))
         if pending and workers == 0 and scheduler is None and client is None:
@@ -330,7 +309,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         elif pending:
             from distributed import as_completed
 
-            ctx = contextlib.nullcontext(client) if client is not None else _client(scheduler, workers)
+            ctx = contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers)
             with ctx as cl:
                 spec_future = cl.scatter(spec, broadcast=True)
 
