@@ -18,11 +18,23 @@ def test_all_26_cases_are_there():
             f"case{i}.toml" for i in range(1, n + 1))
 
 
-@pytest.mark.parametrize("path", sorted(CASES.rglob("*.toml")), ids=lambda p: f"{p.parent.name}/{p.name}")
+SWEEPS = sorted(CASES.rglob("sweep_*.toml"))
+
+
+@pytest.mark.parametrize("path", sorted(set(CASES.rglob("*.toml")) - set(SWEEPS)),
+                         ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_case_is_valid_and_names_its_figure(path):
     resolve(load_case(path), str(path))
     if path.parent.name.startswith("table"):
         assert re.search(r"^# .*Figure \d+", path.read_text(), re.M)
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
+def test_shipped_sweep_is_valid(path):
+    from core.sweep import load_sweep
+
+    _, cases = load_sweep(path)
+    assert cases
 
 
 def test_table7_case13_has_no_periosteal_remodeling_and_case9_axial_100():
