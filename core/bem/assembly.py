@@ -25,7 +25,7 @@ import numpy as np
 from .discretisation import Discretisation, discretise, shape
 from numba import njit
 
-from .integration import _map, kelvin_ut_point, regular_into, scatter_block
+from .integration import element_point, kelvin_ut_point, regular_into, scatter_block
 from .quadrature import gauss01, log_gauss
 
 __all__ = ["assemble", "assemble_discretisation"]
@@ -107,7 +107,7 @@ def _singular_into(G, H, colloc, table, jac, elem_nodes, p_idx, e_idx, xic, a_id
             blk[3, a] += g
         # regular remainder on both sides
         for q in range(xi.shape[1]):
-            x, y, nx, ny = _map(table, e, xi[k, q])
+            x, y, nx, ny = element_point(table, e, xi[k, q])
             k8 = kelvin_ut_point(x - px, y - py, nx, ny, nu, mu)
             w = wt0[k, q] * J
             for c in range(8):
@@ -116,7 +116,7 @@ def _singular_into(G, H, colloc, table, jac, elem_nodes, p_idx, e_idx, xic, a_id
                     blk[c, a] += kc * w * shape_q[k, q, a]
         if off[k]:
             # off-node collocation: CPV = ∫ [f − g(ξc)/(ξ−ξc)] dξ + g(ξc) ln((1−ξc)/(1+ξc)), + ½δ_ij
-            _, _, nx, ny = _map(table, e, xic[k])
+            _, _, nx, ny = element_point(table, e, xic[k])
             tx, ty = -ny, nx
             anti = cpv * (tx * ny - ty * nx) * scal[k]  # coef[0, 1] = −coef[1, 0]
             for a in range(3):

@@ -30,7 +30,7 @@ from numba import njit
 from .quadrature import MAX_BREAKPOINTS, gauss, graded_into
 
 __all__ = ["TIERS", "N_SUB", "regular_into", "scatter_block", "interior_stress", "nearest_boundary",
-           "kelvin_ut_point", "somigliana_point"]
+           "element_point", "kelvin_ut_point", "somigliana_point"]
 
 TIERS = ((6.0, 4), (2.5, 6), (1.0, 8), (0.3, 16))  # (min distance / element length, Gauss points)
 N_SUB = 8  # Gauss points per subinterval of a graded subdivision
@@ -52,7 +52,7 @@ _RULES = _rule_tables()
 
 
 @njit(cache=True, inline="always")
-def _map(table, e, xi):
+def element_point(table, e, xi):
     """Point (x, y) and unit normal (nx, ny) of element ``e`` at ξ."""
     s = 0.5 * (xi + 1.0)
     th = table[5, e] + s * table[6, e]
@@ -75,7 +75,7 @@ def _project(table, e, px, py):
         mid = table[5, e] + 0.5 * table[6, e]
         s = 0.5 + ((math.atan2(qy, qx) - mid + math.pi) % (2.0 * math.pi) - math.pi) / table[6, e]
     xi = 2.0 * min(max(s, 0.0), 1.0) - 1.0
-    x, y, _, _ = _map(table, e, xi)
+    x, y, _, _ = element_point(table, e, xi)
     return xi, math.hypot(x - px, y - py)
 
 
@@ -105,7 +105,7 @@ def tier_geometry(table, jac, gx, gw):
     for e in range(E):
         for q in range(Q):
             xi = gx[q]
-            x[e, q, 0], x[e, q, 1], nrm[e, q, 0], nrm[e, q, 1] = _map(table, e, xi)
+            x[e, q, 0], x[e, q, 1], nrm[e, q, 0], nrm[e, q, 1] = element_point(table, e, xi)
             w = gw[q] * jac[e]
             wn[e, q, 0] = 0.5 * xi * (xi - 1.0) * w
             wn[e, q, 1] = (1.0 - xi * xi) * w
@@ -132,7 +132,7 @@ def kelvin_ut_point(rx, ry, nx, ny, nu, mu):
 
 @njit(cache=True, inline="always")
 def _add_ut(blk, table, e, xi, wj, px, py, nu, mu):
-    x, y, nx, ny = _map(table, e, xi)
+    x, y, nx, ny = element_point(table, e, xi)
     k = kelvin_ut_point(x - px, y - py, nx, ny, nu, mu)
     n0 = 0.5 * xi * (xi - 1.0) * wj
     n1 = (1.0 - xi * xi) * wj
@@ -250,7 +250,7 @@ def somigliana_point(rx, ry, nx, ny, tx, ty, ux, uy, nu, mu):
 @njit(cache=True, inline="always")
 def _add_somigliana(out, p, e, table, xi, wj, px, py, nodes3, disp, trac, u0, grad, s0, x0,
                     nu, mu):
-    x, y, nx, ny = _map(table, e, xi)
+    x, y, nx, ny = element_point(table, e, xi)
     n0 = 0.5 * xi * (xi - 1.0)
     n1 = 1.0 - xi * xi
     n2 = 0.5 * xi * (xi + 1.0)
@@ -315,7 +315,7 @@ def _uniform_states(points, table, jac, nodes3, disp, trac, E, nu):
     grad = np.empty((M, 2, 2))
     for p in range(M):
         e, xi = elem[p], xis[p]
-        x, y, nx, ny = _map(table, e, xi)
+        x, y, nx, ny = element_point(table, e, xi)
         tx, ty = -ny, nx
         N = (0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0))
         dN = (xi - 0.5, -2.0 * xi, xi + 0.5)
