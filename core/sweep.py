@@ -53,11 +53,13 @@ SWEEP_KEYS = ("title", "base", "local", "parameters")
 
 @attrs.frozen
 class SweepCase:
-    """One case of a sweep: its directory name, parameter values and the checked case."""
+    """One case of a sweep: its directory name, parameter values, the case and its
+    resolution (plugins, models, materials)."""
 
     name: str
     values: tuple[tuple[str, Any], ...]
     case: Case
+    resolved: Any = attrs.field(eq=False, repr=False)
 
 
 def _set_path(data: dict, key: str, value: Any, file: str) -> None:
@@ -142,8 +144,8 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
             _set_path(data, key, value, file)
         label = f"{file} (case {index}: " + ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo)) + ")"
         case = structure(data, label)
-        resolve(case, label)
-        cases.append(SweepCase(f"case{index:03d}", tuple(zip(keys, combo)), case))
+        cases.append(SweepCase(f"case{index:03d}", tuple(zip(keys, combo)), case,
+                               resolve(case, label)))
     settings = {"title": raw.get("title", ""), "base": str(base_path), "local": local,
                 "keys": keys, "file": file}
     return settings, cases
@@ -181,7 +183,6 @@ def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bo
     ``build=False`` a missing one is an InputError naming its build command."""
     from core.database import ensure_database
     from core.feedback.lookups import local_settings
-    from core.resolve import resolve
 
     seen = set()
     for sc in cases:
@@ -189,7 +190,7 @@ def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bo
         if (local or case.run.local) != "database":
             continue
         settings = local_settings(case)
-        for seg in resolve(case, sc.name).segments:
+        for seg in sc.resolved.segments:
             if seg.model is None:
                 continue
             key = (repr(seg.model), seg.spec.wall, repr(settings), case.run.database_step_MPa)

@@ -95,11 +95,12 @@ def _singular_into(G, H, colloc, table, jac, elem_nodes, p_idx, e_idx, xic, a_id
     """Add the G and H blocks of the singular pairs (collocation point on the element)."""
     cu = (3.0 - 4.0 * nu) / (8.0 * np.pi * mu * (1.0 - nu))
     cpv = (1.0 - 2.0 * nu) / (4.0 * np.pi * (1.0 - nu))
+    blk = np.empty((8, 3))
     for k in range(p_idx.size):
         p, e = p_idx[k], e_idx[k]
         J = jac[e]
         px, py = colloc[p, 0], colloc[p, 1]
-        blk = np.zeros((8, 3))
+        blk[:] = 0.0
         # log-weighted part of G: kernel cu·δ_ij·ln(1/η), only the shape functions vary
         for a in range(3):
             g = cu * J * (ell0[k, 0] * shape_l[k, 0, a] + ell0[k, 1] * shape_l[k, 1, a])

@@ -34,7 +34,7 @@ import numpy as np
 
 from .mesh import Mesh
 
-__all__ = ["Discretisation", "discretise", "shape", "dshape", "END_COLLOCATION"]
+__all__ = ["Discretisation", "discretise", "shape", "END_COLLOCATION"]
 
 END_COLLOCATION = 2.0 / 3.0
 
@@ -45,12 +45,6 @@ def shape(xi):
     return np.stack([0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0)], -1)
 
 
-def dshape(xi):
-    """Derivatives dN/dξ of the quadratic shape functions."""
-    xi = np.asarray(xi, float)
-    return np.stack([xi - 0.5, -2.0 * xi, xi + 0.5], -1)
-
-
 @attrs.define(eq=False, frozen=True, slots=False)
 class Discretisation:
     """Arrays describing the discretised boundary (internal; see module docstring)."""
@@ -59,13 +53,10 @@ class Discretisation:
     normals: np.ndarray  # (N, 2) outward
     tangents: np.ndarray  # (N, 2) direction of travel
     elem_nodes: np.ndarray  # (E, 3) node rows of each element
-    base: np.ndarray  # (E, 2) element map parameters, see geometry.element_map
-    lin: np.ndarray  # (E, 2)
-    radius: np.ndarray  # (E,)
-    theta0: np.ndarray  # (E,)
-    dtheta: np.ndarray  # (E,)
     jac: np.ndarray  # (E,) ds/dξ, constant on each element (mm)
-    table: np.ndarray  # (10, E) constants of the exact element map, see _geometry_table
+    # (10, E) constants of the exact element map (see _geometry_table); rows 0–6 are the
+    # element parameters of geometry.element_map: base x, y, lin x, y, radius, θ0, Δθ
+    table: np.ndarray
     segment_slices: tuple[slice, ...]
     elem_segment: np.ndarray  # (E,)
     colloc_points: np.ndarray  # (N, 2)
@@ -91,14 +82,15 @@ class Discretisation:
         return _geometry(self.table, elem, xi)
 
 
-def _geometry_table(base, lin, radius, theta0, dtheta, jac):
+def _geometry_table(params, jac):
     """(10, E) per-element constants of the exact element map (lines and arcs at once).
 
-    Rows: base x, y; lin x, y; radius; θ0; Δθ; ½·radius·Δθ/J; ½·lin x, y/J — the point is
+    ``params`` (E, 7): base x, y; lin x, y; radius; θ0; Δθ (``Curve.element_params``).
+    Rows: those seven, then ½·radius·Δθ/J and ½·lin x, y/J — the point is
     ``base + radius·(cos θ, sin θ) + s·lin`` at ``θ = θ0 + s·Δθ``, ``s = (ξ+1)/2``.
     """
     return np.ascontiguousarray(np.column_stack([
-        base, lin, radius, theta0, dtheta, 0.5 * radius * dtheta / jac, 0.5 * lin / jac[:, None],
+        params, 0.5 * params[:, 4] * params[:, 6] / jac, 0.5 * params[:, 2:4] / jac[:, None],
     ]).T)
 
 
@@ -159,15 +151,13 @@ def discretise(mesh: Mesh) -> Discretisation:
     plan = tuple(seg.n_elements for seg in mesh.segments)
     (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all,
      slices) = _topology(plan)
-    rows = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
-    p = dict(base=rows[:, 0:2], lin=rows[:, 2:4], radius=rows[:, 4], theta0=rows[:, 5],
-             dtheta=rows[:, 6])
-    jac = 0.5 * (np.abs(p["radius"] * p["dtheta"]) + np.linalg.norm(p["lin"], axis=1))
+    params = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
+    jac = 0.5 * (np.abs(params[:, 4] * params[:, 6]) + np.linalg.norm(params[:, 2:4], axis=1))
     n_nodes = slices[-1].stop
 
     # node coordinates and frames (exact on the curve) and collocation points, one pass
     n_el = len(elem_nodes)
-    table = _geometry_table(p["base"], p["lin"], p["radius"], p["theta0"], p["dtheta"], jac)
+    table = _geometry_table(params, jac)
     x, t, nrm = _geometry(table, e_all, xi_all)
     m = 3 * n_el
     nodes = np.zeros((n_nodes, 2))
@@ -203,7 +193,7 @@ def discretise(mesh: Mesh) -> Discretisation:
         segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
         colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
         u_known=u_known, bc_values=values, corner_pairs=tuple(pairs),
-        corner_up=np.array(ups).reshape(-1, 2), corner_null=_block_diag(nulls), **p,
+        corner_up=np.array(ups).reshape(-1, 2), corner_null=_block_diag(nulls),
     )
 
 

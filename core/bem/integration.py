@@ -157,6 +157,36 @@ def scatter_block(G, H, p, nodes3, blk, skip_h_node):
                     H[2 * p + i, col + j] += blk[4 + 2 * i + j, a]
 
 
+@njit(cache=True, inline="always")
+def _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize, sx, sw):
+    """The quadrature rule of the pair (point (px, py), element ``e``) by its tier.
+
+    Writes the ξ of the points into ``xs`` and their weights in arc length (× J) into ``ws``;
+    returns ``(n, q0)``: the point count and, for a regular tier, the offset of its rule in
+    the concatenated tier rules ``gx`` (−1 for a graded subdivision).
+    """
+    J = jac[e]
+    xi_star, dist = _project(table, e, px, py)
+    rho = dist / (2.0 * J)
+    for k in range(lower.size):
+        if rho >= lower[k]:
+            q0, n = goff[k], gsize[k]
+            for q in range(n):
+                xs[q] = gx[q0 + q]
+                ws[q] = gw[q0 + q] * J
+            return n, q0
+    nb = graded_into(buf, xi_star, dist / J, 1.0)
+    n = 0
+    for i in range(nb - 1):
+        half = 0.5 * (buf[i + 1] - buf[i])
+        mid = 0.5 * (buf[i + 1] + buf[i])
+        for q in range(sx.size):
+            xs[n] = mid + half * sx[q]
+            ws[n] = half * sw[q] * J
+            n += 1
+    return n, -1
+
+
 @njit(cache=True)
 def _regular_into(G, H, points, skip, table, jac, elem_nodes, nu, mu,
                   lower, gx, gw, goff, gsize, sx, sw):
@@ -164,36 +194,26 @@ def _regular_into(G, H, points, skip, table, jac, elem_nodes, nu, mu,
     rule_x, rule_n, rule_wn = tier_geometry(table, jac, gx, gw)
     blk = np.empty((8, 3))
     buf = np.empty(MAX_BREAKPOINTS)
-    n_tiers = lower.size
+    xs = np.empty(MAX_BREAKPOINTS * sx.size)
+    ws = np.empty(MAX_BREAKPOINTS * sx.size)
     for p in range(M):
         px, py = points[p, 0], points[p, 1]
         for e in range(E):
             if skip[p, e]:
                 continue
-            J = jac[e]
-            xi_star, dist = _project(table, e, px, py)
-            rho = dist / (2.0 * J)
-            tier = n_tiers
-            for k in range(n_tiers):
-                if rho >= lower[k]:
-                    tier = k
-                    break
+            n, q0 = _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize,
+                               sx, sw)
             blk[:] = 0.0
-            if tier < n_tiers:  # geometry and weighted shape functions tabulated per element
-                for q in range(goff[tier], goff[tier] + gsize[tier]):
+            if q0 >= 0:  # a regular tier: geometry and weighted shape functions tabulated
+                for q in range(q0, q0 + n):
                     k8 = kelvin_ut_point(rule_x[e, q, 0] - px, rule_x[e, q, 1] - py,
                                          rule_n[e, q, 0], rule_n[e, q, 1], nu, mu)
                     for c in range(8):
                         for a in range(3):
                             blk[c, a] += k8[c] * rule_wn[e, q, a]
             else:
-                nb = graded_into(buf, xi_star, dist / J, 1.0)
-                for i in range(nb - 1):
-                    half = 0.5 * (buf[i + 1] - buf[i])
-                    mid = 0.5 * (buf[i + 1] + buf[i])
-                    for q in range(sx.size):
-                        _add_ut(blk, table, e, mid + half * sx[q], half * sw[q] * J,
-                                px, py, nu, mu)
+                for q in range(n):
+                    _add_ut(blk, table, e, xs[q], ws[q], px, py, nu, mu)
             scatter_block(G, H, p, elem_nodes[e], blk, -1)
 
 
@@ -276,30 +296,16 @@ def _somigliana_sum(points, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
     M, E = points.shape[0], table.shape[1]
     out = np.zeros((M, 3))
     buf = np.empty(MAX_BREAKPOINTS)
-    n_tiers = lower.size
+    xs = np.empty(MAX_BREAKPOINTS * sx.size)
+    ws = np.empty(MAX_BREAKPOINTS * sx.size)
     for p in range(M):
         px, py = points[p, 0], points[p, 1]
         for e in range(E):
-            J = jac[e]
-            xi_star, dist = _project(table, e, px, py)
-            rho = dist / (2.0 * J)
-            tier = n_tiers
-            for k in range(n_tiers):
-                if rho >= lower[k]:
-                    tier = k
-                    break
-            if tier < n_tiers:
-                for q in range(goff[tier], goff[tier] + gsize[tier]):
-                    _add_somigliana(out, p, e, table, gx[q], gw[q] * J, px, py, nodes3, disp,
-                                    trac, u0, grad, s0, x0, nu, mu)
-            else:
-                nb = graded_into(buf, xi_star, dist / J, 1.0)
-                for i in range(nb - 1):
-                    half = 0.5 * (buf[i + 1] - buf[i])
-                    mid = 0.5 * (buf[i + 1] + buf[i])
-                    for q in range(sx.size):
-                        _add_somigliana(out, p, e, table, mid + half * sx[q], half * sw[q] * J,
-                                        px, py, nodes3, disp, trac, u0, grad, s0, x0, nu, mu)
+            n, _ = _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize,
+                              sx, sw)
+            for q in range(n):
+                _add_somigliana(out, p, e, table, xs[q], ws[q], px, py, nodes3, disp, trac,
+                                u0, grad, s0, x0, nu, mu)
     return out
 
 

@@ -114,8 +114,9 @@ def test_element_geometry_matches_reference_map_and_is_exact():
     e = np.repeat(np.arange(len(d.jac)), 5)
     xi = np.tile(np.linspace(-1, 1, 5), len(d.jac))
     x, t, n = d.geometry(e, xi)
-    xr, dxr = element_map(d.base[e], d.lin[e], d.radius[e], d.theta0[e], d.dtheta[e], xi)
+    base, lin, radius, theta0, dtheta = d.table[0:2].T, d.table[2:4].T, *d.table[4:7]
+    xr, dxr = element_map(base[e], lin[e], radius[e], theta0[e], dtheta[e], xi)
     assert np.allclose(x, xr) and np.allclose(t, dxr / d.jac[e][:, None])
-    arcs = d.radius[e] > 0
-    assert np.allclose(np.linalg.norm(x[arcs], axis=1), d.radius[e][arcs])  # exact arc
+    arcs = radius[e] > 0
+    assert np.allclose(np.linalg.norm(x[arcs], axis=1), radius[e][arcs])  # exact arc
     assert np.allclose(np.einsum("ki,ki->k", t, n), 0.0)
