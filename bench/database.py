@@ -28,10 +28,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from core.database.build import build_database  # noqa: E402
-from core.database.grid import StressGrid  # noqa: E402
-from core.database.lookup import DatabaseLookup, DirectLookup  # noqa: E402
-from core.registry import get_registry  # noqa: E402
+from hipstab.core.database.build import build_database  # noqa: E402
+from hipstab.core.database.grid import StressGrid  # noqa: E402
+from hipstab.core.database.lookup import DatabaseLookup, DirectLookup  # noqa: E402
+from hipstab.core.registry import get_registry  # noqa: E402
 
 FULL_TRAJECTORIES = 61 * 61 * 2
 
@@ -41,7 +41,7 @@ def emit(**data):
 
 
 def bench_lookup(args):
-    from core.database.synthetic import SyntheticSettings, simulate
+    from hipstab.core.database.synthetic import SyntheticSettings, simulate
 
     model = get_registry().local_model("screw")()
     with tempfile.TemporaryDirectory() as tmp:
@@ -64,7 +64,7 @@ def bench_lookup(args):
 
 
 def bench_sample(args):
-    from core.local import LocalSettings, simulate
+    from hipstab.core.local import LocalSettings, simulate
 
     model = get_registry().local_model(args.plugin)()
     rng = np.random.default_rng(args.seed)
@@ -91,7 +91,7 @@ TARGET_MIN = 10.0
 
 
 def bench_full(args):
-    from core.local import LocalSettings
+    from hipstab.core.local import LocalSettings
 
     for name in args.plugin or ["screw", "bead"]:
         model = get_registry().local_model(name)()
@@ -111,7 +111,7 @@ def bench_full(args):
 
 
 def bench_efficiency(args):
-    from core.local import LocalSettings
+    from hipstab.core.local import LocalSettings
 
     model = get_registry().local_model(args.plugin)()
     grid = StressGrid(step=5.0, sigma_min=-30.0, sigma_max=0.0)
@@ -130,7 +130,7 @@ def bench_efficiency(args):
 
 
 def bench_error(args):
-    from core.local import LocalSettings
+    from hipstab.core.local import LocalSettings
 
     rng = np.random.default_rng(args.seed)
     n = args.sites

@@ -4,9 +4,9 @@ off-grid sites. Usage: python bench/database_subrange_error.py  (prints JSON lin
 import json, time, tempfile
 from pathlib import Path
 import numpy as np
-from core.database import StressGrid, build_database, DatabaseLookup, DirectLookup
-from core.local import LocalSettings
-from plugins.screw.model import ScrewModel
+from hipstab.core.database import StressGrid, build_database, DatabaseLookup, DirectLookup
+from hipstab.core.local import LocalSettings
+from hipstab.plugins.screw.model import ScrewModel
 if __name__ == "__main__":
     m = ScrewModel(); out = {}
     tmp = Path(tempfile.gettempdir()) / 'hipstab-err1'; tmp.mkdir(exist_ok=True)

@@ -8,10 +8,10 @@ import sys
 import time
 import tracemalloc
 
-from core.globalmodel import two_state_analysis
-from core.materials import BUILTIN_MATERIALS as M
-from plugins.global_axisym.model import AxisymModel
-from plugins.global_sideplate.model import SideplateModel
+from hipstab.core.globalmodel import two_state_analysis
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.plugins.global_axisym.model import AxisymModel
+from hipstab.plugins.global_sideplate.model import SideplateModel
 
 CASES = [(AxisymModel(), {"axial_N": 10000.0}, "steel"),
          (SideplateModel(variant="A"), {"moment_Nmm": 80000.0, "axial_N": 100.0}, "titanium"),

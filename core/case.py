@@ -21,8 +21,8 @@ import cattrs
 from attrs import validators as v
 from cattrs.gen import make_dict_structure_fn, make_dict_unstructure_fn, override
 
-from core.errors import InputError
-from core.materials import Material
+from hipstab.core.errors import InputError
+from hipstab.core.materials import Material
 
 SIDES = ("medial", "lateral", "both")
 WALLS = ("roller", "fixed")

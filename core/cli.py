@@ -19,7 +19,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 from pathlib import Path
 
-from core.errors import InputError
+from hipstab.core.errors import InputError
 
 EPILOG = """\
 The loop: a global FEM analysis (rest = interference fit, peak = fit + hip load) gives the
@@ -30,7 +30,7 @@ surfaces remodel by the strain-rate law; repeat until equilibrium, failure or di
 
 
 def _cmd_plugins(args) -> int:
-    from core.registry import get_registry, model_parameters
+    from hipstab.core.registry import get_registry, model_parameters
 
     reg = get_registry()
     data = {
@@ -54,8 +54,8 @@ def _cmd_plugins(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from core.case import load_case
-    from core.resolve import resolve
+    from hipstab.core.case import load_case
+    from hipstab.core.resolve import resolve
 
     case = load_case(args.case)
     resolve(case, str(args.case))
@@ -86,8 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-COMMAND_MODULES = ("core.commands.local", "core.commands.db", "core.commands.analyze",
-                   "core.commands.feedback", "core.commands.sweep")
+COMMAND_MODULES = ("hipstab.core.commands.local", "hipstab.core.commands.db", "hipstab.core.commands.analyze",
+                   "hipstab.core.commands.feedback", "hipstab.core.commands.sweep")
 """Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 

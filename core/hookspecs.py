@@ -29,7 +29,7 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 def hipstab_local_models():
     """Return a list of local interface model classes (all results collected).
 
-    Each class satisfies :class:`core.protocols.LocalInterfaceModel`: it has ``name`` and
+    Each class satisfies :class:`hipstab.core.protocols.LocalInterfaceModel`: it has ``name`` and
     ``version`` class attributes and its parameters are attrs fields with defaults.
     """
 
@@ -38,7 +38,7 @@ def hipstab_local_models():
 def hipstab_global_models():
     """Return a list of global model classes (all results collected).
 
-    Each class satisfies :class:`core.protocols.GlobalModel`.
+    Each class satisfies :class:`hipstab.core.protocols.GlobalModel`.
     """
 
 

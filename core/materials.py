@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import attrs
 
-from core.params import param
+from hipstab.core.params import param
 
 
 @attrs.frozen

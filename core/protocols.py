@@ -1,6 +1,6 @@
 """What a plugin model must provide: the :class:`LocalInterfaceModel` protocol and the
 attrs value types it exchanges with core (the global protocol lives beside the FEM code
-in :mod:`core.globalmodel.protocol`).
+in :mod:`hipstab.core.globalmodel.protocol`).
 
 Local cell coordinates (mm): x along the implant surface, y normal to it, pointing into
 the bone; y = 0 is the implant's tip line (thread tips, bead tops, slot mouth). The

@@ -19,16 +19,16 @@ from typing import Any
 import attrs
 import pluggy
 
-from core import hookspecs
-from core.errors import PluginAPIError, UnknownPluginError
+from hipstab.core import hookspecs
+from hipstab.core.errors import PluginAPIError, UnknownPluginError
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
-    "core.stimuli",
-    "plugins.screw",
-    "plugins.bead",
-    "plugins.slot",
-    "plugins.global_axisym",
-    "plugins.global_sideplate",
+    "hipstab.core.stimuli",
+    "hipstab.plugins.screw",
+    "hipstab.plugins.bead",
+    "hipstab.plugins.slot",
+    "hipstab.plugins.global_axisym",
+    "hipstab.plugins.global_sideplate",
 )
 """Modules loaded by :func:`create_plugin_manager` before third-party entry points."""
 

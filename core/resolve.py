@@ -1,7 +1,7 @@
 """Resolve a case's names through the registry: plugin models, materials, stimulus.
 
 Everything a case names is checked here, before any output is written; problems are
-:class:`~core.errors.InputError` naming file and field.
+:class:`~hipstab.core.errors.InputError` naming file and field.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import inspect
 
 import attrs
 
-from core.case import SMOOTH, Case, Loads
-from core.errors import InputError, UnknownPluginError
-from core.materials import BUILTIN_MATERIALS, Material
-from core.registry import Registry, get_registry
-from core.remodeling import RemodelingLaw
+from hipstab.core.case import SMOOTH, Case, Loads
+from hipstab.core.errors import InputError, UnknownPluginError
+from hipstab.core.materials import BUILTIN_MATERIALS, Material
+from hipstab.core.registry import Registry, get_registry
+from hipstab.core.remodeling import RemodelingLaw
 
 
 @attrs.frozen

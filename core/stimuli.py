@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.hookspecs import API_VERSION, hookimpl
+from hipstab.core.hookspecs import API_VERSION, hookimpl
 
 HIPSTAB_API_VERSION = API_VERSION
 

@@ -41,9 +41,9 @@ from typing import Any
 
 import attrs
 
-from core.case import Case, load_case, structure, unstructure
-from core.errors import InputError
-from core.scaleout import dask_client, progress_bar
+from hipstab.core.case import Case, load_case, structure, unstructure
+from hipstab.core.errors import InputError
+from hipstab.core.scaleout import dask_client, progress_bar
 
 __all__ = ["SweepCase", "load_sweep", "run_sweep", "SWEEP_KEYS"]
 
@@ -110,7 +110,7 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
         or unreadable base, a parameter that is not a non-empty list, a key the case does
         not have, a value the case refuses.
     """
-    from core.resolve import resolve
+    from hipstab.core.resolve import resolve
 
     path = Path(path)
     file = str(path)
@@ -153,8 +153,8 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
 
 def _finished(run_dir: Path) -> dict | None:
     """The summary of a finished run in ``run_dir`` (None when missing or unfinished)."""
-    from core.feedback.history import History
-    from core.feedback.run import HISTORY
+    from hipstab.core.feedback.history import History
+    from hipstab.core.feedback.run import HISTORY
 
     summary = run_dir / "summary.json"
     if not (summary.is_file() and (run_dir / HISTORY).exists()):
@@ -165,8 +165,8 @@ def _finished(run_dir: Path) -> dict | None:
 
 def run_case(case_json: str, run_dir: str, local: str | None, file: str) -> dict:
     """Run (or resume, or just read) one sweep case into ``run_dir``; its summary (a task)."""
-    from core.feedback import resume, run
-    from core.feedback.run import HISTORY
+    from hipstab.core.feedback import resume, run
+    from hipstab.core.feedback.run import HISTORY
 
     out = Path(run_dir)
     done = _finished(out)
@@ -181,8 +181,8 @@ def run_case(case_json: str, run_dir: str, local: str | None, file: str) -> dict
 def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bool) -> None:
     """Build (into the cache) every ingrowth database the database-mode cases need; with
     ``build=False`` a missing one is an InputError naming its build command."""
-    from core.database import ensure_database
-    from core.feedback.lookups import local_settings
+    from hipstab.core.database import ensure_database
+    from hipstab.core.feedback.lookups import local_settings
 
     seen = set()
     for sc in cases:

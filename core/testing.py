@@ -1,6 +1,6 @@
 """Conformance checks that every local plugin passes (used by the plugins' own tests).
 
->>> from plugins.screw.model import ScrewModel
+>>> from hipstab.plugins.screw.model import ScrewModel
 >>> check_local_model(ScrewModel())
 """
 
@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.bem import Free, NormalStress, solve
-from core.local.cell import build_mesh, surface_runs
-from core.protocols import LocalInterfaceModel, plan_for
+from hipstab.core.bem import Free, NormalStress, solve
+from hipstab.core.local.cell import build_mesh, surface_runs
+from hipstab.core.protocols import LocalInterfaceModel, plan_for
 
 ROLES = {"front", "wall", "side", "top", "symmetry", "implant"}
 
@@ -25,7 +25,7 @@ def check_local_model(model, n_h: int = 7, solve_once: bool = True) -> None:
     Checks: the protocol's members; contiguous mesh plans from h_min to h_max ("default"
     and "fine", fine = 2 × default), whose names cover every non-front outline segment;
     for ``n_h`` ingrowths over the range and both wall conditions a closed, counter-
-    clockwise outline (``core.bem.Mesh`` validates it) starting with the free front A→B
+    clockwise outline (``hipstab.core.bem.Mesh`` validates it) starting with the free front A→B
     with A on x = 0 and B on the wall, σx on the side and σy on the top; S_max
     non-negative and non-decreasing in the pressure P and in h; and (``solve_once``) a BEM
     solve at mid range whose front is traction free.

@@ -9,14 +9,14 @@ front; (2) final h_b, h_m of full trajectories for plan default/fine and d_s = 2
 
 import numpy as np
 
-from core.bem import solve
-from core.local import LocalSettings, simulate
-from core.local.cell import build_mesh, surface_runs, surface_state
-from core.local.sampling import surface_stimulus
-from core.materials import BONE
-from core.protocols import plan_for
-from core.remodeling import RemodelingLaw
-from plugins.screw.model import ScrewModel
+from hipstab.core.bem import solve
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.local.cell import build_mesh, surface_runs, surface_state
+from hipstab.core.local.sampling import surface_stimulus
+from hipstab.core.materials import BONE
+from hipstab.core.protocols import plan_for
+from hipstab.core.remodeling import RemodelingLaw
+from hipstab.plugins.screw.model import ScrewModel
 
 
 def static_stimulus(model, h, factor, depth=0.005, sigma=-1.0):

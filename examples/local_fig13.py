@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from core.local import LocalSettings, simulate
-from plugins.screw.model import ScrewModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.plugins.screw.model import ScrewModel
 
 SIGMAS = (0.0, 5.0, 10.0, 12.5, 15.0, 17.5, 20.0, 23.0, 25.0, 27.5, 30.0)
 

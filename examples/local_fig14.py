@@ -7,8 +7,8 @@ Run: ``python examples/local_fig14.py [OUT_DIR]``; writes ``fig14.png`` and prin
 import sys
 from pathlib import Path
 
-from core.local import simulate
-from plugins.screw.model import ScrewModel
+from hipstab.core.local import simulate
+from hipstab.plugins.screw.model import ScrewModel
 
 
 def compute():

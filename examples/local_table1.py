@@ -9,9 +9,9 @@ corner rows). Run: ``python examples/local_table1.py [OUT_DIR]``.
 import sys
 from pathlib import Path
 
-from core.local import LocalSettings, simulate
-from core.local.plot import plot_shapes
-from plugins.slot.model import SlotModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.local.plot import plot_shapes
+from hipstab.plugins.slot.model import SlotModel
 
 ROWS = (  # X_i, wall, corner, dissertation X_m, X_b
     (0.01, "fixed", "none", -0.0249, 0.0247),

@@ -22,8 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_one(path: str, out: str, mesh: str | None, iters: int | None, step: float | None) -> dict:
-    from core.case import load_case
-    from core.feedback import run
+    from hipstab.core.case import load_case
+    from hipstab.core.feedback import run
 
     case = load_case(path)
     g, r = case.global_, case.run

@@ -1,7 +1,7 @@
 """Assembly of the collocation matrices H and G of the direct BIE ``H u = G t``.
 
 Row block ``p`` (rows 2p, 2p+1) is the equation collocated for node ``p`` (see
-:mod:`core.bem.discretisation`); column block ``k`` multiplies the x/y displacement (H) or
+:mod:`hipstab.core.bem.discretisation`); column block ``k`` multiplies the x/y displacement (H) or
 traction (G) of node ``k``.
 
 Singular integrals (the collocation point on the element):

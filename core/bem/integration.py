@@ -3,7 +3,7 @@
 A pair is integrated by the tier of its distance ρ (in element lengths) from the closest
 point of the element (:data:`TIERS`): 4 Gauss points at ρ ≥ 6, 6 at ρ ≥ 2.5, 8 at ρ ≥ 1,
 16 at ρ ≥ 0.3, and closer a graded subdivision (see
-:func:`~core.bem.quadrature.graded_breakpoints`) with 8 points per subinterval — so that
+:func:`~hipstab.core.bem.quadrature.graded_breakpoints`) with 8 points per subinterval — so that
 interior points down to ~1e-3 element lengths from the boundary are integrated to near
 round-off.
 
@@ -14,7 +14,7 @@ the cost is per-call overhead, not flops; numpy's per-array calls dominated befo
   G and H (pairs flagged singular are skipped, integrated elsewhere);
 * :func:`interior_stress` — the interior stress of the Somigliana identity, with the
   uniform state of each point's nearest boundary point subtracted (see
-  :meth:`core.bem.Solution.stress_at`).
+  :meth:`hipstab.core.bem.Solution.stress_at`).
 
 Element geometry is the exact map of :mod:`.discretisation` (table rows: base x/y, lin
 x/y, radius, θ0, Δθ, ½·radius·Δθ/J, ½·lin/J), kernels are those of :mod:`.kernels`.
@@ -360,7 +360,7 @@ def interior_stress(disc, points, displacement, traction, E, nu):
     """Stress (M, 3: xx, yy, xy; MPa) at interior points by the Somigliana identity.
 
     The uniform state fitted at each point's nearest boundary point is subtracted from the
-    boundary data and added back analytically (see :meth:`core.bem.Solution.stress_at`).
+    boundary data and added back analytically (see :meth:`hipstab.core.bem.Solution.stress_at`).
 
     Parameters
     ----------

@@ -5,7 +5,7 @@ discretisation (nodes, elements, collocation points) and the kernels with the fa
 assembly, but none of its quadrature: every (collocation point, element, node, i, j)
 entry is one :func:`scipy.integrate.quad` call, split at the collocation point; the Cauchy
 principal value of the off-node collocation rows uses quad's ``weight="cauchy"`` rule
-(QAWC) instead of the analytic singularity subtraction of :mod:`core.bem.assembly`.
+(QAWC) instead of the analytic singularity subtraction of :mod:`hipstab.core.bem.assembly`.
 Slow: seconds for a handful of elements.
 """
 
@@ -21,7 +21,7 @@ __all__ = ["assemble_reference"]
 
 
 def assemble_reference(mesh, E: float, nu: float, epsabs: float = 1e-13, epsrel: float = 1e-12):
-    """H and G like :func:`core.bem.assembly.assemble`, by brute-force adaptive quadrature."""
+    """H and G like :func:`hipstab.core.bem.assembly.assemble`, by brute-force adaptive quadrature."""
     disc: Discretisation = discretise(mesh)
     mu = E / (2.0 * (1.0 + nu))
     n = disc.n_nodes

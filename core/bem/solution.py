@@ -33,7 +33,7 @@ class Solution:
     and the next begins — has two rows, the last of one segment and the first of the next:
     same coordinates, but each copy carries its own segment's normal, traction and stress.
     The displacement of the two copies is identical where the corner could be solved with
-    one shared displacement (see :mod:`core.bem.discretisation`), otherwise it agrees to
+    one shared displacement (see :mod:`hipstab.core.bem.discretisation`), otherwise it agrees to
     discretisation accuracy.
     ``segment_slices[k]`` selects the rows of segment ``k``; its first and last rows are the
     segment's end nodes.
@@ -213,7 +213,7 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     --------
     Uniaxial stress in a unit square held by rollers on the left and bottom sides:
 
-    >>> from core.bem import Line, Segment, Mesh, solve, Roller, NormalStress, Free
+    >>> from hipstab.core.bem import Line, Segment, Mesh, solve, Roller, NormalStress, Free
     >>> sq = [(0, 0), (1, 0), (1, 1), (0, 1)]
     >>> bcs = [Roller(), NormalStress(10.0), Free(), Roller()]
     >>> mesh = Mesh([Segment(Line(sq[k], sq[(k + 1) % 4]), 2, bcs[k]) for k in range(4)])

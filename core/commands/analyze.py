@@ -13,11 +13,11 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     analysis.png and analysis.vtu into ``out``; returns the analysis.json content."""
     import json
 
-    from core.case import load_case
-    from core.feedback.sites import build_sites, site_s_max
-    from core.globalmodel.analysis import two_state_analysis
-    from core.globalmodel.report import write_analysis
-    from core.resolve import resolve
+    from hipstab.core.case import load_case
+    from hipstab.core.feedback.sites import build_sites, site_s_max
+    from hipstab.core.globalmodel.analysis import two_state_analysis
+    from hipstab.core.globalmodel.report import write_analysis
+    from hipstab.core.resolve import resolve
 
     case = load_case(case_path)
     resolved = resolve(case, str(case_path))

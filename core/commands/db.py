@@ -1,6 +1,6 @@
 """``hipstab db``: build, describe, query and plot ingrowth databases (SPEC §4, §9).
 
-Exit codes follow :mod:`core.cli`: bad input (unknown plugin, a store built for other
+Exit codes follow :mod:`hipstab.core.cli`: bad input (unknown plugin, a store built for other
 attributes, a damaged store) raises :class:`InputError` → exit 2.
 """
 
@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from core.errors import InputError
+from hipstab.core.errors import InputError
 
 BRANCH_NAMES = {-1: "equilibrium", 0: "growth", 1: "resorption"}
 
@@ -41,10 +41,10 @@ def _make(cls, values: dict, option: str):
 
 def model_and_settings(args):
     """The model instance and local settings the build options describe."""
-    from core.local import LocalSettings
-    from core.materials import BONE
-    from core.registry import get_registry
-    from core.remodeling import RemodelingLaw
+    from hipstab.core.local import LocalSettings
+    from hipstab.core.materials import BONE
+    from hipstab.core.registry import get_registry
+    from hipstab.core.remodeling import RemodelingLaw
 
     import attrs
 
@@ -58,7 +58,7 @@ def model_and_settings(args):
 
 
 def cmd_build(args) -> int:
-    from core.database.build import build_database
+    from hipstab.core.database.build import build_database
 
     model, settings = model_and_settings(args)
     if args.workers < 0:
@@ -77,7 +77,7 @@ def cmd_build(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from core.database.info import database_info
+    from hipstab.core.database.info import database_info
 
     print(json.dumps(database_info(args.path), indent=2))
     return 0
@@ -88,7 +88,7 @@ def query(path, sigma_x: float, sigma_y: float, h: float, dt: float,
     """One lookup as a JSON-able dict (what ``hipstab db query`` prints)."""
     import numpy as np
 
-    from core.database.lookup import DatabaseLookup
+    from hipstab.core.database.lookup import DatabaseLookup
 
     if dt < 0:
         raise InputError(f"must be >= 0, got {dt}", field="--dt")
@@ -117,7 +117,7 @@ def cmd_query(args) -> int:
 
 
 def cmd_plot(args) -> int:
-    from core.database.plot import plot_final_ingrowth
+    from hipstab.core.database.plot import plot_final_ingrowth
 
     print(plot_final_ingrowth(args.path, args.out))
     return 0

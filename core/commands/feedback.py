@@ -14,8 +14,8 @@ def _print_summary(summary: dict) -> None:
 
 
 def _cmd_run(args) -> int:
-    from core.case import load_case
-    from core.feedback import run
+    from hipstab.core.case import load_case
+    from hipstab.core.feedback import run
 
     case = load_case(args.case)
     summary = run(case, args.out, local=args.local, build=not args.no_build, quiet=args.quiet,
@@ -25,14 +25,14 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_resume(args) -> int:
-    from core.feedback import resume
+    from hipstab.core.feedback import resume
 
     _print_summary(resume(args.dir, quiet=args.quiet))
     return 0
 
 
 def _cmd_report(args) -> int:
-    from core.feedback.report import report
+    from hipstab.core.feedback.report import report
 
     _print_summary(report(args.dir))
     return 0

@@ -3,7 +3,7 @@
 Writes ``trajectory.csv`` (t, h_b, h_m), ``summary.json`` (h_b, h_m, status, steps, ...)
 and ``shapes.png`` (initial, intermediate and final fronts) into ``--out`` and prints the
 final h_b. Bad input (unknown plugin, h0 outside the model's range, a bad setting) raises
-:class:`core.errors.InputError` (exit 2).
+:class:`hipstab.core.errors.InputError` (exit 2).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import json
 import math
 from pathlib import Path
 
-from core.errors import InputError
+from hipstab.core.errors import InputError
 
 
 def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
@@ -28,9 +28,9 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     """
     import numpy as np
 
-    from core.local import LocalSettings, simulate
-    from core.protocols import describe
-    from core.registry import get_registry
+    from hipstab.core.local import LocalSettings, simulate
+    from hipstab.core.protocols import describe
+    from hipstab.core.registry import get_registry
 
     cls = get_registry().local_model(plugin)
     try:
@@ -65,7 +65,7 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     if plot:
-        from core.local.plot import plot_shapes
+        from hipstab.core.local.plot import plot_shapes
 
         plot_shapes(model, result, out / "shapes.png",
                     title=f"{plugin}: σx={sigma_x:g}, σy={sigma_y:g} MPa, h0={h0:g} mm, {wall} "

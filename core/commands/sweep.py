@@ -1,4 +1,4 @@
-"""``hipstab sweep``: a base case plus a parameter grid, one run per case (:mod:`core.sweep`)."""
+"""``hipstab sweep``: a base case plus a parameter grid, one run per case (:mod:`hipstab.core.sweep`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 
 def _cmd_sweep(args) -> int:
-    from core.sweep import run_sweep
+    from hipstab.core.sweep import run_sweep
 
     summaries = run_sweep(args.sweep, args.out, workers=args.workers, scheduler=args.scheduler,
                           quiet=args.quiet, build=not args.no_build)

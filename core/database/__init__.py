@@ -7,13 +7,13 @@ run gets its database from :func:`ensure_database` (built into a cache when miss
 See ``docs/database.md`` for the layout and the lookup method.
 """
 
-from core.database.build import BuildResult, build_database
-from core.database.cache import cache_dir, database_path, ensure_database
-from core.database.grid import StressGrid, TimeGrid
-from core.database.identity import identity
-from core.database.info import database_info
-from core.database.lookup import DatabaseLookup, DirectLookup, IncrementInfo, IngrowthLookup
-from core.database.store import STATUS_CODES
+from hipstab.core.database.build import BuildResult, build_database
+from hipstab.core.database.cache import cache_dir, database_path, ensure_database
+from hipstab.core.database.grid import StressGrid, TimeGrid
+from hipstab.core.database.identity import identity
+from hipstab.core.database.info import database_info
+from hipstab.core.database.lookup import DatabaseLookup, DirectLookup, IncrementInfo, IngrowthLookup
+from hipstab.core.database.store import STATUS_CODES
 
 __all__ = [
     "BuildResult", "DatabaseLookup", "DirectLookup", "IncrementInfo", "IngrowthLookup",

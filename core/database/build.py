@@ -28,27 +28,27 @@ import attrs
 import numpy as np
 import zarr
 
-from core.database.grid import StressGrid, TimeGrid, chunk_slices
-from core.database.identity import IDENTITY_KEYS, code_fingerprint, identity
-from core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
+from hipstab.core.database.grid import StressGrid, TimeGrid, chunk_slices
+from hipstab.core.database.identity import IDENTITY_KEYS, code_fingerprint, identity
+from hipstab.core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
-from core.errors import InputError
-from core.scaleout import dask_client, progress_bar
+from hipstab.core.errors import InputError
+from hipstab.core.scaleout import dask_client, progress_bar
 
 CHUNK_SIGMA_Y = 8
 """σy values per chunk (one σx row each): 61 × 8 = 488 tasks for the default grid."""
 
 
 def default_simulate() -> Callable:
-    """``core.local.simulate``, imported when first needed."""
-    from core.local import simulate
+    """``hipstab.core.local.simulate``, imported when first needed."""
+    from hipstab.core.local import simulate
 
     return simulate
 
 
 def default_settings():
-    """``core.local.LocalSettings()``, imported when first needed."""
-    from core.local import LocalSettings
+    """``hipstab.core.local.LocalSettings()``, imported when first needed."""
+    from hipstab.core.local import LocalSettings
 
     return LocalSettings()
 
@@ -150,7 +150,7 @@ declare ``sign_symmetric = True`` (or False) itself."""
 def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
     """True when the trajectory at (−σx, −σy) may be copied from the one at (σx, σy).
 
-    Only for the real local simulation (``core.local.simulate``, micromotion 0 as in every
+    Only for the real local simulation (``hipstab.core.local.simulate``, micromotion 0 as in every
     build, sign-invariant stimulus), a grid symmetric about 0 and a sign-symmetric model.
     The copy is exact, so a build gives the same bytes with or without it and in any
     order; it halves the work of a full grid.
@@ -252,7 +252,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     path
         Where the zarr store goes (a directory).
     settings
-        ``core.local.LocalSettings`` (default: its defaults).
+        ``hipstab.core.local.LocalSettings`` (default: its defaults).
     step
         Stress grid spacing, MPa (grid −30…30 MPa).
     grid
@@ -264,7 +264,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     client
         An existing ``distributed.Client`` to use (tests share one).
     simulate
-        The trajectory function (default ``core.local.simulate``).
+        The trajectory function (default ``hipstab.core.local.simulate``).
     force
         Overwrite a store built for something else, or a damaged one.
 

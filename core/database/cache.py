@@ -13,11 +13,11 @@ from pathlib import Path
 
 import attrs
 
-from core.database.build import CHUNK_SIGMA_Y, build_database, default_settings
-from core.database.grid import StressGrid, TimeGrid
-from core.database.identity import digest, identity
-from core.database.store import open_store, read_done
-from core.errors import InputError
+from hipstab.core.database.build import CHUNK_SIGMA_Y, build_database, default_settings
+from hipstab.core.database.grid import StressGrid, TimeGrid
+from hipstab.core.database.identity import digest, identity
+from hipstab.core.database.store import open_store, read_done
+from hipstab.core.errors import InputError
 
 
 def cache_dir() -> Path:

@@ -26,7 +26,7 @@ import math
 import attrs
 import numpy as np
 
-from core.errors import InputError
+from hipstab.core.errors import InputError
 
 
 def _positive(instance, attribute, value):

@@ -22,9 +22,9 @@ from typing import Any
 
 import attrs
 
-import core
-from core.database.grid import StressGrid, TimeGrid
-from core.errors import InputError
+import hipstab.core
+from hipstab.core.database.grid import StressGrid, TimeGrid
+from hipstab.core.errors import InputError
 
 FORMAT = "hipstab-ingrowth-db"
 FORMAT_VERSION = 1
@@ -70,7 +70,7 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
         "mesh_plan": settings.plan,
         "sampling_depth_mm": settings.sampling_depth_mm,
         "settings": settings,
-        "code_version": core.__version__,
+        "code_version": hipstab.core.__version__,
         "grid": {
             "sigma_min_MPa": grid.sigma_min, "sigma_max_MPa": grid.sigma_max,
             "step_MPa": grid.step, "n_sigma": grid.n,
@@ -82,8 +82,8 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
     })
 
 
-PHYSICS_MODULES = ("core.local", "core.bem", "core.remodeling", "core.materials", "core.stimuli",
-                   "core.protocols", "core.friction")
+PHYSICS_MODULES = ("hipstab.core.local", "hipstab.core.bem", "hipstab.core.remodeling", "hipstab.core.materials", "hipstab.core.stimuli",
+                   "hipstab.core.protocols", "hipstab.core.friction")
 
 
 def code_fingerprint(model) -> str:

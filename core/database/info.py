@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from core.database.store import (STATUS_NAMES, disk_size, open_store, read_array, read_done,
+from hipstab.core.database.store import (STATUS_NAMES, disk_size, open_store, read_array, read_done,
                                  verify_done_data)
 
 

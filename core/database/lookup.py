@@ -34,10 +34,10 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from core.database.identity import IDENTITY_KEYS
-from core.database.store import STATUS_CODES, check_identity, open_store, read_array
-from core.errors import InputError
-from core.remodeling import micromotion_factor
+from hipstab.core.database.identity import IDENTITY_KEYS
+from hipstab.core.database.store import STATUS_CODES, check_identity, open_store, read_array
+from hipstab.core.errors import InputError
+from hipstab.core.remodeling import micromotion_factor
 
 
 ROW_STRIDE = 8.0
@@ -142,10 +142,10 @@ class DatabaseLookup:
                   build: bool = True, **build_options) -> DatabaseLookup:
         """The lookup a case run uses: the cached database for these arguments (built if
         missing, unless ``build=False``), checked against them attribute by attribute."""
-        from core.database.build import CHUNK_SIGMA_Y, default_settings
-        from core.database.cache import ensure_database
-        from core.database.grid import StressGrid, TimeGrid
-        from core.database.identity import identity
+        from hipstab.core.database.build import CHUNK_SIGMA_Y, default_settings
+        from hipstab.core.database.cache import ensure_database
+        from hipstab.core.database.grid import StressGrid, TimeGrid
+        from hipstab.core.database.identity import identity
 
         settings = default_settings() if settings is None else settings
         path = ensure_database(model, wall, settings, step, build=build, **build_options)
@@ -240,7 +240,7 @@ class DirectLookup:
     simulate: Callable | None = None
 
     def increment(self, h, sigma_x, sigma_y, micromotion, dt):
-        from core.database.build import default_settings, default_simulate
+        from hipstab.core.database.build import default_settings, default_simulate
 
         simulate = self.simulate or default_simulate()
         settings = self.settings if self.settings is not None else default_settings()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.database.store import open_store, read_array
+from hipstab.core.database.store import open_store, read_array
 
 
 def plot_final_ingrowth(path: Path | str, out: Path | str) -> Path:

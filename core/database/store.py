@@ -1,6 +1,6 @@
 """The zarr 3 layout of an ingrowth database (SPEC §4) and its integrity checks.
 
-Group attributes: the identity of :mod:`core.database.identity` plus ``created``,
+Group attributes: the identity of :mod:`hipstab.core.database.identity` plus ``created``,
 ``status_codes`` and ``layout_complete``. Arrays (axes σx × σy × h_init × t):
 
 =========  ==========================  =======  ==================================
@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 import zarr
 
-from core.database.grid import StressGrid, TimeGrid
-from core.database.identity import FORMAT, check_matches
-from core.errors import InputError
+from hipstab.core.database.grid import StressGrid, TimeGrid
+from hipstab.core.database.identity import FORMAT, check_matches
+from hipstab.core.errors import InputError
 
 STATUS_CODES = {"equilibrium": 0, "full": 1, "resorbed": 2, "step_limit": 3, "time_limit": 4}
 """Stop reasons of the local simulation as stored in ``status``; −1 means not computed."""

@@ -8,12 +8,12 @@ u = exp((h − h_min)/w) the rate law becomes linear in u, so every trajectory i
 deposition or resorption runs monotonically to a threshold (asymptotically), to h_max
 (full), to h_min (resorbed), or stops when |dh/dt| falls below the tolerance.
 
-It has the call signature and result fields of :func:`core.local.simulate`, runs in
+It has the call signature and result fields of :func:`hipstab.core.local.simulate`, runs in
 microseconds and can be pickled to dask workers, which is what the build, resume and
 lookup tests need; the direct-vs-database error of the real cells is measured with
-:func:`core.local.simulate` itself (``bench/database.py``).
+:func:`hipstab.core.local.simulate` itself (``bench/database.py``).
 
->>> from core.database.synthetic import SyntheticSettings, simulate
+>>> from hipstab.core.database.synthetic import SyntheticSettings, simulate
 >>> class Cell: name, version, h_min, h_max = "toy", "1", 0.02, 0.48
 >>> r = simulate(Cell(), 0.0, -30.0, 0.02, settings=SyntheticSettings())
 >>> r.status, bool(r.h_b[-1] > 0.48)
@@ -28,15 +28,15 @@ import time
 import attrs
 import numpy as np
 
-from core.materials import BONE, Material
-from core.remodeling import RemodelingLaw, micromotion_factor
+from hipstab.core.materials import BONE, Material
+from hipstab.core.remodeling import RemodelingLaw, micromotion_factor
 
 A_UE, B_UE = 44.0, 137.0  # µε per MPa at large h, and the extra at h_min
 
 
 @attrs.frozen
 class SyntheticSettings:
-    """The fields of ``core.local.LocalSettings`` that the synthetic model reads."""
+    """The fields of ``hipstab.core.local.LocalSettings`` that the synthetic model reads."""
 
     law: RemodelingLaw = RemodelingLaw()
     material: Material = BONE

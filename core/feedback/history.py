@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import zarr
 
-from core.errors import InputError
+from hipstab.core.errors import InputError
 
 from .state import STATUSES, IterationRecord
 

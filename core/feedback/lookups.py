@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from typing import Callable
 
-from core.case import Case
+from hipstab.core.case import Case
 
 
 def local_settings(case: Case):
     """Local-simulation settings implied by a case's remodeling section."""
-    from core.local import LocalSettings
-    from core.resolve import remodeling_law
+    from hipstab.core.local import LocalSettings
+    from hipstab.core.resolve import remodeling_law
 
     return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm)
 
@@ -23,7 +23,7 @@ def local_settings(case: Case):
 def make_increment(case: Case, groups, mode: str, *, build: bool = True,
                    quiet: bool = False) -> Callable:
     """The ``increment(group, h, sx, sy, M, dt) -> (h_new, n_clamped)`` function of a run."""
-    from core import database
+    from hipstab.core import database
 
     settings = local_settings(case)
     lookups = []

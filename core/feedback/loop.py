@@ -12,9 +12,9 @@ from typing import Any, Callable
 import attrs
 import numpy as np
 
-from core.fem.quality import check_quality
-from core.globalmodel.analysis import stimulus_components, two_state_analysis
-from core.remodeling import RemodelingLaw, rate
+from hipstab.core.fem.quality import check_quality
+from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
+from hipstab.core.remodeling import RemodelingLaw, rate
 
 from .sites import Sites, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState

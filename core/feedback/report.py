@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from core.resolve import resolve
+from hipstab.core.resolve import resolve
 
 from .run import load_run_case
 from .summary import write_outputs

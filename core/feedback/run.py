@@ -9,12 +9,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from core import __version__
-from core.case import Case, structure, unstructure
-from core.errors import InputError
-from core.hookspecs import hookimpl
-from core.registry import get_registry
-from core.resolve import ResolvedCase, remodeling_law, resolve
+from hipstab.core import __version__
+from hipstab.core.case import Case, structure, unstructure
+from hipstab.core.errors import InputError
+from hipstab.core.hookspecs import hookimpl
+from hipstab.core.registry import get_registry
+from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate

@@ -11,8 +11,8 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from core.friction import capped_s_max, effective_friction
-from core.resolve import ResolvedCase
+from hipstab.core.friction import capped_s_max, effective_friction
+from hipstab.core.resolve import ResolvedCase
 
 
 def _interference_at(value, s: np.ndarray) -> np.ndarray:

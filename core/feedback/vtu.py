@@ -6,12 +6,12 @@ from pathlib import Path
 
 import numpy as np
 
-from core.hookspecs import hookimpl
+from hipstab.core.hookspecs import hookimpl
 
 
 def iteration_mesh(rec):
     """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields."""
-    from core.globalmodel.report import analysis_mesh
+    from hipstab.core.globalmodel.report import analysis_mesh
 
     g = rec.geometry
     n = g.mesh.n_nodes

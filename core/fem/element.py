@@ -2,7 +2,7 @@
 
 scikit-fem supplies the serendipity basis (its local DOF order is VTK quad8 order: corners
 counter-clockwise, then mid-edge nodes 0-1, 1-2, 2-3, 3-0) on the reference square [0, 1]^2.
-Assembly itself is vectorised over elements in :mod:`core.fem.assembly`, because hipstab's
+Assembly itself is vectorised over elements in :mod:`hipstab.core.fem.assembly`, because hipstab's
 meshes carry their own per-element geometry (side plates keep their geometry while sharing the
 bone's DOFs), which scikit-fem's mesh classes do not model.
 """

@@ -1,13 +1,13 @@
-"""Elasticity matrices of isotropic linear-elastic materials (core.materials.Material, MPa)."""
+"""Elasticity matrices of isotropic linear-elastic materials (hipstab.core.materials.Material, MPa)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from core.materials import BONE, BUILTIN_MATERIALS, Material  # noqa: F401
+from hipstab.core.materials import BONE, BUILTIN_MATERIALS, Material  # noqa: F401
 
 
-# The material value type is the project's (core.materials); re-exported for FEM users.
+# The material value type is the project's (hipstab.core.materials); re-exported for FEM users.
 STEEL = BUILTIN_MATERIALS["steel"]
 TITANIUM = BUILTIN_MATERIALS["titanium"]
 

@@ -13,8 +13,8 @@ from collections.abc import Callable, Mapping
 import attrs
 import numpy as np
 
-from core.materials import Material
-from core.stimuli import volumetric
+from hipstab.core.materials import Material
+from hipstab.core.stimuli import volumetric
 
 from ..contact.solver import ContactState, solve_contact
 from ..fem.assembly import stiffness
@@ -162,7 +162,7 @@ def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mappi
     ``interference_mm`` is a number or a callable of the arc-length fraction s (array);
     ``f_eff`` is a number, an (m,) array or a callable ``f(side, s)`` on arrays.
 
-    >>> from plugins.global_axisym.model import AxisymModel  # doctest: +SKIP
+    >>> from hipstab.plugins.global_axisym.model import AxisymModel  # doctest: +SKIP
     >>> geo, res = analyze(AxisymModel(), "coarse", Material(2e5, 0.29), {"axial_N": 1e4},
     ...                    0.01, 1.0)  # doctest: +SKIP
     """

@@ -14,7 +14,7 @@ import attrs
 import numpy as np
 
 from ..contact.pairs import ContactPairs
-from core.materials import Material
+from hipstab.core.materials import Material
 from ..fem.mesh import Mesh
 
 MESH_LEVELS = ("coarse", "default", "fine")

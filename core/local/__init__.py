@@ -6,7 +6,7 @@ The public contract used by the database code: :class:`LocalSettings`,
 :mod:`.sampling` (stimulus at depth d_s), :mod:`.stepping` (movement-limited Δt),
 :mod:`.loop` (the loop), :mod:`.plot` (front shapes).
 
->>> from plugins.screw.model import ScrewModel
+>>> from hipstab.plugins.screw.model import ScrewModel
 >>> res = simulate(ScrewModel(), 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
 >>> res.status, res.steps, bool(res.h_b[-1] > 0.2)
 ('step_limit', 3, True)
@@ -20,8 +20,8 @@ import attrs
 import numpy as np
 from attrs import validators as v
 
-from core.materials import BONE, Material
-from core.remodeling import RemodelingLaw
+from hipstab.core.materials import BONE, Material
+from hipstab.core.remodeling import RemodelingLaw
 
 __all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES"]
 

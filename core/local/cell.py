@@ -1,6 +1,6 @@
 """From a plugin's cell outline to a BEM mesh, and reading the surfaces back out of a solution.
 
-A plugin's :meth:`outline` returns :class:`core.protocols.CellSegment` s. Remodeling
+A plugin's :meth:`outline` returns :class:`hipstab.core.protocols.CellSegment` s. Remodeling
 surfaces have role ``"front"`` and come as one segment per quadratic element (their nodes
 are the moving nodes); every other segment gets its element count from the mesh plan by
 name. Consecutive front segments with the same name form one surface: ``"AB"`` is the
@@ -15,8 +15,8 @@ import math
 import attrs
 import numpy as np
 
-from core.bem import Arc, Line, Mesh, Segment
-from core.protocols import MeshPlan
+from hipstab.core.bem import Arc, Line, Mesh, Segment
+from hipstab.core.protocols import MeshPlan
 
 MAIN = "AB"
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from core.bem import Arc, Line
+from hipstab.core.bem import Arc, Line
 
 COLLINEAR_TOL = 1e-7
 """Sagitta / chord below which an element is drawn as a straight line."""

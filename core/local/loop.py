@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.bem import solve
-from core.protocols import plan_for
-from core.remodeling import effective_rate, rate
+from hipstab.core.bem import solve
+from hipstab.core.protocols import plan_for
+from hipstab.core.remodeling import effective_rate, rate
 
 from .cell import MAIN, build_mesh, intersect_curve, project_curve, surface_runs, surface_state
 from .front import resample, smooth_increments
@@ -68,7 +68,7 @@ def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
 
 
 def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
-    """The loop behind :func:`core.local.simulate`; returns the fields of a LocalResult."""
+    """The loop behind :func:`hipstab.core.local.simulate`; returns the fields of a LocalResult."""
     law, mat = settings.law, settings.material
     plans = model.mesh_plans(settings.plan)
     plan = plan_for(plans, h0)

@@ -5,16 +5,16 @@ inward normal. An end node (a corner: the front meets the implant wall, the symm
 or the implant surface) takes it at distance ``d_s`` from the corner along the front and
 ``d_s`` inside, so the corner's stress singularity (≈ r^-0.38 at the 120° free/roller wedge
 of the screw) is never evaluated. The stress there comes from the Somigliana identity
-(:meth:`core.bem.Solution.stress_at`), accurate close to the boundary.
+(:meth:`hipstab.core.bem.Solution.stress_at`), accurate close to the boundary.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from core.materials import Material
-from core.remodeling import RemodelingLaw
-from core.stimuli import plane_strain_from_stress, volumetric
+from hipstab.core.materials import Material
+from hipstab.core.remodeling import RemodelingLaw
+from hipstab.core.stimuli import plane_strain_from_stress, volumetric
 
 
 def sample_points(nodes: np.ndarray, normals: np.ndarray, depth: float) -> np.ndarray:

@@ -26,11 +26,11 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
-from core.friction import wedge_s_max
-from core.local.front import element_curves
-from core.params import param
-from core.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.friction import wedge_s_max
+from hipstab.core.local.front import element_curves
+from hipstab.core.params import param
+from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
 
 TABLE_3 = (  # dissertation Table 3: h_b range → element counts
     (0.005, 0.02, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),

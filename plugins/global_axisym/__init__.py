@@ -1,6 +1,6 @@
 """Global plugin ``global_axisym``: axisymmetric bone tube with a press-fitted stem (spec §5.3)."""
 
-from core.hookspecs import hookimpl
+from hipstab.core.hookspecs import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

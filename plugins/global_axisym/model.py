@@ -15,11 +15,11 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from core.fem.assembly import traction_load
-from core.fem.material import BONE, Material
-from core.fem.mesh import MeshBuilder, graded
-from core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
+from hipstab.core.fem.assembly import traction_load
+from hipstab.core.fem.material import BONE, Material
+from hipstab.core.fem.mesh import MeshBuilder, graded
+from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
+from hipstab.core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
 
 _pos = attrs.validators.gt(0.0)
 _nonneg = attrs.validators.ge(0.0)

@@ -23,11 +23,11 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from core.fem.material import BONE, Material
-from core.fem.mesh import MeshBuilder, graded
-from core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
-from core.params import param
+from hipstab.core.fem.material import BONE, Material
+from hipstab.core.fem.mesh import MeshBuilder, graded
+from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
+from hipstab.core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
+from hipstab.core.params import param
 
 from .dimensions import sideplate_dimensions
 

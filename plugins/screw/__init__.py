@@ -1,6 +1,6 @@
 """Plugin ``screw``: bone ingrowth into one screw-thread half cell (SPEC §3.3)."""
 
-from core.hookspecs import hookimpl
+from hipstab.core.hookspecs import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

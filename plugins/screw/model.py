@@ -24,11 +24,11 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from core.bem import Fixed, Free, Line, NormalStress, Roller
-from core.friction import wedge_s_max
-from core.local.front import element_curves
-from core.params import param
-from core.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.core.bem import Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.friction import wedge_s_max
+from hipstab.core.local.front import element_curves
+from hipstab.core.params import param
+from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
 
 TABLE_2 = (  # dissertation Table 2: h_b range → element counts
     (0.02, 0.15, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),

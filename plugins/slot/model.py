@@ -27,10 +27,10 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
-from core.local.front import element_curves
-from core.params import param
-from core.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.local.front import element_curves
+from hipstab.core.params import param
+from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
 
 CORNERS = ("none", "sharp", "rounded")
 

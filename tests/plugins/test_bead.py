@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from core.local import LocalSettings, simulate
-from core.testing import check_local_model
-from plugins.bead.model import BeadModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.testing import check_local_model
+from hipstab.plugins.bead.model import BeadModel
 
 
 def test_conformance():

@@ -1,9 +1,9 @@
 import numpy as np
 
-from core.globalmodel import GlobalModel, two_state_analysis
-from core.globalmodel.report import write_analysis
-from core.materials import BUILTIN_MATERIALS as M
-from plugins.global_axisym.model import AxisymModel
+from hipstab.core.globalmodel import GlobalModel, two_state_analysis
+from hipstab.core.globalmodel.report import write_analysis
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.plugins.global_axisym.model import AxisymModel
 
 
 def test_axisym_protocol_analysis_report_and_motion(tmp_path):

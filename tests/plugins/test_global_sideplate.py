@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.globalmodel import two_state_analysis
-from core.materials import BUILTIN_MATERIALS as M
-from plugins.global_sideplate.model import SideplateModel
+from hipstab.core.globalmodel import two_state_analysis
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.plugins.global_sideplate.model import SideplateModel
 
 
 @pytest.mark.parametrize("variant, expect", [("A", (11.78, 14.18, 4.202)), ("B", (11.78, 14.73, 9.204))])

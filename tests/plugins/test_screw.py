@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.local import LocalSettings, simulate
-from core.testing import check_local_model
-from plugins.screw.model import ScrewModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.testing import check_local_model
+from hipstab.plugins.screw.model import ScrewModel
 
 
 def test_conformance():

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from core.local import LocalSettings, simulate
-from core.testing import check_local_model
-from plugins.slot.model import SlotModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.testing import check_local_model
+from hipstab.plugins.slot.model import SlotModel
 
 
 @pytest.mark.parametrize("corner", ["none", "sharp", "rounded"])

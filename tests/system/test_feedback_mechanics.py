@@ -11,10 +11,10 @@ import json
 import numpy as np
 import pytest
 
-from core.case import loads
-from core.errors import InputError
-from core.feedback import resume, run
-from core.feedback.history import History
+from hipstab.core.case import loads
+from hipstab.core.errors import InputError
+from hipstab.core.feedback import resume, run
+from hipstab.core.feedback.history import History
 
 BASE = """
 [global]
@@ -128,7 +128,7 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
     """A per-side segment table: each site gets its segment's model; smooth sites keep f."""
     from pathlib import Path
 
-    from core.case import load_case
+    from hipstab.core.case import load_case
 
     case = load_case(Path(__file__).resolve().parents[2] / "cases" / "examples" / "mixed_coating.toml")
     import attrs
@@ -156,8 +156,8 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
 
 
 def test_a_plugin_observer_sees_every_iteration(tmp_path):
-    from core.hookspecs import hookimpl
-    from core.registry import get_registry
+    from hipstab.core.hookspecs import hookimpl
+    from hipstab.core.registry import get_registry
 
     seen = []
 

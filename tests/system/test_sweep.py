@@ -10,8 +10,8 @@ import os
 
 import pytest
 
-from core.errors import InputError
-from core.sweep import load_sweep, run_sweep
+from hipstab.core.errors import InputError
+from hipstab.core.sweep import load_sweep, run_sweep
 
 BASE = """
 title = "sweep test base"

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from core.bem import solve
-from core.bem.assembly import assemble
-from core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell
+from hipstab.core.bem import solve
+from hipstab.core.bem.assembly import assemble
+from hipstab.core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell
 
 
 @pytest.mark.parametrize("mesh", [
@@ -37,7 +37,7 @@ def test_bie_satisfied_by_exact_uniform_field():
 
 def test_lame_rows_consistent_with_exact_solution():
     """On curved boundaries H u − G t is a discretisation residual that shrinks like h³."""
-    from core.bem.benchmarks import lame_exact
+    from hipstab.core.bem.benchmarks import lame_exact
 
     res = []
     for n in (2, 4):
@@ -55,8 +55,8 @@ def test_lame_rows_consistent_with_exact_solution():
 
 
 def _resultants(sol):
-    from core.bem.discretisation import shape
-    from core.bem.quadrature import gauss
+    from hipstab.core.bem.discretisation import shape
+    from hipstab.core.bem.quadrature import gauss
 
     d = sol.disc
     xg, wg = gauss(6)
@@ -87,7 +87,7 @@ def test_thread_cell_equilibrium(bonded):
 
 
 def test_unsupported_problem_rejected():
-    from core.bem import Free, Line, Mesh, NormalStress, Segment
+    from hipstab.core.bem import Free, Line, Mesh, NormalStress, Segment
 
     c = [(0, 0), (1, 0), (1, 1), (0, 1)]
     mesh = Mesh([Segment(Line(c[k], c[(k + 1) % 4]), 1, NormalStress(1.0) if k % 2 else Free()) for k in range(4)])
@@ -103,8 +103,8 @@ def test_material_validated():
 
 
 def test_compiled_somigliana_integrand_matches_kernels():
-    from core.bem.integration import somigliana_point
-    from core.bem.kernels import kelvin_D, kelvin_S
+    from hipstab.core.bem.integration import somigliana_point
+    from hipstab.core.bem.kernels import kelvin_D, kelvin_S
 
     rng = np.random.default_rng(0)
     r = rng.normal(size=(50, 2))
@@ -118,8 +118,8 @@ def test_compiled_somigliana_integrand_matches_kernels():
 
 
 def test_compiled_ut_kernel_matches_kernels():
-    from core.bem.integration import kelvin_ut_point
-    from core.bem.kernels import kelvin_T, kelvin_U
+    from hipstab.core.bem.integration import kelvin_ut_point
+    from hipstab.core.bem.kernels import kelvin_T, kelvin_U
 
     rng = np.random.default_rng(1)
     r = rng.normal(size=(50, 2))

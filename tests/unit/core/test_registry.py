@@ -6,9 +6,9 @@ import types
 import attrs
 import pytest
 
-from core.errors import PluginAPIError, UnknownPluginError
-from core.hookspecs import API_VERSION, hookimpl
-from core.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager, get_registry
+from hipstab.core.errors import PluginAPIError, UnknownPluginError
+from hipstab.core.hookspecs import API_VERSION, hookimpl
+from hipstab.core.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager, get_registry
 
 
 def _fake_plugin(monkeypatch, name, version=API_VERSION, **hooks):

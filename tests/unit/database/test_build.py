@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 import zarr
 
-from core.database.build import build_database
-from core.database.cache import database_path, ensure_database
-from core.database.identity import identity
-from core.database.info import database_info
-from core.database.lookup import DatabaseLookup
-from core.database.grid import StressGrid, TimeGrid
-from core.database.synthetic import simulate
-from core.errors import InputError
+from hipstab.core.database.build import build_database
+from hipstab.core.database.cache import database_path, ensure_database
+from hipstab.core.database.identity import identity
+from hipstab.core.database.info import database_info
+from hipstab.core.database.lookup import DatabaseLookup
+from hipstab.core.database.grid import StressGrid, TimeGrid
+from hipstab.core.database.synthetic import simulate
+from hipstab.core.errors import InputError
 
 from .conftest import store_bytes
 
@@ -83,9 +83,9 @@ def test_resume_after_a_kill_is_byte_identical(tmp_path, screw, settings, built)
 def test_resume_after_sigkill_of_a_build_process(tmp_path, built):
     path = tmp_path / "sigkill.zarr"
     script = textwrap.dedent(f"""
-        from core.database.build import build_database
-        from core.database.synthetic import SyntheticSettings, simulate
-        from core.registry import get_registry
+        from hipstab.core.database.build import build_database
+        from hipstab.core.database.synthetic import SyntheticSettings, simulate
+        from hipstab.core.registry import get_registry
         m = get_registry().local_model("screw")()
         build_database(m, {str(path)!r}, settings=SyntheticSettings(delay_s=0.02), step=10,
                        workers=0, simulate=simulate, progress=False)
@@ -132,7 +132,7 @@ def test_mismatching_store_is_refused(tmp_path, screw, settings, built):
 
 
 def test_resume_refuses_a_store_started_by_other_code(tmp_path, screw, settings, monkeypatch):
-    import core.database.build as build_module
+    import hipstab.core.database.build as build_module
 
     path = tmp_path / "edited.zarr"
     with pytest.raises(KeyboardInterrupt):

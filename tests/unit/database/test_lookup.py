@@ -7,9 +7,9 @@ import pytest
 import zarr
 from hypothesis import given, settings as hsettings, strategies as st
 
-from core.database.build import build_database
-from core.database.lookup import DatabaseLookup, DirectLookup, IngrowthLookup
-from core.database.synthetic import simulate
+from hipstab.core.database.build import build_database
+from hipstab.core.database.lookup import DatabaseLookup, DirectLookup, IngrowthLookup
+from hipstab.core.database.synthetic import simulate
 
 
 def test_both_lookups_follow_the_protocol(lookup, screw, settings):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from core.fem import MeshBuilder, boundary_edges, nodal_fields, pressure_load, solve_linear, stiffness
+from hipstab.core.fem import MeshBuilder, boundary_edges, nodal_fields, pressure_load, solve_linear, stiffness
 
 
 def _rect(nx, ny, Lx, Ly, x0=0.0):

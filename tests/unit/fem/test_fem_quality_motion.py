@@ -1,6 +1,6 @@
 import numpy as np
 
-from core.fem import MeshBuilder, check_quality, move_nodes, scaled_jacobian
+from hipstab.core.fem import MeshBuilder, check_quality, move_nodes, scaled_jacobian
 
 
 def test_scaled_jacobian_and_motion():

@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.globalmodel import two_state_analysis
-from core.materials import BUILTIN_MATERIALS
-from plugins.global_axisym.model import AxisymModel
+from hipstab.core.globalmodel import two_state_analysis
+from hipstab.core.materials import BUILTIN_MATERIALS
+from hipstab.plugins.global_axisym.model import AxisymModel
 
 CCX = shutil.which("ccx")
 

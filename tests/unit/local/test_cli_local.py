@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from core.commands.local import register, run_local
-from core.errors import InputError
+from hipstab.core.commands.local import register, run_local
+from hipstab.core.errors import InputError
 
 
 def _parser():

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from core.local import LocalSettings, simulate
-from core.local.sampling import sample_points
-from plugins.bead.model import BeadModel
-from plugins.screw.model import ScrewModel
+from hipstab.core.local import LocalSettings, simulate
+from hipstab.core.local.sampling import sample_points
+from hipstab.plugins.bead.model import BeadModel
+from hipstab.plugins.screw.model import ScrewModel
 
 FAST = LocalSettings(max_step_mm=0.01, max_steps=4)
 
