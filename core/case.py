@@ -104,6 +104,8 @@ class GlobalSection:
     implant_material: str = _f("titanium", "", "steel | titanium | bone | a [materials] name")
     mesh: str = _f("default", "", "coarse | default | fine", _one_of(MESHES))
     params: dict[str, float] = attrs.field(factory=dict, metadata={"doc": "geometry overrides (mm)"})
+    mesh_counts: dict[str, int] = attrs.field(factory=dict, metadata={
+        "doc": "explicit element counts by the global plugin's names (override the mesh level's)"})
 
 
 @attrs.frozen

@@ -105,6 +105,12 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
     elif g.variant != "A":
         raise InputError(f"{g.model} has no variants", file=file, field="global.variant")
     gmodel = _build(gcls, gkw, file, "global.params")
+    for name, count in g.mesh_counts.items():
+        if name not in gcls.mesh_count_names:
+            raise InputError(f"unknown mesh count {name!r} (known: {', '.join(gcls.mesh_count_names)})",
+                             file=file, field=f"global.mesh_counts.{name}")
+        if count < 1:
+            raise InputError(f"must be >= 1 element, got {count}", file=file, field=f"global.mesh_counts.{name}")
 
     mats = materials_of(case)
     if g.implant_material not in mats:

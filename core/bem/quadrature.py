@@ -1,6 +1,7 @@
 """Quadrature rules for the BEM: Gauss–Legendre, log-weighted Gauss, graded subdivision.
 
-All rules are cached; they are computed once per process.
+All rules are cached; they are computed once per process. The compiled loops are cached on
+disk by numba, keyed by this file (its module is ``hipstab.core.bem.quadrature``).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     resolved = resolve(case, str(case_path))
     t0 = time.perf_counter()
     model = resolved.global_model
-    geometry = model.build(case.global_.mesh, resolved.implant)
+    geometry = model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
     t_build = time.perf_counter() - t0
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)

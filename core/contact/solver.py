@@ -1,49 +1,60 @@
-"""Frictional node-to-node contact: augmented Lagrangian + semismooth Newton.
+"""Frictional node-to-node contact on the condensed interface: Alart–Curnier semismooth Newton.
 
-Unknowns: displacements u, normal contact forces λ ≥ 0 (N, on the bone along +n) and friction
-forces z (N; the friction force on the bone is −z·t, on the stem +z·t); g = g0 + G u is the
-gap, Δs = T (u − u_ref) the slip since the reference state. Laws per pair: g ≥ 0, λ ≥ 0,
-λ g = 0; |z| ≤ μ λ, Δs = 0 if |z| < μ λ, else z = μ λ sign(Δs).
+Unknowns (all on the interface, :class:`~.condensed.Condensation`): normal forces λ ≥ 0 (N, on
+the bone along +n), friction forces z (N; the force on the bone is −z·t, on the stem +z·t) and
+the rigid-mode amplitudes α of unsupported bodies. With r = [λ; −z] the gaps and slips are
 
-Algorithm (outer/inner):
+    g = g0 + d_n,   s = d_t − s_ref,   d = B K⁺ f + W r + B R α
 
-* outer: augmented-Lagrangian (Uzawa) updates λ̄ ← max(0, λ̄ − ρ g), z̄ ← proj_[−b, b](z̄ + ρ Δs)
-  with the Coulomb bound b = μ λ̄ taken from the current normal multipliers (Tresca fixed
-  point, so the converged state satisfies Coulomb's law with the converged pressure);
-* inner: for fixed (λ̄, z̄, b) the equilibrium K u = f + Gᵀ λ(u) − Tᵀ z(u) is the stationarity
-  condition of a convex piecewise-quadratic potential; it is solved by a semismooth
-  (generalised) Newton method whose Jacobian K + ρ Gᵀ A G + ρ Tᵀ S T carries the active normal
-  set A and the stick set S, with an Armijo line search on the potential (globally convergent).
+and the stem's equilibrium is Rᵀ (f + Bᵀ r) = 0. Coulomb's law (no penetration, no tension,
+|z| ≤ μλ, stick or slip opposite to the slip) is written as Alart and Curnier's (1991) fixed
+point of the augmented Lagrangian, per pair with ρ_n = 1/W_nn, ρ_t = 1/W_tt:
 
-Stopping: the multiplier change per outer step, divided by ρ (i.e. the constraint violation:
-penetration on closed pairs, slip on sticking pairs, in mm), is ≤ ``tol_gap`` (default 1e-7 mm,
-1e-5 of a 0.01 mm interference) and the inner force residual ≤ ``tol_force`` × load scale.
+    C_n = λ − max(0, λ − ρ_n g) = 0,
+    C_t = z − proj_[−μλ̂, μλ̂](z + ρ_t s) = 0,   λ̂ = max(0, λ − ρ_n g),
 
-Failure (never a silent state): the stem is supported only through contact. When the load
-exceeds the friction capacity, the potential is unbounded below along the stem's rigid-body
-mode; the Newton iterates then slide beyond ``max_slip`` (default 1 mm) and the solve is
-reported as failed ("friction capacity exceeded"). The Newton *step* uses a tiny
-Levenberg–Marquardt shift (1e-10 × mean stiffness) only when its Jacobian is singular (every
-pair slipping or open); the shift never enters the equations being solved, so it cannot hide
-a failure. Non-convergence of either loop is also reported.
+normal and tangential laws together, with the true Coulomb bound μλ̂ (no fixed point on it).
+The system is piecewise linear; its generalised (Clarke) Jacobian per pair is
+
+    open  (λ̂ = 0):         ∂C_n = e_λ,             ∂C_t = e_z
+    stick (|z + ρ_t s| ≤ μλ̂): ∂C_n = ρ_n ∂g,          ∂C_t = −ρ_t ∂s
+    slip:                   ∂C_n = ρ_n ∂g,          ∂C_t = e_z − μ sgn(w) (e_λ − ρ_n ∂g)
+
+so Newton ends in one step once the open/stick/slip sets are right. Globalised by a
+backtracking line search on ½|C|², accepting a full step when the search stalls (the merit
+is non-smooth at set changes); a (2m + k) dense system per step.
+
+Stopping: penetration of closed pairs and slip of sticking pairs (|C|/ρ, mm) ≤ ``tol_gap``
+(default 1e-7 mm, 1e-5 of a 0.01 mm interference) and the rigid-body equilibrium residual ≤
+``tol_force`` × load scale.
+
+Failure (never a silent state): when the load exceeds what the interface can carry no solution
+exists: the stem's rigid-body equilibrium cannot be met with every force on its Coulomb bound.
+The iteration is then reported as failed — "friction capacity exceeded" when the stem slides
+beyond 10 × ``max_slip``, or when no step can reduce the equilibrium residual with every closed
+pair slipping — and as non-converged otherwise. A converged state with slip above ``max_slip``
+(default 1 mm) is a failure too.
 """
 
 from __future__ import annotations
 
 import time
+import warnings
 
 import attrs
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
+import scipy.linalg as sla
 
-from ..fem.solve import free_dofs
-from .pairs import ContactPairs
+from .condensed import Condensation
 
 OPEN, STICK, SLIP = 0, 1, 2
-STALL_TOL = 1e-5
-"""Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
 STATUS_NAMES = np.array(["open", "stick", "slip"])
+RHO_STAGES = (1.0, 3.0, 0.3, 10.0, 0.1, 30.0, 0.03)
+"""Augmentation factors tried in turn (× 1/W_ii per pair) when a Newton stage stops improving."""
+STAGE_PATIENCE = 8
+"""Newton steps without a new best merit after which a stage hands over to the next ρ."""
+CAPACITY = ("no equilibrium: friction capacity exceeded — the stem slides beyond {:g} mm "
+            "(all pairs slip or open, the stem's rigid-body motion is unrestrained)")
 
 
 @attrs.frozen(eq=False)
@@ -61,6 +72,8 @@ class ContactState:
     reason: str
     iterations: int
     timings: dict
+    rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0),
+                                    metadata={"unit": "mm", "doc": "amplitudes of the unsupported bodies' rigid modes"})
 
     @property
     def status(self) -> np.ndarray:
@@ -78,133 +91,166 @@ class ContactState:
         return self.force_t / self.area
 
 
-def _lu(H: sp.csc_matrix, shift: float):
-    try:
-        lu = spla.splu(H)
-        d = np.abs(lu.U.diagonal())
-        if d.min() > 1e-12 * d.max():
-            return lu, False
-    except RuntimeError:
-        pass
-    n = H.shape[0]
-    return spla.splu((H + shift * sp.identity(n, format="csc")).tocsc()), True
+def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Solve J d = −C; least squares where J is singular (returns d, singular?)."""
+    with warnings.catch_warnings():  # singularity is tested below, not warned about
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        lu, piv = sla.lu_factor(J, check_finite=False)
+    d = np.abs(np.diag(lu))
+    if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
+        return sla.lu_solve((lu, piv), -C, check_finite=False), False
+    return sla.lstsq(J, -C, cond=1e-12, check_finite=False)[0], True
 
 
-def solve_contact(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: ContactPairs,
-                  g0: np.ndarray, mu: np.ndarray, u_ref: np.ndarray | None = None,
+def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.ndarray,
+                  area: np.ndarray, u_ref: np.ndarray | None = None,
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
-                  max_slip: float = 1.0, tol_gap: float = 1e-7, tol_force: float = 1e-9,
-                  rho_factor: float = 1.0, max_outer: int = 600, max_newton: int = 50) -> ContactState:
-    """Solve the frictional contact problem for loads f (2N,) with u[fixed] = 0.
+                  alpha0: np.ndarray | None = None, max_slip: float = 1.0,
+                  tol_gap: float = 1e-7, tol_force: float = 1e-9,
+                  max_newton: int = 200) -> ContactState:
+    """Solve the frictional contact problem for loads f (2N,) on a condensed geometry.
 
     Parameters
     ----------
+    system
+        The factorised, condensed geometry (reused by every state of that geometry).
     g0
         Initial gap per pair (mm); an interference δ is g0 = −δ.
     mu
         Coulomb coefficient per pair (≥ 0).
+    area
+        Tributary area per pair (mm²), for pressures.
     u_ref
-        State from which slip is measured and the iteration starts (the rest state for the
-        peak solve); default 0.
-    lam0, z0
-        Starting multipliers (N), e.g. the rest state's forces for the peak solve.
+        State from which slip is measured (the rest state for the peak solve); default 0.
+    lam0, z0, alpha0
+        Starting forces (N) and rigid amplitudes, e.g. the rest state's for the peak solve;
+        default zero.
     """
     t0 = time.perf_counter()
-    n = K.shape[0]
-    m = len(pairs)
+    m, k, n = system.m, system.k, system.n
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
     mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
     if np.any(mu < 0):
         raise ValueError("friction coefficients must be >= 0")
-    u_ref = np.zeros(n) if u_ref is None else np.asarray(u_ref, float)
     f = np.asarray(f, float).ravel()
-    fr = free_dofs(n, fixed)
-    G, T = pairs.operators(n)
-    Gf, Tf = G[:, fr].tocsr(), T[:, fr].tocsr()
-    Kc = sp.csr_matrix(K)
-    Kff = Kc[fr][:, fr].tocsr()
-    c = float(np.mean(np.abs(Kc.diagonal()[np.concatenate([2 * pairs.bone, 2 * pairs.bone + 1])])))
-    rho = rho_factor * c
-    shift = 1e-10 * float(np.mean(np.abs(Kff.diagonal())))
-    ff = f[fr]
-    fscale = max(np.abs(ff).max(initial=0.0), c * max(np.abs(g0).max(initial=0.0), 1e-6))
-    sref = T @ u_ref
-    x = u_ref[fr].copy()
-    lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
-    z_bar = np.zeros(m) if z0 is None else np.asarray(z0, float).copy()
-    timings = {"factorisation_s": 0.0, "newton_steps": 0}
+    W, BR = system.W, system.BR
+    diag = np.diag(W)
+    u0 = system.particular(f)
+    d0 = system.B @ u0
+    sref = np.zeros(m) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:]
+    Rf = system.R.T @ f
+    fscale = max(np.abs(f).max(initial=0.0), float(np.mean(1.0 / diag[:m])) * max(np.abs(g0).max(initial=0.0), 1e-6))
+    # Jacobian blocks of d = d0 + W r + BR α with respect to x = [λ, z, α]
+    Dd = np.hstack([W[:, :m], -W[:, m:], BR])
+    Dg, Ds = Dd[:m], Dd[m:]
+    E_rows = np.hstack([BR[:m].T, -BR[m:].T, np.zeros((k, k))])
+    eye = np.arange(m)
 
-    def forces(x, lam_bar, z_bar, b):
-        g = g0 + Gf @ x
-        ds = Tf @ x - sref
-        lam = np.maximum(0.0, lam_bar - rho * g)
-        w = z_bar + rho * ds
-        z = np.clip(w, -b, b)
-        return g, ds, lam, w, z
+    def residual(x, rho_n, rho_t):
+        lam, z, al = x[:m], x[m:2 * m], x[2 * m:]
+        d = d0 + W[:, :m] @ lam - W[:, m:] @ z + BR @ al
+        g = g0 + d[:m]
+        s = d[m:] - sref
+        a = lam - rho_n * g
+        closed = a > 0
+        b = mu * np.maximum(a, 0.0)
+        w = z + rho_t * s
+        stick = closed & (np.abs(w) <= b)
+        slip = closed & ~stick
+        sg = np.sign(w)
+        Cn = np.where(closed, rho_n * g, lam)
+        Ct = np.where(stick, -rho_t * s, np.where(slip, z - b * sg, z))
+        E = Rf + E_rows[:, :2 * m] @ x[:2 * m]
+        return np.concatenate([Cn, Ct, E]), (s, closed, stick, slip, sg)
 
-    def potential(x, lam_bar, z_bar, b):
-        _, _, lam, w, _ = forces(x, lam_bar, z_bar, b)
-        aw = np.abs(w)
-        h = np.where(aw <= b, 0.5 * w**2, b * aw - 0.5 * b**2)
-        return 0.5 * x @ (Kff @ x) - ff @ x + (0.5 * lam @ lam + h.sum()) / rho
+    def jacobian(aux, rho_n, rho_t):
+        s, closed, stick, slip, sg = aux
+        J = np.zeros((2 * m + k, 2 * m + k))
+        J[:m] = np.where(closed[:, None], rho_n[:, None] * Dg, 0.0)
+        J[eye[~closed], eye[~closed]] = 1.0
+        J[m:2 * m] = np.where(stick[:, None], -rho_t[:, None] * Ds, 0.0)
+        ms = mu * sg * slip                               # μ sgn(w) on slipping pairs
+        J[m:2 * m] += (ms * rho_n)[:, None] * Dg
+        J[m + eye[~stick], m + eye[~stick]] += 1.0         # e_z for open and slipping pairs
+        J[m + eye, eye] -= ms
+        J[2 * m:] = E_rows
+        return J
 
-    def result(reason, ok, it):
-        u = np.zeros(n)
-        u[fr] = x
-        g, ds, lam, w, z = forces(x, lam_bar, z_bar, mu * lam_bar)
-        # closed pairs stick when their slip is within the constraint tolerance
-        code = np.where(lam_bar <= 0.0, OPEN, np.where(np.abs(ds) <= 10 * tol_gap, STICK, SLIP))
-        timings["contact_s"] = time.perf_counter() - t0
-        return ContactState(u=u, force_n=lam_bar.copy(), force_t=-z_bar.copy(), gap=g0 + G @ u,
-                            slip=T @ u - sref, status_code=code, area=pairs.area, converged=ok,
-                            reason=reason, iterations=it, timings=dict(timings))
+    def converged(C, rho_n, rho_t):
+        return (np.abs(C[:m] / rho_n).max(initial=0.0) <= tol_gap
+                and np.abs(C[m:2 * m] / rho_t).max(initial=0.0) <= tol_gap
+                and np.abs(C[2 * m:]).max(initial=0.0) <= tol_force * fscale)
 
-    b = mu * lam_bar
-    for outer in range(1, max_outer + 1):
-        # fixed point on the Coulomb bound b = μ·λ; with large μ (interlocked sites) the
-        # plain update can cycle, so it is under-relaxed once it has not converged quickly
-        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
-        b = (1.0 - omega) * b + omega * mu * lam_bar
-        for _ in range(max_newton):  # semismooth Newton on the convex penalised problem
-            g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
-            F = Kff @ x - ff - Gf.T @ lam + Tf.T @ z
-            if np.abs(F).max() <= tol_force * fscale:
-                break
-            A = sp.diags(((lam_bar - rho * g) > 0).astype(float))
-            S = sp.diags((np.abs(w) <= b).astype(float))
-            H = (Kff + rho * (Gf.T @ A @ Gf) + rho * (Tf.T @ S @ Tf)).tocsc()
-            t1 = time.perf_counter()
-            lu, _ = _lu(H, shift)
-            d = -lu.solve(F)
-            timings["factorisation_s"] += time.perf_counter() - t1
-            timings["newton_steps"] += 1
-            p0 = potential(x, lam_bar, z_bar, b)
-            slope = F @ d
-            step = 1.0
-            while step > 1e-8 and potential(x + step * d, lam_bar, z_bar, b) > p0 + 1e-4 * step * slope + 1e-14 * abs(p0):
-                step *= 0.5
-            if step <= 1e-8 and np.abs(F).max() <= STALL_TOL * fscale:
-                # the potential's decrease has fallen below its round-off: the line search
-                # cannot tell better from worse. Equilibrium holds to STALL_TOL of the load
-                # scale; the outer loop still enforces the constraint tolerance tol_gap.
-                break
-            x = x + step * d
-            if np.abs(Tf @ x - sref).max(initial=0.0) > 10 * max_slip:
-                lam_bar, z_bar = lam, z
-                return result("no equilibrium: friction capacity exceeded — the stem slides "
-                              f"beyond {10 * max_slip:g} mm (all pairs slip or open, the stem's "
-                              "rigid-body motion is unrestrained)", False, outer)
-        else:
-            return result(f"Newton iteration did not converge in {max_newton} steps", False, outer)
-        g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
-        change = max(np.abs(lam - lam_bar).max(initial=0.0), np.abs(z - z_bar).max(initial=0.0))
-        bound_change = np.abs(mu * lam - b).max(initial=0.0)
-        lam_bar, z_bar = lam, z
-        if change <= rho * tol_gap and bound_change <= rho * tol_gap:
-            slip = np.abs(Tf @ x - sref).max(initial=0.0)
-            if slip > max_slip:
-                return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer)
-            # project onto the final Coulomb cone (a change within the stated tolerance)
-            z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
-            return result("converged", True, outer)
-    return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer)
+    x = np.concatenate([np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0),
+                        np.zeros(m) if z0 is None else np.asarray(z0, float),
+                        np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
+
+    def result(x, reason, ok, it, rho):
+        lam, z, al = x[:m].copy(), x[m:2 * m].copy(), x[2 * m:].copy()
+        if ok:  # exact on the converged sets: open pairs carry nothing, the rest lie in the cone
+            closed = residual(x, *rho)[1][1]
+            lam = np.where(closed, np.maximum(lam, 0.0), 0.0)
+            z = np.clip(np.where(closed, z, 0.0), -mu * lam, mu * lam)
+        u = system.displacement(f, np.concatenate([lam, -z]), al)
+        d = system.B @ u
+        gap, slip = g0 + d[:m], d[m:] - sref
+        code = np.where(lam <= 0.0, OPEN, np.where(np.abs(slip) <= 10 * tol_gap, STICK, SLIP))
+        timings = {"factorisation_s": 0.0, "contact_s": time.perf_counter() - t0, "newton_steps": it}
+        state = ContactState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
+                             area=np.asarray(area, float), converged=ok, reason=reason,
+                             iterations=it, timings=timings, rigid=al)
+        return _finish(state, max_slip) if ok else state
+
+    # Newton stages: the solution does not depend on ρ, the active-set path does. A stage
+    # that stops improving (a cycle of open/stick/slip sets, possible with Coulomb friction)
+    # hands its best iterate to the next ρ of RHO_STAGES.
+    it = 0
+    capacity = False
+    for factor in RHO_STAGES:
+        rho = (factor / diag[:m], factor / diag[m:])
+        C, aux = residual(x, *rho)
+        phi = best = 0.5 * C @ C
+        x_best, idle = x, 0
+        while it < max_newton:
+            if converged(C, *rho):
+                return result(x, "converged", True, it, rho)
+            it += 1
+            dx, singular = _newton_step(jacobian(aux, *rho), C)
+            t = 1.0
+            while True:
+                xt = x + t * dx
+                Ct, auxt = residual(xt, *rho)
+                phit = 0.5 * Ct @ Ct
+                if phit <= (1.0 - 1e-4 * t) * phi or t < 1.0 / 64:
+                    break
+                t *= 0.5
+            if phit > phi:  # the search stalled at a kink of the merit: take the full step
+                xt = x + dx
+                Ct, auxt = residual(xt, *rho)
+                phit = 0.5 * Ct @ Ct
+            closed, slip = aux[1], aux[3]
+            capacity = singular and bool(slip[closed].all())
+            if capacity and phit >= phi * (1 - 1e-12):
+                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+            x, C, aux, phi = xt, Ct, auxt, phit
+            if np.abs(aux[0]).max(initial=0.0) > 10 * max_slip:
+                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+            if phi < best * (1 - 1e-6):
+                best, x_best, idle = phi, x, 0
+            else:
+                idle += 1
+                if idle >= STAGE_PATIENCE:
+                    break
+        x = x_best
+        if it >= max_newton:
+            break
+    if capacity:
+        return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+    return result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho)
+
+
+def _finish(state: ContactState, max_slip: float) -> ContactState:
+    slip = np.abs(state.slip).max(initial=0.0)
+    if slip > max_slip:
+        return attrs.evolve(state, converged=False, reason=f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm")
+    return state

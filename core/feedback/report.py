@@ -15,7 +15,7 @@ def report(out: str | Path) -> dict:
     out = Path(out)
     case, history = load_run_case(out)
     resolved = resolve(case, str(out))
-    geometry0 = resolved.global_model.build(case.global_.mesh, resolved.implant)
+    geometry0 = resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
     a = history.attrs
     old = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
     return write_outputs(out, history, geometry0, status=a.get("final_status", "running"),

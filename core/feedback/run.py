@@ -30,7 +30,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     """(context, initial geometry) of a case; ``increment`` overrides the lookups (tests)."""
     case = resolved.case
     model = resolved.global_model
-    geometry = model.build(case.global_.mesh, resolved.implant)
+    geometry = model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     if increment is None:

@@ -16,6 +16,7 @@ import numpy as np
 from hipstab.core.materials import Material
 from hipstab.core.stimuli import volumetric
 
+from ..contact.condensed import Condensation
 from ..contact.solver import ContactState, solve_contact
 from ..fem.assembly import stiffness
 from ..fem.recovery import nodal_fields, rotate
@@ -130,11 +131,13 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
                             timings=dict(timings))
 
     def account(c: ContactState):
-        timings["factorisation_s"] += c.timings["factorisation_s"]
         timings["contact_s"] += c.timings["contact_s"]
         timings["contact_iterations"] += c.iterations
 
-    rest_c = solve_contact(K, np.zeros(n), geometry.fixed_dofs, pairs, -delta, f_eff, max_slip=max_slip)
+    t1 = time.perf_counter()
+    system = Condensation(K, geometry.fixed_dofs, pairs, geometry.mesh.nodes)
+    timings["factorisation_s"] = time.perf_counter() - t1
+    rest_c = solve_contact(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
     account(rest_c)
     if not rest_c.converged:
         return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu), None)
@@ -142,8 +145,9 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     f = np.asarray(loads, float).ravel()
     cur = rest_c
     for k in range(1, n_increments + 1):
-        cur = solve_contact(K, f * k / n_increments, geometry.fixed_dofs, pairs, -delta, f_eff,
-                            u_ref=cur.u, lam0=cur.force_n, z0=-cur.force_t, max_slip=max_slip)
+        cur = solve_contact(system, f * k / n_increments, -delta, f_eff, pairs.area,
+                            u_ref=cur.u, lam0=cur.force_n, z0=-cur.force_t, alpha0=cur.rigid,
+                            max_slip=max_slip)
         account(cur)
         if not cur.converged:
             return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
@@ -156,7 +160,8 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
 
 def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mapping[str, float],
             interference_mm: float | Callable[[np.ndarray], np.ndarray],
-            f_eff, max_slip: float = 1.0, **kwargs) -> tuple[GlobalGeometry, GlobalResult]:
+            f_eff, max_slip: float = 1.0, mesh_counts: Mapping[str, int] | None = None,
+            **kwargs) -> tuple[GlobalGeometry, GlobalResult]:
     """Build a model and run one two-state analysis (the ``hipstab analyze`` entry point).
 
     ``interference_mm`` is a number or a callable of the arc-length fraction s (array);
@@ -166,7 +171,7 @@ def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mappi
     >>> geo, res = analyze(AxisymModel(), "coarse", Material(2e5, 0.29), {"axial_N": 1e4},
     ...                    0.01, 1.0)  # doctest: +SKIP
     """
-    geometry = model.build(mesh_level, implant)
+    geometry = model.build(mesh_level, implant, mesh_counts)
     itf = geometry.interface
     delta = interference_mm(itf.s) if callable(interference_mm) else interference_mm
     mu = f_eff(itf.side, itf.s) if callable(f_eff) else f_eff

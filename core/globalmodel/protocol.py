@@ -20,6 +20,25 @@ from ..fem.mesh import Mesh
 MESH_LEVELS = ("coarse", "default", "fine")
 
 
+def mesh_plan(plans: Mapping[str, Mapping[str, int]], mesh_level: str,
+              mesh_counts: Mapping[str, int] | None = None) -> dict[str, int]:
+    """The element counts of ``mesh_level`` with the explicit ``mesh_counts`` applied.
+
+    >>> mesh_plan({"default": {"a": 2, "b": 3}}, "default", {"b": 5})
+    {'a': 2, 'b': 5}
+    """
+    if mesh_level not in MESH_LEVELS:
+        raise ValueError(f"mesh_level must be one of {MESH_LEVELS}, got {mesh_level!r}")
+    plan = dict(plans[mesh_level])
+    for name, count in (mesh_counts or {}).items():
+        if name not in plan:
+            raise ValueError(f"unknown mesh count {name!r} (known: {', '.join(plan)})")
+        if int(count) != count or count < 1:
+            raise ValueError(f"mesh count {name} must be a whole number >= 1, got {count}")
+        plan[name] = int(count)
+    return plan
+
+
 def _arr(dtype):
     return lambda a: np.asarray(a, dtype=dtype)
 
@@ -78,9 +97,13 @@ class GlobalModel(Protocol):
 
     name: ClassVar[str]
     version: ClassVar[str]
+    mesh_count_names: ClassVar[tuple[str, ...]]
+    """Names of the element counts a case may set in ``[global.mesh_counts]``."""
 
-    def build(self, mesh_level: str, implant: Material) -> GlobalGeometry:
-        """Mesh, regions, interface pairs, surfaces and supports for ``mesh_level``."""
+    def build(self, mesh_level: str, implant: Material,
+              mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
+        """Mesh, regions, interface pairs, surfaces and supports for ``mesh_level``; entries of
+        ``mesh_counts`` (names from ``mesh_count_names``) replace the level's element counts."""
         ...
 
     def loads(self, geometry: GlobalGeometry, **load_kwargs: float) -> np.ndarray:

@@ -19,7 +19,7 @@ from hipstab.core.fem.assembly import traction_load
 from hipstab.core.fem.material import BONE, Material
 from hipstab.core.fem.mesh import MeshBuilder, graded
 from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from hipstab.core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
+from hipstab.core.globalmodel.protocol import GlobalGeometry, mesh_plan
 
 _pos = attrs.validators.gt(0.0)
 _nonneg = attrs.validators.ge(0.0)
@@ -47,6 +47,7 @@ class AxisymModel:
 
     name: ClassVar[str] = "global_axisym"
     version: ClassVar[str] = "1"
+    mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
 
     bone_inner_radius: float = _field(10.0, "endosteal radius r_i = stem radius")
     bone_outer_radius: float = _field(15.0, "periosteal radius r_o")
@@ -64,10 +65,9 @@ class AxisymModel:
         return {"model": self.name, "version": self.version, **attrs.asdict(self),
                 "interface_length_mm": self.bone_length - self.stem_tip_z}
 
-    def build(self, mesh_level: str, implant: Material) -> GlobalGeometry:
-        if mesh_level not in MESH_LEVELS:
-            raise ValueError(f"mesh_level must be one of {MESH_LEVELS}, got {mesh_level!r}")
-        p = MESH_PLANS[mesh_level]
+    def build(self, mesh_level: str, implant: Material,
+              mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
+        p = mesh_plan(MESH_PLANS, mesh_level, mesh_counts)
         ri, ro, L = self.bone_inner_radius, self.bone_outer_radius, self.bone_length
         zt, ztop = self.stem_tip_z, self.stem_top_z
         zb = graded([0.0, zt, L], [p["below"], p["iface"]])

@@ -26,7 +26,7 @@ import numpy as np
 from hipstab.core.fem.material import BONE, Material
 from hipstab.core.fem.mesh import MeshBuilder, graded
 from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from hipstab.core.globalmodel.protocol import MESH_LEVELS, GlobalGeometry
+from hipstab.core.globalmodel.protocol import GlobalGeometry, mesh_plan
 from hipstab.core.params import param
 
 from .dimensions import sideplate_dimensions
@@ -57,6 +57,7 @@ class SideplateModel:
 
     name: ClassVar[str] = "global_sideplate"
     version: ClassVar[str] = "1"
+    mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
 
     variant: str = attrs.field(default="A", validator=attrs.validators.in_(("A", "B")),
                                metadata={"unit": "", "doc": "A: no abductor, B: abductor + trochanter"})
@@ -79,10 +80,9 @@ class SideplateModel:
     def metadata(self) -> dict[str, Any]:
         return {"model": self.name, "version": self.version, **attrs.asdict(self), **self.dimensions()}
 
-    def build(self, mesh_level: str, implant: Material) -> GlobalGeometry:
-        if mesh_level not in MESH_LEVELS:
-            raise ValueError(f"mesh_level must be one of {MESH_LEVELS}, got {mesh_level!r}")
-        p = MESH_PLANS[mesh_level]
+    def build(self, mesh_level: str, implant: Material,
+              mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
+        p = mesh_plan(MESH_PLANS, mesh_level, mesh_counts)
         d = self.dimensions()
         R, r, hp = d["R"], d["r"], d["h_p"]
         L, tip, top = self.bone_length, self.bone_length - self.embedded_length, self.bone_length + self.stem_protrusion

@@ -1,0 +1,168 @@
+"""One factorisation per geometry: the stiffness condensed onto the contact pairs.
+
+No element joins the bodies that the contact couples (bone with its side plates, stem), so the
+free-DOF stiffness is block diagonal over them. Each body is factorised once with its interface
+DOFs ordered last: the trailing block of its LU factors is then the Schur complement S of the
+body onto those DOFs, and the interface flexibility is
+
+    W = B K⁺ Bᵀ = Σ_bodies B_I S⁻¹ B_Iᵀ          (2m × 2m, mm/N; rows: gaps, then slips)
+
+with B = [G; T] the gap and slip operators of the pairs. A body without supports (the stem,
+held only through contact) has rigid-body modes R (K R = 0). It is pinned at as many DOFs as it
+has modes, chosen so that the pins are statically determinate: on a self-equilibrated load the
+pinned solve is a generalised inverse K⁺ (a determinate support carries no reaction), and
+
+    u = K⁺ (f + Bᵀ r) + R α,    Rᵀ (f + Bᵀ r) = 0
+
+(the treatment of floating subdomains in FETI). r are the pair forces on the bone along n and
+t, α the rigid-mode amplitudes. The rest and peak states and every contact iteration reuse the
+factors; a state costs two back-substitutions per body (the load and the recovery).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
+
+from ..fem.solve import free_dofs
+from .pairs import ContactPairs
+
+RIGID_TOL = 1e-9
+"""A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
+
+
+def _candidate_modes(nodes: np.ndarray, dofs: np.ndarray) -> np.ndarray:
+    """Translations in x and y and the in-plane rotation, on the given DOFs (|dofs| × 3)."""
+    node, comp = dofs // 2, dofs % 2
+    xy = nodes[node] - nodes[node].mean(axis=0)
+    scale = max(float(np.abs(xy).max(initial=0.0)), 1e-12)
+    rot = np.where(comp == 0, -xy[:, 1], xy[:, 0]) / scale
+    return np.column_stack([(comp == 0).astype(float), (comp == 1).astype(float), rot])
+
+
+class _Body:
+    """One connected body: its DOFs, pins, factors and interface Schur complement."""
+
+    def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray):
+        self.dofs = dofs                      # global DOF numbers of the body (free, sorted)
+        self.modes = modes                    # (|dofs|, k) orthonormal rigid modes
+        k = modes.shape[1]
+        inner = ~np.isin(dofs, iface)
+        pins = np.zeros(0, np.int64)
+        if k:
+            # statically determinate pins: the k best-conditioned rows of R (interior first)
+            for pool in (np.flatnonzero(inner), np.arange(len(dofs))):
+                if len(pool) < k:
+                    continue
+                _, _, piv = sla.qr(modes[pool].T, mode="economic", pivoting=True)
+                cand = pool[piv[:k]]
+                if np.linalg.matrix_rank(modes[cand]) == k:
+                    pins = np.sort(cand)
+                    break
+            else:
+                raise ValueError("cannot pin the rigid-body modes of a floating body")
+        keep = np.ones(len(dofs), bool)
+        keep[pins] = False
+        self.pins = pins
+        interior = np.flatnonzero(keep & inner)
+        boundary = np.flatnonzero(keep & ~inner)
+        Kb = K[dofs][:, dofs]
+        A = Kb[interior][:, interior]
+        order = interior[reverse_cuthill_mckee(sp.csr_matrix(A), symmetric_mode=True)] if len(interior) else interior
+        self.order = np.concatenate([order, boundary])   # local positions, interface last
+        self.n_iface = len(boundary)
+        Kp = Kb[self.order][:, self.order].tocsc()
+        # SPD: no pivoting, natural order (ours), so L U = Kp and the trailing block is S
+        self.lu = spla.splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                            options=dict(SymmetricMode=True))
+        if not (np.array_equal(self.lu.perm_r, np.arange(Kp.shape[0]))
+                and np.array_equal(self.lu.perm_c, np.arange(Kp.shape[0]))):
+            raise RuntimeError("SuperLU reordered a natural-order factorisation")
+        q = self.n_iface
+        d = np.abs(self.lu.U.diagonal())
+        if d.size and d.min() <= 1e-12 * d.max():
+            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
+        self.L22 = self.lu.L[-q:, -q:].toarray() if q else np.zeros((0, 0))
+        self.U22 = self.lu.U[-q:, -q:].toarray() if q else np.zeros((0, 0))
+        self.iface_dofs = dofs[self.order[len(order):]]  # global DOFs of the trailing block
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """K_p⁻¹ rhs on the body (rhs and result over the body's DOFs; pins give 0)."""
+        out = np.zeros(len(self.dofs))
+        out[self.order] = self.lu.solve(rhs[self.order])
+        return out
+
+
+class Condensation:
+    """The stiffness of one geometry, factorised once and condensed onto the contact pairs.
+
+    Parameters
+    ----------
+    K
+        Stiffness (2N × 2N, N/mm), interleaved DOFs.
+    fixed
+        DOFs with u = 0.
+    pairs
+        The contact pairs.
+    nodes
+        (N, 2) node coordinates (mm), for the rigid-body modes of unsupported bodies.
+    """
+
+    def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray):
+        t0 = time.perf_counter()
+        K = sp.csr_matrix(K)
+        n = K.shape[0]
+        self.n = n
+        self.m = len(pairs)
+        fr = free_dofs(n, fixed)
+        Kf = K[fr][:, fr].tocsr()
+        G, T = pairs.operators(n)
+        self.B = sp.vstack([G, T]).tocsr()            # (2m, n)
+        iface = np.unique(self.B.indices)
+        ncomp, label = connected_components(Kf, directed=False)
+        kmax = float(np.abs(Kf).max()) if Kf.nnz else 1.0
+        self.bodies: list[_Body] = []
+        modes_full = []
+        for c in range(ncomp):
+            loc = np.flatnonzero(label == c)
+            dofs = fr[loc]
+            Kc = Kf[loc][:, loc]
+            cand = _candidate_modes(np.asarray(nodes, float), dofs)
+            res = np.abs(Kc @ cand).max(axis=0)
+            ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
+            modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
+            body = _Body(K, dofs, modes, iface)
+            self.bodies.append(body)
+            for j in range(modes.shape[1]):
+                r = np.zeros(n)
+                r[dofs] = modes[:, j]
+                modes_full.append(r)
+        self.R = np.column_stack(modes_full) if modes_full else np.zeros((n, 0))
+        self.k = self.R.shape[1]
+        self.BR = self.B @ self.R                        # (2m, k)
+        self.W = np.zeros((2 * self.m, 2 * self.m))
+        for body in self.bodies:
+            if body.n_iface == 0:
+                continue
+            Bi = self.B[:, body.iface_dofs].toarray()   # (2m, q)
+            x = sla.solve_triangular(body.L22, Bi.T, lower=True, unit_diagonal=True, check_finite=False)
+            y = sla.solve_triangular(body.U22, x, lower=False, check_finite=False)
+            self.W += Bi @ y
+        self.W = 0.5 * (self.W + self.W.T)
+        self.timings = {"factorisation_s": time.perf_counter() - t0}
+
+    def particular(self, f: np.ndarray) -> np.ndarray:
+        """K⁺ f (n,): the pinned solve of every body (0 at fixed DOFs and pins)."""
+        u = np.zeros(self.n)
+        for body in self.bodies:
+            u[body.dofs] = body.solve(f[body.dofs])
+        return u
+
+    def displacement(self, f: np.ndarray, r: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """u = K⁺ (f + Bᵀ r) + R α (mm) for pair forces r = [λ; q] (N) and rigid amplitudes α."""
+        return self.particular(f + self.B.T @ r) + self.R @ alpha

@@ -1,0 +1,183 @@
+"""Reference solver (the one used until 2026-12): augmented Lagrangian (Uzawa) + inner Newton.
+
+Kept to cross-check :func:`hipstab.core.contact.solver.solve_contact` (tests and bench/):
+where both converge their states agree within the tolerance. Refactorises the sparse
+system at every Newton step and takes the Coulomb bound as an under-relaxed fixed point.
+
+Frictional node-to-node contact: augmented Lagrangian + semismooth Newton.
+
+Unknowns: displacements u, normal contact forces λ ≥ 0 (N, on the bone along +n) and friction
+forces z (N; the friction force on the bone is −z·t, on the stem +z·t); g = g0 + G u is the
+gap, Δs = T (u − u_ref) the slip since the reference state. Laws per pair: g ≥ 0, λ ≥ 0,
+λ g = 0; |z| ≤ μ λ, Δs = 0 if |z| < μ λ, else z = μ λ sign(Δs).
+
+Algorithm (outer/inner):
+
+* outer: augmented-Lagrangian (Uzawa) updates λ̄ ← max(0, λ̄ − ρ g), z̄ ← proj_[−b, b](z̄ + ρ Δs)
+  with the Coulomb bound b = μ λ̄ taken from the current normal multipliers (Tresca fixed
+  point, so the converged state satisfies Coulomb's law with the converged pressure);
+* inner: for fixed (λ̄, z̄, b) the equilibrium K u = f + Gᵀ λ(u) − Tᵀ z(u) is the stationarity
+  condition of a convex piecewise-quadratic potential; it is solved by a semismooth
+  (generalised) Newton method whose Jacobian K + ρ Gᵀ A G + ρ Tᵀ S T carries the active normal
+  set A and the stick set S, with an Armijo line search on the potential (globally convergent).
+
+Stopping: the multiplier change per outer step, divided by ρ (i.e. the constraint violation:
+penetration on closed pairs, slip on sticking pairs, in mm), is ≤ ``tol_gap`` (default 1e-7 mm,
+1e-5 of a 0.01 mm interference) and the inner force residual ≤ ``tol_force`` × load scale.
+
+Failure (never a silent state): the stem is supported only through contact. When the load
+exceeds the friction capacity, the potential is unbounded below along the stem's rigid-body
+mode; the Newton iterates then slide beyond ``max_slip`` (default 1 mm) and the solve is
+reported as failed ("friction capacity exceeded"). The Newton *step* uses a tiny
+Levenberg–Marquardt shift (1e-10 × mean stiffness) only when its Jacobian is singular (every
+pair slipping or open); the shift never enters the equations being solved, so it cannot hide
+a failure. Non-convergence of either loop is also reported.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..fem.solve import free_dofs
+from .pairs import ContactPairs
+
+from .solver import OPEN, SLIP, STICK, ContactState
+
+STALL_TOL = 1e-5
+"""Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
+
+
+def _lu(H: sp.csc_matrix, shift: float):
+    try:
+        lu = spla.splu(H)
+        d = np.abs(lu.U.diagonal())
+        if d.min() > 1e-12 * d.max():
+            return lu, False
+    except RuntimeError:
+        pass
+    n = H.shape[0]
+    return spla.splu((H + shift * sp.identity(n, format="csc")).tocsc()), True
+
+
+def solve_contact_uzawa(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs: ContactPairs,
+                  g0: np.ndarray, mu: np.ndarray, u_ref: np.ndarray | None = None,
+                  lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
+                  max_slip: float = 1.0, tol_gap: float = 1e-7, tol_force: float = 1e-9,
+                  rho_factor: float = 1.0, max_outer: int = 600, max_newton: int = 50) -> ContactState:
+    """Solve the frictional contact problem for loads f (2N,) with u[fixed] = 0.
+
+    Parameters
+    ----------
+    g0
+        Initial gap per pair (mm); an interference δ is g0 = −δ.
+    mu
+        Coulomb coefficient per pair (≥ 0).
+    u_ref
+        State from which slip is measured and the iteration starts (the rest state for the
+        peak solve); default 0.
+    lam0, z0
+        Starting multipliers (N), e.g. the rest state's forces for the peak solve.
+    """
+    t0 = time.perf_counter()
+    n = K.shape[0]
+    m = len(pairs)
+    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    u_ref = np.zeros(n) if u_ref is None else np.asarray(u_ref, float)
+    f = np.asarray(f, float).ravel()
+    fr = free_dofs(n, fixed)
+    G, T = pairs.operators(n)
+    Gf, Tf = G[:, fr].tocsr(), T[:, fr].tocsr()
+    Kc = sp.csr_matrix(K)
+    Kff = Kc[fr][:, fr].tocsr()
+    c = float(np.mean(np.abs(Kc.diagonal()[np.concatenate([2 * pairs.bone, 2 * pairs.bone + 1])])))
+    rho = rho_factor * c
+    shift = 1e-10 * float(np.mean(np.abs(Kff.diagonal())))
+    ff = f[fr]
+    fscale = max(np.abs(ff).max(initial=0.0), c * max(np.abs(g0).max(initial=0.0), 1e-6))
+    sref = T @ u_ref
+    x = u_ref[fr].copy()
+    lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
+    z_bar = np.zeros(m) if z0 is None else np.asarray(z0, float).copy()
+    timings = {"factorisation_s": 0.0, "newton_steps": 0}
+
+    def forces(x, lam_bar, z_bar, b):
+        g = g0 + Gf @ x
+        ds = Tf @ x - sref
+        lam = np.maximum(0.0, lam_bar - rho * g)
+        w = z_bar + rho * ds
+        z = np.clip(w, -b, b)
+        return g, ds, lam, w, z
+
+    def potential(x, lam_bar, z_bar, b):
+        _, _, lam, w, _ = forces(x, lam_bar, z_bar, b)
+        aw = np.abs(w)
+        h = np.where(aw <= b, 0.5 * w**2, b * aw - 0.5 * b**2)
+        return 0.5 * x @ (Kff @ x) - ff @ x + (0.5 * lam @ lam + h.sum()) / rho
+
+    def result(reason, ok, it):
+        u = np.zeros(n)
+        u[fr] = x
+        g, ds, lam, w, z = forces(x, lam_bar, z_bar, mu * lam_bar)
+        # closed pairs stick when their slip is within the constraint tolerance
+        code = np.where(lam_bar <= 0.0, OPEN, np.where(np.abs(ds) <= 10 * tol_gap, STICK, SLIP))
+        timings["contact_s"] = time.perf_counter() - t0
+        return ContactState(u=u, force_n=lam_bar.copy(), force_t=-z_bar.copy(), gap=g0 + G @ u,
+                            slip=T @ u - sref, status_code=code, area=pairs.area, converged=ok,
+                            reason=reason, iterations=it, timings=dict(timings))
+
+    b = mu * lam_bar
+    for outer in range(1, max_outer + 1):
+        # fixed point on the Coulomb bound b = μ·λ; with large μ (interlocked sites) the
+        # plain update can cycle, so it is under-relaxed once it has not converged quickly
+        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
+        b = (1.0 - omega) * b + omega * mu * lam_bar
+        for _ in range(max_newton):  # semismooth Newton on the convex penalised problem
+            g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
+            F = Kff @ x - ff - Gf.T @ lam + Tf.T @ z
+            if np.abs(F).max() <= tol_force * fscale:
+                break
+            A = sp.diags(((lam_bar - rho * g) > 0).astype(float))
+            S = sp.diags((np.abs(w) <= b).astype(float))
+            H = (Kff + rho * (Gf.T @ A @ Gf) + rho * (Tf.T @ S @ Tf)).tocsc()
+            t1 = time.perf_counter()
+            lu, _ = _lu(H, shift)
+            d = -lu.solve(F)
+            timings["factorisation_s"] += time.perf_counter() - t1
+            timings["newton_steps"] += 1
+            p0 = potential(x, lam_bar, z_bar, b)
+            slope = F @ d
+            step = 1.0
+            while step > 1e-8 and potential(x + step * d, lam_bar, z_bar, b) > p0 + 1e-4 * step * slope + 1e-14 * abs(p0):
+                step *= 0.5
+            if step <= 1e-8 and np.abs(F).max() <= STALL_TOL * fscale:
+                # the potential's decrease has fallen below its round-off: the line search
+                # cannot tell better from worse. Equilibrium holds to STALL_TOL of the load
+                # scale; the outer loop still enforces the constraint tolerance tol_gap.
+                break
+            x = x + step * d
+            if np.abs(Tf @ x - sref).max(initial=0.0) > 10 * max_slip:
+                lam_bar, z_bar = lam, z
+                return result("no equilibrium: friction capacity exceeded — the stem slides "
+                              f"beyond {10 * max_slip:g} mm (all pairs slip or open, the stem's "
+                              "rigid-body motion is unrestrained)", False, outer)
+        else:
+            return result(f"Newton iteration did not converge in {max_newton} steps", False, outer)
+        g, ds, lam, w, z = forces(x, lam_bar, z_bar, b)
+        change = max(np.abs(lam - lam_bar).max(initial=0.0), np.abs(z - z_bar).max(initial=0.0))
+        bound_change = np.abs(mu * lam - b).max(initial=0.0)
+        lam_bar, z_bar = lam, z
+        if change <= rho * tol_gap and bound_change <= rho * tol_gap:
+            slip = np.abs(Tf @ x - sref).max(initial=0.0)
+            if slip > max_slip:
+                return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer)
+            # project onto the final Coulomb cone (a change within the stated tolerance)
+            z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
+            return result("converged", True, outer)
+    return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer)

@@ -1,0 +1,129 @@
+"""Condensed contact: the flexibility, rigid modes and recovery are exact; the Alart–Curnier
+Newton agrees with the reference Uzawa solver, converges in few steps at interlocked sites
+(μ = 50) from zero and from a warm start, and keeps the contact laws at every pair."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hipstab.core.contact import Condensation, solve_contact
+from hipstab.core.contact.uzawa import solve_contact_uzawa
+from hipstab.core.fem.assembly import stiffness
+from hipstab.core.fem.solve import free_dofs
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.plugins.global_axisym.model import AxisymModel
+from hipstab.plugins.global_sideplate.model import SideplateModel
+
+MODELS = {
+    "axisym": (AxisymModel(), {"axial_N": 10000.0}),
+    "sideplate": (SideplateModel(), {"moment_Nmm": 80000.0, "axial_N": 750.0}),
+}
+
+
+def _setup(name, level="coarse"):
+    model, loads = MODELS[name]
+    g = model.build(level, M["titanium"])
+    E, nu = g.element_materials()
+    K = stiffness(g.mesh, E, nu, g.axisymmetric)
+    system = Condensation(K, g.fixed_dofs, g.interface.pairs, g.mesh.nodes)
+    return model, g, K, system, model.loads(g, **loads).ravel()
+
+
+@pytest.fixture(scope="module", params=sorted(MODELS))
+def setup(request):
+    return _setup(request.param)
+
+
+def test_rigid_modes_of_the_floating_stem():
+    assert _setup("axisym")[3].k == 1      # axial translation only (hoop strain holds u_r)
+    assert _setup("sideplate")[3].k == 3   # two translations and the in-plane rotation
+
+
+def test_recovered_displacement_solves_the_full_system(setup):
+    """u = K⁺(f + Bᵀr) + Rα satisfies K u = f + Bᵀ r wherever the load is self-equilibrated,
+    and B u equals the condensed prediction B K⁺ f + W r + BR α."""
+    _, g, K, system, f = setup
+    rng = np.random.default_rng(0)
+    r = rng.normal(size=2 * system.m) * 100.0
+    # make f + Bᵀ r self-equilibrated for the stem: subtract its rigid-mode components
+    load = f + system.B.T @ r
+    R = system.R
+    load -= R @ np.linalg.lstsq(R.T @ R, R.T @ load, rcond=None)[0]
+    fe = load - system.B.T @ r
+    alpha = rng.normal(size=system.k)
+    u = system.displacement(fe, r, alpha)
+    fr = free_dofs(K.shape[0], g.fixed_dofs)
+    res = (K @ u - fe - system.B.T @ r)[fr]
+    assert np.abs(res).max() <= 1e-8 * np.abs(load).max()
+    pred = system.B @ system.particular(fe) + system.W @ r + system.BR @ alpha
+    assert np.allclose(system.B @ u, pred, rtol=1e-9, atol=1e-12 * np.abs(pred).max())
+
+
+def test_flexibility_is_symmetric_positive_definite(setup):
+    W = setup[3].W
+    assert np.allclose(W, W.T, rtol=0, atol=1e-12 * np.abs(W).max())
+    assert np.linalg.eigvalsh(W).min() > 0
+
+
+def _states(system, g, f, mu, delta=0.01):
+    pr = g.interface.pairs
+    rest = solve_contact(system, np.zeros_like(f), -delta, mu, pr.area)
+    peak = solve_contact(system, f, -delta, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
+                         z0=-rest.force_t, alpha0=rest.rigid)
+    return rest, peak
+
+
+@pytest.mark.parametrize("mu_kind", ["uniform", "interlocked"])
+def test_agrees_with_the_reference_solver(setup, mu_kind):
+    _, g, K, system, f = setup
+    m = system.m
+    mu = np.ones(m) if mu_kind == "uniform" else np.where(np.arange(m) % 3 == 0, 50.0, 0.8)
+    rest, peak = _states(system, g, f, mu)
+    assert rest.converged and peak.converged, (rest.reason, peak.reason)
+    pr = g.interface.pairs
+    ref_rest = solve_contact_uzawa(K, np.zeros_like(f), g.fixed_dofs, pr, -0.01, mu)
+    ref_peak = solve_contact_uzawa(K, f, g.fixed_dofs, pr, -0.01, mu, u_ref=ref_rest.u,
+                                   lam0=ref_rest.force_n, z0=-ref_rest.force_t)
+    assert ref_rest.converged and ref_peak.converged
+    # the reference stops at a constraint violation of 1e-7 mm: ρ·1e-7 mm ≈ 0.05 MPa at most
+    for new, old in ((rest, ref_rest), (peak, ref_peak)):
+        assert np.abs(new.pressure - old.pressure).max() < 0.05
+        assert np.abs(new.shear - old.shear).max() < 0.05
+        assert np.abs(new.u - old.u).max() < 1e-5 * np.abs(old.u).max()
+        assert np.array_equal(new.status_code == 0, old.status_code == 0)
+
+
+def test_interlocked_sites_converge_in_few_steps(setup):
+    """f_eff = 50 everywhere (eq. 8 at τ_cap = 50 MPa, P < 1 MPa) with the interference
+    overclosure: tens of Newton steps at most, from zero and from the rest state."""
+    _, g, _, system, f = setup
+    mu = np.full(system.m, 50.0)
+    rest, peak = _states(system, g, f, mu)
+    assert rest.converged and peak.converged
+    assert rest.iterations <= 20 and peak.iterations <= 20, (rest.iterations, peak.iterations)
+    cold = solve_contact(system, f, -0.01, mu, g.interface.pairs.area, u_ref=rest.u)
+    assert cold.converged and cold.iterations <= 30
+    assert np.abs(cold.pressure - peak.pressure).max() < 1e-6 * max(peak.pressure.max(), 1.0)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(scale=st.floats(0.0, 1.5), mu_max=st.floats(0.0, 50.0), delta=st.floats(0.002, 0.02),
+       seed=st.integers(0, 2**16))
+def test_contact_laws_on_the_sideplate_model(scale, mu_max, delta, seed):
+    model, g, _, system, f = SIDEPLATE
+    mu = mu_max * np.random.default_rng(seed).uniform(0.0, 1.0, system.m)
+    rest, peak = _states(system, g, f * scale, mu, delta)
+    for c in (rest, peak):
+        if not c.converged:
+            assert "friction capacity" in c.reason or "max_slip" in c.reason, c.reason
+            continue
+        assert np.all(c.gap >= -1e-6) and np.all(c.force_n >= 0)
+        assert np.all(np.abs(c.force_t) <= mu * c.force_n * (1 + 1e-9) + 1e-9)
+        closed = c.force_n > 0
+        assert np.all(np.abs(c.gap[closed]) <= 1e-6)        # complementarity
+        slip = c.status == "slip"
+        assert np.allclose(np.abs(c.force_t[slip]), mu[slip] * c.force_n[slip], rtol=1e-6, atol=1e-6)
+
+
+SIDEPLATE = _setup("sideplate")
