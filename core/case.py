@@ -176,6 +176,7 @@ class RunSection:
     max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
     min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
                                     "Jacobian falls below this", _fraction)
+    vtu_every: int = _f(1, "", "write the vtu/ series every N iterations (and at the last)", _positive)
 
 
 @attrs.frozen

@@ -102,6 +102,23 @@ def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
     return sla.lstsq(J, -C, cond=1e-12, check_finite=False)[0], True
 
 
+def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int):
+    """Newton step with the open pairs eliminated: their rows are e_λ, e_z (the step sets
+    λ = z = 0 there), so only closed pairs and the rigid modes form a coupled system."""
+    o = np.flatnonzero(~closed)
+    if o.size == 0:
+        return _newton_step(J, C)
+    opened = np.concatenate([o, m + o])
+    act = np.setdiff1d(np.arange(len(C)), opened)
+    dx = np.empty_like(C)
+    dx[opened] = -C[opened]
+    if act.size:
+        rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened]
+        dx[act], singular = _newton_step(J[np.ix_(act, act)], rhs)
+        return dx, singular
+    return dx, False
+
+
 def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.ndarray,
                   area: np.ndarray, u_ref: np.ndarray | None = None,
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
@@ -215,7 +232,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             if converged(C, *rho):
                 return result(x, "converged", True, it, rho)
             it += 1
-            dx, singular = _newton_step(jacobian(aux, *rho), C)
+            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m)
             t = 1.0
             while True:
                 xt = x + t * dx

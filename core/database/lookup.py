@@ -231,29 +231,52 @@ class DirectLookup:
     """Increments from the local simulation itself, one site at a time (for error checks).
 
     Each site runs ``simulate(model, σx, σy, h0=h, wall, settings, micromotion_mm=M,
-    t_end=dt)`` from a fresh front at depth h and returns its final h_b.
+    t_end=dt_max)`` from a fresh front at depth h, once per distinct (h, σx, σy, M): the
+    feedback loop asks the same sites several times while it chooses Δt, and every shorter
+    Δt is read off the stored trajectory h_b(t) (linear between accepted steps, each of which
+    moves the front by at most the local movement limit). ``dt_max`` (default: the asked Δt)
+    is the largest Δt the caller may still ask for.
     """
 
     model: Any
     wall: str = "roller"
     settings: Any = None
     simulate: Callable | None = None
+    _memo: dict = attrs.field(factory=dict, init=False, repr=False)
+    simulations: list = attrs.field(factory=lambda: [0], init=False, repr=False)
+    """simulations[0]: number of local simulations run so far (for tests and benchmarks)."""
 
-    def increment(self, h, sigma_x, sigma_y, micromotion, dt):
+    def _trajectory(self, key, dt_need):
+        """(t, h_b, status) of the site ``key`` = (h, σx, σy, M), simulated to ≥ dt_need."""
         from hipstab.core.database.build import default_settings, default_simulate
 
+        hit = self._memo.get(key)
+        if hit is not None and (hit[0][-1] >= dt_need or hit[2] != "time_limit"):
+            return hit
         simulate = self.simulate or default_simulate()
         settings = self.settings if self.settings is not None else default_settings()
+        h, sx, sy, m = key
+        res = simulate(self.model, sx, sy, h, self.wall, settings, micromotion_mm=m, t_end=dt_need)
+        self.simulations[0] += 1
+        hit = (np.asarray(res.t, float), np.asarray(res.h_b, float), res.status)
+        self._memo[key] = hit
+        return hit
+
+    def increment(self, h, sigma_x, sigma_y, micromotion, dt, dt_max=None):
         shape, (h, sx, sy, m, dt) = _flat_inputs(h, sigma_x, sigma_y, micromotion, dt)
+        dt_max = dt if dt_max is None else np.maximum(np.broadcast_to(np.asarray(dt_max, float), h.shape), dt)
+        keys = [(float(h[n]), float(sx[n]), float(sy[n]), float(m[n])) for n in range(h.size)]
+        if set(keys) != set(self._memo):  # a new iteration's sites: forget the old ones
+            for k in set(self._memo) - set(keys):
+                del self._memo[k]
         h_new = h.copy()
         status = np.full(h.shape, "equilibrium", dtype=object)
         for n in range(h.size):  # one local simulation per site: the point of direct mode
             if dt[n] == 0.0:
                 continue
-            res = simulate(self.model, float(sx[n]), float(sy[n]), float(h[n]), self.wall,
-                           settings, micromotion_mm=float(m[n]), t_end=float(dt[n]))
-            h_new[n] = float(np.asarray(res.h_b)[-1])
-            status[n] = res.status
+            t_traj, hb, st = self._trajectory(keys[n], float(dt_max[n]))
+            h_new[n] = float(np.interp(dt[n], t_traj, hb))
+            status[n] = st if dt[n] >= t_traj[-1] else "time_limit"
         moved = np.sign(h_new - h)
         branch = np.where(moved > 0, 0, np.where(moved < 0, 1, -1)).astype(np.int8)
         info = IncrementInfo(0, np.zeros(shape, bool), (moved == 0).reshape(shape),

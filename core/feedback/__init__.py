@@ -6,6 +6,15 @@ iteration), :mod:`.state`, :mod:`.history` (zarr store, lock), :mod:`.lookups`
 :mod:`.summary`, :mod:`.plots`, :mod:`.vtu`.
 """
 
-from .run import resume, run
-
 __all__ = ["run", "resume"]
+
+
+def __getattr__(name):
+    # lazy: importing a light module such as .sites must not pull in zarr and the driver
+    if name in __all__:
+        import importlib
+
+        driver = importlib.import_module(".run", __name__)
+        globals().update(run=driver.run, resume=driver.resume)  # the functions, not the module
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

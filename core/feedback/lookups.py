@@ -22,7 +22,11 @@ def local_settings(case: Case):
 
 def make_increment(case: Case, groups, mode: str, *, build: bool = True,
                    quiet: bool = False) -> Callable:
-    """The ``increment(group, h, sx, sy, M, dt) -> (h_new, n_clamped)`` function of a run."""
+    """The ``increment(group, h, sx, sy, M, dt, dt_max) -> (h_new, n_clamped)`` function of a run.
+
+    ``dt_max`` is the largest Δt the loop may still ask for in this iteration (direct mode
+    simulates each site once, to it).
+    """
     from hipstab.core import database
 
     settings = local_settings(case)
@@ -38,8 +42,12 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
             # refuses an incomplete or damaged store
             lookups.append(database.DatabaseLookup.open(path))
 
-    def increment(g, h, sx, sy, m, dt):
-        h_new, info = lookups[g].increment(h, sx, sy, m, dt)
+    def increment(g, h, sx, sy, m, dt, dt_max=None):
+        lk = lookups[g]
+        if isinstance(lk, database.DirectLookup):
+            h_new, info = lk.increment(h, sx, sy, m, dt, dt_max=dt_max)
+        else:
+            h_new, info = lk.increment(h, sx, sy, m, dt)
         return h_new, int(info.clamped)
 
     return increment

@@ -37,7 +37,7 @@ class Context:
     loads: np.ndarray
     law: RemodelingLaw
     stimulus: Callable
-    increment: Callable  # (group, h, sigma_x, sigma_y, micromotion, dt) -> (h_new, clamped)
+    increment: Callable  # (group, h, sigma_x, sigma_y, micromotion, dt, dt_max) -> (h_new, clamped)
     tau_cap: float
     max_slip: float
     max_step_interface: float
@@ -73,8 +73,8 @@ def _interface_stimulus(ctx: Context, geometry, result) -> np.ndarray:
     return np.asarray(ctx.stimulus(e, sg, ctx.law.stimulus_factor), float)
 
 
-def _increments(ctx: Context, state: LoopState, result, dt: float):
-    """Ingrowth increments (mm) of attached coated sites over dt, and the clamp count."""
+def _increments(ctx: Context, state: LoopState, result, dt: float, dt_max: float):
+    """Ingrowth increments (mm) of attached coated sites over dt (≤ dt_max), and the clamp count."""
     s = ctx.sites
     dh = np.zeros(len(s))
     clamped = 0
@@ -83,7 +83,7 @@ def _increments(ctx: Context, state: LoopState, result, dt: float):
         if idx.size == 0:
             continue
         h_new, n_clamped = ctx.increment(g, state.h[idx], result.sigma_x[idx], result.sigma_y[idx],
-                                         result.micromotion[idx], dt)
+                                         result.micromotion[idx], dt, dt_max)
         dh[idx] = np.asarray(h_new) - state.h[idx]
         clamped += int(n_clamped)
     return dh, clamped
@@ -102,7 +102,7 @@ def _choose_dt(ctx, state, result, u_free, detached_u):
     if vdet > 0:
         dt_cap = min(dt_cap, lim_i / vdet)
     dt = min(max(state.dt, 1e-12) * 2.0, dt_cap)
-    dh, clamped = _increments(ctx, state, result, dt)
+    dh, clamped = _increments(ctx, state, result, dt, dt_cap)
     for _ in range(ADJUST_ROUNDS):
         big = np.abs(dh).max(initial=0.0)
         if big > lim_i * 1.0000001:
@@ -111,7 +111,7 @@ def _choose_dt(ctx, state, result, u_free, detached_u):
             dt = min(dt_cap, dt * min(4.0, 0.9 * lim_i / big))
         else:
             break
-        dh, clamped = _increments(ctx, state, result, dt)
+        dh, clamped = _increments(ctx, state, result, dt, dt_cap)
     return dt, dh, clamped
 
 

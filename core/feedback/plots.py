@@ -83,7 +83,7 @@ def draw_smax(path: Path, history: History) -> None:
         ax.plot(s[order], smax[-1][order], "-", label=f"{name}, last")
     ax.set_xlabel("s (fraction of interface length from the proximal end)")
     ax.set_ylabel("S_max [MPa]")
-    ax.legend(fontsize=7)
+    ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -101,7 +101,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
         pm.register(obs)
     try:
         status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-        timings = {"global": 0.0, "local": 0.0}
+        timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
         prior = history.statuses()
         if prior and prior[-1] != "running":  # a finished run: nothing to iterate
             status = prior[-1]
@@ -111,7 +111,9 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
                 rec, state, geometry = iterate(ctx, state, geometry)
                 timings["global"] += rec.scalars["t_global_s"]
                 timings["local"] += rec.scalars["t_local_s"]
+                t_obs = time.perf_counter()
                 pm.hook.hipstab_iteration(state=rec)
+                timings["outputs"] += time.perf_counter() - t_obs
                 if rec.status != "running":
                     status, reason = rec.status, rec.reason
                     break
@@ -157,7 +159,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
         get_registry().pm.hook.hipstab_run_start(case=case, out=out)
-        obs = [_HistoryObserver(history), VtuObserver(out),
+        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                _ProgressObserver(case.run.max_iterations, quiet)]
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
@@ -183,7 +185,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        obs = [_HistoryObserver(history), VtuObserver(out),
+        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                _ProgressObserver(case.run.max_iterations, quiet, n)]
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 

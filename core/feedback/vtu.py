@@ -31,15 +31,18 @@ def iteration_mesh(rec):
 
 
 class VtuObserver:
-    """Writes one VTU per iteration and keeps a ParaView .pvd time series index."""
+    """Writes a VTU every ``every`` iterations (and at the last) and keeps a .pvd time series."""
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, every: int = 1):
         self.dir = Path(out) / "vtu"
         self.dir.mkdir(parents=True, exist_ok=True)
+        self.every = every
 
     @hookimpl
     def hipstab_iteration(self, state):
         if state.result is None or state.geometry is None:
+            return
+        if state.iteration % self.every and state.status == "running":
             return
         iteration_mesh(state).write(self.dir / f"iter_{state.iteration:04d}.vtu")
         self._write_pvd()

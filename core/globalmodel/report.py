@@ -122,7 +122,7 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
             msk = st.status == sname
             xy = mesh.nodes[itf.pairs.bone[msk]]
             ax[0].scatter(xy[:, 0], xy[:, 1], s=8, color=colors[sname], label=sname, zorder=3)
-        ax[0].legend(fontsize=7)
+        ax[0].legend(loc="upper right", fontsize=7)  # loc='best' costs ~1 s per figure
     for k, side in enumerate(sides):
         a = ax[1 + k]
         msk = itf.side == side
@@ -136,7 +136,7 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
         a.set_title(f"{side} interface")
         a.set_xlabel("MPa")
         a.set_ylabel("y (mm)")
-        a.legend(fontsize=7)
+        a.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

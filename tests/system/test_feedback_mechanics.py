@@ -43,7 +43,7 @@ def make_case(axial=10000.0, delta=0.01, f=0.3, f0=1.0, s0m=0.00044, s0p=0.00132
     return loads(BASE.format(axial=axial, delta=delta, f=f, f0=f0, s0m=s0m, s0p=s0p, n=n, jac=jac))
 
 
-def grow_or_resorb(g, h, sx, sy, m, dt):
+def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
     rate = np.where(sy < 0, 2e-4, -2e-4) * np.clip(1 - m / 0.1, 0, 1) ** (sy < 0)
     return np.clip(h + rate * dt, 0.02, 0.48), 0
 
@@ -112,7 +112,7 @@ def test_no_interference_no_friction_fails_mechanically(tmp_path):
 
 
 def test_everything_in_the_lazy_zone_stops_at_once(tmp_path):
-    def still(g, h, sx, sy, m, dt):
+    def still(g, h, sx, sy, m, dt, dt_max=None):
         return h.copy(), 0
 
     s = run(make_case(s0m=0.0, s0p=1.0), tmp_path / "r", increment=still, quiet=True)
@@ -136,7 +136,7 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
     case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2))
     seen = set()
 
-    def inc(g, h, sx, sy, m, dt):
+    def inc(g, h, sx, sy, m, dt, dt_max=None):
         seen.add(g)
         return grow_or_resorb(g, h, sx, sy, m, dt)
 

@@ -45,7 +45,7 @@ def test_database_and_direct_modes_agree(case, database, tmp_path):
 
     lookup = DatabaseLookup.open(database)
 
-    def from_db(g, h, sx, sy, m, dt):
+    def from_db(g, h, sx, sy, m, dt, dt_max=None):
         h_new, info = lookup.increment(h, sx, sy, m, dt)
         return h_new, info.clamped
 

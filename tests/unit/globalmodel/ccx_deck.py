@@ -47,7 +47,7 @@ def _lines(values, per_line=8):
 
 
 def write_deck(path: Path, geometry, delta: float, friction: float,
-               penalty: float = 1.0e7, stick_slope: float = 1.0e6) -> dict:
+               penalty: float = 1.0e7, stick_slope: float = 1.0e6, axial_N: float = 0.0) -> dict:
     """Write ``path`` (.inp): CAX8 mesh, materials, supports, bone–stem contact.
 
     The interference ``delta`` (mm, radial) is built into the geometry: the stem is scaled
@@ -55,6 +55,8 @@ def write_deck(path: Path, geometry, delta: float, friction: float,
     contact resolves the overlap. Surface-to-surface penalty contact, linear
     pressure-overclosure with slope ``penalty`` (MPa/mm), Coulomb ``friction`` with
     ``stick_slope`` (MPa/mm). Node ids are hipstab index + 1; element ids likewise.
+    With ``axial_N`` > 0 a second step adds the axial load on the stem top as a uniform
+    pressure (the peak state; step 1 is the rest state).
     """
     mesh = geometry.mesh
     nodes = mesh.nodes.copy()
@@ -102,6 +104,14 @@ def write_deck(path: Path, geometry, delta: float, friction: float,
           "*STEP, INC=200", "*STATIC", "1.0, 1.0",
           "*NODE FILE", "U", "*EL FILE", "S", "*CONTACT FILE", "CDIS, CSTR",
           "*END STEP"]
+    if axial_N:
+        top = set(geometry.load_sets["stem_top"].tolist())
+        faces = _faces_on(elements, nodes, stem_elems, top)
+        ri_top = float(nodes[list(top), 0].max())
+        p = axial_N / (np.pi * ri_top**2)
+        L += ["*STEP, INC=200", "*STATIC", "1.0, 1.0", "*DLOAD"]
+        L += [f"{e + 1}, P{k}, {_F.format(p)}" for e, k in faces]
+        L += ["*NODE FILE", "U", "*EL FILE", "S", "*CONTACT FILE", "CDIS, CSTR", "*END STEP"]
     Path(path).write_text("\n".join(L) + "\n")
     return {"interface_bone_nodes": pairs.bone + 1, "stem_scale": (ri + delta) / ri}
 
@@ -117,7 +127,12 @@ def run_ccx(ccx: str, inp: Path, timeout: float = 120.0) -> subprocess.Completed
 
 def read_frd(path: Path) -> dict[str, dict[int, np.ndarray]]:
     """Last nodal result block of each name in an ASCII .frd: {name: {node: values}}."""
-    out: dict[str, dict[int, np.ndarray]] = {}
+    return {name: blocks[-1] for name, blocks in read_frd_steps(path).items()}
+
+
+def read_frd_steps(path: Path) -> dict[str, list[dict[int, np.ndarray]]]:
+    """Every nodal result block of each name, in step order: {name: [{node: values}, ...]}."""
+    out: dict[str, list[dict[int, np.ndarray]]] = {}
     name, block = None, None
     for line in Path(path).read_text().splitlines():
         if line.startswith(" -4"):
@@ -127,6 +142,6 @@ def read_frd(path: Path) -> dict[str, dict[int, np.ndarray]]:
             vals = [float(v) for v in re.findall(r"-?\d\.\d+E[+-]\d+", line[13:])]
             block[node] = np.array(vals)
         elif name is not None and line.startswith(" -3"):
-            out[name] = block
+            out.setdefault(name, []).append(block)
             name = None
     return out
