@@ -38,6 +38,10 @@ BAD = {
     "self_locking_f": ("coulomb_f = 0.3", "coulomb_f = 0.6", "interface.coulomb_f"),
     "unknown_material": ('"titanium"', '"unobtainium"', "global.implant_material"),
     "bad_param": ('mesh = "coarse"', 'mesh = "coarse"\nparams = { no_such = 1.0 }', "global.params"),
+    "unknown_mesh_count": ('mesh = "coarse"', 'mesh = "coarse"\nmesh_counts = { iface = 12, radial = 3 }',
+                           "global.mesh_counts.radial"),
+    "zero_mesh_count": ('mesh = "coarse"', 'mesh = "coarse"\nmesh_counts = { iface = 0 }', "global.mesh_counts.iface"),
+    "float_mesh_count": ('mesh = "coarse"', 'mesh = "coarse"\nmesh_counts = { iface = 2.5 }', "global.mesh_counts.iface"),
 }
 
 
