@@ -37,6 +37,14 @@ class History:
 
     def __init__(self, group: zarr.Group, path: Path):
         self.group, self.path = group, path
+        self._arrays: dict[str, zarr.Array] = {}
+
+    def _array(self, name: str) -> zarr.Array:
+        """The array ``name``, opened once (opening reads its metadata from disk)."""
+        a = self._arrays.get(name)
+        if a is None:
+            a = self._arrays[name] = self.group[name]
+        return a
 
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
@@ -86,22 +94,22 @@ class History:
     def write(self, rec: IterationRecord) -> None:
         """Write one iteration's row, then mark it committed."""
         i = rec.iteration - 1
-        g = self.group
+        g, a = self.group, self._array
         for name in SITE_FIELDS:
             val = rec.state.last_dh if name == "dh" else rec.sites[name]
-            g[f"sites/{name}"][i] = np.asarray(val)
+            a(f"sites/{name}")[i] = np.asarray(val)
         for sname, fields in rec.surfaces.items():
             for field, val in fields.items():
-                g[f"surfaces/{sname}/{field}"][i] = val
-        g["mesh_nodes"][i] = rec.mesh_nodes
+                a(f"surfaces/{sname}/{field}")[i] = val
+        a("mesh_nodes")[i] = rec.mesh_nodes
         for name in SCALARS:
-            g[f"scalars/{name}"][i] = rec.scalars[name]
-        g["status"][i] = STATUSES.index(rec.status)
+            a(f"scalars/{name}")[i] = rec.scalars[name]
+        a("status")[i] = STATUSES.index(rec.status)
         if rec.reason:
             reasons = dict(g.attrs.get("reasons", {}))
             reasons[str(rec.iteration)] = rec.reason
             g.attrs["reasons"] = reasons
-        g["committed"][i] = True
+        a("committed")[i] = True
 
     def site(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n
