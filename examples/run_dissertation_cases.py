@@ -70,7 +70,6 @@ def main() -> None:
             jobs[p] = pool.submit(run_one, str(p), str(out), args.mesh, args.max_iterations, args.db_step)
         for p, fut in jobs.items():
             s = fut.result()
-            s.pop("timings", None)
             (args.out / p.parent.name / p.stem / "summary_with_wall.json").write_text(json.dumps(s, indent=2))
     print(f"overrides: mesh={args.mesh} max_iterations={args.max_iterations} db_step={args.db_step}")
     print("| case | status | iterations | calcar mm² | lateral corner mm² | interface resorbed mm (med / lat) "
@@ -81,6 +80,41 @@ def main() -> None:
         f = d / "summary_with_wall.json"
         if f.exists():
             print(row(f"{p.parent.name}/{p.stem}", json.loads(f.read_text())))
+    print_solver_statistics(args.out, paths)
+
+
+def print_solver_statistics(out: Path, paths) -> None:
+    """Contact Newton steps per state over every iteration of every case, and the time split."""
+    import numpy as np
+
+    from hipstab.core.feedback.history import History
+
+    steps = {"rest": [], "peak": []}
+    split = {"global": 0.0, "local": 0.0, "outputs": 0.0, "total": 0.0}
+    failures = []
+    for p in paths:
+        d = out / p.parent.name / p.stem
+        if not (d / "history.zarr").exists():
+            continue
+        h = History.open(d / "history.zarr")
+        for state in steps:
+            v = h.scalar(f"newton_{state}")
+            steps[state].extend(v[np.isfinite(v)].tolist())
+        s = json.loads((d / "summary.json").read_text())
+        for k in split:
+            split[k] += s.get("timings", {}).get(k, 0.0)
+        if s["status"] == "failure" and "converge" in s.get("reason", ""):
+            failures.append(f"{p.parent.name}/{p.stem}: {s['reason']}")
+    for state, v in steps.items():
+        if v:
+            print(f"contact Newton steps, {state} state: median {np.median(v):.0f}, max {max(v):.0f} "
+                  f"over {len(v)} analyses")
+    if split["total"]:
+        rest = split["total"] - split["global"] - split["local"] - split["outputs"]
+        print(f"time split over all cases: global {split['global']:.0f} s, local {split['local']:.0f} s, "
+              f"outputs (history, VTU, progress) {split['outputs']:.0f} s, other {rest:.0f} s, "
+              f"total {split['total']:.0f} s (sum of per-case run times)")
+    print("contact non-convergence: " + ("; ".join(failures) if failures else "none"))
 
 
 if __name__ == "__main__":

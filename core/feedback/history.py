@@ -29,7 +29,7 @@ SITE_FIELDS = {
 }
 SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
-           "contact_iterations")
+           "contact_iterations", "newton_rest", "newton_peak")
 
 
 class History:

@@ -228,7 +228,9 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
     scalars = {"time": float(state.time), "dt": float(dt), "dt_scale": float(state.dt_scale),
                "clamped": float(clamped), "t_global_s": t_global, "t_local_s": t_local,
                "worst_jacobian": float(worst),
-               "contact_iterations": float(result.timings.get("contact_iterations", 0))}
+               "contact_iterations": float(result.timings.get("contact_iterations", 0)),
+               "newton_rest": float(result.timings.get("newton_rest", np.nan)),
+               "newton_peak": float(result.timings.get("newton_peak", np.nan))}
     return IterationRecord(iteration=k, time=float(state.time), dt=float(dt), status=status,
                            reason=reason, state=state, sites=site, surfaces=surf,
                            mesh_nodes=nodes.copy(), scalars=scalars, result=result, geometry=geometry)

@@ -139,6 +139,7 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     timings["factorisation_s"] = time.perf_counter() - t1
     rest_c = solve_contact(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
     account(rest_c)
+    timings["newton_rest"] = rest_c.iterations
     if not rest_c.converged:
         return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu), None)
     rest = _state(geometry, rest_c, E, nu)
@@ -149,6 +150,7 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
                             u_ref=cur.u, lam0=cur.force_n, z0=-cur.force_t, alpha0=cur.rigid,
                             max_slip=max_slip)
         account(cur)
+        timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
         if not cur.converged:
             return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
     peak_c = attrs.evolve(cur, slip=pairs.operators(n)[1] @ (cur.u - rest_c.u))
