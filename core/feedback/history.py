@@ -10,6 +10,7 @@ last; a killed run resumes after its last committed row. Attributes hold the cas
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import zarr
+from zarr.core.sync import sync
 
 from hipstab.core.errors import InputError
 
@@ -38,6 +40,8 @@ class History:
     def __init__(self, group: zarr.Group, path: Path):
         self.group, self.path = group, path
         self._arrays: dict[str, zarr.Array] = {}
+        self._writer = None  # background writer of write_behind(), created on first use
+        self._pending = None
 
     def _array(self, name: str) -> zarr.Array:
         """The array ``name``, opened once (opening reads its metadata from disk)."""
@@ -91,25 +95,61 @@ class History:
             raise InputError("committed rows are not contiguous (store damaged)", file=str(self.path))
         return n
 
+    def write_behind(self, rec: IterationRecord) -> None:
+        """Queue ``rec`` to be written (in order, by one background thread) while the caller
+        goes on with the next iteration; :meth:`flush` waits for it. A failed write is raised
+        by the next call or by ``flush``. Rows still count only once committed, so a killed
+        run loses at most the rows in flight and resumes as before."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.flush()
+        if self._writer is None:
+            self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hipstab-history")
+        self._pending = self._writer.submit(self.write, rec)
+
+    def flush(self) -> None:
+        """Wait for the queued row (if any); raise its error."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def close(self) -> None:
+        """Flush and stop the background writer."""
+        try:
+            self.flush()
+        finally:
+            if self._writer is not None:
+                self._writer.shutdown(wait=True)
+                self._writer = None
+
     def write(self, rec: IterationRecord) -> None:
         """Write one iteration's row, then mark it committed."""
         i = rec.iteration - 1
-        g, a = self.group, self._array
-        for name in SITE_FIELDS:
-            val = rec.state.last_dh if name == "dh" else rec.sites[name]
-            a(f"sites/{name}")[i] = np.asarray(val)
-        for sname, fields in rec.surfaces.items():
-            for field, val in fields.items():
-                a(f"surfaces/{sname}/{field}")[i] = val
-        a("mesh_nodes")[i] = rec.mesh_nodes
-        for name in SCALARS:
-            a(f"scalars/{name}")[i] = rec.scalars[name]
-        a("status")[i] = STATUSES.index(rec.status)
+        g = self.group
+        row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
+               for name in SITE_FIELDS]
+        row += [(f"surfaces/{sname}/{field}", np.asarray(val))
+                for sname, fields in rec.surfaces.items() for field, val in fields.items()]
+        row += [("mesh_nodes", rec.mesh_nodes), ("status", STATUSES.index(rec.status))]
+        row += [(f"scalars/{name}", rec.scalars[name]) for name in SCALARS]
+        self._write_row(i, row)
         if rec.reason:
             reasons = dict(g.attrs.get("reasons", {}))
             reasons[str(rec.iteration)] = rec.reason
             g.attrs["reasons"] = reasons
-        a("committed")[i] = True
+        self._array("committed")[i] = True
+
+    def _write_row(self, i: int, row: list[tuple[str, Any]]) -> None:
+        """Write row ``i`` of every named array; all writes have finished when this returns.
+
+        The writes are issued together on zarr's event loop (one round trip instead of one per
+        array: half the CPU time of a row)."""
+        arrays = [(self._array(name), value) for name, value in row]
+
+        async def write_all():
+            await asyncio.gather(*(arr._async_array.setitem(i, value) for arr, value in arrays))
+
+        sync(write_all())
 
     def site(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n

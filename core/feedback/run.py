@@ -53,7 +53,7 @@ class _HistoryObserver:
 
     @hookimpl
     def hipstab_iteration(self, state):
-        self.history.write(state)
+        self.history.write_behind(state)  # overlaps the next iteration; flushed by _loop
 
 
 class _ProgressObserver:
@@ -120,6 +120,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
                 if state.time >= ctx.max_time:
                     status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
                     break
+        history.flush()
         history.group.attrs.update({"final_status": status, "final_reason": reason})
         from .summary import write_outputs
 
@@ -128,6 +129,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
         pm.hook.hipstab_run_end(summary=summary)
         return summary
     finally:
+        history.close()
         for obs in observers:
             pm.unregister(obs)
 
