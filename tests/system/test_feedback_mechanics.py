@@ -174,3 +174,25 @@ def test_a_plugin_observer_sees_every_iteration(tmp_path):
     finally:
         pm.unregister(obs)
     assert [i for i, _ in seen] == [1, 2, 3] == list(range(1, s["iterations"] + 1))
+
+
+def test_history_written_behind_the_loop_keeps_order_and_reports_errors(tmp_path, monkeypatch):
+    """Rows are written by a background thread: every row is committed by the end of a run,
+    in order, and a failed write stops the run with that error (rows before it committed)."""
+    s = run(make_case(n=4), tmp_path / "ok", increment=grow_or_resorb, quiet=True)
+    h = History.open(tmp_path / "ok" / "history.zarr")
+    assert h.n_committed == s["iterations"] == 4
+    assert np.all(np.diff(h.scalar("time")) > 0)
+
+    original, calls = History.write, {"n": 0}
+
+    def failing(self, rec):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError(28, "No space left on device")
+        return original(self, rec)
+
+    monkeypatch.setattr(History, "write", failing)
+    with pytest.raises(OSError, match="No space"):
+        run(make_case(n=6), tmp_path / "full", increment=grow_or_resorb, quiet=True)
+    assert History.open(tmp_path / "full" / "history.zarr").n_committed == 2
