@@ -25,9 +25,11 @@ from hipstab.core.errors import InputError
 from hipstab.core.materials import Material
 
 SIDES = ("medial", "lateral", "both")
-WALLS = ("roller", "fixed")
+WALLS = ("roller", "fixed", "free")
 MESHES = ("coarse", "default", "fine")
 LOCAL_MODES = ("database", "direct")
+INTERFERENCE_RULES = ("constant", "resorption")
+NO_CAP = "none"
 SMOOTH = "smooth"
 
 
@@ -82,6 +84,20 @@ def _f(default, unit, doc, validator=None):
 Distribution = tuple[tuple[float, float], ...]
 
 
+def _tau_cap_ok(instance, attribute, value):
+    if isinstance(value, str):
+        if value != NO_CAP:
+            raise ValueError(f"must be a stress in MPa or {NO_CAP!r}, got {value!r}")
+    elif not value > 0:
+        raise ValueError(f"must be > 0 (MPa) or {NO_CAP!r}, got {value}")
+
+
+def _tau_cap(value, _type):
+    if isinstance(value, str):
+        return value
+    return _strict(float, (int, float))(value, float)
+
+
 def _interference_ok(instance, attribute, value):
     if isinstance(value, tuple):
         if not value:
@@ -121,7 +137,7 @@ class SegmentSpec:
     to: float = _f(1.0, "1", "end, fraction of interface length from the proximal end", _fraction)
     model: str = _f("screw", "", "registered local plugin, or 'smooth'")
     initial_ingrowth_mm: float = _f(0.48, "mm", "initial ingrowth", _nonneg)
-    wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded)", _one_of(WALLS))
+    wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded) | free (traction-free)", _one_of(WALLS))
     interference_mm: float | None = _f(None, "mm", "overrides [interface] interference_mm", _interference_ok)
     coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f", v.optional(_nonneg))
 
@@ -138,9 +154,18 @@ class InterfaceSection:
                                                _interference_ok)
     initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _nonneg)
     coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)", _nonneg)
-    tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
+    tau_cap_MPa: float | str = _f(50.0, "MPa", "bone shear strength, cap of S_max; \"none\": uncapped",
+                                  _tau_cap_ok)
     k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
     max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
+    interference_rule: str = _f("constant", "", "constant: δ0 until a site detaches | resorption: "
+                                "δ0 less the ingrowth lost below the initial ingrowth, ≥ 0",
+                                _one_of(INTERFERENCE_RULES))
+
+    @property
+    def tau_cap(self) -> float:
+        """τ_cap in MPa as a number (inf for "none")."""
+        return math.inf if self.tau_cap_MPa == NO_CAP else float(self.tau_cap_MPa)
 
     @segments.validator
     def _cover(self, attribute, value):
@@ -234,6 +259,7 @@ def _make_converter() -> cattrs.Converter:
     c.register_structure_hook(bool, _strict(bool, bool))
     c.register_structure_hook(str, _strict(str, str))
     c.register_structure_hook(float | Distribution, _interference)
+    c.register_structure_hook(float | str, _tau_cap)
     c.register_structure_hook(float | None, lambda x, t: None if x is None else _strict(float, (int, float))(x, t))
     c.register_unstructure_hook(float | Distribution,
                                 lambda x: [list(p) for p in x] if isinstance(x, tuple) else x)

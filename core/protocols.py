@@ -15,7 +15,7 @@ import attrs
 import numpy as np
 
 SegmentRole = Literal["front", "wall", "side", "top", "symmetry", "implant"]
-WallCondition = Literal["roller", "fixed"]
+WallCondition = Literal["roller", "fixed", "free"]
 
 
 def _counts_valid(instance, attribute, value):

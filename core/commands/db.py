@@ -132,7 +132,7 @@ def register(subparsers) -> None:
     p.add_argument("plugin", metavar="PLUGIN", help="a registered local model (screw, bead, ...)")
     p.add_argument("--step", type=float, default=1.0, metavar="MPA",
                    help="stress grid step over -30…30 MPa (default 1)")
-    p.add_argument("--wall", choices=("roller", "fixed"), default="roller")
+    p.add_argument("--wall", choices=("roller", "fixed", "free"), default="roller")
     p.add_argument("--plan", choices=("default", "fine"), default="default",
                    help="BEM mesh plan")
     p.add_argument("--out", type=Path, required=True, metavar="PATH", help="zarr store to write")

@@ -48,8 +48,8 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
         settings = LocalSettings(plan=plan, sampling_depth_mm=sampling_depth_mm, **extra)
     except (TypeError, ValueError) as exc:
         raise InputError(str(exc), field="settings") from None
-    if wall not in ("roller", "fixed"):
-        raise InputError(f"must be roller or fixed, got {wall!r}", field="--wall")
+    if wall not in ("roller", "fixed", "free"):
+        raise InputError(f"must be roller, fixed or free, got {wall!r}", field="--wall")
     result = simulate(model, sigma_x, sigma_y, h0, wall, settings)
 
     out = Path(out)
@@ -101,7 +101,7 @@ def register(subparsers) -> None:
     p.add_argument("--sigma-y", type=float, required=True, metavar="SY",
                    help="stress on the top, normal to the implant (MPa)")
     p.add_argument("--h0", type=float, required=True, metavar="H", help="initial ingrowth (mm)")
-    p.add_argument("--wall", choices=("roller", "fixed"), default="roller",
+    p.add_argument("--wall", choices=("roller", "fixed", "free"), default="roller",
                    help="bone on the implant wall: frictionless (roller) or bonded (fixed)")
     p.add_argument("--plan", choices=("default", "fine"), default="default", help="BEM mesh plan")
     p.add_argument("--sampling-depth", type=float, default=0.005, metavar="MM",

@@ -276,8 +276,8 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     path = Path(path)
     settings = default_settings() if settings is None else settings
     simulate = default_simulate() if simulate is None else simulate
-    if wall not in ("roller", "fixed"):
-        raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
+    if wall not in ("roller", "fixed", "free"):
+        raise InputError(f"wall must be roller, fixed or free, got {wall!r}", field="wall")
     grid = StressGrid(step=step) if grid is None else grid
     ident = identity(model, wall, settings, grid, times, min(chunk_y, grid.n))
     ident["code_fingerprint"] = code_fingerprint(model)

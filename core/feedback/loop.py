@@ -16,7 +16,7 @@ from hipstab.core.fem.quality import check_quality
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
 
-from .sites import Sites, site_f_eff, site_s_max
+from .sites import Sites, interference_now, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState
 
 ACTIVE_MM = 1e-9
@@ -45,6 +45,7 @@ class Context:
     periosteal: bool
     max_time: float
     quality_threshold: float = 0.2
+    interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
 
 
 def initial_state(ctx: Context, f_eff0: float) -> LoopState:
@@ -132,7 +133,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     t0 = _time.perf_counter()
     s = ctx.sites
     k = state.iteration + 1
-    delta = np.where(state.detached, -state.gap, s.interference)
+    delta = np.where(state.detached, -state.gap, interference_now(ctx.interference_rule, s, state.h))
     f_now = np.where(state.detached, 0.0, state.f_eff)
     result = two_state_analysis(geometry, f_now, delta, ctx.loads, max_slip=ctx.max_slip,
                                 stimulus_factor=ctx.law.stimulus_factor, stimulus=ctx.stimulus)

@@ -40,7 +40,8 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
-                  increment=increment, tau_cap=case.interface.tau_cap_MPa,
+                  increment=increment, tau_cap=case.interface.tau_cap,
+                  interference_rule=case.interface.interference_rule,
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian)

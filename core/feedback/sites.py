@@ -117,3 +117,24 @@ def site_f_eff(sites: Sites, s_max: np.ndarray, pressure: np.ndarray) -> np.ndar
     """f_eff per site (eq. 8); smooth sites keep their plain Coulomb f."""
     f = effective_friction(s_max, pressure)
     return np.where(sites.coated, f, sites.coulomb_f)
+
+
+def interference_now(rule: str, sites: Sites, h: np.ndarray) -> np.ndarray:
+    """Radial interference δ per site (mm) under ``[interface] interference_rule``.
+
+    ``constant``: δ0 (the loop replaces it by the gap once a site detaches). ``resorption``:
+    bone lost below the initial ingrowth takes the overclosure with it,
+    δ = max(0, δ0 − max(0, h_init − h)); ingrowth beyond h_init leaves δ0 (smooth sites,
+    h ≡ 0 = h_init, keep δ0).
+
+    >>> s = Sites(*(np.zeros(2),) * 4, (), np.zeros(2), np.full(2, 0.01), *(np.zeros(2),) * 2,
+    ...           np.full(2, 0.25))
+    >>> interference_now("resorption", s, np.array([0.245, 0.30])).round(4).tolist()
+    [0.005, 0.01]
+    """
+    if rule == "constant":
+        return sites.interference
+    if rule == "resorption":
+        lost = np.maximum(0.0, sites.h_init - np.asarray(h, float))
+        return np.maximum(0.0, sites.interference - lost)
+    raise ValueError(f"interference_rule must be constant or resorption, got {rule!r}")

@@ -23,9 +23,22 @@ from attrs import validators as v
 from hipstab.core.materials import BONE, Material
 from hipstab.core.remodeling import RemodelingLaw
 
-__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES"]
+__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition"]
 
 STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit")
+WALLS = ("roller", "fixed", "free")
+"""Bone on the implant wall: frictionless contact (normal displacement 0, zero shear),
+bonded (zero displacement), or traction-free (the dissertation's "free surface", Fig. 8b)."""
+
+
+def wall_condition(wall: str):
+    """The BEM boundary condition of a wall condition name (``WALLS``)."""
+    from hipstab.core.bem import Fixed, Free, Roller
+
+    try:
+        return {"roller": Roller, "fixed": Fixed, "free": Free}[wall]()
+    except KeyError:
+        raise ValueError(f"wall must be one of {', '.join(WALLS)}, got {wall!r}") from None
 
 
 def _positive(instance, attribute, value):
@@ -88,8 +101,8 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
         it), MPa, compression negative.
     h0 : float
         Initial ingrowth at B, within [model.h_min, model.h_max], mm.
-    wall : {"roller", "fixed"}
-        Bone on the implant wall: frictionless contact or bonded.
+    wall : {"roller", "fixed", "free"}
+        Bone on the implant wall: frictionless contact, bonded, or traction-free.
     micromotion_mm : float
         Interface micromotion M; deposition is scaled by max(0, 1 − M/Mc) (eq. 6).
     t_end : float
@@ -107,8 +120,7 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
     """
     from .loop import run
 
-    if wall not in ("roller", "fixed"):
-        raise ValueError(f"wall must be 'roller' or 'fixed', got {wall!r}")
+    wall_condition(wall)        # ValueError for an unknown name
     if not (model.h_min <= h0 <= model.h_max):
         raise ValueError(f"h0 = {h0} mm outside [{model.h_min}, {model.h_max}] mm of {model.name}")
     if not t_end >= 0:

@@ -7,7 +7,8 @@ velocity U of eq. 5 (deposition scaled by eq. 6 for a micromotion), choose Δt f
 movement limit (:mod:`.stepping`) and move every node by U·Δt along its outward normal.
 The front's ends stay on their supports: A on the symmetry line, B on the implant wall
 (where the moved front's tangent line meets the wall, then ``model.slide_to_wall``), the
-ends of extra surfaces on their neighbouring segments. The moved nodes are smoothed
+ends of extra surfaces on their neighbouring segments (kept on their own stretch of them by
+``model.place_surface_end`` when the model has it). The moved nodes are smoothed
 lightly, kept inside the cell (``model.clip_to_cell`` when the model has it) and re-seeded
 at equal arc length along a spline through them.
 """
@@ -50,16 +51,24 @@ def _moved_end(moved, neighbour, at_start):
     return hit
 
 
-def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
+def _move_surface(model, cell, run, nodes, normals, u, dt, main=None):
+    """Moved nodes of one surface; ``main`` is the moved main front (None: this is it)."""
     moved = nodes + smooth_increments(u[:, None] * dt * normals, SMOOTHING)
     start = _moved_end(moved, cell[run.before], True)
     end = _moved_end(moved, cell[run.after], False)
-    if is_main:
+    if main is None:
         # A stays on the symmetry line x = 0, and by symmetry the front crosses it
         # perpendicularly: zero slope at A (one-sided quadratic, dy/dx = 0)
         y_a = (4.0 * moved[1, 1] - moved[2, 1]) / 3.0 if len(moved) >= 3 else start[1]
         start = np.array([0.0, y_a])
         end = np.asarray(model.slide_to_wall(end), float)
+    else:
+        # an extra surface's ends must stay on their own stretch of the neighbouring
+        # segments (the neighbour's full line/circle reaches past B, into the slot mouth...)
+        place = getattr(model, "place_surface_end", None)
+        if place is not None:
+            start = np.asarray(place(run.name, cell[run.before].name, start, main), float)
+            end = np.asarray(place(run.name, cell[run.after].name, end, main), float)
     moved[0], moved[-1] = start, end
     clip = getattr(model, "clip_to_cell", None)
     if clip is not None:
@@ -106,8 +115,9 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
         if status is not None:
             break
         dt = ctrl.dt(u_max, t, t_end)
-        moved = [_move_surface(model, cell, r, x, n, u, dt, r.name == MAIN and k == 0)
-                 for k, (r, (x, n), u) in enumerate(zip(runs, states, us))]
+        moved = [_move_surface(model, cell, runs[0], *states[0], us[0], dt)]
+        moved += [_move_surface(model, cell, r, x, n, u, dt, moved[0])
+                  for r, (x, n), u in zip(runs[1:], states[1:], us[1:])]
         h_b, h_m = model.depth_at_wall(moved[0][-1]), -float(moved[0][0, 1])
         ctrl.accept(dt, h_b - hbs[-1], h_m - hms[-1])
         t = t_end if t + dt >= t_end else t + dt

@@ -26,7 +26,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.bem import Arc, Free, Line, NormalStress, Roller
+from hipstab.core.local import wall_condition
 from hipstab.core.friction import wedge_s_max
 from hipstab.core.local.front import element_curves
 from hipstab.core.params import param
@@ -114,7 +115,7 @@ class BeadModel:
         centre = (d / 2, -r)
         phi_b = math.atan2(b[1] - centre[1], b[0] - centre[0])
         c, dd, e = np.array([d / 2, 0.0]), np.array([d / 2, top]), np.array([0.0, top])
-        bead_bc = Fixed() if wall == "fixed" else Roller()
+        bead_bc = wall_condition(wall)
         return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
                 + (CellSegment("BC", "wall", Arc(centre, r, phi_b, math.pi / 2), bead_bc),
                    CellSegment("CD", "side", Line(c, dd), NormalStress(sigma_x)),

@@ -12,7 +12,11 @@ corner, F = M / h_i (medial compression > 0); ``axial_N`` downward at the top mi
 Variant B adds a greater-trochanter block — an idealisation, default x ∈ [R, R + 15],
 y ∈ [L − 40, L], bone material and thickness w_b — loaded by ``abductor_axial_N`` pulling
 proximally at the middle of its top and a couple ``abductor_moment_Nmm`` as ±F2 at its top
-corners (F2 = M2 / width; positive = lateral corner pulled up).
+corners (F2 = M2 / width; positive = lateral corner pulled up). Trochanter options (issue 12;
+the dissertation gives neither the block's shape nor how P2 is applied): ``trochanter_width``,
+``trochanter_height``, ``trochanter_taper`` (the block narrows toward its lower edge),
+``abductor_spread`` (P2 at the top's middle node or spread uniformly over the top) and
+``abductor_medial_ratio`` (Table 4's medial component, left out by default).
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ MESH_PLANS = {
     "default": dict(wall=1, stem=2, inner=2, below=32, iface=32, top=4),
     "fine": dict(wall=1, stem=4, inner=4, below=12, iface=20, top=12),
 }
+SPREADS = ("point", "top")
 VARIANTS = {"A": dict(R=15.0, r=10.0, h_b=5.0, h_p=30.0), "B": dict(R=20.0, r=10.0, h_b=10.0, h_p=40.0)}
 
 
@@ -65,6 +70,14 @@ class SideplateModel:
     stem_protrusion: float = param(15.0, "mm", "stem top above the bone top", gt=0)
     trochanter_width: float = param(15.0, "mm", "variant B: lateral extent of the trochanter block", gt=0)
     trochanter_height: float = param(40.0, "mm", "variant B: trochanter block height below the bone top", gt=0)
+    trochanter_taper: float = param(0.0, "1", "variant B: fraction of the block's lateral width lost "
+                                    "linearly from its top to its lower edge (0: rectangle)", ge=0, lt=1)
+    abductor_spread: str = attrs.field(default="point", validator=attrs.validators.in_(SPREADS), metadata={
+        "unit": "", "doc": "variant B: abductor_axial_N at the middle node of the block's top (point) "
+                           "or as a uniform traction over the top (top)"})
+    abductor_medial_ratio: float = param(0.0, "1", "variant B: medial (-x) abductor force component as a "
+                                         "fraction of abductor_axial_N, applied like it (Table 4: "
+                                         "1342/2055 = 0.653)", ge=0)
 
     def __attrs_post_init__(self):
         if not self.embedded_length < self.bone_length:
@@ -105,6 +118,8 @@ class SideplateModel:
                              np.linspace(r, hp / 2, p["wall"] + 1)])
         b.add_block("plate", xp, yb, d["w_p"], group="bone", own_geometry=True)
         mesh = b.build()
+        if self.variant == "B" and self.trochanter_taper:
+            mesh = self._tapered(mesh, R, L)
         xy = mesh.nodes
         yb_n = _fine(yb)
         yi = yb_n[yb_n >= tip - 1e-9][::-1]
@@ -144,6 +159,26 @@ class SideplateModel:
                               materials={"bone": BONE, "plate": BONE, "stem": implant}, interface=itf,
                               surfaces=surfaces, fixed_dofs=fixed, load_sets=sets, info=info)
 
+    def _tapered(self, mesh, R: float, L: float):
+        """The mesh with the trochanter block's nodes (x > R) pulled toward x = R, linearly
+        from none at the bone top to ``trochanter_taper`` at the block's lower edge."""
+        xy = mesh.nodes.copy()
+        block = xy[:, 0] > R + 1e-9
+        scale = 1.0 - self.trochanter_taper * (L - xy[block, 1]) / self.trochanter_height
+        xy[block, 0] = R + (xy[block, 0] - R) * scale
+        return attrs.evolve(mesh, nodes=xy, geom=xy[mesh.elements])
+
+    def _top_weights(self, n: int) -> np.ndarray:
+        """Nodal shares of a uniform traction over the block's top (quadratic edges, 1:4:1)."""
+        if self.abductor_spread == "point":
+            w = np.zeros(n)
+            w[n // 2] = 1.0
+            return w
+        w = np.zeros(n)
+        for k in range(0, n - 2, 2):
+            w[k:k + 3] += (1.0, 4.0, 1.0)
+        return w / w.sum()
+
     def loads(self, geometry: GlobalGeometry, moment_Nmm: float = 80000.0, axial_N: float = 0.0,
               abductor_axial_N: float = 0.0, abductor_moment_Nmm: float = 0.0) -> np.ndarray:
         """Nodal forces (N): stem-top couple and axial load; variant B abductor P2 and M2."""
@@ -158,7 +193,9 @@ class SideplateModel:
                 raise ValueError("abductor loads need variant 'B'")
             tt = geometry.load_sets["trochanter_top"]
             F2 = abductor_moment_Nmm / self.trochanter_width
-            f[tt[len(tt) // 2], 1] += abductor_axial_N
+            w = self._top_weights(len(tt))
+            f[tt, 1] += abductor_axial_N * w
+            f[tt, 0] -= self.abductor_medial_ratio * abductor_axial_N * w
             f[tt[0], 1] -= F2
             f[tt[-1], 1] += F2
         return f

@@ -24,7 +24,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.core.bem import Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.bem import Free, Line, NormalStress, Roller
+from hipstab.core.local import wall_condition
 from hipstab.core.friction import wedge_s_max
 from hipstab.core.local.front import element_curves
 from hipstab.core.params import param
@@ -106,7 +107,7 @@ class ScrewModel:
         c = np.array([self.half_pitch, 0.0])
         d = np.array([self.half_pitch, self.block_height_mm])
         e = np.array([0.0, self.block_height_mm])
-        flank_bc = Fixed() if wall == "fixed" else Roller()
+        flank_bc = wall_condition(wall)
         return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
                 + (CellSegment("BC", "wall", Line(b, c), flank_bc),
                    CellSegment("CD", "side", Line(c, d), NormalStress(sigma_x)),

@@ -27,12 +27,15 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.bem import Arc, Free, Line, NormalStress, Roller
+from hipstab.core.local import wall_condition
 from hipstab.core.local.front import element_curves
 from hipstab.core.params import param
 from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
 
 CORNERS = ("none", "sharp", "rounded")
+END_MARGIN = 0.25
+"""Closest approach of a cavity end to B, the corner or the cell side, × cavity radius."""
 
 
 @attrs.frozen
@@ -125,13 +128,36 @@ class SlotModel:
         p[inside & ~to_wall, 1] = 0.0
         return p
 
+    def place_surface_end(self, surface, neighbour, point, front) -> np.ndarray:
+        """An end of the corner cavity kept on its own stretch of its neighbour (mm).
+
+        The cavity's wall end stays on the wall x = w/2 between B (the end of the moved main
+        ``front``) and the mouth corner (the start of the rounding), its surface end on y = 0
+        between the corner and the cell side, each at least ``END_MARGIN × ρc`` from those
+        limits. The neighbour's full line would take it past B and the slot bottom or into
+        the slot mouth (issue 12); the cell cannot represent a cavity merging with the front.
+        """
+        p = np.asarray(point, dtype=float).copy()
+        if surface != "CV":
+            return p
+        w2, rr = self.width_mm / 2, self.corner_rounding_mm if self.corner == "rounded" else 0.0
+        m = END_MARGIN * self.corner_cavity_radius_mm
+        if neighbour == "BC":
+            y_b = float(np.asarray(front)[-1][1])
+            lo, hi = y_b + m, -rr - m
+            return np.array([w2, min(max(p[1], lo), hi) if lo < hi else 0.5 * (lo + hi)])
+        if neighbour == "CD":
+            lo, hi = w2 + rr + m, self.pitch_mm / 2 - m
+            return np.array([min(max(p[0], lo), hi), 0.0])
+        return p
+
     def outline(self, front, wall, sigma_x, sigma_y, surfaces=()):
         """A→B front, B→C slot wall (fixed/roller) [, C→C' corner cavity (Free, remodeling)],
         C→D implant surface (roller), D→E side (σx), E→F top (σy), F→A symmetry; CCW."""
         front = np.asarray(front, dtype=float)
         w2, p2, top = self.width_mm / 2, self.pitch_mm / 2, self.block_height_mm
         a, b = front[0], front[-1]
-        wall_bc = Fixed() if wall == "fixed" else Roller()
+        wall_bc = wall_condition(wall)
         if self.corner == "none":
             c0 = c1 = np.array([w2, 0.0])
             cavity = ()
