@@ -1,0 +1,345 @@
+"""Markdown of docs/reproduction.md from the numbers of examples/reproduce.py (no computing).
+
+Every verdict is a stated test on those numbers; the criteria are printed with the tables.
+"""
+
+from __future__ import annotations
+
+ZERO_MM = 0.002      # |X| below this counts as 0 when comparing signs (Table 1)
+TOL_MM = 0.010       # Table 1 agreement: same signs and |Δ| ≤ this for X_m and X_b
+H_SCREW = 0.5        # screw tooth height H, mm
+COMPLETE = 0.9       # Fig. 13 "almost complete": h/H ≥ this
+CORNER = (0.1, 0.0)  # slot mouth corner (sharp cavity centre), mm
+
+
+def _default_ds():
+    from hipstab.core.local import LocalSettings
+
+    return LocalSettings().sampling_depth_mm
+
+
+def _find(results, **want):
+    keys = ("kind", "sx", "sy", "h0", "wall", "ds", "plan", "step")
+    for r in results:
+        job = dict(zip(keys, r["job"]))
+        if all(job[k] == v for k, v in want.items()):
+            return r
+    return None
+
+
+def _sign(x):
+    return 0 if abs(x) < ZERO_MM else (1 if x > 0 else -1)
+
+
+def _t1_ok(r, dm, db):
+    if r is None or "h_b" not in r:
+        return False
+    xm, xb = r["h_m"], r["h_b"]
+    return (_sign(xm) == _sign(dm) and _sign(xb) == _sign(db)
+            and abs(xm - dm) <= TOL_MM and abs(xb - db) <= TOL_MM)
+
+
+def _cell(r):
+    if r is None:
+        return "—"
+    if "error" in r:
+        return "error"
+    return f"{r['h_m']:+.4f} / {r['h_b']:+.4f}"
+
+
+def _um(ds):
+    return f"{ds * 1000:g} µm"
+
+
+class Tally:
+    def __init__(self):
+        self.rows = []
+
+    def add(self, ref, finding, number, verdict, flip=""):
+        self.rows.append((ref, finding, number, verdict, flip))
+
+    def counts(self):
+        out = {}
+        for r in self.rows:
+            out[r[3]] = out.get(r[3], 0) + 1
+        return out
+
+
+def _table1(lines, res, rows, ds_list, dflt, tally, step):
+    lines += ["## Table 1 — slot, σx = σy = −20 MPa", "",
+              f"X_m / X_b in mm (final ingrowth at the mid line / at the wall). Movement limit "
+              f"{step} mm per step, mesh of 26 elements (+4 on the corner cavity); `fine` = every "
+              "count × 2 (the dissertation's 48-element check). Agreement: the signs of X_m and "
+              f"X_b match (|X| < {ZERO_MM} mm counts as 0) and both differ by ≤ {TOL_MM} mm. The "
+              "dissertation's \"free\" wall is run as traction-free (`wall = \"free\"`); the roller "
+              "wall, this code's earlier reading of it, is shown in its own row.", ""]
+    head = "| X_i | wall | corner | dissertation | " + " | ".join(f"d_s {_um(d)}" for d in ds_list)
+    head += f" | fine mesh, d_s {_um(dflt)} | verdict (d_s {_um(dflt)}) |"
+    lines += [head, "|" + "---|" * (6 + len(ds_list))]
+    flips = []
+    for xi, wall, corner, dm, db in rows:
+        for w in ((wall, "roller") if wall == "free" else (wall,)):
+            kind = f"slot:{corner}"
+            cells = [_cell(_find(res, kind=kind, h0=xi, wall=w, ds=d, plan="default")) for d in ds_list]
+            fine = _find(res, kind=kind, h0=xi, wall=w, ds=dflt, plan="fine")
+            ok = [_t1_ok(_find(res, kind=kind, h0=xi, wall=w, ds=d, plan="default"), dm, db) for d in ds_list]
+            here = dict(zip(ds_list, ok)).get(dflt, False)
+            verdict = "agrees" if here else "disagrees"
+            lines.append(f"| {xi} | {w} | {corner} | {dm:+.4f} / {db:+.4f} | " + " | ".join(
+                c + (" ✓" if o else "") for c, o in zip(cells, ok)) + f" | {_cell(fine)} | {verdict} |")
+            name = f"Table 1, X_i {xi}, {w} wall, corner {corner}"
+            if w == wall:
+                flip = ""
+                if not here:
+                    good = [_um(d) for d, o in zip(ds_list, ok) if o]
+                    flip = (f"agrees at d_s {', '.join(good)}" if good else "no d_s of the study")
+                    flips.append((name, flip))
+                tally.add("§3.2–3.3, Table 1", name.replace("Table 1, ", "") + f": X_m {dm:+.4f}, X_b {db:+.4f} mm",
+                          _cell(_find(res, kind=kind, h0=xi, wall=w, ds=dflt, plan="default")), verdict, flip)
+    lines += ["", "✓ = agrees at that d_s. Status of every run: see `reproduction/results.json`.", ""]
+    return flips
+
+
+def _ds_study(lines, res, ds_list, rows):
+    lines += ["## Sampling depth d_s: convergence study", "",
+              "The dissertation samples the stimulus \"at points near the surface\" (§2) without a "
+              "distance. Screw cell (σx = 0, from h_i = 0.02 mm, roller flank): final h_b / h_m (mm) "
+              "for each d_s and mesh plan.", "",
+              "| σy (MPa) | plan | " + " | ".join(f"d_s {_um(d)}" for d in ds_list) + " |",
+              "|" + "---|" * (2 + len(ds_list))]
+    for s in (10.0, 20.0, 25.0):
+        for plan in ("default", "fine"):
+            cells = [_find(res, kind="screw", sy=-s, h0=0.02, wall="roller", ds=d, plan=plan) for d in ds_list]
+            if all(c is None for c in cells):
+                continue
+            lines.append(f"| −{s:g} | {plan} | " + " | ".join(
+                "—" if c is None else f"{c['h_b']:.4f} / {c['h_m']:.4f} ({c['status']})" for c in cells) + " |")
+    lines += ["", "Slot Table 1 (8 dissertation rows, traction-free wall for the \"free\" row): rows "
+              "agreeing (criterion above) and the largest |ΔX| against the dissertation:", "",
+              "| d_s | plan | rows agreeing | max abs ΔX_m | max abs ΔX_b |", "|---|---|---|---|---|"]
+    for d in ds_list:
+        for plan in ("default", "fine"):
+            got = [(_find(res, kind=f"slot:{c}", h0=xi, wall=w, ds=d, plan=plan), dm, db)
+                   for xi, w, c, dm, db in rows]
+            if any(g is None for g, _, _ in got):
+                continue
+            ok = sum(_t1_ok(g, dm, db) for g, dm, db in got)
+            dxm = max(abs(g["h_m"] - dm) for g, dm, db in got if "h_m" in g)
+            dxb = max(abs(g["h_b"] - db) for g, dm, db in got if "h_b" in g)
+            lines.append(f"| {_um(d)} | {plan} | {ok} / {len(got)} | {dxm:.4f} | {dxb:.4f} |")
+    lines.append("")
+
+
+def _fig13(lines, res, ds_list, dflt, tally):
+    lines += ["## Fig. 13 — screw final ingrowth against compressive stress", "",
+              "![Fig. 13](reproduction/fig13.png)", "",
+              "σx = 0, σy = −σ, from h_i = 0.02 mm, roller flank. h_f/H at the middle (h_m, the "
+              "dissertation's h_f) and at the wall (h_b).", "",
+              "| σ (MPa) | " + " | ".join(f"h_m/H, h_b/H (d_s {_um(d)})" for d in ds_list) + " |",
+              "|" + "---|" * (1 + len(ds_list))]
+    sig = sorted({-r["job"][2] for r in res if r["job"][0] == "screw" and r["job"][3] == 0.02
+                  and r["job"][1] == 0.0 and r["job"][4] == "roller" and r["job"][6] == "default"})
+    by = {}
+    for s in sig:
+        cells = []
+        for d in ds_list:
+            r = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="roller", ds=d, plan="default")
+            if r is not None and "h_b" in r:
+                by[(s, d)] = (r["h_m"] / H_SCREW, r["h_b"] / H_SCREW)
+                cells.append(f"{r['h_m'] / H_SCREW:.3f}, {r['h_b'] / H_SCREW:.3f}")
+            else:
+                cells.append("—")
+        lines.append(f"| {s:g} | " + " | ".join(cells) + " |")
+    lines.append("")
+    verdicts = {}
+    for d in ds_list:
+        hi = [by[(s, d)][0] for s in sig if s >= 23 and (s, d) in by]
+        lo = [by[(s, d)][0] for s in sig if s <= 10 and (s, d) in by]
+        if hi and lo:
+            verdicts[d] = (min(hi) >= COMPLETE, max(lo) < COMPLETE, min(hi), max(lo))
+    if dflt in verdicts:
+        a, b, mh, ml = verdicts[dflt]
+        other = ", ".join(f"{_um(d)}: min {v[2]:.3f} / max {v[3]:.3f}" for d, v in verdicts.items() if d != dflt)
+        tally.add("§3.4, Fig. 13", "ingrowth almost complete (h_f/H ≥ 0.9) for σ ≥ 23 MPa",
+                  f"min h_m/H over σ ≥ 23: {mh:.3f} (d_s {_um(dflt)}; {other})", "agrees" if a else "disagrees",
+                  "" if a else _flip13(verdicts, 0))
+        tally.add("§3.4, Fig. 13", "incomplete final ingrowth (h_f/H < 0.9) for σ < 10 MPa (here σ ≤ 10)",
+                  f"max h_m/H over σ ≤ 10: {ml:.3f}", "agrees" if b else "disagrees",
+                  "" if b else _flip13(verdicts, 1))
+    lines += [f"Thresholds tested: h_m/H ≥ {COMPLETE} at every σ ≥ 23 MPa, h_m/H < {COMPLETE} at every "
+              "σ ≤ 10 MPa. " + "; ".join(
+                  f"d_s {_um(d)}: {'yes' if v[0] else 'no'} (min {v[2]:.3f}) / {'yes' if v[1] else 'no'} "
+                  f"(max {v[3]:.3f})" for d, v in verdicts.items()), ""]
+
+
+def _flip13(verdicts, k):
+    good = [_um(d) for d, v in verdicts.items() if v[k]]
+    return f"holds at d_s {', '.join(good)}" if good else "no d_s of the study"
+
+
+def _fig14(lines, res, tally):
+    a = _find(res, kind="screw", sx=-10.0, sy=-5.0, h0=0.02)
+    b = _find(res, kind="screw", sx=-10.0, sy=-5.0, h0=0.48)
+    lines += ["## Fig. 14 — screw trajectories, σx = −10, σy = −5 MPa", "",
+              "![Fig. 14](reproduction/fig14.png)", ""]
+    if a and b and "h_b" in a and "h_b" in b:
+        lines += [f"From h_i = 0.02 mm: final h_b {a['h_b']:.4f}, h_m {a['h_m']:.4f} mm ({a['status']}, "
+                  f"{a['steps']} steps); from 0.48 mm: h_b {b['h_b']:.4f}, h_m {b['h_m']:.4f} mm "
+                  f"({b['status']}, {b['steps']} steps).", ""]
+        tally.add("§4.2, Fig. 14", "from 0.02 mm the bone grows in (a); from 0.48 mm it resorbs (b)",
+                  f"0.02 → h_b {a['h_b']:.3f}; 0.48 → h_b {b['h_b']:.3f} mm",
+                  "agrees" if a["h_b"] > 0.02 and b["h_b"] < 0.48 else "disagrees")
+
+
+def _shapes(lines, res, tally, ds):
+    lines += ["## Figs. 9–11 — slot front shapes", "", "![Figs. 9–11](reproduction/fig9-11_shapes.png)", ""]
+    fixed = [_find(res, kind="slot:none", h0=xi, wall="fixed", ds=ds, plan="default") for xi in (0.01, 0.05, 0.1)]
+    if all(f is not None and "h_b" in f for f in fixed):
+        ok = all(f["h_b"] > f["h_m"] for f in fixed)
+        tally.add("§3.2, Fig. 9 / §7.1(a)", "bonded (fixed) wall: bone grows along the wall, the middle resorbs "
+                  "(X_b > X_m)", ", ".join(f"{f['h_b'] - f['h_m']:+.4f}" for f in fixed) + " mm (X_b − X_m at X_i "
+                  "0.01/0.05/0.1)", "agrees" if ok else "disagrees")
+    fr = _find(res, kind="slot:none", h0=0.1, wall="free", ds=ds, plan="default")
+    ro = _find(res, kind="slot:none", h0=0.1, wall="roller", ds=ds, plan="default")
+    if fr and ro and "h_b" in fr and "h_b" in ro:
+        ok = fr["h_m"] > fr["h_b"]
+        tally.add("§3.2, Fig. 10 / §7.1(a)", "free (smooth) wall: bone grows in the middle and resorbs along "
+                  "the wall (X_m > X_b), the opposite of the fixed wall",
+                  f"traction-free X_m − X_b {fr['h_m'] - fr['h_b']:+.4f} mm; roller {ro['h_m'] - ro['h_b']:+.4f} mm",
+                  "agrees" if ok else "disagrees",
+                  "" if ok else "")
+    for corner in ("sharp", "rounded"):
+        r = _find(res, kind=f"slot:{corner}", h0=0.1, wall="fixed", ds=ds, plan="default")
+        if r and r.get("cavities"):
+            import math
+
+            last = r["cavities"][-1][0]
+            reach = max(math.dist(p, CORNER) for p in last)
+            ok = reach > 0.5 * 0.02
+            tally.add("§3.3, Fig. 11", f"{corner} corner: the ¾-circle cavity remodels into an ear-shaped cavity "
+                      "that stays open", f"final cavity reaches {reach * 1000:.1f} µm from the corner "
+                      "(initial 20 µm)", "agrees" if ok else "disagrees")
+    s = _find(res, kind="slot:sharp", h0=0.1, wall="fixed", ds=ds, plan="default")
+    rd = _find(res, kind="slot:rounded", h0=0.1, wall="fixed", ds=ds, plan="default")
+    if s and rd and "h_b" in s and "h_b" in rd:
+        d = max(abs(s["h_b"] - rd["h_b"]), abs(s["h_m"] - rd["h_m"]))
+        tally.add("§3.3", "the corner's precise shape (sharp / rounded) does not change the final ingrowth",
+                  f"max |Δ| sharp vs rounded at X_i 0.1: {d:.4f} mm", "agrees" if d <= TOL_MM else "disagrees")
+    lines.append("")
+
+
+def _screw_walls(lines, res, tally):
+    rows = []
+    for s in (10.0, 15.0, 20.0, 25.0):
+        f = _find(res, kind="screw", sy=-s, h0=0.02, wall="fixed", ds=0.005)
+        r = _find(res, kind="screw", sy=-s, h0=0.02, wall="free", ds=0.005)
+        if f and r and "h_b" in f and "h_b" in r:
+            rows.append((s, f, r))
+    if not rows:
+        return
+    lines += ["## §7.1(b) — screw threads, bonded (HA) vs smooth flank", "",
+              "| σy (MPa) | fixed h_b / h_m | free h_b / h_m |", "|---|---|---|"]
+    for s, f, r in rows:
+        lines.append(f"| −{s:g} | {f['h_b']:.4f} / {f['h_m']:.4f} | {r['h_b']:.4f} / {r['h_m']:.4f} |")
+    ok = all(f["h_m"] <= r["h_m"] + 1e-4 for _, f, r in rows)
+    tally.add("§7.1(b)", "less ingrowth into screw threads with an HA-coated (fixed) flank than a smooth (free) one",
+              "; ".join(f"σ {s:g}: {f['h_m']:.3f} vs {r['h_m']:.3f}" for s, f, r in rows) + " mm (h_m)",
+              "agrees" if ok else "disagrees")
+    lines.append("")
+
+
+def _table5(lines, t5, tally):
+    pub = {"A": (15, 10, 20, 11.78, 5, 14.18, 30, 4.202), "B": (20, 10, 20, 11.78, 10, 14.73, 40, 9.204)}
+    keys = ("R", "r", "h_i", "w_i", "h_b", "w_b", "h_p", "w_p")
+    lines += ["## Table 5 — pseudo 3-D dimensions (mm)", "", "| model | " + " | ".join(keys) + " |",
+              "|" + "---|" * 9]
+    ok = True
+    for v in ("A", "B"):
+        ours = [t5[v][k] for k in keys]
+        lines.append(f"| {v} (dissertation) | " + " | ".join(f"{x:g}" for x in pub[v]) + " |")
+        lines.append(f"| {v} (hipstab) | " + " | ".join(f"{x:.4g}" for x in ours) + " |")
+        ok &= all(abs(a - b) <= 0.006 * max(1, abs(b)) for a, b in zip(ours, pub[v]))
+    tally.add("§5.4, Table 5", "side-plate dimensions from equal bending stiffness (eqs. 9–20)",
+              f"w_b {t5['A']['w_b']:.2f}/{t5['B']['w_b']:.2f}, w_p {t5['A']['w_p']:.3f}/{t5['B']['w_p']:.3f}",
+              "agrees" if ok else "disagrees")
+    lines.append("")
+
+
+GLOBAL_FINDINGS = (
+    ("§6.1", "axisymmetric model: low interface stress, resorption and early mechanical failure in most cases"),
+    ("§6.1 beads", "the axisymmetric model fails more easily with beads than with screw threads"),
+    ("§6.2 a", "beads and screw threads give similar global remodeling (Model A)"),
+    ("§6.2 b", "interference 0.01 vs 0.02 mm: little global difference except the periosteal humps"),
+    ("§6.2 c", "too small an initial ingrowth fails within a few steps; 0.15 vs 0.25 (beads), 0.24 vs 0.48 (screws) similar"),
+    ("§6.2 d", "stiffer stem: more calcar and lateral-corner resorption, larger hump (steel > titanium > bone)"),
+    ("§6.2 e", "axial load 0 vs 100 N does not change the remodeling (bending dominates)"),
+    ("§6.2 f", "full coating: more interface resorption than 38% coating; periosteal patterns alike"),
+    ("§6.3 a", "with the abductor, beads and screws give similar resorption patterns while the interface holds"),
+    ("§6.3 b", "the developed friction is higher for screw threads than for beads"),
+    ("§6.3 c", "full coating: more interface resorption than partial coating (Model B)"),
+    ("§6.4 a", "the axisymmetric model is not appropriate (no bending: early failure)"),
+    ("§6.4 b", "Model A gives clinically consistent proximal remodeling"),
+    ("§6.4 c", "Model B is consistent even in the greater trochanter"),
+    ("§6.4 d", "comparison with clinical observation only qualitative"),
+    ("§7.2 a", "calcar resorption in all cases, more with a stiffer stem"),
+    ("§7.2 b", "interface resorption medially and laterally in all cases, more with more coating"),
+    ("§7.2 c", "periosteal humps at the stem tip; more interference: larger medial, smaller lateral hump"),
+    ("§7.2 d", "uniform initial ingrowth/interference is not needed for these results"),
+    ("§7.2 e", "trochanter resorbs without the abductor, not with it"),
+)
+
+
+def _global(lines, g, tally):
+    lines += ["## Global-loop observations (§6.1–6.4, §7.2)", ""]
+    done = {}
+    if g:
+        lines += [g.get("note", ""), "", "| case | status | iterations | reason |", "|---|---|---|---|"]
+        for name, s in g["runs"].items():
+            lines.append(f"| {name} | {s['status']} | {s['iterations']} | {s.get('reason', '')} |")
+        lines.append("")
+        done = g.get("verdicts", {})
+    for ref, finding in GLOBAL_FINDINGS:
+        if ref in done:
+            v = done[ref]
+            tally.add(ref, finding, v["number"], v["verdict"], v.get("flip", ""))
+        else:
+            tally.add(ref, finding, "not re-run by this script (global loop; see docs/convergence.md)",
+                      "not assessed")
+
+
+def render(data, rows, ds_list):
+    res = data["results"]
+    dflt = _default_ds()
+    step = next((r["job"][7] for r in res if r["job"][0].startswith("slot")), 0.002)
+    tally = Tally()
+    lines = ["# Reproducing the dissertation, result by result", "",
+             f"Generated by `python examples/reproduce.py{' --quick' if data.get('quick') else ''}` on "
+             f"{data.get('created', '?')} ({len(res)} local simulations, {data.get('seconds', 0):.0f} s on "
+             "the shared 2-core machine). Do not edit by hand: change the code or the script and "
+             "regenerate. Default sampling depth d_s = " + _um(dflt) + " (`[remodeling] sampling_depth_mm`). "
+             "The loop-outcome convergence and equal-time tables are in [convergence.md](convergence.md).", ""]
+    if data.get("quick"):
+        lines += ["**Quick mode**: coarser movement limit and fewer stresses and sampling depths; numbers "
+                  "are indicative only.", ""]
+    summary_at = len(lines)
+    flips = _table1(lines, res, rows, ds_list, dflt, tally, step)
+    _ds_study(lines, res, ds_list, rows)
+    _fig13(lines, res, ds_list, dflt, tally)
+    _fig14(lines, res, tally)
+    _shapes(lines, res, tally, 0.0025)
+    _screw_walls(lines, res, tally)
+    _table5(lines, data["table5"], tally)
+    _global(lines, data.get("global"), tally)
+    lines += ["## Every observation: dissertation vs hipstab", "",
+              "| where | the dissertation finds (our words) | hipstab | verdict | what flips a disagreement |",
+              "|---|---|---|---|---|"]
+    for ref, finding, number, verdict, flip in tally.rows:
+        lines.append(f"| {ref} | {finding} | {number} | {verdict} | {flip} |")
+    lines.append("")
+    c = tally.counts()
+    summary = ["## Tally", "", ", ".join(f"**{k}**: {v}" for k, v in sorted(c.items())) + ".", ""]
+    if flips:
+        summary += ["Table 1 rows that disagree at the default d_s, and the d_s at which they agree:", ""]
+        summary += [f"- {n}: {f}" for n, f in flips] + [""]
+    lines[summary_at:summary_at] = summary
+    return "\n".join(lines) + "\n"
