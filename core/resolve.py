@@ -127,6 +127,11 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
             except UnknownPluginError as exc:
                 raise InputError(exc.reason + " or 'smooth'", file=file, field=f"{field}.model") from None
             model = local_model_for(cls, case, file, field)
+            from hipstab.core.local import supported_walls
+
+            if spec.wall not in supported_walls(model):
+                raise InputError(f"{spec.model} takes wall {' | '.join(supported_walls(model))}, got "
+                                 f"{spec.wall!r}", file=file, field=f"{field}.wall")
             try:
                 model.s_max(model.h_max, 1.0, f)
             except ValueError as exc:

@@ -94,9 +94,10 @@ def jobs(quick: bool):
             out.append(("screw", 0.0, -s, 0.02, "roller", ds, "fine", 0.005, False))
     for h0 in (0.02, 0.48):     # Fig. 14
         out.append(("screw", -10.0, -5.0, h0, "roller", 0.005, "default", 0.005, True))
-    for wall in ("fixed", "free"):   # §7.1(b): HA-coated (fixed) vs smooth (free) threads
-        for s in ((10.0, 20.0) if quick else (10.0, 15.0, 20.0, 25.0)):
-            out.append(("screw", 0.0, -s, 0.02, wall, 0.005, "default", 0.005, False))
+    # §7.1(b): HA-coated (fixed) vs smooth threads; the smooth flank is the roller of Fig. 13
+    # (zero shear; a traction-free flank would leave the screw cell unsupported)
+    for s in ((10.0, 20.0) if quick else (10.0, 15.0, 20.0, 25.0)):
+        out.append(("screw", 0.0, -s, 0.02, "fixed", 0.005, "default", 0.005, False))
     return out
 
 

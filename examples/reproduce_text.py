@@ -231,14 +231,17 @@ def _shapes(lines, res, tally, ds):
 def _screw_walls(lines, res, tally):
     rows = []
     for s in (10.0, 15.0, 20.0, 25.0):
-        f = _find(res, kind="screw", sy=-s, h0=0.02, wall="fixed", ds=0.005)
-        r = _find(res, kind="screw", sy=-s, h0=0.02, wall="free", ds=0.005)
+        f = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="fixed", ds=0.005, plan="default")
+        r = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="roller", ds=0.005, plan="default")
         if f and r and "h_b" in f and "h_b" in r:
             rows.append((s, f, r))
     if not rows:
         return
     lines += ["## §7.1(b) — screw threads, bonded (HA) vs smooth flank", "",
-              "| σy (MPa) | fixed h_b / h_m | free h_b / h_m |", "|---|---|---|"]
+              "σx = 0, from h_i = 0.02 mm, d_s 5 µm. The smooth flank is the roller (zero shear, as the "
+              "Fig. 8b caption describes a free surface): a traction-free flank leaves the screw cell "
+              "without support, so hipstab refuses `wall = \"free\"` for screw and bead.", "",
+              "| σy (MPa) | fixed h_b / h_m | roller h_b / h_m |", "|---|---|---|"]
     for s, f, r in rows:
         lines.append(f"| −{s:g} | {f['h_b']:.4f} / {f['h_m']:.4f} | {r['h_b']:.4f} / {r['h_m']:.4f} |")
     ok = all(f["h_m"] <= r["h_m"] + 1e-4 for _, f, r in rows)

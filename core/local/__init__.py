@@ -23,12 +23,19 @@ from attrs import validators as v
 from hipstab.core.materials import BONE, Material
 from hipstab.core.remodeling import RemodelingLaw
 
-__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition"]
+__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition", "supported_walls"]
 
 STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit")
 WALLS = ("roller", "fixed", "free")
 """Bone on the implant wall: frictionless contact (normal displacement 0, zero shear),
 bonded (zero displacement), or traction-free (the dissertation's "free surface", Fig. 8b)."""
+
+
+def supported_walls(model) -> tuple[str, ...]:
+    """Wall conditions a model's cell can take: its ``walls`` class attribute, by default
+    roller and fixed (a traction-free wall leaves a screw or bead cell, held only by its
+    wall and symmetry line, free to move as a rigid body)."""
+    return tuple(getattr(model, "walls", WALLS[:2]))
 
 
 def wall_condition(wall: str):
@@ -121,6 +128,9 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
     from .loop import run
 
     wall_condition(wall)        # ValueError for an unknown name
+    if wall not in supported_walls(model):
+        raise ValueError(f"{model.name} takes wall {' | '.join(supported_walls(model))}, got {wall!r}: "
+                         "a traction-free wall leaves its cell without support")
     if not (model.h_min <= h0 <= model.h_max):
         raise ValueError(f"h0 = {h0} mm outside [{model.h_min}, {model.h_max}] mm of {model.name}")
     if not t_end >= 0:

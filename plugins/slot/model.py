@@ -28,7 +28,7 @@ import attrs
 import numpy as np
 
 from hipstab.core.bem import Arc, Free, Line, NormalStress, Roller
-from hipstab.core.local import wall_condition
+from hipstab.core.local import WALLS, wall_condition
 from hipstab.core.local.front import element_curves
 from hipstab.core.params import param
 from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
@@ -44,6 +44,7 @@ class SlotModel:
 
     name: ClassVar[str] = "slot"
     version: ClassVar[str] = "1"
+    walls: ClassVar[tuple[str, ...]] = WALLS   # the implant surface CD supports a free wall
 
     width_mm: float = param(0.2, "mm", "slot width w", gt=0)
     depth_mm: float = param(0.2, "mm", "slot depth", gt=0)

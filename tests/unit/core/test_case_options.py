@@ -50,3 +50,12 @@ def test_interference_rules():
     assert np.allclose(interference_now("resorption", s, h), [0.01, 0.005, 0.0, 0.0])
     with pytest.raises(ValueError):
         interference_now("linear", s, h)
+
+
+def test_free_wall_on_a_screw_segment_is_bad_input():
+    from hipstab.core.resolve import resolve
+
+    case = C.loads(HEAD + SEG + 'wall = "free"\n', "bad.toml")
+    with pytest.raises(InputError) as err:
+        resolve(case, "bad.toml")
+    assert err.value.field == "interface.segments[0].wall" and "roller | fixed" in str(err.value)
