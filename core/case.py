@@ -183,7 +183,8 @@ class RemodelingSection:
     max_step_interface_mm: float = _f(0.01, "mm", "largest interface ingrowth change per iteration", _positive)
     max_step_free_mm: float = _f(0.1, "mm", "largest free-surface move per iteration", _positive)
     stimulus: str = _f("volumetric", "", "registered stimulus function")
-    sampling_depth_mm: float = _f(0.005, "mm", "local models: stimulus sampling depth d_s", _positive)
+    sampling_depth_mm: float = _f(0.0025, "mm", "local models: stimulus sampling depth d_s "
+                                  "(default from the study in docs/reproduction.md)", _positive)
 
     @s0_plus.validator
     def _above(self, attribute, value):

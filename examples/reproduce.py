@@ -29,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 DS = (0.0025, 0.005, 0.01)          # sampling depths of the study, mm
+DS_FINEST = 0.00125                 # the study's smallest d_s (Table 1 and three screw stresses)
 TABLE1 = (  # X_i, wall, corner, dissertation X_m, X_b (Table 1; "free" row: the Fig. 8b wall)
     (0.01, "fixed", "none", -0.0249, 0.0247),
     (0.05, "fixed", "none", -0.0148, 0.0548),
@@ -39,7 +40,7 @@ TABLE1 = (  # X_i, wall, corner, dissertation X_m, X_b (Table 1; "free" row: the
     (0.10, "fixed", "sharp", -0.0071, 0.1000),
     (0.10, "fixed", "rounded", -0.0090, 0.1000),
 )
-FIG13 = (0.0, 5.0, 10.0, 12.5, 15.0, 17.5, 20.0, 23.0, 25.0, 27.5, 30.0)
+FIG13 = (0.0, 5.0, 10.0, 15.0, 20.0, 23.0, 25.0, 30.0)
 FIG13_QUICK = (5.0, 10.0, 20.0, 23.0, 27.5)
 
 
@@ -73,32 +74,55 @@ def _task(job):
 
 def jobs(quick: bool):
     """Every simulation of the report: (kind, σx, σy, h0, wall, d_s, plan, max_step, keep)."""
+    from hipstab.core.local import SAMPLING_DEPTH_MM as D0
+
     t1_step = 0.004 if quick else 0.002
     ds_set = (0.0025, 0.005) if quick else DS
     out = []
     for xi, wall, corner, _, _ in TABLE1:
         kind = f"slot:{corner}"
         for ds in ds_set:
-            out.append((kind, -20.0, -20.0, xi, wall, ds, "default", t1_step, ds == 0.0025))
+            out.append((kind, -20.0, -20.0, xi, wall, ds, "default", t1_step, ds == D0))
             if wall == "free":    # the roller wall, today's reading of "free"
                 out.append((kind, -20.0, -20.0, xi, "roller", ds, "default", t1_step, False))
-        if not quick:             # mesh refinement at every d_s (the §3.2 48-element check)
-            for ds in ds_set:
-                out.append((kind, -20.0, -20.0, xi, wall, ds, "fine", t1_step, False))
+        if not quick:             # mesh refinement (the §3.2 48-element check) at the default d_s
+            out.append((kind, -20.0, -20.0, xi, wall, D0, "fine", t1_step, False))
+    if not quick:                 # does Table 1 settle as d_s → 0?
+        for xi, wall, corner, _, _ in TABLE1:
+            out.append((f"slot:{corner}", -20.0, -20.0, xi, wall, DS_FINEST, "default", t1_step, False))
+        for s in (10.0, 20.0, 25.0):
+            out.append(("screw", 0.0, -s, 0.02, "roller", DS_FINEST, "default", 0.005, False))
     sig = FIG13_QUICK if quick else FIG13
     for ds in ds_set:
         for s in sig:
             out.append(("screw", 0.0, -s, 0.02, "roller", ds, "default", 0.005, False))
-    for ds in ds_set if not quick else (0.005,):
+    for ds in (D0,):
         for s in (10.0, 20.0, 25.0):
             out.append(("screw", 0.0, -s, 0.02, "roller", ds, "fine", 0.005, False))
     for h0 in (0.02, 0.48):     # Fig. 14
-        out.append(("screw", -10.0, -5.0, h0, "roller", 0.005, "default", 0.005, True))
+        out.append(("screw", -10.0, -5.0, h0, "roller", D0, "default", 0.005, True))
     # §7.1(b): HA-coated (fixed) vs smooth threads; the smooth flank is the roller of Fig. 13
     # (zero shear; a traction-free flank would leave the screw cell unsupported)
     for s in ((10.0, 20.0) if quick else (10.0, 15.0, 20.0, 25.0)):
-        out.append(("screw", 0.0, -s, 0.02, "fixed", 0.005, "default", 0.005, False))
+        out.append(("screw", 0.0, -s, 0.02, "fixed", D0, "default", 0.005, False))
     return out
+
+
+def _run(todo, n_jobs, journal: Path):
+    """Results of ``todo`` in order; finished ones are journalled so a killed run resumes."""
+    done = {}
+    if journal.exists():
+        for line in journal.read_text().splitlines():
+            r = json.loads(line)
+            done[tuple(r["job"])] = r
+    missing = [j for j in todo if tuple(j[:-1]) not in done]
+    with ProcessPoolExecutor(n_jobs) as pool, open(journal, "a") as fh:
+        for r in pool.map(_task, missing, chunksize=1):
+            done[tuple(r["job"])] = r
+            fh.write(json.dumps(r) + "\n")
+            fh.flush()
+            print(f"{len(done)}/{len(todo)} {r['job'][:6]} {r.get('status', r.get('error'))}", flush=True)
+    return [done[tuple(j[:-1])] for j in todo]
 
 
 def table5():
@@ -133,7 +157,7 @@ def figures(results, outdir: Path):
             ax.set_ylim(-0.15, 0.1)
             ax.set_aspect("equal")
             ax.tick_params(labelsize=6)
-        fig.suptitle("Figs. 9–11: slot fronts (grey: initial → black: final; red: corner cavity), d_s 2.5 µm")
+        fig.suptitle(f"Figs. 9–11: slot fronts (grey: initial → black: final; red: corner cavity), d_s {shapes[0]['job'][5] * 1000:g} µm")
         fig.tight_layout()
         fig.savefig(outdir / "fig9-11_shapes.png", dpi=110)
         plt.close(fig)
@@ -194,8 +218,7 @@ def main(argv=None):
     else:
         todo = jobs(a.quick)
         t0 = time.perf_counter()
-        with ProcessPoolExecutor(a.jobs) as pool:
-            results = list(pool.map(_task, todo, chunksize=1))
+        results = _run(todo, a.jobs, outdir / ("partial-quick.jsonl" if a.quick else "partial.jsonl"))
         data = dict(quick=a.quick, seconds=time.perf_counter() - t0, results=results,
                     table5=table5(), created=time.strftime("%Y-%m-%d %H:%M"))
         (outdir / "results.json").write_text(json.dumps(data))
@@ -208,7 +231,7 @@ def main(argv=None):
     data["figures"] = figures(data["results"], outdir)
     from reproduce_text import render
 
-    out.write_text(render(data, TABLE1, DS))
+    out.write_text(render(data, TABLE1, (DS_FINEST,) + DS if not data.get("quick") else DS[:2]))
     print(f"wrote {out} ({len(data['results'])} local runs, {data['seconds']:.0f} s)")
 
 

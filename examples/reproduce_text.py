@@ -153,21 +153,22 @@ def _fig13(lines, res, ds_list, dflt, tally):
     lines.append("")
     verdicts = {}
     for d in ds_list:
-        hi = [by[(s, d)][0] for s in sig if s >= 23 and (s, d) in by]
-        lo = [by[(s, d)][0] for s in sig if s <= 10 and (s, d) in by]
+        hi = [by[(s, d)][0] for s in sig if s > 23 and (s, d) in by]
+        lo = [by[(s, d)][0] for s in sig if s < 10 and (s, d) in by]
         if hi and lo:
             verdicts[d] = (min(hi) >= COMPLETE, max(lo) < COMPLETE, min(hi), max(lo))
     if dflt in verdicts:
         a, b, mh, ml = verdicts[dflt]
         other = ", ".join(f"{_um(d)}: min {v[2]:.3f} / max {v[3]:.3f}" for d, v in verdicts.items() if d != dflt)
-        tally.add("§3.4, Fig. 13", "ingrowth almost complete (h_f/H ≥ 0.9) for σ ≥ 23 MPa",
-                  f"min h_m/H over σ ≥ 23: {mh:.3f} (d_s {_um(dflt)}; {other})", "agrees" if a else "disagrees",
+        tally.add("§3.4, Fig. 13", "ingrowth almost complete (h_f/H ≥ 0.9) for σ greater than 23 MPa",
+                  f"min h_m/H over σ > 23: {mh:.3f} (d_s {_um(dflt)}; {other})", "agrees" if a else "disagrees",
                   "" if a else _flip13(verdicts, 0))
-        tally.add("§3.4, Fig. 13", "incomplete final ingrowth (h_f/H < 0.9) for σ < 10 MPa (here σ ≤ 10)",
-                  f"max h_m/H over σ ≤ 10: {ml:.3f}", "agrees" if b else "disagrees",
+        tally.add("§3.4, Fig. 13", "incomplete final ingrowth (h_f/H < 0.9) for σ less than 10 MPa",
+                  f"max h_m/H over σ < 10: {ml:.3f}", "agrees" if b else "disagrees",
                   "" if b else _flip13(verdicts, 1))
-    lines += [f"Thresholds tested: h_m/H ≥ {COMPLETE} at every σ ≥ 23 MPa, h_m/H < {COMPLETE} at every "
-              "σ ≤ 10 MPa. " + "; ".join(
+    lines += [f"Thresholds tested (the text: \"almost complete if the compressive stress is greater than "
+              f"23 MPa, while stresses less than 10 MPa produce incomplete final ingrowth\"): h_m/H ≥ {COMPLETE} "
+              f"at every σ > 23 MPa, h_m/H < {COMPLETE} at every σ < 10 MPa. " + "; ".join(
                   f"d_s {_um(d)}: {'yes' if v[0] else 'no'} (min {v[2]:.3f}) / {'yes' if v[1] else 'no'} "
                   f"(max {v[3]:.3f})" for d, v in verdicts.items()), ""]
 
@@ -231,14 +232,14 @@ def _shapes(lines, res, tally, ds):
 def _screw_walls(lines, res, tally):
     rows = []
     for s in (10.0, 15.0, 20.0, 25.0):
-        f = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="fixed", ds=0.005, plan="default")
-        r = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="roller", ds=0.005, plan="default")
+        f = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="fixed", ds=_default_ds(), plan="default")
+        r = _find(res, kind="screw", sx=0.0, sy=-s, h0=0.02, wall="roller", ds=_default_ds(), plan="default")
         if f and r and "h_b" in f and "h_b" in r:
             rows.append((s, f, r))
     if not rows:
         return
     lines += ["## §7.1(b) — screw threads, bonded (HA) vs smooth flank", "",
-              "σx = 0, from h_i = 0.02 mm, d_s 5 µm. The smooth flank is the roller (zero shear, as the "
+              f"σx = 0, from h_i = 0.02 mm, d_s {_um(_default_ds())}. The smooth flank is the roller (zero shear, as the "
               "Fig. 8b caption describes a free surface): a traction-free flank leaves the screw cell "
               "without support, so hipstab refuses `wall = \"free\"` for screw and bead.", "",
               "| σy (MPa) | fixed h_b / h_m | roller h_b / h_m |", "|---|---|---|"]
@@ -329,7 +330,7 @@ def render(data, rows, ds_list):
     _ds_study(lines, res, ds_list, rows)
     _fig13(lines, res, ds_list, dflt, tally)
     _fig14(lines, res, tally)
-    _shapes(lines, res, tally, 0.0025)
+    _shapes(lines, res, tally, dflt)
     _screw_walls(lines, res, tally)
     _table5(lines, data["table5"], tally)
     _global(lines, data.get("global"), tally)

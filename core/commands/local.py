@@ -13,10 +13,11 @@ import math
 from pathlib import Path
 
 from hipstab.core.errors import InputError
+from hipstab.core.local import SAMPLING_DEPTH_MM
 
 
 def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
-              wall: str = "roller", plan: str = "default", sampling_depth_mm: float = 0.005,
+              wall: str = "roller", plan: str = "default", sampling_depth_mm: float = SAMPLING_DEPTH_MM,
               params: dict | None = None, max_step_mm: float | None = None,
               max_steps: int | None = None, plot: bool = True):
     """Run one local simulation and write its outputs; returns the LocalResult.
@@ -104,8 +105,8 @@ def register(subparsers) -> None:
     p.add_argument("--wall", choices=("roller", "fixed", "free"), default="roller",
                    help="bone on the implant wall: frictionless (roller) or bonded (fixed)")
     p.add_argument("--plan", choices=("default", "fine"), default="default", help="BEM mesh plan")
-    p.add_argument("--sampling-depth", type=float, default=0.005, metavar="MM",
-                   help="depth d_s at which front nodes sample the stimulus (default 0.005)")
+    p.add_argument("--sampling-depth", type=float, default=SAMPLING_DEPTH_MM, metavar="MM",
+                   help=f"depth d_s at which front nodes sample the stimulus (default {SAMPLING_DEPTH_MM})")
     p.add_argument("--max-step", type=float, default=None, metavar="MM",
                    help="front movement limit per step (default 0.005)")
     p.add_argument("--max-steps", type=int, default=None, metavar="N", help="step limit")

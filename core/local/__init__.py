@@ -26,6 +26,11 @@ from hipstab.core.remodeling import RemodelingLaw
 __all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition", "supported_walls"]
 
 STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit")
+SAMPLING_DEPTH_MM = 0.0025
+"""Default d_s (mm), chosen by the study in docs/reproduction.md: from 10 to 5 to 2.5 to
+1.25 µm the slot's Table 1 rows without a corner cavity move by ≤ 16, ≤ 6, ≤ 3 µm, and the
+screw's final h_b at σy −20/−25 MPa by ≤ 1.6% between 2.5 and 1.25 µm (5 µm: Table 1
+X_i 0.01 stalls at X_b 0.010, the lazy zone reached at the sampling point)."""
 WALLS = ("roller", "fixed", "free")
 """Bone on the implant wall: frictionless contact (normal displacement 0, zero shear),
 bonded (zero displacement), or traction-free (the dissertation's "free surface", Fig. 8b)."""
@@ -61,7 +66,7 @@ class LocalSettings:
     material: Material = attrs.field(default=BONE, metadata={"doc": "bone (isotropic elastic)"})
     plan: str = attrs.field(default="default", validator=v.in_(("default", "fine")),
                             metadata={"doc": "mesh plan: the tables' meshes or twice as fine"})
-    sampling_depth_mm: float = attrs.field(default=0.005, validator=_positive, metadata={
+    sampling_depth_mm: float = attrs.field(default=SAMPLING_DEPTH_MM, validator=_positive, metadata={
         "unit": "mm", "doc": "depth d_s inside the bone at which front nodes sample S"})
     max_step_mm: float = attrs.field(default=0.005, validator=_positive, metadata={
         "unit": "mm", "doc": "largest front-node move per step (shrinks on oscillation)"})

@@ -16,7 +16,10 @@ FAST = LocalSettings(max_step_mm=0.01, max_steps=4)
 def test_lazy_zone_everywhere_nothing_moves():
     # σy = -5 MPa at h = 0.3: S ≈ 50 µε/MPa × 5 = 250 µε... below S0-: pick a stress in the
     # lazy zone instead: about 15 MPa at h = 0.4 gives S ≈ 45 × 15 ≈ 700 µε
-    r = simulate(ScrewModel(), 0.0, -15.0, 0.4, settings=FAST)
+    # (at d_s 5 µm: at the default 2.5 µm the node next to the B corner samples 2.5 µm
+    # nearer its singularity and leaves the lazy zone)
+    r = simulate(ScrewModel(), 0.0, -15.0, 0.4, settings=LocalSettings(max_step_mm=0.01, max_steps=4,
+                                                                       sampling_depth_mm=0.005))
     assert r.status == "equilibrium" and r.steps == 0
     assert np.all((r.stimulus > 0.00044) & (r.stimulus < 0.00132))
     assert np.array_equal(r.fronts[-1], r.fronts[0])
