@@ -121,7 +121,8 @@ def _run(todo, n_jobs, journal: Path):
             done[tuple(r["job"])] = r
             fh.write(json.dumps(r) + "\n")
             fh.flush()
-            print(f"{len(done)}/{len(todo)} {r['job'][:6]} {r.get('status', r.get('error'))}", flush=True)
+            n = sum(tuple(j[:-1]) in done for j in todo)
+            print(f"{n}/{len(todo)} {r['job'][:6]} {r.get('status', r.get('error'))}", flush=True)
     return [done[tuple(j[:-1])] for j in todo]
 
 
