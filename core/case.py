@@ -28,7 +28,7 @@ SIDES = ("medial", "lateral", "both")
 WALLS = ("roller", "fixed", "free")
 MESHES = ("coarse", "default", "fine")
 LOCAL_MODES = ("database", "direct")
-INTERFERENCE_RULES = ("constant", "resorption")
+INTERFERENCE_RULES = ("constant", "resorption", "until_resorbed")
 NO_CAP = "none"
 SMOOTH = "smooth"
 
@@ -159,7 +159,8 @@ class InterfaceSection:
     k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
     max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
     interference_rule: str = _f("constant", "", "constant: δ0 until a site detaches | resorption: "
-                                "δ0 less the ingrowth lost below the initial ingrowth, ≥ 0",
+                                "δ0 less the ingrowth lost below the initial ingrowth, ≥ 0 | "
+                                "until_resorbed: δ0, 0 once the site's ingrowth is below h_min",
                                 _one_of(INTERFERENCE_RULES))
 
     @property

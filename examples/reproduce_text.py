@@ -321,7 +321,7 @@ results are part of the database identity (a database built otherwise is refused
 | `[remodeling] sampling_depth_mm` | 0.0025 (this study; was 0.005), any > 0 | local stimulus sampling depth d_s | yes (`sampling_depth_mm`, `settings`) |
 | segment `wall` | roller, fixed, free (traction-free; slot only — a free screw or bead flank leaves the cell unsupported) | local wall condition | yes (`wall`) |
 | `[interface] tau_cap_MPa` | 50.0, any > 0, "none" (uncapped) | S_max cap in the loop | no (global only) |
-| `[interface] interference_rule` | constant (δ0 until detachment), resorption (δ = max(0, δ0 − max(0, h_init − h))) | interference of attached sites per iteration | no (global only) |
+| `[interface] interference_rule` | constant (δ0 until detachment), resorption (δ = max(0, δ0 − max(0, h_init − h))), until_resorbed (δ0 until h < h_min, then 0) | interference of attached sites per iteration | no (global only) |
 | `[global.params]` of `global_sideplate` | `trochanter_width` 15, `trochanter_height` 40 mm, `trochanter_taper` 0 (fraction of width lost toward the block's lower edge), `abductor_spread` point / top (uniform traction), `abductor_medial_ratio` 0 (Table 4: 0.653) | Model B geometry and abductor load | no (global only) |
 
 The global-loop effects of the last three were measured in the study that filed issue 12 (not

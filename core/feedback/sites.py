@@ -125,7 +125,8 @@ def interference_now(rule: str, sites: Sites, h: np.ndarray) -> np.ndarray:
     ``constant``: δ0 (the loop replaces it by the gap once a site detaches). ``resorption``:
     bone lost below the initial ingrowth takes the overclosure with it,
     δ = max(0, δ0 − max(0, h_init − h)); ingrowth beyond h_init leaves δ0 (smooth sites,
-    h ≡ 0 = h_init, keep δ0).
+    h ≡ 0 = h_init, keep δ0). ``until_resorbed``: δ0 while the site keeps bone (h ≥ h_min),
+    0 once it has resorbed (coated sites only).
 
     >>> s = Sites(*(np.zeros(2),) * 4, (), np.zeros(2), np.full(2, 0.01), *(np.zeros(2),) * 2,
     ...           np.full(2, 0.25))
@@ -137,4 +138,7 @@ def interference_now(rule: str, sites: Sites, h: np.ndarray) -> np.ndarray:
     if rule == "resorption":
         lost = np.maximum(0.0, sites.h_init - np.asarray(h, float))
         return np.maximum(0.0, sites.interference - lost)
-    raise ValueError(f"interference_rule must be constant or resorption, got {rule!r}")
+    if rule == "until_resorbed":
+        gone = sites.coated & (np.asarray(h, float) < sites.h_min)
+        return np.where(gone, 0.0, sites.interference)
+    raise ValueError(f"interference_rule must be constant, resorption or until_resorbed, got {rule!r}")
