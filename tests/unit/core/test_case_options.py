@@ -59,3 +59,12 @@ def test_until_resorbed_rule_drops_only_resorbed_coated_sites():
               np.array([0.25, 0.25, 0.0]))
     got = interference_now("until_resorbed", s, np.array([0.10, 0.01, 0.0]))
     assert np.allclose(got, [0.01, 0.0, 0.01])
+
+
+def test_free_wall_on_a_screw_segment_is_bad_input():
+    from hipstab.core.resolve import resolve
+
+    case = C.loads(HEAD + SEG + 'wall = "free"\n', "bad.toml")
+    with pytest.raises(InputError) as err:
+        resolve(case, "bad.toml")
+    assert err.value.field == "interface.segments[0].wall" and "roller | fixed" in str(err.value)
