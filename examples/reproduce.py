@@ -126,6 +126,44 @@ def _run(todo, n_jobs, journal: Path):
     return [done[tuple(j[:-1])] for j in todo]
 
 
+TROCHANTER = {  # name: (side-plate params, abductor couple M2 in N·mm)
+    "15 × 40 block, P2 at the top's middle node, M2 22.5 N·m (shipped)": ({}, 22500.0),
+    "M2 = 0 (§5.3's other value)": ({}, 0.0),
+    "P2 spread over the top": ({"abductor_spread": "top"}, 22500.0),
+    "taper 0.5": ({"trochanter_taper": 0.5}, 22500.0),
+    "8 × 20 block": ({"trochanter_width": 8.0, "trochanter_height": 20.0}, 22500.0),
+    "medial component 0.653 P2 (Table 4)": ({"abductor_medial_ratio": 0.653}, 22500.0),
+    "taper 0.5 + spread + medial": ({"trochanter_taper": 0.5, "abductor_spread": "top",
+                                     "abductor_medial_ratio": 0.653}, 22500.0),
+}
+
+
+def trochanter():
+    """Model B, first two-state analysis (coarse mesh, Table 8 case 1 loads, δ0 0.015 mm,
+    f_eff 1): stimulus on the trochanter block's periosteal nodes (x > R) per option."""
+    import numpy as np
+
+    from hipstab.core.globalmodel import two_state_analysis
+    from hipstab.core.materials import BUILTIN_MATERIALS
+    from hipstab.core.remodeling import RemodelingLaw
+    from hipstab.plugins.global_sideplate.model import SideplateModel
+
+    law = RemodelingLaw()
+    out = {}
+    for name, (params, m2) in TROCHANTER.items():
+        m = SideplateModel(variant="B", **params)
+        g = m.build("coarse", BUILTIN_MATERIALS["titanium"])
+        f = m.loads(g, moment_Nmm=180000.0, axial_N=3150.0, abductor_axial_N=2100.0, abductor_moment_Nmm=m2)
+        r = two_state_analysis(g, 1.0, 0.015, f)
+        surf = g.surfaces["periosteal_lateral"]
+        block = g.mesh.nodes[surf.nodes][:, 0] > m.dimensions()["R"] + 1e-6
+        s = np.asarray(r.stimulus["periosteal_lateral"])[block]
+        out[name] = dict(nodes=int(block.sum()), resorbing=int((s < law.s0_minus).sum()),
+                         depositing=int((s > law.s0_plus).sum()), median=float(np.median(s)),
+                         equilibrium=bool(r.equilibrium))
+    return out
+
+
 def table5():
     from hipstab.plugins.global_sideplate.model import SideplateModel
 
@@ -221,7 +259,10 @@ def main(argv=None):
         t0 = time.perf_counter()
         results = _run(todo, a.jobs, outdir / ("partial-quick.jsonl" if a.quick else "partial.jsonl"))
         data = dict(quick=a.quick, seconds=time.perf_counter() - t0, results=results,
-                    table5=table5(), created=time.strftime("%Y-%m-%d %H:%M"))
+                    created=time.strftime("%Y-%m-%d %H:%M"))
+    if "trochanter" not in data or "table5" not in data:
+        data.update(table5=table5(), trochanter=trochanter())
+    if not a.from_json or Path(a.from_json).resolve() != (outdir / "results.json").resolve():
         (outdir / "results.json").write_text(json.dumps(data))
     if a.run_global:
         from reproduce_global import run_all

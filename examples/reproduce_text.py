@@ -92,7 +92,15 @@ def _table1(lines, res, rows, ds_list, dflt, tally, step):
                 flip = ""
                 if not here:
                     good = [_um(d) for d, o in zip(ds_list, ok) if o]
-                    flip = (f"agrees at d_s {', '.join(good)}" if good else "no d_s of the study")
+                    if good:
+                        flip = f"agrees at d_s {', '.join(good)}"
+                    else:
+                        flip = f"nothing of the study: no d_s ({', '.join(_um(d) for d in ds_list)})"
+                        if fine is not None and "h_b" in fine:
+                            flip += f", not the fine mesh ({_cell(fine)})"
+                        if wall == "free":
+                            ro = _find(res, kind=kind, h0=xi, wall="roller", ds=dflt, plan="default")
+                            flip += f", not the roller wall ({_cell(ro)}: the opposite pattern)"
                     flips.append((name, flip))
                 tally.add("§3.2–3.3, Table 1", name.replace("Table 1, ", "") + f": X_m {dm:+.4f}, X_b {db:+.4f} mm",
                           _cell(_find(res, kind=kind, h0=xi, wall=w, ds=dflt, plan="default")), verdict, flip)
@@ -293,7 +301,30 @@ GLOBAL_FINDINGS = (
 )
 
 
-def _global(lines, g, tally):
+def _trochanter(lines, tro, tally):
+    if not tro:
+        return {}
+    lines += ["## Model B trochanter: options at the first analysis", "",
+              "Side-plate variant B, coarse mesh, Table 8 case 1 loads (P1 3150 N, M1 180 N·m, P2 2100 N), "
+              "δ0 0.015 mm, f_eff 1: stimulus on the trochanter block's periosteal nodes (its lower edge "
+              "and lateral side, x > R) before any remodeling. Resorbing: S < S0−; depositing: S > S0+. "
+              "This is the starting point of the loop, not its outcome.", "",
+              "| option | nodes | resorbing | depositing | median S (µε) |", "|---|---|---|---|---|"]
+    for name, v in tro.items():
+        lines.append(f"| {name} | {v['nodes']} | {v['resorbing']} | {v['depositing']} | {v['median'] * 1e6:.0f} |")
+    lines.append("")
+    ship = next(iter(tro.values()))
+    best = min(tro.items(), key=lambda kv: kv[1]["resorbing"] / max(1, kv[1]["nodes"]))
+    none = [k for k, v in tro.items() if v["resorbing"] == 0]
+    return {"§7.2 e": dict(
+        number=f"with the abductor, {ship['resorbing']} of {ship['nodes']} trochanter nodes start below S0− "
+               f"(shipped block and load; first analysis only)",
+        verdict="agrees" if ship["resorbing"] == 0 else "disagrees",
+        flip=("no resorbing node with: " + ", ".join(none)) if none else
+             f"no option removes it; fewest with {best[0]}: {best[1]['resorbing']} of {best[1]['nodes']}")}
+
+
+def _global(lines, g, tally, extra=None):
     lines += ["## Global-loop observations (§6.1–6.4, §7.2)", ""]
     done = {}
     if g:
@@ -302,6 +333,7 @@ def _global(lines, g, tally):
             lines.append(f"| {name} | {s['status']} | {s['iterations']} | {s.get('reason', '')} |")
         lines.append("")
         done = g.get("verdicts", {})
+    done = {**done, **(extra or {})}
     for ref, finding in GLOBAL_FINDINGS:
         if ref in done:
             v = done[ref]
@@ -357,7 +389,8 @@ def render(data, rows, ds_list):
     _shapes(lines, res, tally, dflt)
     _screw_walls(lines, res, tally)
     _table5(lines, data["table5"], tally)
-    _global(lines, data.get("global"), tally)
+    extra = _trochanter(lines, data.get("trochanter"), tally)
+    _global(lines, data.get("global"), tally, extra)
     lines += ["## Every observation: dissertation vs hipstab", "",
               "| where | the dissertation finds (our words) | hipstab | verdict | what flips a disagreement |",
               "|---|---|---|---|---|"]
