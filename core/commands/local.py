@@ -13,10 +13,11 @@ import math
 from pathlib import Path
 
 from hipstab.core.errors import InputError
+from hipstab.core.local import SAMPLING_DEPTH_MM
 
 
 def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
-              wall: str = "roller", plan: str = "default", sampling_depth_mm: float = 0.005,
+              wall: str = "roller", plan: str = "default", sampling_depth_mm: float = SAMPLING_DEPTH_MM,
               params: dict | None = None, max_step_mm: float | None = None,
               max_steps: int | None = None, plot: bool = True):
     """Run one local simulation and write its outputs; returns the LocalResult.
@@ -48,8 +49,8 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
         settings = LocalSettings(plan=plan, sampling_depth_mm=sampling_depth_mm, **extra)
     except (TypeError, ValueError) as exc:
         raise InputError(str(exc), field="settings") from None
-    if wall not in ("roller", "fixed"):
-        raise InputError(f"must be roller or fixed, got {wall!r}", field="--wall")
+    if wall not in ("roller", "fixed", "free"):
+        raise InputError(f"must be roller, fixed or free, got {wall!r}", field="--wall")
     result = simulate(model, sigma_x, sigma_y, h0, wall, settings)
 
     out = Path(out)
@@ -101,11 +102,11 @@ def register(subparsers) -> None:
     p.add_argument("--sigma-y", type=float, required=True, metavar="SY",
                    help="stress on the top, normal to the implant (MPa)")
     p.add_argument("--h0", type=float, required=True, metavar="H", help="initial ingrowth (mm)")
-    p.add_argument("--wall", choices=("roller", "fixed"), default="roller",
+    p.add_argument("--wall", choices=("roller", "fixed", "free"), default="roller",
                    help="bone on the implant wall: frictionless (roller) or bonded (fixed)")
     p.add_argument("--plan", choices=("default", "fine"), default="default", help="BEM mesh plan")
-    p.add_argument("--sampling-depth", type=float, default=0.005, metavar="MM",
-                   help="depth d_s at which front nodes sample the stimulus (default 0.005)")
+    p.add_argument("--sampling-depth", type=float, default=SAMPLING_DEPTH_MM, metavar="MM",
+                   help=f"depth d_s at which front nodes sample the stimulus (default {SAMPLING_DEPTH_MM})")
     p.add_argument("--max-step", type=float, default=None, metavar="MM",
                    help="front movement limit per step (default 0.005)")
     p.add_argument("--max-steps", type=int, default=None, metavar="N", help="step limit")

@@ -23,9 +23,34 @@ from attrs import validators as v
 from hipstab.core.materials import BONE, Material
 from hipstab.core.remodeling import RemodelingLaw
 
-__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES"]
+__all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition", "supported_walls"]
 
 STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit")
+SAMPLING_DEPTH_MM = 0.0025
+"""Default d_s (mm), chosen by the study in docs/reproduction.md: from 10 to 5 to 2.5 to
+1.25 µm the slot's Table 1 rows without a corner cavity move by ≤ 16, ≤ 6, ≤ 3 µm, and the
+screw's final h_b at σy −20/−25 MPa by ≤ 1.6% between 2.5 and 1.25 µm (5 µm: Table 1
+X_i 0.01 stalls at X_b 0.010, the lazy zone reached at the sampling point)."""
+WALLS = ("roller", "fixed", "free")
+"""Bone on the implant wall: frictionless contact (normal displacement 0, zero shear),
+bonded (zero displacement), or traction-free (the dissertation's "free surface", Fig. 8b)."""
+
+
+def supported_walls(model) -> tuple[str, ...]:
+    """Wall conditions a model's cell can take: its ``walls`` class attribute, by default
+    roller and fixed (a traction-free wall leaves a screw or bead cell, held only by its
+    wall and symmetry line, free to move as a rigid body)."""
+    return tuple(getattr(model, "walls", WALLS[:2]))
+
+
+def wall_condition(wall: str):
+    """The BEM boundary condition of a wall condition name (``WALLS``)."""
+    from hipstab.core.bem import Fixed, Free, Roller
+
+    try:
+        return {"roller": Roller, "fixed": Fixed, "free": Free}[wall]()
+    except KeyError:
+        raise ValueError(f"wall must be one of {', '.join(WALLS)}, got {wall!r}") from None
 
 
 def _positive(instance, attribute, value):
@@ -41,7 +66,7 @@ class LocalSettings:
     material: Material = attrs.field(default=BONE, metadata={"doc": "bone (isotropic elastic)"})
     plan: str = attrs.field(default="default", validator=v.in_(("default", "fine")),
                             metadata={"doc": "mesh plan: the tables' meshes or twice as fine"})
-    sampling_depth_mm: float = attrs.field(default=0.005, validator=_positive, metadata={
+    sampling_depth_mm: float = attrs.field(default=SAMPLING_DEPTH_MM, validator=_positive, metadata={
         "unit": "mm", "doc": "depth d_s inside the bone at which front nodes sample S"})
     max_step_mm: float = attrs.field(default=0.005, validator=_positive, metadata={
         "unit": "mm", "doc": "largest front-node move per step (shrinks on oscillation)"})
@@ -88,8 +113,8 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
         it), MPa, compression negative.
     h0 : float
         Initial ingrowth at B, within [model.h_min, model.h_max], mm.
-    wall : {"roller", "fixed"}
-        Bone on the implant wall: frictionless contact or bonded.
+    wall : {"roller", "fixed", "free"}
+        Bone on the implant wall: frictionless contact, bonded, or traction-free.
     micromotion_mm : float
         Interface micromotion M; deposition is scaled by max(0, 1 − M/Mc) (eq. 6).
     t_end : float
@@ -107,8 +132,10 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
     """
     from .loop import run
 
-    if wall not in ("roller", "fixed"):
-        raise ValueError(f"wall must be 'roller' or 'fixed', got {wall!r}")
+    wall_condition(wall)        # ValueError for an unknown name
+    if wall not in supported_walls(model):
+        raise ValueError(f"{model.name} takes wall {' | '.join(supported_walls(model))}, got {wall!r}: "
+                         "a traction-free wall leaves its cell without support")
     if not (model.h_min <= h0 <= model.h_max):
         raise ValueError(f"h0 = {h0} mm outside [{model.h_min}, {model.h_max}] mm of {model.name}")
     if not t_end >= 0:
