@@ -20,9 +20,14 @@ def _range_validator(gt=None, ge=None, lt=None, le=None):
 
 
 def param(default: Any, unit: str, doc: str, *, gt=None, ge=None, lt=None, le=None) -> Any:
-    """An attrs field for a model parameter: default, unit, one-line doc, optional range."""
+    """An attrs field for a model parameter: default, unit, one-line doc, optional range.
+
+    The range is enforced on construction and kept in ``metadata["bounds"]`` (the
+    conformance kit checks a model at the corners of the ranges declared on both sides).
+    """
     validators = []
     if any(b is not None for b in (gt, ge, lt, le)):
         validators.append(_range_validator(gt, ge, lt, le))
     return attrs.field(default=default, validator=validators or None,
-                       metadata={"unit": unit, "doc": doc})
+                       metadata={"unit": unit, "doc": doc,
+                                 "bounds": {"gt": gt, "ge": ge, "lt": lt, "le": le}})

@@ -1,100 +1,507 @@
-"""Conformance checks that every local plugin passes (used by the plugins' own tests).
+"""Conformance kit for plugins: :func:`check_local_model` and :func:`check_global_model`.
 
->>> from hipstab.plugins.screw.model import ScrewModel
->>> check_local_model(ScrewModel())
+Each check is a small function that raises :class:`AssertionError` whose message starts
+with the model name and the check's name in brackets (``"screw: [front-nodes] ..."``), so
+a plugin author sees which part of the contract is broken. The kit is what the built-in
+plugins' tests and a third-party plugin's tests call; every check has a test in
+``tests/unit/core/test_conformance.py`` showing a deliberately broken plugin it catches.
+
+>>> from hipstab.core.registry import get_registry
+>>> check_local_model(get_registry().local_model("bead")(), n_h=3, corners=False)
 """
 
 from __future__ import annotations
 
+import itertools
+import math
+
+import attrs
 import numpy as np
 
 from hipstab.core.bem import Free, NormalStress, solve
-from hipstab.core.local.cell import build_mesh, surface_runs
-from hipstab.core.protocols import LocalInterfaceModel, plan_for
+from hipstab.core.bem.discretisation import discretise, shape
+from hipstab.core.bem.quadrature import gauss
+from hipstab.core.local.cell import MAIN, build_mesh, surface_runs
+from hipstab.core.protocols import LocalInterfaceModel, local_member, plan_for
 
 ROLES = {"front", "wall", "side", "top", "symmetry", "implant"}
+SIGMA_X, SIGMA_Y = -3.0, -7.0
+"""Stresses (MPa) the outline checks load the cell with."""
+BALANCE_TOL = 2e-2
+"""Largest resultant boundary force of a solved cell, relative to the applied load."""
 
 
-def _fail(model, what):
-    raise AssertionError(f"{model.name}: {what}")
+def _fail(model, check, what):
+    raise AssertionError(f"{model.name}: [{check}] {what}")
 
 
-def check_local_model(model, n_h: int = 7, solve_once: bool = True) -> None:
-    """Raise AssertionError naming the first property of a local model that fails.
+# --- local models -----------------------------------------------------------------------
 
-    Checks: the protocol's members; contiguous mesh plans from h_min to h_max ("default"
-    and "fine", fine = 2 × default), whose names cover every non-front outline segment;
-    for ``n_h`` ingrowths over the range and both wall conditions a closed, counter-
-    clockwise outline (``hipstab.core.bem.Mesh`` validates it) starting with the free front A→B
-    with A on x = 0 and B on the wall, σx on the side and σy on the top; S_max
-    non-negative and non-decreasing in the pressure P and in h; and (``solve_once``) a BEM
-    solve at mid range whose front is traction free.
+
+def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: bool = True) -> None:
+    """Raise AssertionError naming the first part of the local-model contract ``model`` breaks.
+
+    Checks: ``protocol`` members; ``range`` 0 < h_min < h_max = initial ingrowths;
+    ``plans`` contiguous over [h_min, h_max], fine = 2 × default, naming every non-front
+    segment; per wall condition and ``n_h`` ingrowths: ``front-ends`` (A on x = 0, B on the
+    wall at depth h), ``outline`` (roles, Free front named "AB" first, σx/σy as normal
+    stresses on side/top, a closed counter-clockwise chain), ``front-nodes`` (the BEM
+    nodes of the front are the front points given, one element per plan count),
+    ``inside`` (the front lies inside the cell: no self-intersecting outline, and
+    ``clip_to_cell`` leaves it where it is); ``s-max`` (non-negative, non-decreasing in P
+    and h, ValueError exactly for f ≥ ``max_coulomb_f``); with ``solve_once`` a solve at
+    mid range in ``balance`` (resultant force of the boundary tractions ≈ 0); with
+    ``corners`` all of the geometric checks again at every corner of the declared parameter
+    ranges (``corners``; parameters declared with both bounds by
+    :func:`hipstab.core.params.param`).
     """
+    _check_protocol(model)
+    _check_range(model)
+    _check_plans(model)
+    hs = np.linspace(model.h_min, model.h_max, n_h)
+    for wall in ("roller", "fixed"):
+        for h in hs:
+            _check_cell(model, float(h), wall)
+    _check_s_max(model, hs)
+    if solve_once:
+        _check_balance(model)
+    if corners:
+        _check_corners(model)
+
+
+def _check_protocol(model):
     if not isinstance(model, LocalInterfaceModel):
-        _fail(model, "does not implement the LocalInterfaceModel protocol")
+        missing = [m for m in ("name", "version", "h_min", "h_max", "initial_ingrowths", "mesh_plans",
+                               "initial_front", "slide_to_wall", "depth_at_wall", "outline", "s_max")
+                   if not hasattr(model, m)]
+        _fail(model, "protocol", f"does not implement LocalInterfaceModel (missing: {', '.join(missing)})")
+
+
+def _check_range(model):
     lo, hi = model.h_min, model.h_max
     if not 0 < lo < hi:
-        _fail(model, f"needs 0 < h_min < h_max, got {lo}, {hi}")
+        _fail(model, "range", f"needs 0 < h_min < h_max, got {lo}, {hi}")
     if tuple(model.initial_ingrowths) != (lo, hi):
-        _fail(model, f"initial_ingrowths {model.initial_ingrowths} != (h_min, h_max)")
+        _fail(model, "range", f"initial_ingrowths {model.initial_ingrowths} != (h_min, h_max)")
+
+
+def _check_plans(model):
+    lo, hi = model.h_min, model.h_max
     default, fine = model.mesh_plans("default"), model.mesh_plans("fine")
     for plans in (default, fine):
         if not np.isclose(plans[0].h_lo, lo) or not np.isclose(plans[-1].h_hi, hi):
-            _fail(model, f"mesh plans cover [{plans[0].h_lo}, {plans[-1].h_hi}], not [{lo}, {hi}]")
+            _fail(model, "plans", f"mesh plans cover [{plans[0].h_lo}, {plans[-1].h_hi}], not [{lo}, {hi}]")
         for p, q in zip(plans, plans[1:]):
             if not np.isclose(p.h_hi, q.h_lo):
-                _fail(model, f"mesh plans not contiguous at {p.h_hi} / {q.h_lo}")
-    for p, q in zip(default, fine):
-        if q.counts != p.refined(2).counts:
-            _fail(model, "the fine plan is not the default plan refined twice")
-    hs = np.linspace(lo, hi, n_h)
-    for wall in ("roller", "fixed"):
-        for h in hs:
-            plan = plan_for(default, h)
-            front = np.asarray(model.initial_front(h, 2 * plan.count("AB") + 1))
-            if not np.isclose(front[0, 0], 0.0) or not np.allclose(model.slide_to_wall(front[-1]), front[-1]):
-                _fail(model, f"front at h={h:.4g}: A not on x = 0 or B not on the wall")
-            if not np.isclose(model.depth_at_wall(front[-1]), h):
-                _fail(model, f"depth_at_wall(B) != h at h={h:.4g}")
-            extras = tuple(getattr(model, "initial_surfaces", lambda h: ())(h))
-            cell = (model.outline(front, wall, -3.0, -7.0, surfaces=extras) if extras
-                    else model.outline(front, wall, -3.0, -7.0))
-            for c in cell:
-                if c.role not in ROLES:
-                    _fail(model, f"segment {c.name} has unknown role {c.role!r}")
-                if c.role == "front" and not isinstance(c.bc, Free):
-                    _fail(model, f"front segment {c.name} is not Free")
-                if c.role != "front" and c.name not in dict(plan.counts):
-                    _fail(model, f"segment {c.name} has no element count in the mesh plan")
-            surface_runs(cell)
-            if not np.allclose(cell[0].curve.start, front[0]) or not np.allclose(
-                    [c for c in cell if c.role == "front" and c.name == "AB"][-1].curve.end, front[-1]):
-                _fail(model, "the outline does not start with the front A→B")
-            loads = {c.role: c.bc for c in cell if c.role in ("side", "top")}
-            if loads.get("side") != NormalStress(-3.0) or loads.get("top") != NormalStress(-7.0):
-                _fail(model, "σx must load the side and σy the top as NormalStress")
-            try:
-                mesh = build_mesh(cell, plan)
-            except ValueError as exc:
-                _fail(model, f"outline at h={h:.4g}, wall={wall}: {exc}")
-            if not mesh.area > 0:
-                _fail(model, f"outline at h={h:.4g} not counter-clockwise")
+                _fail(model, "plans", f"mesh plans not contiguous at {p.h_hi} / {q.h_lo}")
+        if any(MAIN not in dict(p.counts) for p in plans):
+            _fail(model, "plans", "every mesh plan needs an element count for the front 'AB'")
+    if len(default) != len(fine) or any(q.counts != p.refined(2).counts for p, q in zip(default, fine)):
+        _fail(model, "plans", "the fine plan is not the default plan refined twice")
+
+
+def _outline(model, front, wall, sx, sy, extras):
+    if extras:
+        return model.outline(front, wall, sx, sy, surfaces=extras)
+    return model.outline(front, wall, sx, sy)
+
+
+def _initial(model, h):
+    plan = plan_for(model.mesh_plans("default"), h)
+    front = np.asarray(model.initial_front(h, 2 * plan.count(MAIN) + 1), float)
+    extras = tuple(np.asarray(s, float) for s in local_member(model, "initial_surfaces")(h))
+    return plan, front, extras
+
+
+def _check_cell(model, h, wall):
+    where = f"h={h:.4g} mm, wall={wall}"
+    plan, front, extras = _initial(model, h)
+    n_front = 2 * plan.count(MAIN) + 1
+    if front.shape != (n_front, 2):
+        _fail(model, "front-ends", f"initial_front(h, {n_front}) has shape {front.shape} at {where}")
+    b = front[-1]
+    if not np.isclose(front[0, 0], 0.0, atol=1e-12) or not np.allclose(model.slide_to_wall(b), b):
+        _fail(model, "front-ends", f"A not on x = 0 or B not on the wall at {where}")
+    if not np.isclose(model.depth_at_wall(b), h):
+        _fail(model, "front-ends", f"depth_at_wall(B) = {model.depth_at_wall(b):.6g} != h at {where}")
+    cell = _outline(model, front, wall, SIGMA_X, SIGMA_Y, extras)
+    for c in cell:
+        if c.role not in ROLES:
+            _fail(model, "outline", f"segment {c.name} has unknown role {c.role!r}")
+        if c.role == "front" and not isinstance(c.bc, Free):
+            _fail(model, "outline", f"front segment {c.name} is not Free")
+        if c.role != "front" and c.name not in dict(plan.counts):
+            _fail(model, "outline", f"segment {c.name} has no element count in the mesh plan")
+    try:
+        runs = surface_runs(cell)
+    except ValueError as exc:
+        _fail(model, "outline", str(exc))
+    loads = {c.role: c.bc for c in cell if c.role in ("side", "top")}
+    if loads.get("side") != NormalStress(SIGMA_X) or loads.get("top") != NormalStress(SIGMA_Y):
+        _fail(model, "outline", "σx must load the side and σy the top as NormalStress")
+    try:
+        mesh = build_mesh(cell, plan)
+    except ValueError as exc:
+        _fail(model, "outline", f"not a closed chain at {where}: {exc}")
+    if not mesh.area > 0:
+        _fail(model, "outline", f"not counter-clockwise at {where}")
+    _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where)
+    _check_inside(model, cell, front, where)
+
+
+def _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where):
+    """The BEM nodes of every remodeling surface are the points core gave the outline."""
+    nodes = discretise(mesh).nodes
+    slices = _segment_slices(mesh)
+    for k, run in enumerate(runs):
+        given = front if k == 0 else (extras[k - 1] if k - 1 < len(extras) else None)
+        n_el = run.last - run.first + 1
+        if run.name in dict(plan.counts) and n_el != plan.count(run.name):
+            _fail(model, "front-nodes", f"surface {run.name} has {n_el} segments, the mesh plan "
+                  f"{plan.count(run.name)} elements: draw one segment per element "
+                  "(hipstab.core.local.model.front_segments) at " + where)
+        got = np.vstack([nodes[slices[i]][:-1] for i in range(run.first, run.last + 1)]
+                        + [nodes[slices[run.last]][-1:]])
+        if given is not None and (got.shape != given.shape or not np.allclose(got, given, atol=1e-9)):
+            _fail(model, "front-nodes", f"the BEM nodes of surface {run.name} are not the points "
+                  "given to outline (build it with hipstab.core.local.front.element_curves) at " + where)
+
+
+def _segment_slices(mesh):
+    out, start = [], 0
+    for seg in mesh.segments:
+        out.append(slice(start, start + 2 * seg.n_elements + 1))
+        start += 2 * seg.n_elements + 1
+    return out
+
+
+def _polyline(cell, per_segment=24):
+    pts = [np.asarray(c.curve.point(np.linspace(0.0, 1.0, per_segment, endpoint=False)), float)
+           for c in cell]
+    return np.vstack(pts)
+
+
+def _self_intersections(poly) -> int:
+    """Number of crossings between non-adjacent edges of the closed polygon ``poly``."""
+    p, q = poly, np.roll(poly, -1, axis=0)
+    n = len(p)
+    d = q - p
+
+    def cross(a, b):
+        return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+    r = p[None, :, :] - p[:, None, :]
+    den = cross(d[:, None, :], d[None, :, :])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(r, d[None, :, :]) / den
+        u = cross(r, d[:, None, :]) / den
+    i, j = np.triu_indices(n, 2)
+    keep = (j - i) % n != n - 1
+    i, j = i[keep], j[keep]
+    hit = (np.abs(den[i, j]) > 1e-15) & (t[i, j] > 1e-9) & (t[i, j] < 1 - 1e-9) & \
+          (u[i, j] > 1e-9) & (u[i, j] < 1 - 1e-9)
+    return int(hit.sum())
+
+
+def _check_inside(model, cell, front, where):
+    crossings = _self_intersections(_polyline(cell))
+    if crossings:
+        _fail(model, "inside", f"the cell outline crosses itself ({crossings} crossings) at {where}")
+    inner = front[1:-1]
+    clipped = np.asarray(local_member(model, "clip_to_cell")(inner), float).reshape(-1, 2)
+    if not np.allclose(clipped, inner, atol=1e-9):
+        k = int(np.argmax(np.linalg.norm(clipped - inner, axis=1)))
+        _fail(model, "inside", f"initial front node {inner[k].round(6).tolist()} lies outside the "
+              f"cell (clip_to_cell moves it to {clipped[k].round(6).tolist()}) at {where}")
+
+
+def _check_s_max(model, hs):
+    f_max = float(local_member(model, "max_coulomb_f"))
+    f = min(0.3, 0.5 * f_max)
     P = np.array([0.0, 1.0, 5.0, 20.0])
     for h in hs:
-        s = np.asarray(model.s_max(h, P, 0.3), float)
-        if np.any(s < 0) or not np.all(s[1:] >= s[:-1] - 1e-12):
-            _fail(model, f"S_max at h={h:.4g} negative or decreasing in P: {s}")
-    s_h = np.asarray(model.s_max(hs, 5.0, 0.3), float)
+        try:
+            s = np.asarray(model.s_max(h, P, f), float)
+        except ValueError as exc:
+            _fail(model, "s-max", f"raises for f = {f:.3g} < max_coulomb_f = {f_max:.4g}: {exc}")
+        if np.any(s < 0) or np.any(np.isnan(s)) or not np.all(s[1:] >= s[:-1] - 1e-12):
+            _fail(model, "s-max", f"S_max at h={h:.4g} negative or decreasing in P: {s}")
+    s_h = np.asarray(model.s_max(hs, 5.0, f), float)
     if not np.all(s_h[1:] >= s_h[:-1] - 1e-9):
-        _fail(model, f"S_max decreasing in h: {s_h}")
-    if solve_once:
-        h = 0.5 * (lo + hi)
-        plan = plan_for(default, h)
-        front = np.asarray(model.initial_front(h, 2 * plan.count("AB") + 1))
-        extras = tuple(getattr(model, "initial_surfaces", lambda h: ())(h))
-        cell = (model.outline(front, "roller", -5.0, -10.0, surfaces=extras) if extras
-                else model.outline(front, "roller", -5.0, -10.0))
-        sol = solve(build_mesh(cell, plan), 18000.0, 0.28)
-        t = np.vstack([sol.traction[sol.segment_slices[k]] for k, c in enumerate(cell) if c.role == "front"])
-        if not np.allclose(t, 0.0, atol=1e-9):
-            _fail(model, "front traction is not zero after a solve")
+        _fail(model, "s-max", f"S_max decreasing in h: {s_h}")
+    if math.isfinite(f_max):
+        for bad in (f_max, 1.5 * f_max + 0.1):
+            try:
+                model.s_max(hs[len(hs) // 2], 5.0, bad)
+            except ValueError:
+                continue
+            _fail(model, "s-max", f"accepts f = {bad:.4g} ≥ max_coulomb_f = {f_max:.4g} (must raise ValueError)")
+
+
+def traction_resultant(solution) -> tuple[np.ndarray, float]:
+    """Resultant force (N/mm, 2) and moment about the origin (N) of a BEM solution's boundary
+    tractions, integrated with 6 Gauss points per element."""
+    d = solution.disc
+    xg, wg = gauss(6)
+    e = np.repeat(np.arange(len(d.elem_nodes)), len(xg))
+    xi = np.tile(xg, len(d.elem_nodes))
+    x, _, _ = d.geometry(e, xi)
+    t = np.einsum("ka,kai->ki", shape(xi), solution.traction[d.elem_nodes[e]])
+    w = np.tile(wg, len(d.elem_nodes)) * d.jac[e]
+    return (w[:, None] * t).sum(0), float(np.sum(w * (x[:, 0] * t[:, 1] - x[:, 1] * t[:, 0])))
+
+
+def _check_balance(model):
+    h = 0.5 * (model.h_min + model.h_max)
+    plan, front, extras = _initial(model, h)
+    cell = _outline(model, front, "roller", -5.0, -10.0, extras)
+    mesh = build_mesh(cell, plan)
+    try:
+        sol = solve(mesh, 18000.0, 0.28)
+    except ValueError as exc:
+        _fail(model, "balance", f"the cell at h={h:.4g} cannot be solved: {exc}")
+    force, _ = traction_resultant(sol)
+    load = sum(abs(c.bc.sigma) * _length(c.curve) for c in cell if isinstance(c.bc, NormalStress))
+    if not load > 0 or np.abs(force).max() > BALANCE_TOL * load:
+        _fail(model, "balance", f"resultant boundary force {force.round(5).tolist()} N/mm of a solved "
+              f"cell under {load:.4g} N/mm of load at h={h:.4g}: not in equilibrium")
+
+
+def _length(curve) -> float:
+    p = np.asarray(curve.point(np.linspace(0.0, 1.0, 65)), float)
+    return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+
+def declared_corners(cls) -> dict[str, tuple[float, float]]:
+    """(lowest, highest) allowed value of every parameter of ``cls`` declared with both bounds."""
+    out = {}
+    for f in attrs.fields(cls):
+        b = f.metadata.get("bounds")
+        if not f.init or not b:
+            continue
+        lo = b["ge"] if b.get("ge") is not None else b.get("gt")
+        hi = b["le"] if b.get("le") is not None else b.get("lt")
+        if lo is None or hi is None:
+            continue
+        span = hi - lo
+        if b.get("ge") is None:
+            lo = lo + 1e-6 * span
+        if b.get("le") is None:
+            hi = hi - 1e-6 * span
+        out[f.name] = (float(lo), float(hi))
+    return out
+
+
+def _check_corners(model, max_parameters: int = 6):
+    ranges = declared_corners(type(model))
+    names = sorted(ranges)[:max_parameters]
+    built = 0
+    for values in itertools.product(*(ranges[n] for n in names)):
+        kw = dict(zip(names, values))
+        try:
+            corner = attrs.evolve(model, **kw)
+        except (TypeError, ValueError):
+            continue  # a combination the model's own validators refuse
+        built += 1
+        try:
+            _check_range(corner)
+            _check_plans(corner)
+            for wall in ("roller", "fixed"):
+                for h in np.linspace(corner.h_min, corner.h_max, 3):
+                    _check_cell(corner, float(h), wall)
+            _check_s_max(corner, np.linspace(corner.h_min, corner.h_max, 3))
+        except (AssertionError, ValueError) as exc:
+            _fail(model, "corners", f"at {kw}: {exc}")
+    if names and not built:
+        _fail(model, "corners", f"no corner of the declared ranges of {', '.join(names)} can be built")
+
+
+# --- global models ----------------------------------------------------------------------
+
+
+def check_global_model(model, mesh_level: str = "coarse", implant=None, loads: dict | None = None,
+                       move_mm: float = 0.05) -> None:
+    """Raise AssertionError naming the first part of the global-model contract ``model`` breaks.
+
+    Checks on ``model.build(mesh_level, implant)``: ``protocol``; ``mesh`` (a bone region
+    whose elements are counter-clockwise with positive Jacobian and whose boundary is closed:
+    every boundary edge chain closes on itself); ``interface`` (pairs of coincident bone and
+    stem nodes, bone node in the bone region, stem node in the stem region, unit normals
+    pointing from the bone into the stem, positive areas, s in [0, 1], sides medial |
+    lateral); ``surfaces`` (each has a declared role and side, bone-boundary nodes, unit
+    normals pointing out of the bone); ``loads`` (finite nodal forces, linear in the load
+    values, zero for zero loads; ``loads`` are keyword values for ``model.loads``); ``motion``
+    (moving every surface by ``move_mm`` along its normal keeps the bone mesh quality above
+    0.2, moves the surface nodes by exactly that and leaves the interface nodes alone).
+    """
+    from hipstab.core.fem.quality import check_quality
+    from hipstab.core.globalmodel.protocol import GlobalModel
+    from hipstab.core.materials import BUILTIN_MATERIALS
+
+    if not isinstance(model, GlobalModel):
+        _fail(model, "protocol", "does not implement GlobalModel (name, version, build, loads, moved, metadata)")
+    implant = implant or BUILTIN_MATERIALS["titanium"]
+    g = model.build(mesh_level, implant)
+    _check_global_mesh(model, g)
+    _check_global_interface(model, g)
+    _check_global_surfaces(model, g)
+    _check_global_loads(model, g, loads or {})
+    moves = {k: move_mm * s.normals for k, s in g.surfaces.items()}
+    try:
+        g2 = model.moved(g, moves)
+    except Exception as exc:  # noqa: BLE001 - reported as a contract failure
+        _fail(model, "motion", f"moved() failed for a {move_mm} mm move: {exc}")
+    ok, worst = check_quality(g2.mesh, "bone", 0.2)
+    if not ok:
+        _fail(model, "motion", f"a {move_mm} mm surface move leaves a bone element of scaled Jacobian {worst:.3g}")
+    all_nodes = np.concatenate([s.nodes for s in g.surfaces.values()])
+    shared = set(all_nodes[np.unique(all_nodes, return_counts=True)[1][np.searchsorted(
+        np.unique(all_nodes), all_nodes)] > 1].tolist())       # corners of two surfaces
+    for k, s in g.surfaces.items():
+        own = np.array([i not in shared for i in s.nodes.tolist()])
+        d = g2.mesh.nodes[s.nodes] - g.mesh.nodes[s.nodes]
+        if not np.allclose(d[own], moves[k][own], atol=1e-9):
+            _fail(model, "motion", f"surface {k} did not move by the displacement given")
+    bone = g.interface.pairs.bone
+    moved_iface = set(bone.tolist()) - {int(i) for s in g.surfaces.values() for i in s.nodes}
+    idx = np.array(sorted(moved_iface), dtype=np.int64)
+    if idx.size and not np.allclose(g2.mesh.nodes[idx], g.mesh.nodes[idx]):
+        _fail(model, "motion", "interface nodes moved with a free-surface move")
+
+
+def _boundary_edges(mesh, mask):
+    """Boundary edges (corner, mid, corner) of the elements in ``mask`` (edges used once)."""
+    el = mesh.elements[mask]
+    local = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
+    edges = np.concatenate([el[:, list(e)] for e in local])
+    key = np.sort(edges[:, [0, 2]], axis=1)
+    _, inv, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return edges[counts[inv.ravel()] == 1]
+
+
+def _check_global_mesh(model, g):
+    from hipstab.core.fem.quality import scaled_jacobian
+
+    bone = g.mesh.region_mask("bone")
+    if not bone.any():
+        _fail(model, "mesh", "no elements in region 'bone'")
+    if "stem" not in g.mesh.region_names or not g.mesh.region_mask("stem").any():
+        _fail(model, "mesh", "no elements in region 'stem'")
+    for name in g.mesh.region_names:
+        if name not in g.materials:
+            _fail(model, "mesh", f"region {name!r} has no material")
+    sj = scaled_jacobian(g.mesh, bone)
+    if not np.all(sj > 0):
+        _fail(model, "mesh", f"{int(np.sum(sj <= 0))} bone elements inverted or clockwise")
+    edges = _boundary_edges(g.mesh, bone)
+    ends = np.concatenate([edges[:, 0], edges[:, 2]])
+    _, counts = np.unique(ends, return_counts=True)
+    if np.any(counts % 2):
+        _fail(model, "mesh", "the bone region's boundary is not closed (a boundary node ends an odd "
+              "number of edges: duplicate or unmerged nodes)")
+
+
+def _check_global_interface(model, g):
+    pairs, itf = g.interface.pairs, g.interface
+    xy = g.mesh.nodes
+    if len(itf) == 0:
+        _fail(model, "interface", "no interface pairs")
+    if np.abs(xy[pairs.bone] - xy[pairs.stem]).max() > 1e-9:
+        _fail(model, "interface", "bone and stem nodes of a pair do not coincide")
+    if not set(pairs.bone.tolist()) <= set(g.mesh.region_nodes("bone").tolist()):
+        _fail(model, "interface", "a pair's bone node is not a bone node")
+    if not set(pairs.stem.tolist()) <= set(g.mesh.region_nodes("stem").tolist()):
+        _fail(model, "interface", "a pair's stem node is not a stem node")
+    if np.intersect1d(pairs.bone, pairs.stem).size:
+        _fail(model, "interface", "bone and stem share a node on the interface (not a contact pair)")
+    if not np.allclose(np.linalg.norm(pairs.normal, axis=1), 1.0):
+        _fail(model, "interface", "pair normals are not unit vectors")
+    size = float(np.ptp(xy, axis=0).max())
+    bone, stem = g.mesh.region_mask("bone"), g.mesh.region_mask("stem")
+    eps = 1e-4 * size
+    for k in np.unique(np.linspace(0, len(itf) - 1, min(len(itf), 9)).astype(int)):
+        n = pairs.normal[k]
+        # a little along the interface (either way: a side's end is a corner of the stem)
+        if not any(_in_region(g.mesh, bone, p + eps * n) and _in_region(g.mesh, stem, p - eps * n)
+                   for p in (xy[pairs.bone[k]] + 0.3 * sgn * eps * pairs.tangent[k] for sgn in (1, -1))):
+            _fail(model, "interface", f"pair {k}: the normal does not point from the stem into the bone")
+    if np.any(pairs.area <= 0):
+        _fail(model, "interface", "a pair has no positive contact area")
+    if np.any((itf.s < 0) | (itf.s > 1)) or not set(itf.side.tolist()) <= {"medial", "lateral"}:
+        _fail(model, "interface", "s outside [0, 1] or a side other than medial | lateral")
+
+
+def _check_global_surfaces(model, g):
+    from hipstab.core.globalmodel.protocol import SURFACE_ROLES
+
+    bone = g.mesh.region_mask("bone")
+    boundary = set(_boundary_edges(g.mesh, bone).ravel().tolist())
+    centre = g.mesh.nodes[g.mesh.region_nodes("bone")]
+    for name, s in g.surfaces.items():
+        if getattr(s, "role", None) not in SURFACE_ROLES:
+            _fail(model, "surfaces", f"surface {name!r} has no role of {', '.join(SURFACE_ROLES)}")
+        if len(s.nodes) < 3 or len(s.nodes) % 2 == 0:
+            _fail(model, "surfaces", f"surface {name!r} needs 2n + 1 >= 3 nodes (corner, mid, ...)")
+        if not set(s.nodes.tolist()) <= boundary:
+            _fail(model, "surfaces", f"surface {name!r} has nodes off the bone boundary")
+        if not np.allclose(np.linalg.norm(s.normals, axis=1), 1.0):
+            _fail(model, "surfaces", f"surface {name!r}: normals are not unit vectors")
+        # outward: a small step along the normal from a mid node leaves the bone
+        mid = g.mesh.nodes[s.nodes[len(s.nodes) // 2]]
+        step = 1e-3 * float(np.ptp(centre, axis=0).max())
+        out = mid + step * s.normals[len(s.nodes) // 2]
+        inn = mid - step * s.normals[len(s.nodes) // 2]
+        if _in_region(g.mesh, bone, out) or not _in_region(g.mesh, bone, inn):
+            _fail(model, "surfaces", f"surface {name!r}: normals do not point out of the bone "
+                  "(order the nodes with the bone on the left)")
+
+
+def _in_region(mesh, mask, point) -> bool:
+    """Is ``point`` inside one of the (straight-sided approximation of the) elements of ``mask``."""
+    el = mesh.elements[mask][:, [0, 4, 1, 5, 2, 6, 3, 7]]
+    poly = mesh.nodes[el]                      # (E, 8, 2)
+    a, b = poly, np.roll(poly, -1, axis=1)
+    x, y = point
+    cond = ((a[..., 1] > y) != (b[..., 1] > y))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xs = a[..., 0] + (y - a[..., 1]) * (b[..., 0] - a[..., 0]) / (b[..., 1] - a[..., 1])
+    inside = np.sum(cond & (x < xs), axis=1) % 2 == 1
+    return bool(inside.any())
+
+
+def _check_global_loads(model, g, loads):
+    f1 = np.asarray(model.loads(g, **loads), float)
+    if f1.shape != (g.mesh.n_nodes, 2) or not np.all(np.isfinite(f1)):
+        _fail(model, "loads", f"loads() must return finite (N_nodes, 2) forces, got shape {f1.shape}")
+    import inspect
+
+    params = inspect.signature(model.loads).parameters
+    defaults = {n: p.default for n, p in params.items()
+                if p.default is not inspect.Parameter.empty and isinstance(p.default, (int, float))}
+    values = {**defaults, **loads}
+    if not values:
+        return
+    f2 = np.asarray(model.loads(g, **{k: 2.0 * v for k, v in values.items()}), float)
+    f0 = np.asarray(model.loads(g, **{k: 0.0 for k in values}), float)
+    f_ref = np.asarray(model.loads(g, **values), float)
+    scale = max(np.abs(f_ref).max(), 1e-12)
+    if np.abs(f0).max() > 1e-12 * scale:
+        _fail(model, "loads", "zero load values give non-zero nodal forces")
+    if np.abs(f2 - 2.0 * f_ref).max() > 1e-9 * scale:
+        _fail(model, "loads", "nodal forces are not linear in the load values")
+    if not np.abs(f_ref).sum() > 0:
+        _fail(model, "loads", "the default loads apply no force")
+    # balanced: no load on a rigid-body mode the supports leave free (nothing would react it)
+    x = g.mesh.nodes
+    modes = {"translation in y (axial)": np.column_stack([np.zeros(len(x)), np.ones(len(x))])}
+    if not g.axisymmetric:
+        modes["translation in x"] = np.column_stack([np.ones(len(x)), np.zeros(len(x))])
+        modes["rotation"] = np.column_stack([-x[:, 1], x[:, 0]])
+    fixed = np.asarray(g.fixed_dofs, dtype=np.int64)
+    for what, m in modes.items():
+        if np.abs(m.ravel()[fixed]).max(initial=0.0) > 0:
+            continue  # the supports restrain this mode
+        work = float(np.sum(f_ref * m))
+        if abs(work) > 1e-9 * scale * max(1.0, float(np.abs(m).max())):
+            _fail(model, "loads", f"the loads act on a {what} the supports leave free: "
+                  "no equilibrium is possible")

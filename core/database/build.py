@@ -9,7 +9,7 @@ atomically) and chunks marked not done; running the same build again computes ex
 those, and, the computation being deterministic, the stored bytes equal those of an
 uninterrupted build.
 
-Sign symmetry: for the bundled plugins the trajectory at (−σx, −σy) is the one at
+Sign symmetry: for a model declaring ``sign_symmetric`` (the bundled ones) the trajectory at (−σx, −σy) is the one at
 (σx, σy), bit for bit (see :func:`mirror_symmetric`), so a task copies a point whose
 mirror point is already done instead of simulating it, and the rows σx > 0 are submitted
 once their mirror rows are complete: a full grid costs half the simulations, and the
@@ -33,6 +33,7 @@ from hipstab.core.database.identity import IDENTITY_KEYS, code_fingerprint, iden
 from hipstab.core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
 from hipstab.core.errors import InputError
+from hipstab.core.protocols import local_member
 from hipstab.core.scaleout import dask_client, progress_bar
 
 CHUNK_SIGMA_Y = 8
@@ -139,19 +140,12 @@ def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkRepor
                        int(steps.sum()))
 
 
-SIGN_SYMMETRIC_PLUGINS = ("screw", "bead", "slot")
-"""Plugins whose cell is linear in the applied stresses (normal stresses on the side and
-top, linear supports): loading with (−σx, −σy) negates every displacement, traction and
-strain exactly, and S = λ·|tr Δε| is unchanged, so the trajectory is the same, bit for
-bit (LU with the same pivots on a negated right-hand side). A third-party model can
-declare ``sign_symmetric = True`` (or False) itself."""
-
-
 def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
     """True when the trajectory at (−σx, −σy) may be copied from the one at (σx, σy).
 
     Only for the real local simulation (``hipstab.core.local.simulate``, micromotion 0 as in every
-    build, sign-invariant stimulus), a grid symmetric about 0 and a sign-symmetric model.
+    build, sign-invariant stimulus), a grid symmetric about 0 and a model that declares
+    ``sign_symmetric`` (see :data:`hipstab.core.protocols.OPTIONAL_LOCAL_MEMBERS`).
     The copy is exact, so a build gives the same bytes with or without it and in any
     order; it halves the work of a full grid.
     """
@@ -160,8 +154,7 @@ def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
     values = grid.values
     if not np.array_equal(values, -values[::-1]):
         return False
-    flag = getattr(model, "sign_symmetric", None)
-    return bool(flag) if flag is not None else getattr(model, "name", None) in SIGN_SYMMETRIC_PLUGINS
+    return bool(local_member(model, "sign_symmetric"))
 
 
 def _mirror_order(pending, n):

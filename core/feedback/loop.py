@@ -57,9 +57,9 @@ def initial_state(ctx: Context, f_eff0: float) -> LoopState:
 
 def _surface_rates(ctx: Context, geometry, result) -> dict[str, np.ndarray]:
     out = {}
-    for name in geometry.surfaces:
+    for name, surface in geometry.surfaces.items():
         u = rate(result.stimulus[name], ctx.law)
-        if not ctx.periosteal and name.startswith("periosteal"):
+        if not ctx.periosteal and surface.role == "periosteal":
             u = np.zeros_like(u)
         out[name] = u
     return out

@@ -2,15 +2,18 @@
 
 Definitions (plane coordinates x, y; axisymmetric r, z read as x, y):
 
+Surfaces are found by the role the global model gives them
+(:data:`hipstab.core.globalmodel.protocol.SURFACE_ROLES`), never by name.
+
 - ``calcar_resorption_mm2``: bone area lost on the proximal medial bone top — the
-  surface ``calcar`` (side-plate models) or ``bone_top`` (axisymmetric) — as
-  Σ max(0, −d·n)·ds over its nodes, d the node's total displacement since the start,
-  n the outward normal, ds its tributary length.
-- ``lateral_corner_resorption_mm2``: the same on the surface ``lateral_corner`` (0 if the
-  model has none).
+  surfaces of role ``calcar`` — as Σ max(0, −d·n)·ds over their nodes, d the node's total
+  displacement since the start, n the outward normal, ds its tributary length.
+- ``lateral_corner_resorption_mm2``: the same on the surfaces of role ``lateral_corner``
+  (0 if the model has none).
 - ``interface_resorbed_length_mm``: per side, the interface length whose sites are
   resorbed (h < h_min) or detached.
-- ``periosteal_hump_mm``: per side, the largest outward periosteal movement d·n among the
+- ``periosteal_hump_mm``: per side (the surface's ``side``; "both" counts for medial and
+  lateral), the largest outward movement d·n of a surface of role ``periosteal`` among the
   nodes within ``TIP_WINDOW_MM`` of the stem tip level (axisymmetric: one value, reported
   for both sides).
 - ``bone_area_change_mm2_by_gruen_zone``: change of bone element area per Gruen zone:

@@ -34,8 +34,8 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
                 return 0.0
             return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
 
-        met["calcar_resorption_mm2"] = lost("calcar") if "calcar" in surfs else lost("bone_top")
-        met["lateral_corner_resorption_mm2"] = lost("lateral_corner")
+        met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
+        met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
         h = history.site("h")[last]
         detached = history.site("detached")[last].astype(bool)
         x, y = history.site("x")[last], history.site("y")[last]
@@ -48,14 +48,12 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
         y_tip = float(stem_y.min())
         hump = {}
-        for name, surf in surfs.items():
-            if not name.startswith("periosteal"):
-                continue
+        for name, surf in geometry0.surfaces_with_role("periosteal").items():
             d = np.einsum("ij,ij->i", final[name] - pos[name][0], surf.normals)
             near = np.abs(pos[name][0][:, 1] - y_tip) <= M.TIP_WINDOW_MM
             value = float(np.max(np.where(near, d, -np.inf), initial=0.0))
             value = max(value, 0.0)
-            sides = ("medial", "lateral") if name == "periosteal" else (name.split("_")[-1],)
+            sides = ("medial", "lateral") if surf.side == "both" else (surf.side,)
             for sd in sides:
                 hump[sd] = value
         met["periosteal_hump_mm"] = hump

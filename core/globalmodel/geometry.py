@@ -20,10 +20,12 @@ def chain_normals(xy: np.ndarray) -> np.ndarray:
     return n / np.linalg.norm(n, axis=1, keepdims=True)
 
 
-def make_surface(name: str, nodes: Sequence[int], xy_all: np.ndarray) -> Surface:
-    """Surface from ordered nodes with the bone on the left (outward normal on the right)."""
+def make_surface(name: str, nodes: Sequence[int], xy_all: np.ndarray, role: str = "free",
+                 side: str = "both") -> Surface:
+    """Surface from ordered nodes with the bone on the left (outward normal on the right);
+    ``role`` one of :data:`~hipstab.core.globalmodel.protocol.SURFACE_ROLES`."""
     nodes = np.asarray(nodes, dtype=np.int64)
-    return Surface(name=name, nodes=nodes, normals=chain_normals(xy_all[nodes]))
+    return Surface(name=name, nodes=nodes, normals=chain_normals(xy_all[nodes]), role=role, side=side)
 
 
 def chain_areas(xy: np.ndarray, axisym: bool, thickness: float) -> np.ndarray:
@@ -85,5 +87,6 @@ def move_surfaces(geometry: GlobalGeometry, displacements: Mapping[str, np.ndarr
             keep.append(surf.nodes)
     keep = np.setdiff1d(np.concatenate(keep), np.array(list(prescribed), dtype=np.int64))
     mesh = move_nodes(geometry.mesh, prescribed, geometry.mesh.region_mask("bone"), held=keep)
-    surfaces = {k: make_surface(k, s.nodes, mesh.nodes) for k, s in geometry.surfaces.items()}
+    surfaces = {k: attrs.evolve(s, normals=chain_normals(mesh.nodes[s.nodes]))
+                for k, s in geometry.surfaces.items()}
     return attrs.evolve(geometry, mesh=mesh, surfaces=surfaces)

@@ -36,13 +36,35 @@ class Interface:
         return len(self.side)
 
 
+SURFACE_ROLES = {
+    "periosteal": "outer bone surface; frozen when the case sets [remodeling] periosteal = false",
+    "endosteal": "inner (canal) bone surface below the stem",
+    "calcar": "proximal medial bone top: calcar_resorption_mm2",
+    "lateral_corner": "proximal lateral bone corner: lateral_corner_resorption_mm2",
+    "free": "any other free bone surface that remodels",
+}
+"""What a global model's remodeling surface is for core (metrics, case switches), by role;
+core never looks a surface up by its name."""
+
+SURFACE_SIDES = ("medial", "lateral", "both")
+
+
+def _role_ok(instance, attribute, value):
+    if value not in SURFACE_ROLES:
+        raise ValueError(f"surface {instance.name!r}: role must be one of "
+                         f"{', '.join(SURFACE_ROLES)}, got {value!r}")
+
+
 @attrs.frozen(eq=False)
 class Surface:
-    """A remodeling surface: ordered bone nodes (bone on the left) and outward unit normals."""
+    """A remodeling surface: ordered bone nodes (bone on the left), outward unit normals,
+    its role (:data:`SURFACE_ROLES`) and the side it lies on (medial | lateral | both)."""
 
     name: str
     nodes: np.ndarray = attrs.field(converter=_arr(np.int64))
     normals: np.ndarray = attrs.field(converter=_arr(float))
+    role: str = attrs.field(default="free", validator=_role_ok)
+    side: str = attrs.field(default="both", validator=attrs.validators.in_(SURFACE_SIDES))
 
 
 @attrs.frozen(eq=False)
@@ -57,6 +79,10 @@ class GlobalGeometry:
     fixed_dofs: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "DOFs with u = 0"})
     load_sets: Mapping[str, np.ndarray] = attrs.field(factory=dict, metadata={"doc": "named ordered node sets (loads, supports)"})
     info: Mapping[str, Any] = attrs.field(factory=dict, metadata={"doc": "dimensions, element counts"})
+
+    def surfaces_with_role(self, role: str) -> dict[str, Surface]:
+        """The surfaces of ``role`` by name (in the model's order)."""
+        return {k: s for k, s in self.surfaces.items() if s.role == role}
 
     def element_materials(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-element E (MPa) and ν from the region materials."""

@@ -8,7 +8,7 @@ movement limit (:mod:`.stepping`) and move every node by U·Δt along its outwar
 The front's ends stay on their supports: A on the symmetry line, B on the implant wall
 (where the moved front's tangent line meets the wall, then ``model.slide_to_wall``), the
 ends of extra surfaces on their neighbouring segments. The moved nodes are smoothed
-lightly, kept inside the cell (``model.clip_to_cell`` when the model has it) and re-seeded
+lightly, kept inside the cell (the model's ``clip_to_cell``) and re-seeded
 at equal arc length along a spline through them.
 """
 
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from hipstab.core.bem import solve
-from hipstab.core.protocols import plan_for
+from hipstab.core.protocols import local_member, plan_for
 from hipstab.core.remodeling import effective_rate, rate
 
 from .cell import MAIN, build_mesh, intersect_curve, project_curve, surface_runs, surface_state
@@ -61,9 +61,7 @@ def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
         start = np.array([0.0, y_a])
         end = np.asarray(model.slide_to_wall(end), float)
     moved[0], moved[-1] = start, end
-    clip = getattr(model, "clip_to_cell", None)
-    if clip is not None:
-        moved[1:-1] = clip(moved[1:-1])
+    moved[1:-1] = local_member(model, "clip_to_cell")(moved[1:-1])
     return moved
 
 
@@ -73,7 +71,7 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
     plans = model.mesh_plans(settings.plan)
     plan = plan_for(plans, h0)
     front = np.asarray(model.initial_front(h0, _nodes_for(plan, MAIN, 3)), float)
-    extras = tuple(np.asarray(s, float) for s in getattr(model, "initial_surfaces", lambda h: ())(h0))
+    extras = tuple(np.asarray(s, float) for s in local_member(model, "initial_surfaces")(h0))
     ctrl = StepControl(settings.max_step_mm)
     t, steps, status = 0.0, 0, None
     ts, hbs, hms = [0.0], [model.depth_at_wall(front[-1])], [-front[0, 1]]

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from hipstab.core.protocols import local_member
+
 
 def implant_polyline(model, result) -> np.ndarray:
-    """The implant wall the bone sits on, sampled from the model's own wall projection."""
-    wall_point = getattr(model, "wall_point", None)
-    if wall_point is None:      # a third-party model: the positions B took
+    """The implant wall the bone sits on: the model's ``wall_point`` from the tip line down to
+    its ``wall_depth``, or, for a model without ``wall_point``, the positions B took."""
+    wall_point = local_member(model, "wall_point")
+    if wall_point is None:
         return np.array([f[-1] for f in result.fronts])
-    return np.array([wall_point(h) for h in np.linspace(0.0, model.h_max / 0.96, 60)])
+    depth = local_member(model, "wall_depth")
+    return np.array([wall_point(h) for h in np.linspace(0.0, depth, 60)])
 
 
 def plot_shapes(model, result, path, title: str = "", n_intermediate: int = 6) -> None:

@@ -26,32 +26,35 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.bem import Arc, Line, NormalStress, Roller
 from hipstab.core.friction import wedge_s_max
-from hipstab.core.local.front import element_curves
+from hipstab.core.local.model import LocalModelBase, front_segments, scaled_plans, wall_condition
 from hipstab.core.params import param
-from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.core.protocols import CellSegment, MeshPlan
 
-TABLE_3 = (  # dissertation Table 3: h_b range → element counts
-    (0.005, 0.02, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
-    (0.02, 0.10, (("AB", 3), ("BC", 4), ("CD", 6), ("DE", 2), ("EA", 6))),
-    (0.10, 0.25, (("AB", 2), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 7))),
+TABLE_3 = (  # dissertation Table 3 (r = 0.25 mm: 0.005–0.02–0.1–0.25 mm) in fractions of r
+    (0.02, 0.08, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.08, 0.40, (("AB", 3), ("BC", 4), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.40, 1.00, (("AB", 2), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 7))),
 )
 
 
 @attrs.frozen
-class BeadModel:
-    """Half cavity between beads of radius r at centre distance d, bone block above."""
+class BeadModel(LocalModelBase):
+    """Half cavity between beads of radius r at centre distance d, bone block above.
+
+    h_min = 0.02·r, h_max = r and the mesh ranges scale with r.
+    """
 
     name: ClassVar[str] = "bead"
     version: ClassVar[str] = "1"
+    sign_symmetric: ClassVar[bool] = True
 
-    bead_radius_mm: float = param(0.25, "mm", "bead (or wire) radius r", gt=0)
-    center_distance_mm: float = param(0.6, "mm", "centre distance d of neighbouring beads", gt=0)
-    block_height_mm: float = param(0.5, "mm", "bone block height above the bead tops", gt=0)
-    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0)
-    h_min: float = param(0.005, "mm", "resorbed below this ingrowth", gt=0)
-    h_max: float = param(0.25, "mm", "fully grown in above this ingrowth (= r)", gt=0)
+    bead_radius_mm: float = param(0.25, "mm", "bead (or wire) radius r", ge=0.05, le=1.0)
+    center_distance_mm: float = param(0.6, "mm", "centre distance d of neighbouring beads (> 2r)",
+                                      ge=0.15, le=3.0)
+    block_height_mm: float = param(0.5, "mm", "bone block height above the bead tops", ge=0.1, le=5.0)
+    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0.0, le=5000.0)
 
     @center_distance_mm.validator
     def _gap(self, attribute, value):
@@ -59,12 +62,17 @@ class BeadModel:
             raise ValueError(f"center_distance_mm ({value}) must exceed the bead diameter")
 
     @property
-    def initial_ingrowths(self) -> tuple[float, float]:
-        return (self.h_min, self.h_max)
+    def h_min(self) -> float:
+        """Resorbed below 0.02·r (mm)."""
+        return TABLE_3[0][0] * self.bead_radius_mm
+
+    @property
+    def h_max(self) -> float:
+        """Fully grown in at the bead equator, h = r (mm)."""
+        return TABLE_3[-1][1] * self.bead_radius_mm
 
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
-        plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_3)
-        return select_plans(plans, plan)
+        return scaled_plans(TABLE_3, self.bead_radius_mm, plan)
 
     def flank_angle(self, h):
         """θ_eff (radians) of the arc's tangent against the implant normal at depth h."""
@@ -78,20 +86,12 @@ class BeadModel:
         h = min(max(h, 0.0), r)
         return np.array([d / 2 - math.sqrt(max(r * r - (r - h) ** 2, 0.0)), -h])
 
-    def initial_front(self, h: float, n: int) -> np.ndarray:
-        a = np.array([0.0, -h])
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        return a + t * (self.wall_point(h) - a)
-
     def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
         r, d = self.bead_radius_mm, self.center_distance_mm
         c = np.array([d / 2, -r])
         v = np.asarray(point, dtype=float) - c
         ang = np.clip(math.atan2(v[1], v[0]), math.pi / 2, math.pi)  # top .. equator
         return c + r * np.array([math.cos(ang), math.sin(ang)])
-
-    def depth_at_wall(self, point: np.ndarray) -> float:
-        return float(-np.asarray(point)[1])
 
     def clip_to_cell(self, points) -> np.ndarray:
         """Points moved back into the bone (x ≥ 0, outside the bead), mm."""
@@ -105,7 +105,7 @@ class BeadModel:
         p[inside] = c + v[inside] * (r / dist[inside])[:, None]
         return p
 
-    def outline(self, front, wall, sigma_x, sigma_y):
+    def outline(self, front, wall, sigma_x, sigma_y, surfaces=()):
         """A→B front (Free, one segment per element), B→C bead arc up to the top C = (d/2, 0),
         C→D cell side (σx), D→E top (σy), E→A symmetry; counter-clockwise."""
         front = np.asarray(front, dtype=float)
@@ -114,12 +114,11 @@ class BeadModel:
         centre = (d / 2, -r)
         phi_b = math.atan2(b[1] - centre[1], b[0] - centre[0])
         c, dd, e = np.array([d / 2, 0.0]), np.array([d / 2, top]), np.array([0.0, top])
-        bead_bc = Fixed() if wall == "fixed" else Roller()
-        return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
-                + (CellSegment("BC", "wall", Arc(centre, r, phi_b, math.pi / 2), bead_bc),
-                   CellSegment("CD", "side", Line(c, dd), NormalStress(sigma_x)),
-                   CellSegment("DE", "top", Line(dd, e), NormalStress(sigma_y)),
-                   CellSegment("EA", "symmetry", Line(e, a), Roller())))
+        return front_segments(front) + (
+            CellSegment("BC", "wall", Arc(centre, r, phi_b, math.pi / 2), wall_condition(wall)),
+            CellSegment("CD", "side", Line(c, dd), NormalStress(sigma_x)),
+            CellSegment("DE", "top", Line(dd, e), NormalStress(sigma_y)),
+            CellSegment("EA", "symmetry", Line(e, a), Roller()))
 
     def s_max(self, h, pressure, f):
         theta = self.flank_angle(h)

@@ -91,9 +91,12 @@ class AxisymModel:
         itf = interface_from_sides({"lateral": side_pairs(bone_chain, stem_chain, xy, (1.0, 0.0),
                                                           True, 1.0)})
         surfaces = {
-            "periosteal": make_surface("periosteal", [b.find("bone", ro, z) for z in zb_n], xy),
-            "bone_top": make_surface("bone_top", [b.find("bone", r, L) for r in rb_n[::-1]], xy),
-            "endosteal": make_surface("endosteal", [b.find("bone", ri, z) for z in zb_n[zb_n <= zt + 1e-9][::-1]], xy),
+            "periosteal": make_surface("periosteal", [b.find("bone", ro, z) for z in zb_n], xy,
+                                       role="periosteal"),
+            "bone_top": make_surface("bone_top", [b.find("bone", r, L) for r in rb_n[::-1]], xy,
+                                     role="calcar"),
+            "endosteal": make_surface("endosteal", [b.find("bone", ri, z) for z in zb_n[zb_n <= zt + 1e-9][::-1]], xy,
+                                      role="endosteal"),
         }
         bottom = np.array([b.find("bone", r, 0.0) for r in rb_n])
         axis = np.array([b.find("stem", 0.0, z) for z in zs_n])

@@ -124,12 +124,16 @@ class SideplateModel:
                    + [b.find("bone", xt[-1], y) for y in yt_n[1:]])
             corner = [b.find("bone", x, L) for x in np.concatenate([xt[::-1], xwr[::-1][1:]])]
         surfaces = {
-            "periosteal_medial": make_surface("periosteal_medial", [b.find("bone", -R, y) for y in yb_n[::-1]], xy),
-            "periosteal_lateral": make_surface("periosteal_lateral", lat, xy),
-            "calcar": make_surface("calcar", [b.find("bone", x, L) for x in xwl[::-1]], xy),
-            "lateral_corner": make_surface("lateral_corner", corner, xy),
-            "endosteal_medial": make_surface("endosteal_medial", [b.find("bone", -r, y) for y in below], xy),
-            "endosteal_lateral": make_surface("endosteal_lateral", [b.find("bone", r, y) for y in below[::-1]], xy),
+            "periosteal_medial": make_surface("periosteal_medial", [b.find("bone", -R, y) for y in yb_n[::-1]], xy,
+                                              role="periosteal", side="medial"),
+            "periosteal_lateral": make_surface("periosteal_lateral", lat, xy, role="periosteal", side="lateral"),
+            "calcar": make_surface("calcar", [b.find("bone", x, L) for x in xwl[::-1]], xy,
+                                   role="calcar", side="medial"),
+            "lateral_corner": make_surface("lateral_corner", corner, xy, role="lateral_corner", side="lateral"),
+            "endosteal_medial": make_surface("endosteal_medial", [b.find("bone", -r, y) for y in below], xy,
+                                             role="endosteal", side="medial"),
+            "endosteal_lateral": make_surface("endosteal_lateral", [b.find("bone", r, y) for y in below[::-1]], xy,
+                                              role="endosteal", side="lateral"),
         }
         bottom = np.unique([b.find("bone", x, 0.0) for x in _fine(xp)])
         mid = b.find("bone", 0.0, 0.0)

@@ -24,32 +24,57 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.core.bem import Fixed, Free, Line, NormalStress, Roller
+from hipstab.core.bem import Line, NormalStress, Roller
 from hipstab.core.friction import wedge_s_max
-from hipstab.core.local.front import element_curves
+from hipstab.core.local.model import LocalModelBase, front_segments, scaled_plans, wall_condition
 from hipstab.core.params import param
-from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.core.protocols import CellSegment, MeshPlan
 
-TABLE_2 = (  # dissertation Table 2: h_b range → element counts
-    (0.02, 0.15, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
-    (0.15, 0.35, (("AB", 3), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 8))),
-    (0.35, 0.48, (("AB", 1), ("BC", 8), ("CD", 6), ("DE", 2), ("EA", 9))),
+TABLE_2 = (  # dissertation Table 2 (H = 0.5 mm: 0.02–0.15–0.35–0.48 mm) in fractions of H
+    (0.04, 0.30, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),
+    (0.30, 0.70, (("AB", 3), ("BC", 6), ("CD", 6), ("DE", 2), ("EA", 8))),
+    (0.70, 0.96, (("AB", 1), ("BC", 8), ("CD", 6), ("DE", 2), ("EA", 9))),
 )
+H_MIN_FRACTION, H_MAX_FRACTION = TABLE_2[0][0], TABLE_2[-1][1]
+"""h_min = 0.04·H (resorbed), h_max = 0.96·H (full): 0.02 and 0.48 mm for H = 0.5 mm."""
 
 
 @attrs.frozen
-class ScrewModel:
-    """One screw thread (tooth height H, half angle θ) with the bone block above it."""
+class ScrewModel(LocalModelBase):
+    """One screw thread (tooth height H, half angle θ) with the bone block above it.
+
+    h_min, h_max and the mesh ranges scale with H, so every parameter value in its range
+    gives a valid cell.
+    """
 
     name: ClassVar[str] = "screw"
     version: ClassVar[str] = "1"
+    sign_symmetric: ClassVar[bool] = True
 
-    tooth_height_mm: float = param(0.5, "mm", "tooth height H", gt=0)
-    half_angle_deg: float = param(30.0, "deg", "tooth half angle θ (2θ = tooth angle)", gt=0, lt=90)
-    block_height_mm: float = param(1.0, "mm", "bone block height above the tip line", gt=0)
-    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0)
-    h_min: float = param(0.02, "mm", "resorbed below this ingrowth", gt=0)
-    h_max: float = param(0.48, "mm", "fully grown in above this ingrowth", gt=0)
+    tooth_height_mm: float = param(0.5, "mm", "tooth height H", ge=0.05, le=2.0)
+    half_angle_deg: float = param(30.0, "deg", "tooth half angle θ (2θ = tooth angle)", ge=10.0, le=60.0)
+    block_height_mm: float = param(1.0, "mm", "bone block height above the tip line", ge=0.1, le=5.0)
+    k_MPa_per_mm: float = param(600.0, "MPa/mm", "interlock stiffness k of eq. 7", ge=0.0, le=5000.0)
+
+    @property
+    def h_min(self) -> float:
+        """Resorbed below 0.04·H (mm)."""
+        return H_MIN_FRACTION * self.tooth_height_mm
+
+    @property
+    def h_max(self) -> float:
+        """Fully grown in above 0.96·H (mm)."""
+        return H_MAX_FRACTION * self.tooth_height_mm
+
+    @property
+    def wall_depth(self) -> float:
+        """The flank runs down to the valley at depth H (mm)."""
+        return self.tooth_height_mm
+
+    @property
+    def max_coulomb_f(self) -> float:
+        """tan θ: eq. 7 has no finite interlock for f ≥ tan θ."""
+        return math.tan(self.theta)
 
     @property
     def theta(self) -> float:
@@ -60,23 +85,13 @@ class ScrewModel:
         """Half the thread pitch, H·tanθ (mm)."""
         return self.tooth_height_mm * math.tan(self.theta)
 
-    @property
-    def initial_ingrowths(self) -> tuple[float, float]:
-        return (self.h_min, self.h_max)
-
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
-        plans = tuple(MeshPlan(lo, hi, counts) for lo, hi, counts in TABLE_2)
-        return select_plans(plans, plan)
+        return scaled_plans(TABLE_2, self.tooth_height_mm, plan)
 
     def wall_point(self, h: float) -> np.ndarray:
         """The flank point at depth h below the tip line."""
         H = self.tooth_height_mm
         return np.array([(H - h) * math.tan(self.theta), -h])
-
-    def initial_front(self, h: float, n: int) -> np.ndarray:
-        a = np.array([0.0, -h])
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        return a + t * (self.wall_point(h) - a)
 
     def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
         H = self.tooth_height_mm
@@ -84,9 +99,6 @@ class ScrewModel:
         d = p1 - p0
         t = np.clip(np.dot(np.asarray(point) - p0, d) / np.dot(d, d), 0.0, 1.0)
         return p0 + t * d
-
-    def depth_at_wall(self, point: np.ndarray) -> float:
-        return float(-np.asarray(point)[1])
 
     def clip_to_cell(self, points) -> np.ndarray:
         """Points moved back into the bone V (x ≥ 0, above the flank), mm."""
@@ -98,7 +110,7 @@ class ScrewModel:
             p[k] = self.slide_to_wall(p[k])
         return p
 
-    def outline(self, front, wall, sigma_x, sigma_y):
+    def outline(self, front, wall, sigma_x, sigma_y, surfaces=()):
         """A→B front (one Free segment per element), B→C flank, C→D side (σx), D→E top (σy),
         E→A symmetry; counter-clockwise with the bone on the left."""
         front = np.asarray(front, dtype=float)
@@ -106,12 +118,11 @@ class ScrewModel:
         c = np.array([self.half_pitch, 0.0])
         d = np.array([self.half_pitch, self.block_height_mm])
         e = np.array([0.0, self.block_height_mm])
-        flank_bc = Fixed() if wall == "fixed" else Roller()
-        return (tuple(CellSegment("AB", "front", cv, Free()) for cv in element_curves(front))
-                + (CellSegment("BC", "wall", Line(b, c), flank_bc),
-                   CellSegment("CD", "side", Line(c, d), NormalStress(sigma_x)),
-                   CellSegment("DE", "top", Line(d, e), NormalStress(sigma_y)),
-                   CellSegment("EA", "symmetry", Line(e, a), Roller())))
+        return front_segments(front) + (
+            CellSegment("BC", "wall", Line(b, c), wall_condition(wall)),
+            CellSegment("CD", "side", Line(c, d), NormalStress(sigma_x)),
+            CellSegment("DE", "top", Line(d, e), NormalStress(sigma_y)),
+            CellSegment("EA", "symmetry", Line(e, a), Roller()))
 
     def s_max(self, h, pressure, f):
         return wedge_s_max(h, pressure, f, self.theta, self.k_MPa_per_mm)

@@ -29,6 +29,7 @@ import numpy as np
 
 from hipstab.core.bem import Arc, Fixed, Free, Line, NormalStress, Roller
 from hipstab.core.local.front import element_curves
+from hipstab.core.local.model import LocalModelBase
 from hipstab.core.params import param
 from hipstab.core.protocols import CellSegment, MeshPlan, select_plans
 
@@ -36,11 +37,12 @@ CORNERS = ("none", "sharp", "rounded")
 
 
 @attrs.frozen
-class SlotModel:
+class SlotModel(LocalModelBase):
     """Half cell of a rectangular slot with the bone block above the implant surface."""
 
     name: ClassVar[str] = "slot"
     version: ClassVar[str] = "1"
+    sign_symmetric: ClassVar[bool] = True
 
     width_mm: float = param(0.2, "mm", "slot width w", gt=0)
     depth_mm: float = param(0.2, "mm", "slot depth", gt=0)
@@ -64,8 +66,9 @@ class SlotModel:
         return 0.96 * self.depth_mm
 
     @property
-    def initial_ingrowths(self) -> tuple[float, float]:
-        return (self.h_min, self.h_max)
+    def wall_depth(self) -> float:
+        """The slot wall runs down to the slot floor (mm)."""
+        return self.depth_mm
 
     def mesh_plans(self, plan: str = "default") -> tuple[MeshPlan, ...]:
         # 26 elements as the dissertation's slot mesh (§3.2); the corner cavity adds 4
@@ -78,16 +81,8 @@ class SlotModel:
     def wall_point(self, h: float) -> np.ndarray:
         return np.array([self.width_mm / 2, -min(max(h, 0.0), self.depth_mm)])
 
-    def initial_front(self, h: float, n: int) -> np.ndarray:
-        a = np.array([0.0, -h])
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        return a + t * (self.wall_point(h) - a)
-
     def slide_to_wall(self, point: np.ndarray) -> np.ndarray:
         return self.wall_point(-float(np.asarray(point)[1]))
-
-    def depth_at_wall(self, point: np.ndarray) -> float:
-        return float(-np.asarray(point)[1])
 
     def cavity_arc(self) -> Arc:
         """The initial corner cavity: wall point P1 → around the mouth corner → surface P2.

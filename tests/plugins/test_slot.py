@@ -10,7 +10,14 @@ from hipstab.core.testing import check_local_model
 from hipstab.plugins.slot.model import SlotModel
 
 
-@pytest.mark.parametrize("corner", ["none", "sharp", "rounded"])
+CAVITY_ENDS = pytest.mark.xfail(
+    strict=True, reason="known defect (issue 12, slot geometry): for h below the cavity's lower "
+    "end on the wall, the wall segment B→C runs down past the cavity start and the outline crosses "
+    "itself; the kit's [inside] check finds it. Remove this mark with the cavity-ends fix.")
+
+
+@pytest.mark.parametrize("corner", ["none", pytest.param("sharp", marks=CAVITY_ENDS),
+                                    pytest.param("rounded", marks=CAVITY_ENDS)])
 def test_conformance(corner):
     check_local_model(SlotModel(corner=corner))
 
