@@ -21,12 +21,15 @@ import numpy as np
 from hipstab.core.bem import Free, NormalStress, solve
 from hipstab.core.bem.discretisation import discretise, shape
 from hipstab.core.bem.quadrature import gauss
-from hipstab.core.local.cell import MAIN, build_mesh, surface_runs
+from hipstab.core.local.cell import MAIN, build_mesh, project_curve, surface_runs
+from hipstab.core.local.front import resample
 from hipstab.core.protocols import LocalInterfaceModel, local_member, plan_for
 
 ROLES = {"front", "wall", "side", "top", "symmetry", "implant"}
 SIGMA_X, SIGMA_Y = -3.0, -7.0
 """Stresses (MPa) the outline checks load the cell with."""
+FRONT_NODE_TOL = 1e-9
+"""Largest distance of a front point from its BEM element, relative to the front's chord."""
 BALANCE_TOL = 2e-2
 """Largest resultant boundary force of a solved cell, relative to the applied load."""
 
@@ -50,10 +53,11 @@ def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: boo
     ``inside`` (the front lies inside the cell: no self-intersecting outline, and
     ``clip_to_cell`` leaves it where it is); ``s-max`` (non-negative, non-decreasing in P
     and h, ValueError exactly for f ≥ ``max_coulomb_f``); with ``solve_once`` a solve at
-    mid range in ``balance`` (resultant force of the boundary tractions ≈ 0); with
+    each ingrowth in ``balance`` (resultant force of the boundary tractions below
+    :data:`BALANCE_TOL` of the load); with
     ``corners`` all of the geometric checks again at every corner of the declared parameter
     ranges (``corners``; parameters declared with both bounds by
-    :func:`hipstab.core.params.param`).
+    :func:`hipstab.core.params.param`; the solve is not repeated there).
     """
     _check_protocol(model)
     _check_range(model)
@@ -64,7 +68,7 @@ def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: boo
             _check_cell(model, float(h), wall)
     _check_s_max(model, hs)
     if solve_once:
-        _check_balance(model)
+        _check_balance(model, hs)
     if corners:
         _check_corners(model)
 
@@ -147,10 +151,26 @@ def _check_cell(model, h, wall):
         _fail(model, "outline", f"not counter-clockwise at {where}")
     _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where)
     _check_inside(model, cell, front, where)
+    # a curved front (a bump into the bone): a front drawn from chords or one line shows here
+    bumped = _bumped(front)
+    cell = _outline(model, bumped, wall, SIGMA_X, SIGMA_Y, extras)
+    mesh = build_mesh(cell, plan)
+    _check_front_nodes(model, cell, mesh, surface_runs(cell), bumped, extras, plan, where + " (curved front)")
+    _check_inside(model, cell, bumped, where + " (curved front)")
+
+
+def _bumped(front, amplitude: float = 0.05):
+    """``front`` with a smooth bump of ``amplitude`` × its chord into the bone (to its left)."""
+    chord = front[-1] - front[0]
+    left = np.array([-chord[1], chord[0]])
+    s = np.linspace(0.0, 1.0, 8 * len(front))
+    line = front[0] + s[:, None] * chord[None, :]
+    return resample(line + amplitude * np.sin(np.pi * s)[:, None] * left[None, :], len(front))
 
 
 def _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where):
-    """The BEM nodes of every remodeling surface are the points core gave the outline."""
+    """Every remodeling surface is one element per segment, its BEM element ends are the
+    given points and its mid points lie on the element's curve (the arc through the triple)."""
     nodes = discretise(mesh).nodes
     slices = _segment_slices(mesh)
     for k, run in enumerate(runs):
@@ -160,11 +180,19 @@ def _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where):
             _fail(model, "front-nodes", f"surface {run.name} has {n_el} segments, the mesh plan "
                   f"{plan.count(run.name)} elements: draw one segment per element "
                   "(hipstab.core.local.model.front_segments) at " + where)
-        got = np.vstack([nodes[slices[i]][:-1] for i in range(run.first, run.last + 1)]
-                        + [nodes[slices[run.last]][-1:]])
-        if given is not None and (got.shape != given.shape or not np.allclose(got, given, atol=1e-9)):
-            _fail(model, "front-nodes", f"the BEM nodes of surface {run.name} are not the points "
-                  "given to outline (build it with hipstab.core.local.front.element_curves) at " + where)
+        if given is None:
+            continue
+        tol = FRONT_NODE_TOL * float(np.linalg.norm(given[-1] - given[0]))
+        ends = np.vstack([nodes[slices[i]][0] for i in range(run.first, run.last + 1)]
+                         + [nodes[slices[run.last]][-1:]])
+        mids = given[1::2]
+        off = [np.linalg.norm(project_curve(p, cell[i].curve) - p)
+               for p, i in zip(mids, range(run.first, run.last + 1))] if len(mids) == n_el else [np.inf]
+        if ends.shape != given[0::2].shape or not np.allclose(ends, given[0::2], rtol=0, atol=tol) \
+                or max(off) > tol:
+            _fail(model, "front-nodes", f"the BEM elements of surface {run.name} do not pass through "
+                  "the points given to outline (one Free segment per element, "
+                  "hipstab.core.local.front.element_curves) at " + where)
 
 
 def _segment_slices(mesh):
@@ -198,8 +226,9 @@ def _self_intersections(poly) -> int:
     i, j = np.triu_indices(n, 2)
     keep = (j - i) % n != n - 1
     i, j = i[keep], j[keep]
-    hit = (np.abs(den[i, j]) > 1e-15) & (t[i, j] > 1e-9) & (t[i, j] < 1 - 1e-9) & \
-          (u[i, j] > 1e-9) & (u[i, j] < 1 - 1e-9)
+    # half-open edges [p, q): a vertex lying on another edge counts once
+    hit = (np.abs(den[i, j]) > 1e-15) & (t[i, j] >= -1e-12) & (t[i, j] < 1 - 1e-12) & \
+          (u[i, j] >= -1e-12) & (u[i, j] < 1 - 1e-12)
     return int(hit.sum())
 
 
@@ -251,20 +280,21 @@ def traction_resultant(solution) -> tuple[np.ndarray, float]:
     return (w[:, None] * t).sum(0), float(np.sum(w * (x[:, 0] * t[:, 1] - x[:, 1] * t[:, 0])))
 
 
-def _check_balance(model):
-    h = 0.5 * (model.h_min + model.h_max)
-    plan, front, extras = _initial(model, h)
-    cell = _outline(model, front, "roller", -5.0, -10.0, extras)
-    mesh = build_mesh(cell, plan)
-    try:
-        sol = solve(mesh, 18000.0, 0.28)
-    except ValueError as exc:
-        _fail(model, "balance", f"the cell at h={h:.4g} cannot be solved: {exc}")
-    force, _ = traction_resultant(sol)
-    load = sum(abs(c.bc.sigma) * _length(c.curve) for c in cell if isinstance(c.bc, NormalStress))
-    if not load > 0 or np.abs(force).max() > BALANCE_TOL * load:
-        _fail(model, "balance", f"resultant boundary force {force.round(5).tolist()} N/mm of a solved "
-              f"cell under {load:.4g} N/mm of load at h={h:.4g}: not in equilibrium")
+def _check_balance(model, hs):
+    for h in hs:
+        plan, front, extras = _initial(model, float(h))
+        cell = _outline(model, front, "roller", -5.0, -10.0, extras)
+        mesh = build_mesh(cell, plan)
+        try:
+            sol = solve(mesh, 18000.0, 0.28)
+        except ValueError as exc:
+            _fail(model, "balance", f"the cell at h={h:.4g} cannot be solved: {exc}")
+        force, _ = traction_resultant(sol)
+        load = sum(abs(c.bc.sigma) * _length(c.curve) for c in cell if isinstance(c.bc, NormalStress))
+        if not load > 0 or np.abs(force).max() > BALANCE_TOL * load:
+            _fail(model, "balance", f"resultant boundary force {force.round(5).tolist()} N/mm of the "
+                  f"solved cell under {load:.4g} N/mm of load at h={h:.4g}: not in equilibrium (too "
+                  "few elements in the mesh plan?)")
 
 
 def _length(curve) -> float:
@@ -323,9 +353,10 @@ def check_global_model(model, mesh_level: str = "coarse", implant=None, loads: d
                        move_mm: float = 0.05) -> None:
     """Raise AssertionError naming the first part of the global-model contract ``model`` breaks.
 
-    Checks on ``model.build(mesh_level, implant)``: ``protocol``; ``mesh`` (a bone region
-    whose elements are counter-clockwise with positive Jacobian and whose boundary is closed:
-    every boundary edge chain closes on itself); ``interface`` (pairs of coincident bone and
+    Checks on ``model.build(mesh_level, implant)``: ``protocol``; ``mesh`` (bone and stem
+    regions with materials, bone elements counter-clockwise with positive Jacobian, no two
+    bone nodes at one place, and a closed bone boundary: every boundary node ends an even
+    number of boundary edges); ``interface`` (pairs of coincident bone and
     stem nodes, bone node in the bone region, stem node in the stem region, unit normals
     pointing from the bone into the stem, positive areas, s in [0, 1], sides medial |
     lateral); ``surfaces`` (each has a declared role and side, bone-boundary nodes, unit
@@ -393,6 +424,12 @@ def _check_global_mesh(model, g):
     sj = scaled_jacobian(g.mesh, bone)
     if not np.all(sj > 0):
         _fail(model, "mesh", f"{int(np.sum(sj <= 0))} bone elements inverted or clockwise")
+    xy = g.mesh.nodes[g.mesh.region_nodes("bone")]
+    size = float(np.ptp(xy, axis=0).max())
+    _, first = np.unique(np.round(xy / (1e-9 * size)), axis=0, return_index=True)
+    if len(first) != len(xy):
+        _fail(model, "mesh", f"{len(xy) - len(first)} bone nodes coincide with another bone node "
+              "(unmerged nodes: the bone region is cut along them)")
     edges = _boundary_edges(g.mesh, bone)
     ends = np.concatenate([edges[:, 0], edges[:, 2]])
     _, counts = np.unique(ends, return_counts=True)
