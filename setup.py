@@ -7,6 +7,6 @@ from setuptools import find_packages, setup
 SUBPACKAGES = {"core": "core", "plugins": "plugins"}
 
 setup(
-    packages=["hipstab"] + ["hipstab." + p for p in find_packages(include=[f"{r}*" for r in SUBPACKAGES])],
+    packages=["hipstab", "hipstab.testing"] + ["hipstab." + p for p in find_packages(include=[f"{r}*" for r in SUBPACKAGES])],
     package_dir={"hipstab": "hipstab", **{f"hipstab.{k}": v for k, v in SUBPACKAGES.items()}},
 )

@@ -100,18 +100,22 @@ def _interference_ok(instance, attribute, value):
 @attrs.frozen
 class GlobalSection:
     model: str = attrs.field(metadata={"doc": "registered global plugin"})
-    variant: str = _f("A", "", "global_sideplate: A (no abductor) | B (abductor)", _one_of(("A", "B")))
+    variant: str | None = _f(None, "", "kept for old case files: the global model's 'variant' "
+                             "parameter (global_sideplate: A | B), like [global.params] variant")
     implant_material: str = _f("titanium", "", "steel | titanium | bone | a [materials] name")
     mesh: str = _f("default", "", "coarse | default | fine", _one_of(MESHES))
-    params: dict[str, float] = attrs.field(factory=dict, metadata={"doc": "geometry overrides (mm)"})
+    params: dict[str, Any] = attrs.field(factory=dict, metadata={
+        "doc": "the global model's parameters, structured and checked by the model's own class"})
 
 
 @attrs.frozen
 class Loads:
     moment_Nmm: float = _f(80000.0, "N*mm", "couple at the stem top (medial compression > 0)")
     axial_N: float = _f(0.0, "N", "axial load on the stem top, downward > 0")
-    abductor_axial_N: float = _f(0.0, "N", "variant B: abductor pull on the trochanter, proximal > 0")
-    abductor_moment_Nmm: float = _f(0.0, "N*mm", "variant B: couple on the trochanter")
+    abductor_axial_N: float | None = _f(None, "N", "a global model's own load (global_sideplate B: "
+                                        "abductor pull, proximal > 0), passed when given")
+    abductor_moment_Nmm: float | None = _f(None, "N*mm", "a global model's own load (global_sideplate "
+                                           "B: couple on the trochanter), passed when given")
 
 
 @attrs.frozen
@@ -124,6 +128,8 @@ class SegmentSpec:
     wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded)", _one_of(WALLS))
     interference_mm: float | None = _f(None, "mm", "overrides [interface] interference_mm", _interference_ok)
     coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f", v.optional(_nonneg))
+    params: dict[str, Any] = attrs.field(factory=dict, metadata={
+        "doc": "the local model's parameters, structured and checked by the model's own class"})
 
     @to.validator
     def _order(self, attribute, value):
@@ -139,7 +145,8 @@ class InterfaceSection:
     initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _nonneg)
     coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)", _nonneg)
     tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
-    k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
+    k_MPa_per_mm: float | None = _f(None, "MPa/mm", "kept for old case files: sets the parameter "
+                                    "k_MPa_per_mm of every local model that has one", v.optional(_nonneg))
     max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
 
     @segments.validator
@@ -227,6 +234,13 @@ def _interference(value, _type):
     return _strict(float, (int, float))(value, float)
 
 
+def _table(value, _type):
+    """A ``params`` table: TOML key → value, kept as given (the plugin's class checks it)."""
+    if not isinstance(value, dict):
+        raise TypeError(f"expected a table {{ key = value, ... }}, got {type(value).__name__} {value!r}")
+    return dict(value)
+
+
 def _make_converter() -> cattrs.Converter:
     c = cattrs.Converter(forbid_extra_keys=True, detailed_validation=True)
     c.register_structure_hook(float, _strict(float, (int, float)))
@@ -235,6 +249,7 @@ def _make_converter() -> cattrs.Converter:
     c.register_structure_hook(str, _strict(str, str))
     c.register_structure_hook(float | Distribution, _interference)
     c.register_structure_hook(float | None, lambda x, t: None if x is None else _strict(float, (int, float))(x, t))
+    c.register_structure_hook_func(lambda t: t == dict[str, Any], _table)
     c.register_unstructure_hook(float | Distribution,
                                 lambda x: [list(p) for p in x] if isinstance(x, tuple) else x)
     for cls, renames in ((SegmentSpec, {"from_": "from"}), (Case, {"global_": "global"})):

@@ -39,6 +39,7 @@ def _cmd_plugins(args) -> int:
         for kind, table in (("local", reg.local_models), ("global", reg.global_models))
     }
     data["stimulus"] = sorted(reg.stimuli)
+    data["not_loaded"] = dict(reg.problems)
     if args.json:
         print(json.dumps(data, indent=2, default=str))
         return 0
@@ -50,6 +51,8 @@ def _cmd_plugins(args) -> int:
                 unit = f" [{p['unit']}]" if p["unit"] else ""
                 print(f"      {p['name']} = {p['default']!r}{unit}  {p['doc']}")
     print("stimulus functions: " + ", ".join(data["stimulus"]))
+    for name, why in data["not_loaded"].items():
+        print(f"not loaded: {name}: {why}")
     return 0
 
 

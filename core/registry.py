@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import functools
 import importlib
+import importlib.metadata
+import sys
 import types
 from typing import Any
 
@@ -48,27 +50,48 @@ class _CheckedPluginManager(pluggy.PluginManager):
     def register(self, plugin: Any, name: str | None = None) -> str | None:
         if isinstance(plugin, types.ModuleType):
             _check_api_version(plugin)
-        return super().register(plugin, name)
+        registered = super().register(plugin, name)
+        misspelt = [c.name for c in self.get_hookcallers(plugin) or () if c.spec is None and not any(
+            i.plugin is plugin and i.optionalhook for i in c.get_hookimpls())]
+        if misspelt:
+            self.unregister(plugin)
+            raise PluginAPIError(f"plugin {name or plugin!r}: unknown hook(s) {', '.join(misspelt)} "
+                                 "(misspelt?)")
+        return registered
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, PluginAPIError) else f"{type(exc).__name__}: {text}"
 
 
 def create_plugin_manager(
-    builtins: tuple[str, ...] = BUILTIN_PLUGINS, entry_points: bool = True
+    builtins: tuple[str, ...] = BUILTIN_PLUGINS, entry_points: bool = True,
+    problems: dict[str, str] | None = None,
 ) -> pluggy.PluginManager:
     """Return a plugin manager with the hook specs, built-ins and entry-point plugins.
 
-    Raises :class:`PluginAPIError` for a plugin of another API version or a hook
-    implementation that matches no specification (a misspelt hook).
+    A plugin of another API version, with a hook implementation that matches no
+    specification (a misspelt hook) or that fails to import raises
+    :class:`PluginAPIError`; with a ``problems`` dict it is left out instead and recorded
+    there (plugin name → one-line reason), so only the commands that need it fail.
     """
     pm = _CheckedPluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
-    for modname in builtins:
-        pm.register(importlib.import_module(modname), name=modname)
+    plugins = [(modname, lambda m=modname: importlib.import_module(m)) for modname in builtins]
     if entry_points:
-        pm.load_setuptools_entrypoints(ENTRY_POINT_GROUP)
-    try:
-        pm.check_pending()
-    except pluggy.PluginValidationError as exc:
-        raise PluginAPIError(f"unknown hook (misspelt?): {exc}") from exc
+        plugins += [(ep.name, ep.load) for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)]
+    for name, load in plugins:
+        if pm.has_plugin(name):
+            continue
+        try:
+            pm.register(load(), name=name)
+        except Exception as exc:  # noqa: BLE001 - any failure of a plugin is the plugin's
+            if problems is None:
+                if isinstance(exc, PluginAPIError):
+                    raise
+                raise PluginAPIError(f"plugin {name!r} failed to load: {_one_line(exc)}") from exc
+            problems[name] = _one_line(exc)
     return pm
 
 
@@ -93,9 +116,11 @@ class Registry:
     local_models: dict[str, type]
     global_models: dict[str, type]
     stimuli: dict[str, Any]
+    problems: dict[str, str] = attrs.field(factory=dict)
+    """Plugins left out because they failed to load: name → one-line reason."""
 
     @classmethod
-    def from_plugin_manager(cls, pm: pluggy.PluginManager) -> Registry:
+    def from_plugin_manager(cls, pm: pluggy.PluginManager, problems: dict[str, str] | None = None) -> Registry:
         stimuli: dict[str, Any] = {}
         for d in pm.hook.hipstab_stimulus_functions():
             stimuli.update(d or {})
@@ -104,33 +129,43 @@ class Registry:
             local_models=_collect(pm.hook.hipstab_local_models(), "local model"),
             global_models=_collect(pm.hook.hipstab_global_models(), "global model"),
             stimuli=stimuli,
+            problems=dict(problems or {}),
         )
 
     def local_model(self, name: str) -> type:
         """The local interface model class called ``name``."""
-        return _lookup(self.local_models, name, "local model")
+        return _lookup(self.local_models, name, "local model", self.problems)
 
     def global_model(self, name: str) -> type:
         """The global model class called ``name``."""
-        return _lookup(self.global_models, name, "global model")
+        return _lookup(self.global_models, name, "global model", self.problems)
 
     def stimulus(self, name: str):
         """The stimulus function called ``name``."""
-        return _lookup(self.stimuli, name, "stimulus")
+        return _lookup(self.stimuli, name, "stimulus", self.problems)
 
 
-def _lookup(table: dict[str, Any], name: str, what: str) -> Any:
+def _lookup(table: dict[str, Any], name: str, what: str, problems: dict[str, str] | None = None) -> Any:
     try:
         return table[name]
     except KeyError:
         known = ", ".join(sorted(table)) or "none"
-        raise UnknownPluginError(f"unknown {what} {name!r} (known: {known})") from None
+        broken = "".join(f"; plugin {p!r} not loaded: {why}" for p, why in (problems or {}).items())
+        raise UnknownPluginError(f"unknown {what} {name!r} (known: {known}){broken}") from None
 
 
 @functools.cache
 def get_registry() -> Registry:
-    """The process-wide registry (built once, on first use)."""
-    return Registry.from_plugin_manager(create_plugin_manager())
+    """The process-wide registry (built once, on first use).
+
+    A plugin that fails to load is left out and reported in one line on stderr; looking
+    up a name it would have provided is an error that repeats the reason.
+    """
+    problems: dict[str, str] = {}
+    registry = Registry.from_plugin_manager(create_plugin_manager(problems=problems), problems)
+    for name, why in problems.items():
+        print(f"hipstab: warning: plugin {name!r} not loaded: {why}", file=sys.stderr)
+    return registry
 
 
 def model_parameters(cls: type) -> list[dict[str, Any]]:

@@ -41,15 +41,24 @@ class ResolvedCase:
     loads: dict[str, float]
 
 
+LEGACY_GLOBAL_KEYS = {"variant": "variant"}
+"""[global] keys SPEC §9.1 names that now set a parameter of the global model: key → parameter."""
+LEGACY_INTERFACE_KEYS = {"k_MPa_per_mm": "k_MPa_per_mm"}
+"""[interface] keys that set a parameter of every local model that has it: key → parameter."""
+
+
 def _model_loads(gmodel, case: Case, file: str) -> dict[str, float]:
-    """The case's [loads] that the global model's ``loads`` method takes; a load the model
-    does not take is an error unless it keeps its default value."""
+    """The case's [loads] that the global model's ``loads`` method takes. The generic loads
+    (moment, axial) are passed with their case defaults; a model's own loads only when the
+    case gives them. A load the model does not take is an error unless it keeps its default."""
     params = inspect.signature(gmodel.loads).parameters
     accepted = {n for n, p in params.items() if p.kind is p.KEYWORD_ONLY or
                 (p.kind is p.POSITIONAL_OR_KEYWORD and n != "geometry")}
     defaults = attrs.asdict(Loads())
     out = {}
     for name, value in attrs.asdict(case.loads).items():
+        if value is None:
+            continue
         if name in accepted:
             out[name] = value
         elif value != defaults[name]:
@@ -58,16 +67,66 @@ def _model_loads(gmodel, case: Case, file: str) -> dict[str, float]:
     return out
 
 
-def _build(cls, kwargs: dict, file: str, field: str):
+def _field_of(cls, message: str) -> str | None:
+    """The parameter a validator's message names (the longest field name in it), if any."""
+    names = sorted((f.name for f in attrs.fields(cls) if f.init), key=len, reverse=True)
+    return next((n for n in names if n in message), None)
+
+
+def structure_params(cls, params: dict, file: str = "<case>", field: str = "params"):
+    """An instance of the plugin model class ``cls`` from a case's ``params`` table.
+
+    Strict types and unknown keys as for the case file itself; the class's own validators
+    check the values. Every problem is an :class:`InputError` naming ``field.key``.
+
+    >>> import attrs
+    >>> @attrs.frozen
+    ... class Groove:
+    ...     name = "groove"
+    ...     depth_mm: float = 0.1
+    >>> structure_params(Groove, {"depth_mm": 1}).depth_mm
+    1.0
+    >>> structure_params(Groove, {"depth_mm": "1"}, "c.toml", "interface.segments[0].params")
+    Traceback (most recent call last):
+    ...
+    hipstab.core.errors.InputError: c.toml: interface.segments[0].params.depth_mm: expected float, got str '1'
+    """
+    from hipstab.core.case import _first_error, converter
+    import cattrs
+
     known = {f.name for f in attrs.fields(cls) if f.init}
-    unknown = sorted(set(kwargs) - known)
+    unknown = sorted(set(params) - known)
     if unknown:
         raise InputError(f"unknown parameter(s) {', '.join(unknown)} of {cls.name} "
                          f"(known: {', '.join(sorted(known))})", file=file, field=field)
     try:
-        return cls(**kwargs)
+        attrs.resolve_types(cls)
+    except Exception:  # noqa: BLE001 - unresolvable annotations: cattrs reports the field
+        pass
+    try:
+        return converter.structure(dict(params), cls)
+    except cattrs.ClassValidationError as exc:
+        where, reason = _first_error(exc)
+        where = where or _field_of(cls, reason)
+        raise InputError(reason, file=file, field=f"{field}.{where}" if where else field) from None
     except (TypeError, ValueError) as exc:
-        raise InputError(str(exc), file=file, field=field) from None
+        key = _field_of(cls, str(exc))
+        raise InputError(str(exc), file=file, field=f"{field}.{key}" if key else field) from None
+
+
+def _with_legacy(cls, params: dict, legacy: dict[str, tuple[str, object]], file: str, field: str) -> dict:
+    """``params`` plus the old case keys that set a parameter of ``cls`` (param → (key, value));
+    a parameter given both ways with different values is an error."""
+    names = {f.name for f in attrs.fields(cls) if f.init}
+    out = dict(params)
+    for param, (key, value) in legacy.items():
+        if value is None or param not in names:
+            continue
+        if param in out and out[param] != value:
+            raise InputError(f"{key} = {value!r} contradicts {field}.{param} = {out[param]!r}",
+                             file=file, field=key)
+        out.setdefault(param, value)
+    return out
 
 
 def remodeling_law(case: Case) -> RemodelingLaw:
@@ -82,12 +141,31 @@ def materials_of(case: Case) -> dict[str, Material]:
     return {**BUILTIN_MATERIALS, **case.materials}
 
 
-def local_model_for(cls, case: Case, file: str = "<case>", field: str = "interface"):
-    """Instance of a local model class with the case's interface parameters (k)."""
-    kw = {}
-    if "k_MPa_per_mm" in {f.name for f in attrs.fields(cls)}:
-        kw["k_MPa_per_mm"] = case.interface.k_MPa_per_mm
-    return _build(cls, kw, file, field)
+def local_model_for(cls, case: Case, file: str = "<case>", field: str = "interface", params=None):
+    """Instance of a local model class from a segment's ``params`` and the old [interface] keys."""
+    legacy = {p: (f"interface.{k}", getattr(case.interface, k)) for k, p in LEGACY_INTERFACE_KEYS.items()}
+    kw = _with_legacy(cls, dict(params or {}), legacy, file, f"{field}.params")
+    return structure_params(cls, kw, file, f"{field}.params")
+
+
+def global_model_for(cls, case: Case, file: str = "<case>"):
+    """Instance of the global model class from [global.params] and the old [global] keys."""
+    g = case.global_
+    names = {f.name for f in attrs.fields(cls) if f.init}
+    for key, param in LEGACY_GLOBAL_KEYS.items():
+        value = getattr(g, key)
+        if value is not None and param not in names:
+            raise InputError(f"{g.model} has no parameter {param!r}", file=file, field=f"global.{key}")
+    legacy = {p: (f"global.{k}", getattr(g, k)) for k, p in LEGACY_GLOBAL_KEYS.items()}
+    return structure_params(cls, _with_legacy(cls, dict(g.params), legacy, file, "global.params"),
+                            file, "global.params")
+
+
+def _check_ingrowth(model, spec, file: str, field: str) -> None:
+    h = spec.initial_ingrowth_mm
+    if not model.h_min <= h <= model.h_max:
+        raise InputError(f"{h} mm is outside [{model.h_min:.6g}, {model.h_max:.6g}] mm of "
+                         f"{model.name}", file=file, field=f"{field}.initial_ingrowth_mm")
 
 
 def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) -> ResolvedCase:
@@ -98,13 +176,7 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
         gcls = reg.global_model(g.model)
     except UnknownPluginError as exc:
         raise InputError(exc.reason, file=file, field="global.model") from None
-    gkw = dict(g.params)
-    gfields = {f.name for f in attrs.fields(gcls)}
-    if "variant" in gfields:
-        gkw.setdefault("variant", g.variant)
-    elif g.variant != "A":
-        raise InputError(f"{g.model} has no variants", file=file, field="global.variant")
-    gmodel = _build(gcls, gkw, file, "global.params")
+    gmodel = global_model_for(gcls, case, file)
 
     mats = materials_of(case)
     if g.implant_material not in mats:
@@ -121,12 +193,15 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
         f = case.interface.coulomb_f if spec.coulomb_f is None else spec.coulomb_f
         interference = case.interface.interference_mm if spec.interference_mm is None else spec.interference_mm
         model = None
+        if spec.model == SMOOTH and spec.params:
+            raise InputError("a smooth segment has no parameters", file=file, field=f"{field}.params")
         if spec.model != SMOOTH:
             try:
                 cls = reg.local_model(spec.model)
             except UnknownPluginError as exc:
                 raise InputError(exc.reason + " or 'smooth'", file=file, field=f"{field}.model") from None
-            model = local_model_for(cls, case, file, field)
+            model = local_model_for(cls, case, file, field, spec.params)
+            _check_ingrowth(model, spec, file, field)
             try:
                 model.s_max(model.h_max, 1.0, f)
             except ValueError as exc:

@@ -259,7 +259,7 @@ def _check_s_max(model, hs):
     if not np.all(s_h[1:] >= s_h[:-1] - 1e-9):
         _fail(model, "s-max", f"S_max decreasing in h: {s_h}")
     if math.isfinite(f_max):
-        for bad in (f_max, 1.5 * f_max + 0.1):
+        for bad in (f_max * (1 + 1e-9), 1.5 * f_max + 0.1):   # f = tan θ itself: rounding decides
             try:
                 model.s_max(hs[len(hs) // 2], 5.0, bad)
             except ValueError:

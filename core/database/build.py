@@ -140,11 +140,22 @@ def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkRepor
                        int(steps.sum()))
 
 
-def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
+def _sign_even(name: str) -> bool:
+    """Is the registered stimulus ``name`` unchanged when strain and stress change sign?"""
+    from hipstab.core.registry import get_registry
+
+    fn = get_registry().stimulus(name)
+    e = np.random.default_rng(0).normal(scale=1e-3, size=(16, 3))
+    s = 18000.0 * e
+    return bool(np.array_equal(np.asarray(fn(e, s, 1.0)), np.asarray(fn(-e, -s, 1.0))))
+
+
+def mirror_symmetric(model, simulate, grid: StressGrid, settings=None) -> bool:
     """True when the trajectory at (−σx, −σy) may be copied from the one at (σx, σy).
 
     Only for the real local simulation (``hipstab.core.local.simulate``, micromotion 0 as in every
-    build, sign-invariant stimulus), a grid symmetric about 0 and a model that declares
+    build, a stimulus even in the sign of the strain: checked), a grid symmetric about 0 and a
+    model that declares
     ``sign_symmetric`` (see :data:`hipstab.core.protocols.OPTIONAL_LOCAL_MEMBERS`).
     The copy is exact, so a build gives the same bytes with or without it and in any
     order; it halves the work of a full grid.
@@ -153,6 +164,8 @@ def mirror_symmetric(model, simulate, grid: StressGrid) -> bool:
         return False
     values = grid.values
     if not np.array_equal(values, -values[::-1]):
+        return False
+    if settings is not None and not _sign_even(getattr(settings, "stimulus", "volumetric")):
         return False
     return bool(local_member(model, "sign_symmetric"))
 
@@ -279,7 +292,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                                                 tuple(model.initial_ingrowths),
                                                 min(chunk_y, grid.n), force)
     spec = BuildSpec(str(path), model, wall, settings, simulate, times,
-                     mirror_symmetric(model, simulate, grid))
+                     mirror_symmetric(model, simulate, grid, settings))
     total = len(chunk_slices(grid.n, grid.n, min(chunk_y, grid.n)))
     statuses: dict[str, int] = {}
     task_seconds = 0.0

@@ -17,7 +17,8 @@ def local_settings(case: Case):
     from hipstab.core.local import LocalSettings
     from hipstab.core.resolve import remodeling_law
 
-    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm)
+    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm,
+                         stimulus=case.remodeling.stimulus)
 
 
 def make_increment(case: Case, groups, mode: str, *, build: bool = True,

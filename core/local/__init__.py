@@ -49,6 +49,8 @@ class LocalSettings:
         "unit": "1", "doc": "step limit"})
     tolerance_mm_per_time: float = attrs.field(default=1e-6, validator=_positive, metadata={
         "unit": "mm/time", "doc": "equilibrium when max |U| over the fronts falls below this"})
+    stimulus: str = attrs.field(default="volumetric", validator=v.instance_of(str), metadata={
+        "unit": "", "doc": "registered stimulus function S(Δε, Δσ) (the case's [remodeling] stimulus)"})
 
 
 @attrs.frozen(eq=False)

@@ -19,6 +19,7 @@ import numpy as np
 
 from hipstab.core.bem import solve
 from hipstab.core.protocols import local_member, plan_for
+from hipstab.core.registry import get_registry
 from hipstab.core.remodeling import effective_rate, rate
 
 from .cell import MAIN, build_mesh, intersect_curve, project_curve, surface_runs, surface_state
@@ -68,6 +69,7 @@ def _move_surface(model, cell, run, nodes, normals, u, dt, is_main):
 def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
     """The loop behind :func:`hipstab.core.local.simulate`; returns the fields of a LocalResult."""
     law, mat = settings.law, settings.material
+    stimulus_fn = get_registry().stimulus(settings.stimulus)
     plans = model.mesh_plans(settings.plan)
     plan = plan_for(plans, h0)
     front = np.asarray(model.initial_front(h0, _nodes_for(plan, MAIN, 3)), float)
@@ -84,7 +86,7 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
             runs = surface_runs(cell)
             sol = solve(build_mesh(cell, plan), mat.E_MPa, mat.nu)
             states = [surface_state(sol, r) for r in runs]
-            stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law)
+            stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law, stimulus_fn)
                      for x, n in states]
         except ValueError:
             if status is None:      # an unmeshable cell mid-run is a bug, not a result

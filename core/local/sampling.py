@@ -30,14 +30,16 @@ def sample_points(nodes: np.ndarray, normals: np.ndarray, depth: float) -> np.nd
     return pts
 
 
-def stimulus_from_stress(stress: np.ndarray, material: Material, law: RemodelingLaw) -> np.ndarray:
-    """S = λ·|tr Δε| (plane strain) from the peak stress; the rest state is unloaded."""
+def stimulus_from_stress(stress: np.ndarray, material: Material, law: RemodelingLaw,
+                         stimulus=volumetric) -> np.ndarray:
+    """S from the peak stress (plane strain; the rest state is unloaded) by ``stimulus``
+    (a registered stimulus function; default S = λ·|tr Δε|)."""
     strain = plane_strain_from_stress(stress, material.E_MPa, material.nu)
-    return volumetric(strain, stress, law.stimulus_factor)
+    return stimulus(strain, stress, law.stimulus_factor)
 
 
 def surface_stimulus(solution, nodes, normals, depth: float, material: Material,
-                     law: RemodelingLaw) -> np.ndarray:
+                     law: RemodelingLaw, stimulus=volumetric) -> np.ndarray:
     """Stimulus at every node of one remodeling surface of a solved cell."""
     return stimulus_from_stress(solution.stress_at(sample_points(nodes, normals, depth)),
-                                material, law)
+                                material, law, stimulus)

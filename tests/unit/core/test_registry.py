@@ -66,3 +66,29 @@ def test_duplicate_names_are_refused(monkeypatch):
     with pytest.raises(PluginAPIError, match="two plugins"):
         Registry.from_plugin_manager(
             create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False))
+
+
+def test_a_broken_plugin_is_left_out_and_named(monkeypatch):
+    """With a problems dict, a plugin of another API version or with a misspelt hook is left
+    out (the others still load) and a lookup of a name it might provide repeats the reason."""
+    old = _fake_plugin(monkeypatch, "fake_old2", version=API_VERSION + 1)
+    typo = _fake_plugin(monkeypatch, "fake_typo", hipstab_local_modles=lambda: [])
+    problems = {}
+    pm = create_plugin_manager(builtins=BUILTIN_PLUGINS + (old, typo), entry_points=False,
+                               problems=problems)
+    assert set(problems) == {old, typo}
+    assert "HIPSTAB_API_VERSION" in problems[old] and "hipstab_local_modles" in problems[typo]
+    assert all("\n" not in why for why in problems.values())
+    reg = Registry.from_plugin_manager(pm, problems)
+    assert reg.local_model("screw").name == "screw"          # commands that do not need it work
+    with pytest.raises(UnknownPluginError, match=r"'groove'.*fake_old2.*not loaded"):
+        reg.local_model("groove")
+
+
+def test_a_plugin_that_fails_to_import_is_reported(monkeypatch):
+    problems = {}
+    create_plugin_manager(builtins=BUILTIN_PLUGINS + ("no_such_plugin_module",), entry_points=False,
+                          problems=problems)
+    assert problems["no_such_plugin_module"].startswith("ModuleNotFoundError")
+    with pytest.raises(PluginAPIError, match="no_such_plugin_module"):
+        create_plugin_manager(builtins=("no_such_plugin_module",), entry_points=False)
