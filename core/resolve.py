@@ -73,7 +73,7 @@ def _field_of(cls, message: str) -> str | None:
     return next((n for n in names if n in message), None)
 
 
-def structure_params(cls, params: dict, file: str = "<case>", field: str = "params"):
+def structure_params(cls, params: dict, file: str | None = "<case>", field: str = "params"):
     """An instance of the plugin model class ``cls`` from a case's ``params`` table.
 
     Strict types and unknown keys as for the case file itself; the class's own validators

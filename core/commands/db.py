@@ -48,8 +48,10 @@ def model_and_settings(args):
 
     import attrs
 
-    model = _make(get_registry().local_model(args.plugin), _pairs(args.param, "--param"),
-                  "--param")
+    from hipstab.core.resolve import structure_params
+
+    model = structure_params(get_registry().local_model(args.plugin), _pairs(args.param, "--param"),
+                             None, "--param")
     law = _make(RemodelingLaw, _pairs(args.law, "--law"), "--law")
     bone = _make(type(BONE), {**attrs.asdict(BONE), **_pairs(args.bone, "--bone")}, "--bone")
     settings = _make(LocalSettings, {"law": law, "material": bone, "plan": args.plan,

@@ -32,11 +32,9 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     from hipstab.core.protocols import describe
     from hipstab.core.registry import get_registry
 
-    cls = get_registry().local_model(plugin)
-    try:
-        model = cls(**(params or {}))
-    except (TypeError, ValueError) as exc:
-        raise InputError(str(exc), field="--param") from None
+    from hipstab.core.resolve import structure_params
+
+    model = structure_params(get_registry().local_model(plugin), dict(params or {}), None, "--param")
     if not all(math.isfinite(v) for v in (sigma_x, sigma_y, h0)):
         raise InputError("stresses and h0 must be finite numbers")
     if not model.h_min <= h0 <= model.h_max:

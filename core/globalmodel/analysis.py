@@ -162,9 +162,11 @@ def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mappi
     ``interference_mm`` is a number or a callable of the arc-length fraction s (array);
     ``f_eff`` is a number, an (m,) array or a callable ``f(side, s)`` on arrays.
 
-    >>> from hipstab.plugins.global_axisym.model import AxisymModel  # doctest: +SKIP
-    >>> geo, res = analyze(AxisymModel(), "coarse", Material(2e5, 0.29), {"axial_N": 1e4},
-    ...                    0.01, 1.0)  # doctest: +SKIP
+    >>> from hipstab.core.registry import get_registry
+    >>> axisym = get_registry().global_model("global_axisym")()
+    >>> geo, res = analyze(axisym, "coarse", Material(2e5, 0.29), {"axial_N": 1e4}, 0.01, 1.0)
+    >>> res.equilibrium
+    True
     """
     geometry = model.build(mesh_level, implant)
     itf = geometry.interface

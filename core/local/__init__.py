@@ -6,8 +6,9 @@ The public contract used by the database code: :class:`LocalSettings`,
 :mod:`.sampling` (stimulus at depth d_s), :mod:`.stepping` (movement-limited Δt),
 :mod:`.loop` (the loop), :mod:`.plot` (front shapes).
 
->>> from hipstab.plugins.screw.model import ScrewModel
->>> res = simulate(ScrewModel(), 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
+>>> from hipstab.core.registry import get_registry
+>>> screw = get_registry().local_model("screw")()
+>>> res = simulate(screw, 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
 >>> res.status, res.steps, bool(res.h_b[-1] > 0.2)
 ('step_limit', 3, True)
 """

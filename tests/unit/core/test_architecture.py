@@ -2,7 +2,10 @@
 nothing imports the folders by their old top-level names (AST scan of every source file)."""
 
 import ast
+import re
 from pathlib import Path
+
+import attrs
 
 CORE = Path(__file__).resolve().parents[3] / "core"
 
@@ -41,3 +44,109 @@ def test_no_top_level_core_or_plugins_imports():
     bad = [f"{p.relative_to(root)}: {m}" for p in files for m in _imports(p)
            if m.split(".")[0] in ("core", "plugins")]
     assert not bad, bad
+
+
+# --- string coupling: core names no plugin and no plugin-specific surface ------------------
+
+ALLOWED = {("core/case.py", "screw"): "SPEC §9.1: a segment's default model is \"screw\""}
+"""(file, string) pairs core may contain, each with the reason."""
+
+
+def _code_strings(source: str):
+    """(line, value) of every string constant in ``source`` that is not a docstring."""
+    tree = ast.parse(source)
+    docstrings = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+                docstrings.add(id(body[0].value))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
+            yield node.lineno, node.value
+
+
+def string_coupling(source: str, names: set[str], file: str = "<source>") -> list[str]:
+    """Lines of ``source`` whose code (not docstrings) names one of ``names``."""
+    return [f"{file}:{line}: {value!r}" for line, value in _code_strings(source)
+            if value in names and (file, value) not in ALLOWED]
+
+
+def _plugin_names() -> set[str]:
+    """Names core must not know: built-in models and their surfaces that are not core roles."""
+    from hipstab.core.globalmodel.protocol import SURFACE_ROLES
+    from hipstab.core.materials import BUILTIN_MATERIALS
+    from hipstab.core.registry import Registry, create_plugin_manager
+
+    reg = Registry.from_plugin_manager(create_plugin_manager(entry_points=False))
+    names = set(reg.local_models) | set(reg.global_models)
+    for cls in reg.global_models.values():
+        for variant in ({"variant": "B"} if "variant" in {f.name for f in attrs.fields(cls)} else {}, {}):
+            g = cls(**variant).build("coarse", BUILTIN_MATERIALS["titanium"])
+            names |= set(g.surfaces) - set(SURFACE_ROLES)
+    return names
+
+
+def test_core_names_no_plugin_and_no_plugin_surface():
+    names = _plugin_names()
+    assert {"screw", "global_sideplate", "bone_top", "periosteal_medial"} <= names
+    hits = [h for p in sorted(CORE.rglob("*.py"))
+            for h in string_coupling(p.read_text(encoding="utf-8"), names, str(p.relative_to(CORE.parent)))]
+    assert not hits, hits
+
+
+def test_string_coupling_is_caught():
+    """The scan finds what it is for (a test that can fail) and ignores docstrings."""
+    coupled = ('"""The calcar or bone_top surface."""\n'
+               'def f(model, surfaces):\n'
+               '    """Uses \'screw\' in prose only."""\n'
+               '    if model.name in ("screw", "bead"):\n'
+               '        return surfaces["bone_top"]\n')
+    found = string_coupling(coupled, {"screw", "bead", "bone_top"})
+    assert [h.split(": ", 1)[1] for h in found] == ["'screw'", "'bead'", "'bone_top'"]
+
+
+def test_optional_members_are_read_through_the_protocol():
+    """core reads optional model members only through protocols.local_member (no getattr with
+    a member's name elsewhere)."""
+    from hipstab.core.protocols import OPTIONAL_LOCAL_MEMBERS
+
+    bad = []
+    for p in sorted(CORE.rglob("*.py")):
+        if p.name == "protocols.py" and p.parent == CORE:
+            continue
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in
+                    ("getattr", "hasattr") and len(node.args) >= 2 and isinstance(node.args[1], ast.Constant)
+                    and node.args[1].value in OPTIONAL_LOCAL_MEMBERS):
+                bad.append(f"{p.relative_to(CORE.parent)}:{node.lineno}: {node.args[1].value}")
+    assert not bad, bad
+
+
+# --- doctests in core run without importing a plugin ---------------------------------------
+
+DOCTEST_IMPORT = re.compile(r"^\s*(>>>|\.\.\.)\s.*\b(import\s+hipstab\.plugins|from\s+hipstab\.plugins|"
+                            r"import\s+plugins|from\s+plugins)\b", re.M)
+
+
+def doctest_plugin_imports(source: str, file: str = "<source>") -> list[str]:
+    """Doctest lines of ``source``'s docstrings that import a plugin module."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            doc = ast.get_docstring(node, clean=False) or ""
+            out += [f"{file}: {m.group(0).strip()}" for m in DOCTEST_IMPORT.finditer(doc)]
+    return out
+
+
+def test_core_doctests_import_no_plugin():
+    hits = [h for p in sorted(CORE.rglob("*.py"))
+            for h in doctest_plugin_imports(p.read_text(encoding="utf-8"), str(p.relative_to(CORE.parent)))]
+    assert not hits, hits
+
+
+def test_doctest_plugin_import_is_caught():
+    src = ('def f():\n    """Example.\n\n    >>> from hipstab.plugins.screw.model import ScrewModel'
+           '  # doctest: +SKIP\n    >>> 1\n    1\n    """\n')
+    assert len(doctest_plugin_imports(src)) == 1
+    assert not doctest_plugin_imports('def f():\n    """>>> from hipstab.core import bem"""\n')

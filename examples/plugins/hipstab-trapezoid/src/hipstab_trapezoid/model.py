@@ -31,7 +31,7 @@ from hipstab.core.local.model import LocalModelBase, front_segments, scaled_plan
 from hipstab.core.params import param
 from hipstab.core.protocols import CellSegment
 
-PLANS = (  # ingrowth ranges in fractions of H → element counts per segment
+PLANS = (  # fractions of H → element counts per named segment
     (0.04, 0.50, (("AB", 4), ("BC", 3), ("CF", 2), ("FD", 6), ("DE", 3), ("EA", 6))),
     (0.50, 0.96, (("AB", 3), ("BC", 6), ("CF", 2), ("FD", 6), ("DE", 3), ("EA", 8))),
 )
@@ -81,7 +81,7 @@ class TrapezoidModel(LocalModelBase):
     def half_pitch(self) -> float:
         return self.crest_edge_x + self.crest_width_mm / 2
 
-    def mesh_plans(self, plan: str = "default"):
+    def mesh_plans(self, plan="default"):
         return scaled_plans(PLANS, self.tooth_height_mm, plan)
 
     def wall_point(self, h: float) -> np.ndarray:
@@ -106,12 +106,9 @@ class TrapezoidModel(LocalModelBase):
         return p
 
     def outline(self, front, wall, sigma_x, sigma_y, surfaces=()):
-        front = np.asarray(front, dtype=float)
         a, b = front[0], front[-1]
-        c = np.array([self.crest_edge_x, 0.0])
-        f = np.array([self.half_pitch, 0.0])
-        d = np.array([self.half_pitch, self.block_height_mm])
-        e = np.array([0.0, self.block_height_mm])
+        c, f = np.array([self.crest_edge_x, 0.0]), np.array([self.half_pitch, 0.0])
+        d, e = np.array([self.half_pitch, self.block_height_mm]), np.array([0.0, self.block_height_mm])
         return front_segments(front) + (
             CellSegment("BC", "wall", Line(b, c), wall_condition(wall)),
             CellSegment("CF", "implant", Line(c, f), Roller()),
