@@ -45,6 +45,7 @@ class SyntheticSettings:
     max_step_mm: float = 0.01
     max_steps: int = 2000
     tolerance_mm_per_time: float = 1e-7
+    stimulus: str = "volumetric"       # recorded like LocalSettings' (the synthetic law ignores it)
     delay_s: float = attrs.field(default=0.0, metadata={"doc": "sleep per call (kill tests)"})
 
 
