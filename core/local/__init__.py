@@ -6,8 +6,9 @@ The public contract used by the database code: :class:`LocalSettings`,
 :mod:`.sampling` (stimulus at depth d_s), :mod:`.stepping` (movement-limited Δt),
 :mod:`.loop` (the loop), :mod:`.plot` (front shapes).
 
->>> from hipstab.plugins.screw.model import ScrewModel
->>> res = simulate(ScrewModel(), 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
+>>> from hipstab.core.registry import get_registry
+>>> screw = get_registry().local_model("screw")()
+>>> res = simulate(screw, 0.0, -20.0, 0.2, settings=LocalSettings(max_steps=3))
 >>> res.status, res.steps, bool(res.h_b[-1] > 0.2)
 ('step_limit', 3, True)
 """
@@ -37,20 +38,19 @@ bonded (zero displacement), or traction-free (the dissertation's "free surface",
 
 
 def supported_walls(model) -> tuple[str, ...]:
-    """Wall conditions a model's cell can take: its ``walls`` class attribute, by default
+    """Wall conditions a model's cell can take: its optional member ``walls``, by default
     roller and fixed (a traction-free wall leaves a screw or bead cell, held only by its
     wall and symmetry line, free to move as a rigid body)."""
-    return tuple(getattr(model, "walls", WALLS[:2]))
+    from hipstab.core.protocols import local_member
+
+    return tuple(local_member(model, "walls"))
 
 
 def wall_condition(wall: str):
     """The BEM boundary condition of a wall condition name (``WALLS``)."""
-    from hipstab.core.bem import Fixed, Free, Roller
+    from hipstab.core.local.model import wall_condition as condition
 
-    try:
-        return {"roller": Roller, "fixed": Fixed, "free": Free}[wall]()
-    except KeyError:
-        raise ValueError(f"wall must be one of {', '.join(WALLS)}, got {wall!r}") from None
+    return condition(wall)
 
 
 def _positive(instance, attribute, value):
@@ -74,6 +74,8 @@ class LocalSettings:
         "unit": "1", "doc": "step limit"})
     tolerance_mm_per_time: float = attrs.field(default=1e-6, validator=_positive, metadata={
         "unit": "mm/time", "doc": "equilibrium when max |U| over the fronts falls below this"})
+    stimulus: str = attrs.field(default="volumetric", validator=v.instance_of(str), metadata={
+        "unit": "", "doc": "registered stimulus function S(Δε, Δσ) (the case's [remodeling] stimulus)"})
 
 
 @attrs.frozen(eq=False)

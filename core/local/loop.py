@@ -8,8 +8,8 @@ movement limit (:mod:`.stepping`) and move every node by U·Δt along its outwar
 The front's ends stay on their supports: A on the symmetry line, B on the implant wall
 (where the moved front's tangent line meets the wall, then ``model.slide_to_wall``), the
 ends of extra surfaces on their neighbouring segments (kept on their own stretch of them by
-``model.place_surface_end`` when the model has it). The moved nodes are smoothed
-lightly, kept inside the cell (``model.clip_to_cell`` when the model has it) and re-seeded
+the model's ``place_surface_end``). The moved nodes are smoothed lightly, kept inside the
+cell (the model's ``clip_to_cell``) and re-seeded
 at equal arc length along a spline through them.
 """
 
@@ -19,7 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from hipstab.core.bem import solve
-from hipstab.core.protocols import plan_for
+from hipstab.core.protocols import local_member, plan_for
+from hipstab.core.registry import get_registry
 from hipstab.core.remodeling import effective_rate, rate
 
 from .cell import MAIN, build_mesh, intersect_curve, project_curve, surface_runs, surface_state
@@ -65,24 +66,22 @@ def _move_surface(model, cell, run, nodes, normals, u, dt, main=None):
     else:
         # an extra surface's ends must stay on their own stretch of the neighbouring
         # segments (the neighbour's full line/circle reaches past B, into the slot mouth...)
-        place = getattr(model, "place_surface_end", None)
-        if place is not None:
-            start = np.asarray(place(run.name, cell[run.before].name, start, main), float)
-            end = np.asarray(place(run.name, cell[run.after].name, end, main), float)
+        place = local_member(model, "place_surface_end")
+        start = np.asarray(place(run.name, cell[run.before].name, start, main), float)
+        end = np.asarray(place(run.name, cell[run.after].name, end, main), float)
     moved[0], moved[-1] = start, end
-    clip = getattr(model, "clip_to_cell", None)
-    if clip is not None:
-        moved[1:-1] = clip(moved[1:-1])
+    moved[1:-1] = local_member(model, "clip_to_cell")(moved[1:-1])
     return moved
 
 
 def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
     """The loop behind :func:`hipstab.core.local.simulate`; returns the fields of a LocalResult."""
     law, mat = settings.law, settings.material
+    stimulus_fn = get_registry().stimulus(settings.stimulus)
     plans = model.mesh_plans(settings.plan)
     plan = plan_for(plans, h0)
     front = np.asarray(model.initial_front(h0, _nodes_for(plan, MAIN, 3)), float)
-    extras = tuple(np.asarray(s, float) for s in getattr(model, "initial_surfaces", lambda h: ())(h0))
+    extras = tuple(np.asarray(s, float) for s in local_member(model, "initial_surfaces")(h0))
     ctrl = StepControl(settings.max_step_mm)
     t, steps, status = 0.0, 0, None
     ts, hbs, hms = [0.0], [model.depth_at_wall(front[-1])], [-front[0, 1]]
@@ -95,7 +94,7 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
             runs = surface_runs(cell)
             sol = solve(build_mesh(cell, plan), mat.E_MPa, mat.nu)
             states = [surface_state(sol, r) for r in runs]
-            stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law)
+            stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law, stimulus_fn)
                      for x, n in states]
         except ValueError:
             if status is None:      # an unmeshable cell mid-run is a bug, not a result
