@@ -116,6 +116,22 @@ def cmd_query(args) -> int:
     return 0
 
 
+def cmd_verify(args) -> int:
+    from hipstab.core.database.verify import verify_database
+
+    if args.samples < 1:
+        raise InputError(f"must be >= 1, got {args.samples}", field="--samples")
+    report = verify_database(args.path, samples=args.samples, seed=args.seed)
+    print(json.dumps(report, indent=2))
+    worst = max(report["max_abs_diff"].values())
+    if worst > args.tolerance or report["status_mismatches"]:
+        raise InputError(f"stored trajectories differ from this code's by up to {worst:.3g} "
+                         f"(tolerance {args.tolerance:g}; {len(report['status_mismatches'])} stop "
+                         "reasons differ): rebuild it with 'hipstab db build ... --force'",
+                         file=str(args.path), field="verify")
+    return 0
+
+
 def cmd_plot(args) -> int:
     from hipstab.core.database.plot import plot_final_ingrowth
 
@@ -124,8 +140,8 @@ def cmd_plot(args) -> int:
 
 
 def register(subparsers) -> None:
-    """Add the ``db`` command group (build, info, query, plot) to ``subparsers``."""
-    db = subparsers.add_parser("db", help="ingrowth databases: build, info, query, plot")
+    """Add the ``db`` command group (build, info, query, verify, plot) to ``subparsers``."""
+    db = subparsers.add_parser("db", help="ingrowth databases: build, info, query, verify, plot")
     sub = db.add_subparsers(dest="db_command", required=True, metavar="DB_COMMAND")
 
     p = sub.add_parser("build", help="build (or resume building) a database on dask")
@@ -165,6 +181,16 @@ def register(subparsers) -> None:
     p.add_argument("--dt", type=float, required=True, metavar="DT", help="remodeling time")
     p.add_argument("--micromotion", type=float, default=0.0, metavar="M", help="mm")
     p.set_defaults(func=cmd_query)
+
+    p = sub.add_parser("verify", help="re-simulate a sample of stored trajectories with this "
+                       "code; report the largest difference (exit 2 above the tolerance)")
+    p.add_argument("path", type=Path, metavar="PATH")
+    p.add_argument("--samples", type=int, default=8, metavar="N",
+                   help="grid points to re-simulate, both starts each (default 8)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random sample")
+    p.add_argument("--tolerance", type=float, default=1e-9, metavar="MM",
+                   help="largest accepted difference (default 1e-9; a build is deterministic)")
+    p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("plot", help="final ingrowth over the stress grid, per branch (PNG)")
     p.add_argument("path", type=Path, metavar="PATH")

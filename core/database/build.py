@@ -29,7 +29,7 @@ import numpy as np
 import zarr
 
 from hipstab.core.database.grid import StressGrid, TimeGrid, chunk_slices
-from hipstab.core.database.identity import IDENTITY_KEYS, code_fingerprint, identity
+from hipstab.core.database.identity import REUSE_KEYS, build_identity
 from hipstab.core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
 from hipstab.core.errors import InputError
@@ -215,11 +215,11 @@ def prepare_store(path: Path, ident: dict, grid: StressGrid, times: TimeGrid, h_
                 fresh = True  # killed while creating the layout: nothing computed yet
             else:
                 try:
-                    check_identity(root, ident, path, IDENTITY_KEYS + ("code_fingerprint",))
+                    check_identity(root, ident, path, REUSE_KEYS)
                 except InputError as exc:
                     hint = (" (the local physics code changed since this store was started: "
                             "chunks of both versions must not be mixed)"
-                            if exc.field == "code_fingerprint" else "")
+                            if exc.field in ("code_fingerprint", "simulate") else "")
                     raise InputError(f"{exc.reason}{hint}; use --force to overwrite it",
                                      file=exc.file, field=exc.field) from None
     if fresh:
@@ -275,12 +275,12 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     """
     path = Path(path)
     settings = default_settings() if settings is None else settings
-    simulate = default_simulate() if simulate is None else simulate
+    injected = None if simulate is None or simulate is default_simulate() else simulate
+    simulate = injected or default_simulate()
     if wall not in ("roller", "fixed"):
         raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
     grid = StressGrid(step=step) if grid is None else grid
-    ident = identity(model, wall, settings, grid, times, min(chunk_y, grid.n))
-    ident["code_fingerprint"] = code_fingerprint(model)
+    ident = build_identity(model, wall, settings, grid, times, min(chunk_y, grid.n), injected)
     started = time.perf_counter()
     pending, repaired, problems = prepare_store(path, ident, grid, times,
                                                 tuple(model.initial_ingrowths),

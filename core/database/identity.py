@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import inspect
 import json
 import math
 import sys
@@ -33,6 +34,10 @@ IDENTITY_KEYS = ("format", "format_version", "plugin", "plugin_version", "parame
                  "material", "law", "mesh_plan", "sampling_depth_mm", "settings", "code_version",
                  "grid")
 """Attributes that must agree between a store and the case (or build) that uses it."""
+
+REUSE_KEYS = IDENTITY_KEYS + ("code_fingerprint", "simulate")
+"""What a cached or resumed store must also agree on: the code that computed it
+(``simulate`` is recorded only for an injected trajectory function)."""
 
 
 def jsonable(value: Any) -> Any:
@@ -86,17 +91,20 @@ PHYSICS_MODULES = ("hipstab.core.local", "hipstab.core.bem", "hipstab.core.remod
                    "hipstab.core.protocols", "hipstab.core.friction")
 
 
-def code_fingerprint(model) -> str:
-    """Hash of the source of the local physics a build runs: the package of the model class
-    and :data:`PHYSICS_MODULES` (an injected trajectory function is not covered).
+def code_fingerprint(model, simulate=None) -> str:
+    """Hash of the source of the local physics a build runs: the package of the model class,
+    :data:`PHYSICS_MODULES` and the module of an injected trajectory function ``simulate``.
 
-    A build only resumes a store made by the same code (otherwise chunks computed before and
-    after an edit would be mixed); ``code_version`` alone does not change with every edit.
+    Part of the cache key and of every reuse check (:data:`REUSE_KEYS`): a store computed by
+    other code is never reused or resumed; ``code_version`` alone does not change with
+    every edit.
     """
     files: set[Path] = set()
-    module = sys.modules.get(type(model).__module__)
-    if getattr(module, "__file__", None):
-        files |= set(Path(module.__file__).parent.glob("*.py"))
+    simulate = inspect.unwrap(simulate) if simulate is not None else None
+    for obj in (type(model), simulate):
+        module = sys.modules.get(getattr(obj, "__module__", None) or "")
+        if obj is not None and getattr(module, "__file__", None):
+            files |= set(Path(module.__file__).parent.glob("*.py"))
     for name in PHYSICS_MODULES:
         try:
             path = Path(importlib.import_module(name).__file__)
@@ -110,9 +118,22 @@ def code_fingerprint(model) -> str:
     return h.hexdigest()[:16]
 
 
+def build_identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid, chunk_y: int,
+                   simulate=None) -> dict[str, Any]:
+    """:func:`identity` plus what a build records about its code: ``code_fingerprint``,
+    ``settings_type`` and, for an injected trajectory function, ``simulate`` (its name)."""
+    ident = identity(model, wall, settings, grid, times, chunk_y)
+    ident["code_fingerprint"] = code_fingerprint(model, simulate)
+    ident["settings_type"] = jsonable(type(settings))
+    if simulate is not None:  # a wrapper (``__wrapped__``) counts as the function it wraps
+        ident["simulate"] = jsonable(inspect.unwrap(simulate))
+    return ident
+
+
 def digest(ident: dict[str, Any]) -> str:
-    """A short stable hash of the identity attributes (names cache entries)."""
-    text = json.dumps({k: ident[k] for k in IDENTITY_KEYS}, sort_keys=True)
+    """A short stable hash of the identity attributes and the code fingerprint (names cache
+    entries: other code, another entry)."""
+    text = json.dumps({k: ident[k] for k in REUSE_KEYS if k in ident}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -11,7 +11,10 @@ last; a killed run resumes after its last committed row. Attributes hold the cas
 from __future__ import annotations
 
 import json
+import math
 import os
+import socket
+import time
 from pathlib import Path
 from typing import Any
 
@@ -123,43 +126,163 @@ class History:
         return np.asarray(self.group["mesh_nodes"][row])
 
 
+LOCK_FILE = "run.lock"
+"""The owner record of a run directory (JSON: host, pid, process start, heartbeat)."""
+OS_LOCK_FILE = ".run.lock.flock"
+"""The file the operating-system lock (``filelock``) is taken on."""
+
+
 class RunLock:
-    """An exclusive lock file in the run directory; a stale lock of a dead process is taken."""
+    """The exclusive lock of a run directory, and the rule that takes over a stale one.
+
+    Two layers. The operating-system lock (:class:`filelock.FileLock` on
+    :data:`OS_LOCK_FILE`) is held for the run's lifetime and released by the kernel when
+    the process dies, however it dies. The owner record :data:`LOCK_FILE` names the
+    holder (host name, pid, the process's start time and boot id) and carries a
+    heartbeat, rewritten every :attr:`HEARTBEAT_S` seconds, for file systems shared by
+    several hosts where the OS lock of one host may not be seen by another.
+
+    Taking the lock: if the OS lock is held, refuse (naming the holder). Otherwise an
+    owner record left behind is stale, and taken over, when
+
+    * it was written on this host and its process is gone: no such pid, a pid reused by
+      a later process (other start time), or another boot;
+    * it was written on another host and its heartbeat is older than :attr:`STALE_S`;
+    * it cannot be read (a kill while it was being written).
+
+    A record of a live process on this host, or of another host with a fresh heartbeat,
+    is refused: the message names host, pid and heartbeat age, and says when the lock
+    counts as stale. The lock is re-entrant for nobody: a second run in the same process
+    is refused too.
+    """
+
+    HEARTBEAT_S = 10.0
+    STALE_S = 60.0
 
     def __init__(self, directory: Path):
-        self.path = Path(directory) / "run.lock"
+        self.dir = Path(directory)
+        self.path = self.dir / LOCK_FILE
+        self._os_lock = None
+        self._stop = None
+        self._thread = None
+        self._record: dict[str, Any] = {}
 
     def __enter__(self) -> RunLock:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            except FileExistsError:
-                if _alive(self.path):
-                    raise InputError("another run is using this directory (run.lock held by a live "
-                                     "process)", file=str(self.path.parent)) from None
-                self.path.unlink(missing_ok=True)
-                continue
-            with os.fdopen(fd, "w") as fh:
-                json.dump({"pid": os.getpid()}, fh)
-            return self
-        raise InputError("cannot take run.lock", file=str(self.path.parent))
+        from filelock import FileLock, Timeout
+
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._os_lock = FileLock(str(self.dir / OS_LOCK_FILE), thread_local=False)
+        try:
+            self._os_lock.acquire(timeout=0)
+        except Timeout:
+            raise InputError(f"another run is using this directory ({_describe(_read(self.path))})",
+                             file=str(self.dir)) from None
+        try:
+            owner = _read(self.path)
+            if owner is not None:
+                stale, why = stale_owner(owner, self.STALE_S)
+                if not stale:
+                    raise InputError(f"another run is using this directory ({why}; {LOCK_FILE} "
+                                     f"counts as stale once its heartbeat is older than "
+                                     f"{self.STALE_S:g} s)", file=str(self.dir))
+            self._record = {**process_identity(), "started": time.time()}
+            self._beat()
+            self._start_heartbeat()
+        except BaseException:
+            self._os_lock.release()
+            raise
+        return self
+
+    def _beat(self) -> None:
+        self._record["heartbeat"] = time.time()
+        tmp = self.path.with_name(f"{LOCK_FILE}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(self._record))
+        os.replace(tmp, self.path)
+
+    def _start_heartbeat(self) -> None:
+        import threading
+
+        self._stop = threading.Event()
+
+        def beat():
+            while not self._stop.wait(self.HEARTBEAT_S):
+                try:
+                    self._beat()
+                except OSError:  # a full disk: the run itself reports it
+                    pass
+
+        self._thread = threading.Thread(target=beat, name="hipstab-run-lock", daemon=True)
+        self._thread.start()
 
     def __exit__(self, *exc) -> None:
-        self.path.unlink(missing_ok=True)
+        if self._stop is not None:
+            self._stop.set()
+            self._thread.join()
+        try:
+            self.path.unlink(missing_ok=True)
+        finally:
+            self._os_lock.release()
 
 
-def _alive(lock: Path) -> bool:
+def _proc_start(pid: int) -> str | None:
+    """Start time of process ``pid`` in clock ticks since boot (Linux), else None."""
     try:
-        pid = int(json.loads(lock.read_text())["pid"])
-    except Exception:
-        return False
-    if pid == os.getpid():
-        return True
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[19]
+
+
+def _boot_id() -> str | None:
+    try:
+        return Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+    except OSError:
+        return None
+
+
+def process_identity(pid: int | None = None) -> dict[str, Any]:
+    """Host name, pid, process start time and boot id of ``pid`` (default: this process)."""
+    pid = os.getpid() if pid is None else pid
+    return {"host": socket.gethostname(), "pid": pid, "pid_start": _proc_start(pid),
+            "boot_id": _boot_id()}
+
+
+def stale_owner(owner: dict[str, Any], stale_s: float) -> tuple[bool, str]:
+    """(stale?, description) of an owner record, by the rule of :class:`RunLock`."""
+    try:
+        host, pid = str(owner["host"]), int(owner["pid"])
+        age = time.time() - float(owner["heartbeat"])
+    except (KeyError, TypeError, ValueError):
+        return True, "unreadable owner record"
+    who = f"pid {pid} on host {host}, heartbeat {age:.0f} s ago"
+    if host != socket.gethostname():
+        return age > stale_s, who
+    if owner.get("boot_id") and _boot_id() and owner["boot_id"] != _boot_id():
+        return True, who + ", before a reboot"
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
-        return False
+        return True, who + ", process gone"
     except PermissionError:
-        return True
-    return True
+        pass
+    start = _proc_start(pid)
+    if owner.get("pid_start") and start and owner["pid_start"] != start:
+        return True, who + ", pid reused by another process"
+    return False, who + ", process alive"
+
+
+def _read(path: Path) -> dict[str, Any] | None:
+    """The owner record at ``path``: None if there is none, {} if it cannot be read."""
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _describe(owner: dict[str, Any] | None) -> str:
+    if not owner:
+        return f"its OS lock is held; {LOCK_FILE} not written yet"
+    return f"{LOCK_FILE} held by {stale_owner(owner, math.inf)[1]}"

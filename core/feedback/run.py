@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
+from .observers import RunObservers
 from .sites import build_sites
 from .state import LoopState
 from .vtu import VtuObserver
@@ -94,53 +95,50 @@ def _state_from_row(history: History, n: int) -> LoopState:
                      last_dh=row["dh"], dt=sc["dt"])
 
 
-def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, observers,
-          t_start: float) -> dict[str, Any]:
-    pm = get_registry().pm
-    for obs in observers:
-        pm.register(obs)
-    try:
-        status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-        timings = {"global": 0.0, "local": 0.0}
-        prior = history.statuses()
-        if prior and prior[-1] != "running":  # a finished run: nothing to iterate
-            status = prior[-1]
-            reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
-        else:
-            while state.iteration < case.run.max_iterations:
-                rec, state, geometry = iterate(ctx, state, geometry)
-                timings["global"] += rec.scalars["t_global_s"]
-                timings["local"] += rec.scalars["t_local_s"]
-                pm.hook.hipstab_iteration(state=rec)
-                if rec.status != "running":
-                    status, reason = rec.status, rec.reason
-                    break
-                if state.time >= ctx.max_time:
-                    status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
-                    break
-        history.group.attrs.update({"final_status": status, "final_reason": reason})
-        from .summary import write_outputs
+def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
+          observers: RunObservers, t_start: float) -> dict[str, Any]:
+    status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
+    timings = {"global": 0.0, "local": 0.0}
+    prior = history.statuses()
+    if prior and prior[-1] != "running":  # a finished run: nothing to iterate
+        status = prior[-1]
+        reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
+    else:
+        while state.iteration < case.run.max_iterations:
+            rec, state, geometry = iterate(ctx, state, geometry)
+            timings["global"] += rec.scalars["t_global_s"]
+            timings["local"] += rec.scalars["t_local_s"]
+            observers.iteration(rec)
+            if rec.status != "running":
+                status, reason = rec.status, rec.reason
+                break
+            if state.time >= ctx.max_time:
+                status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
+                break
+    history.group.attrs.update({"final_status": status, "final_reason": reason})
+    from .summary import write_outputs
 
-        summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                                timings={**timings, "total": time.perf_counter() - t_start})
-        pm.hook.hipstab_run_end(summary=summary)
-        return summary
-    finally:
-        for obs in observers:
-            pm.unregister(obs)
+    summary = write_outputs(out, history, geometry0, status=status, reason=reason,
+                            timings={**timings, "total": time.perf_counter() - t_start})
+    observers.run_end(summary)
+    return summary
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
-        quiet: bool = False, file: str = "<case>", increment: Callable | None = None) -> dict:
+        quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
+        observers: Sequence[Any] = ()) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
     ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
     holds a history is refused (use :func:`resume`); a directory in use by a live run is
-    refused (lock).
+    refused (lock). ``observers``: objects with ``hipstab_iteration`` (and/or
+    ``hipstab_run_start``, ``hipstab_run_end``) hook implementations for this run only;
+    they get read-only records.
     """
     t0 = time.perf_counter()
     out = Path(out)
     resolved = resolve(case, file)
+    obs = RunObservers(observers, get_registry().pm)  # a bad observer: refused before writing
     mode = local or case.run.local
     if (out / HISTORY).exists():
         raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
@@ -156,9 +154,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                                  surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
-        get_registry().pm.hook.hipstab_run_start(case=case, out=out)
-        obs = [_HistoryObserver(history), VtuObserver(out),
-               _ProgressObserver(case.run.max_iterations, quiet)]
+        for observer in (_HistoryObserver(history), VtuObserver(out),
+                         _ProgressObserver(case.run.max_iterations, quiet)):
+            obs.add(observer)
+        obs.run_start(case, out)
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
 
@@ -168,12 +167,16 @@ def load_run_case(out: Path) -> tuple[Case, History]:
     return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
 
 
-def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None) -> dict:
-    """Continue a killed run from its last committed iteration; same result as uninterrupted."""
+def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
+           observers: Sequence[Any] = ()) -> dict:
+    """Continue a killed run from its last committed iteration; same result as uninterrupted.
+
+    ``observers`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if not (out / HISTORY).exists():
         raise InputError(f"no {HISTORY} to resume", file=str(out))
+    obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
         case, history = load_run_case(out)
         resolved = resolve(case, history.attrs.get("case_file", str(out)))
@@ -183,8 +186,9 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        obs = [_HistoryObserver(history), VtuObserver(out),
-               _ProgressObserver(case.run.max_iterations, quiet, n)]
+        for observer in (_HistoryObserver(history), VtuObserver(out),
+                         _ProgressObserver(case.run.max_iterations, quiet, n)):
+            obs.add(observer)
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 
 

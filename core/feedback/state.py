@@ -1,7 +1,9 @@
-"""The loop's state between iterations, and the record of one iteration."""
+"""The loop's state between iterations, the record of one iteration, and its read-only form."""
 
 from __future__ import annotations
 
+import dataclasses
+import types
 from typing import Any
 
 import attrs
@@ -47,3 +49,56 @@ class IterationRecord:
     scalars: dict[str, float]
     result: Any = attrs.field(default=None, repr=False)
     geometry: Any = attrs.field(default=None, repr=False)
+
+    def read_only(self) -> IterationRecord:
+        """The record as observers get it: a write to any of its arrays or tables raises.
+
+        Arrays become read-only views (the loop keeps its own), tables become read-only
+        mappings, the state a read-only copy; the numpy arrays inside ``result`` and
+        ``geometry`` are made read-only in place (the loop never writes them after the
+        iteration, and the next geometry is a new object).
+        """
+        freeze_arrays(self.result)
+        freeze_arrays(self.geometry)
+        state = attrs.evolve(self.state, **{f.name: read_only(getattr(self.state, f.name))
+                                            for f in attrs.fields(LoopState)
+                                            if isinstance(getattr(self.state, f.name), np.ndarray)})
+        return attrs.evolve(self, state=state, sites=read_only(self.sites),
+                            surfaces=read_only(self.surfaces), mesh_nodes=read_only(self.mesh_nodes),
+                            scalars=read_only(self.scalars))
+
+
+def read_only(value: Any) -> Any:
+    """Arrays → read-only views, dicts → read-only mappings of read-only values."""
+    if isinstance(value, np.ndarray):
+        view = value.view()
+        view.flags.writeable = False
+        return view
+    if isinstance(value, dict):
+        return types.MappingProxyType({k: read_only(v) for k, v in value.items()})
+    return value
+
+
+def freeze_arrays(obj: Any, _seen: set | None = None) -> None:
+    """Make every numpy array reachable through attrs/dataclass fields, dicts, lists and
+    tuples of ``obj`` read-only (in place)."""
+    seen = set() if _seen is None else _seen
+    if obj is None or id(obj) in seen or isinstance(obj, (str, bytes, int, float, bool)):
+        return
+    seen.add(id(obj))
+    if isinstance(obj, np.ndarray):
+        if obj.dtype != object:
+            obj.flags.writeable = False
+        return
+    if attrs.has(type(obj)):
+        children = [getattr(obj, f.name, None) for f in attrs.fields(type(obj))]
+    elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        children = [getattr(obj, f.name, None) for f in dataclasses.fields(obj)]
+    elif isinstance(obj, dict):
+        children = list(obj.values())
+    elif isinstance(obj, (list, tuple)):
+        children = list(obj)
+    else:
+        return
+    for child in children:
+        freeze_arrays(child, seen)

@@ -92,11 +92,13 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path):
 
 
 def test_second_run_into_same_directory_is_refused(tmp_path):
+    from hipstab.core.feedback.history import RunLock
+
     out = tmp_path / "r"
-    out.mkdir()
-    (out / "run.lock").write_text(json.dumps({"pid": __import__("os").getpid()}))
-    with pytest.raises(InputError, match="another run"):
-        run(make_case(n=1), out, increment=grow_or_resorb, quiet=True)
+    with RunLock(out):  # a live run holds the directory
+        with pytest.raises(InputError, match="another run"):
+            run(make_case(n=1), out, increment=grow_or_resorb, quiet=True)
+    assert not (out / "history.zarr").exists()
 
 
 def test_existing_history_is_not_overwritten(tmp_path):

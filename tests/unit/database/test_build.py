@@ -35,6 +35,7 @@ class FailAfter:
 
     n: int
     calls: list = attrs.field(factory=list)
+    __wrapped__ = staticmethod(simulate)  # the same trajectory function, for the identity
 
     def __call__(self, *args, **kwargs):
         if len(self.calls) >= self.n:
@@ -132,13 +133,13 @@ def test_mismatching_store_is_refused(tmp_path, screw, settings, built):
 
 
 def test_resume_refuses_a_store_started_by_other_code(tmp_path, screw, settings, monkeypatch):
-    import hipstab.core.database.build as build_module
+    identity_module = sys.modules["hipstab.core.database.identity"]  # (the package exports a function of that name)
 
     path = tmp_path / "edited.zarr"
     with pytest.raises(KeyboardInterrupt):
         build_database(screw, path, settings=settings, step=10, workers=0,
                        simulate=FailAfter(20), progress=False)
-    monkeypatch.setattr(build_module, "code_fingerprint", lambda model: "edited")
+    monkeypatch.setattr(identity_module, "code_fingerprint", lambda model, simulate=None: "edited")
     with pytest.raises(InputError, match="local physics code changed") as err:
         build_database(screw, path, settings=settings, step=10, workers=0, simulate=simulate,
                        progress=False)
@@ -212,12 +213,12 @@ def test_ensure_database_builds_into_the_cache_or_names_the_command(tmp_path, mo
     assert "--out" in str(e.value) and "missing" in str(e.value)
     path = ensure_database(screw, "fixed", settings, 10, workers=0, simulate=simulate,
                            progress=False)
-    assert path == database_path(screw, "fixed", settings, 10)
+    assert path == database_path(screw, "fixed", settings, 10, simulate=simulate)
     assert path.parent == tmp_path / "cache" and path.name.startswith("screw-fixed-10MPa-")
     stamp = (path / "done" / "c" / "0" / "0").stat().st_mtime_ns
-    assert ensure_database(screw, "fixed", settings, 10, build=False) == path
+    assert ensure_database(screw, "fixed", settings, 10, build=False, simulate=simulate) == path
     assert (path / "done" / "c" / "0" / "0").stat().st_mtime_ns == stamp
-    other = database_path(screw, "roller", settings, 10)
+    other = database_path(screw, "roller", settings, 10, simulate=simulate)
     assert other != path
-    lookup = DatabaseLookup.for_model(screw, "fixed", settings, 10, build=False)
+    lookup = DatabaseLookup.for_model(screw, "fixed", settings, 10, build=False, simulate=simulate)
     assert lookup.attrs["wall"] == "fixed"
