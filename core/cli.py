@@ -1,7 +1,8 @@
 """The ``hipstab`` command line (SPEC §9).
 
 Exit codes: 0 a completed command (a mechanical failure is a result), 2 bad input (one
-line naming file, field and reason), 1 an internal error. Heavy modules (matplotlib,
+line naming file, field and reason), 1 an internal error, or a full disk (one line: free
+space and run the command again, or ``hipstab resume``). Heavy modules (matplotlib,
 dask, the engines) are imported inside the commands so ``hipstab --help`` stays quick.
 """
 
@@ -20,6 +21,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 from pathlib import Path
 
 from hipstab.core.errors import InputError
+from hipstab.core.outdir import DISK_FULL, disk_full_message
 
 EPILOG = """\
 The loop: a global FEM analysis (rest = interference fit, peak = fit + hip load) gives the
@@ -102,6 +104,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
         sys.stdout = open(os.devnull, "w")
         return 0
+    except OSError as exc:
+        if exc.errno not in DISK_FULL:
+            raise
+        again = (f"run 'hipstab resume {args.out}'" if args.command == "run"
+                 else "run the same command again")
+        print(f"hipstab: error: {disk_full_message(exc, again)}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("hipstab: interrupted (run the same command again to resume)", file=sys.stderr)
         return 130

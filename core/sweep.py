@@ -43,6 +43,7 @@ import attrs
 
 from hipstab.core.case import Case, load_case, structure, unstructure
 from hipstab.core.errors import InputError
+from hipstab.core.outdir import check_writable
 from hipstab.core.scaleout import dask_client, progress_bar
 
 __all__ = ["SweepCase", "load_sweep", "run_sweep", "SWEEP_KEYS"]
@@ -242,6 +243,7 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int = 2, scheduler:
     """
     settings, cases = load_sweep(path)
     out = Path(out)
+    check_writable(out, "--out")
     out.mkdir(parents=True, exist_ok=True)
     table = {"title": settings["title"], "base": settings["base"], "local": settings["local"],
              "cases": [{"name": c.name, "values": dict(c.values)} for c in cases]}

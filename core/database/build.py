@@ -33,6 +33,7 @@ from hipstab.core.database.identity import REUSE_KEYS, build_identity
 from hipstab.core.database.store import (STATUS_CODES, check_identity, create_store, open_store,
                                  read_done, verify_done_data)
 from hipstab.core.errors import InputError
+from hipstab.core.outdir import check_writable
 from hipstab.core.scaleout import dask_client, progress_bar
 
 CHUNK_SIGMA_Y = 8
@@ -281,6 +282,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         raise InputError(f"wall must be 'roller' or 'fixed', got {wall!r}", field="wall")
     grid = StressGrid(step=step) if grid is None else grid
     ident = build_identity(model, wall, settings, grid, times, min(chunk_y, grid.n), injected)
+    check_writable(path, "--out")
     started = time.perf_counter()
     pending, repaired, problems = prepare_store(path, ident, grid, times,
                                                 tuple(model.initial_ingrowths),

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import socket
 import time
 from pathlib import Path
@@ -31,6 +32,7 @@ SITE_FIELDS = {
     "detached": "i1", "gap": "f8", "x": "f8", "y": "f8", "dh": "f8",
 }
 SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
+ALL_CHUNKS = {"write_empty_chunks": True}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
            "contact_iterations")
 
@@ -44,24 +46,36 @@ class History:
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
                surfaces: dict[str, int], n_nodes: int) -> History:
-        g = zarr.open_group(str(path), mode="w-")
-        g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {}})
+        """Create the store; every chunk of a written row is stored, even one equal to the
+        fill value, so a missing chunk file always means damage (:meth:`verify`)."""
+        # built under a temporary name and renamed into place: a kill while the arrays are
+        # being created leaves no half-made history (the caller holds the run lock)
+        tmp = path.with_name(path.name + ".partial")
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        g = zarr.open_group(str(tmp), mode="w-")
+        g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
+                        "all_chunks_written": True})
         for name, dt in SITE_FIELDS.items():
             fill = -1 if dt == "i1" else np.nan
             g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(1, n_sites), dtype=dt,
-                           fill_value=fill)
+                           fill_value=fill, config=ALL_CHUNKS)
         for sname, k in surfaces.items():
             for field, width in SURFACE_FIELDS.items():
                 shape = (rows, k, width) if width else (rows, k)
                 g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(1,) + shape[1:],
-                               dtype="f8", fill_value=np.nan)
+                               dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
         g.create_array("mesh_nodes", shape=(rows, n_nodes, 2), chunks=(1, n_nodes, 2), dtype="f8",
-                       fill_value=np.nan)
+                       fill_value=np.nan, config=ALL_CHUNKS)
         for name in SCALARS:
-            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(1,), dtype="f8", fill_value=np.nan)
-        g.create_array("status", shape=(rows,), chunks=(1,), dtype="i1", fill_value=-1)
-        g.create_array("committed", shape=(rows,), chunks=(1,), dtype="bool", fill_value=False)
-        return cls(g, path)
+            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(1,), dtype="f8", fill_value=np.nan,
+                           config=ALL_CHUNKS)
+        g.create_array("status", shape=(rows,), chunks=(1,), dtype="i1", fill_value=-1,
+                       config=ALL_CHUNKS)
+        g.create_array("committed", shape=(rows,), chunks=(1,), dtype="bool", fill_value=False,
+                       config=ALL_CHUNKS)
+        os.rename(tmp, path)
+        return cls(zarr.open_group(str(path), mode="r+"), path)
 
     @classmethod
     def open(cls, path: Path, mode: str = "r") -> History:
@@ -73,13 +87,58 @@ class History:
                              file=str(path)) from None
         return cls(g, path)
 
+    def array_names(self) -> list[str]:
+        """Every array of the store, by its path inside the group (``sites/h``, ...)."""
+        names = []
+        for name, node in self.group.members(max_depth=None):
+            if isinstance(node, zarr.Array):
+                names.append(name)
+        return sorted(names)
+
+    def verify(self) -> int:
+        """Decode every committed row of every array; the number of committed rows.
+
+        Raises
+        ------
+        InputError
+            Naming the array and the row of a chunk that is missing (stores written with
+            every chunk stored, see ``all_chunks_written``) or cannot be decoded: a damaged
+            history is reported, never read as numbers.
+        """
+        n = self.n_committed
+        attrs = self.group.attrs
+        stored = set()  # the arrays this module creates with every chunk stored
+        if attrs.get("all_chunks_written"):
+            stored = {f"sites/{k}" for k in SITE_FIELDS} | {f"scalars/{k}" for k in SCALARS}
+            stored |= {"mesh_nodes", "status", "committed"}
+            stored |= {f"surfaces/{s}/{f}" for s in attrs.get("surfaces", {}) for f in SURFACE_FIELDS}
+        for name in self.array_names():
+            arr = self.group[name]
+            for i in range(min(n, arr.shape[0])):
+                key = "/".join(["c", str(i)] + ["0"] * (arr.ndim - 1))  # one chunk per row
+                if name in stored and not (self.path / name / key).is_file():
+                    raise InputError(f"truncated history: the chunk of row {i} (iteration "
+                                     f"{i + 1}) is missing", file=str(self.path / name), field=name)
+                try:
+                    arr[i]
+                except Exception as exc:
+                    raise InputError(f"corrupt history chunk: row {i} (iteration {i + 1}) does "
+                                     f"not decode ({type(exc).__name__})",
+                                     file=str(self.path / name), field=name) from None
+        return n
+
     @property
     def attrs(self) -> dict[str, Any]:
         return dict(self.group.attrs)
 
     @property
     def n_committed(self) -> int:
-        c = np.asarray(self.group["committed"][:])
+        try:
+            c = np.asarray(self.group["committed"][:])
+        except Exception as exc:
+            raise InputError(f"corrupt history chunk: the commit markers do not decode "
+                             f"({type(exc).__name__})", file=str(self.path / "committed"),
+                             field="committed") from None
         bad = np.flatnonzero(~c)
         n = int(bad[0]) if bad.size else len(c)
         if c[n:].any():

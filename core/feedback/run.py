@@ -12,6 +12,7 @@ import numpy as np
 from hipstab.core import __version__
 from hipstab.core.case import Case, structure, unstructure
 from hipstab.core.errors import InputError
+from hipstab.core.outdir import check_writable
 from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
@@ -142,6 +143,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     mode = local or case.run.local
     if (out / HISTORY).exists():
         raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
+    check_writable(out, "--out")
     with RunLock(out):
         ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
         attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
@@ -163,6 +165,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
     history = History.open(Path(out) / HISTORY, mode="r+")
+    history.verify()
     a = history.attrs
     return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
 
@@ -176,6 +179,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
     out = Path(out)
     if not (out / HISTORY).exists():
         raise InputError(f"no {HISTORY} to resume", file=str(out))
+    check_writable(out)
     obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
         case, history = load_run_case(out)

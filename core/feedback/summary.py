@@ -90,15 +90,16 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
 
 def write_outputs(out: Path, history: History, geometry0, *, status: str, reason: str,
                   timings: dict[str, float]) -> dict[str, Any]:
-    """Write summary.json (atomically) and the PNG plots; returns the summary.
+    """Write the PNG plots, then summary.json (atomically, last: it marks a finished run);
+    returns the summary.
 
     ``geometry0`` is the run's initial geometry (surfaces, regions, initial normals).
     """
     from .plots import draw_all
 
     summary = compute_summary(history, geometry0, status, reason, timings)
+    draw_all(out, history, geometry0)
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))
     tmp.replace(out / "summary.json")
-    draw_all(out, history, geometry0)
     return summary
