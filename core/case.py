@@ -67,6 +67,22 @@ def _fraction(instance, attribute, value):
         raise ValueError(f"must be a fraction in [0, 1], got {value}")
 
 
+def _within(lo, hi, *, lo_open=False, hi_open=False):
+    """A physical-range check: finite but absurd values (a 5 mm interference, a 1e9 N load)
+    are refused with the range. Checked after the type, before anything runs."""
+    left, right = "(" if lo_open else "[", ")" if hi_open else "]"
+
+    def check(instance, attribute, value):
+        ok = (lo < value if lo_open else lo <= value) and (value < hi if hi_open else value <= hi)
+        if not ok:
+            unit = attribute.metadata.get("unit", "")
+            unit = f" {unit}" if unit and unit != "1" else ""
+            raise ValueError(f"must lie in {left}{lo:g}, {hi:g}{right}{unit} (the physically "
+                             f"plausible range), got {value!r}")
+    check.bounds = (lo, hi)
+    return check
+
+
 def _one_of(choices):
     def check(instance, attribute, value):
         if value not in choices:
@@ -80,6 +96,10 @@ def _f(default, unit, doc, validator=None):
 
 
 Distribution = tuple[tuple[float, float], ...]
+MAX_INTERFERENCE_MM = 0.5
+"""Largest radial overclosure accepted (press fits are 0.01–0.1 mm)."""
+MAX_LOAD_N = 5.0e4
+MAX_MOMENT_NMM = 1.0e6
 
 
 def _interference_ok(instance, attribute, value):
@@ -91,10 +111,12 @@ def _interference_ok(instance, attribute, value):
             raise ValueError("s_fraction values must lie in [0, 1]")
         if any(b <= a for a, b in zip(s, s[1:])):
             raise ValueError("s_fraction values must increase")
-        if any(p[1] < 0 for p in value):
-            raise ValueError("interference values must be >= 0 mm")
-    elif value is not None and not value >= 0:
-        raise ValueError(f"must be >= 0 (mm), got {value}")
+        if any(not 0 <= p[1] <= MAX_INTERFERENCE_MM for p in value):
+            raise ValueError(f"interference values must lie in [0, {MAX_INTERFERENCE_MM:g}] mm "
+                             "(the physically plausible range)")
+    elif value is not None and not 0 <= value <= MAX_INTERFERENCE_MM:
+        raise ValueError(f"must lie in [0, {MAX_INTERFERENCE_MM:g}] mm (the physically plausible "
+                         f"range), got {value!r}")
 
 
 @attrs.frozen
@@ -108,10 +130,14 @@ class GlobalSection:
 
 @attrs.frozen
 class Loads:
-    moment_Nmm: float = _f(80000.0, "N*mm", "couple at the stem top (medial compression > 0)")
-    axial_N: float = _f(0.0, "N", "axial load on the stem top, downward > 0")
-    abductor_axial_N: float = _f(0.0, "N", "variant B: abductor pull on the trochanter, proximal > 0")
-    abductor_moment_Nmm: float = _f(0.0, "N*mm", "variant B: couple on the trochanter")
+    moment_Nmm: float = _f(80000.0, "N*mm", "couple at the stem top (medial compression > 0)",
+                           _within(-MAX_MOMENT_NMM, MAX_MOMENT_NMM))
+    axial_N: float = _f(0.0, "N", "axial load on the stem top, downward > 0",
+                        _within(-MAX_LOAD_N, MAX_LOAD_N))
+    abductor_axial_N: float = _f(0.0, "N", "variant B: abductor pull on the trochanter, proximal > 0",
+                                 _within(-MAX_LOAD_N, MAX_LOAD_N))
+    abductor_moment_Nmm: float = _f(0.0, "N*mm", "variant B: couple on the trochanter",
+                                    _within(-MAX_MOMENT_NMM, MAX_MOMENT_NMM))
 
 
 @attrs.frozen
@@ -120,10 +146,12 @@ class SegmentSpec:
     from_: float = _f(0.0, "1", "start, fraction of interface length from the proximal end", _fraction)
     to: float = _f(1.0, "1", "end, fraction of interface length from the proximal end", _fraction)
     model: str = _f("screw", "", "registered local plugin, or 'smooth'")
-    initial_ingrowth_mm: float = _f(0.48, "mm", "initial ingrowth", _nonneg)
+    initial_ingrowth_mm: float = _f(0.48, "mm", "initial ingrowth (at most the model's h_max)",
+                                    _within(0.0, 10.0))
     wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded)", _one_of(WALLS))
     interference_mm: float | None = _f(None, "mm", "overrides [interface] interference_mm", _interference_ok)
-    coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f", v.optional(_nonneg))
+    coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f",
+                                 v.optional(_within(0.0, 2.0)))
 
     @to.validator
     def _order(self, attribute, value):
@@ -136,11 +164,14 @@ class InterfaceSection:
     segments: tuple[SegmentSpec, ...] = attrs.field(metadata={"doc": "cover [0, 1] per side"})
     interference_mm: float | Distribution = _f(0.01, "mm", "radial overclosure, or [[s, value], ...]",
                                                _interference_ok)
-    initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _nonneg)
-    coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)", _nonneg)
-    tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
-    k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
-    max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
+    initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _within(0.0, 10.0))
+    coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)",
+                          _within(0.0, 2.0))
+    tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max",
+                            _within(0.0, 1000.0, lo_open=True))
+    k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _within(0.0, 1e5))
+    max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure",
+                            _within(0.0, 100.0, lo_open=True))
 
     @segments.validator
     def _cover(self, attribute, value):
@@ -149,16 +180,20 @@ class InterfaceSection:
 
 @attrs.frozen
 class RemodelingSection:
-    s0_minus: float = _f(0.00044, "1", "lazy zone lower threshold", _nonneg)
-    s0_plus: float = _f(0.00132, "1", "lazy zone upper threshold", _nonneg)
-    rate_K: float = _f(1.0, "mm/time", "rate constant K", _positive)
-    stimulus_factor: float = _f(1.0, "1", "loading factor lambda", _positive)
-    micromotion_critical_mm: float = _f(0.1, "mm", "critical micromotion Mc", _positive)
+    s0_minus: float = _f(0.00044, "1", "lazy zone lower threshold", _within(0.0, 0.1))
+    s0_plus: float = _f(0.00132, "1", "lazy zone upper threshold", _within(0.0, 0.1))
+    rate_K: float = _f(1.0, "mm/time", "rate constant K", _within(0.0, 1e6, lo_open=True))
+    stimulus_factor: float = _f(1.0, "1", "loading factor lambda", _within(0.0, 100.0, lo_open=True))
+    micromotion_critical_mm: float = _f(0.1, "mm", "critical micromotion Mc",
+                                        _within(0.0, 10.0, lo_open=True))
     periosteal: bool = _f(True, "", "periosteal surfaces remodel")
-    max_step_interface_mm: float = _f(0.01, "mm", "largest interface ingrowth change per iteration", _positive)
-    max_step_free_mm: float = _f(0.1, "mm", "largest free-surface move per iteration", _positive)
+    max_step_interface_mm: float = _f(0.01, "mm", "largest interface ingrowth change per iteration",
+                                      _within(0.0, 1.0, lo_open=True))
+    max_step_free_mm: float = _f(0.1, "mm", "largest free-surface move per iteration",
+                                 _within(0.0, 10.0, lo_open=True))
     stimulus: str = _f("volumetric", "", "registered stimulus function")
-    sampling_depth_mm: float = _f(0.005, "mm", "local models: stimulus sampling depth d_s", _positive)
+    sampling_depth_mm: float = _f(0.005, "mm", "local models: stimulus sampling depth d_s",
+                                  _within(0.0, 0.1, lo_open=True))
 
     @s0_plus.validator
     def _above(self, attribute, value):
@@ -166,11 +201,18 @@ class RemodelingSection:
             raise FieldError("s0_plus", f"must be >= s0_minus ({self.s0_minus}), got {value}")
 
 
+def _grid_step(instance, attribute, value):
+    _within(0.0, 60.0, lo_open=True)(instance, attribute, value)
+    if abs(60.0 / value - round(60.0 / value)) > 1e-9:
+        raise ValueError(f"must divide the -30…30 MPa grid (60 MPa) into whole steps, got {value!r}")
+
+
 @attrs.frozen
 class RunSection:
-    max_iterations: int = _f(300, "", "stop after this many iterations", _positive)
+    max_iterations: int = _f(300, "", "stop after this many iterations", _within(1, 1_000_000))
     local: str = _f("database", "", "database | direct", _one_of(LOCAL_MODES))
-    database_step_MPa: float = _f(1.0, "MPa", "stress grid step of the databases", _positive)
+    database_step_MPa: float = _f(1.0, "MPa", "stress grid step of the databases (divides 60)",
+                                  _grid_step)
     max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
     min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
                                     "Jacobian falls below this", _fraction)
@@ -198,9 +240,11 @@ def check_coverage(segments) -> None:
         end = 0.0
         for start, stop, i in mine:
             if abs(start - end) > 1e-9:
-                what = "overlaps the previous segment" if start < end else "leaves a gap after"
+                what = ("overlaps the segment ending at" if start < end else
+                        "leaves a gap after the segment ending at" if end > 0 else
+                        "leaves a gap from")
                 raise FieldError(f"segments[{i}]", f"{side} side, from {start} to {stop}: {what}"
-                                 f" the segment ending at {end}")
+                                 f" {end}")
             end = stop
         if abs(end - 1.0) > 1e-9:
             raise FieldError("segments", f"the {side} side is covered only up to {end}, not to 1")
@@ -208,11 +252,212 @@ def check_coverage(segments) -> None:
 
 # --- strict converter -----------------------------------------------------------------
 
+def _clip(value: Any, n: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= n else text[:n - 1] + "…"
+
+
 def _strict(kind, accept):
     def hook(value, _type):
         if isinstance(value, bool) and kind is not bool or not isinstance(value, accept):
-            raise TypeError(f"expected {kind.__name__}, got {type(value).__name__} {value!r}")
+            raise TypeError(f"expected {kind.__name__}, got {type(value).__name__} {_clip(value)}")
         return kind(value)
+    return hook
+
+
+def _table_first(structure_fn):
+    """A class's structure hook that first insists on a TOML table (not a number, list, …)."""
+    def hook(value, type_):
+        if not isinstance(value, dict):
+            raise TypeError(f"expected a table, got {type(value).__name__} {_clip(value)}")
+        return structure_fn(value, type_)
+    return hook
+
+
+def _interference_ok(instance, attribute, value):
+    if isinstance(value, tuple):
+        if not value:
+            raise ValueError("a distribution needs at least one [s_fraction, value] pair")
+        s = [p[0] for p in value]
+        if any(not 0.0 <= x <= 1.0 for x in s):
+            raise ValueError("s_fraction values must lie in [0, 1]")
+        if any(b <= a for a, b in zip(s, s[1:])):
+            raise ValueError("s_fraction values must increase")
+        if any(not 0 <= p[1] <= MAX_INTERFERENCE_MM for p in value):
+            raise ValueError(f"interference values must lie in [0, {MAX_INTERFERENCE_MM:g}] mm "
+                             "(the physically plausible range)")
+    elif value is not None and not 0 <= value <= MAX_INTERFERENCE_MM:
+        raise ValueError(f"must lie in [0, {MAX_INTERFERENCE_MM:g}] mm (the physically plausible "
+                         f"range), got {value!r}")
+
+
+@attrs.frozen
+class GlobalSection:
+    model: str = attrs.field(metadata={"doc": "registered global plugin"})
+    variant: str = _f("A", "", "global_sideplate: A (no abductor) | B (abductor)", _one_of(("A", "B")))
+    implant_material: str = _f("titanium", "", "steel | titanium | bone | a [materials] name")
+    mesh: str = _f("default", "", "coarse | default | fine", _one_of(MESHES))
+    params: dict[str, float] = attrs.field(factory=dict, metadata={"doc": "geometry overrides (mm)"})
+
+
+@attrs.frozen
+class Loads:
+    moment_Nmm: float = _f(80000.0, "N*mm", "couple at the stem top (medial compression > 0)",
+                           _within(-MAX_MOMENT_NMM, MAX_MOMENT_NMM))
+    axial_N: float = _f(0.0, "N", "axial load on the stem top, downward > 0",
+                        _within(-MAX_LOAD_N, MAX_LOAD_N))
+    abductor_axial_N: float = _f(0.0, "N", "variant B: abductor pull on the trochanter, proximal > 0",
+                                 _within(-MAX_LOAD_N, MAX_LOAD_N))
+    abductor_moment_Nmm: float = _f(0.0, "N*mm", "variant B: couple on the trochanter",
+                                    _within(-MAX_MOMENT_NMM, MAX_MOMENT_NMM))
+
+
+@attrs.frozen
+class SegmentSpec:
+    side: str = _f("both", "", "medial | lateral | both", _one_of(SIDES))
+    from_: float = _f(0.0, "1", "start, fraction of interface length from the proximal end", _fraction)
+    to: float = _f(1.0, "1", "end, fraction of interface length from the proximal end", _fraction)
+    model: str = _f("screw", "", "registered local plugin, or 'smooth'")
+    initial_ingrowth_mm: float = _f(0.48, "mm", "initial ingrowth (at most the model's h_max)",
+                                    _within(0.0, 10.0))
+    wall: str = _f("roller", "", "roller (smooth flank) | fixed (bonded)", _one_of(WALLS))
+    interference_mm: float | None = _f(None, "mm", "overrides [interface] interference_mm", _interference_ok)
+    coulomb_f: float | None = _f(None, "1", "overrides [interface] coulomb_f",
+                                 v.optional(_within(0.0, 2.0)))
+
+    @to.validator
+    def _order(self, attribute, value):
+        if not value > self.from_:
+            raise FieldError("to", f"must be > from ({self.from_}), got {value}")
+
+
+@attrs.frozen
+class InterfaceSection:
+    segments: tuple[SegmentSpec, ...] = attrs.field(metadata={"doc": "cover [0, 1] per side"})
+    interference_mm: float | Distribution = _f(0.01, "mm", "radial overclosure, or [[s, value], ...]",
+                                               _interference_ok)
+    initial_f_eff: float = _f(1.0, "1", "initial effective friction, uniform", _within(0.0, 10.0))
+    coulomb_f: float = _f(0.3, "1", "plain Coulomb coefficient f (eq. 7, smooth segments)",
+                          _within(0.0, 2.0))
+    tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max",
+                            _within(0.0, 1000.0, lo_open=True))
+    k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _within(0.0, 1e5))
+    max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure",
+                            _within(0.0, 100.0, lo_open=True))
+
+    @segments.validator
+    def _cover(self, attribute, value):
+        check_coverage(value)
+
+
+@attrs.frozen
+class RemodelingSection:
+    s0_minus: float = _f(0.00044, "1", "lazy zone lower threshold", _within(0.0, 0.1))
+    s0_plus: float = _f(0.00132, "1", "lazy zone upper threshold", _within(0.0, 0.1))
+    rate_K: float = _f(1.0, "mm/time", "rate constant K", _within(0.0, 1e6, lo_open=True))
+    stimulus_factor: float = _f(1.0, "1", "loading factor lambda", _within(0.0, 100.0, lo_open=True))
+    micromotion_critical_mm: float = _f(0.1, "mm", "critical micromotion Mc",
+                                        _within(0.0, 10.0, lo_open=True))
+    periosteal: bool = _f(True, "", "periosteal surfaces remodel")
+    max_step_interface_mm: float = _f(0.01, "mm", "largest interface ingrowth change per iteration",
+                                      _within(0.0, 1.0, lo_open=True))
+    max_step_free_mm: float = _f(0.1, "mm", "largest free-surface move per iteration",
+                                 _within(0.0, 10.0, lo_open=True))
+    stimulus: str = _f("volumetric", "", "registered stimulus function")
+    sampling_depth_mm: float = _f(0.005, "mm", "local models: stimulus sampling depth d_s",
+                                  _within(0.0, 0.1, lo_open=True))
+
+    @s0_plus.validator
+    def _above(self, attribute, value):
+        if not value >= self.s0_minus:
+            raise FieldError("s0_plus", f"must be >= s0_minus ({self.s0_minus}), got {value}")
+
+
+def _grid_step(instance, attribute, value):
+    _within(0.0, 60.0, lo_open=True)(instance, attribute, value)
+    if abs(60.0 / value - round(60.0 / value)) > 1e-9:
+        raise ValueError(f"must divide the -30…30 MPa grid (60 MPa) into whole steps, got {value!r}")
+
+
+@attrs.frozen
+class RunSection:
+    max_iterations: int = _f(300, "", "stop after this many iterations", _within(1, 1_000_000))
+    local: str = _f("database", "", "database | direct", _one_of(LOCAL_MODES))
+    database_step_MPa: float = _f(1.0, "MPa", "stress grid step of the databases (divides 60)",
+                                  _grid_step)
+    max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
+    min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
+                                    "Jacobian falls below this", _fraction)
+
+
+@attrs.frozen
+class Case:
+    """A whole case: global model, loads, interface segments, remodeling, run control."""
+
+    global_: GlobalSection
+    interface: InterfaceSection
+    title: str = ""
+    loads: Loads = attrs.field(factory=Loads)
+    remodeling: RemodelingSection = attrs.field(factory=RemodelingSection)
+    run: RunSection = attrs.field(factory=RunSection)
+    materials: dict[str, Material] = attrs.field(factory=dict)
+
+
+def check_coverage(segments) -> None:
+    """Segments must cover [0, 1] per side without gap or overlap (FieldError naming one)."""
+    for side in ("medial", "lateral"):
+        mine = sorted(((s.from_, s.to, i) for i, s in enumerate(segments) if s.side in (side, "both")))
+        if not mine:
+            raise FieldError("segments", f"no segment covers the {side} side")
+        end = 0.0
+        for start, stop, i in mine:
+            if abs(start - end) > 1e-9:
+                what = ("overlaps the segment ending at" if start < end else
+                        "leaves a gap after the segment ending at" if end > 0 else
+                        "leaves a gap from")
+                raise FieldError(f"segments[{i}]", f"{side} side, from {start} to {stop}: {what}"
+                                 f" {end}")
+            end = stop
+        if abs(end - 1.0) > 1e-9:
+            raise FieldError("segments", f"the {side} side is covered only up to {end}, not to 1")
+
+
+# --- strict converter -----------------------------------------------------------------
+
+def _clip(value: Any, n: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= n else text[:n - 1] + "…"
+
+
+def _strict(kind, accept):
+    def hook(value, _type):
+        if isinstance(value, bool) and kind is not bool or not isinstance(value, accept):
+            raise TypeError(f"expected {kind.__name__}, got {type(value).__name__} {_clip(value)}")
+        return kind(value)
+    return hook
+
+
+def _table_first(structure_fn):
+    """A class's structure hook that first insists on a TOML table (not a number, list, …)."""
+    def hook(value, type_):
+        if not isinstance(value, dict):
+            raise TypeError(f"expected a table, got {type(value).__name__} {_clip(value)}")
+        return structure_fn(value, type_)
+    return hook
+
+
+def _array_of_tables(value, type_):
+    if not isinstance(value, list):
+        raise TypeError(f"expected an array of tables ([[interface.segments]]), got "
+                        f"{type(value).__name__} {_clip(value)}")
+    return tuple(converter.structure(item, SegmentSpec) for item in value)
+
+
+def _strict_dict(value_type):
+    def hook(value, _type):
+        if not isinstance(value, dict):
+            raise TypeError(f"expected a table, got {type(value).__name__} {_clip(value)}")
+        return {k: converter.structure(x, value_type) for k, x in value.items()}
     return hook
 
 
@@ -237,10 +482,32 @@ def _make_converter() -> cattrs.Converter:
     c.register_structure_hook(float | None, lambda x, t: None if x is None else _strict(float, (int, float))(x, t))
     c.register_unstructure_hook(float | Distribution,
                                 lambda x: [list(p) for p in x] if isinstance(x, tuple) else x)
-    for cls, renames in ((SegmentSpec, {"from_": "from"}), (Case, {"global_": "global"})):
-        ov = {k: override(rename=r) for k, r in renames.items()}
-        c.register_structure_hook(cls, make_dict_structure_fn(cls, c, _cattrs_forbid_extra_keys=True, **ov))
-        c.register_unstructure_hook(cls, make_dict_unstructure_fn(cls, c, **ov))
+    # inner types first: a class's generated structure function looks its fields' hooks up
+    # when it is made; containers get a type check in front of cattrs' own hook
+    renames = {SegmentSpec: {"from_": "from"}, Case: {"global_": "global"}}
+
+    def checked(type_, kind, words):
+        base = c.get_structure_hook(type_)
+
+        def hook(value, t):
+            if not isinstance(value, kind):
+                raise TypeError(f"expected {words}, got {type(value).__name__} {_clip(value)}")
+            return base(value, t)
+        c.register_structure_hook_func(lambda t: t == type_, hook)
+
+    for cls in (Material, GlobalSection, Loads, SegmentSpec, InterfaceSection, RemodelingSection,
+                RunSection, Case):
+        if cls is GlobalSection:
+            checked(dict[str, float], dict, "a table")
+        if cls is InterfaceSection:
+            checked(tuple[SegmentSpec, ...], list, "an array of tables ([[interface.segments]])")
+        if cls is Case:
+            checked(dict[str, Material], dict, "a table")
+        ov = {k: override(rename=r) for k, r in renames.get(cls, {}).items()}
+        c.register_structure_hook(cls, _table_first(
+            make_dict_structure_fn(cls, c, _cattrs_forbid_extra_keys=True, **ov)))
+        if ov:
+            c.register_unstructure_hook(cls, make_dict_unstructure_fn(cls, c, **ov))
     return c
 
 
@@ -320,8 +587,18 @@ def loads(text: str, file: str = "<case>") -> Case:
 def load_case(path: str | Path) -> Case:
     """Read and structure a case file (no registry checks; see :func:`check_case`)."""
     path = Path(path)
+    return loads(read_text(path), str(path))
+
+
+def read_text(path: Path) -> str:
+    """The UTF-8 text of a case or sweep file; InputError naming the file otherwise."""
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror}", file=str(path)) from None
-    return loads(text, str(path))
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise InputError(f"not UTF-8 text: byte 0x{data[exc.start]:02x} at line {line} "
+                         "(TOML files are UTF-8)", file=str(path)) from None

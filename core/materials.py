@@ -11,7 +11,7 @@ from hipstab.core.params import param
 class Material:
     """An isotropic linear-elastic material."""
 
-    E_MPa: float = param(18000.0, "MPa", "Young's modulus", gt=0)
+    E_MPa: float = param(18000.0, "MPa", "Young's modulus", gt=0, le=1e6)
     nu: float = param(0.28, "1", "Poisson's ratio", gt=-1.0, lt=0.5)
 
 

@@ -127,6 +127,10 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
             except UnknownPluginError as exc:
                 raise InputError(exc.reason + " or 'smooth'", file=file, field=f"{field}.model") from None
             model = local_model_for(cls, case, file, field)
+            if not spec.initial_ingrowth_mm <= model.h_max:
+                raise InputError(f"must lie in [0, {model.h_max:g}] mm for {spec.model} (its "
+                                 f"h_max), got {spec.initial_ingrowth_mm!r}", file=file,
+                                 field=f"{field}.initial_ingrowth_mm")
             try:
                 model.s_max(model.h_max, 1.0, f)
             except ValueError as exc:

@@ -41,7 +41,7 @@ from typing import Any
 
 import attrs
 
-from hipstab.core.case import Case, load_case, structure, unstructure
+from hipstab.core.case import Case, _clip, load_case, read_text, structure, unstructure
 from hipstab.core.errors import InputError
 from hipstab.core.outdir import check_writable
 from hipstab.core.scaleout import dask_client, progress_bar
@@ -91,10 +91,7 @@ def _set_path(data: dict, key: str, value: Any, file: str) -> None:
 
 
 def _read(path: Path) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", file=str(path)) from None
+    text = read_text(path)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -124,7 +121,8 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
         raise InputError("required: the base case file (a string path)", file=file, field="base")
     local = raw.get("local")
     if local not in (None, "database", "direct"):
-        raise InputError(f"must be 'database' or 'direct', got {local!r}", file=file, field="local")
+        raise InputError(f"must be 'database' or 'direct', got {_clip(local)}", file=file,
+                         field="local")
     params = raw.get("parameters")
     if not isinstance(params, dict) or not params:
         raise InputError("required: a table of dotted case keys → lists of values", file=file,
@@ -244,16 +242,16 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int = 2, scheduler:
     settings, cases = load_sweep(path)
     out = Path(out)
     check_writable(out, "--out")
-    out.mkdir(parents=True, exist_ok=True)
     table = {"title": settings["title"], "base": settings["base"], "local": settings["local"],
              "cases": [{"name": c.name, "values": dict(c.values)} for c in cases]}
     previous = out / "sweep.json"
     if previous.exists() and json.loads(previous.read_text()) != table:
         raise InputError("holds another sweep (sweep.json differs); use a new directory",
                          file=str(out))
-    _atomic_write(previous, json.dumps(table, indent=2))
     local = settings["local"]
-    _databases(cases, local, quiet, build)
+    _databases(cases, local, quiet, build)  # into the cache; a refusal leaves out untouched
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(previous, json.dumps(table, indent=2))
     args = [(json.dumps(unstructure(c.case)), str(out / c.name), local,
              f"{settings['file']} ({c.name})") for c in cases]
     summaries = _dispatch(args, workers, scheduler, quiet)

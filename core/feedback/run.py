@@ -144,8 +144,13 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     if (out / HISTORY).exists():
         raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
     check_writable(out, "--out")
+    # the models and lookups (databases are built into the cache) before the run directory
+    # is made: a refusal here leaves no output behind
+    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
     with RunLock(out):
-        ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
+        if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
+            raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
+                             file=str(out))
         attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
                  "local_mode": mode, "case_file": file,
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
