@@ -9,7 +9,7 @@ array, the timing scalars ``t_global_s``/``t_local_s`` aside), databases (every 
 ``created`` attribute aside), ``sweep.csv`` and ``sweep.json`` byte for byte. A process left
 behind in a killed group counts as an orphan.
 
-Then, with ``--faults``: a disk that fills up mid-run (a 1 MB tmpfs, enlarged afterwards:
+Then, with ``--faults``: a disk that fills up mid-run (a 700 kB tmpfs, enlarged afterwards:
 needs root), a read-only output directory (a read-only tmpfs) for run, build and sweep,
 and a truncated history chunk and database chunk, each of which must be reported by name.
 
@@ -242,13 +242,13 @@ def _mount(path: Path, options: str) -> None:
     subprocess.run(["mount", "-t", "tmpfs", "-o", options, "tmpfs", str(path)], check=True)
 
 
-def fault_checks(soak: Soak) -> list[dict]:
+def fault_checks(soak: Soak, disk_kb: int = 700) -> list[dict]:
     """Disk full mid-run, read-only output directories, truncated chunks (needs root)."""
     work = soak.work
     out = []
-    # disk full: a 1 MB tmpfs fills up after about two history rows
+    # disk full: a small tmpfs fills up after a few history rows, then is enlarged
     disk = work / "disk"
-    _mount(disk, "size=1m")
+    _mount(disk, f"size={disk_kb}k")
     try:
         p = soak.run(["run", "case.toml", "--out", str(disk / "run"), "--quiet"], check=False)
         lines = p.stderr.strip().splitlines()
@@ -307,6 +307,7 @@ def main(argv=None) -> int:
     ap.add_argument("--sweep-workers", type=int, default=2, help="dask workers of the sweep")
     ap.add_argument("--build-workers", type=int, default=2, help="dask workers of the build")
     ap.add_argument("--faults", action="store_true", help="disk full, read-only, truncation (root)")
+    ap.add_argument("--disk-kb", type=int, default=700, help="size of the disk that fills up")
     ap.add_argument("--work", type=Path, help="work directory (default: a temporary one)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -319,7 +320,7 @@ def main(argv=None) -> int:
               "soak": kill_soak(soak, args.kills, args.iterations, args.step, args.sweep_workers,
                                 args.build_workers)}
     if args.faults:
-        report["faults"] = fault_checks(soak)
+        report["faults"] = fault_checks(soak, args.disk_kb)
     report["seconds"] = round(time.perf_counter() - t0, 1)
     if args.json:
         print(json.dumps(report, indent=2))

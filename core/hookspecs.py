@@ -65,9 +65,10 @@ def hipstab_run_start(case, out):
 
 @hookspec
 def hipstab_iteration(state):
-    """Observe one finished feedback iteration (``state``: the iteration record).
+    """Observe one finished feedback iteration (``state``: the iteration record, read-only).
 
-    Returns nothing. History writer, VTU writer and progress bar attach here.
+    Returns nothing. History writer, VTU writer and progress bar attach here; a write to
+    the record raises (it is what the history writer stores).
     """
 
 
