@@ -5,19 +5,21 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from hipstab.core import __version__
 from hipstab.core.case import Case, structure, unstructure
 from hipstab.core.errors import InputError
+from hipstab.core.outdir import check_writable
 from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
+from .observers import RunObservers
 from .sites import build_sites
 from .state import LoopState
 from .vtu import VtuObserver
@@ -95,14 +97,11 @@ def _state_from_row(history: History, n: int) -> LoopState:
                      last_dh=row["dh"], dt=sc["dt"])
 
 
-def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, observers,
-          t_start: float) -> dict[str, Any]:
-    pm = get_registry().pm
-    for obs in observers:
-        pm.register(obs)
+def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
+          observers: RunObservers, t_start: float) -> dict[str, Any]:
+    status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
+    timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
     try:
-        status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-        timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
         prior = history.statuses()
         if prior and prior[-1] != "running":  # a finished run: nothing to iterate
             status = prior[-1]
@@ -113,7 +112,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
                 timings["global"] += rec.scalars["t_global_s"]
                 timings["local"] += rec.scalars["t_local_s"]
                 t_obs = time.perf_counter()
-                pm.hook.hipstab_iteration(state=rec)
+                observers.iteration(rec)
                 timings["outputs"] += time.perf_counter() - t_obs
                 if rec.status != "running":
                     status, reason = rec.status, rec.reason
@@ -122,35 +121,43 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
                     status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
                     break
         history.flush()
-        history.group.attrs.update({"final_status": status, "final_reason": reason})
-        from .summary import write_outputs
-
-        summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                                timings={**timings, "total": time.perf_counter() - t_start})
-        pm.hook.hipstab_run_end(summary=summary)
-        return summary
     finally:
-        history.close()
-        for obs in observers:
-            pm.unregister(obs)
+        history.close()  # rows written behind the loop: all committed (or the error raised)
+    history.group.attrs.update({"final_status": status, "final_reason": reason})
+    from .summary import write_outputs
+
+    summary = write_outputs(out, history, geometry0, status=status, reason=reason,
+                            timings={**timings, "total": time.perf_counter() - t_start})
+    observers.run_end(summary)
+    return summary
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
-        quiet: bool = False, file: str = "<case>", increment: Callable | None = None) -> dict:
+        quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
+        observers: Sequence[Any] = ()) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
     ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
     holds a history is refused (use :func:`resume`); a directory in use by a live run is
-    refused (lock).
+    refused (lock). ``observers``: objects with ``hipstab_iteration`` (and/or
+    ``hipstab_run_start``, ``hipstab_run_end``) hook implementations for this run only;
+    they get read-only records.
     """
     t0 = time.perf_counter()
     out = Path(out)
     resolved = resolve(case, file)
+    obs = RunObservers(observers, get_registry().pm)  # a bad observer: refused before writing
     mode = local or case.run.local
     if (out / HISTORY).exists():
         raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
+    check_writable(out, "--out")
+    # the models and lookups (databases are built into the cache) before the run directory
+    # is made: a refusal here leaves no output behind
+    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
     with RunLock(out):
-        ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
+        if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
+            raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
+                             file=str(out))
         attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
                  "local_mode": mode, "case_file": file,
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
@@ -161,24 +168,31 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                                  surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
-        get_registry().pm.hook.hipstab_run_start(case=case, out=out)
-        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-               _ProgressObserver(case.run.max_iterations, quiet)]
+        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
+                         _ProgressObserver(case.run.max_iterations, quiet)):
+            obs.add(observer)
+        obs.run_start(case, out)
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
     history = History.open(Path(out) / HISTORY, mode="r+")
+    history.verify()
     a = history.attrs
     return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
 
 
-def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None) -> dict:
-    """Continue a killed run from its last committed iteration; same result as uninterrupted."""
+def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
+           observers: Sequence[Any] = ()) -> dict:
+    """Continue a killed run from its last committed iteration; same result as uninterrupted.
+
+    ``observers`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if not (out / HISTORY).exists():
         raise InputError(f"no {HISTORY} to resume", file=str(out))
+    check_writable(out)
+    obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
         case, history = load_run_case(out)
         resolved = resolve(case, history.attrs.get("case_file", str(out)))
@@ -188,8 +202,9 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-               _ProgressObserver(case.run.max_iterations, quiet, n)]
+        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
+                         _ProgressObserver(case.run.max_iterations, quiet, n)):
+            obs.add(observer)
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 
 
