@@ -356,7 +356,7 @@ def test_initial_ingrowth_beyond_the_models_h_max_is_refused(tmp_path):
     code, err = _cli(["validate", str(file)])
     assert code == 2
     assert err.strip() == (f"hipstab: error: {file}: interface.segments[0].initial_ingrowth_mm: "
-                           "must lie in [0, 0.48] mm for screw (its h_max), got 0.6")
+                           "0.6 mm is outside [0.02, 0.48] mm of screw")
 
 
 def test_report_fuzz_messages():

@@ -21,7 +21,7 @@ def test_tau_cap_none_means_uncapped():
     assert C.loads(HEAD + SEG).interface.tau_cap == 50.0
 
 
-@pytest.mark.parametrize("value, reason", [('"unlimited"', "none"), ("-5.0", "> 0"), ("true", "")])
+@pytest.mark.parametrize("value, reason", [('"unlimited"', "none"), ("-5.0", "(0, 1000]"), ("true", "")])
 def test_bad_tau_cap_names_the_field(value, reason):
     with pytest.raises(InputError) as err:
         C.loads(HEAD + f"[interface]\ntau_cap_MPa = {value}\n" + SEG, "bad.toml")
