@@ -182,21 +182,15 @@ def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bo
     """Build (into the cache) every ingrowth database the database-mode cases need; with
     ``build=False`` a missing one is an InputError naming its build command."""
     from hipstab.core.database import ensure_database
-    from hipstab.core.feedback.lookups import local_settings
+    from hipstab.core.feedback.databases import case_databases
 
     seen = set()
     for sc in cases:
-        case = sc.case
-        if (local or case.run.local) != "database":
-            continue
-        settings = local_settings(case)
-        for seg in sc.resolved.segments:
-            if seg.model is None:
-                continue
-            key = (repr(seg.model), seg.spec.wall, repr(settings), case.run.database_step_MPa)
+        for db in case_databases(sc.resolved, local):
+            key = (repr(db["model"]), db["wall"], repr(db["settings"]), db["step_MPa"])
             if key not in seen:
                 seen.add(key)
-                ensure_database(seg.model, seg.spec.wall, settings, case.run.database_step_MPa,
+                ensure_database(db["model"], db["wall"], db["settings"], db["step_MPa"],
                                 build=build, progress=not quiet)
 
 

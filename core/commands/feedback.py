@@ -6,11 +6,14 @@ import json
 from pathlib import Path
 
 
-def _print_summary(summary: dict) -> None:
-    m = summary.get("metrics", {})
-    print(f"status: {summary['status']} ({summary['reason']}) after {summary['iterations']} iterations")
-    if m:
-        print(json.dumps(m, indent=2))
+def _print_summary(summary: dict, out, as_json: bool = False) -> None:
+    """The end-of-run summary on stdout: human lines, or summary.json's content with --json."""
+    from hipstab.core.feedback.describe import describe_summary
+
+    if as_json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(describe_summary(summary, out))
 
 
 def _cmd_run(args) -> int:
@@ -20,22 +23,31 @@ def _cmd_run(args) -> int:
     case = load_case(args.case)
     summary = run(case, args.out, local=args.local, build=not args.no_build, quiet=args.quiet,
                   file=str(args.case))
-    _print_summary(summary)
+    _print_summary(summary, args.out, args.json)
     return 0
 
 
 def _cmd_resume(args) -> int:
     from hipstab.core.feedback import resume
 
-    _print_summary(resume(args.dir, quiet=args.quiet))
+    _print_summary(resume(args.dir, quiet=args.quiet), args.dir, args.json)
     return 0
 
 
 def _cmd_report(args) -> int:
     from hipstab.core.feedback.report import report
 
-    _print_summary(report(args.dir))
+    _print_summary(report(args.dir), args.dir, args.json)
     return 0
+
+
+def _output_options(p, progress: bool = True) -> None:
+    if progress:
+        p.add_argument("--quiet", action="store_true",
+                       help="no live progress (on a terminal a bar; otherwise a line every few "
+                       "seconds on stderr)")
+    p.add_argument("--json", action="store_true",
+                   help="print the end-of-run summary as JSON (summary.json) instead of text")
 
 
 def register(sub) -> None:
@@ -51,14 +63,15 @@ def register(sub) -> None:
                    "or by running the local simulation per site")
     p.add_argument("--no-build", action="store_true",
                    help="fail instead of building a missing database")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _output_options(p)
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("resume", help="continue a killed run from its last whole iteration")
     p.add_argument("dir", type=Path, metavar="DIR")
-    p.add_argument("--quiet", action="store_true")
+    _output_options(p)
     p.set_defaults(func=_cmd_resume)
 
     p = sub.add_parser("report", help="re-draw the plots and summary.json of a run from its history")
     p.add_argument("dir", type=Path, metavar="DIR")
+    _output_options(p, progress=False)
     p.set_defaults(func=_cmd_report)

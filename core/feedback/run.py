@@ -16,8 +16,10 @@ from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
+from .databases import database_records
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
+from .progress import FeedbackProgress
 from .sites import build_sites
 from .state import LoopState
 from .vtu import VtuObserver
@@ -54,23 +56,6 @@ class _HistoryObserver:
     @hookimpl
     def hipstab_iteration(self, state):
         self.history.write(state)
-
-
-class _ProgressObserver:
-    def __init__(self, total: int, quiet: bool, start: int = 0):
-        from rich.progress import Progress
-
-        self.progress = Progress(disable=quiet, transient=False)
-        self.task = self.progress.add_task("feedback", total=total, completed=start)
-
-    @hookimpl
-    def hipstab_iteration(self, state):
-        self.progress.update(self.task, advance=1,
-                             description=f"iteration {state.iteration} t={state.time:.3g} {state.status}")
-
-    @hookimpl
-    def hipstab_run_end(self, summary):
-        self.progress.stop()
 
 
 def _replay(ctx: Context, geometry, history: History, n: int):
@@ -128,6 +113,8 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
     finally:
         for obs in observers:
             pm.unregister(obs)
+            if hasattr(obs, "close"):  # a live display stops even when the run ends by an error
+                obs.close()
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
@@ -150,7 +137,8 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                  "local_mode": mode, "case_file": file,
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
                  "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
-                 "geometry_info": _jsonable(dict(geometry.info))}
+                 "geometry_info": _jsonable(dict(geometry.info)),
+                 "databases": database_records(resolved, mode)}
         history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
                                  n_sites=len(ctx.sites),
                                  surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
@@ -158,7 +146,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
         state = initial_state(ctx, case.interface.initial_f_eff)
         get_registry().pm.hook.hipstab_run_start(case=case, out=out)
         obs = [_HistoryObserver(history), VtuObserver(out),
-               _ProgressObserver(case.run.max_iterations, quiet)]
+               FeedbackProgress(case.run.max_iterations, quiet=quiet)]
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
 
@@ -184,7 +172,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
         obs = [_HistoryObserver(history), VtuObserver(out),
-               _ProgressObserver(case.run.max_iterations, quiet, n)]
+               FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)]
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 
 

@@ -9,7 +9,17 @@ from typing import Any
 import numpy as np
 
 from . import metrics as M
+from hipstab.core.units import time_unit_note
+
+from .clamping import clamped_detail
 from .history import History
+
+
+def _rate_K(attrs: dict) -> float:
+    try:
+        return float(json.loads(attrs["case_json"]).get("remodeling", {}).get("rate_K", 1.0))
+    except (KeyError, ValueError, AttributeError):
+        return 1.0
 
 
 def compute_summary(history: History, geometry0, status: str, reason: str,
@@ -75,6 +85,9 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         met["clamped_lookups"] = int(np.nansum(history.scalar("clamped")))
     out["metrics"] = met
     out["clamped_lookups"] = met.get("clamped_lookups", 0)
+    out["clamped_lookups_detail"] = clamped_detail(history)
+    out["time_unit"] = time_unit_note(_rate_K(a))
+    out["databases"] = list(a.get("databases", []))
     out["timings"] = {k: float(v) for k, v in timings.items()}
     return out
 

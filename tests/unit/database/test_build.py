@@ -190,14 +190,13 @@ def test_two_worker_local_cluster_build(tmp_path, screw, settings, built):
 
 
 def test_finish_a_killed_build_on_a_running_scheduler(tmp_path, screw, settings, built):
-    from distributed import LocalCluster
+    from hipstab.core.scaleout import local_cluster
 
     path = tmp_path / "remote.zarr"
     with pytest.raises(KeyboardInterrupt):
         build_database(screw, path, settings=settings, step=10, workers=0,
                        simulate=FailAfter(40), progress=False)
-    with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None,
-                      host="127.0.0.1") as cluster:
+    with local_cluster(2) as cluster:
         result = build_database(screw, path, settings=settings, step=10, simulate=simulate,
                                 scheduler=cluster.scheduler_address, progress=False)
     assert 0 < result.chunks_computed < 7

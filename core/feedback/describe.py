@@ -1,0 +1,63 @@
+"""The short human summary a run prints at its end (``hipstab run``, ``resume``, ``report``).
+
+Status and reason, iterations and remodeling time, the key metrics of summary.json with
+their units, what ``clamped_lookups`` means for this run, and where the outputs and the
+databases used are. ``summary.json`` holds the same numbers for scripts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hipstab.core.units import TIME
+
+PLOTS = ("outline.png", "smax.png", "ingrowth.png", "history.png")
+
+
+def _pair(d: dict, unit: str, fmt: str = ".3g") -> str:
+    return ", ".join(f"{k} {v:{fmt}} {unit}" for k, v in d.items()) or "-"
+
+
+def describe_summary(summary: dict, out: str | Path | None = None) -> str:
+    """Lines of text describing a run's summary dict (as written to summary.json)."""
+    m = summary.get("metrics", {})
+    lines = [f"status      {summary['status']}: {summary.get('reason', '')}",
+             f"iterations  {summary['iterations']}, remodeling time {summary.get('time', 0.0):.4g} "
+             f"{TIME}  ({summary.get('time_unit', '')})"]
+    if m:
+        lines += [
+            f"resorption  calcar {m.get('calcar_resorption_mm2', 0.0):.3g} mm², lateral upper corner "
+            f"{m.get('lateral_corner_resorption_mm2', 0.0):.3g} mm²",
+            f"interface   resorbed length: {_pair(m.get('interface_resorbed_length_mm', {}), 'mm')}",
+            f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}",
+        ]
+        cap = m.get("load_capacity_N", {})
+        if cap:
+            lines.append(f"capacity    interface load capacity ∫S_max dA: {cap['initial']:.4g} N "
+                         f"initial → {cap['last']:.4g} N last")
+        zones = m.get("bone_area_change_mm2_by_gruen_zone", {})
+        if zones:
+            lines.append("Gruen zones bone area change [mm²]: "
+                         + "  ".join(f"{z}: {v:+.2g}" for z, v in zones.items()))
+    c = summary.get("clamped_lookups_detail")
+    if c and c.get("lookups"):
+        lo, hi = c["grid_MPa"]
+        text = (f"clamped     {c['count']} of {c['lookups']} ingrowth lookups "
+                f"({100 * c['share']:.1f}%) at {c['sites']} sites had stresses outside the "
+                f"database grid {lo:g}…{hi:g} MPa (up to {c['max_outside_MPa']:.3g} MPa beyond); "
+                "they were looked up at the grid edge")
+        lines.append(text)
+        if c.get("warning"):
+            lines.append(f"warning     {c['warning']}")
+    t = summary.get("timings", {})
+    if t:
+        lines.append("wall time   " + ", ".join(f"{k} {v:.3g} s" for k, v in t.items()))
+    if out is not None:
+        out = Path(out)
+        present = [p for p in ("summary.json", *PLOTS, "history.zarr", "vtu/run.pvd")
+                   if (out / p).exists()]
+        lines.append(f"outputs     {out}/: " + ", ".join(present))
+    for db in summary.get("databases", []):
+        lines.append(f"database    {db['plugin']} ({db['wall']} wall, {db['step_MPa']:g} MPa grid, "
+                     f"segments {', '.join(map(str, db['segments']))}): {db['path']}")
+    return "\n".join(lines)

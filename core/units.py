@@ -1,0 +1,65 @@
+"""Units of hipstab's quantities, stated once (SPEC §1) and used by every output.
+
+Lengths mm, forces N, stresses MPa, moments N·mm; strains and the stimulus S are
+dimensionless. Remodeling time has no physical unit: it is counted in **T**, defined by the
+rate constant K of the remodeling law U = K·(S − S0±) (eq. 5). With the default
+K = 1 mm/T, a bone surface whose stimulus lies 0.001 above the deposition threshold moves
+0.001 mm per T. Only the rate of approach depends on K, not the final shape; a database,
+a run's Δt and every time axis use the same T.
+
+>>> time_label()
+'remodeling time [T]'
+>>> time_unit_note(1.0)
+'T = remodeling time unit defined by the rate constant K = 1 mm/T (U = K·(S − S0±))'
+"""
+
+from __future__ import annotations
+
+TIME = "T"
+"""Symbol of the remodeling time unit."""
+
+SITE_UNITS = {
+    "h": "mm", "f_eff": "1", "s_max": "MPa", "pressure_rest": "MPa", "pressure_peak": "MPa",
+    "shear_peak": "MPa", "micromotion": "mm", "sigma_x": "MPa", "sigma_y": "MPa",
+    "status": "code: 0 open, 1 stick, 2 slip, -1 none (no peak state)", "detached": "bool (0/1)", "gap": "mm",
+    "x": "mm", "y": "mm", "dh": "mm",
+}
+"""Unit of every per-site history array (``history.zarr/sites/<name>``)."""
+
+SURFACE_UNITS = {"position": "mm", "stimulus": "1", "U": f"mm/{TIME}", "displacement": "mm"}
+"""Unit of every per-surface-node history array."""
+
+SCALAR_UNITS = {
+    "time": TIME, "dt": TIME, "dt_scale": "1", "clamped": "count", "t_global_s": "s",
+    "t_local_s": "s", "worst_jacobian": "1", "contact_iterations": "count",
+}
+"""Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
+
+INTERFACE_COLUMNS = {
+    "side": ("", "medial (x < 0) or lateral (x > 0); axisymmetric: both"),
+    "s": ("1", "arc-length fraction of the interface from its proximal end"),
+    "x": ("mm", "bone node x (axisymmetric: r)"),
+    "y": ("mm", "bone node y (axisymmetric: z), proximal up"),
+    "status": ("", "peak-state contact status: stick | slip | open"),
+    "pressure_rest": ("MPa", "contact pressure, rest state (interference only), > 0 = compression"),
+    "pressure_peak": ("MPa", "contact pressure, peak state (interference + load)"),
+    "shear_peak": ("MPa", "tangential contact traction, peak state"),
+    "slip": ("mm", "tangential slip, rest → peak"),
+    "micromotion": ("mm", "|tangential relative displacement| rest → peak (eq. 6)"),
+    "sigma_t": ("MPa", "bone stress along the interface σ_tt, peak state (compression < 0)"),
+    "sigma_n": ("MPa", "bone stress normal to the interface σ_nn, peak state"),
+    "f_eff": ("1", "effective friction coefficient used in the analysis (eq. 8)"),
+    "s_max": ("MPa", "interface shear strength S_max (eq. 7, capped by tau_cap)"),
+}
+"""(unit, meaning) of every column of ``interface.csv`` (SPEC §9 names)."""
+
+
+def time_label(what: str = "remodeling time") -> str:
+    """An axis label for a remodeling-time quantity."""
+    return f"{what} [{TIME}]"
+
+
+def time_unit_note(rate_K: float = 1.0) -> str:
+    """The one sentence that defines T for a run with rate constant ``rate_K``."""
+    return (f"{TIME} = remodeling time unit defined by the rate constant K = {rate_K:g} mm/{TIME} "
+            "(U = K·(S − S0±))")
