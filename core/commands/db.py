@@ -123,9 +123,35 @@ def cmd_plot(args) -> int:
     return 0
 
 
+def cmd_list(args) -> int:
+    from hipstab.core.database.cache import cache_dir
+    from hipstab.core.database.listing import format_table, list_databases
+
+    root = args.cache or cache_dir()
+    entries = list_databases(root)
+    print(json.dumps(entries, indent=2) if args.json else format_table(entries, root))
+    return 0
+
+
+def cmd_path(args) -> int:
+    from hipstab.core.database.listing import case_database_paths
+
+    entries = case_database_paths(args.case, args.local)
+    if args.json:
+        print(json.dumps(entries, indent=2))
+    elif not entries:
+        print(f"{args.case}: uses no database (direct mode or only smooth segments)")
+    for e in entries:
+        print(f"{e['plugin']} {e['wall']} {e['step_MPa']:g} MPa (segments "
+              f"{', '.join(map(str, e['segments']))}): {e['state']}: {e['path']}")
+        if "build" in e:
+            print(f"  build it with: {e['build']}")
+    return 0
+
+
 def register(subparsers) -> None:
     """Add the ``db`` command group (build, info, query, plot) to ``subparsers``."""
-    db = subparsers.add_parser("db", help="ingrowth databases: build, info, query, plot")
+    db = subparsers.add_parser("db", help="ingrowth databases: build, list, path, info, query, plot")
     sub = db.add_subparsers(dest="db_command", required=True, metavar="DB_COMMAND")
 
     p = sub.add_parser("build", help="build (or resume building) a database on dask")
@@ -152,6 +178,26 @@ def register(subparsers) -> None:
     p.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
                    help="no progress bar")
     p.set_defaults(func=cmd_build)
+
+    p = sub.add_parser("list", help="the databases in the cache: plugin, wall, step, "
+                       "parameters, complete or not, size, path",
+                       description="List the ingrowth databases in the cache directory "
+                       "($HIPSTAB_CACHE, else ~/.cache/hipstab/db). Parameters shown are those "
+                       "that differ from the plugin's defaults.")
+    p.add_argument("--cache", type=Path, metavar="DIR", help="another cache directory")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("path", help="the databases a case uses, and whether they are built",
+                       description="Resolve a case file and print the cache path of each "
+                       "ingrowth database its coated segments use (one per local model and "
+                       "wall), with its state (complete, unfinished, missing) and the command "
+                       "that builds a missing one.")
+    p.add_argument("case", type=Path, metavar="CASE.toml")
+    p.add_argument("--local", choices=("database", "direct"), default=None,
+                   help="as for hipstab run (direct mode uses no database)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=cmd_path)
 
     p = sub.add_parser("info", help="grid, parameters, completeness and size (JSON)")
     p.add_argument("path", type=Path, metavar="PATH")

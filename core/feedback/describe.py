@@ -43,7 +43,7 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
     if c and c.get("lookups"):
         lo, hi = c["grid_MPa"]
         text = (f"clamped     {c['count']} of {c['lookups']} ingrowth lookups "
-                f"({100 * c['share']:.1f}%) at {c['sites']} sites had stresses outside the "
+                f"({100 * c['share']:.1f}%) at {c['sites']} site{'s' * (c['sites'] != 1)} had stresses outside the "
                 f"database grid {lo:g}…{hi:g} MPa (up to {c['max_outside_MPa']:.3g} MPa beyond); "
                 "they were looked up at the grid edge")
         lines.append(text)

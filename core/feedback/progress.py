@@ -75,7 +75,7 @@ class FeedbackProgress:
         parts = head + [f"t = {f['time']:.4g} {TIME}", f"Δt = {f['dt']:.3g} {TIME}", f["status"],
                         f"moving {f['moving']}/{f['sites']} sites",
                         f"{f['s_per_iteration']:.2g} s/iteration"]
-        if f["status"] == "running":
+        if f["status"] == "running" and f["iteration"] < self.total:
             parts.append(f"≤ {format_duration(f['left_s'])} left")
         return "  ".join(parts)
 
