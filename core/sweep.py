@@ -62,9 +62,13 @@ class SweepCase:
     resolved: Any = attrs.field(eq=False, repr=False)
 
 
-def _set_path(data: dict, key: str, value: Any, file: str) -> None:
-    """Set dotted ``key`` in the TOML-shaped ``data`` (list items by 0-based index)."""
-    field = f"parameters.{key}"
+def set_dotted(data: dict, key: str, value: Any, file: str, field: str | None = None) -> None:
+    """Set dotted ``key`` in the TOML-shaped ``data`` (list items by 0-based index).
+
+    The one implementation of dotted case keys (sweeps and :func:`hipstab.override`);
+    errors name ``field`` (default ``parameters.<key>``, the sweep file's key).
+    """
+    field = f"parameters.{key}" if field is None else field
     parts = key.split(".")
     cur: Any = data
     for depth, part in enumerate(parts):
@@ -141,7 +145,7 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
     for index, combo in enumerate(itertools.product(*(params[k] for k in keys))):
         data = copy.deepcopy(base)
         for key, value in zip(keys, combo):
-            _set_path(data, key, value, file)
+            set_dotted(data, key, value, file)
         label = f"{file} (case {index}: " + ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo)) + ")"
         case = structure(data, label)
         cases.append(SweepCase(f"case{index:03d}", tuple(zip(keys, combo)), case,

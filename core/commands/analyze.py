@@ -2,44 +2,20 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
-
-import numpy as np
 
 
 def analyze_case(case_path: Path, out: Path) -> dict:
     """Resolve the case, run the two-state analysis and write interface.csv, analysis.json,
-    analysis.png and analysis.vtu into ``out``; returns the analysis.json content."""
-    import json
+    analysis.png and analysis.vtu into ``out``; returns the analysis.json content.
 
+    The computation is :func:`hipstab.core.case_analysis.analyze_case`, which
+    :func:`hipstab.analyze` also calls.
+    """
     from hipstab.core.case import load_case
-    from hipstab.core.feedback.sites import build_sites, site_s_max
-    from hipstab.core.globalmodel.analysis import two_state_analysis
-    from hipstab.core.globalmodel.report import write_analysis
-    from hipstab.core.resolve import resolve
+    from hipstab.core.case_analysis import analyze_case as compute
 
-    case = load_case(case_path)
-    resolved = resolve(case, str(case_path))
-    t0 = time.perf_counter()
-    model = resolved.global_model
-    geometry = model.build(case.global_.mesh, resolved.implant)
-    t_build = time.perf_counter() - t0
-    itf = geometry.interface
-    sites = build_sites(resolved, itf.side, itf.s)
-    f_eff = sites.initial_f_eff(case.interface.initial_f_eff)
-    result = two_state_analysis(geometry, f_eff, sites.interference,
-                                model.loads(geometry, **resolved.loads),
-                                max_slip=case.interface.max_slip_mm,
-                                stimulus_factor=case.remodeling.stimulus_factor,
-                                stimulus=resolved.stimulus)
-    p_rest = result.rest.pressure if result.rest is not None else np.zeros(len(sites))
-    s_max = site_s_max(sites, sites.h_init, p_rest, case.interface.tau_cap_MPa)
-    extra = {"case": str(case_path), "title": case.title, "model": model.name,
-             "timings_build_s": t_build, "total_s": time.perf_counter() - t0,
-             "load_capacity_N": float(np.nansum(s_max * itf.pairs.area))}
-    paths = write_analysis(result, geometry, out, extra=extra, s_max=s_max)
-    return json.loads(paths["json"].read_text())
+    return compute(load_case(case_path), str(case_path)).write(out)
 
 
 def _cmd_analyze(args) -> int:

@@ -139,7 +139,8 @@ def cmd_path(args) -> int:
     entries = case_database_paths(args.case, args.local)
     if args.json:
         print(json.dumps(entries, indent=2))
-    elif not entries:
+        return 0
+    if not entries:
         print(f"{args.case}: uses no database (direct mode or only smooth segments)")
     for e in entries:
         print(f"{e['plugin']} {e['wall']} {e['step_MPa']:g} MPa (segments "

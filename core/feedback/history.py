@@ -58,6 +58,8 @@ class History:
             g.create_array(f"scalars/{name}", shape=(rows,), chunks=(1,), dtype="f8", fill_value=np.nan)
         g.create_array("status", shape=(rows,), chunks=(1,), dtype="i1", fill_value=-1)
         g.create_array("committed", shape=(rows,), chunks=(1,), dtype="bool", fill_value=False)
+        rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
+        _write_units(g, surfaces, rate_K)
         return cls(g, path)
 
     @classmethod
@@ -121,6 +123,23 @@ class History:
 
     def mesh_nodes(self, row: int) -> np.ndarray:
         return np.asarray(self.group["mesh_nodes"][row])
+
+
+def _write_units(g: zarr.Group, surfaces, rate_K: float) -> None:
+    """A ``unit`` attribute on every array (:mod:`hipstab.core.units`)."""
+    from hipstab.core.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, time_unit_note
+
+    for name in SITE_FIELDS:
+        g[f"sites/{name}"].attrs["unit"] = SITE_UNITS[name]
+    for sname in surfaces:
+        for field in SURFACE_FIELDS:
+            g[f"surfaces/{sname}/{field}"].attrs["unit"] = SURFACE_UNITS[field]
+    for name in SCALARS:
+        g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
+    g["mesh_nodes"].attrs["unit"] = "mm"
+    g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
+    g["committed"].attrs["unit"] = "bool"
+    g.attrs["time_unit"] = time_unit_note(rate_K)
 
 
 class RunLock:

@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hipstab.core.units import INTERFACE_COLUMNS
+
 from .analysis import GlobalResult
 from .protocol import GlobalGeometry
 
@@ -31,6 +33,28 @@ def _jsonable(v):
     return v
 
 
+def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
+                      s_max: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The columns of interface.csv (:data:`COLUMNS`) as arrays, one entry per node pair.
+
+    Units and meanings: :data:`hipstab.core.units.INTERFACE_COLUMNS`.
+    """
+    itf = geometry.interface
+    m = len(itf)
+    xy = geometry.mesh.nodes[itf.pairs.bone]
+    s_max = np.full(m, np.nan) if s_max is None else np.asarray(s_max, float)
+    peak, rest = result.peak, result.rest
+    status = peak.status if peak is not None else (rest.status if rest is not None else np.full(m, "none"))
+    return {
+        "side": np.asarray(itf.side), "s": np.asarray(itf.s), "x": xy[:, 0], "y": xy[:, 1],
+        "status": np.asarray(status),
+        "pressure_rest": _col(rest, "pressure", m), "pressure_peak": _col(peak, "pressure", m),
+        "shear_peak": _col(peak, "shear", m), "slip": _col(peak, "slip", m),
+        "micromotion": np.asarray(result.micromotion), "sigma_t": _col(peak, "sigma_t", m),
+        "sigma_n": _col(peak, "sigma_n", m), "f_eff": np.asarray(result.f_eff), "s_max": s_max,
+    }
+
+
 def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extra: dict | None = None,
                    s_max: np.ndarray | None = None, plot: bool = True, vtu: bool = True) -> dict[str, Path]:
     """Write the analysis files into ``out_dir``; returns their paths by kind.
@@ -39,19 +63,8 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    itf = geometry.interface
-    m = len(itf)
-    xy = geometry.mesh.nodes[itf.pairs.bone]
-    s_max = np.full(m, np.nan) if s_max is None else np.asarray(s_max, float)
-    peak, rest = result.peak, result.rest
-    status = peak.status if peak is not None else (rest.status if rest is not None else np.full(m, "none"))
-    cols = {
-        "side": itf.side, "s": itf.s, "x": xy[:, 0], "y": xy[:, 1], "status": status,
-        "pressure_rest": _col(rest, "pressure", m), "pressure_peak": _col(peak, "pressure", m),
-        "shear_peak": _col(peak, "shear", m), "slip": _col(peak, "slip", m),
-        "micromotion": result.micromotion, "sigma_t": _col(peak, "sigma_t", m),
-        "sigma_n": _col(peak, "sigma_n", m), "f_eff": result.f_eff, "s_max": s_max,
-    }
+    cols = interface_columns(result, geometry, s_max)
+    m = len(geometry.interface)
     paths = {"csv": out / "interface.csv", "json": out / "analysis.json"}
     with open(paths["csv"], "w", newline="") as fh:
         w = csv.writer(fh)
@@ -59,6 +72,8 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
         for i in range(m):
             w.writerow([cols[c][i] if isinstance(cols[c][i], str) else f"{float(cols[c][i]):.10g}" for c in COLUMNS])
     summary = {"equilibrium": bool(result.equilibrium), "reason": result.reason,
+               "interface_csv_columns": {k: {"unit": u, "meaning": d}
+                                         for k, (u, d) in INTERFACE_COLUMNS.items()},
                "geometry": _jsonable(dict(geometry.info)), "timings": _jsonable(dict(result.timings)),
                "sigma_x_amplitude": _jsonable(result.sigma_x), "sigma_y_amplitude": _jsonable(result.sigma_y),
                "stimulus": _jsonable(dict(result.stimulus)), **_jsonable(extra or {})}

@@ -1,0 +1,98 @@
+"""One global analysis of a case (``hipstab analyze``): the same code path for the CLI and
+the Python API.
+
+:func:`analyze_case` resolves the case, builds its global model, sets every interface site's
+friction the way the feedback loop's first iteration does (coated sites ``initial_f_eff``,
+smooth sites their plain Coulomb ``f``), solves the rest and peak states and computes
+S_max at the initial ingrowth. :meth:`CaseAnalysis.write` writes ``interface.csv``,
+``analysis.json`` (with a ``units`` table of the csv's columns), ``analysis.png`` and
+``analysis.vtu``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import attrs
+import numpy as np
+
+from hipstab.core.case import Case
+from hipstab.core.units import INTERFACE_COLUMNS
+
+
+@attrs.frozen(eq=False)
+class CaseAnalysis:
+    """Result of :func:`analyze_case`: the global result, its geometry and per-site data."""
+
+    case: Case
+    file: str
+    geometry: Any = attrs.field(repr=False)
+    result: Any = attrs.field(repr=False)
+    sites: Any = attrs.field(repr=False)
+    s_max: np.ndarray = attrs.field(repr=False, metadata={"unit": "MPa"})
+    extra: dict = attrs.field(factory=dict, repr=False)
+
+    @property
+    def equilibrium(self) -> bool:
+        return bool(self.result.equilibrium)
+
+    @property
+    def reason(self) -> str:
+        return self.result.reason
+
+    @property
+    def interface(self) -> dict[str, np.ndarray]:
+        """The columns of ``interface.csv`` as arrays (one entry per interface node pair);
+        units in :attr:`units`."""
+        from hipstab.core.globalmodel.report import interface_columns
+
+        return interface_columns(self.result, self.geometry, self.s_max)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every :attr:`interface` column ("" for labels, "1" dimensionless)."""
+        return {k: u for k, (u, _) in INTERFACE_COLUMNS.items()}
+
+    def write(self, out: str | Path) -> dict:
+        """Write interface.csv, analysis.json, analysis.png and analysis.vtu into ``out``;
+        returns the analysis.json content."""
+        from hipstab.core.globalmodel.report import write_analysis
+
+        paths = write_analysis(self.result, self.geometry, out, extra=self.extra,
+                               s_max=self.s_max)
+        return json.loads(paths["json"].read_text())
+
+
+def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:
+    """Resolve ``case`` and run its two-state global analysis (no remodeling).
+
+    Raises :class:`~hipstab.core.errors.InputError` for a case that does not resolve
+    (unknown plugin, material, impossible parameter), naming ``file`` and the field.
+    """
+    from hipstab.core.feedback.sites import build_sites, site_s_max
+    from hipstab.core.globalmodel.analysis import two_state_analysis
+    from hipstab.core.resolve import resolve
+
+    resolved = resolve(case, file)
+    t0 = time.perf_counter()
+    model = resolved.global_model
+    geometry = model.build(case.global_.mesh, resolved.implant)
+    t_build = time.perf_counter() - t0
+    itf = geometry.interface
+    sites = build_sites(resolved, itf.side, itf.s)
+    f_eff = sites.initial_f_eff(case.interface.initial_f_eff)
+    result = two_state_analysis(geometry, f_eff, sites.interference,
+                                model.loads(geometry, **resolved.loads),
+                                max_slip=case.interface.max_slip_mm,
+                                stimulus_factor=case.remodeling.stimulus_factor,
+                                stimulus=resolved.stimulus)
+    p_rest = result.rest.pressure if result.rest is not None else np.zeros(len(sites))
+    s_max = site_s_max(sites, sites.h_init, p_rest, case.interface.tau_cap_MPa)
+    extra = {"case": file, "title": case.title, "model": model.name,
+             "timings_build_s": t_build, "total_s": time.perf_counter() - t0,
+             "load_capacity_N": float(np.nansum(s_max * itf.pairs.area))}
+    return CaseAnalysis(case=case, file=file, geometry=geometry, result=result, sites=sites,
+                        s_max=s_max, extra=extra)

@@ -1,0 +1,132 @@
+"""What a researcher sees: progress lines, the end-of-run summary, db list / db path."""
+
+import io
+import json
+import types
+
+import numpy as np
+
+from hipstab.core.cli import main
+from hipstab.core.feedback.clamping import CLAMPED_WARN_SHARE, clamped_detail
+from hipstab.core.feedback.describe import describe_summary
+from hipstab.core.feedback.progress import FeedbackProgress
+from hipstab.core.progress import LineProgress, format_duration, is_terminal
+
+
+def _rec(k, status="running", moving=(0.01, 0.0, 0.0)):
+    return types.SimpleNamespace(iteration=k, time=10.0 * k, dt=10.0, status=status,
+                                 state=types.SimpleNamespace(last_dh=np.array(moving)))
+
+
+def test_plain_progress_prints_first_last_and_every_interval():
+    buf = io.StringIO()
+    assert not is_terminal(buf)
+    obs = FeedbackProgress(total=50, stream=buf, interval=3600.0)
+    for k in range(1, 6):
+        obs.hipstab_iteration(state=_rec(k))
+    obs.hipstab_iteration(state=_rec(6, "equilibrium", (0.0, 0.0, 0.0)))
+    lines = buf.getvalue().splitlines()
+    assert len(lines) == 2  # the first iteration and the stop, nothing in between
+    assert lines[0].startswith("iteration 1/50  t = 10 T  Δt = 10 T  running  moving 1/3 sites")
+    assert "left" in lines[0] and "s/iteration" in lines[0]
+    assert lines[1].startswith("iteration 6/50  t = 60 T") and "equilibrium" in lines[1]
+    assert "left" not in lines[1]
+
+
+def test_quiet_progress_prints_nothing_and_resume_counts_from_the_start():
+    buf = io.StringIO()
+    obs = FeedbackProgress(total=10, stream=buf, quiet=True)
+    obs.hipstab_iteration(state=_rec(1))
+    assert buf.getvalue() == ""
+    buf = io.StringIO()
+    obs = FeedbackProgress(total=10, start=4, stream=buf, interval=0.0)
+    obs.hipstab_iteration(state=_rec(5))
+    assert obs.fields(_rec(5))["s_per_iteration"] > 0
+    assert buf.getvalue().startswith("iteration 5/10")
+
+
+def test_line_progress_and_durations():
+    buf = io.StringIO()
+    with LineProgress(stream=buf, interval=3600.0) as p:
+        t = p.add_task("screw database", total=4)
+        for _ in range(4):
+            p.advance(t)
+    lines = buf.getvalue().splitlines()
+    assert lines[0].startswith("screw database: 1/4 (25%), ETA") and lines[-1] == "screw database: 4/4 (100%)"
+    assert len(lines) == 2
+    assert format_duration(75) == "1m15s" and format_duration(3.21) == "3.2s"
+    assert format_duration(float("nan")) == "?"
+
+
+class _FakeHistory:
+    def __init__(self, sx, clamped, group=(0, 0, -1)):
+        self.sx = np.asarray(sx, float)
+        self.n_committed = len(self.sx)
+        self.attrs = {"site_group": list(group)}
+        self._clamped = np.asarray(clamped, float)
+
+    def scalar(self, name):
+        return self._clamped
+
+    def statuses(self):
+        return ["running"] * self.n_committed
+
+    def site(self, name):
+        if name == "sigma_x":
+            return self.sx
+        return np.zeros_like(self.sx)
+
+
+def test_clamped_detail_counts_share_sites_and_distance_and_warns_above_the_share():
+    # 2 iterations × 2 coated sites = 4 lookups; one site 5 MPa beyond the grid (the smooth
+    # third site is far outside but never looked up)
+    h = _FakeHistory([[35.0, 0.0, 99.0], [10.0, 0.0, 99.0]], clamped=[1, 0])
+    d = clamped_detail(h)
+    assert (d["count"], d["lookups"], d["sites"]) == (1, 4, 1)
+    assert d["share"] == 0.25 > CLAMPED_WARN_SHARE and d["max_outside_MPa"] == 5.0
+    assert "outside the database grid" in d["warning"]
+    quiet = clamped_detail(_FakeHistory([[1.0, 0.0, 0.0]] * 40, clamped=[0] * 40))
+    assert quiet["warning"] == "" and quiet["share"] == 0.0
+
+
+def test_summary_text_names_status_metrics_clamping_outputs_and_databases(tmp_path):
+    (tmp_path / "summary.json").write_text("{}")
+    summary = {"status": "equilibrium", "reason": "every site in the lazy zone or stopped",
+               "iterations": 12, "time": 345.6, "time_unit": "T = …",
+               "metrics": {"calcar_resorption_mm2": 1.5, "lateral_corner_resorption_mm2": 0.2,
+                           "interface_resorbed_length_mm": {"medial": 3.0, "lateral": 0.0},
+                           "periosteal_hump_mm": {"medial": 0.01, "lateral": 0.0},
+                           "load_capacity_N": {"initial": 1000.0, "last": 800.0}},
+               "clamped_lookups_detail": {"count": 30, "lookups": 300, "share": 0.1, "sites": 2,
+                                          "max_outside_MPa": 4.0, "grid_MPa": [-30, 30],
+                                          "warning": "too many"},
+               "timings": {"total": 12.0},
+               "databases": [{"plugin": "screw", "wall": "roller", "step_MPa": 1.0,
+                              "segments": [0], "path": "/cache/screw.zarr"}]}
+    text = describe_summary(summary, tmp_path)
+    assert text.splitlines()[0] == "status      equilibrium: every site in the lazy zone or stopped"
+    assert "remodeling time 345.6 T" in text and "calcar 1.5 mm²" in text
+    assert "30 of 300 ingrowth lookups (10.0%) at 2 sites" in text and "warning     too many" in text
+    assert "summary.json" in text and "/cache/screw.zarr" in text and "1000 N initial → 800 N" in text
+
+
+def test_db_list_and_db_path(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("HIPSTAB_CACHE", str(tmp_path / "cache"))
+    assert main(["db", "list"]) == 0
+    assert capsys.readouterr().out.startswith("no databases in ")
+    (tmp_path / "cache" / "junk.zarr").mkdir(parents=True)
+    assert main(["db", "list", "--json"]) == 0
+    entries = json.loads(capsys.readouterr().out)
+    assert entries[0]["complete"] is False and entries[0]["problem"]
+    from pathlib import Path
+
+    case = Path(__file__).resolve().parents[3] / "cases" / "examples" / "mixed_coating.toml"
+    assert main(["db", "path", str(case), "--json"]) == 0
+    paths = json.loads(capsys.readouterr().out)
+    assert [(p["plugin"], p["segments"], p["state"]) for p in paths] == \
+        [("screw", [0], "missing"), ("bead", [1], "missing")]
+    assert all(p["path"].startswith(str(tmp_path / "cache")) for p in paths)
+    assert paths[0]["build"].startswith("hipstab db build screw --step 1 --wall roller --out ")
+    assert main(["db", "path", str(case), "--local", "direct"]) == 0
+    assert "uses no database" in capsys.readouterr().out
+    assert main(["db", "path", str(tmp_path / "nope.toml")]) == 2
