@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -31,23 +32,35 @@ def iteration_mesh(rec):
 
 
 class VtuObserver:
-    """Writes one VTU per iteration and keeps a ParaView .pvd time series index."""
+    """Writes one VTU per iteration and keeps a ParaView .pvd time series index whose
+    timestep is the remodeling time (unit T, :mod:`hipstab.core.units`)."""
 
     def __init__(self, out: Path):
         self.dir = Path(out) / "vtu"
         self.dir.mkdir(parents=True, exist_ok=True)
+        self.times = _pvd_times(self.dir / "run.pvd")  # a resumed run keeps its earlier rows
 
     @hookimpl
     def hipstab_iteration(self, state):
         if state.result is None or state.geometry is None:
             return
-        iteration_mesh(state).write(self.dir / f"iter_{state.iteration:04d}.vtu")
+        name = f"iter_{state.iteration:04d}.vtu"
+        iteration_mesh(state).write(self.dir / name)
+        self.times[name] = float(state.time)
         self._write_pvd()
 
     def _write_pvd(self):
-        files = sorted(self.dir.glob("iter_*.vtu"))
-        rows = "\n".join(f'    <DataSet timestep="{int(p.stem.split("_")[1])}" file="{p.name}"/>'
+        files = sorted(p.name for p in self.dir.glob("iter_*.vtu") if p.name in self.times)
+        rows = "\n".join(f'    <DataSet timestep="{self.times[p]:.10g}" file="{p}"/>'
                          for p in files)
         (self.dir / "run.pvd").write_text(
             '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
             f"{rows}\n  </Collection>\n</VTKFile>\n")
+
+
+def _pvd_times(pvd: Path) -> dict[str, float]:
+    """{file: timestep} of an existing run.pvd (empty if there is none)."""
+    if not pvd.exists():
+        return {}
+    rows = re.findall(r'timestep="([^"]+)" file="([^"]+)"', pvd.read_text())
+    return {f: float(t) for t, f in rows}

@@ -84,6 +84,9 @@ def test_open_run_gives_read_only_arrays_with_units(tmp_path):
 
     g = zarr.open_group(str(tmp_path / "r" / "history.zarr"), mode="r")
     assert g["sites/sigma_x"].attrs["unit"] == "MPa" and g["scalars/dt"].attrs["unit"] == "T"
+    pvd = (tmp_path / "r" / "vtu" / "run.pvd").read_text()
+    steps = [float(t) for t in re.findall(r'timestep="([^"]+)"', pvd)]
+    assert np.allclose(steps, data.time, rtol=1e-9)  # the PVD's time axis is remodeling time
     with pytest.raises(InputError, match="not a run directory"):
         hipstab.open_run(tmp_path)
 
