@@ -83,7 +83,7 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
         write_vtu(paths["vtu"], result, geometry)
     if plot:
         paths["png"] = out / "analysis.png"
-        plot_analysis(paths["png"], result, geometry)
+        plot_analysis(paths["png"], result, geometry, title=str((extra or {}).get("title", "")))
     return paths
 
 
@@ -108,8 +108,13 @@ def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
     analysis_mesh(result, geometry).write(str(path))
 
 
-def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
-    """Deformed outline, contact status/pressure and σ_tt, σ_nn along the interface (Figs. 22–23)."""
+END_NOTE = ("○ interface ends (bone top, stem tip): stress concentrations at the corners of the "
+            "model, mesh-dependent; compare meshes away from them")
+
+
+def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: str = "") -> None:
+    """Deformed mesh with contact status, and σ_tt, σ_nn, −pressure along each side of the
+    interface (Figs. 22–23), the interface-end values marked as such."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -119,9 +124,11 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
 
     itf = geometry.interface
     sides = list(dict.fromkeys(itf.side.tolist()))
-    fig, ax = plt.subplots(1, 1 + len(sides), figsize=(5 + 4.5 * len(sides), 6))
+    fig, ax = plt.subplots(1, 1 + len(sides), figsize=(4 + 4.8 * len(sides), 6.8),
+                           layout="constrained", width_ratios=[0.8] + [1] * len(sides))
     mesh = geometry.mesh
     st = result.peak or result.rest
+    axi = geometry.axisymmetric
     if st is not None:
         u = st.u.reshape(-1, 2)
         scale = 0.1 * np.ptp(mesh.nodes, axis=0).max() / max(np.abs(u).max(), 1e-12)
@@ -130,28 +137,49 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
             for e in tri.reshape(-1, 3):
                 p = mesh.nodes[e] + scale * u[e]
                 ax[0].plot(p[:, 0], p[:, 1], color=col, lw=0.5)
-        ax[0].set_title(f"deformed (×{scale:.0f}); {'equilibrium' if result.equilibrium else 'FAILURE'}")
+        which = "peak" if result.peak is not None else "rest"
+        ax[0].set_title(f"{which} state, displacement ×{scale:.0f}\n"
+                        f"{'equilibrium' if result.equilibrium else 'FAILURE: ' + result.reason}",
+                        fontsize=9)
         ax[0].set_aspect("equal")
         colors = {"stick": "tab:green", "slip": "tab:orange", "open": "tab:red"}
         for sname in colors:
             msk = st.status == sname
             xy = mesh.nodes[itf.pairs.bone[msk]]
-            ax[0].scatter(xy[:, 0], xy[:, 1], s=8, color=colors[sname], label=sname, zorder=3)
-        ax[0].legend(fontsize=7)
+            ax[0].scatter(xy[:, 0], xy[:, 1], s=8, color=colors[sname],
+                          label=f"{sname} ({int(msk.sum())})", zorder=3)
+        ax[0].legend(fontsize=7, title="contact (peak)", title_fontsize=7, loc="lower right")
+        ax[0].set_xlabel("r [mm]" if axi else "x [mm]   medial ← → lateral")
+        ax[0].set_ylabel(("z" if axi else "y") + " [mm]  (proximal ↑)")
     for k, side in enumerate(sides):
         a = ax[1 + k]
-        msk = itf.side == side
+        msk = np.flatnonzero(itf.side == side)
+        msk = msk[np.argsort(mesh.nodes[itf.pairs.bone[msk], 1])]
         y = mesh.nodes[itf.pairs.bone[msk], 1]
-        for state, ls in ((result.rest, "--"), (result.peak, "-")):
+        ends = [0, len(msk) - 1]
+        for state, ls, label in ((result.rest, "--", "rest"), (result.peak, "-", "peak")):
             if state is None:
                 continue
-            a.plot(state.sigma_t[msk], y, ls, color="tab:blue", label=f"σ_tt {'rest' if ls == '--' else 'peak'}")
-            a.plot(state.sigma_n[msk], y, ls, color="tab:red", label=f"σ_nn {'rest' if ls == '--' else 'peak'}")
-            a.plot(-state.pressure[msk], y, ls, color="k", lw=0.8, label=f"−pressure {'rest' if ls == '--' else 'peak'}")
-        a.set_title(f"{side} interface")
-        a.set_xlabel("MPa")
-        a.set_ylabel("y (mm)")
-        a.legend(fontsize=7)
-    fig.tight_layout()
+            for arr, color, name in ((state.sigma_t, "tab:blue", "σ_tt"),
+                                     (state.sigma_n, "tab:red", "σ_nn"),
+                                     (-state.pressure, "k", "−pressure")):
+                v = arr[msk]
+                a.plot(v, y, ls, color=color, lw=0.8 if name == "−pressure" else 1.4,
+                       label=f"{name}, {label}")
+                if label == "peak" or result.peak is None:
+                    a.plot(v[ends], y[ends], "o", mfc="white", mec=color, ms=6, zorder=4)
+                    if name != "−pressure":
+                        for i in ends:
+                            a.annotate(f"{v[i]:.1f}", (v[i], y[i]), textcoords="offset points",
+                                       xytext=(6, -10 if i == ends[0] else 4), fontsize=7,
+                                       color=color)
+        a.axvline(0, color="0.6", lw=0.5)
+        a.set_title(f"{side} interface", fontsize=10)
+        a.set_xlabel("stress in the bone at the interface [MPa]  (compression < 0)")
+        a.set_ylabel(("z" if axi else "y") + " [mm]")
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7, loc="best")
+    fig.suptitle((f"{title}\n" if title else "") + "global analysis: rest = interference fit, "
+                 f"peak = fit + load\n{END_NOTE}", fontsize=9)
     fig.savefig(path, dpi=110)
     plt.close(fig)
