@@ -38,6 +38,11 @@ def _cmd_report(args) -> int:
     from hipstab.core.feedback.report import report
 
     _print_summary(report(args.dir), args.dir, args.json)
+    if args.compare:
+        from hipstab.core.feedback.compare import compare
+
+        paths = compare([args.dir, *args.compare], args.out)
+        print("compared: " + ", ".join(str(p) for p in paths.values()))
     return 0
 
 
@@ -71,7 +76,18 @@ def register(sub) -> None:
     _output_options(p)
     p.set_defaults(func=_cmd_resume)
 
-    p = sub.add_parser("report", help="re-draw the plots and summary.json of a run from its history")
+    p = sub.add_parser("report", help="re-draw the plots and summary.json of a run from its "
+                       "history; --compare draws runs side by side",
+                       description="Re-draw summary.json, outline.png, smax.png, ingrowth.png "
+                       "and history.png of run DIR from its history.zarr. With --compare DIR2 "
+                       "[DIR3 ...] also draw compare_outline.png (outlines with one common "
+                       "magnification, close-ups of calcar and lateral corner) and "
+                       "compare_metrics.png (summary metrics as bars, mean ingrowth over "
+                       "remodeling time) into DIR or --out.")
     p.add_argument("dir", type=Path, metavar="DIR")
+    p.add_argument("--compare", type=Path, nargs="+", metavar="DIR2",
+                   help="other run directories to draw beside DIR")
+    p.add_argument("--out", type=Path, metavar="OUTDIR",
+                   help="where the compare_*.png go (default: DIR)")
     _output_options(p, progress=False)
     p.set_defaults(func=_cmd_report)

@@ -197,9 +197,10 @@ def _windows(geometry0, n0) -> list[tuple[str, tuple[float, float, float, float]
         out.append(("calcar (medial bone top)", (cx - half, cx + half, cy - half, cy + half)))
         cx, cy = around("lateral_corner", (0.5 * (x_hi + stem_hi), y_top - 3))
         out.append(("lateral upper corner", (cx - half, cx + half, cy - half, cy + half)))
-    w = 0.5 * (x_hi - x_lo) + 2.0
-    xc = 0.5 * (x_lo + x_hi)
-    out.append(("stem tip", (xc - w, xc + w, y_tip - 0.6 * w, y_tip + 0.6 * w)))
+    lo = min(x_lo, float(stem_xy[:, 0].min())) - 2.0
+    hi = max(x_hi, float(stem_xy[:, 0].max())) + 2.0
+    dy = max(0.3 * (hi - lo), 10.0)
+    out.append(("stem tip", (lo, hi, y_tip - dy, y_tip + dy)))
     return out
 
 
@@ -220,7 +221,8 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
     ax.set_xlim(x_lo - pad, x_hi + pad)
     ax.set_xlabel("r [mm]" if geometry0.axisymmetric else "x [mm]   medial ← → lateral")
     ax.set_ylabel("y [mm]  (proximal ↑)")
-    ax.set_title("whole bone; Gruen zones 1–7", fontsize=9)
+    ax.set_title("whole bone; Gruen zones " + ("1–4" if geometry0.axisymmetric else "1–7"),
+                 fontsize=9)
     for (title, (x0, x1, y0, y1)), cell in zip(wins, (gs[0, 1], gs[0, 2], gs[1, 1:])
                                                if len(wins) == 3 else (gs[0, 1:], gs[1, 1:])):
         a = fig.add_subplot(cell)

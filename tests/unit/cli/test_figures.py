@@ -1,0 +1,65 @@
+"""The run figures and ``hipstab report --compare`` on two short axisymmetric runs."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.case import loads
+from hipstab.core.cli import main
+from hipstab.core.errors import InputError
+from hipstab.core.feedback import run
+from hipstab.core.feedback.compare import compare
+
+CASE = """title = "{title}"
+[global]
+model = "global_axisym"
+mesh = "coarse"
+implant_material = "{material}"
+[[interface.segments]]
+model = "screw"
+initial_ingrowth_mm = 0.25
+to = 0.5
+[[interface.segments]]
+model = "smooth"
+from = 0.5
+[run]
+max_iterations = 3
+"""
+
+
+def grow_or_resorb(g, h, sx, sy, m, dt):
+    return np.clip(h + np.where(sy < 0, 2e-4, -2e-4) * dt, 0.02, 0.48), 0
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("runs")
+    out = []
+    for material in ("steel", "titanium"):
+        case = loads(CASE.format(title=f"axisym {material}", material=material))
+        run(case, base / material, quiet=True, increment=grow_or_resorb)
+        out.append(base / material)
+    return out
+
+
+def _png_ok(path):
+    from matplotlib.image import imread
+
+    img = imread(path)
+    assert img.shape[0] > 300 and img.shape[1] > 300
+    assert img[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_run_figures_are_drawn(runs):
+    for name in ("outline.png", "smax.png", "ingrowth.png", "history.png"):
+        _png_ok(runs[0] / name)
+
+
+def test_report_compare_draws_two_runs_side_by_side(runs, tmp_path, capsys):
+    assert main(["report", str(runs[0]), "--compare", str(runs[1]), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "compare_outline.png" in out and "status      " in out
+    _png_ok(tmp_path / "compare_outline.png")
+    _png_ok(tmp_path / "compare_metrics.png")
+    with pytest.raises(InputError, match="at least two"):
+        compare([runs[0]])
+    assert main(["report", str(runs[0]), "--compare", str(tmp_path / "nope")]) == 2
