@@ -1,4 +1,5 @@
-"""The case file (SPEC §9.1): TOML → frozen attrs classes, strictly typed.
+"""The case file (docs/case-file.md, generated from these classes): TOML → frozen attrs
+classes, strictly typed.
 
 Keys carry their unit in their name; unknown keys, wrong types (no ``"2.5"`` → 2.5, no
 3.9 → 3, no ``true`` → 1.0) and impossible values are errors naming the field. Plugin

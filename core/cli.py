@@ -39,6 +39,8 @@ def _cmd_plugins(args) -> int:
         for kind, table in (("local", reg.local_models), ("global", reg.global_models))
     }
     data["stimulus"] = sorted(reg.stimuli)
+    data["segment_models"] = {"smooth": "built into core: a polished surface, no ingrowth, "
+                              "constant friction f = coulomb_f"}
     if args.json:
         print(json.dumps(data, indent=2, default=str))
         return 0
@@ -49,6 +51,9 @@ def _cmd_plugins(args) -> int:
             for p in info["parameters"]:
                 unit = f" [{p['unit']}]" if p["unit"] else ""
                 print(f"      {p['name']} = {p['default']!r}{unit}  {p['doc']}")
+        if kind == "local":
+            print("  smooth (built into core)\n      a polished segment: no ingrowth, constant "
+                  "friction f = coulomb_f; a segment's model like the local plugins above")
     print("stimulus functions: " + ", ".join(data["stimulus"]))
     return 0
 

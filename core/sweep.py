@@ -258,18 +258,25 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int = 2, scheduler:
 
 
 def _dispatch(args: list[tuple], workers: int, scheduler: str | None, quiet: bool) -> list[dict]:
+    """Run the cases; the progress display counts finished cases and names the last one."""
+    def done(progress, task, a, summary):
+        name = Path(a[1]).name
+        progress.update(task, advance=1, description=f"sweep cases (last: {name} "
+                        f"{summary['status']}, {summary['iterations']} iterations)")
+
     with progress_bar(not quiet) as progress:
         task = progress.add_task("sweep cases", total=len(args))
         if workers == 0 and scheduler is None:
             results = []
             for a in args:
                 results.append(run_case(*a))
-                progress.advance(task)
+                done(progress, task, a, results[-1])
             return results
         from distributed import as_completed
 
         with dask_client(scheduler, workers) as client:
             futures = [client.submit(run_case, *a, pure=False) for a in args]
-            for _ in as_completed(futures):
-                progress.advance(task)
+            which = {f.key: a for f, a in zip(futures, args)}
+            for f in as_completed(futures):
+                done(progress, task, which[f.key], f.result())
             return [f.result() for f in futures]

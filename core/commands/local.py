@@ -86,7 +86,13 @@ def _cmd_run(args) -> int:
     result = run_local(args.plugin, args.sigma_x, args.sigma_y, args.h0, args.out,
                        wall=args.wall, plan=args.plan, sampling_depth_mm=args.sampling_depth,
                        params=params, max_step_mm=args.max_step, max_steps=args.max_steps)
-    print(f"{result.h_b[-1]:.6f}")
+    print(f"{result.h_b[-1]:.6f}")  # stdout: the final h_b alone (SPEC §9), for scripts
+    import sys
+
+    print(f"hipstab: {args.plugin}: final h_b = {result.h_b[-1]:.6f} mm, h_m = "
+          f"{result.h_m[-1]:.6f} mm ({result.status} after {result.steps} steps, remodeling time "
+          f"{result.t[-1]:.4g} T); wrote trajectory.csv, summary.json, shapes.png to {args.out}",
+          file=sys.stderr)
     return 0
 
 
