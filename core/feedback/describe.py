@@ -7,9 +7,12 @@ databases used are. ``summary.json`` holds the same numbers for scripts.
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from hipstab.core.units import TIME
+
+WIDTH = 100
 
 PLOTS = ("outline.png", "smax.png", "ingrowth.png", "history.png")
 
@@ -60,4 +63,6 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
     for db in summary.get("databases", []):
         lines.append(f"database    {db['plugin']} ({db['wall']} wall, {db['step_MPa']:g} MPa grid, "
                      f"segments {', '.join(map(str, db['segments']))}): {db['path']}")
-    return "\n".join(lines)
+    return "\n".join(textwrap.fill(line, WIDTH, subsequent_indent=" " * 12,
+                                   break_on_hyphens=False, break_long_words=False)
+                     for line in lines)
