@@ -12,7 +12,7 @@ own output on stdout stays clean to pipe.
 >>> with p:
 ...     t = p.add_task("chunks", total=2)
 ...     p.advance(t)
->>> buf.getvalue().splitlines()[0]
+>>> buf.getvalue().splitlines()[0].split(", ETA")[0]
 'chunks: 1/2 (50%)'
 """
 
