@@ -60,9 +60,12 @@ def register(sub) -> None:
                        description="Iterate global analysis → local ingrowth → friction and "
                        "outline until equilibrium, failure, distortion or max_iterations. "
                        "Writes history.zarr, summary.json, outline/smax/ingrowth/history.png "
-                       "and a vtu/ series (ParaView) into DIR.")
-    p.add_argument("case", type=Path, metavar="CASE.toml")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
+                       "and a vtu/ series (ParaView) into DIR, showing live progress on stderr "
+                       "and a short summary at the end (status, metrics, outputs, databases).")
+    p.add_argument("case", type=Path, metavar="CASE.toml",
+                   help="the case file (every key: docs/case-file.md)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="run directory to create (one that holds a history: use resume)")
     p.add_argument("--local", choices=("database", "direct"), default=None,
                    help="interface increments from databases (default: the case's run.local) "
                    "or by running the local simulation per site")
