@@ -35,6 +35,16 @@ SCALAR_UNITS = {
 }
 """Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
 
+DATABASE_UNITS = {
+    "sigma_x": "MPa", "sigma_y": "MPa", "h_init": "mm", "t": TIME, "h_b": "mm", "h_m": "mm",
+    "t_end": TIME, "status": "code: see the group attribute status_codes", "steps": "count",
+    "done": "bool (0/1)",
+}
+"""Unit of every array of an ingrowth database (``unit`` attribute, SPEC §4 layout)."""
+
+LOCAL_TRAJECTORY_UNITS = {"t": TIME, "h_b": "mm", "h_m": "mm"}
+"""Units of the columns of ``hipstab local run``'s trajectory.csv."""
+
 INTERFACE_COLUMNS = {
     "side": ("", "medial (x < 0) or lateral (x > 0); axisymmetric: both"),
     "s": ("1", "arc-length fraction of the interface from its proximal end"),

@@ -29,6 +29,7 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     import numpy as np
 
     from hipstab.core.local import LocalSettings, simulate
+    from hipstab.core.units import LOCAL_TRAJECTORY_UNITS
     from hipstab.core.protocols import describe
     from hipstab.core.registry import get_registry
 
@@ -62,6 +63,8 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
         "sigma_x": sigma_x, "sigma_y": sigma_y, "h0": h0, "wall": wall, "plan": plan,
         "sampling_depth_mm": sampling_depth_mm,
         "stimulus_final_front": [float(s) for s in result.stimulus],
+        "units": {**LOCAL_TRAJECTORY_UNITS, "trajectory.csv": "t [T], h_b [mm], h_m [mm]",
+                  "sigma_x": "MPa", "sigma_y": "MPa", "h0": "mm", "stimulus_final_front": "1"},
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     if plot:

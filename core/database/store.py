@@ -67,6 +67,10 @@ def create_store(path: Path, ident: dict[str, Any], grid: StressGrid, times: Tim
     }
     for name, (shape, chunks, dtype, fill) in spec.items():
         root.create_array(name, shape=shape, chunks=chunks, dtype=dtype, fill_value=fill)
+    from hipstab.core.units import DATABASE_UNITS
+
+    for name, unit in DATABASE_UNITS.items():
+        root[name].attrs["unit"] = unit
     root.attrs["layout_complete"] = True
     return root
 

@@ -130,3 +130,17 @@ def test_db_list_and_db_path(tmp_path, monkeypatch, capsys):
     assert main(["db", "path", str(case), "--local", "direct"]) == 0
     assert "uses no database" in capsys.readouterr().out
     assert main(["db", "path", str(tmp_path / "nope.toml")]) == 2
+
+
+def test_database_arrays_carry_units(tmp_path):
+    import zarr
+
+    from hipstab.core.database.grid import StressGrid, TimeGrid
+    from hipstab.core.database.store import create_store
+    from hipstab.core.units import DATABASE_UNITS
+
+    create_store(tmp_path / "db.zarr", {"plugin": "x"}, StressGrid(step=30.0), TimeGrid(),
+                 (0.02, 0.48), 8)
+    g = zarr.open_group(str(tmp_path / "db.zarr"), mode="r")
+    assert {name: g[name].attrs["unit"] for name in DATABASE_UNITS} == DATABASE_UNITS
+    assert g["t"].attrs["unit"] == "T" and g["sigma_x"].attrs["unit"] == "MPa"
