@@ -28,8 +28,29 @@ def _changed_parameters(plugin: str | None, parameters: dict) -> dict:
             if getattr(default, k, object()) != v}
 
 
+def _changed_settings(a: dict) -> dict:
+    """Remodeling law, material and local settings that differ from the defaults."""
+    import attrs
+
+    from .build import default_settings
+
+    base = default_settings()
+    out = {}
+    for key, default in (("law", attrs.asdict(base.law)), ("material", attrs.asdict(base.material))):
+        for k, v in (a.get(key) or {}).items():
+            if default.get(k, v) != v:
+                out[k] = v
+    flat = {f.name: getattr(base, f.name) for f in attrs.fields(type(base))
+            if f.name not in ("law", "material")}
+    for k, v in (a.get("settings") or {}).items():
+        if k in flat and flat[k] != v:
+            out[k] = v
+    return out
+
+
 def describe_store(path: Path) -> dict[str, Any]:
-    """plugin, wall, step, changed parameters, law, completeness, size, created, path."""
+    """plugin, wall, step, the parameters (model, law, material, local settings) that differ
+    from the defaults, completeness, size, created, path."""
     entry: dict[str, Any] = {"path": str(path), "size_bytes": disk_size(path)}
     try:
         root = open_store(path)
@@ -41,7 +62,8 @@ def describe_store(path: Path) -> dict[str, Any]:
         return entry
     grid = a.get("grid", {})
     entry.update(plugin=a.get("plugin"), wall=a.get("wall"), step_MPa=grid.get("step_MPa"),
-                 parameters=_changed_parameters(a.get("plugin"), a.get("parameters", {})),
+                 parameters={**_changed_parameters(a.get("plugin"), a.get("parameters", {})),
+                             **_changed_settings(a)},
                  law=a.get("law", {}), mesh_plan=a.get("mesh_plan"),
                  complete=bool(done.all()) and not problems,
                  done_fraction=float(done.mean()) if done.size else 0.0,

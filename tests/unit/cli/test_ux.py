@@ -144,3 +144,13 @@ def test_database_arrays_carry_units(tmp_path):
     g = zarr.open_group(str(tmp_path / "db.zarr"), mode="r")
     assert {name: g[name].attrs["unit"] for name in DATABASE_UNITS} == DATABASE_UNITS
     assert g["t"].attrs["unit"] == "T" and g["sigma_x"].attrs["unit"] == "MPa"
+
+
+def test_db_list_shows_what_differs_from_the_defaults():
+    from hipstab.core.database.listing import _changed_parameters, _changed_settings
+
+    a = {"law": {"s0_minus": 0.0005, "rate_K": 1.0}, "material": {"E_MPa": 18000.0},
+         "settings": {"plan": "fine", "max_steps": 400, "law": {}}}
+    assert _changed_settings(a) == {"s0_minus": 0.0005, "plan": "fine"}
+    assert _changed_parameters("screw", {"tooth_height_mm": 0.5, "block_height_mm": 2.0}) == \
+        {"block_height_mm": 2.0}
