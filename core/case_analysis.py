@@ -66,6 +66,17 @@ class CaseAnalysis:
         return json.loads(paths["json"].read_text())
 
 
+def build_geometry(resolved):
+    """The case's initial global geometry (passes ``[global.mesh_counts]`` where the case
+    schema has it)."""
+    case = resolved.case
+    counts = getattr(case.global_, "mesh_counts", None)
+    model = resolved.global_model
+    if counts:
+        return model.build(case.global_.mesh, resolved.implant, counts)
+    return model.build(case.global_.mesh, resolved.implant)
+
+
 def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:
     """Resolve ``case`` and run its two-state global analysis (no remodeling).
 
@@ -79,7 +90,7 @@ def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:
     resolved = resolve(case, file)
     t0 = time.perf_counter()
     model = resolved.global_model
-    geometry = model.build(case.global_.mesh, resolved.implant)
+    geometry = build_geometry(resolved)
     t_build = time.perf_counter() - t0
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)

@@ -26,6 +26,7 @@ from . import plots as P
 
 
 def _load(out: Path):
+    from hipstab.core.case_analysis import build_geometry
     from hipstab.core.resolve import resolve
 
     from .run import load_run_case
@@ -35,7 +36,7 @@ def _load(out: Path):
     if history.n_committed == 0:
         raise InputError("the run has no committed iteration to compare", file=str(out))
     resolved = resolve(case, str(out))
-    geometry0 = resolved.global_model.build(case.global_.mesh, resolved.implant)
+    geometry0 = build_geometry(resolved)
     a = history.attrs
     summary = compute_summary(history, geometry0, a.get("final_status", "running"),
                               a.get("final_reason", ""), {})
@@ -125,7 +126,7 @@ def draw_compare_metrics(path: Path, runs) -> None:
     ax.set_xlabel(time_label())
     ax.set_ylabel("mean ingrowth, coated sites [mm]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper right")
     legend_ax = axes[1, 3]
     legend_ax.axis("off")
     legend_ax.text(0.0, 1.0, "\n".join(labels), va="top", ha="left", fontsize=8, wrap=True)

@@ -304,7 +304,7 @@ def draw_ingrowth(path: Path, history: History) -> None:
         ax.set_xlabel("s (fraction of the interface length from its proximal end)")
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="best")
+            ax.legend(fontsize=7, loc="upper right")
     axes[0, 0].set_ylabel("ingrowth h [mm]")
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=axes[0].tolist(), label=time_label())
@@ -331,11 +331,17 @@ def draw_smax(path: Path, history: History) -> None:
             ax.plot(s[order], y[-1][order], ls="-", lw=1.6, color=st["color"],
                     marker=st["marker"], ms=4, label=f"iteration {n}")
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
         axes[0, k].set_title(f"{name} interface", color=st["color"])
         axes[1, k].set_xlabel("s (fraction of the interface length from its proximal end)")
     axes[0, 0].set_ylabel("S_max [MPa]")
     axes[1, 0].set_ylabel("f_eff [-]  (S_max / P, P ≥ 1 MPa)")
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [Line2D([], [], color="0.45", ls="--", marker="o", mfc="white", label="initial"),
+               Line2D([], [], color="k", ls="-", marker="o", label=f"iteration {n} (side colour)"),
+               Patch(color="0.9", label="polished segment")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(f"{_short(run_title(history))}\ninterface strength S_max (eq. 7, capped at "
                  "τ_cap) and effective friction f_eff (eq. 8), initial and last", fontsize=10)
     fig.savefig(path, dpi=120)

@@ -178,7 +178,9 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
         a.set_xlabel("stress in the bone at the interface [MPa]  (compression < 0)")
         a.set_ylabel(("z" if axi else "y") + " [mm]")
         a.grid(alpha=0.3)
-        a.legend(fontsize=7, loc="best")
+    if len(ax) > 1:  # one legend for the stress panels, below them (no 'best': ~1 s a figure)
+        handles, labels = ax[1].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=8)
     fig.suptitle((f"{title}\n" if title else "") + "global analysis: rest = interference fit, "
                  f"peak = fit + load\n{END_NOTE}", fontsize=9)
     fig.savefig(path, dpi=110)
