@@ -42,6 +42,8 @@ def _cmd_plugins(args) -> int:
     }
     data["stimulus"] = sorted(reg.stimuli)
     data["not_loaded"] = dict(reg.problems)
+    data["segment_models"] = {"smooth": "built into core: a polished surface, no ingrowth, "
+                              "constant friction f = coulomb_f"}
     if args.json:
         print(json.dumps(data, indent=2, default=str))
         return 0
@@ -52,6 +54,9 @@ def _cmd_plugins(args) -> int:
             for p in info["parameters"]:
                 unit = f" [{p['unit']}]" if p["unit"] else ""
                 print(f"      {p['name']} = {p['default']!r}{unit}  {p['doc']}")
+        if kind == "local":
+            print("  smooth (built into core)\n      a polished segment: no ingrowth, constant "
+                  "friction f = coulomb_f; a segment's model like the local plugins above")
     print("stimulus functions: " + ", ".join(data["stimulus"]))
     for name, why in data["not_loaded"].items():
         print(f"not loaded: {name}: {why}")

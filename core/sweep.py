@@ -63,9 +63,13 @@ class SweepCase:
     resolved: Any = attrs.field(eq=False, repr=False)
 
 
-def _set_path(data: dict, key: str, value: Any, file: str) -> None:
-    """Set dotted ``key`` in the TOML-shaped ``data`` (list items by 0-based index)."""
-    field = f"parameters.{key}"
+def set_dotted(data: dict, key: str, value: Any, file: str, field: str | None = None) -> None:
+    """Set dotted ``key`` in the TOML-shaped ``data`` (list items by 0-based index).
+
+    The one implementation of dotted case keys (sweeps and :func:`hipstab.override`);
+    errors name ``field`` (default ``parameters.<key>``, the sweep file's key).
+    """
+    field = f"parameters.{key}" if field is None else field
     parts = key.split(".")
     cur: Any = data
     for depth, part in enumerate(parts):
@@ -140,7 +144,7 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
     for index, combo in enumerate(itertools.product(*(params[k] for k in keys))):
         data = copy.deepcopy(base)
         for key, value in zip(keys, combo):
-            _set_path(data, key, value, file)
+            set_dotted(data, key, value, file)
         label = f"{file} (case {index}: " + ", ".join(f"{k}={v!r}" for k, v in zip(keys, combo)) + ")"
         case = structure(data, label)
         cases.append(SweepCase(f"case{index:03d}", tuple(zip(keys, combo)), case,
@@ -181,21 +185,15 @@ def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bo
     """Build (into the cache) every ingrowth database the database-mode cases need; with
     ``build=False`` a missing one is an InputError naming its build command."""
     from hipstab.core.database import ensure_database
-    from hipstab.core.feedback.lookups import local_settings
+    from hipstab.core.feedback.databases import case_databases
 
     seen = set()
     for sc in cases:
-        case = sc.case
-        if (local or case.run.local) != "database":
-            continue
-        settings = local_settings(case)
-        for seg in sc.resolved.segments:
-            if seg.model is None:
-                continue
-            key = (repr(seg.model), seg.spec.wall, repr(settings), case.run.database_step_MPa)
+        for db in case_databases(sc.resolved, local):
+            key = (repr(db["model"]), db["wall"], repr(db["settings"]), db["step_MPa"])
             if key not in seen:
                 seen.add(key)
-                ensure_database(seg.model, seg.spec.wall, settings, case.run.database_step_MPa,
+                ensure_database(db["model"], db["wall"], db["settings"], db["step_MPa"],
                                 build=build, progress=not quiet)
 
 
@@ -260,18 +258,25 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int = 2, scheduler:
 
 
 def _dispatch(args: list[tuple], workers: int, scheduler: str | None, quiet: bool) -> list[dict]:
+    """Run the cases; the progress display counts finished cases and names the last one."""
+    def done(progress, task, a, summary):
+        name = Path(a[1]).name
+        progress.update(task, advance=1, description=f"sweep cases (last: {name} "
+                        f"{summary['status']}, {summary['iterations']} iterations)")
+
     with progress_bar(not quiet) as progress:
         task = progress.add_task("sweep cases", total=len(args))
         if workers == 0 and scheduler is None:
             results = []
             for a in args:
                 results.append(run_case(*a))
-                progress.advance(task)
+                done(progress, task, a, results[-1])
             return results
         from distributed import as_completed
 
         with dask_client(scheduler, workers) as client:
             futures = [client.submit(run_case, *a, pure=False) for a in args]
-            for _ in as_completed(futures):
-                progress.advance(task)
+            which = {f.key: a for f, a in zip(futures, args)}
+            for f in as_completed(futures):
+                done(progress, task, which[f.key], f.result())
             return [f.result() for f in futures]

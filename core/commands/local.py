@@ -30,6 +30,7 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     import numpy as np
 
     from hipstab.core.local import LocalSettings, simulate
+    from hipstab.core.units import LOCAL_TRAJECTORY_UNITS
     from hipstab.core.protocols import describe
     from hipstab.core.registry import get_registry
 
@@ -61,6 +62,8 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
         "sigma_x": sigma_x, "sigma_y": sigma_y, "h0": h0, "wall": wall, "plan": plan,
         "sampling_depth_mm": sampling_depth_mm,
         "stimulus_final_front": [float(s) for s in result.stimulus],
+        "units": {**LOCAL_TRAJECTORY_UNITS, "trajectory.csv": "t [T], h_b [mm], h_m [mm]",
+                  "sigma_x": "MPa", "sigma_y": "MPa", "h0": "mm", "stimulus_final_front": "1"},
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str))
     if plot:
@@ -85,7 +88,13 @@ def _cmd_run(args) -> int:
     result = run_local(args.plugin, args.sigma_x, args.sigma_y, args.h0, args.out,
                        wall=args.wall, plan=args.plan, sampling_depth_mm=args.sampling_depth,
                        params=params, max_step_mm=args.max_step, max_steps=args.max_steps)
-    print(f"{result.h_b[-1]:.6f}")
+    print(f"{result.h_b[-1]:.6f}")  # stdout: the final h_b alone (SPEC §9), for scripts
+    import sys
+
+    print(f"hipstab: {args.plugin}: final h_b = {result.h_b[-1]:.6f} mm, h_m = "
+          f"{result.h_m[-1]:.6f} mm ({result.status} after {result.steps} steps, remodeling time "
+          f"{result.t[-1]:.4g} T); wrote trajectory.csv, summary.json, shapes.png to {args.out}",
+          file=sys.stderr)
     return 0
 
 

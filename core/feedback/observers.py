@@ -48,5 +48,13 @@ class RunObservers:
         """Call ``hipstab_iteration`` with the read-only form of ``record``."""
         self._call("hipstab_iteration", state=record.read_only())
 
+    def close(self) -> None:
+        """Let observers with a ``close()`` (a live progress display) release what they hold;
+        called on every exit of a run, also by an error, and again harmlessly after run_end."""
+        for obs in self.pm.get_plugins():
+            close = getattr(obs, "close", None)
+            if callable(close):
+                close()
+
     def run_end(self, summary: dict) -> None:
         self._call("hipstab_run_end", summary=copy.deepcopy(summary))

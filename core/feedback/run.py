@@ -17,9 +17,11 @@ from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
+from .databases import database_records
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
 from .observers import RunObservers
+from .progress import FeedbackProgress
 from .sites import build_sites
 from .state import LoopState
 from .vtu import VtuObserver
@@ -57,23 +59,6 @@ class _HistoryObserver:
     @hookimpl
     def hipstab_iteration(self, state):
         self.history.write_behind(state)  # overlaps the next iteration; flushed by _loop
-
-
-class _ProgressObserver:
-    def __init__(self, total: int, quiet: bool, start: int = 0):
-        from rich.progress import Progress
-
-        self.progress = Progress(disable=quiet, transient=False)
-        self.task = self.progress.add_task("feedback", total=total, completed=start)
-
-    @hookimpl
-    def hipstab_iteration(self, state):
-        self.progress.update(self.task, advance=1,
-                             description=f"iteration {state.iteration} t={state.time:.3g} {state.status}")
-
-    @hookimpl
-    def hipstab_run_end(self, summary):
-        self.progress.stop()
 
 
 def _replay(ctx: Context, geometry, history: History, n: int):
@@ -123,6 +108,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
         history.flush()
     finally:
         history.close()  # rows written behind the loop: all committed (or the error raised)
+        observers.close()  # a live display stops even when the run ends by an error
     history.group.attrs.update({"final_status": status, "final_reason": reason})
     from .summary import write_outputs
 
@@ -162,14 +148,15 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                  "local_mode": mode, "case_file": file,
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
                  "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
-                 "geometry_info": _jsonable(dict(geometry.info))}
+                 "geometry_info": _jsonable(dict(geometry.info)),
+                 "databases": database_records(resolved, mode)}
         history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
                                  n_sites=len(ctx.sites),
                                  surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
         for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         _ProgressObserver(case.run.max_iterations, quiet)):
+                         FeedbackProgress(case.run.max_iterations, quiet=quiet)):
             obs.add(observer)
         obs.run_start(case, out)
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
@@ -203,7 +190,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
         for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         _ProgressObserver(case.run.max_iterations, quiet, n)):
+                         FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)):
             obs.add(observer)
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 
