@@ -56,7 +56,11 @@ def describe_range(validator) -> str:
     cells = _closure(validator)
     if "check" in cells:  # case._named(check)
         return describe_range(cells["check"])
+    if hasattr(validator, "bounds"):  # case._within(lo, hi): the physically plausible range
+        lo, hi = validator.bounds
+        return f"{'(' if cells.get('lo_open') else '['}{lo:g}, {hi:g}{')' if cells.get('hi_open') else ']'}"
     known = {"_nonneg": "≥ 0", "_positive": "> 0", "_fraction": "0 … 1",
+             "_tau_cap_ok": "(0, 1000], or \"none\"",
              "_interference_ok": "≥ 0, or [[s_fraction, value], …] with increasing s in 0 … 1"}
     if validator.__name__ in known:
         return known[validator.__name__]

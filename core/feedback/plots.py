@@ -180,15 +180,16 @@ def _windows(geometry0, n0) -> list[tuple[str, tuple[float, float, float, float]
     x_lo, x_hi = float(bone_xy[:, 0].min()), float(bone_xy[:, 0].max())
     half = 9.0
 
-    def around(name, fallback):
-        if name in geometry0.surfaces:
-            c = n0[geometry0.surfaces[name].nodes].mean(axis=0)
+    def around(role, fallback):  # the centre of the surfaces of a role (core names none)
+        nodes = [s.nodes for s in geometry0.surfaces_with_role(role).values()]
+        if nodes:
+            c = n0[np.concatenate(nodes)].mean(axis=0)
             return float(c[0]), float(c[1]) - 3.0
         return fallback
 
     out = []
     if geometry0.axisymmetric:
-        cx, cy = around("bone_top", (0.5 * (x_lo + x_hi), y_top - 3))
+        cx, cy = around("calcar", (0.5 * (x_lo + x_hi), y_top - 3))  # the axisymmetric bone top
         out.append(("bone top", (cx - half, cx + half, cy - half, cy + half)))
     else:
         stem_lo = float(stem_xy[:, 0].min())

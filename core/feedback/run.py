@@ -41,6 +41,8 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         from .lookups import make_increment
 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
+    else:
+        increment = _with_dt_max(increment)
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
@@ -50,6 +52,20 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian)
     return ctx, geometry
+
+
+def _with_dt_max(increment: Callable) -> Callable:
+    """An ``increment(g, h, sx, sy, M, dt)`` of the older six-argument form, accepting the
+    loop's ``dt_max`` (the largest Δt it may still ask for) and ignoring it."""
+    import inspect
+
+    try:
+        params = inspect.signature(increment).parameters.values()
+    except (TypeError, ValueError):
+        return increment
+    if any(p.kind is p.VAR_POSITIONAL for p in params) or len(params) >= 7:
+        return increment
+    return lambda g, h, sx, sy, m, dt, dt_max=None: increment(g, h, sx, sy, m, dt)
 
 
 class _HistoryObserver:

@@ -29,9 +29,9 @@ def test_ranges_are_read_from_the_validators():
     fields = {f.name: f for f in attrs.fields(C.SegmentSpec)}
     assert describe_range(fields["side"].validator) == 'one of `"medial"`, `"lateral"`, `"both"`'
     assert describe_range(fields["from_"].validator) == "0 … 1"
-    assert describe_range(fields["coulomb_f"].validator) == "≥ 0, or absent"
+    assert describe_range(fields["coulomb_f"].validator) == "[0, 2], or absent"
     run = {f.name: f for f in attrs.fields(C.RunSection)}
-    assert describe_range(run["max_iterations"].validator) == "> 0"
+    assert describe_range(run["max_iterations"].validator) == "[1, 1e+06]"
     from hipstab.core.materials import Material
 
     nu = {f.name: f for f in attrs.fields(Material)}["nu"]
