@@ -67,7 +67,7 @@ def verdicts(runs: dict) -> dict:
                        verdict="agrees" if ok else "disagrees", flip="" if ok else flip)
     out["§6.4 a"] = dict(out["§6.1"])
     bead = next((k for k in runs if "beads" in k), None)
-    if bead:
+    if bead and "case1 screw (shipped choices)" in runs:
         s1 = runs["case1 screw (shipped choices)"]
         bf, sf = fail[bead], fail["case1 screw (shipped choices)"]
         easier = bf and (not sf or runs[bead]["iterations"] < s1["iterations"])
@@ -94,7 +94,12 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction" / "global.json"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--max-iterations", type=int, default=80)
+    ap.add_argument("--only", nargs="*", help="run only these variants (names as in VARIANTS)")
     a = ap.parse_args()
+    if a.only:
+        for k in list(VARIANTS):
+            if k not in a.only:
+                del VARIANTS[k]
     print(json.dumps(run_all(Path(a.out), a.jobs, a.max_iterations), indent=1))
 
 
