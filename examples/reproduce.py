@@ -262,7 +262,6 @@ def main(argv=None):
                     created=time.strftime("%Y-%m-%d %H:%M"))
     if "trochanter" not in data or "table5" not in data:
         data.update(table5=table5(), trochanter=trochanter())
-    if not a.from_json or Path(a.from_json).resolve() != (outdir / "results.json").resolve():
         (outdir / "results.json").write_text(json.dumps(data))
     if a.run_global:
         from reproduce_global import run_all
