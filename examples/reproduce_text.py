@@ -44,7 +44,7 @@ def _cell(r):
         return "—"
     if "error" in r:
         return "error"
-    return f"{r['h_m']:+.4f} / {r['h_b']:+.4f}"
+    return f"{r['h_m']:+.4f} / {r['h_b']:+.4f}" + (" †" if r.get("status") == "step_limit" else "")
 
 
 def _um(ds):
@@ -104,7 +104,8 @@ def _table1(lines, res, rows, ds_list, dflt, tally, step):
                     flips.append((name, flip))
                 tally.add("§3.2–3.3, Table 1", name.replace("Table 1, ", "") + f": X_m {dm:+.4f}, X_b {db:+.4f} mm",
                           _cell(_find(res, kind=kind, h0=xi, wall=w, ds=dflt, plan="default")), verdict, flip)
-    lines += ["", "✓ = agrees at that d_s. Status of every run: see `reproduction/results.json`.", ""]
+    lines += ["", "✓ = agrees at that d_s; † = stopped at the 400-step limit (still creeping). Status of "
+              "every run: see `reproduction/results.json`.", ""]
     return flips
 
 
