@@ -6,7 +6,7 @@
 Runs Table 6 case 1 (steel, screw threads, δ0 0.01 mm, h_i 0.25 mm) and case 3 (h_i 0.48 mm)
 at coarse settings (mesh coarse, 5 MPa databases, at most ``--max-iterations``) with the
 shipped choices and with each option of issue 12 that §6.1 depends on: τ_cap "none", the
-"resorption" interference rule, and beads in place of screws (h_i 0.25 mm). Run directories
+"resorption" and "until_resorbed" interference rules, and beads in place of screws (h_i 0.25 mm). Run directories
 go to ``$HIPSTAB_RUNS`` (default /tmp/hipstab-repro-runs); the summary JSON is what
 reproduce.py renders.
 """
@@ -27,6 +27,7 @@ VARIANTS = {  # name: (case file, interface changes, segment changes)
     "case1 screw (shipped choices)": ("table6/case1.toml", {}, {}),
     "case1 screw, tau_cap none": ("table6/case1.toml", {"tau_cap_MPa": "none"}, {}),
     "case1 screw, interference resorption": ("table6/case1.toml", {"interference_rule": "resorption"}, {}),
+    "case1 screw, interference until_resorbed": ("table6/case1.toml", {"interference_rule": "until_resorbed"}, {}),
     "case1 beads": ("table6/case1.toml", {}, {"model": "bead"}),
     "case3 screw (shipped choices)": ("table6/case3.toml", {}, {}),
     "case3 screw, tau_cap none": ("table6/case3.toml", {"tau_cap_MPa": "none"}, {}),
@@ -55,11 +56,11 @@ def verdicts(runs: dict) -> dict:
     shipped = [k for k in runs if "shipped" in k]
     out = {}
     n_fail = sum(fail[k] for k in shipped)
-    uncapped = [k for k in runs if "tau_cap none" in k]
-    flip = ("τ_cap \"none\": " + ", ".join(f"{k.split()[0]} {runs[k]['status']} at {runs[k]['iterations']}"
-                                          for k in uncapped)
-            + "; interference \"resorption\": " + ", ".join(
-                f"{runs[k]['status']} at {runs[k]['iterations']}" for k in runs if "resorption" in k))
+    others = [k for k in runs if "shipped" not in k and "beads" not in k]
+    flips = [f"{k} ({runs[k]['status']} at {runs[k]['iterations']})" for k in others if fail[k]]
+    holds = [f"{k} ({runs[k]['status']} at {runs[k]['iterations']})" for k in others if not fail[k]]
+    flip = ("fails with: " + "; ".join(flips) if flips else "no option of the study makes it fail") + (
+        "; does not fail with: " + "; ".join(holds) if holds else "")
     ok = n_fail == len(shipped)
     out["§6.1"] = dict(number=f"shipped choices: {n_fail} of {len(shipped)} screw cases fail ("
                        + ", ".join(f"{k.split()[0]} {runs[k]['status']} at {runs[k]['iterations']}"
@@ -72,7 +73,11 @@ def verdicts(runs: dict) -> dict:
         bf, sf = fail[bead], fail["case1 screw (shipped choices)"]
         easier = bf and (not sf or runs[bead]["iterations"] < s1["iterations"])
         out["§6.1 beads"] = dict(number=f"beads {runs[bead]['status']} at {runs[bead]['iterations']}, screws "
-                                 f"{s1['status']} at {s1['iterations']}", verdict="agrees" if easier else "disagrees")
+                                 f"{s1['status']} at {s1['iterations']}; load capacity beads "
+                                 f"{runs[bead]['capacity_kN'][0]} → {runs[bead]['capacity_kN'][1]} kN, screws "
+                                 f"{s1['capacity_kN'][0]} → {s1['capacity_kN'][1]} kN",
+                                 verdict="agrees" if easier else "disagrees",
+                                 flip="" if easier else "no option of the study; beads lose capacity faster")
     return out
 
 
@@ -80,7 +85,12 @@ def run_all(path: Path, jobs: int = 2, iters: int = 80) -> dict:
     base = os.environ.get("HIPSTAB_RUNS", "/tmp/hipstab-repro-runs")
     with ProcessPoolExecutor(jobs) as pool:
         futs = {n: pool.submit(run_variant, n, iters, base) for n in VARIANTS}
-        runs = {n: {k: f.result().get(k) for k in ("status", "iterations", "reason")} for n, f in futs.items()}
+        runs = {}
+        for n, f in futs.items():
+            s = f.result()
+            cap = s.get("metrics", {}).get("load_capacity_N", {})
+            runs[n] = {k: s.get(k) for k in ("status", "iterations", "reason")}
+            runs[n]["capacity_kN"] = [round(cap.get("initial", 0.0) / 1e3, 1), round(cap.get("last", 0.0) / 1e3, 1)]
     v = verdicts(runs)
     data = dict(note=f"Axisymmetric Table 6 cases at coarse settings (mesh coarse, 5 MPa databases, at most "
                      f"{iters} iterations): not the converged outcomes, which docs/convergence.md studies.",

@@ -234,7 +234,7 @@ def _shapes(lines, res, tally, ds):
     if s and rd and "h_b" in s and "h_b" in rd:
         d = max(abs(s["h_b"] - rd["h_b"]), abs(s["h_m"] - rd["h_m"]))
         tally.add("§3.3", "the corner's precise shape (sharp / rounded) does not change the final ingrowth",
-                  f"max |Δ| sharp vs rounded at X_i 0.1: {d:.4f} mm", "agrees" if d <= TOL_MM else "disagrees")
+                  f"largest abs Δ sharp vs rounded at X_i 0.1: {d:.4f} mm", "agrees" if d <= TOL_MM else "disagrees")
     lines.append("")
 
 
@@ -329,9 +329,12 @@ def _global(lines, g, tally, extra=None):
     lines += ["## Global-loop observations (§6.1–6.4, §7.2)", ""]
     done = {}
     if g:
-        lines += [g.get("note", ""), "", "| case | status | iterations | reason |", "|---|---|---|---|"]
+        lines += [g.get("note", ""), "", "| case | status | iterations | reason | load capacity kN (initial → last) |",
+                  "|---|---|---|---|---|"]
         for name, s in g["runs"].items():
-            lines.append(f"| {name} | {s['status']} | {s['iterations']} | {s.get('reason', '')} |")
+            cap = s.get("capacity_kN") or ["", ""]
+            lines.append(f"| {name} | {s['status']} | {s['iterations']} | {s.get('reason', '')} | "
+                         f"{cap[0]} → {cap[1]} |")
         lines.append("")
         done = g.get("verdicts", {})
     done = {**done, **(extra or {})}
@@ -340,7 +343,7 @@ def _global(lines, g, tally, extra=None):
             v = done[ref]
             tally.add(ref, finding, v["number"], v["verdict"], v.get("flip", ""))
         else:
-            tally.add(ref, finding, "not re-run by this script (global loop; see docs/convergence.md)",
+            tally.add(ref, finding, "not re-run here (global loop at converged settings: docs/convergence.md)",
                       "not assessed")
 
 
