@@ -404,8 +404,10 @@ def render(data, rows, ds_list):
     lines.append("")
     c = tally.counts()
     summary = ["## Tally", "", ", ".join(f"**{k}**: {v}" for k, v in sorted(c.items())) + ".", ""]
-    if flips:
-        summary += ["Table 1 rows that disagree at the default d_s, and the d_s at which they agree:", ""]
-        summary += [f"- {n}: {f}" for n, f in flips] + [""]
+    dis = [r for r in tally.rows if r[3] == "disagrees"]
+    if dis:
+        summary += ["Every disagreement, and which option of the study flips it:", ""]
+        summary += [f"- {ref} — {finding}: hipstab {number}. Flips: {flip or '—'}"
+                    for ref, finding, number, _, flip in dis] + [""]
     lines[summary_at:summary_at] = summary
     return "\n".join(lines) + "\n"
