@@ -49,7 +49,8 @@ def _cmd_plugins(args) -> int:
             print(f"  {name} (version {info['version']})")
             for p in info["parameters"]:
                 unit = f" [{p['unit']}]" if p["unit"] else ""
-                print(f"      {p['name']} = {p['default']!r}{unit}  {p['doc']}")
+                rng = f" in {p['range']}" if p.get("range") else ""
+                print(f"      {p['name']} = {p['default']!r}{unit}{rng}  {p['doc']}")
     print("stimulus functions: " + ", ".join(data["stimulus"]))
     for name, why in data["not_loaded"].items():
         print(f"not loaded: {name}: {why}")

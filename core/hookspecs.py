@@ -29,8 +29,10 @@ hookimpl = pluggy.HookimplMarker(PROJECT)
 def hipstab_local_models():
     """Return a list of local interface model classes (all results collected).
 
-    Each class satisfies :class:`hipstab.core.protocols.LocalInterfaceModel`: it has ``name`` and
-    ``version`` class attributes and its parameters are attrs fields with defaults.
+    Each class satisfies :class:`hipstab.core.protocols.LocalInterfaceModel` (the front as one
+    Free "AB" segment per element; optional members in ``OPTIONAL_LOCAL_MEMBERS``): it has
+    ``name`` and ``version`` class attributes and its parameters are attrs fields with
+    defaults and declared ranges; ``hipstab.testing.check_local_model`` checks it.
     """
 
 
@@ -38,7 +40,8 @@ def hipstab_local_models():
 def hipstab_global_models():
     """Return a list of global model classes (all results collected).
 
-    Each class satisfies :class:`hipstab.core.protocols.GlobalModel`.
+    Each class satisfies :class:`hipstab.core.globalmodel.protocol.GlobalModel`; its surfaces
+    carry roles (``SURFACE_ROLES``); ``hipstab.testing.check_global_model`` checks it.
     """
 
 

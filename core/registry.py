@@ -169,7 +169,7 @@ def get_registry() -> Registry:
 
 
 def model_parameters(cls: type) -> list[dict[str, Any]]:
-    """Describe a model class's attrs parameters: name, default, unit, doc."""
+    """Describe a model class's attrs parameters: name, default, unit, doc, range."""
     rows = []
     for f in attrs.fields(cls):
         if not f.init:
@@ -183,6 +183,18 @@ def model_parameters(cls: type) -> list[dict[str, Any]]:
                 "default": default,
                 "unit": f.metadata.get("unit", ""),
                 "doc": f.metadata.get("doc", ""),
+                "range": _range_text(f.metadata.get("bounds")),
             }
         )
     return rows
+
+
+def _range_text(bounds) -> str:
+    """``"[0.05, 2]"``-style text of a parameter's declared range ("" if none)."""
+    if not bounds:
+        return ""
+    lo = (f"[{bounds['ge']:g}" if bounds.get("ge") is not None else
+          f"({bounds['gt']:g}" if bounds.get("gt") is not None else "(-inf")
+    hi = (f"{bounds['le']:g}]" if bounds.get("le") is not None else
+          f"{bounds['lt']:g})" if bounds.get("lt") is not None else "inf)")
+    return f"{lo}, {hi}"

@@ -45,6 +45,9 @@ LEGACY_GLOBAL_KEYS = {"variant": "variant"}
 """[global] keys SPEC §9.1 names that now set a parameter of the global model: key → parameter."""
 LEGACY_INTERFACE_KEYS = {"k_MPa_per_mm": "k_MPa_per_mm"}
 """[interface] keys that set a parameter of every local model that has it: key → parameter."""
+OLD_DEFAULTS = {"global.variant": "A", "loads.abductor_axial_N": 0.0, "loads.abductor_moment_Nmm": 0.0}
+"""Values the schema before ``params`` wrote for these keys by default (stored cases and
+histories carry them): accepted and ignored where the model has no such parameter or load."""
 
 
 def _model_loads(gmodel, case: Case, file: str) -> dict[str, float]:
@@ -61,7 +64,7 @@ def _model_loads(gmodel, case: Case, file: str) -> dict[str, float]:
             continue
         if name in accepted:
             out[name] = value
-        elif value != defaults[name]:
+        elif value not in (defaults[name], OLD_DEFAULTS.get(f"loads.{name}")):
             raise InputError(f"{gmodel.name} takes no load {name!r} (it takes: "
                              f"{', '.join(sorted(accepted))})", file=file, field=f"loads.{name}")
     return out
@@ -154,9 +157,9 @@ def global_model_for(cls, case: Case, file: str = "<case>"):
     names = {f.name for f in attrs.fields(cls) if f.init}
     for key, param in LEGACY_GLOBAL_KEYS.items():
         value = getattr(g, key)
-        if value is not None and param not in names:
+        if value is not None and param not in names and value != OLD_DEFAULTS.get(f"global.{key}"):
             raise InputError(f"{g.model} has no parameter {param!r}", file=file, field=f"global.{key}")
-    legacy = {p: (f"global.{k}", getattr(g, k)) for k, p in LEGACY_GLOBAL_KEYS.items()}
+    legacy = {p: (f"global.{k}", getattr(g, k)) for k, p in LEGACY_GLOBAL_KEYS.items() if p in names}
     return structure_params(cls, _with_legacy(cls, dict(g.params), legacy, file, "global.params"),
                             file, "global.params")
 

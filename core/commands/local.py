@@ -38,7 +38,7 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     if not all(math.isfinite(v) for v in (sigma_x, sigma_y, h0)):
         raise InputError("stresses and h0 must be finite numbers")
     if not model.h_min <= h0 <= model.h_max:
-        raise InputError(f"{h0} mm is outside [{model.h_min}, {model.h_max}] mm of {plugin}",
+        raise InputError(f"{h0} mm is outside [{model.h_min:.6g}, {model.h_max:.6g}] mm of {plugin}",
                          field="--h0")
     extra = {k: v for k, v in (("max_step_mm", max_step_mm), ("max_steps", max_steps))
              if v is not None}

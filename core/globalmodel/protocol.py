@@ -106,7 +106,8 @@ class GlobalModel(Protocol):
     version: ClassVar[str]
 
     def build(self, mesh_level: str, implant: Material) -> GlobalGeometry:
-        """Mesh, regions, interface pairs, surfaces and supports for ``mesh_level``."""
+        """Mesh, regions, interface pairs, surfaces (each with a role of
+        :data:`SURFACE_ROLES` and a side) and supports for ``mesh_level``."""
         ...
 
     def loads(self, geometry: GlobalGeometry, **load_kwargs: float) -> np.ndarray:

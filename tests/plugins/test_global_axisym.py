@@ -20,3 +20,11 @@ def test_axisym_protocol_analysis_report_and_motion(tmp_path):
     g2 = m.moved(g, {"periosteal": np.tile([0.2, 0.0], (len(per.nodes), 1))})
     assert np.allclose(g2.mesh.nodes[per.nodes, 0], 15.2)
     assert two_state_analysis(g2, 1.0, 0.01, m.loads(g2, axial_N=10000.0)).equilibrium
+
+
+def test_global_conformance():
+    from hipstab.core.testing import check_global_model
+
+    check_global_model(AxisymModel())
+    assert {s.role for s in AxisymModel().build("coarse", M["steel"]).surfaces.values()} == {
+        "periosteal", "calcar", "endosteal"}

@@ -54,3 +54,15 @@ def test_coarse_vs_fine_interface_stress():
             vf = np.interp(sc[away], sf, getattr(rf.peak, q)[mf])
             worst = max(worst, np.abs(vc - vf).max())
     assert worst < 4.0, worst
+
+
+@pytest.mark.parametrize("variant", ["A", "B"])
+def test_global_conformance(variant):
+    from hipstab.core.materials import BUILTIN_MATERIALS
+    from hipstab.core.testing import check_global_model
+
+    check_global_model(SideplateModel(variant=variant))
+    g = SideplateModel(variant=variant).build("coarse", BUILTIN_MATERIALS["titanium"])
+    assert {(s.role, s.side) for s in g.surfaces.values()} == {
+        ("periosteal", "medial"), ("periosteal", "lateral"), ("calcar", "medial"),
+        ("lateral_corner", "lateral"), ("endosteal", "medial"), ("endosteal", "lateral")}

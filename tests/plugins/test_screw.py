@@ -41,3 +41,16 @@ def test_growth_run_moves_b_down_the_flank():
 def test_s_max_rejects_self_locking_f():
     with pytest.raises(ValueError):
         ScrewModel().s_max(0.2, 5.0, 0.6)
+
+
+def test_range_and_plans_follow_the_tooth_height():
+    """The issue's case: H = 0.3 mm gave h_max 0.48 (> H) and a meaningless run."""
+    from hipstab.core.commands.local import run_local
+    from hipstab.core.errors import InputError
+
+    m = ScrewModel(tooth_height_mm=0.3)
+    assert (m.h_min, m.h_max) == pytest.approx((0.012, 0.288))
+    assert m.mesh_plans()[-1].h_hi == pytest.approx(0.288)
+    check_local_model(m, n_h=3)
+    with pytest.raises(InputError, match=r"--h0: 0.4 mm is outside \[0.012, 0.288\]"):
+        run_local("screw", 0.0, -10.0, 0.4, "/nonexistent", params={"tooth_height_mm": 0.3})

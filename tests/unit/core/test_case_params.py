@@ -108,3 +108,14 @@ def test_local_simulation_uses_the_stimulus():
     a = simulate(model, 0.0, -10.0, 0.2, settings=LocalSettings(max_steps=1))
     b = simulate(model, 0.0, -10.0, 0.2, settings=LocalSettings(max_steps=1, stimulus="strain_energy_density"))
     assert not (a.stimulus == b.stimulus).all()
+
+
+def test_old_defaults_stored_in_old_cases_still_resolve():
+    """Before params, every unstructured case carried variant "A", the abductor loads 0.0 and
+    k 600: those stored cases (and run histories) resolve as before for every model."""
+    r = _resolve(glob='variant = "A"', iface="k_MPa_per_mm = 600.0")
+    assert r.segments[0].model.k_MPa_per_mm == 600.0
+    text = BASE.format(h=0.25, params="", glob="", iface="") + "\n[loads]\nabductor_axial_N = 0.0\n"
+    assert "abductor_axial_N" not in resolve(loads(text)).loads
+    with pytest.raises(InputError, match="loads.abductor_axial_N: global_axisym takes no load"):
+        resolve(loads(text.replace("abductor_axial_N = 0.0", "abductor_axial_N = 10.0")))
