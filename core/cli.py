@@ -53,7 +53,8 @@ def _cmd_plugins(args) -> int:
             print(f"  {name} (version {info['version']})")
             for p in info["parameters"]:
                 unit = f" [{p['unit']}]" if p["unit"] else ""
-                print(f"      {p['name']} = {p['default']!r}{unit}  {p['doc']}")
+                rng = f" in {p['range']}" if p.get("range") else ""
+                print(f"      {p['name']} = {p['default']!r}{unit}{rng}  {p['doc']}")
         if kind == "local":
             print("  smooth (built into core)\n      a polished segment: no ingrowth, constant "
                   "friction f = coulomb_f; a segment's model like the local plugins above")

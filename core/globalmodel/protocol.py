@@ -128,7 +128,8 @@ class GlobalModel(Protocol):
 
     def build(self, mesh_level: str, implant: Material,
               mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
-        """Mesh, regions, interface pairs, surfaces and supports for ``mesh_level``; entries of
+        """Mesh, regions, interface pairs, surfaces (each with a role of
+        :data:`SURFACE_ROLES` and a side) and supports for ``mesh_level``; entries of
         ``mesh_counts`` (names from ``mesh_count_names``) replace the level's element counts."""
         ...
 
