@@ -117,6 +117,7 @@ class Condensation:
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
+        self.K, self.fixed, self.pairs = K, np.asarray(fixed), pairs  # kept for the fallback solver
         self.n = n
         self.m = len(pairs)
         fr = free_dofs(n, fixed)

@@ -45,6 +45,7 @@ import attrs
 import numpy as np
 import scipy.linalg as sla
 
+from ..fem.solve import free_dofs
 from .condensed import Condensation
 
 OPEN, STICK, SLIP = 0, 1, 2
@@ -223,6 +224,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
     # hands its best iterate to the next ρ of RHO_STAGES.
     it = 0
     capacity = False
+    rho = (1.0 / diag[:m], 1.0 / diag[m:])
     for factor in RHO_STAGES:
         rho = (factor / diag[:m], factor / diag[m:])
         C, aux = residual(x, *rho)
@@ -263,7 +265,33 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             break
     if capacity:
         return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
-    return result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho)
+    return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force,
+                     result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
+
+
+def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed):
+    """The augmented-Lagrangian solver (:mod:`.uzawa`, the bound as a fixed point) on the full
+    system, for the rare states whose semismooth stages all cycle — seen with large μ on the
+    few pairs still in contact (Table 7 bead cases once most sites have detached), where
+    Coulomb's law need not have one solution. Its result is reported as it is; a state it
+    cannot solve keeps the Newton iteration's reason."""
+    from .uzawa import solve_contact_uzawa
+
+    t0 = time.perf_counter()
+    state = solve_contact_uzawa(system.K, f, system.fixed, system.pairs, g0, mu, u_ref=u_ref,
+                                lam0=lam0, z0=z0, max_slip=max_slip, tol_gap=tol_gap,
+                                tol_force=tol_force)
+    timings = {**failed.timings, "contact_s": failed.timings["contact_s"] + time.perf_counter() - t0,
+               "fallback": 1, "fallback_iterations": state.iterations}
+    if not state.converged and "converge" in state.reason:
+        return attrs.evolve(failed, timings=timings)
+    r = np.concatenate([state.force_n, state.force_t])   # [λ; −z] with force_t = −z
+    fr = free_dofs(system.n, system.fixed)
+    rigid = np.linalg.lstsq(system.R[fr], (state.u - system.particular(f + system.B.T @ r))[fr],
+                            rcond=None)[0] if system.k else np.zeros(0)
+    return attrs.evolve(state, rigid=rigid, iterations=failed.iterations + state.iterations, timings=timings,
+                        reason=state.reason if not state.converged else "converged (fallback: "
+                        "augmented Lagrangian after the semismooth stages cycled)")
 
 
 def _finish(state: ContactState, max_slip: float) -> ContactState:

@@ -108,7 +108,7 @@ def test_interlocked_sites_converge_in_few_steps(setup):
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(scale=st.floats(0.0, 1.5), mu_max=st.floats(0.0, 50.0), delta=st.floats(0.002, 0.02),
+@given(scale=st.floats(0.0, 1.5), mu_max=st.floats(0.0, 50.0), delta=st.floats(0.0, 0.02),
        seed=st.integers(0, 2**16))
 def test_contact_laws_on_the_sideplate_model(scale, mu_max, delta, seed):
     model, g, _, system, f = SIDEPLATE
@@ -127,3 +127,24 @@ def test_contact_laws_on_the_sideplate_model(scale, mu_max, delta, seed):
 
 
 SIDEPLATE = _setup("sideplate")
+
+
+def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
+    """With every semismooth stage exhausted the state comes from the augmented-Lagrangian
+    solver on the full system: the same state as the condensed Newton's (reference
+    tolerance), flagged in the timings, with its rigid-mode amplitudes recovered."""
+    import hipstab.core.contact.solver as solver
+
+    _, g, _, system, f = setup
+    mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
+    rest, peak = _states(system, g, f, mu)
+    monkeypatch.setattr(solver, "RHO_STAGES", ())
+    pr = g.interface.pairs
+    fb = solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
+                              z0=-rest.force_t, alpha0=rest.rigid)
+    assert fb.converged and "fallback" in fb.reason and fb.timings["fallback"] == 1
+    assert np.abs(fb.pressure - peak.pressure).max() < 0.05
+    assert np.abs(fb.u - peak.u).max() < 1e-5 * np.abs(peak.u).max()
+    r = np.concatenate([fb.force_n, fb.force_t])
+    # to the reference solver's own equilibrium tolerance
+    assert np.allclose(system.displacement(f, r, fb.rigid), fb.u, rtol=0, atol=1e-6 * np.abs(fb.u).max())
