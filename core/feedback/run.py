@@ -41,8 +41,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         from .lookups import make_increment
 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
-    else:
-        increment = _with_dt_max(increment)
+    increment = _with_dt_max(increment)
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
