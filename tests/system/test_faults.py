@@ -69,7 +69,10 @@ def test_disk_full_mid_run_is_one_line_and_the_run_resumes(case, tmp_path, monke
     assert main(["run", str(case), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "disk full" in err and f"hipstab resume {out}" in err
-    assert calls["n"] == 1 and not list(out.rglob("*.partial"))
+    # the row's writes go out together (history rows are issued at once on zarr's loop): every
+    # one of them may meet the full disk, but the run stops at that row — nothing after it
+    assert calls["n"] >= 1 and not list(out.rglob("*.partial"))
+    assert not [p for p in (out / "history.zarr").rglob("*") if "/c/3" in p.as_posix()]
     assert History.open(out / "history.zarr").n_committed == 2
     monkeypatch.setattr(zarr_local, "_put", real_put)  # space is back
     assert main(["resume", str(out), "--quiet"]) == 0
