@@ -17,14 +17,14 @@ from .mesh import Mesh
 
 def kinematics(geom: np.ndarray, dN: np.ndarray):
     """Jacobian determinants (E, P) and physical gradients (E, P, 8, 2)."""
-    J = np.einsum("eai,pak->epik", geom, dN)  # dx_i/dxi_k
+    J = np.tensordot(geom, dN, axes=([1], [1])).transpose(0, 2, 1, 3)  # (E, P, i, k): dx_i/dxi_k
     det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
     inv = np.empty_like(J)
     inv[..., 0, 0] = J[..., 1, 1] / det
     inv[..., 1, 1] = J[..., 0, 0] / det
     inv[..., 0, 1] = -J[..., 0, 1] / det
     inv[..., 1, 0] = -J[..., 1, 0] / det
-    grad = np.einsum("pak,epkj->epaj", dN, inv)
+    grad = np.matmul(dN[None], inv)  # (E, P, 8, 2): dN_a/dx_j
     return det, grad
 
 
@@ -69,7 +69,10 @@ def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
         wt = det * w[None, :] * 2 * np.pi * r
     else:
         wt = det * w[None, :] * mesh.thickness[sel][:, None]
-    Ke = np.einsum("epki,ekl,eplj,ep->eij", B, D, B, wt, optimize=True)
+    # Ke = Σ_p wt Bᵀ D B as batched matrix products (several times faster than one einsum)
+    DB = np.matmul(D[:, None], B)                                   # (E, P, 4, 16)
+    Bw = (B * wt[..., None, None]).transpose(0, 3, 1, 2).reshape(len(B), 16, -1)
+    Ke = np.matmul(Bw, DB.reshape(len(B), -1, 16))                  # (E, 16, 16)
     dofs = element_dofs(mesh.elements[sel])
     rows = np.repeat(dofs, 16, axis=1).ravel()
     cols = np.tile(dofs, (1, 16)).ravel()

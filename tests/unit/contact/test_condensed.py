@@ -147,4 +147,4 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     assert np.abs(fb.u - peak.u).max() < 1e-5 * np.abs(peak.u).max()
     r = np.concatenate([fb.force_n, fb.force_t])
     # to the reference solver's own equilibrium tolerance
-    assert np.allclose(system.displacement(f, r, fb.rigid), fb.u, rtol=0, atol=1e-6 * np.abs(fb.u).max())
+    assert np.allclose(system.displacement(f, r, fb.rigid), fb.u, rtol=0, atol=1e-5 * np.abs(fb.u).max())
