@@ -2,9 +2,10 @@
 
 For ``hipstab run``, ``hipstab db build`` and ``hipstab sweep`` (the real command line, each
 in its own process group): one uninterrupted reference, then the same command killed with
-SIGKILL of the whole process group after a random delay, N times in a row, resumed after
-every kill (``hipstab resume`` once a run has a history, else the same command), and
-finished. The results are compared with the reference array by array: histories (every
+SIGKILL of the whole process group after a random delay until N kills have landed, resumed
+after every kill (``hipstab resume`` once a run has a history, else the same command), and
+finished; an attempt that finishes before its kill is compared too and starts a fresh
+chain. The results are compared with the reference array by array: histories (every
 array, the timing scalars ``t_global_s``/``t_local_s`` aside), databases (every array; the
 ``created`` attribute aside), ``sweep.csv`` and ``sweep.json`` byte for byte. A process left
 behind in a killed group counts as an orphan.
@@ -118,23 +119,36 @@ class Soak:
         self.run(args)
         return time.perf_counter() - t0
 
-    def soak(self, name: str, first: list[str], again, kills: int, span: float) -> dict:
-        """Kill ``first`` (then ``again()``) ``kills`` times at random moments in [0, span] s,
-        then finish with ``again()``. Counts kills, resumes and runs that finished first."""
-        done_early = 0
-        n_killed = 0
-        resumes = 0
-        args = first
-        for _ in range(kills):
+    def soak(self, name: str, first: list[str], again, kills: int, span: float, compare,
+             reset) -> dict:
+        """Kill ``first`` (then ``again()``) at random moments in [0, span] s until ``kills``
+        kills have landed, resuming after each; finish with ``again()`` and ``compare()``.
+        An attempt that finishes before its kill is compared too, then ``reset()`` starts
+        a fresh chain (so every counted kill interrupts real work)."""
+        counts = {"command": name, "kills": 0, "resumes": 0, "finished_before_kill": 0,
+                  "arrays_compared": 0, "mismatches": 0, "mismatched": []}
+
+        def check():
+            n, bad = compare()
+            counts["arrays_compared"] += n
+            counts["mismatches"] += len(bad)
+            counts["mismatched"] += bad
+
+        args, attempts = first, 0
+        while counts["kills"] < kills and attempts < 4 * kills:
+            attempts += 1
             if self.killed(args, self.rng.uniform(0.0, span)):
-                n_killed += 1
+                counts["kills"] += 1
+                args = again()
+                counts["resumes"] += 1
             else:
-                done_early += 1
-            args = again()
-            resumes += 1
+                counts["finished_before_kill"] += 1
+                check()
+                reset()
+                args = first
         self.run(args)
-        return {"command": name, "kills": n_killed, "resumes": resumes,
-                "finished_before_kill": done_early}
+        check()
+        return counts
 
 
 # --- comparisons -----------------------------------------------------------------------
@@ -209,31 +223,27 @@ def kill_soak(soak: Soak, kills: int, iterations: int, step: float, sweep_worker
     build = ["db", "build", "screw", "--step", f"{step:g}", "--workers", str(build_workers), "--quiet"]
     span = soak.timed(build + ["--out", str(cached)])
     out = work / "soak.zarr"
-    r = soak.soak("hipstab db build", build + ["--out", str(out)],
-                  lambda: build + ["--out", str(out)], kills, span)
-    r["arrays_compared"], mism = compare_zarr(cached, out, skip_attrs=("created",))
-    r["mismatches"] = len(mism)
-    r["mismatched"] = mism
-    results.append(r)
+    results.append(soak.soak("hipstab db build", build + ["--out", str(out)],
+                             lambda: build + ["--out", str(out)], kills, span,
+                             lambda: compare_zarr(cached, out, skip_attrs=("created",)),
+                             lambda: shutil.rmtree(out)))
 
     # run: reference, then killed and resumed
     span = soak.timed(["run", "case.toml", "--out", "ref_run", "--quiet"])
     target = work / "soak_run"
     first = ["run", "case.toml", "--out", str(target), "--quiet"]
-    r = soak.soak("hipstab run", first,
-                  lambda: (["resume", str(target), "--quiet"] if (target / "history.zarr").exists()
-                           else first), kills, span)
-    r["arrays_compared"], mism = compare_run(work / "ref_run", target)
-    r["mismatches"], r["mismatched"] = len(mism), mism
-    results.append(r)
+    results.append(soak.soak(
+        "hipstab run", first,
+        lambda: ["resume", str(target), "--quiet"] if (target / "history.zarr").exists() else first,
+        kills, span, lambda: compare_run(work / "ref_run", target), lambda: shutil.rmtree(target)))
 
     # sweep
     sweep = ["sweep", "sweep.toml", "--workers", str(sweep_workers), "--quiet", "--out"]
     span = soak.timed(sweep + ["ref_sweep"])
-    r = soak.soak("hipstab sweep", sweep + ["soak_sweep"], lambda: sweep + ["soak_sweep"], kills, span)
-    r["arrays_compared"], mism = compare_sweep(work / "ref_sweep", work / "soak_sweep")
-    r["mismatches"], r["mismatched"] = len(mism), mism
-    results.append(r)
+    results.append(soak.soak(
+        "hipstab sweep", sweep + ["soak_sweep"], lambda: sweep + ["soak_sweep"], kills, span,
+        lambda: compare_sweep(work / "ref_sweep", work / "soak_sweep"),
+        lambda: shutil.rmtree(work / "soak_sweep")))
     return results
 
 

@@ -1,5 +1,5 @@
 """The short fault soak (``bench/soak.py``): kill -9 of the whole process group at random
-moments, twice in a row, for ``hipstab db build``, ``run`` and ``sweep``; every resume
+moments until two kills have landed, for ``hipstab db build``, ``run`` and ``sweep``; every resume
 ends byte-identical to an uninterrupted run (timing columns aside)."""
 
 import json
@@ -19,9 +19,9 @@ def test_kill_and_resume_soak_matches_uninterrupted_runs(tmp_path):
     by = {r["command"]: r for r in report["soak"]}
     assert set(by) == {"hipstab db build", "hipstab run", "hipstab sweep"}
     for name, r in by.items():
-        assert r["kills"] + r["finished_before_kill"] == 2 and r["resumes"] == 2, r
+        assert r["kills"] == r["resumes"] == 2, r  # (8 attempts at most: never hit in practice)
         assert r["mismatches"] == 0 and not r["mismatched"], r
-    assert by["hipstab db build"]["arrays_compared"] == 10  # 4 coordinates + 6 data arrays
-    assert by["hipstab run"]["arrays_compared"] >= 30
-    assert by["hipstab sweep"]["arrays_compared"] >= 2 * by["hipstab run"]["arrays_compared"]
-    assert sum(r["kills"] for r in by.values()) >= 4  # most attempts land while running
+    finished = {name: 1 + r["finished_before_kill"] for name, r in by.items()}  # results compared
+    assert by["hipstab db build"]["arrays_compared"] == 10 * finished["hipstab db build"]
+    assert by["hipstab run"]["arrays_compared"] >= 30 * finished["hipstab run"]
+    assert by["hipstab sweep"]["arrays_compared"] >= 60 * finished["hipstab sweep"]
