@@ -19,8 +19,11 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     from hipstab.core.globalmodel.report import write_analysis
     from hipstab.core.resolve import resolve
 
+    from hipstab.core.outdir import check_writable
+
     case = load_case(case_path)
     resolved = resolve(case, str(case_path))
+    check_writable(out, "--out")
     t0 = time.perf_counter()
     model = resolved.global_model
     geometry = model.build(case.global_.mesh, resolved.implant)

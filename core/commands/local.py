@@ -42,6 +42,9 @@ def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,
     if not model.h_min <= h0 <= model.h_max:
         raise InputError(f"{h0} mm is outside [{model.h_min}, {model.h_max}] mm of {plugin}",
                          field="--h0")
+    from hipstab.core.outdir import check_writable
+
+    check_writable(out, "--out")
     extra = {k: v for k, v in (("max_step_mm", max_step_mm), ("max_steps", max_steps))
              if v is not None}
     try:

@@ -95,8 +95,12 @@ def test_read_only_output_directory_is_refused_before_any_work(case, tmp_path, m
     sweep.write_text('base = "case.toml"\n[parameters]\n"run.max_iterations" = [1, 2]\n')
     for args in (["run", str(case), "--out", str(ro / "run")],
                  ["db", "build", "screw", "--step", "30", "--workers", "0", "--out", str(ro / "d.zarr")],
-                 ["sweep", str(sweep), "--workers", "0", "--out", str(ro / "sw")]):
-        assert main(args + ["--quiet"]) == 2
+                 ["sweep", str(sweep), "--workers", "0", "--out", str(ro / "sw")],
+                 ["analyze", str(case), "--out", str(ro / "a")],
+                 ["local", "run", "screw", "--sigma-x", "0", "--sigma-y", "-10", "--h0", "0.3",
+                  "--out", str(ro / "l")]):
+        quiet = ["--quiet"] if args[0] in ("run", "db", "sweep") else []
+        assert main(args + quiet) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "output directory is not writable" in err, err
         assert "--out" in err
