@@ -232,6 +232,10 @@ class Case:
     materials: dict[str, Material] = attrs.field(factory=dict)
 
 
+COVERAGE_TOL = 1e-9
+"""Gaps and overlaps between segments up to this fraction are accepted (and closed)."""
+
+
 def check_coverage(segments) -> None:
     """Segments must cover [0, 1] per side without gap or overlap (FieldError naming one)."""
     for side in ("medial", "lateral"):
@@ -240,14 +244,14 @@ def check_coverage(segments) -> None:
             raise FieldError("segments", f"no segment covers the {side} side")
         end = 0.0
         for start, stop, i in mine:
-            if abs(start - end) > 1e-9:
+            if abs(start - end) > COVERAGE_TOL:
                 what = ("overlaps the segment ending at" if start < end else
                         "leaves a gap after the segment ending at" if end > 0 else
                         "leaves a gap from")
                 raise FieldError(f"segments[{i}]", f"{side} side, from {start} to {stop}: {what}"
                                  f" {end}")
             end = stop
-        if abs(end - 1.0) > 1e-9:
+        if abs(end - 1.0) > COVERAGE_TOL:
             raise FieldError("segments", f"the {side} side is covered only up to {end}, not to 1")
 
 

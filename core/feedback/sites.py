@@ -11,6 +11,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
+from hipstab.core.case import COVERAGE_TOL
 from hipstab.core.friction import capped_s_max, effective_friction
 from hipstab.core.resolve import ResolvedCase
 
@@ -57,9 +58,9 @@ def segment_of(resolved: ResolvedCase, side: str, s: float) -> int:
         sp = seg.spec
         if sp.side not in (side, "both"):
             continue
-        if sp.from_ <= s < sp.to or (s >= 1.0 and sp.to >= 1.0):
+        if sp.from_ - COVERAGE_TOL <= s < sp.to or (s >= 1.0 and sp.to >= 1.0 - COVERAGE_TOL):
             return seg.index
-        if best is None and sp.from_ <= s <= sp.to:
+        if best is None and sp.from_ - COVERAGE_TOL <= s <= sp.to + COVERAGE_TOL:
             best = seg.index
     if best is None:
         raise ValueError(f"no segment covers side {side!r} at s = {s}")

@@ -359,6 +359,17 @@ def test_initial_ingrowth_beyond_the_models_h_max_is_refused(tmp_path):
                            "must lie in [0, 0.48] mm for screw (its h_max), got 0.6")
 
 
+def test_a_segment_starting_within_the_coverage_tolerance_runs(tmp_path, stop_at_first_iteration):
+    """Found by the fuzz: ``from = 1e-300`` passed the coverage check but no site at s = 0
+    found its segment (ValueError in build_sites)."""
+    file = tmp_path / "case.toml"
+    file.write_text(BASES["mixed"].replace("from = 0.0\nto = 0.38\nmodel = \"bead\"",
+                                           "from = 1e-300\nto = 0.38\nmodel = \"bead\""))
+    assert "1e-300" in file.read_text()
+    with pytest.raises(Started):
+        _cli(["run", str(file), "--out", str(tmp_path / "out"), "--local", "direct", "--quiet"])
+
+
 def test_report_fuzz_messages():
     """Prints every distinct refusal of the fuzz tests above (run with ``-s``)."""
     print(f"\nfuzz counts: {COUNTS}; distinct messages: {len(MESSAGES)}")
