@@ -15,7 +15,11 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     from hipstab.core.case import load_case
     from hipstab.core.case_analysis import analyze_case as compute
 
-    return compute(load_case(case_path), str(case_path)).write(out)
+    from hipstab.core.outdir import check_writable
+
+    case = load_case(case_path)
+    check_writable(out, "--out")  # refused before any work
+    return compute(case, str(case_path)).write(out)
 
 
 def _cmd_analyze(args) -> int:
