@@ -100,7 +100,7 @@ def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
     d = np.abs(np.diag(lu))
     if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
         return sla.lu_solve((lu, piv), -C, check_finite=False), False
-    return sla.lstsq(J, -C, cond=1e-12, check_finite=False)[0], True
+    return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
 
 
 def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int):
