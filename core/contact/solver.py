@@ -219,6 +219,11 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                              iterations=it, timings=timings, rigid=al)
         return _finish(state, max_slip) if ok else state
 
+    def confirm(failed):
+        # the Newton's signs of a missing equilibrium (a stem sliding away, a singular step
+        # with every closed pair slipping) are not proofs: the reference solver decides
+        return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed)
+
     # Newton stages: the solution does not depend on ρ, the active-set path does. A stage
     # that stops improving (a cycle of open/stick/slip sets, possible with Coulomb friction)
     # hands its best iterate to the next ρ of RHO_STAGES.
@@ -250,10 +255,10 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             closed, slip = aux[1], aux[3]
             capacity = singular and bool(slip[closed].all())
             if capacity and phit >= phi * (1 - 1e-12):
-                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+                return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
             x, C, aux, phi = xt, Ct, auxt, phit
             if np.abs(aux[0]).max(initial=0.0) > 10 * max_slip:
-                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+                return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
             if phi < best * (1 - 1e-6):
                 best, x_best, idle = phi, x, 0
             else:
@@ -264,17 +269,17 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         if it >= max_newton:
             break
     if capacity:
-        return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
-    return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force,
-                     result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
+        return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
+    return confirm(result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
 
 
 def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed):
     """The augmented-Lagrangian solver (:mod:`.uzawa`, the bound as a fixed point) on the full
-    system, for the rare states whose semismooth stages all cycle — seen with large μ on the
-    few pairs still in contact (Table 7 bead cases once most sites have detached), where
-    Coulomb's law need not have one solution. Its result is reported as it is; a state it
-    cannot solve keeps the Newton iteration's reason."""
+    system, for the states the semismooth Newton does not solve: its stages all cycle (seen
+    with large μ on the few pairs still in contact, Table 7 bead cases once most sites have
+    detached, where Coulomb's law need not have one solution), or it sees signs of a missing
+    equilibrium, which only the reference's verdict turns into a reported failure. Its result
+    is reported as it is; a state it cannot solve keeps the Newton iteration's reason."""
     from .uzawa import solve_contact_uzawa
 
     t0 = time.perf_counter()

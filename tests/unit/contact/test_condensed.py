@@ -123,7 +123,11 @@ def test_contact_laws_on_the_sideplate_model(scale, mu_max, delta, seed):
         closed = c.force_n > 0
         assert np.all(np.abs(c.gap[closed]) <= 1e-6)        # complementarity
         slip = c.status == "slip"
-        assert np.allclose(np.abs(c.force_t[slip]), mu[slip] * c.force_n[slip], rtol=1e-6, atol=1e-6)
+        if c.timings.get("fallback"):  # the reference solver's stated tolerance: ρ·1e-7 mm ≈ 0.05 MPa
+            rtol, atol = 1e-3, 0.05 * g.interface.pairs.area[slip]
+        else:
+            rtol, atol = 1e-6, 1e-6
+        assert np.allclose(np.abs(c.force_t[slip]), mu[slip] * c.force_n[slip], rtol=rtol, atol=atol)
 
 
 SIDEPLATE = _setup("sideplate")
