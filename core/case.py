@@ -67,6 +67,11 @@ def _fraction(instance, attribute, value):
         raise ValueError(f"must be a fraction in [0, 1], got {value}")
 
 
+def _times(instance, attribute, value):
+    if any(not (math.isfinite(t) and t >= 0) for t in value):
+        raise ValueError(f"must be finite remodeling times >= 0, got {list(value)}")
+
+
 def _one_of(choices):
     def check(instance, attribute, value):
         if value not in choices:
@@ -141,6 +146,8 @@ class InterfaceSection:
     tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
     k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
     max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
+    end_zone_mm: float = _f(0.0, "mm", "sites this close to an interface end take the stresses "
+                            "at this distance from it (singular end points); 0 = nodal values", _nonneg)
 
     @segments.validator
     def _cover(self, attribute, value):
@@ -174,6 +181,10 @@ class RunSection:
     max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
     min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
                                     "Jacobian falls below this", _fraction)
+    report_times: tuple[float, ...] = _f((), "time", "remodeling times at which summary.json "
+                                         "reports the metrics (metrics.at_times)", _times)
+    capacity_every: int = _f(50, "", "load capacity (load-factor bisection) every N iterations, "
+                             "besides the first and the last; 0 = first and last only", _nonneg)
 
 
 @attrs.frozen

@@ -29,7 +29,10 @@ SITE_FIELDS = {
 }
 SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
-           "contact_iterations")
+           "contact_iterations", "calcar_resorption_mm2", "lateral_corner_resorption_mm2",
+           "interface_resorbed_medial_mm", "interface_resorbed_lateral_mm",
+           "interface_shear_capacity_N", "load_factor")
+"""Per-iteration scalars; the last six are the outcome series (``metrics.SERIES``, λ*)."""
 
 
 class History:
@@ -94,8 +97,9 @@ class History:
             for field, val in fields.items():
                 g[f"surfaces/{sname}/{field}"][i] = val
         g["mesh_nodes"][i] = rec.mesh_nodes
-        for name in SCALARS:
-            g[f"scalars/{name}"][i] = rec.scalars[name]
+        for name in SCALARS:  # a series missing from the record (or the store) stays NaN
+            if f"scalars/{name}" in g:
+                g[f"scalars/{name}"][i] = rec.scalars.get(name, np.nan)
         g["status"][i] = STATUSES.index(rec.status)
         if rec.reason:
             reasons = dict(g.attrs.get("reasons", {}))

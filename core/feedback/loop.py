@@ -16,6 +16,7 @@ from hipstab.core.fem.quality import check_quality
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
 
+from .ends import apply_end_zone
 from .sites import Sites, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState
 
@@ -45,6 +46,7 @@ class Context:
     periosteal: bool
     max_time: float
     quality_threshold: float = 0.2
+    end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
 
 
 def initial_state(ctx: Context, f_eff0: float) -> LoopState:
@@ -78,11 +80,12 @@ def _increments(ctx: Context, state: LoopState, result, dt: float):
     s = ctx.sites
     dh = np.zeros(len(s))
     clamped = 0
+    sx, sy = apply_end_zone(ctx.end_map, result.sigma_x), apply_end_zone(ctx.end_map, result.sigma_y)
     for g in range(len(s.groups)):
         idx = np.flatnonzero((s.group == g) & ~state.detached)
         if idx.size == 0:
             continue
-        h_new, n_clamped = ctx.increment(g, state.h[idx], result.sigma_x[idx], result.sigma_y[idx],
+        h_new, n_clamped = ctx.increment(g, state.h[idx], sx[idx], sy[idx],
                                          result.micromotion[idx], dt)
         dh[idx] = np.asarray(h_new) - state.h[idx]
         clamped += int(n_clamped)

@@ -16,8 +16,20 @@ Definitions (plane coordinates x, y; axisymmetric r, z read as x, y):
 - ``bone_area_change_mm2_by_gruen_zone``: change of bone element area per Gruen zone:
   lateral (x > 0) 1–3 and medial (x < 0) 7–5 from proximal to distal, in thirds of the
   embedded stem length; zone 4 below the stem tip. Axisymmetric: zones 1–4 (r > 0).
-- ``load_capacity_N``: Σ S_max·A over interface sites (A the tributary contact area), at
-  the first and the last iteration.
+- ``interface_shear_capacity_N``: Σ S_max·A over interface sites (A the tributary contact
+  area), at the first and the last iteration: the rest-state shear capacities added up as
+  if all sites reached them at once and in one direction. ``load_capacity_N`` is the same
+  number under its old name (SPEC §8 keeps the key); it is *not* the load the stem carries.
+- ``load_capacity_factor``: the largest multiple λ* of the case's peak load at which the
+  two-state analysis still finds equilibrium (:mod:`hipstab.core.globalmodel.capacity`),
+  for the configuration analysed in the first and the last iteration and every
+  ``run.capacity_every`` iterations; λ* < 1 means the stem fails under its own load.
+- ``at_times``: the series metrics (:data:`SERIES`) at the remodeling times
+  ``run.report_times``, linearly interpolated between committed iterations.
+
+Every iteration also stores the series metrics of :data:`SERIES` in the history
+(``scalars/<name>``), computed by :func:`iteration_metrics` after that iteration's move,
+so runs can be compared at equal remodeling time rather than equal iteration count.
 """
 
 from __future__ import annotations
@@ -25,6 +37,9 @@ from __future__ import annotations
 import numpy as np
 
 TIP_WINDOW_MM = 20.0
+SERIES = ("calcar_resorption_mm2", "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+          "interface_resorbed_lateral_mm", "interface_shear_capacity_N")
+"""Metrics stored per committed iteration (history ``scalars/<name>``)."""
 
 
 def _ds(xy: np.ndarray) -> np.ndarray:
@@ -67,3 +82,62 @@ def gruen_zones(centroids: np.ndarray, y_tip: float, y_top: float, axisym: bool)
     lateral = centroids[:, 0] > 0 if not axisym else np.ones(len(centroids), bool)
     zone = np.where(lateral, 1 + band, 7 - band)
     return np.where(centroids[:, 1] < y_tip, 4, zone)
+
+
+def resorbed_mask(group, h, h_min, detached) -> np.ndarray:
+    """Sites that count as resorbed: coated with h < h_min, or detached."""
+    return ((np.asarray(group) >= 0) & (np.asarray(h) < np.asarray(h_min))) | np.asarray(detached, bool)
+
+
+def iteration_metrics(geometry0, nodes0: np.ndarray, nodes_now: np.ndarray, sites: dict,
+                      group, h_min, side, s) -> dict[str, float]:
+    """The :data:`SERIES` metrics of one iteration.
+
+    ``nodes0``/``nodes_now`` are the mesh node positions (mm) at the start and after the
+    iteration's accepted move; ``sites`` the iteration's site fields (``h``, ``detached``,
+    ``s_max`` in MPa, ``x``, ``y``).
+    """
+    surfs = geometry0.surfaces
+
+    def lost(name):
+        if name not in surfs:
+            return 0.0
+        nodes = surfs[name].nodes
+        return resorbed_area(nodes0[nodes], nodes_now[nodes], surfs[name].normals)
+
+    calcar = lost("calcar") if "calcar" in surfs else lost("bone_top")
+    mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])
+    lengths = interface_length(np.asarray(side), np.asarray(s), sites["x"], sites["y"], mask)
+    if geometry0.axisymmetric:
+        one = sum(lengths.values())
+        lengths = {"medial": one, "lateral": one}
+    cap = float(np.nansum(np.asarray(sites["s_max"], float) * geometry0.interface.pairs.area))
+    return {"calcar_resorption_mm2": calcar, "lateral_corner_resorption_mm2": lost("lateral_corner"),
+            "interface_resorbed_medial_mm": lengths.get("medial", 0.0),
+            "interface_resorbed_lateral_mm": lengths.get("lateral", 0.0),
+            "interface_shear_capacity_N": cap}
+
+
+def at_times(times, series: dict[str, np.ndarray], report_times) -> list[dict]:
+    """Series metrics at ``report_times``, linear in time between committed rows.
+
+    ``times`` (n,) are the rows' remodeling times, ``series`` maps names to (n,) values.
+    The resorption areas start from 0 at t = 0; other metrics hold their first row's value
+    before it. A time beyond the last row is reported with ``reached`` false and no values.
+    """
+    times = np.asarray(times, float)
+    out = []
+    for t in sorted(float(x) for x in report_times):
+        if times.size == 0 or t > times[-1]:
+            out.append({"time": t, "reached": False})
+            continue
+        row: dict = {"time": t, "reached": True,
+                     "iteration": int(np.searchsorted(times, t, side="left")) + 1}
+        for name, vals in series.items():
+            vals = np.asarray(vals, float)
+            if name.endswith("_mm2"):
+                row[name] = float(np.interp(t, np.concatenate([[0.0], times]), np.concatenate([[0.0], vals])))
+            else:
+                row[name] = float(np.interp(t, times, vals))
+        out.append(row)
+    return out

@@ -16,6 +16,7 @@ from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
+from .ends import end_zone_map
 from .history import History, RunLock
 from .loop import Context, initial_state, iterate
 from .sites import build_sites
@@ -43,7 +44,9 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   increment=increment, tau_cap=case.interface.tau_cap_MPa,
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
-                  max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian)
+                  max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
+                  end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
+                                       case.interface.end_zone_mm))
     return ctx, geometry
 
 
@@ -109,6 +112,9 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
         else:
             while state.iteration < case.run.max_iterations:
                 rec, state, geometry = iterate(ctx, state, geometry)
+                last = (rec.status != "running" or state.iteration >= case.run.max_iterations
+                        or state.time >= ctx.max_time)
+                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last))
                 timings["global"] += rec.scalars["t_global_s"]
                 timings["local"] += rec.scalars["t_local_s"]
                 pm.hook.hipstab_iteration(state=rec)
@@ -128,6 +134,35 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
     finally:
         for obs in observers:
             pm.unregister(obs)
+
+
+def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, last: bool) -> dict:
+    """The metrics series of one committed iteration (``metrics.SERIES``) and its load factor.
+
+    ``load_factor`` (λ*, see :mod:`hipstab.core.globalmodel.capacity`) is computed for the
+    configuration analysed in this iteration when it is the first or the last one, or a
+    multiple of ``every``; NaN otherwise.
+    """
+    from . import metrics as M
+
+    a = geometry0.interface
+    out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, geometry_after.mesh.nodes, rec.sites,
+                              ctx.sites.group, ctx.sites.h_min, a.side, a.s)
+    k = rec.iteration
+    due = k == 1 or last or (every > 0 and k % every == 0)
+    out["load_factor"] = capacity_of(ctx, rec) if due else float("nan")
+    return out
+
+
+def capacity_of(ctx: Context, rec) -> float:
+    """λ* of the configuration analysed in iteration ``rec`` (0 if even its rest state fails)."""
+    from hipstab.core.globalmodel.capacity import load_capacity_factor
+
+    res = rec.result
+    if not res.equilibrium and res.reason.startswith("rest state"):
+        return 0.0
+    return load_capacity_factor(rec.geometry, res.f_eff, res.interference, ctx.loads,
+                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium))["factor"]
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,

@@ -71,12 +71,49 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         area = geometry0.interface.pairs.area
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
-        met["load_capacity_N"] = {"initial": cap[0], "last": cap[1]}
+        met["interface_shear_capacity_N"] = {"initial": cap[0], "last": cap[1]}
+        met["load_capacity_N"] = dict(met["interface_shear_capacity_N"])  # old name (SPEC §8)
+        met["load_capacity_factor"] = _load_factors(history)
+        met["at_times"] = _at_times(history)
         met["clamped_lookups"] = int(np.nansum(history.scalar("clamped")))
     out["metrics"] = met
     out["clamped_lookups"] = met.get("clamped_lookups", 0)
     out["timings"] = {k: float(v) for k, v in timings.items()}
     return out
+
+
+def _load_factors(history: History) -> dict[str, Any]:
+    """λ* at the first and last iteration and wherever computed, keyed by iteration; the
+    ``time`` of an entry is that of the configuration analysed (before its step)."""
+    if "scalars/load_factor" not in history.group:
+        return {}
+    lam = history.scalar("load_factor")
+    t = history.scalar("time")
+    t_before = np.concatenate([[0.0], t[:-1]])
+    if history.statuses()[-1] == "failure":  # a failed iteration does not advance time
+        t_before[-1] = t[-1]
+    rows = np.flatnonzero(np.isfinite(lam))
+    by = {str(i + 1): {"factor": float(lam[i]), "time": float(t_before[i])} for i in rows}
+    first = float(lam[0]) if np.isfinite(lam[0]) else None
+    final = float(lam[-1]) if np.isfinite(lam[-1]) else None
+    return {"initial": first, "last": final, "by_iteration": by}
+
+
+def _at_times(history: History) -> dict[str, Any]:
+    """Series metrics at the case's ``run.report_times`` (keyed by the time as text)."""
+    case = json.loads(history.attrs["case_json"])
+    times = case.get("run", {}).get("report_times", [])
+    series = {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
+    rows = M.at_times(history.scalar("time"), series, times)
+    return {f"{r['time']:g}": {k: v for k, v in r.items() if k != "time"} for r in rows}
+
+
+def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
+    """Series metrics of the run in directory ``out`` at remodeling ``times`` (any run,
+    whatever its ``report_times``): one dict per time, see :func:`metrics.at_times`."""
+    history = History.open(Path(out) / "history.zarr")
+    series = {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
+    return M.at_times(history.scalar("time"), series, times)
 
 
 def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:

@@ -1,0 +1,143 @@
+"""Convergence study of loop outcomes: mesh × database step (+ halved movement limits).
+
+    python examples/convergence.py --out runs/convergence [--cases t6c1,t7c1,t7c6,t8c1]
+        [--meshes coarse,default,fine] [--steps 5,2,1] [--halved default:1]
+        [--max-iterations 300] [--max-time T] [--jobs 2] [--doc docs/convergence.md]
+        [--set interface.end_zone_mm=5]
+
+Every (case, mesh, step) combination, plus the case at ``--halved MESH:STEP`` with both
+movement limits halved, runs into ``OUT/<case>/<mesh>-<step>MPa[-half]`` (a finished run
+is read back, not recomputed). The table gives, per run: stop reason and iteration, the
+remodeling time of the stop, calcar and lateral-corner resorption, interface resorbed
+(medial / lateral), the load capacity λ* (first → last iteration), and the same
+resorption metrics at the case's *common time* — the earliest stop time over its runs —
+so rows compare at equal remodeling time. ``--doc`` writes the table as Markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = {"t6c1": "cases/table6/case1.toml", "t7c1": "cases/table7/case1.toml",
+         "t7c6": "cases/table7/case6.toml", "t8c1": "cases/table8/case1.toml"}
+
+
+def _evolve_path(obj, dotted: str, value):
+    import attrs
+
+    head, _, rest = dotted.partition(".")
+    name = {"global": "global_"}.get(head, head)
+    if not rest:
+        return attrs.evolve(obj, **{name: value})
+    return attrs.evolve(obj, **{name: _evolve_path(getattr(obj, name), rest, value)})
+
+
+def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
+            max_time: float | None, sets: tuple[tuple[str, float], ...]) -> dict:
+    import attrs
+
+    from hipstab.core.case import load_case
+    from hipstab.core.feedback import run
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    case = load_case(str(ROOT / path))
+    r, rm = case.run, case.remodeling
+    case = attrs.evolve(
+        case, global_=attrs.evolve(case.global_, mesh=mesh),
+        run=attrs.evolve(r, max_iterations=iters, database_step_MPa=step, capacity_every=0,
+                         max_time=max_time if max_time else r.max_time),
+        remodeling=attrs.evolve(rm, max_step_interface_mm=rm.max_step_interface_mm * (0.5 if half else 1),
+                                max_step_free_mm=rm.max_step_free_mm * (0.5 if half else 1)))
+    for key, value in sets:
+        case = _evolve_path(case, key, value)
+    t0 = time.perf_counter()
+    summary = run(case, out, quiet=True, file=path)
+    summary["wall_s"] = time.perf_counter() - t0
+    (Path(out) / "summary_with_wall.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def _row(label: str, s: dict, at: dict) -> str:
+    m = s["metrics"]
+    irl = m.get("interface_resorbed_length_mm", {})
+    lam = m.get("load_capacity_factor", {})
+    f = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
+    eq = (f"{at.get('calcar_resorption_mm2', float('nan')):.2f} | "
+          f"{at.get('lateral_corner_resorption_mm2', float('nan')):.2f} | "
+          f"{at.get('interface_resorbed_medial_mm', float('nan')):.0f} / "
+          f"{at.get('interface_resorbed_lateral_mm', float('nan')):.0f}") if at.get("reached") else "– | – | –"
+    return (f"| {label} | {s['status']} @ {s['iterations']} | {s['time']:.0f} | "
+            f"{m.get('calcar_resorption_mm2', 0):.2f} | {m.get('lateral_corner_resorption_mm2', 0):.2f} | "
+            f"{irl.get('medial', 0):.0f} / {irl.get('lateral', 0):.0f} | {f(lam.get('initial'))} → "
+            f"{f(lam.get('last'))} | {eq} | {s.get('clamped_lookups', 0)} | {s.get('wall_s', 0):.0f} |")
+
+
+def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
+    from hipstab.core.feedback.summary import metrics_at
+
+    lines = []
+    by_case: dict[str, list] = {}
+    for key, mesh, step, half in plan:
+        d = out / key / f"{mesh}-{step:g}MPa{'-half' if half else ''}"
+        f = d / "summary_with_wall.json"
+        if f.exists():
+            by_case.setdefault(key, []).append((f"{mesh} / {step:g} MPa{' / limits ½' if half else ''}", d,
+                                                json.loads(f.read_text())))
+    for key, runs in by_case.items():
+        t_common = min(s["time"] for _, _, s in runs)
+        lines += [f"### {key}: {CASES[key]} (common time {t_common:.0f})", "",
+                  "| mesh / step | stop @ iteration | t stop | calcar mm² | lateral corner mm² | "
+                  "interface resorbed mm (med / lat) | λ* first → last | calcar mm² @ common t | "
+                  "corner mm² @ common t | resorbed mm @ common t | clamped lookups | run s |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for label, d, s in runs:
+            lines.append(_row(label, s, metrics_at(d, [t_common])[0]))
+        lines.append("")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=ROOT / "runs" / "convergence")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--meshes", default="coarse,default,fine")
+    ap.add_argument("--steps", default="5,2,1")
+    ap.add_argument("--halved", default="default:1", help="MESH:STEP run with halved limits ('' = none)")
+    ap.add_argument("--max-iterations", type=int, default=300)
+    ap.add_argument("--max-time", type=float, default=None)
+    ap.add_argument("--set", action="append", default=[], help="dotted case key=number, e.g. "
+                    "interface.end_zone_mm=5 (applied to every run)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--doc", type=Path, default=None)
+    args = ap.parse_args()
+    sets = tuple((k, float(v)) for k, v in (s.split("=", 1) for s in args.set))
+    plan = [(c, m, float(st), False) for c in args.cases.split(",")
+            for m in args.meshes.split(",") for st in args.steps.split(",")]
+    if args.halved:
+        m, st = args.halved.split(":")
+        plan += [(c, m, float(st), True) for c in args.cases.split(",")]
+    futures = []
+    with ProcessPoolExecutor(args.jobs) as pool:
+        for key, mesh, step, half in plan:
+            d = args.out / key / f"{mesh}-{step:g}MPa{'-half' if half else ''}"
+            if (d / "summary_with_wall.json").exists():
+                continue
+            futures.append(pool.submit(run_one, CASES[key], str(d), mesh, step, half,
+                                       args.max_iterations, args.max_time, sets))
+        for fut in futures:
+            fut.result()
+    text = (f"max_iterations={args.max_iterations} max_time={args.max_time} set={list(sets)}\n\n"
+            + table(args.out, plan))
+    print(text)
+    if args.doc:
+        args.doc.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
