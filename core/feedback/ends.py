@@ -5,8 +5,9 @@ corner makes the linear-elastic stress singular: the nodal value there grows as 
 is refined (docs/convergence.md measures it), so a lookup fed with it is a function of the
 mesh, not of the case. Sites closer than ``zone_mm`` (arc length along their side) to an
 end therefore use the stresses at distance ``zone_mm`` from that end, interpolated
-linearly between the two sites around it; from ``zone_mm`` on the field is regular and
-mesh-converged. ``zone_mm = 0`` keeps the nodal values.
+linearly between the two sites around it (never with the end node itself: where the first
+interior node lies beyond ``zone_mm``, its value is used); from ``zone_mm`` on the field is
+regular and mesh-converged. ``zone_mm = 0`` keeps the nodal values.
 
 >>> import numpy as np
 >>> side = np.array(["medial"] * 5); xy = np.column_stack([np.zeros(5), -np.arange(5.0) * 2])
@@ -38,9 +39,13 @@ def end_zone_map(side, s, xy, zone_mm: float):
         length = d[-1]
         if length <= 2 * zone_mm:
             continue
-        for target, near in ((zone_mm, d < zone_mm), (length - zone_mm, d > length - zone_mm)):
-            j = int(np.clip(np.searchsorted(d, target, side="right") - 1, 0, len(d) - 2))
-            frac = (target - d[j]) / (d[j + 1] - d[j])
+        n = len(d)
+        for target, near, lo, hi in ((zone_mm, d < zone_mm, 1, n - 2),
+                                     (length - zone_mm, d > length - zone_mm, 0, n - 3)):
+            # never interpolate with the end node itself: on a mesh coarser than zone_mm the
+            # value comes from the first interior node
+            j = int(np.clip(np.searchsorted(d, target, side="right") - 1, lo, hi))
+            frac = float(np.clip((target - d[j]) / (d[j + 1] - d[j]), 0.0, 1.0))
             for k in order[near]:
                 sites.append(k)
                 i0.append(order[j])

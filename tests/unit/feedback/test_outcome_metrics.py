@@ -1,0 +1,68 @@
+"""Metrics at equal remodeling time, and the interface end-zone stresses."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.feedback.ends import apply_end_zone, end_zone_map
+from hipstab.core.feedback.metrics import SERIES, at_times
+
+
+def test_at_times_interpolates_in_time_not_rows():
+    times = np.array([10.0, 30.0, 100.0])
+    series = {"calcar_resorption_mm2": np.array([1.0, 3.0, 10.0]),
+              "interface_shear_capacity_N": np.array([500.0, 400.0, 300.0])}
+    rows = at_times(times, series, [120.0, 5.0, 65.0])
+    assert [r["time"] for r in rows] == [5.0, 65.0, 120.0]
+    early, mid, late = rows
+    assert early["calcar_resorption_mm2"] == pytest.approx(0.5)  # areas start from 0 at t = 0
+    assert early["interface_shear_capacity_N"] == 500.0          # others hold their first row
+    assert mid["calcar_resorption_mm2"] == pytest.approx(6.5)
+    assert mid["interface_shear_capacity_N"] == pytest.approx(350.0)
+    assert mid["iteration"] == 3
+    assert late == {"time": 120.0, "reached": False}
+
+
+def test_series_names_are_history_scalars():
+    from hipstab.core.feedback.history import SCALARS
+
+    assert set(SERIES) | {"load_factor"} <= set(SCALARS)
+
+
+def _sides(n, spacing):
+    side = np.array(["medial"] * n + ["lateral"] * n)
+    y = -np.arange(n) * spacing
+    xy = np.column_stack([np.r_[np.full(n, -10.0), np.full(n, 10.0)], np.r_[y, y]])
+    s = np.r_[np.linspace(0, 1, n), np.linspace(0, 1, n)]
+    return side, s, xy
+
+
+@pytest.mark.parametrize("n", [21, 41, 161])
+def test_end_zone_value_is_mesh_independent(n):
+    """A field with a 1/√d singularity at both ends of each side: nodal end values grow
+    with refinement, the end-zone values do not."""
+    length = 100.0
+    side, s, xy = _sides(n, length / (n - 1))
+    d = s * length
+    field = 1.0 / np.sqrt(np.maximum(d, 1e-3)) + 1.0 / np.sqrt(np.maximum(length - d, 1e-3)) + 0.01 * d
+    zmap = end_zone_map(side, s, xy, 5.0)
+    out = apply_end_zone(zmap, field)
+    exact_at_5 = 1 / np.sqrt(5) + 1 / np.sqrt(95) + 0.05
+    first = np.flatnonzero(side == "medial")[0]
+    assert out[first] == pytest.approx(exact_at_5, rel=0.06)
+    far = (d >= 5.0) & (d <= length - 5.0)
+    assert np.array_equal(out[far], field[far])
+
+
+def test_end_zone_never_uses_the_end_node():
+    side, s, xy = _sides(11, 10.0)  # node spacing 10 mm > zone 5 mm
+    field = np.arange(22.0) ** 2
+    out = apply_end_zone(end_zone_map(side, s, xy, 5.0), field)
+    assert out[0] == field[1] and out[10] == field[9]
+    assert out[11] == field[12] and out[21] == field[20]
+
+
+def test_end_zone_zero_keeps_nodal_values():
+    side, s, xy = _sides(5, 1.0)
+    assert end_zone_map(side, s, xy, 0.0) is None
+    v = np.arange(10.0)
+    assert np.array_equal(apply_end_zone(None, v), v)

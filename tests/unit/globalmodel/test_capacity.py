@@ -1,0 +1,72 @@
+"""Load capacity λ*: the bisection itself, and a push-out test against closed forms."""
+
+import attrs
+import numpy as np
+import pytest
+
+from hipstab.core.globalmodel.analysis import two_state_analysis
+from hipstab.core.globalmodel.capacity import bracket_and_bisect, load_capacity_factor
+from hipstab.core.materials import Material
+from hipstab.plugins.global_axisym.model import AxisymModel
+
+
+@pytest.mark.parametrize("limit", [0.013, 0.4, 1.0, 2.7, 37.0])
+def test_bisection_brackets_a_monotone_limit(limit):
+    lam, calls = bracket_and_bisect(lambda x: x <= limit, rtol=1e-3)
+    assert lam <= limit < lam * (1 + 1.01e-3)
+    assert calls < 40
+
+
+def test_bisection_ends():
+    assert bracket_and_bisect(lambda x: True, lam_max=64.0)[0] == 64.0
+    assert bracket_and_bisect(lambda x: False)[0] == 0.0
+    # a known outcome at λ = 1 is not asked again
+    seen = []
+    bracket_and_bisect(lambda x: seen.append(x) or x < 3.0, known_one=True)
+    assert 1.0 not in seen
+
+
+MU, DELTA, RI, RO = 0.3, 0.01, 10.0, 15.0
+
+
+def _pushout(level, nu):
+    """Axisymmetric stem in a bone tube, held by interference and friction only, pushed
+    axially (the stem tip is free: the canal below it is empty)."""
+    model = AxisymModel()
+    geo = model.build(level, Material(200000.0, nu))
+    geo = attrs.evolve(geo, materials={"bone": Material(18000.0, nu), "stem": Material(200000.0, nu)})
+    loads = model.loads(geo, axial_N=1000.0)
+    return model, geo, loads
+
+
+@pytest.mark.parametrize("level", ["coarse", "default"])
+def test_pushout_capacity_matches_closed_form(level):
+    """ν = 0: the axial push does not change the interface pressure, so the push-out force
+    is f·Σ P_rest·A (the discrete closed form, to the bisection tolerance), and close to
+    Lamé's shrink-fit pressure on the whole interface, F = 2π r L f p (end effects of the
+    finite tube make the pressure non-uniform: measured +5%)."""
+    model, geo, loads = _pushout(level, 0.0)
+    rest = two_state_analysis(geo, MU, DELTA, 0.0 * loads).rest
+    A = geo.interface.pairs.area
+    discrete = MU * float(np.sum(rest.pressure * A))
+    cap = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.002)
+    F = cap["factor"] * 1000.0
+    assert discrete * 0.99 <= F <= discrete * 1.003
+    length = model.bone_length - model.stem_tip_z
+    p = DELTA / (RI * ((RO**2 + RI**2) / (RO**2 - RI**2) / 18000.0 + 1.0 / 200000.0))
+    lame = 2 * np.pi * RI * length * MU * p
+    assert abs(F / lame - 1.0) < 0.08
+
+
+def test_pushout_capacity_is_the_coulomb_limit_under_load():
+    """ν > 0: the push changes the pressure (Poisson), so Σ f·P_rest·A is not the capacity;
+    at λ* every pair slips and the carried load equals f·Σ P·A of the loaded state."""
+    model, geo, loads = _pushout("coarse", 0.28)
+    cap = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.002)["factor"]
+    res = two_state_analysis(geo, MU, DELTA, cap * loads)
+    assert res.equilibrium
+    A = geo.interface.pairs.area
+    carried = cap * 1000.0
+    assert abs(MU * np.sum(res.peak.pressure * A) / carried - 1.0) < 0.01
+    assert np.mean(res.peak.status == "slip") > 0.9
+    assert not two_state_analysis(geo, MU, DELTA, cap * 1.01 * loads).equilibrium
