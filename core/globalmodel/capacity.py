@@ -1,7 +1,8 @@
 """Load capacity: the largest multiple of the peak load the interface still carries.
 
 The capacity of a configuration (geometry, f_eff, interference) is the load factor λ* such
-that :func:`~hipstab.core.globalmodel.analysis.two_state_analysis` with ``λ · loads`` finds
+that the two-state analysis (:func:`~hipstab.core.globalmodel.analysis.two_state_analysis`)
+with ``λ · loads`` finds
 equilibrium for λ < λ* and not above. It is found by bracketing (doubling from λ = 1, or
 halving below it) and bisection to a relative tolerance; the rest state does not depend on
 λ. λ* < 1 means the configuration fails under its own peak load.
@@ -20,8 +21,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-
-from .analysis import two_state_analysis
 
 LAMBDA_MAX = 64.0
 """Largest load factor tried; a configuration carrying more reports LAMBDA_MAX."""
@@ -77,18 +76,45 @@ def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_M
 
 def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
                          max_slip: float = 1.0, known_one: bool | None = None,
-                         lam_max: float = LAMBDA_MAX, rtol: float = RTOL) -> dict:
+                         lam_max: float = LAMBDA_MAX, rtol: float = RTOL,
+                         warm: bool = False) -> dict:
     """λ* of one configuration (see the module docstring).
 
     Parameters as :func:`two_state_analysis` (f_eff per pair, interference δ in mm, loads
-    the peak-state nodal forces in N). Returns ``{"factor": λ*, "analyses": n,
-    "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
+    the peak-state nodal forces in N). Each trial λ is the peak state of
+    :func:`two_state_analysis` — one step from the rest state, slip measured from it,
+    failure when the solver finds no equilibrium or the slip exceeds ``max_slip`` — on one
+    factorisation of the geometry. With ``warm`` (continuation) a trial starts its Newton
+    iteration from the forces of the largest λ shown to carry so far instead of the rest
+    state's: the same problem, a closer starting point. Returns ``{"factor": λ*,
+    "analyses": n, "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
     """
-    loads = np.asarray(loads, float)
+    from ..contact.condensed import Condensation
+    from ..contact.solver import solve_contact
+    from ..fem.assembly import stiffness
+
+    m = len(geometry.interface)
+    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    f = np.asarray(loads, float).ravel()
+    E, nu = geometry.element_materials()
+    pairs = geometry.interface.pairs
+    system = Condensation(stiffness(geometry.mesh, E, nu, geometry.axisymmetric),
+                          geometry.fixed_dofs, pairs, geometry.mesh.nodes)
+    rest = solve_contact(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
+    if not rest.converged:
+        return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
+    T = pairs.operators(len(f))[1]
+    best = {"lam": 0.0, "state": rest}
 
     def ok(lam: float) -> bool:
-        return bool(two_state_analysis(geometry, f_eff, interference, lam * loads,
-                                       max_slip=max_slip).equilibrium)
+        start = best["state"] if warm else rest
+        cur = solve_contact(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
+                            z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
+        carried = cur.converged and np.abs(T @ (cur.u - rest.u)).max(initial=0.0) <= max_slip
+        if carried and lam > best["lam"]:
+            best.update(lam=lam, state=cur)
+        return bool(carried)
 
     lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one)
     return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
