@@ -67,6 +67,11 @@ def _fraction(instance, attribute, value):
         raise ValueError(f"must be a fraction in [0, 1], got {value}")
 
 
+def _every(instance, attribute, value):
+    if value < -1:
+        raise ValueError(f"must be >= -1 (-1 = never), got {value}")
+
+
 def _times(instance, attribute, value):
     if any(not (math.isfinite(t) and t >= 0) for t in value):
         raise ValueError(f"must be finite remodeling times >= 0, got {list(value)}")
@@ -148,8 +153,9 @@ class InterfaceSection:
     tau_cap_MPa: float = _f(50.0, "MPa", "bone shear strength, cap of S_max", _positive)
     k_MPa_per_mm: float = _f(600.0, "MPa/mm", "interlock stiffness k of eq. 7", _nonneg)
     max_slip_mm: float = _f(1.0, "mm", "slip beyond this is a mechanical failure", _positive)
-    end_zone_mm: float = _f(0.0, "mm", "sites this close to an interface end take the stresses "
-                            "at this distance from it (singular end points); 0 = nodal values", _nonneg)
+    end_zone_mm: float = _f(5.0, "mm", "sites this close to an interface end take the stresses "
+                            "at this distance from it (singular end points, docs/convergence.md); "
+                            "0 = nodal values", _nonneg)
 
     @segments.validator
     def _cover(self, attribute, value):
@@ -186,7 +192,8 @@ class RunSection:
     report_times: tuple[float, ...] = _f((), "time", "remodeling times at which summary.json "
                                          "reports the metrics (metrics.at_times)", _times)
     capacity_every: int = _f(50, "", "load capacity (load-factor bisection) every N iterations, "
-                             "besides the first and the last; 0 = first and last only", _nonneg)
+                             "besides the first and the last; 0 = first and last only; -1 = never",
+                             _every)
 
 
 @attrs.frozen

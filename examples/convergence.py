@@ -3,7 +3,7 @@
     python examples/convergence.py --out runs/convergence [--cases t6c1,t7c1,t7c6,t8c1]
         [--meshes coarse,default,fine] [--steps 5,2,1] [--halved default:1]
         [--max-iterations 300] [--max-time T] [--jobs 2] [--doc docs/convergence.md]
-        [--set interface.end_zone_mm=5]
+        [--set interface.end_zone_mm=5] [--capacity]
 
 Every (case, mesh, step) combination, plus the case at ``--halved MESH:STEP`` with both
 movement limits halved, runs into ``OUT/<case>/<mesh>-<step>MPa[-half]`` (a finished run
@@ -50,7 +50,7 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
     r, rm = case.run, case.remodeling
     case = attrs.evolve(
         case, global_=attrs.evolve(case.global_, mesh=mesh),
-        run=attrs.evolve(r, max_iterations=iters, database_step_MPa=step, capacity_every=0,
+        run=attrs.evolve(r, max_iterations=iters, database_step_MPa=step, capacity_every=-1,
                          max_time=max_time if max_time else r.max_time),
         remodeling=attrs.evolve(rm, max_step_interface_mm=rm.max_step_interface_mm * (0.5 if half else 1),
                                 max_step_free_mm=rm.max_step_free_mm * (0.5 if half else 1)))
@@ -61,6 +61,30 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
     summary["wall_s"] = time.perf_counter() - t0
     (Path(out) / "summary_with_wall.json").write_text(json.dumps(summary, indent=2))
     return summary
+
+
+def start_capacity(path: str, mesh: str, out: str) -> dict:
+    """λ* of the case's first-iteration configuration on ``mesh`` (independent of the
+    database step and the movement limits), cached in ``out``."""
+    from hipstab.core.case import load_case
+    from hipstab.core.feedback.sites import build_sites
+    from hipstab.core.globalmodel.capacity import load_capacity_factor
+    from hipstab.core.resolve import resolve
+
+    f = Path(out) / "capacity_start.json"
+    if f.exists():
+        return json.loads(f.read_text())
+    case = load_case(str(ROOT / path))
+    r = resolve(case, path)
+    geo = r.global_model.build(mesh, r.implant)
+    sites = build_sites(r, geo.interface.side, geo.interface.s)
+    t0 = time.perf_counter()
+    cap = load_capacity_factor(geo, sites.initial_f_eff(case.interface.initial_f_eff), sites.interference,
+                               r.global_model.loads(geo, **r.loads), max_slip=case.interface.max_slip_mm)
+    cap["wall_s"] = time.perf_counter() - t0
+    f.parent.mkdir(parents=True, exist_ok=True)
+    f.write_text(json.dumps(cap))
+    return cap
 
 
 def _row(label: str, s: dict, at: dict) -> str:
@@ -91,13 +115,18 @@ def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
                                                 json.loads(f.read_text())))
     for key, runs in by_case.items():
         t_common = min(s["time"] for _, _, s in runs)
+        caps = {m: json.loads((out / key / m / "capacity_start.json").read_text())["factor"]
+                for m in ("coarse", "default", "fine") if (out / key / m / "capacity_start.json").exists()}
         lines += [f"### {key}: {CASES[key]} (common time {t_common:.0f})", "",
                   "| mesh / step | stop @ iteration | t stop | calcar mm² | lateral corner mm² | "
-                  "interface resorbed mm (med / lat) | λ* first → last | calcar mm² @ common t | "
+                  "interface resorbed mm (med / lat) | λ* first → last (in-run) | calcar mm² @ common t | "
                   "corner mm² @ common t | resorbed mm @ common t | clamped lookups | run s |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for label, d, s in runs:
             lines.append(_row(label, s, metrics_at(d, [t_common])[0]))
+        if caps:
+            lines.append("")
+            lines.append("λ* of the first configuration: " + ", ".join(f"{m} {v:.2f}" for m, v in caps.items()))
         lines.append("")
     return "\n".join(lines)
 
@@ -115,6 +144,8 @@ def main() -> None:
                     "interface.end_zone_mm=5 (applied to every run)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--doc", type=Path, default=None)
+    ap.add_argument("--capacity", action="store_true", help="also λ* of each case's first "
+                    "configuration per mesh (after the runs; Model A cases take minutes)")
     args = ap.parse_args()
     sets = tuple((k, float(v)) for k, v in (s.split("=", 1) for s in args.set))
     plan = [(c, m, float(st), False) for c in args.cases.split(",")
@@ -130,6 +161,11 @@ def main() -> None:
                 continue
             futures.append(pool.submit(run_one, CASES[key], str(d), mesh, step, half,
                                        args.max_iterations, args.max_time, sets))
+        if args.capacity:
+            for key in args.cases.split(","):
+                for mesh in args.meshes.split(","):
+                    futures.append(pool.submit(start_capacity, CASES[key], mesh,
+                                               str(args.out / key / mesh)))
         for fut in futures:
             fut.result()
     text = (f"max_iterations={args.max_iterations} max_time={args.max_time} set={list(sets)}\n\n"

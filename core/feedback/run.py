@@ -141,7 +141,7 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
 
     ``load_factor`` (λ*, see :mod:`hipstab.core.globalmodel.capacity`) is computed for the
     configuration analysed in this iteration when it is the first or the last one, or a
-    multiple of ``every``; NaN otherwise.
+    multiple of ``every``; NaN otherwise (always with ``every = -1``).
     """
     from . import metrics as M
 
@@ -149,7 +149,7 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
     out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, geometry_after.mesh.nodes, rec.sites,
                               ctx.sites.group, ctx.sites.h_min, a.side, a.s)
     k = rec.iteration
-    due = k == 1 or last or (every > 0 and k % every == 0)
+    due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
     out["load_factor"] = capacity_of(ctx, rec) if due else float("nan")
     return out
 

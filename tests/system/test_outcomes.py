@@ -1,0 +1,88 @@
+"""Loop outcomes that hold at equal remodeling time, and across discretisations.
+
+Runs use the coarse mesh and 10 MPa databases built into a temporary cache (the bead and
+screw databases over the full ±30 MPa grid, 7 × 7 points each), so the test measures what
+those settings show; docs/convergence.md has the study at the shipped settings.
+"""
+
+from pathlib import Path
+
+import attrs
+import numpy as np
+import pytest
+
+from hipstab.core.case import load_case
+from hipstab.core.feedback import run
+from hipstab.core.feedback.summary import metrics_at
+
+ROOT = Path(__file__).resolve().parents[2]
+pytestmark = pytest.mark.slow
+T_EQUAL = 600.0
+"""Common remodeling time of the stiffness comparison (time units of SPEC §2)."""
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    with pytest.MonkeyPatch.context() as mp:
+        path = tmp_path_factory.mktemp("cache")
+        mp.setenv("HIPSTAB_CACHE", str(path))
+        yield path
+
+
+def _coarse(path, **run):
+    case = load_case(ROOT / path)
+    return attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse"),
+                        run=attrs.evolve(case.run, database_step_MPa=10.0, capacity_every=0, **run))
+
+
+@pytest.fixture(scope="module")
+def stiffness_runs(cache, tmp_path_factory):
+    """Table 7 cases 5/6/7 (beads; steel, titanium, bone stem) up to T_EQUAL and a bit."""
+    out = tmp_path_factory.mktemp("stiffness")
+    res = {}
+    for k, material in ((5, "steel"), (6, "titanium"), (7, "bone")):
+        case = _coarse(f"cases/table7/case{k}.toml", max_time=1.2 * T_EQUAL, max_iterations=200)
+        assert case.global_.implant_material == material
+        summary = run(case, out / material, quiet=True)
+        res[material] = (summary, metrics_at(out / material, [T_EQUAL])[0])
+    return res
+
+
+def test_stiffer_stem_resorbs_more_at_equal_time(stiffness_runs):
+    """Dissertation §6.2 d: the stiffer the stem, the more calcar and lateral-corner
+    resorption — compared at equal remodeling time, not at equal iteration count."""
+    at = {k: v[1] for k, v in stiffness_runs.items()}
+    for k, (summary, a) in stiffness_runs.items():
+        print(k, summary["status"], summary["iterations"], round(summary["time"]), a)
+    assert all(a["reached"] for a in at.values()), {k: v[0]["status"] for k, v in stiffness_runs.items()}
+    for name in ("calcar_resorption_mm2", "lateral_corner_resorption_mm2"):
+        steel, ti, bone = (at[m][name] for m in ("steel", "titanium", "bone"))
+        assert steel > ti > bone, (name, steel, ti, bone)
+    # the runs took different numbers of iterations to get there
+    assert len({a["iteration"] for a in at.values()}) > 1
+
+
+def _half_detached_time(out):
+    from hipstab.core.feedback.history import History
+
+    h = History.open(out / "history.zarr")
+    frac = h.site("detached").astype(bool).mean(axis=1)
+    assert (frac >= 0.5).any(), "the interface never half detached"
+    return float(h.scalar("time")[np.argmax(frac >= 0.5)])
+
+
+def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
+    """Table 7 case 6 (titanium, beads): the interface resorbs to h_min under the moderate
+    mid-interface stresses and half of it has detached at t ≈ 870 — the same remodeling time
+    on the coarse (10 interface rows per side) and the fine (20 rows) mesh. Measured at
+    5 MPa: 866 (coarse) / 863 (default) / 864 (fine, before the end-zone fix); the nodal
+    end stresses, by contrast, differ by 2× between these meshes."""
+    times = {}
+    for mesh in ("coarse", "fine"):
+        case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200)
+        case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh))
+        run(case, tmp_path / mesh, quiet=True)
+        times[mesh] = _half_detached_time(tmp_path / mesh)
+    print("half detached at", times)
+    assert 700.0 < times["coarse"] < 1000.0
+    assert abs(times["fine"] / times["coarse"] - 1.0) < 0.03
