@@ -6,6 +6,7 @@
     python examples/convergence_checks.py clamped RUN_DIR [...]                 # where lookups clamp
     python examples/convergence_checks.py detach RUN_DIR [...]                  # detachment times
     python examples/convergence_checks.py recheck RUN_DIR                       # a failure, re-solved
+    python examples/convergence_checks.py capacity RUN_DIR [...]                # λ* first and last
 
 ``recheck`` rebuilds the configuration of a run's last (failed) iteration from its history
 and solves it with the current solver and with the reference Uzawa solver
@@ -168,6 +169,29 @@ def recheck(dirs):
               f"friction along the slip at {int(wrong.sum())} pairs; {int((~det).sum())} of {len(det)} attached")
 
 
+def capacity(dirs):
+    """λ* of the first and of the last analysed configuration of each run."""
+    from hipstab.core.feedback.run import _replay, load_run_case, setup
+    from hipstab.core.globalmodel.capacity import load_capacity_factor
+    from hipstab.core.resolve import resolve
+
+    for d in dirs:
+        case, hist = load_run_case(Path(d))
+        ctx, g0 = setup(resolve(case), "database", quiet=True, build=False)
+        n = hist.n_committed
+        out = []
+        for i, geo in ((0, g0), (n - 1, _replay(ctx, g0, hist, n - 1))):
+            if i == 0:
+                mu, delta = ctx.sites.initial_f_eff(case.interface.initial_f_eff), ctx.sites.interference
+            else:  # the state the last iteration analysed (row i-1, or row i of a failed row)
+                j = i if hist.statuses()[i] == "failure" else i - 1
+                det = hist.site("detached")[j].astype(bool)
+                mu = np.where(det, 0.0, hist.site("f_eff")[j])
+                delta = np.where(det, -hist.site("gap")[j], ctx.sites.interference)
+            out.append(load_capacity_factor(geo, mu, delta, ctx.loads, max_slip=ctx.max_slip)["factor"])
+        print(d, f"λ* first {out[0]:.2f}, last (iteration {n}) {out[1]:.2f}")
+
+
 if __name__ == "__main__":
     {"ends": ends, "tolerance": tolerance, "calcar": calcar, "clamped": clamped, "detach": detach,
-     "recheck": recheck}[sys.argv[1]](sys.argv[2:])
+     "recheck": recheck, "capacity": capacity}[sys.argv[1]](sys.argv[2:])

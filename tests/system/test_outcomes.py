@@ -41,7 +41,8 @@ def stiffness_runs(cache, tmp_path_factory):
     out = tmp_path_factory.mktemp("stiffness")
     res = {}
     for k, material in ((5, "steel"), (6, "titanium"), (7, "bone")):
-        case = _coarse(f"cases/table7/case{k}.toml", max_time=1.2 * T_EQUAL, max_iterations=200)
+        case = _coarse(f"cases/table7/case{k}.toml", max_time=1.2 * T_EQUAL, max_iterations=200,
+                       report_times=(T_EQUAL, 1e6))
         assert case.global_.implant_material == material
         summary = run(case, out / material, quiet=True)
         res[material] = (summary, metrics_at(out / material, [T_EQUAL])[0])
@@ -60,6 +61,19 @@ def test_stiffer_stem_resorbs_more_at_equal_time(stiffness_runs):
         assert steel > ti > bone, (name, steel, ti, bone)
     # the runs took different numbers of iterations to get there
     assert len({a["iteration"] for a in at.values()}) > 1
+
+
+def test_summary_reports_equal_time_metrics_and_capacity(stiffness_runs):
+    for summary, at in stiffness_runs.values():
+        m = summary["metrics"]
+        rep = m["at_times"][f"{T_EQUAL:g}"]
+        assert rep["reached"] and rep["iteration"] == at["iteration"]
+        assert rep["calcar_resorption_mm2"] == pytest.approx(at["calcar_resorption_mm2"])
+        assert m["at_times"]["1e+06"] == {"reached": False}
+        lam = m["load_capacity_factor"]
+        assert lam["initial"] > 1.0 and lam["last"] > 1.0  # these runs stop at max_time, not failing
+        assert set(lam["by_iteration"]) == {"1", str(summary["iterations"])}  # capacity_every = 0
+        assert m["interface_shear_capacity_N"] == m["load_capacity_N"]
 
 
 def _half_detached_time(out):
