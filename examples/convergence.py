@@ -11,7 +11,8 @@ is read back, not recomputed). The table gives, per run: stop reason and iterati
 remodeling time of the stop, calcar and lateral-corner resorption, interface resorbed
 (medial / lateral), the load capacity λ* (first → last iteration), and the same
 resorption metrics at the case's *common time* — the earliest stop time over its runs —
-so rows compare at equal remodeling time. ``--doc`` writes the table as Markdown.
+so rows compare at equal remodeling time. ``--doc`` writes the tables as Markdown into a
+marked section of that file (``--label`` names the section, e.g. before / after a fix).
 """
 
 from __future__ import annotations
@@ -87,10 +88,12 @@ def start_capacity(path: str, mesh: str, out: str) -> dict:
     return cap
 
 
-def _row(label: str, s: dict, at: dict) -> str:
+def _row(label: str, s: dict, at: dict, d: Path) -> str:
     m = s["metrics"]
     irl = m.get("interface_resorbed_length_mm", {})
     lam = m.get("load_capacity_factor", {})
+    if lam.get("initial") is None and (d / "capacity.json").exists():  # convergence_checks capacity
+        lam = json.loads((d / "capacity.json").read_text())
     f = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     eq = (f"{at.get('calcar_resorption_mm2', float('nan')):.2f} | "
           f"{at.get('lateral_corner_resorption_mm2', float('nan')):.2f} | "
@@ -119,11 +122,11 @@ def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
                 for m in ("coarse", "default", "fine") if (out / key / m / "capacity_start.json").exists()}
         lines += [f"### {key}: {CASES[key]} (common time {t_common:.0f})", "",
                   "| mesh / step | stop @ iteration | t stop | calcar mm² | lateral corner mm² | "
-                  "interface resorbed mm (med / lat) | λ* first → last (in-run) | calcar mm² @ common t | "
+                  "interface resorbed mm (med / lat) | λ* first → last | calcar mm² @ common t | "
                   "corner mm² @ common t | resorbed mm @ common t | clamped lookups | run s |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for label, d, s in runs:
-            lines.append(_row(label, s, metrics_at(d, [t_common])[0]))
+            lines.append(_row(label, s, metrics_at(d, [t_common])[0], d))
         if caps:
             lines.append("")
             lines.append("λ* of the first configuration: " + ", ".join(f"{m} {v:.2f}" for m, v in caps.items()))
@@ -143,7 +146,11 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], help="dotted case key=number, e.g. "
                     "interface.end_zone_mm=5 (applied to every run)")
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--doc", type=Path, default=None)
+    ap.add_argument("--doc", type=Path, default=None, help="Markdown file to write the tables "
+                    "into (between <!-- tables:LABEL --> markers, e.g. docs/convergence.md)")
+    ap.add_argument("--label", default="study", help="marker label of the tables in --doc")
+    ap.add_argument("--table-only", action="store_true", help="run nothing: tabulate the "
+                    "finished runs of the plan")
     ap.add_argument("--capacity", action="store_true", help="also λ* of each case's first "
                     "configuration per mesh (after the runs; Model A cases take minutes)")
     args = ap.parse_args()
@@ -157,11 +164,11 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         for key, mesh, step, half in plan:
             d = args.out / key / f"{mesh}-{step:g}MPa{'-half' if half else ''}"
-            if (d / "summary_with_wall.json").exists():
+            if (d / "summary_with_wall.json").exists() or args.table_only:
                 continue
             futures.append(pool.submit(run_one, CASES[key], str(d), mesh, step, half,
                                        args.max_iterations, args.max_time, sets))
-        if args.capacity:
+        if args.capacity and not args.table_only:
             for key in args.cases.split(","):
                 for mesh in args.meshes.split(","):
                     futures.append(pool.submit(start_capacity, CASES[key], mesh,
@@ -172,7 +179,21 @@ def main() -> None:
             + table(args.out, plan))
     print(text)
     if args.doc:
-        args.doc.write_text(text)
+        write_doc(args.doc, text, args.label)
+
+
+def write_doc(doc: Path, text: str, label: str) -> None:
+    """Put ``text`` between ``<!-- tables:LABEL -->`` and ``<!-- /tables:LABEL -->`` of
+    ``doc`` (appended with the markers when missing; a new file otherwise)."""
+    start, end = f"<!-- tables:{label} -->", f"<!-- /tables:{label} -->"
+    block = f"{start}\n{text}\n{end}"
+    old = doc.read_text() if doc.exists() else ""
+    if start in old and end in old:
+        head, rest = old.split(start, 1)
+        new = head + block + rest.split(end, 1)[1]
+    else:
+        new = (old.rstrip() + "\n\n" if old else "") + block + "\n"
+    doc.write_text(new)
 
 
 if __name__ == "__main__":

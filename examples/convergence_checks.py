@@ -16,6 +16,7 @@ and solves it with the current solver and with the reference Uzawa solver
 from __future__ import annotations
 
 import functools
+import json
 import sys
 from pathlib import Path
 
@@ -190,6 +191,7 @@ def capacity(dirs):
                 delta = np.where(det, -hist.site("gap")[j], ctx.sites.interference)
             out.append(load_capacity_factor(geo, mu, delta, ctx.loads, max_slip=ctx.max_slip)["factor"])
         print(d, f"λ* first {out[0]:.2f}, last (iteration {n}) {out[1]:.2f}")
+        (Path(d) / "capacity.json").write_text(json.dumps({"initial": out[0], "last": out[1]}))
 
 
 if __name__ == "__main__":
