@@ -10,6 +10,7 @@ last; a killed run resumes after its last committed row. Attributes hold the cas
 
 from __future__ import annotations
 
+import asyncio
 import json
 import os
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import zarr
+from zarr.core.sync import sync
 
 from hipstab.core.errors import InputError
 
@@ -29,9 +31,9 @@ SITE_FIELDS = {
 }
 SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
-           "contact_iterations", "calcar_resorption_mm2", "lateral_corner_resorption_mm2",
-           "interface_resorbed_medial_mm", "interface_resorbed_lateral_mm",
-           "interface_shear_capacity_N", "load_factor")
+           "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
+           "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+           "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor")
 """Per-iteration scalars; the last six are the outcome series (``metrics.SERIES``, λ*)."""
 
 
@@ -40,6 +42,16 @@ class History:
 
     def __init__(self, group: zarr.Group, path: Path):
         self.group, self.path = group, path
+        self._arrays: dict[str, zarr.Array] = {}
+        self._writer = None  # background writer of write_behind(), created on first use
+        self._pending = None
+
+    def _array(self, name: str) -> zarr.Array:
+        """The array ``name``, opened once (opening reads its metadata from disk)."""
+        a = self._arrays.get(name)
+        if a is None:
+            a = self._arrays[name] = self.group[name]
+        return a
 
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
@@ -86,26 +98,62 @@ class History:
             raise InputError("committed rows are not contiguous (store damaged)", file=str(self.path))
         return n
 
+    def write_behind(self, rec: IterationRecord) -> None:
+        """Queue ``rec`` to be written (in order, by one background thread) while the caller
+        goes on with the next iteration; :meth:`flush` waits for it. A failed write is raised
+        by the next call or by ``flush``. Rows still count only once committed, so a killed
+        run loses at most the rows in flight and resumes as before."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.flush()
+        if self._writer is None:
+            self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hipstab-history")
+        self._pending = self._writer.submit(self.write, rec)
+
+    def flush(self) -> None:
+        """Wait for the queued row (if any); raise its error."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def close(self) -> None:
+        """Flush and stop the background writer."""
+        try:
+            self.flush()
+        finally:
+            if self._writer is not None:
+                self._writer.shutdown(wait=True)
+                self._writer = None
+
     def write(self, rec: IterationRecord) -> None:
         """Write one iteration's row, then mark it committed."""
         i = rec.iteration - 1
         g = self.group
-        for name in SITE_FIELDS:
-            val = rec.state.last_dh if name == "dh" else rec.sites[name]
-            g[f"sites/{name}"][i] = np.asarray(val)
-        for sname, fields in rec.surfaces.items():
-            for field, val in fields.items():
-                g[f"surfaces/{sname}/{field}"][i] = val
-        g["mesh_nodes"][i] = rec.mesh_nodes
-        for name in SCALARS:  # a series missing from the record (or the store) stays NaN
-            if f"scalars/{name}" in g:
-                g[f"scalars/{name}"][i] = rec.scalars.get(name, np.nan)
-        g["status"][i] = STATUSES.index(rec.status)
+        row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
+               for name in SITE_FIELDS]
+        row += [(f"surfaces/{sname}/{field}", np.asarray(val))
+                for sname, fields in rec.surfaces.items() for field, val in fields.items()]
+        row += [("mesh_nodes", rec.mesh_nodes), ("status", STATUSES.index(rec.status))]
+        # a series the record does not carry (an iteration run outside run()) is stored as NaN
+        row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in SCALARS]
+        self._write_row(i, row)
         if rec.reason:
             reasons = dict(g.attrs.get("reasons", {}))
             reasons[str(rec.iteration)] = rec.reason
             g.attrs["reasons"] = reasons
-        g["committed"][i] = True
+        self._array("committed")[i] = True
+
+    def _write_row(self, i: int, row: list[tuple[str, Any]]) -> None:
+        """Write row ``i`` of every named array; all writes have finished when this returns.
+
+        The writes are issued together on zarr's event loop (one round trip instead of one per
+        array: half the CPU time of a row)."""
+        arrays = [(self._array(name), value) for name, value in row]
+
+        async def write_all():
+            await asyncio.gather(*(arr._async_array.setitem(i, value) for arr, value in arrays))
+
+        sync(write_all())
 
     def site(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n

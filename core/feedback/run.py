@@ -56,7 +56,7 @@ class _HistoryObserver:
 
     @hookimpl
     def hipstab_iteration(self, state):
-        self.history.write(state)
+        self.history.write_behind(state)  # overlaps the next iteration; flushed by _loop
 
 
 class _ProgressObserver:
@@ -104,7 +104,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
         pm.register(obs)
     try:
         status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-        timings = {"global": 0.0, "local": 0.0}
+        timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
         prior = history.statuses()
         if prior and prior[-1] != "running":  # a finished run: nothing to iterate
             status = prior[-1]
@@ -117,13 +117,16 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
                 rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last))
                 timings["global"] += rec.scalars["t_global_s"]
                 timings["local"] += rec.scalars["t_local_s"]
+                t_obs = time.perf_counter()
                 pm.hook.hipstab_iteration(state=rec)
+                timings["outputs"] += time.perf_counter() - t_obs
                 if rec.status != "running":
                     status, reason = rec.status, rec.reason
                     break
                 if state.time >= ctx.max_time:
                     status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
                     break
+        history.flush()
         history.group.attrs.update({"final_status": status, "final_reason": reason})
         from .summary import write_outputs
 
@@ -132,6 +135,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History, ob
         pm.hook.hipstab_run_end(summary=summary)
         return summary
     finally:
+        history.close()
         for obs in observers:
             pm.unregister(obs)
 
@@ -192,7 +196,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                                  n_nodes=geometry.mesh.n_nodes)
         state = initial_state(ctx, case.interface.initial_f_eff)
         get_registry().pm.hook.hipstab_run_start(case=case, out=out)
-        obs = [_HistoryObserver(history), VtuObserver(out),
+        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                _ProgressObserver(case.run.max_iterations, quiet)]
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
 
@@ -218,7 +222,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        obs = [_HistoryObserver(history), VtuObserver(out),
+        obs = [_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                _ProgressObserver(case.run.max_iterations, quiet, n)]
         return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
 

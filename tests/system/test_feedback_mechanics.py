@@ -43,7 +43,7 @@ def make_case(axial=10000.0, delta=0.01, f=0.3, f0=1.0, s0m=0.00044, s0p=0.00132
     return loads(BASE.format(axial=axial, delta=delta, f=f, f0=f0, s0m=s0m, s0p=s0p, n=n, jac=jac))
 
 
-def grow_or_resorb(g, h, sx, sy, m, dt):
+def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
     rate = np.where(sy < 0, 2e-4, -2e-4) * np.clip(1 - m / 0.1, 0, 1) ** (sy < 0)
     return np.clip(h + rate * dt, 0.02, 0.48), 0
 
@@ -112,7 +112,7 @@ def test_no_interference_no_friction_fails_mechanically(tmp_path):
 
 
 def test_everything_in_the_lazy_zone_stops_at_once(tmp_path):
-    def still(g, h, sx, sy, m, dt):
+    def still(g, h, sx, sy, m, dt, dt_max=None):
         return h.copy(), 0
 
     s = run(make_case(s0m=0.0, s0p=1.0), tmp_path / "r", increment=still, quiet=True)
@@ -136,7 +136,7 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
     case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2))
     seen = set()
 
-    def inc(g, h, sx, sy, m, dt):
+    def inc(g, h, sx, sy, m, dt, dt_max=None):
         seen.add(g)
         return grow_or_resorb(g, h, sx, sy, m, dt)
 
@@ -174,3 +174,25 @@ def test_a_plugin_observer_sees_every_iteration(tmp_path):
     finally:
         pm.unregister(obs)
     assert [i for i, _ in seen] == [1, 2, 3] == list(range(1, s["iterations"] + 1))
+
+
+def test_history_written_behind_the_loop_keeps_order_and_reports_errors(tmp_path, monkeypatch):
+    """Rows are written by a background thread: every row is committed by the end of a run,
+    in order, and a failed write stops the run with that error (rows before it committed)."""
+    s = run(make_case(n=4), tmp_path / "ok", increment=grow_or_resorb, quiet=True)
+    h = History.open(tmp_path / "ok" / "history.zarr")
+    assert h.n_committed == s["iterations"] == 4
+    assert np.all(np.diff(h.scalar("time")) > 0)
+
+    original, calls = History.write, {"n": 0}
+
+    def failing(self, rec):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError(28, "No space left on device")
+        return original(self, rec)
+
+    monkeypatch.setattr(History, "write", failing)
+    with pytest.raises(OSError, match="No space"):
+        run(make_case(n=6), tmp_path / "full", increment=grow_or_resorb, quiet=True)
+    assert History.open(tmp_path / "full" / "history.zarr").n_committed == 2
