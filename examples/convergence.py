@@ -175,8 +175,8 @@ def main() -> None:
                                                str(args.out / key / mesh)))
         for fut in futures:
             fut.result()
-    text = (f"max_iterations={args.max_iterations} max_time={args.max_time} set={list(sets)}\n\n"
-            + table(args.out, plan))
+    text = (f"Runs in `{args.out.name}/`: max_iterations {args.max_iterations}, max_time "
+            f"{args.max_time}, case overrides {dict(sets) or 'none'}.\n\n" + table(args.out, plan))
     print(text)
     if args.doc:
         write_doc(args.doc, text, args.label)
