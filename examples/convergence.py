@@ -1,7 +1,7 @@
 """Convergence study of loop outcomes: mesh × database step (+ halved movement limits).
 
     python examples/convergence.py --out runs/convergence [--cases t6c1,t7c1,t7c6,t8c1]
-        [--meshes coarse,default,fine] [--steps 5,2,1] [--halved default:1]
+        [--meshes coarse,default,fine] [--steps 5,2,1] [--halved default:1[,coarse:5]]
         [--max-iterations 300] [--max-time T] [--jobs 2] [--doc docs/convergence.md]
         [--set interface.end_zone_mm=5] [--capacity]
 
@@ -140,7 +140,7 @@ def main() -> None:
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--meshes", default="coarse,default,fine")
     ap.add_argument("--steps", default="5,2,1")
-    ap.add_argument("--halved", default="default:1", help="MESH:STEP run with halved limits ('' = none)")
+    ap.add_argument("--halved", default="default:1", help="MESH:STEP[,MESH:STEP] runs with halved limits ('' = none)")
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--max-time", type=float, default=None)
     ap.add_argument("--set", action="append", default=[], help="dotted case key=number, e.g. "
@@ -157,8 +157,8 @@ def main() -> None:
     sets = tuple((k, float(v)) for k, v in (s.split("=", 1) for s in args.set))
     plan = [(c, m, float(st), False) for c in args.cases.split(",")
             for m in args.meshes.split(",") for st in args.steps.split(",")]
-    if args.halved:
-        m, st = args.halved.split(":")
+    for item in filter(None, args.halved.split(",")):
+        m, st = item.split(":")
         plan += [(c, m, float(st), True) for c in args.cases.split(",")]
     futures = []
     with ProcessPoolExecutor(args.jobs) as pool:
