@@ -86,6 +86,16 @@ def _within(lo, hi, *, lo_open=False, hi_open=False):
     return check
 
 
+def _every(instance, attribute, value):
+    if value < -1:
+        raise ValueError(f"must be >= -1 (-1 = never), got {value}")
+
+
+def _times(instance, attribute, value):
+    if any(not (math.isfinite(t) and t >= 0) for t in value):
+        raise ValueError(f"must be finite remodeling times >= 0, got {list(value)}")
+
+
 def _one_of(choices):
     def check(instance, attribute, value):
         if value not in choices:
@@ -205,6 +215,10 @@ class InterfaceSection:
                                 "until_resorbed: δ0, 0 once the site's ingrowth is below h_min",
                                 _one_of(INTERFERENCE_RULES))
 
+    end_zone_mm: float = _f(5.0, "mm", "sites this close to an interface end take the stresses "
+                            "at this distance from it (singular end points, docs/convergence.md); "
+                            "0 = nodal values", _within(0.0, 100.0))
+
     @property
     def tau_cap(self) -> float:
         """τ_cap in MPa as a number (inf for "none")."""
@@ -256,6 +270,11 @@ class RunSection:
     min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
                                     "Jacobian falls below this", _fraction)
     vtu_every: int = _f(1, "", "write the vtu/ series every N iterations (and at the last)", _positive)
+    report_times: tuple[float, ...] = _f((), "time", "remodeling times at which summary.json "
+                                         "reports the metrics (metrics.at_times)", _times)
+    capacity_every: int = _f(50, "", "load capacity (load-factor bisection) every N iterations, "
+                             "besides the first and the last; 0 = first and last only; -1 = never",
+                             _every)
 
 
 @attrs.frozen

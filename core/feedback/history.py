@@ -36,7 +36,10 @@ SITE_FIELDS = {
 SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
 ALL_CHUNKS = {"write_empty_chunks": True}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
-           "contact_iterations", "newton_rest", "newton_peak")
+           "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
+           "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+           "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor")
+"""Per-iteration scalars; the last six are the outcome series (``metrics.SERIES``, λ*)."""
 
 
 class History:
@@ -195,7 +198,8 @@ class History:
         row += [(f"surfaces/{sname}/{field}", np.asarray(val))
                 for sname, fields in rec.surfaces.items() for field, val in fields.items()]
         row += [("mesh_nodes", rec.mesh_nodes), ("status", STATUSES.index(rec.status))]
-        row += [(f"scalars/{name}", rec.scalars[name]) for name in SCALARS]
+        # a series the record does not carry (an iteration run outside run()) is stored as NaN
+        row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in SCALARS]
         self._write_row(i, row)
         if rec.reason:
             reasons = dict(g.attrs.get("reasons", {}))

@@ -16,6 +16,7 @@ from hipstab.core.fem.quality import check_quality
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
 
+from .ends import apply_end_zone
 from .sites import Sites, interference_now, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState
 
@@ -46,6 +47,7 @@ class Context:
     max_time: float
     quality_threshold: float = 0.2
     interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
+    end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
 
 
 def initial_state(ctx: Context, f_eff0: float) -> LoopState:
@@ -79,11 +81,12 @@ def _increments(ctx: Context, state: LoopState, result, dt: float, dt_max: float
     s = ctx.sites
     dh = np.zeros(len(s))
     clamped = 0
+    sx, sy = apply_end_zone(ctx.end_map, result.sigma_x), apply_end_zone(ctx.end_map, result.sigma_y)
     for g in range(len(s.groups)):
         idx = np.flatnonzero((s.group == g) & ~state.detached)
         if idx.size == 0:
             continue
-        h_new, n_clamped = ctx.increment(g, state.h[idx], result.sigma_x[idx], result.sigma_y[idx],
+        h_new, n_clamped = ctx.increment(g, state.h[idx], sx[idx], sy[idx],
                                          result.micromotion[idx], dt, dt_max)
         dh[idx] = np.asarray(h_new) - state.h[idx]
         clamped += int(n_clamped)

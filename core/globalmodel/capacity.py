@@ -1,0 +1,120 @@
+"""Load capacity: the largest multiple of the peak load the interface still carries.
+
+The capacity of a configuration (geometry, f_eff, interference) is the load factor λ* such
+that the two-state analysis (:func:`~hipstab.core.globalmodel.analysis.two_state_analysis`)
+with ``λ · loads`` finds
+equilibrium for λ < λ* and not above. It is found by bracketing (doubling from λ = 1, or
+halving below it) and bisection to a relative tolerance; the rest state does not depend on
+λ. λ* < 1 means the configuration fails under its own peak load.
+
+This is the limit the contact solver enforces (Coulomb f_eff·P per pair, with P the
+pressure under the load, plus ``max_slip``), unlike Σ S_max·A, which adds up the rest-state
+shear capacities of all sites as if they all reached them together and in one direction.
+
+>>> import numpy as np
+>>> bracket_and_bisect(lambda lam: lam < 2.7, lam_max=64.0, rtol=1e-3)[0]  # doctest: +ELLIPSIS
+2.69...
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+LAMBDA_MAX = 64.0
+"""Largest load factor tried; a configuration carrying more reports LAMBDA_MAX."""
+RTOL = 0.01
+"""Relative width of the final bisection bracket."""
+
+
+def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_MAX,
+                       rtol: float = RTOL, known_one: bool | None = None) -> tuple[float, int]:
+    """Largest λ in (0, lam_max] with ``ok(λ)`` (assumed monotone); (λ, calls made).
+
+    Returns the lower end of the final bracket (a λ that was shown to carry), 0.0 when even
+    λ = lam_max·2⁻²⁰ fails, ``lam_max`` when that carries. ``known_one`` skips the call
+    at λ = 1 when its outcome is already known.
+    """
+    calls = 0
+
+    def test(lam):
+        nonlocal calls
+        calls += 1
+        return ok(lam)
+
+    one = test(1.0) if known_one is None else known_one
+    if one:
+        lo, hi = 1.0, None
+        while lo < lam_max:
+            trial = min(2.0 * lo, lam_max)
+            if test(trial):
+                lo = trial
+            else:
+                hi = trial
+                break
+        if hi is None:
+            return lam_max, calls
+    else:
+        lo, hi = None, 1.0
+        for _ in range(20):
+            trial = 0.5 * hi
+            if test(trial):
+                lo = trial
+                break
+            hi = trial
+        if lo is None:
+            return 0.0, calls
+    while hi - lo > rtol * lo:
+        mid = 0.5 * (lo + hi)
+        if test(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo, calls
+
+
+def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
+                         max_slip: float = 1.0, known_one: bool | None = None,
+                         lam_max: float = LAMBDA_MAX, rtol: float = RTOL,
+                         warm: bool = False) -> dict:
+    """λ* of one configuration (see the module docstring).
+
+    Parameters as :func:`two_state_analysis` (f_eff per pair, interference δ in mm, loads
+    the peak-state nodal forces in N). Each trial λ is the peak state of
+    :func:`two_state_analysis` — one step from the rest state, slip measured from it,
+    failure when the solver finds no equilibrium or the slip exceeds ``max_slip`` — on one
+    factorisation of the geometry. With ``warm`` (continuation) a trial starts its Newton
+    iteration from the forces of the largest λ shown to carry so far instead of the rest
+    state's: the same problem, a closer starting point. Returns ``{"factor": λ*,
+    "analyses": n, "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
+    """
+    from ..contact.condensed import Condensation
+    from ..contact.solver import solve_contact
+    from ..fem.assembly import stiffness
+
+    m = len(geometry.interface)
+    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    f = np.asarray(loads, float).ravel()
+    E, nu = geometry.element_materials()
+    pairs = geometry.interface.pairs
+    system = Condensation(stiffness(geometry.mesh, E, nu, geometry.axisymmetric),
+                          geometry.fixed_dofs, pairs, geometry.mesh.nodes)
+    rest = solve_contact(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
+    if not rest.converged:
+        return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
+    T = pairs.operators(len(f))[1]
+    best = {"lam": 0.0, "state": rest}
+
+    def ok(lam: float) -> bool:
+        start = best["state"] if warm else rest
+        cur = solve_contact(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
+                            z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
+        carried = cur.converged and np.abs(T @ (cur.u - rest.u)).max(initial=0.0) <= max_slip
+        if carried and lam > best["lam"]:
+            best.update(lam=lam, state=cur)
+        return bool(carried)
+
+    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one)
+    return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
