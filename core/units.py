@@ -33,6 +33,9 @@ SCALAR_UNITS = {
     "time": TIME, "dt": TIME, "dt_scale": "1", "clamped": "count", "t_global_s": "s",
     "t_local_s": "s", "worst_jacobian": "1", "contact_iterations": "count",
     "newton_rest": "count", "newton_peak": "count",
+    "calcar_resorption_mm2": "mm^2", "lateral_corner_resorption_mm2": "mm^2",
+    "interface_resorbed_medial_mm": "mm", "interface_resorbed_lateral_mm": "mm",
+    "interface_shear_capacity_N": "N", "load_factor": "1 (multiple of the case's peak load)",
 }
 """Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
 
