@@ -48,14 +48,12 @@ class History:
     def __init__(self, group: zarr.Group, path: Path):
         self.group, self.path = group, path
         self._arrays: dict[str, zarr.Array] = {}
-        self._writer = None  # background writer of write_behind(), created on first use
-        self._pending = None
 
     def _array(self, name: str) -> zarr.Array:
         """The array ``name``, opened once (opening reads its metadata from disk)."""
         a = self._arrays.get(name)
-        if a is None:
-            a = self._arrays[name] = self.group[name]
+        if a is None:  # every chunk stored, also one equal to the fill value (see create)
+            a = self._arrays[name] = self.group[name].with_config({"write_empty_chunks": True})
         return a
 
     @classmethod
@@ -161,33 +159,6 @@ class History:
         if c[n:].any():
             raise InputError("committed rows are not contiguous (store damaged)", file=str(self.path))
         return n
-
-    def write_behind(self, rec: IterationRecord) -> None:
-        """Queue ``rec`` to be written (in order, by one background thread) while the caller
-        goes on with the next iteration; :meth:`flush` waits for it. A failed write is raised
-        by the next call or by ``flush``. Rows still count only once committed, so a killed
-        run loses at most the rows in flight and resumes as before."""
-        from concurrent.futures import ThreadPoolExecutor
-
-        self.flush()
-        if self._writer is None:
-            self._writer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hipstab-history")
-        self._pending = self._writer.submit(self.write, rec)
-
-    def flush(self) -> None:
-        """Wait for the queued row (if any); raise its error."""
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            pending.result()
-
-    def close(self) -> None:
-        """Flush and stop the background writer."""
-        try:
-            self.flush()
-        finally:
-            if self._writer is not None:
-                self._writer.shutdown(wait=True)
-                self._writer = None
 
     def write(self, rec: IterationRecord) -> None:
         """Write one iteration's row, then mark it committed."""

@@ -100,15 +100,11 @@ def iteration_metrics(geometry0, nodes0: np.ndarray, nodes_now: np.ndarray, site
     iteration's accepted move; ``sites`` the iteration's site fields (``h``, ``detached``,
     ``s_max`` in MPa, ``x``, ``y``).
     """
-    surfs = geometry0.surfaces
+    def lost(role):  # by the role the global model gives its surfaces (core names none)
+        return float(sum(resorbed_area(nodes0[sf.nodes], nodes_now[sf.nodes], sf.normals)
+                         for sf in geometry0.surfaces_with_role(role).values()))
 
-    def lost(name):
-        if name not in surfs:
-            return 0.0
-        nodes = surfs[name].nodes
-        return resorbed_area(nodes0[nodes], nodes_now[nodes], surfs[name].normals)
-
-    calcar = lost("calcar") if "calcar" in surfs else lost("bone_top")
+    calcar = lost("calcar")
     mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])
     lengths = interface_length(np.asarray(side), np.asarray(s), sites["x"], sites["y"], mask)
     if geometry0.axisymmetric:

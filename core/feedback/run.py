@@ -76,7 +76,7 @@ class _HistoryObserver:
 
     @hookimpl
     def hipstab_iteration(self, state):
-        self.history.write_behind(state)  # overlaps the next iteration; flushed by _loop
+        self.history.write(state)
 
 
 def _replay(ctx: Context, geometry, history: History, n: int):
@@ -126,9 +126,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
                 if state.time >= ctx.max_time:
                     status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
                     break
-        history.flush()
     finally:
-        history.close()  # rows written behind the loop: all committed (or the error raised)
         observers.close()  # a live display stops even when the run ends by an error
     history.group.attrs.update({"final_status": status, "final_reason": reason})
     from .summary import write_outputs

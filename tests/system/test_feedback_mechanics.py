@@ -178,9 +178,9 @@ def test_a_plugin_observer_sees_every_iteration(tmp_path):
     assert [i for i, _ in seen] == [1, 2, 3] == list(range(1, s["iterations"] + 1))
 
 
-def test_history_written_behind_the_loop_keeps_order_and_reports_errors(tmp_path, monkeypatch):
-    """Rows are written by a background thread: every row is committed by the end of a run,
-    in order, and a failed write stops the run with that error (rows before it committed)."""
+def test_history_rows_in_order_and_a_failed_write_stops_the_run(tmp_path, monkeypatch):
+    """Every row is committed by the end of a run, in order; a failed write stops the run with
+    that error, the rows before it committed."""
     s = run(make_case(n=4), tmp_path / "ok", increment=grow_or_resorb, quiet=True)
     h = History.open(tmp_path / "ok" / "history.zarr")
     assert h.n_committed == s["iterations"] == 4
