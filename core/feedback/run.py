@@ -32,7 +32,8 @@ HISTORY = "history.zarr"
 
 def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
           increment: Callable | None = None):
-    """(context, initial geometry) of a case; ``increment`` overrides the lookups (tests)."""
+    """(context, initial geometry) of a case; ``increment(g, h, sx, sy, M, dt, dt_max)`` overrides
+    the lookups (tests)."""
     case = resolved.case
     model = resolved.global_model
     geometry = model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
@@ -42,7 +43,6 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         from .lookups import make_increment
 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
-    increment = _with_dt_max(increment)
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
@@ -54,20 +54,6 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
                                        case.interface.end_zone_mm))
     return ctx, geometry
-
-
-def _with_dt_max(increment: Callable) -> Callable:
-    """An ``increment(g, h, sx, sy, M, dt)`` of the older six-argument form, accepting the
-    loop's ``dt_max`` (the largest Δt it may still ask for) and ignoring it."""
-    import inspect
-
-    try:
-        params = inspect.signature(increment).parameters.values()
-    except (TypeError, ValueError):
-        return increment
-    if any(p.kind is p.VAR_POSITIONAL for p in params) or len(params) >= 7:
-        return increment
-    return lambda g, h, sx, sy, m, dt, dt_max=None: increment(g, h, sx, sy, m, dt)
 
 
 class _HistoryObserver:

@@ -28,7 +28,7 @@ max_iterations = {n}
 TIMING = {"t_global_s", "t_local_s"}
 
 
-def grow_or_resorb(g, h, sx, sy, m, dt):
+def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
     rate = np.where(sy < 0, 2e-4, -2e-4) * np.clip(1 - m / 0.1, 0, 1) ** (sy < 0)
     return np.clip(h + rate * dt, 0.02, 0.48), 0
 

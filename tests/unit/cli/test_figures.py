@@ -26,7 +26,7 @@ max_iterations = 3
 """
 
 
-def grow_or_resorb(g, h, sx, sy, m, dt):
+def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
     return np.clip(h + np.where(sy < 0, 2e-4, -2e-4) * dt, 0.02, 0.48), 0
 
 

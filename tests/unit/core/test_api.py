@@ -69,7 +69,7 @@ def test_open_run_gives_read_only_arrays_with_units(tmp_path):
                  '[[interface.segments]]\nmodel = "screw"\ninitial_ingrowth_mm = 0.25\n'
                  '[run]\nmax_iterations = 2\n')
 
-    def grow(g, h, sx, sy, m, dt):
+    def grow(g, h, sx, sy, m, dt, dt_max=None):
         return np.clip(h + 1e-4 * dt, 0.02, 0.48), 0
 
     run(case, tmp_path / "r", quiet=True, increment=grow)
