@@ -387,7 +387,7 @@ def render(data, rows, ds_list):
                   "are indicative only.", ""]
     summary_at = len(lines)
     lines += OPTIONS.splitlines() + [""]
-    flips = _table1(lines, res, rows, ds_list, dflt, tally, step)
+    _table1(lines, res, rows, ds_list, dflt, tally, step)
     _ds_study(lines, res, ds_list, rows)
     _fig13(lines, res, ds_list, dflt, tally)
     _fig14(lines, res, tally)

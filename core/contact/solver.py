@@ -145,7 +145,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         default zero.
     """
     t0 = time.perf_counter()
-    m, k, n = system.m, system.k, system.n
+    m, k = system.m, system.k
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
     mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
     if np.any(mu < 0):

@@ -136,7 +136,6 @@ def _draw_model(ax, geometry0, data: dict, mag: float, label: bool = False) -> N
     n0, n1 = data["n0"], data["n1"]
     stem = boundary_edges(mesh.elements[mesh.region_mask("stem")])
     bone = boundary_edges(mesh.elements[mesh.region_mask("bone")])
-    from matplotlib.patches import Patch
 
     stem_el = mesh.elements[mesh.region_mask("stem")][:, [0, 1, 2, 3]]
     from matplotlib.collections import PolyCollection

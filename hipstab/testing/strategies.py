@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import attrs
 from hypothesis import assume
 from hypothesis import strategies as st
 
