@@ -278,22 +278,34 @@ def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, 
     system, for the states the semismooth Newton does not solve: its stages all cycle (seen
     with large μ on the few pairs still in contact, Table 7 bead cases once most sites have
     detached, where Coulomb's law need not have one solution), or it sees signs of a missing
-    equilibrium, which only the reference's verdict turns into a reported failure. Its result
-    is reported as it is; a state it cannot solve keeps the Newton iteration's reason."""
-    from .uzawa import solve_contact_uzawa
+    equilibrium, which only the reference's verdict turns into a reported failure. The
+    reference runs on the interface (:func:`.uzawa.solve_contact_uzawa_condensed`, the same
+    iterations for a dense (2m + k) inner system) and, when its inner iteration stalls —
+    as it does where no equilibrium exists, since the stem cannot slide away in the pair
+    forces — on the full system. Its result is reported as it is; a
+    state it cannot solve keeps the Newton iteration's reason."""
+    from .uzawa import solve_contact_uzawa, solve_contact_uzawa_condensed
 
     t0 = time.perf_counter()
-    state = solve_contact_uzawa(system.K, f, system.fixed, system.pairs, g0, mu, u_ref=u_ref,
-                                lam0=lam0, z0=z0, max_slip=max_slip, tol_gap=tol_gap,
-                                tol_force=tol_force)
+    kw = dict(u_ref=u_ref, lam0=lam0, z0=z0, max_slip=max_slip, tol_gap=tol_gap, tol_force=tol_force)
+    # the same algorithm on the interface first; the full system only when its inner
+    # iteration stalls (its verdicts — converged, capacity exceeded — are the full one's)
+    state = solve_contact_uzawa_condensed(system, f, g0, mu, **kw)
+    full = not state.converged and "converge" in state.reason
+    if full:
+        state = solve_contact_uzawa(system.K, f, system.fixed, system.pairs, g0, mu, **kw)
     timings = {**failed.timings, "contact_s": failed.timings["contact_s"] + time.perf_counter() - t0,
-               "fallback": 1, "fallback_iterations": state.iterations}
+               "fallback": 1, "fallback_full": int(full), "fallback_iterations": state.iterations}
     if not state.converged and "converge" in state.reason:
         return attrs.evolve(failed, timings=timings)
-    r = np.concatenate([state.force_n, state.force_t])   # [λ; −z] with force_t = −z
-    fr = free_dofs(system.n, system.fixed)
-    rigid = np.linalg.lstsq(system.R[fr], (state.u - system.particular(f + system.B.T @ r))[fr],
-                            rcond=None)[0] if system.k else np.zeros(0)
+    rigid = state.rigid
+    if full and system.k:
+        r = np.concatenate([state.force_n, state.force_t])   # [λ; −z] with force_t = −z
+        fr = free_dofs(system.n, system.fixed)
+        rigid = np.linalg.lstsq(system.R[fr], (state.u - system.particular(f + system.B.T @ r))[fr],
+                                rcond=None)[0]
+    elif not system.k:
+        rigid = np.zeros(0)
     return attrs.evolve(state, rigid=rigid, iterations=failed.iterations + state.iterations, timings=timings,
                         reason=state.reason if not state.converged else "converged (fallback: "
                         "augmented Lagrangian after the semismooth stages cycled)")

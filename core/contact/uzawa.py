@@ -45,7 +45,7 @@ import scipy.sparse.linalg as spla
 from ..fem.solve import free_dofs
 from .pairs import ContactPairs
 
-from .solver import OPEN, SLIP, STICK, ContactState
+from .solver import OPEN, SLIP, STICK, ContactState, _newton_step
 
 STALL_TOL = 1e-5
 """Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
@@ -181,3 +181,126 @@ def solve_contact_uzawa(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs:
             z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
             return result("converged", True, outer)
     return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer)
+
+
+def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.ndarray,
+                                  u_ref: np.ndarray | None = None, lam0: np.ndarray | None = None,
+                                  z0: np.ndarray | None = None, max_slip: float = 1.0,
+                                  tol_gap: float = 1e-7, tol_force: float = 1e-9,
+                                  rho_factor: float = 1.0, max_outer: int = 600,
+                                  max_newton: int = 50) -> ContactState:
+    """:func:`solve_contact_uzawa`'s algorithm on a :class:`~.condensed.Condensation`.
+
+    The same outer iteration (multiplier updates, the under-relaxed fixed point on the
+    Coulomb bound, the same ρ, tolerances, failure rules and result); only the inner
+    problem is solved on the interface. For fixed (λ̄, z̄, b) the inner equilibrium
+    K u = f + Gᵀλ(u) − Tᵀz(u) with u = K⁺(f + Bᵀr) + Rα is the system of 2m + k equations
+
+        λ = max(0, λ̄ − ρ g),   z = proj_[−b, b](z̄ + ρ s),   Rᵀ(f + Bᵀ r) = 0
+
+    in the pair forces r = [λ; −z] and rigid amplitudes α (its solution is the full inner
+    problem's, which is unique when the stem is restrained), solved by semismooth Newton with
+    backtracking on ½|F|² — a dense (2m + k) system per step instead of a sparse
+    refactorisation of the whole model. A state whose inner iteration stalls is reported as
+    not converged (reason "... inner ..."), for the caller to hand to the full solver.
+    """
+    t0 = time.perf_counter()
+    m, k = system.m, system.k
+    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    f = np.asarray(f, float).ravel()
+    pairs = system.pairs
+    W, BR = system.W, system.BR
+    Kd = system.K.diagonal()
+    c = float(np.mean(np.abs(Kd[np.concatenate([2 * pairs.bone, 2 * pairs.bone + 1])])))
+    rho = rho_factor * c
+    fscale = max(np.abs(np.delete(f, system.fixed)).max(initial=0.0),
+                 c * max(np.abs(g0).max(initial=0.0), 1e-6))
+    d0 = system.B @ system.particular(f)
+    sref = np.zeros(m) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:]
+    Rf = system.R.T @ f
+    Dd = np.hstack([W[:, :m], -W[:, m:], BR])       # d = d0 + Dd x, x = [λ, z, α]
+    Dg, Ds = Dd[:m], Dd[m:]
+    E_rows = np.hstack([BR[:m].T, -BR[m:].T, np.zeros((k, k))])
+    eye = np.arange(m)
+    lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
+    z_bar = np.zeros(m) if z0 is None else np.asarray(z0, float).copy()
+    x = np.concatenate([lam_bar, z_bar, np.zeros(k)])
+    timings = {"factorisation_s": 0.0, "newton_steps": 0}
+
+    def inner(x, b):
+        d = d0 + Dd @ x
+        g, s = g0 + d[:m], d[m:] - sref
+        a, w = lam_bar - rho * g, z_bar + rho * s
+        A, S = a > 0, np.abs(w) <= b
+        F = np.concatenate([x[:m] - np.maximum(a, 0.0), x[m:2 * m] - np.clip(w, -b, b),
+                            Rf + E_rows[:, :2 * m] @ x[:2 * m]])
+        return F, (g, s, A, S)
+
+    def jacobian(A, S):
+        J = np.zeros((2 * m + k, 2 * m + k))
+        J[:m] = np.where(A[:, None], rho * Dg, 0.0)
+        J[eye, eye] += 1.0
+        J[m:2 * m] = np.where(S[:, None], -rho * Ds, 0.0)
+        J[m + eye, m + eye] += 1.0
+        J[2 * m:] = E_rows
+        return J
+
+    def result(reason, ok, it, x):
+        lam, z, al = lam_bar.copy(), z_bar.copy(), x[2 * m:].copy()
+        u = system.displacement(f, np.concatenate([lam, -z]), al)   # the forces reported
+        d = system.B @ u
+        gap, slip = g0 + d[:m], d[m:] - sref
+        code = np.where(lam <= 0.0, OPEN, np.where(np.abs(slip) <= 10 * tol_gap, STICK, SLIP))
+        timings["contact_s"] = time.perf_counter() - t0
+        return ContactState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
+                            area=pairs.area, converged=ok, reason=reason, iterations=it,
+                            timings=dict(timings), rigid=al)
+
+    b = mu * lam_bar
+    for outer in range(1, max_outer + 1):
+        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
+        b = (1.0 - omega) * b + omega * mu * lam_bar
+        F, aux = inner(x, b)
+        phi = 0.5 * F @ F
+        for _ in range(max_newton):
+            if np.abs(F).max(initial=0.0) <= tol_force * fscale:  # forces, N
+                break
+            dx, _ = _newton_step(jacobian(aux[2], aux[3]), F)
+            timings["newton_steps"] += 1
+            step = 1.0
+            while True:
+                xt = x + step * dx
+                Ft, auxt = inner(xt, b)
+                phit = 0.5 * Ft @ Ft
+                if phit <= (1.0 - 1e-4 * step) * phi or step < 1.0 / 64:
+                    break
+                step *= 0.5
+            if phit >= phi:
+                if np.abs(F).max(initial=0.0) <= STALL_TOL * fscale:
+                    break          # round-off floor, as in the full solver's inner loop
+                xt = x + dx        # stalled at a kink of the merit: the full step
+                Ft, auxt = inner(xt, b)
+                phit = 0.5 * Ft @ Ft
+            x, F, aux, phi = xt, Ft, auxt, phit
+            if np.abs(aux[1]).max(initial=0.0) > 10 * max_slip:
+                lam_bar, z_bar = x[:m].copy(), x[m:2 * m].copy()
+                return result("no equilibrium: friction capacity exceeded — the stem slides "
+                              f"beyond {10 * max_slip:g} mm (all pairs slip or open, the stem's "
+                              "rigid-body motion is unrestrained)", False, outer, x)
+        else:
+            return result(f"inner Newton iteration did not converge in {max_newton} steps",
+                          False, outer, x)
+        lam, z = x[:m], x[m:2 * m]
+        change = max(np.abs(lam - lam_bar).max(initial=0.0), np.abs(z - z_bar).max(initial=0.0))
+        bound_change = np.abs(mu * lam - b).max(initial=0.0)
+        lam_bar, z_bar = lam.copy(), z.copy()
+        if change <= rho * tol_gap and bound_change <= rho * tol_gap:
+            slip = np.abs(aux[1]).max(initial=0.0)
+            if slip > max_slip:
+                return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer, x)
+            z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
+            return result("converged", True, outer, x)
+    return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer, x)

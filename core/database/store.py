@@ -37,7 +37,8 @@ from hipstab.core.database.grid import StressGrid, TimeGrid
 from hipstab.core.database.identity import FORMAT, check_matches
 from hipstab.core.errors import InputError
 
-STATUS_CODES = {"equilibrium": 0, "full": 1, "resorbed": 2, "step_limit": 3, "time_limit": 4}
+STATUS_CODES = {"equilibrium": 0, "full": 1, "resorbed": 2, "step_limit": 3, "time_limit": 4,
+                "unmeshable": 5}
 """Stop reasons of the local simulation as stored in ``status``; −1 means not computed."""
 STATUS_NAMES = {v: k for k, v in STATUS_CODES.items()}
 

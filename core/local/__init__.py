@@ -26,7 +26,7 @@ from hipstab.core.remodeling import RemodelingLaw
 
 __all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition", "supported_walls"]
 
-STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit")
+STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit", "unmeshable")
 SAMPLING_DEPTH_MM = 0.0025
 """Default d_s (mm), chosen by the study in docs/reproduction.md: from 10 to 5 to 2.5 to
 1.25 µm the slot's Table 1 rows without a corner cavity move by ≤ 16, ≤ 6, ≤ 3 µm, and the
@@ -125,7 +125,10 @@ def simulate(model, sigma_x: float, sigma_y: float, h0: float, wall: str = "roll
     Returns
     -------
     LocalResult
-        Status ``equilibrium`` | ``full`` | ``resorbed`` | ``step_limit`` | ``time_limit``.
+        Status ``equilibrium`` | ``full`` | ``resorbed`` | ``step_limit`` | ``time_limit`` |
+        ``unmeshable`` (the moved front folded onto itself or across the cell — seen where a
+        resorbing front wraps round a bead — so the cell of the last step cannot be meshed;
+        the trajectory ends at that step, its stimulus is the one before it).
 
     Raises
     ------

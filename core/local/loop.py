@@ -96,10 +96,12 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
             states = [surface_state(sol, r) for r in runs]
             stims = [surface_stimulus(sol, x, n, settings.sampling_depth_mm, mat, law, stimulus_fn)
                      for x, n in states]
-        except ValueError:
-            if status is None:      # an unmeshable cell mid-run is a bug, not a result
-                raise
-            break                   # a stopped front past its bound: keep the last stimulus
+        except ValueError as exc:
+            if status is None and not (steps and str(exc).startswith("Mesh:")):
+                raise               # an initial cell that cannot be meshed is a bug
+            if status is None:      # the last move folded the front: it ends there
+                status = "unmeshable"
+            break                   # keep the last stimulus
         stimulus = stims[0]
         if status is not None:      # stopped after the last move: stimulus now on the final front
             break

@@ -152,3 +152,73 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     r = np.concatenate([fb.force_n, fb.force_t])
     # to the reference solver's own equilibrium tolerance
     assert np.allclose(system.displacement(f, r, fb.rigid), fb.u, rtol=0, atol=1e-5 * np.abs(fb.u).max())
+
+
+@pytest.mark.parametrize("mu_kind", ["uniform", "interlocked"])
+def test_condensed_reference_solver_is_the_full_one(setup, mu_kind):
+    """The augmented-Lagrangian reference on the interface (the fallback's first try) runs
+    the full solver's algorithm: the same outer iterations and the same states."""
+    from hipstab.core.contact.uzawa import solve_contact_uzawa_condensed
+
+    _, g, K, system, f = setup
+    m, pr = system.m, g.interface.pairs
+    mu = np.ones(m) if mu_kind == "uniform" else np.where(np.arange(m) % 3 == 0, 50.0, 0.8)
+    full_rest = solve_contact_uzawa(K, np.zeros_like(f), g.fixed_dofs, pr, -0.01, mu)
+    full_peak = solve_contact_uzawa(K, f, g.fixed_dofs, pr, -0.01, mu, u_ref=full_rest.u,
+                                    lam0=full_rest.force_n, z0=-full_rest.force_t)
+    rest = solve_contact_uzawa_condensed(system, np.zeros_like(f), -0.01, mu)
+    peak = solve_contact_uzawa_condensed(system, f, -0.01, mu, u_ref=rest.u, lam0=rest.force_n,
+                                         z0=-rest.force_t)
+    for new, old in ((rest, full_rest), (peak, full_peak)):
+        assert new.converged and old.converged, (new.reason, old.reason)
+        assert abs(new.iterations - old.iterations) <= 2, (new.iterations, old.iterations)
+        assert np.abs(new.pressure - old.pressure).max() < 1e-3
+        assert np.abs(new.shear - old.shear).max() < 1e-3
+        # the full solver reports its primal u, this one u of the reported forces: they
+        # differ by the constraint tolerance (1e-7 mm), through the stem's rigid motion
+        assert np.abs(new.u - old.u).max() < max(1e-6, 1e-5 * np.abs(old.u).max())
+        # open sets away from the open/closed margin (stick/slip is told apart by a 1e-6 mm
+        # slip, below the u difference above)
+        loaded = np.maximum(new.pressure, old.pressure) > 1e-3
+        assert np.array_equal(new.status_code[loaded] == 0, old.status_code[loaded] == 0)
+    # its rigid amplitudes reproduce u
+    r = np.concatenate([peak.force_n, peak.force_t])
+    assert np.allclose(system.displacement(f, r, peak.rigid), peak.u, rtol=0,
+                       atol=1e-5 * np.abs(peak.u).max())
+
+
+def test_no_equilibrium_is_never_reported_as_converged(setup):
+    """A load far beyond what μ = 0.05 carries: the full reference slides away (capacity
+    exceeded); the interface reference cannot equilibrate it either and says so; and
+    solve_contact reports the failure, never a state."""
+    from hipstab.core.contact.uzawa import solve_contact_uzawa_condensed
+
+    _, g, K, system, f = setup
+    mu, pr = np.full(system.m, 0.05), g.interface.pairs
+    rest = solve_contact(system, np.zeros_like(f), -0.001, mu, pr.area)
+    assert rest.converged
+    start = dict(u_ref=rest.u, lam0=rest.force_n, z0=-rest.force_t)
+    full = solve_contact_uzawa(K, 50.0 * f, g.fixed_dofs, pr, -0.001, mu, **start)
+    assert not full.converged and "friction capacity exceeded" in full.reason, full.reason
+    iface = solve_contact_uzawa_condensed(system, 50.0 * f, -0.001, mu, **start)
+    assert not iface.converged
+    c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
+    assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
+
+
+def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(setup, monkeypatch):
+    import hipstab.core.contact.solver as solver
+    import hipstab.core.contact.uzawa as uzawa
+
+    _, g, _, system, f = setup
+    mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
+    rest, peak = _states(system, g, f, mu)
+    monkeypatch.setattr(solver, "RHO_STAGES", ())
+    real = uzawa.solve_contact_uzawa_condensed
+    monkeypatch.setattr(uzawa, "solve_contact_uzawa_condensed",
+                        lambda *a, **k: real(*a, **{**k, "max_newton": 0}))
+    pr = g.interface.pairs
+    fb = solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
+                              z0=-rest.force_t, alpha0=rest.rigid)
+    assert fb.converged and fb.timings["fallback_full"] == 1
+    assert np.abs(fb.pressure - peak.pressure).max() < 0.05

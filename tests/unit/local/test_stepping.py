@@ -26,3 +26,19 @@ def test_reversal_across_a_rest_counts_once():
     for d in (1e-4, 1e-18, -1e-18, -1e-4):
         ctrl.accept(1.0, d, -1e-5)
     assert ctrl.scale == 0.5 * 1.0
+
+
+def test_a_front_that_folds_ends_the_trajectory_as_unmeshable():
+    """The bead's resorbing front wraps round the bead at σ = (−5, 2) MPa from h0 = 0.25 mm
+    until its cell cannot be meshed: the trajectory ends there with its own status (it used
+    to raise and stop the database build), and h_b is still a valid ingrowth."""
+    import numpy as np
+
+    from hipstab.core.local import LocalSettings, simulate
+    from hipstab.core.registry import get_registry
+
+    bead = get_registry().local_model("bead")()
+    res = simulate(bead, -5.0, 2.0, 0.25, "roller", LocalSettings(), t_end=1e6)
+    assert res.status == "unmeshable"
+    assert res.steps > 100 and len(res.h_b) == res.steps + 1
+    assert np.all(np.isfinite(res.h_b)) and bead.h_min <= res.h_b[-1] <= bead.h_max
