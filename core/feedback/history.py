@@ -2,10 +2,15 @@
 
 Layout: ``sites/<field>`` (R, m), ``surfaces/<name>/<field>`` (R, k[, 2]),
 ``mesh_nodes`` (R, N, 2), ``scalars/<name>`` (R,), ``status`` (R,) int8 and ``committed``
-(R,) bool, with R = max_iterations and row i = iteration i + 1. Every array is chunked one
-row per chunk. A row counts as written only once ``committed[i]`` is set, which is done
-last; a killed run resumes after its last committed row. Attributes hold the case
-(``case_json``), versions, the site layout and the stop reasons.
+(R,) bool, with R = max_iterations and row i = iteration i + 1. Every array is chunked
+:data:`ROWS_PER_CHUNK` rows per chunk (stores written before 2026-12-15: one row per chunk;
+both are read and resumed). Rows are kept in memory until their chunk is complete or the
+run ends (:meth:`History.flush`), then each array's block is written in one chunk write — a
+row of ~50 small arrays cost ~50 ms as one file per array and row. A row counts as written
+only once ``committed[i]`` is set, which is done last; chunk files are replaced atomically,
+so a killed run loses at most the rows not yet flushed and resumes after its last committed
+row (recomputing the rest bit for bit). Attributes hold the case (``case_json``), versions,
+the site layout and the stop reasons.
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "wors
            "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
            "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor")
 """Per-iteration scalars; the last six are the outcome series (``metrics.SERIES``, λ*)."""
+ROWS_PER_CHUNK = 10
+"""Rows per chunk of a new store: also how many iterations a kill can cost at most."""
 
 
 class History:
@@ -48,6 +55,11 @@ class History:
     def __init__(self, group: zarr.Group, path: Path):
         self.group, self.path = group, path
         self._arrays: dict[str, zarr.Array] = {}
+        self._pending: list[tuple[int, list[tuple[str, Any]], str]] = []
+
+    @property
+    def rows_per_chunk(self) -> int:
+        return int(self.group["committed"].chunks[0])
 
     def _array(self, name: str) -> zarr.Array:
         """The array ``name``, opened once (opening reads its metadata from disk)."""
@@ -69,23 +81,24 @@ class History:
         g = zarr.open_group(str(tmp), mode="w-")
         g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
                         "all_chunks_written": True})
+        c = max(1, min(ROWS_PER_CHUNK, rows))
         for name, dt in SITE_FIELDS.items():
             fill = -1 if dt == "i1" else np.nan
-            g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(1, n_sites), dtype=dt,
+            g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(c, n_sites), dtype=dt,
                            fill_value=fill, config=ALL_CHUNKS)
         for sname, k in surfaces.items():
             for field, width in SURFACE_FIELDS.items():
                 shape = (rows, k, width) if width else (rows, k)
-                g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(1,) + shape[1:],
+                g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(c,) + shape[1:],
                                dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
-        g.create_array("mesh_nodes", shape=(rows, n_nodes, 2), chunks=(1, n_nodes, 2), dtype="f8",
+        g.create_array("mesh_nodes", shape=(rows, n_nodes, 2), chunks=(c, n_nodes, 2), dtype="f8",
                        fill_value=np.nan, config=ALL_CHUNKS)
         for name in SCALARS:
-            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(1,), dtype="f8", fill_value=np.nan,
+            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(c,), dtype="f8", fill_value=np.nan,
                            config=ALL_CHUNKS)
-        g.create_array("status", shape=(rows,), chunks=(1,), dtype="i1", fill_value=-1,
+        g.create_array("status", shape=(rows,), chunks=(c,), dtype="i1", fill_value=-1,
                        config=ALL_CHUNKS)
-        g.create_array("committed", shape=(rows,), chunks=(1,), dtype="bool", fill_value=False,
+        g.create_array("committed", shape=(rows,), chunks=(c,), dtype="bool", fill_value=False,
                        config=ALL_CHUNKS)
         rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
         _write_units(g, surfaces, rate_K)
@@ -130,7 +143,7 @@ class History:
         for name in self.array_names():
             arr = self.group[name]
             for i in range(min(n, arr.shape[0])):
-                key = "/".join(["c", str(i)] + ["0"] * (arr.ndim - 1))  # one chunk per row
+                key = "/".join(["c", str(i // arr.chunks[0])] + ["0"] * (arr.ndim - 1))
                 if name in stored and not (self.path / name / key).is_file():
                     raise InputError(f"truncated history: the chunk of row {i} (iteration "
                                      f"{i + 1}) is missing", file=str(self.path / name), field=name)
@@ -161,9 +174,9 @@ class History:
         return n
 
     def write(self, rec: IterationRecord) -> None:
-        """Write one iteration's row, then mark it committed."""
+        """Take one iteration's row; it is written and committed with its chunk's last row
+        (or by :meth:`flush`)."""
         i = rec.iteration - 1
-        g = self.group
         row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
                for name in SITE_FIELDS]
         row += [(f"surfaces/{sname}/{field}", np.asarray(val))
@@ -171,24 +184,36 @@ class History:
         row += [("mesh_nodes", rec.mesh_nodes), ("status", STATUSES.index(rec.status))]
         # a series the record does not carry (an iteration run outside run()) is stored as NaN
         row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in SCALARS]
-        self._write_row(i, row)
-        if rec.reason:
-            reasons = dict(g.attrs.get("reasons", {}))
-            reasons[str(rec.iteration)] = rec.reason
-            g.attrs["reasons"] = reasons
-        self._array("committed")[i] = True
+        if self._pending and self._pending[-1][0] != i - 1:
+            raise ValueError(f"history rows must be written in order: row {i} after "
+                             f"{self._pending[-1][0]}")
+        self._pending.append((i, [(name, np.array(value, copy=True)) for name, value in row],
+                              rec.reason))
+        if (i + 1) % self.rows_per_chunk == 0 or i + 1 == self.group["committed"].shape[0]:
+            self.flush()
 
-    def _write_row(self, i: int, row: list[tuple[str, Any]]) -> None:
-        """Write row ``i`` of every named array; all writes have finished when this returns.
+    def flush(self) -> None:
+        """Write the rows taken so far, then mark them committed (a no-op with none).
 
-        The writes are issued together on zarr's event loop (one round trip instead of one per
-        array: half the CPU time of a row)."""
-        arrays = [(self._array(name), value) for name, value in row]
+        Each array's rows go in one write (a chunk, or the rest of one), all arrays' writes
+        issued together on zarr's event loop; the commit markers are written after them."""
+        if not self._pending:
+            return
+        i0, i1 = self._pending[0][0], self._pending[-1][0] + 1
+        names = [name for name, _ in self._pending[0][1]]
+        blocks = [(self._array(name), np.stack([row[k][1] for _, row, _ in self._pending]))
+                  for k, name in enumerate(names)]
 
         async def write_all():
-            await asyncio.gather(*(arr._async_array.setitem(i, value) for arr, value in arrays))
+            await asyncio.gather(*(arr._async_array.setitem(slice(i0, i1), value)
+                                   for arr, value in blocks))
 
         sync(write_all())
+        new = {str(i + 1): reason for i, _, reason in self._pending if reason}
+        if new:
+            self.group.attrs["reasons"] = {**dict(self.group.attrs.get("reasons", {})), **new}
+        self._array("committed")[i0:i1] = True
+        self._pending.clear()
 
     def site(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n

@@ -113,6 +113,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
                     status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
                     break
     finally:
+        history.flush()    # rows held for their chunk: written, also when the run ends by an error
         observers.close()  # a live display stops even when the run ends by an error
     history.group.attrs.update({"final_status": status, "final_reason": reason})
     from .summary import write_outputs

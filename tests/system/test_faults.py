@@ -54,12 +54,15 @@ def _history(path):
 
 
 def test_disk_full_mid_run_is_one_line_and_the_run_resumes(case, tmp_path, monkeypatch, capsys):
+    import hipstab.core.feedback.history as history_module
+
     assert main(["run", str(case), "--out", str(tmp_path / "ref"), "--quiet"]) == 0
     real_put, calls = zarr_local._put, {"n": 0}
+    monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 2)  # rows 0-1 in c/0, 2-3 in c/1
 
     def filling_up(path, value, exclusive=False):
-        if "history.zarr" in str(path) and "/c/2" in str(path).replace(os.sep, "/"):
-            calls["n"] += 1  # the disk is full from the third history row on
+        if "history.zarr" in str(path) and "/c/1" in str(path).replace(os.sep, "/"):
+            calls["n"] += 1  # the disk is full from the second chunk (third row) on
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_put(path, value, exclusive)
 
@@ -69,10 +72,11 @@ def test_disk_full_mid_run_is_one_line_and_the_run_resumes(case, tmp_path, monke
     assert main(["run", str(case), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "disk full" in err and f"hipstab resume {out}" in err
-    # the row's writes go out together (history rows are issued at once on zarr's loop): every
-    # one of them may meet the full disk, but the run stops at that row — nothing after it
+    # a chunk's writes go out together (issued at once on zarr's loop): every one of them may
+    # meet the full disk, but the run stops at that chunk — nothing after it is written, and
+    # the rows of the chunk before it stay committed
     assert calls["n"] >= 1 and not list(out.rglob("*.partial"))
-    assert not [p for p in (out / "history.zarr").rglob("*") if "/c/3" in p.as_posix()]
+    assert not [p for p in (out / "history.zarr").rglob("*") if "/c/2" in p.as_posix()]
     assert History.open(out / "history.zarr").n_committed == 2
     monkeypatch.setattr(zarr_local, "_put", real_put)  # space is back
     assert main(["resume", str(out), "--quiet"]) == 0
@@ -110,7 +114,10 @@ def test_read_only_output_directory_is_refused_before_any_work(case, tmp_path, m
     assert list(ro.iterdir()) == []
 
 
-def test_damaged_history_chunks_are_reported_by_name(case, tmp_path, capsys):
+def test_damaged_history_chunks_are_reported_by_name(case, tmp_path, capsys, monkeypatch):
+    import hipstab.core.feedback.history as history_module
+
+    monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 1)  # the layout before 2026-12-15
     out = tmp_path / "r"
     assert main(["run", str(case), "--out", str(out), "--quiet"]) == 0
     chunk = out / "history.zarr" / "sites" / "f_eff" / "c" / "1" / "0"

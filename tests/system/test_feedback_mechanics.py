@@ -72,7 +72,13 @@ def test_small_case_runs_to_a_stop(tmp_path):
     assert json.loads((tmp_path / "r" / "summary.json").read_text())["metrics"]["load_capacity_N"]["initial"] > 0
 
 
-def test_resume_after_kill_equals_uninterrupted(tmp_path):
+@pytest.mark.parametrize("rows_per_chunk", [1, 3, 10])
+def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_chunk):
+    """Also when the kill leaves a chunk half written (3 rows a chunk: the resumed run
+    completes that chunk's file, replacing it with the committed rows kept)."""
+    import hipstab.core.feedback.history as history_module
+
+    monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", rows_per_chunk)
     case = make_case(n=4)
     counter = killing_after(10**9)
     run(case, tmp_path / "full", increment=counter, quiet=True)
