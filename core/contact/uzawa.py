@@ -201,8 +201,14 @@ def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.
     in the pair forces r = [λ; −z] and rigid amplitudes α (its solution is the full inner
     problem's, which is unique when the stem is restrained), solved by semismooth Newton with
     backtracking on ½|F|² — a dense (2m + k) system per step instead of a sparse
-    refactorisation of the whole model. A state whose inner iteration stalls is reported as
-    not converged (reason "... inner ..."), for the caller to hand to the full solver.
+    refactorisation of the whole model.
+
+    Where the full solver's inner Newton slides away (the inner potential is unbounded
+    below), this one stalls: the stem's motion is not an unknown here. A stalled inner
+    iteration is therefore tested for that case directly (:func:`_unrestrained`) and then
+    reported as "friction capacity exceeded", as the full solver would; any other stall is
+    reported as not converged (reason "... inner ..."), for the caller to hand to the full
+    solver.
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
@@ -291,6 +297,9 @@ def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.
                               f"beyond {10 * max_slip:g} mm (all pairs slip or open, the stem's "
                               "rigid-body motion is unrestrained)", False, outer, x)
         else:
+            if _unrestrained(BR, Rf, b, m):
+                lam_bar, z_bar = x[:m].copy(), x[m:2 * m].copy()
+                return result(CAPACITY_TRESCA.format(10 * max_slip), False, outer, x)
             return result(f"inner Newton iteration did not converge in {max_newton} steps",
                           False, outer, x)
         lam, z = x[:m], x[m:2 * m]
@@ -304,3 +313,38 @@ def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.
             z_bar = np.clip(z_bar, -mu * lam_bar, mu * lam_bar)
             return result("converged", True, outer, x)
     return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer, x)
+
+
+CAPACITY_TRESCA = ("no equilibrium: friction capacity exceeded — a rigid-body motion of the stem "
+                   "that closes no pair releases more work of the load than the friction "
+                   "bounds dissipate (it would slide beyond {:g} mm)")
+
+
+def _unrestrained(BR: np.ndarray, Rf: np.ndarray, b: np.ndarray, m: int) -> bool:
+    """Whether the inner (Tresca, penalised) problem with friction bounds ``b`` is unbounded.
+
+    Its potential is convex; the only directions in which it can decrease without bound are
+    rigid motions Rβ of the unsupported bodies (the bone is supported). Along one that
+    penetrates no pair (G Rβ ≥ 0: a closing pair's penalty grows quadratically) the load
+    does work t·(Rᵀf)·β and friction dissipates t·Σ bᵢ|TᵢRβ|, so the problem has no solution
+    iff some such β has (Rᵀf)·β > Σ bᵢ|TᵢRβ| — a linear programme in β (k ≤ 3) and
+    tᵢ ≥ |TᵢRβ|, solved here with β in the unit box. ``BR`` = B R (2m × k), ``Rf`` = Rᵀ f.
+    """
+    from scipy.optimize import linprog
+
+    k = BR.shape[1]
+    if k == 0:
+        return False
+    GR, TR = BR[:m], BR[m:]
+    # variables [β (k), t (m)]: minimise −(Rᵀf)·β + b·t
+    c = np.concatenate([-Rf, b])
+    eye = np.eye(m)
+    A_ub = np.vstack([np.hstack([TR, -eye]), np.hstack([-TR, -eye]), np.hstack([-GR, np.zeros((m, m))])])
+    b_ub = np.zeros(3 * m)
+    bounds = [(-1.0, 1.0)] * k + [(0.0, None)] * m
+    res = linprog(c, A_ub=A_ub, b_ub=b_ub, bounds=bounds, method="highs")
+    if res.status != 0:
+        return False
+    scale = np.abs(Rf).sum() + np.abs(b).sum() * max(np.abs(BR).max(initial=0.0), 1e-30)
+    return bool(-res.fun > 1e-9 * max(scale, 1e-30))
+

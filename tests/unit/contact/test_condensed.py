@@ -189,8 +189,8 @@ def test_condensed_reference_solver_is_the_full_one(setup, mu_kind):
 
 def test_no_equilibrium_is_never_reported_as_converged(setup):
     """A load far beyond what μ = 0.05 carries: the full reference slides away (capacity
-    exceeded); the interface reference cannot equilibrate it either and says so; and
-    solve_contact reports the failure, never a state."""
+    exceeded); the interface reference finds the same by the work balance of a rigid slide
+    (no full-system solve); solve_contact reports the failure, never a state."""
     from hipstab.core.contact.uzawa import solve_contact_uzawa_condensed
 
     _, g, K, system, f = setup
@@ -201,9 +201,24 @@ def test_no_equilibrium_is_never_reported_as_converged(setup):
     full = solve_contact_uzawa(K, 50.0 * f, g.fixed_dofs, pr, -0.001, mu, **start)
     assert not full.converged and "friction capacity exceeded" in full.reason, full.reason
     iface = solve_contact_uzawa_condensed(system, 50.0 * f, -0.001, mu, **start)
-    assert not iface.converged
+    assert not iface.converged and "friction capacity exceeded" in iface.reason, iface.reason
     c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
     assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
+    assert c.timings["fallback"] == 1 and c.timings["fallback_full"] == 0   # decided on the interface
+
+
+def test_unrestrained_is_the_work_balance_of_a_rigid_slide():
+    """One floating body with one rigid mode (axial slide), two pairs along it: no pair
+    opens or closes when it slides, so it is unbounded iff the load exceeds Σ b."""
+    from hipstab.core.contact.uzawa import _unrestrained
+
+    BR = np.array([[0.0], [0.0], [1.0], [1.0]])     # gaps unchanged, both slips = β
+    for load, bounds, expected in ((10.0, [4.0, 5.0], True), (10.0, [6.0, 5.0], False),
+                                   (-10.0, [4.0, 5.0], True), (0.0, [0.0, 0.0], False)):
+        assert _unrestrained(BR, np.array([load]), np.array(bounds), 2) is expected
+    # a slide that closes a pair is no escape, one that opens it is
+    assert not _unrestrained(np.array([[-1.0], [0.0], [1.0], [1.0]]), np.array([10.0]), np.array([4.0, 5.0]), 2)
+    assert _unrestrained(np.array([[1.0], [0.0], [1.0], [1.0]]), np.array([10.0]), np.array([4.0, 5.0]), 2)
 
 
 def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(setup, monkeypatch):
