@@ -54,6 +54,11 @@ RHO_STAGES = (1.0, 3.0, 0.3, 10.0, 0.1, 30.0, 0.03)
 """Augmentation factors tried in turn (× 1/W_ii per pair) when a Newton stage stops improving."""
 STAGE_PATIENCE = 8
 """Newton steps without a new best merit after which a stage hands over to the next ρ."""
+INTERFACE_REFERENCE_FIRST = False
+"""Whether the fallback tries the reference solver on the condensed interface before the full
+system (see ``_fallback``). Off: on Table 7 case 4's first load-capacity bisection its inner
+Newton stalled in 3 of 7 fallbacks and the bisection took 23–29 s against 14 s with the
+full system alone (which reuses its factorisation while the active sets do not change)."""
 CAPACITY = ("no equilibrium: friction capacity exceeded — the stem slides beyond {:g} mm "
             "(all pairs slip or open, the stem's rigid-body motion is unrestrained)")
 
@@ -288,10 +293,13 @@ def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, 
 
     t0 = time.perf_counter()
     kw = dict(u_ref=u_ref, lam0=lam0, z0=z0, max_slip=max_slip, tol_gap=tol_gap, tol_force=tol_force)
-    # the same algorithm on the interface first; the full system only when its inner
-    # iteration stalls (its verdicts — converged, capacity exceeded — are the full one's)
-    state = solve_contact_uzawa_condensed(system, f, g0, mu, **kw)
-    full = not state.converged and "converge" in state.reason
+    if INTERFACE_REFERENCE_FIRST:
+        # the same algorithm on the interface first; the full system only when its inner
+        # iteration stalls (its verdicts — converged, capacity exceeded — are the full one's)
+        state = solve_contact_uzawa_condensed(system, f, g0, mu, **kw)
+        full = not state.converged and "converge" in state.reason
+    else:
+        full = True
     if full:
         state = solve_contact_uzawa(system.K, f, system.fixed, system.pairs, g0, mu, **kw)
     timings = {**failed.timings, "contact_s": failed.timings["contact_s"] + time.perf_counter() - t0,

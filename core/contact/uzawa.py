@@ -2,7 +2,9 @@
 
 Kept to cross-check :func:`hipstab.core.contact.solver.solve_contact` (tests and bench/):
 where both converge their states agree within the tolerance. Refactorises the sparse
-system at every Newton step and takes the Coulomb bound as an under-relaxed fixed point.
+system whenever a Newton step's active or stick set differs from the last factorised one
+(the Jacobian depends on nothing else) and takes the Coulomb bound as an under-relaxed
+fixed point.
 
 Frictional node-to-node contact: augmented Lagrangian + semismooth Newton.
 
@@ -133,6 +135,7 @@ def solve_contact_uzawa(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs:
                             reason=reason, iterations=it, timings=dict(timings))
 
     b = mu * lam_bar
+    lu, lu_key = None, None
     for outer in range(1, max_outer + 1):
         # fixed point on the Coulomb bound b = μ·λ; with large μ (interlocked sites) the
         # plain update can cycle, so it is under-relaxed once it has not converged quickly
@@ -143,11 +146,15 @@ def solve_contact_uzawa(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs:
             F = Kff @ x - ff - Gf.T @ lam + Tf.T @ z
             if np.abs(F).max() <= tol_force * fscale:
                 break
-            A = sp.diags(((lam_bar - rho * g) > 0).astype(float))
-            S = sp.diags((np.abs(w) <= b).astype(float))
-            H = (Kff + rho * (Gf.T @ A @ Gf) + rho * (Tf.T @ S @ Tf)).tocsc()
+            a_set, s_set = (lam_bar - rho * g) > 0, np.abs(w) <= b
+            key = (a_set.tobytes(), s_set.tobytes())
             t1 = time.perf_counter()
-            lu, _ = _lu(H, shift)
+            if key != lu_key:  # the Jacobian depends on the active and stick sets only
+                A = sp.diags(a_set.astype(float))
+                S = sp.diags(s_set.astype(float))
+                H = (Kff + rho * (Gf.T @ A @ Gf) + rho * (Tf.T @ S @ Tf)).tocsc()
+                (lu, _), lu_key = _lu(H, shift), key
+                timings["factorisations"] = timings.get("factorisations", 0) + 1
             d = -lu.solve(F)
             timings["factorisation_s"] += time.perf_counter() - t1
             timings["newton_steps"] += 1

@@ -187,7 +187,7 @@ def test_condensed_reference_solver_is_the_full_one(setup, mu_kind):
                        atol=1e-5 * np.abs(peak.u).max())
 
 
-def test_no_equilibrium_is_never_reported_as_converged(setup):
+def test_no_equilibrium_is_never_reported_as_converged(setup, monkeypatch):
     """A load far beyond what μ = 0.05 carries: the full reference slides away (capacity
     exceeded); the interface reference finds the same by the work balance of a rigid slide
     (no full-system solve); solve_contact reports the failure, never a state."""
@@ -202,6 +202,11 @@ def test_no_equilibrium_is_never_reported_as_converged(setup):
     assert not full.converged and "friction capacity exceeded" in full.reason, full.reason
     iface = solve_contact_uzawa_condensed(system, 50.0 * f, -0.001, mu, **start)
     assert not iface.converged and "friction capacity exceeded" in iface.reason, iface.reason
+    c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
+    assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
+    import hipstab.core.contact.solver as solver
+
+    monkeypatch.setattr(solver, "INTERFACE_REFERENCE_FIRST", True)
     c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
     assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
     assert c.timings["fallback"] == 1 and c.timings["fallback_full"] == 0   # decided on the interface
@@ -225,6 +230,7 @@ def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(se
     import hipstab.core.contact.solver as solver
     import hipstab.core.contact.uzawa as uzawa
 
+    monkeypatch.setattr(solver, "INTERFACE_REFERENCE_FIRST", True)
     _, g, _, system, f = setup
     mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
     rest, peak = _states(system, g, f, mu)
