@@ -97,6 +97,15 @@ class ContactState:
         return self.force_t / self.area
 
 
+def pair_arrays(m: int, g0, mu, f):
+    """Initial gaps and Coulomb coefficients as (m,) arrays (scalars broadcast), loads flat."""
+    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    return g0, mu, np.asarray(f, float).ravel()
+
+
 def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
     """Solve J d = −C; least squares where J is singular (returns d, singular?)."""
     with warnings.catch_warnings():  # singularity is tested below, not warned about
@@ -151,11 +160,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    f = np.asarray(f, float).ravel()
+    g0, mu, f = pair_arrays(m, g0, mu, f)
     W, BR = system.W, system.BR
     diag = np.diag(W)
     u0 = system.particular(f)

@@ -47,7 +47,7 @@ import scipy.sparse.linalg as spla
 from ..fem.solve import free_dofs
 from .pairs import ContactPairs
 
-from .solver import OPEN, SLIP, STICK, ContactState, _newton_step
+from .solver import OPEN, SLIP, STICK, ContactState, _newton_step, pair_arrays
 
 STALL_TOL = 1e-5
 """Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
@@ -87,12 +87,8 @@ def solve_contact_uzawa(K: sp.spmatrix, f: np.ndarray, fixed: np.ndarray, pairs:
     t0 = time.perf_counter()
     n = K.shape[0]
     m = len(pairs)
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
+    g0, mu, f = pair_arrays(m, g0, mu, f)
     u_ref = np.zeros(n) if u_ref is None else np.asarray(u_ref, float)
-    f = np.asarray(f, float).ravel()
     fr = free_dofs(n, fixed)
     G, T = pairs.operators(n)
     Gf, Tf = G[:, fr].tocsr(), T[:, fr].tocsr()
@@ -219,11 +215,7 @@ def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    f = np.asarray(f, float).ravel()
+    g0, mu, f = pair_arrays(m, g0, mu, f)
     pairs = system.pairs
     W, BR = system.W, system.BR
     Kd = system.K.diagonal()
