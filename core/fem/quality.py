@@ -14,9 +14,13 @@ def scaled_jacobian(mesh: Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     Sampled at the 8 nodes and the 3×3 Gauss points.
     """
     sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
+    return scaled_jacobian_of(mesh.geom[sel])
+
+
+def scaled_jacobian_of(geom: np.ndarray) -> np.ndarray:
+    """:func:`scaled_jacobian` of element geometries (E, 8, 2)."""
     pts = np.vstack([REF_NODES, gauss_quad(3)[0]])
     _, dN = shape(pts)
-    geom = mesh.geom[sel]
     J = np.einsum("eai,pak->epik", geom, dN)
     det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
     scale = np.linalg.norm(J[..., :, 0], axis=-1) * np.linalg.norm(J[..., :, 1], axis=-1)

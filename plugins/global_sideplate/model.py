@@ -31,6 +31,7 @@ from hipstab.core.fem.material import BONE, Material
 from hipstab.core.fem.mesh import MeshBuilder, graded
 from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
 from hipstab.core.globalmodel.protocol import GlobalGeometry, mesh_plan
+from hipstab.core.globalmodel.remesh import Chain, RemeshError, remesh_bone
 from hipstab.core.params import param
 
 from .dimensions import sideplate_dimensions
@@ -207,3 +208,34 @@ class SideplateModel:
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
         return move_surfaces(geometry, surface_node_displacements, held=geometry.load_sets["bottom"])
+
+    def remeshed(self, geometry: GlobalGeometry, size_mm: float) -> GlobalGeometry:
+        """The geometry with the bone walls meshed anew by gmsh from their current outline
+        (:func:`hipstab.core.globalmodel.remesh.remesh_bone`): interior element size
+        ``size_mm``, the surfaces resampled evenly (their node counts kept), the interface,
+        the stem and the side plates kept. Raises ``RemeshError`` when it cannot be meshed."""
+        sf, itf = geometry.surfaces, geometry.interface
+        xy = geometry.mesh.nodes
+        bottom = np.intersect1d(geometry.load_sets["bottom"], geometry.mesh.region_nodes("bone"))
+
+        def chain(name):
+            return Chain(sf[name].nodes, resample=True, surface=name)
+
+        def interface(side, reverse):
+            ids = itf.pairs.bone[itf.side == side]
+            return Chain(ids[::-1] if reverse else ids, resample=False)
+
+        def base(lo, hi):  # the bone's supported bottom edge between two chain ends
+            ids = bottom[(xy[bottom, 0] >= xy[lo, 0] - 1e-9) & (xy[bottom, 0] <= xy[hi, 0] + 1e-9)]
+            ids = ids[np.argsort(xy[ids, 0], kind="stable")]
+            if len(ids) < 3 or ids[0] != lo or ids[-1] != hi:
+                raise RemeshError("the bone's bottom edge does not join its side surfaces")
+            return Chain(ids, resample=True)
+
+        medial = [chain("periosteal_medial"),
+                  base(sf["periosteal_medial"].nodes[-1], sf["endosteal_medial"].nodes[0]),
+                  chain("endosteal_medial"), interface("medial", True), chain("calcar")]
+        lateral = [chain("periosteal_lateral"), chain("lateral_corner"), interface("lateral", False),
+                   chain("endosteal_lateral"),
+                   base(sf["endosteal_lateral"].nodes[-1], sf["periosteal_lateral"].nodes[0])]
+        return remesh_bone(geometry, [medial, lateral], size_mm)

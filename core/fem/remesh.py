@@ -1,0 +1,253 @@
+"""Quad8 meshes of planar regions by gmsh, with every boundary node prescribed.
+
+A region is given as a closed ring of boundary nodes ``corner, mid, corner, mid, …`` (the
+last mid closes the ring back to the first corner), the region on the left of travel. The
+mesh's boundary edges are exactly the ring's (corner, mid, corner) triples: gmsh places one
+element edge on each straight line between consecutive ring corners and the mid nodes are
+then set to the ring's. Interior nodes are gmsh's (all-quadrilateral, recombined, incomplete
+second order).
+
+Deterministic: gmsh runs single-threaded with fixed options and is initialised afresh on
+every call, so the same rings give bit-identical meshes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .quality import scaled_jacobian_of
+
+FLIP = [0, 3, 2, 1, 7, 6, 5, 4]
+"""Quad8 node order of the same element with the other orientation."""
+
+ATTEMPTS = ((6, 1), (5, 1), (8, 1))
+"""(Mesh.Algorithm, Mesh.RecombinationAlgorithm) every remesh tries (frontal-Delaunay,
+Delaunay, frontal-quad; blossom recombination); the all-quadrilateral result with the best
+worst scaled Jacobian is kept (the first of equals)."""
+FALLBACK = ((9, 1), (6, 0), (5, 0))
+"""Tried in turn only when no attempt of :data:`ATTEMPTS` gives quadrilaterals only."""
+
+
+class MeshingError(ValueError):
+    """The region cannot be meshed with quadrilaterals (the message says why)."""
+
+
+def _options(size_max: float, algorithm: int, recombination: int) -> None:
+    import gmsh
+
+    set_ = gmsh.option.setNumber
+    set_("General.Terminal", 0)
+    set_("General.NumThreads", 1)
+    set_("Mesh.MaxNumThreads2D", 1)
+    set_("Mesh.RecombineAll", 1)
+    set_("Mesh.Algorithm", algorithm)
+    set_("Mesh.RecombinationAlgorithm", recombination)
+    set_("Mesh.SecondOrderIncomplete", 1)
+    set_("Mesh.MeshSizeFromPoints", 1)
+    set_("Mesh.MeshSizeExtendFromBoundary", 1)
+    set_("Mesh.MeshSizeFromCurvature", 0)
+    set_("Mesh.MeshSizeMax", float(size_max))
+    set_("Mesh.RandomFactor", 1e-9)
+    set_("Mesh.Smoothing", 2)
+
+
+def _ring_sizes(corners: np.ndarray, size_max: float) -> np.ndarray:
+    """Mesh size at each ring corner: the mean length of its two boundary edges (≤ size_max)."""
+    d = np.linalg.norm(np.roll(corners, -1, axis=0) - corners, axis=1)
+    return np.minimum(0.5 * (d + np.roll(d, 1)), size_max)
+
+
+def _mesh_once(rings, size_max, algorithm, recombination):
+    import gmsh
+
+    gmsh.initialize(readConfigFiles=False)
+    try:
+        _options(size_max, algorithm, recombination)
+        gmsh.model.add("region")
+        geo = gmsh.model.geo
+        point_tags, line_tags, surfaces = [], [], []
+        for ring in rings:
+            corners = ring[0::2]
+            sizes = _ring_sizes(corners, size_max)
+            pts = [geo.addPoint(float(x), float(y), 0.0, float(h)) for (x, y), h in zip(corners, sizes)]
+            lines = [geo.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+            surfaces.append(geo.addPlaneSurface([geo.addCurveLoop(lines)]))
+            point_tags.append(pts)
+            line_tags.append(lines)
+        geo.synchronize()
+        for lines in line_tags:
+            for tag in lines:
+                gmsh.model.mesh.setTransfiniteCurve(tag, 2)
+        for s in surfaces:
+            gmsh.model.mesh.setRecombine(2, s)
+        gmsh.model.mesh.generate(2)
+        gmsh.model.mesh.optimize("Laplace2D", niter=5)
+        gmsh.model.mesh.setOrder(2)
+        tags, xyz, _ = gmsh.model.mesh.getNodes()
+        index = {int(t): i for i, t in enumerate(tags)}
+        xy = np.asarray(xyz, float).reshape(-1, 3)[:, :2].copy()
+        elements, n_tri = [], 0
+        for s in surfaces:
+            types, _, nodes = gmsh.model.mesh.getElements(2, s)
+            for tp, nd in zip(types, nodes):
+                name, _, _, n_per, *_ = gmsh.model.mesh.getElementProperties(tp)
+                if n_per == 8:
+                    elements.append(np.asarray(nd, np.int64).reshape(-1, 8))
+                else:
+                    n_tri += len(nd) // n_per
+        if n_tri:
+            return None, f"{n_tri} triangles left"
+        ring_nodes = []
+        for pts, lines in zip(point_tags, line_tags):
+            corner = [index[int(gmsh.model.mesh.getNodes(0, p)[0][0])] for p in pts]
+            mids = []
+            for tag in lines:
+                nt = gmsh.model.mesh.getNodes(1, tag)[0]
+                if len(nt) != 1:
+                    return None, f"a boundary line carries {len(nt)} inner nodes, not 1"
+                mids.append(index[int(nt[0])])
+            ring = np.empty(2 * len(corner), np.int64)
+            ring[0::2], ring[1::2] = corner, mids
+            ring_nodes.append(ring)
+        el = np.vectorize(index.get, otypes=[np.int64])(np.concatenate(elements)) if elements else np.zeros((0, 8), np.int64)
+        return (xy, el, ring_nodes), ""
+    finally:
+        gmsh.finalize()
+
+
+def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
+    """All-quad8 mesh of the regions bounded by ``rings`` (each (2k, 2), see the module doc).
+
+    Returns ``(nodes (N, 2), elements (E, 8) counter-clockwise, ring_nodes)`` where
+    ``ring_nodes[i][j]`` is the mesh node of point j of ring i (its coordinates are the
+    ring's, exactly). Raises :class:`MeshingError` if no attempt of :data:`ATTEMPTS` gives
+    quadrilaterals only, or if a ring is not a simple closed polygon.
+    """
+    rings = [np.asarray(r, float) for r in rings]
+    for r in rings:
+        if len(r) < 8 or len(r) % 2:
+            raise MeshingError(f"a ring needs an even number of nodes >= 8, got {len(r)}")
+        if _self_intersects(r[0::2]):
+            raise MeshingError("the bone outline intersects itself")
+    why, best, best_q = [], None, -np.inf
+    for algorithm, recombination in ATTEMPTS + FALLBACK:
+        if best is not None and (algorithm, recombination) in FALLBACK:
+            break
+        try:
+            out, problem = _mesh_once(rings, size_max, algorithm, recombination)
+        except Exception as exc:  # gmsh reports failures as plain exceptions
+            out, problem = None, f"gmsh: {exc}"
+        if out is None:
+            why.append(f"algorithm {algorithm}: {problem}")
+            continue
+        xy, el, ring_nodes = out
+        for r, nodes in zip(rings, ring_nodes):
+            xy[nodes] = r  # the prescribed boundary, exactly (gmsh put the mids on straight lines)
+        corners = xy[el[:, :4]]
+        x, y = corners[..., 0], corners[..., 1]
+        area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+        el = np.where((area2 < 0)[:, None], el[:, FLIP], el)
+        q = float(scaled_jacobian_of(xy[el]).min(initial=1.0))
+        if q > best_q:
+            best, best_q = (xy, el, ring_nodes), q
+    if best is None:
+        raise MeshingError("no all-quadrilateral mesh (" + "; ".join(why) + ")")
+    xy, el, ring_nodes = best
+    return xy, el, ring_nodes
+
+
+def _self_intersects(poly: np.ndarray) -> bool:
+    """Whether a closed polygon has two non-adjacent edges that cross or touch."""
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    n = len(a)
+    d = b - a
+    for i in range(n):
+        j = np.arange(i + 2, n if i else n - 1)
+        if j.size == 0:
+            continue
+        p, r = a[i], d[i]
+        q, s = a[j], d[j]
+        rxs = r[0] * s[:, 1] - r[1] * s[:, 0]
+        qp = q - p
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / rxs
+            u = (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / rxs
+        hit = (np.abs(rxs) > 1e-14) & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+        if hit.any():
+            return True
+    return False
+
+
+def serendipity(ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Quad8 shape functions (P, 8) and their gradients (P, 8, 2) at points ``ref`` (P, 2) of
+    the reference square [0, 1]² (closed form of :func:`hipstab.core.fem.element.shape`)."""
+    r = np.asarray(ref, float)
+    s, t = 2.0 * r[:, 0] - 1.0, 2.0 * r[:, 1] - 1.0
+    sc = np.array([-1.0, 1.0, 1.0, -1.0])
+    tc = np.array([-1.0, -1.0, 1.0, 1.0])
+    S, T = s[:, None], t[:, None]
+    N = np.empty((len(r), 8))
+    dN = np.empty((len(r), 8, 2))
+    a, b = 1 + S * sc, 1 + T * tc
+    N[:, :4] = 0.25 * a * b * (S * sc + T * tc - 1)
+    dN[:, :4, 0] = 0.25 * sc * b * (2 * S * sc + T * tc)
+    dN[:, :4, 1] = 0.25 * tc * a * (S * sc + 2 * T * tc)
+    # mids 4 (t = -1), 6 (t = +1): 0.5 (1 - s²)(1 ± t); 5 (s = +1), 7 (s = -1): 0.5 (1 ± s)(1 - t²)
+    for k, tt in ((4, -1.0), (6, 1.0)):
+        N[:, k] = 0.5 * (1 - s * s) * (1 + t * tt)
+        dN[:, k, 0] = -s * (1 + t * tt)
+        dN[:, k, 1] = 0.5 * (1 - s * s) * tt
+    for k, ss in ((5, 1.0), (7, -1.0)):
+        N[:, k] = 0.5 * (1 + s * ss) * (1 - t * t)
+        dN[:, k, 0] = 0.5 * ss * (1 - t * t)
+        dN[:, k, 1] = -t * (1 + s * ss)
+    return N, dN * 2.0  # d/d(ref) = 2 d/d(s, t)
+
+
+def locate(geom: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The element of quad8 geometries ``geom`` (E, 8, 2) holding each point (P, 2), and its
+    reference coordinates in [0, 1]².
+
+    The inverse map of every nearby element is solved by Newton from the element's centre;
+    a point outside all of them (round-off at the boundary) goes to the element it is least
+    outside of, its reference coordinates clipped to the square.
+    """
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(points, float)
+    cen = geom.mean(axis=1)
+    rad = np.linalg.norm(geom - cen[:, None], axis=2).max(axis=1)
+    tree = cKDTree(cen)
+    lists = tree.query_ball_point(pts, 1.25 * rad.max() + 1e-9)
+    _, nearest = tree.query(pts)
+    ip = np.concatenate([np.full(len(c) + 1, i) for i, c in enumerate(lists)])
+    ie = np.concatenate([np.asarray(c + [nearest[i]], np.int64) for i, c in enumerate(lists)])
+    g = geom[ie]
+    p = pts[ip]
+    xi = np.full((len(ip), 2), 0.5)
+    for _ in range(15):
+        N, dN = serendipity(xi)
+        x = np.einsum("ca,cai->ci", N, g)
+        J = np.einsum("cai,cak->cik", g, dN)
+        det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+        det = np.where(np.abs(det) < 1e-30, 1e-30, det)
+        r = p - x
+        step = np.column_stack([(J[:, 1, 1] * r[:, 0] - J[:, 0, 1] * r[:, 1]) / det,
+                                (-J[:, 1, 0] * r[:, 0] + J[:, 0, 0] * r[:, 1]) / det])
+        xi = np.clip(xi + step, -0.5, 1.5)
+    N, _ = serendipity(xi)
+    miss = np.linalg.norm(np.einsum("ca,cai->ci", N, g) - p, axis=1)
+    outside = np.maximum(np.abs(xi - 0.5).max(axis=1) - 0.5, 0.0) + (miss > 1e-8)
+    order = np.lexsort((outside, ip))  # per point, the least-outside candidate first
+    first = order[np.r_[True, ip[order][1:] != ip[order][:-1]]]
+    return ie[first], np.clip(xi[first], 0.0, 1.0)
+
+
+def interpolate(values: np.ndarray, elem: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Values (P, d) at reference points ``ref`` (P, 2) of elements ``elem`` of per-element
+    nodal values ``values`` (E, 8, d)."""
+    N, _ = serendipity(ref)
+    return np.einsum("pa,pad->pd", N, values[elem])

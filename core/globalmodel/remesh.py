@@ -1,0 +1,236 @@
+"""Remeshing the bone of a global geometry from its current outline (issue 17).
+
+A global model describes its bone outline as rings of node chains (:class:`Chain`): its
+remodeling surfaces, the bone side of the interface and the other boundary pieces (e.g. a
+supported bottom edge), each ring with the bone on the left. :func:`remesh_bone` then
+
+- resamples every chain marked ``resample`` evenly in arc length along its quadratic element
+  edges, keeping its end nodes and its node count (so every surface keeps its node count and
+  the history its layout);
+- meshes the rings with gmsh (:func:`hipstab.core.fem.remesh.mesh_rings`), size ``size_mm``
+  inside, the boundary spacing at the boundary;
+- keeps every node and element of the other regions (the stem, side-plate nodes off the
+  bone) and the interface nodes exactly (same coordinates; the interface pairs, their
+  normals, tangents and areas carry over unchanged, only the node numbers change);
+- rebuilds the side plates (region ``plate``: own geometry, the bone's DOFs). A plate element
+  that is a twin of a bone element (the same nodes) is rebuilt on the new bone mesh: every
+  new bone element whose centre lies in a bone element with a plate twin gets a twin whose
+  geometry is the *reference* position of its nodes — interpolated from the old twins'
+  geometry — so the plates keep their original extent and shape while they share the new
+  bone nodes' DOFs. Other plate elements (over the canal and the stem) are kept, their bone
+  nodes mapped to the resampled chains;
+- maps fixed DOFs and node sets to the new numbering (a chain node to the node at the same
+  place of its resampled chain).
+
+The result depends on the outline alone (gmsh is deterministic with fixed options), which
+is what lets a resumed run replay its remesh events bit-identically.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import attrs
+import numpy as np
+
+from ..fem.mesh import Mesh
+from ..fem.remesh import MeshingError, interpolate, locate, mesh_rings
+from .geometry import chain_normals
+from .protocol import GlobalGeometry
+
+SAMPLES_PER_EDGE = 32
+"""Points per quadratic edge on which chain arc length is measured when resampling."""
+
+
+class RemeshError(ValueError):
+    """The bone outline can no longer be meshed (the message says why)."""
+
+
+@attrs.frozen(eq=False)
+class Chain:
+    """A piece of a bone outline ring: ordered bone nodes corner, mid, …, corner.
+
+    ``surface`` names the remodeling surface it is (its new nodes replace the surface's),
+    ``resample`` whether its nodes are redistributed evenly (interface chains are not).
+    """
+
+    nodes: np.ndarray = attrs.field(converter=lambda a: np.asarray(a, np.int64))
+    resample: bool = True
+    surface: str | None = None
+
+
+def _dense(xy: np.ndarray) -> np.ndarray:
+    """Points along the quadratic edges (corner, mid, corner) of a chain."""
+    k = (len(xy) - 1) // 2
+    t = np.linspace(0.0, 1.0, SAMPLES_PER_EDGE + 1)[:-1]
+    Nc = np.column_stack([2 * (t - 0.5) * (t - 1), 4 * t * (1 - t), 2 * t * (t - 0.5)])
+    parts = [Nc @ xy[2 * e:2 * e + 3] for e in range(k)]
+    return np.vstack(parts + [xy[-1:]])
+
+
+KINK_DEG = 30.0
+"""A chain corner node where the outline turns by more than this (degrees) stays in place
+when the chain is resampled (a corner of the outline, e.g. the trochanter's)."""
+
+
+def resample_chain(xy: np.ndarray) -> np.ndarray:
+    """The chain's nodes (corner, mid, …, corner) moved to even arc-length spacing along its
+    quadratic edges; the end nodes and the outline's kinks (:data:`KINK_DEG`) stay
+    (bit-identical), each piece between them keeps its node count.
+
+    >>> resample_chain(np.array([[0., 0.], [1., 0.], [3., 0.]]))[1].tolist()
+    [1.5, 0.0]
+    """
+    xy = np.asarray(xy, float)
+    if len(xy) < 3 or len(xy) % 2 == 0:
+        raise ValueError(f"a chain has an odd number >= 3 of nodes, got {len(xy)}")
+    d_in = xy[2:-1:2] - xy[1:-2:2]
+    d_out = xy[3::2] - xy[2:-1:2]
+    cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
+        np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300)
+    kinks = 2 + 2 * np.flatnonzero(cos < np.cos(np.radians(KINK_DEG)))
+    cuts = [0, *kinks.tolist(), len(xy) - 1]
+    out = xy.copy()
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        out[a:b + 1] = _even(xy[a:b + 1])
+    return out
+
+
+def _even(xy: np.ndarray) -> np.ndarray:
+    p = _dense(xy)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    target = np.linspace(0.0, arc[-1], len(xy))
+    out = np.column_stack([np.interp(target, arc, p[:, 0]), np.interp(target, arc, p[:, 1])])
+    out[0], out[-1] = xy[0], xy[-1]
+    return out
+
+
+def _ring(chains: Sequence[Chain], nodes: np.ndarray):
+    """(ring point coordinates, [(chain, new positions)]) of one closed ring of chains."""
+    pts, placed = [], []
+    for i, c in enumerate(chains):
+        nxt = chains[(i + 1) % len(chains)]
+        if c.nodes[-1] != nxt.nodes[0]:
+            raise RemeshError(f"outline chains do not join (node {c.nodes[-1]} then {nxt.nodes[0]})")
+        xy = resample_chain(nodes[c.nodes]) if c.resample else nodes[c.nodes]
+        placed.append((c, xy))
+        pts.append(xy[:-1])
+    return np.vstack(pts), placed
+
+
+def _twins(mesh: Mesh) -> dict[int, int]:
+    """bone element → its plate twin (the plate element on the same nodes)."""
+    bone = np.flatnonzero(mesh.region_mask("bone"))
+    key = {frozenset(mesh.elements[e].tolist()): e for e in bone}
+    out = {}
+    for p in np.flatnonzero(mesh.region_mask("plate")):
+        e = key.get(frozenset(mesh.elements[p].tolist()))
+        if e is not None:
+            out[int(e)] = int(p)
+    return out
+
+
+def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
+                size_mm: float) -> GlobalGeometry:
+    """The geometry with its bone meshed anew from the outline ``rings`` (see the module doc).
+
+    Raises
+    ------
+    RemeshError
+        When the outline does not close, intersects itself, or gmsh gives no
+        all-quadrilateral mesh.
+    """
+    mesh = geometry.mesh
+    old = mesh.nodes
+    bone_el = mesh.region_mask("bone")
+    bone_nodes = mesh.region_nodes("bone")
+    ring_xy, placements = [], []
+    for chains in rings:
+        xy, placed = _ring(list(chains), old)
+        ring_xy.append(xy)
+        placements.append(placed)
+    try:
+        new_xy, new_el, ring_nodes = mesh_rings(ring_xy, size_mm)
+    except MeshingError as exc:
+        raise RemeshError(str(exc)) from None
+
+    # numbering: the old non-bone nodes first (in their order), then the new bone nodes
+    is_bone = np.zeros(mesh.n_nodes, bool)
+    is_bone[bone_nodes] = True
+    keep = np.flatnonzero(~is_bone)
+    n_keep = len(keep)
+    mapping = -np.ones(mesh.n_nodes, np.int64)
+    mapping[keep] = np.arange(n_keep)
+    new_chain: dict[str, np.ndarray] = {}
+    for placed, rnodes in zip(placements, ring_nodes):
+        start = 0
+        for c, _ in placed:
+            idx = np.arange(start, start + len(c.nodes)) % len(rnodes)
+            new_ids = rnodes[idx] + n_keep
+            mapping[c.nodes] = new_ids  # a node at a chain joint maps the same from both sides
+            if c.surface is not None:
+                new_chain[c.surface] = new_ids
+            start += len(c.nodes) - 1
+    nodes = np.vstack([old[keep], new_xy])
+
+    # reference positions of the old bone nodes (the plate twins' geometry) → new bone nodes
+    twins = _twins(mesh)
+    ref_old = old.copy()
+    for e, p in twins.items():
+        ref_old[mesh.elements[e]] = mesh.geom[p]
+    old_bone = np.flatnonzero(bone_el)
+    old_geom = mesh.geom[old_bone]
+    el_of, xi = locate(old_geom, new_xy)
+    ref_new = interpolate(ref_old[mesh.elements[old_bone]], el_of, xi)
+    c_of, _ = locate(old_geom, new_xy[new_el].mean(axis=1))
+    host = old_bone[c_of]  # the old bone element holding each new element's centre
+
+    region = mesh.region
+    r_bone, names = mesh.region_names.index("bone"), mesh.region_names
+    kept_el = [e for e in range(mesh.n_elements)
+               if not bone_el[e] and e not in set(twins.values())]
+    kept_conn = mesh.elements[kept_el]
+    bad = mapping[kept_conn] < 0
+    if bad.any():
+        raise RemeshError("an element kept from the old mesh uses a bone node off the outline")
+    elements = [mapping[kept_conn], new_el + n_keep]
+    regions = [region[kept_el], np.full(len(new_el), r_bone)]
+    thickness = [mesh.thickness[kept_el], mesh.thickness[host]]
+    own = [mesh.own_geometry[kept_el], np.zeros(len(new_el), bool)]
+    geoms = [mesh.geom[kept_el], new_xy[new_el]]
+    twin_of = np.array([twins.get(int(h), -1) for h in host])
+    with_twin = np.flatnonzero(twin_of >= 0)
+    if with_twin.size:
+        r_plate = names.index("plate")
+        elements.append(new_el[with_twin] + n_keep)
+        regions.append(np.full(with_twin.size, r_plate))
+        thickness.append(mesh.thickness[twin_of[with_twin]])
+        own.append(mesh.own_geometry[twin_of[with_twin]])
+        geoms.append(ref_new[new_el[with_twin]])
+    new_mesh = Mesh(nodes=nodes, elements=np.vstack(elements), region=np.concatenate(regions),
+                    region_names=names, thickness=np.concatenate(thickness),
+                    geom=np.concatenate(geoms), own_geometry=np.concatenate(own))
+
+    def remap(ids: np.ndarray) -> np.ndarray:
+        out = mapping[np.asarray(ids, np.int64)]
+        if (out < 0).any():
+            raise RemeshError("a node set of the model holds a bone node off the outline")
+        return out
+
+    itf = geometry.interface
+    pairs = attrs.evolve(itf.pairs, bone=remap(itf.pairs.bone), stem=remap(itf.pairs.stem))
+    if np.abs(nodes[pairs.bone] - old[itf.pairs.bone]).max(initial=0.0) != 0.0:
+        raise RemeshError("interface nodes moved in remeshing")  # never: they are ring nodes
+    surfaces = {}
+    for name, s in geometry.surfaces.items():
+        ids = new_chain[name] if name in new_chain else remap(s.nodes)
+        surfaces[name] = attrs.evolve(s, nodes=ids, normals=chain_normals(nodes[ids]))
+    fixed = np.asarray(geometry.fixed_dofs, np.int64)
+    fixed = 2 * remap(fixed // 2) + fixed % 2
+    sets = {k: remap(v) for k, v in geometry.load_sets.items()}
+    info = dict(geometry.info)
+    info["remesh_count"] = int(info.get("remesh_count", 0)) + 1
+    info["elements"] = {**dict(info.get("elements", {})),
+                        **{k: new_mesh.count(k) for k in names}}
+    return attrs.evolve(geometry, mesh=new_mesh, interface=attrs.evolve(itf, pairs=pairs),
+                        surfaces=surfaces, fixed_dofs=fixed, load_sets=sets, info=info)
