@@ -275,6 +275,22 @@ class RunSection:
     capacity_every: int = _f(50, "", "load capacity (load-factor bisection) every N iterations, "
                              "besides the first and the last; 0 = first and last only; -1 = never",
                              _every)
+    remesh: bool = _f(False, "", "remesh the bone with gmsh from its current outline (interface, "
+                      "stem and side plates kept) instead of stopping at distortion; needs a global "
+                      "model that can remesh (docs/remeshing.md)")
+    remesh_below_scaled_jacobian: float = _f(0.3, "1", "with remesh: remesh when a bone element's "
+                                             "scaled Jacobian falls below this (>= "
+                                             "min_scaled_jacobian)", _fraction)
+    remesh_every: int = _f(0, "", "with remesh: also remesh every N iterations (0 = only by "
+                           "quality)", _within(0, 1_000_000))
+    remesh_size_mm: float = _f(4.0, "mm", "with remesh: largest bone element size inside (the "
+                               "surface node spacing sets it at the outline)", _within(0.05, 100.0))
+
+    @remesh_below_scaled_jacobian.validator
+    def _above_stop(self, attribute, value):
+        if not value >= self.min_scaled_jacobian:
+            raise FieldError("remesh_below_scaled_jacobian",
+                             f"must be >= min_scaled_jacobian ({self.min_scaled_jacobian}), got {value}")
 
 
 @attrs.frozen

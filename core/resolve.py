@@ -180,6 +180,9 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
     except UnknownPluginError as exc:
         raise InputError(exc.reason, file=file, field="global.model") from None
     gmodel = global_model_for(gcls, case, file)
+    if case.run.remesh and not callable(getattr(gmodel, "remeshed", None)):
+        raise InputError(f"global model {g.model!r} cannot remesh its bone (it has no 'remeshed')",
+                         file=file, field="run.remesh")
     for name, count in g.mesh_counts.items():
         if name not in gcls.mesh_count_names:
             raise InputError(f"unknown mesh count {name!r} (known: {', '.join(gcls.mesh_count_names)})",

@@ -36,6 +36,9 @@ SCALAR_UNITS = {
     "calcar_resorption_mm2": "mm^2", "lateral_corner_resorption_mm2": "mm^2",
     "interface_resorbed_medial_mm": "mm", "interface_resorbed_lateral_mm": "mm",
     "interface_shear_capacity_N": "N", "load_factor": "1 (multiple of the case's peak load)",
+    "remeshed": "bool (1: the bone was remeshed after this iteration's move)",
+    "n_nodes": "count (nodes of the mesh analysed in this iteration)",
+    "n_elements": "count (elements of the mesh analysed in this iteration)",
 }
 """Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
 

@@ -38,8 +38,10 @@ ALL_CHUNKS = {"write_empty_chunks": True}
 SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
            "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
            "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
-           "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor")
-"""Per-iteration scalars; the last six are the outcome series (``metrics.SERIES``, λ*)."""
+           "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor",
+           "remeshed", "n_nodes", "n_elements")
+"""Per-iteration scalars; ``calcar_resorption_mm2`` … ``load_factor`` are the outcome
+series (``metrics.SERIES``, λ*); the last three the remeshing record (a row's mesh size)."""
 
 
 class History:
@@ -58,9 +60,14 @@ class History:
 
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
-               surfaces: dict[str, int], n_nodes: int) -> History:
+               surfaces: dict[str, int], n_nodes: int, mesh_capacity: int | None = None) -> History:
         """Create the store; every chunk of a written row is stored, even one equal to the
-        fill value, so a missing chunk file always means damage (:meth:`verify`)."""
+        fill value, so a missing chunk file always means damage (:meth:`verify`).
+
+        ``mesh_capacity`` (remeshing runs): rows hold meshes of up to this many nodes and
+        elements; ``mesh_nodes`` rows are padded with NaN and ``mesh_elements`` (R, C, 8),
+        ``mesh_region`` (R, C) with -1, the row's sizes in ``scalars/n_nodes``, ``n_elements``.
+        """
         # built under a temporary name and renamed into place: a kill while the arrays are
         # being created leaves no half-made history (the caller holds the run lock)
         tmp = path.with_name(path.name + ".partial")
@@ -78,8 +85,15 @@ class History:
                 shape = (rows, k, width) if width else (rows, k)
                 g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(1,) + shape[1:],
                                dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
-        g.create_array("mesh_nodes", shape=(rows, n_nodes, 2), chunks=(1, n_nodes, 2), dtype="f8",
+        width = n_nodes if mesh_capacity is None else int(mesh_capacity)
+        g.create_array("mesh_nodes", shape=(rows, width, 2), chunks=(1, width, 2), dtype="f8",
                        fill_value=np.nan, config=ALL_CHUNKS)
+        if mesh_capacity is not None:
+            g.attrs["mesh_capacity"] = width
+            g.create_array("mesh_elements", shape=(rows, width, 8), chunks=(1, width, 8),
+                           dtype="i4", fill_value=-1, config=ALL_CHUNKS)
+            g.create_array("mesh_region", shape=(rows, width), chunks=(1, width), dtype="i1",
+                           fill_value=-1, config=ALL_CHUNKS)
         for name in SCALARS:
             g.create_array(f"scalars/{name}", shape=(rows,), chunks=(1,), dtype="f8", fill_value=np.nan,
                            config=ALL_CHUNKS)
@@ -126,6 +140,8 @@ class History:
         if attrs.get("all_chunks_written"):
             stored = {f"sites/{k}" for k in SITE_FIELDS} | {f"scalars/{k}" for k in SCALARS}
             stored |= {"mesh_nodes", "status", "committed"}
+            if "mesh_capacity" in attrs:
+                stored |= {"mesh_elements", "mesh_region"}
             stored |= {f"surfaces/{s}/{f}" for s in attrs.get("surfaces", {}) for f in SURFACE_FIELDS}
         for name in self.array_names():
             arr = self.group[name]
@@ -168,7 +184,12 @@ class History:
                for name in SITE_FIELDS]
         row += [(f"surfaces/{sname}/{field}", np.asarray(val))
                 for sname, fields in rec.surfaces.items() for field, val in fields.items()]
-        row += [("mesh_nodes", rec.mesh_nodes), ("status", STATUSES.index(rec.status))]
+        row += [("mesh_nodes", self._padded(rec.mesh_nodes, np.nan)),
+                ("status", STATUSES.index(rec.status))]
+        if "mesh_capacity" in g.attrs:
+            mesh = rec.geometry.mesh
+            row += [("mesh_elements", self._padded(mesh.elements.astype(np.int32), -1)),
+                    ("mesh_region", self._padded(mesh.region.astype(np.int8), -1))]
         # a series the record does not carry (an iteration run outside run()) is stored as NaN
         row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in SCALARS]
         self._write_row(i, row)
@@ -177,6 +198,18 @@ class History:
             reasons[str(rec.iteration)] = rec.reason
             g.attrs["reasons"] = reasons
         self._array("committed")[i] = True
+
+    def _padded(self, a: np.ndarray, fill) -> np.ndarray:
+        """A mesh array filled up to the store's row capacity (remeshing runs)."""
+        cap = self.group.attrs.get("mesh_capacity")
+        if cap is None or len(a) == cap:
+            return a
+        if len(a) > cap:
+            raise ValueError(f"a mesh of {len(a)} nodes or elements exceeds the history's "
+                             f"row capacity {cap}")
+        out = np.full((cap,) + a.shape[1:], fill, dtype=a.dtype)
+        out[:len(a)] = a
+        return out
 
     def _write_row(self, i: int, row: list[tuple[str, Any]]) -> None:
         """Write row ``i`` of every named array; all writes have finished when this returns.
@@ -207,7 +240,30 @@ class History:
         return [STATUSES[int(c)] for c in self.group["status"][:n]]
 
     def mesh_nodes(self, row: int) -> np.ndarray:
-        return np.asarray(self.group["mesh_nodes"][row])
+        """The nodes (N, 2) of the mesh analysed in row ``row`` (its own size)."""
+        nodes = np.asarray(self.group["mesh_nodes"][row])
+        if "mesh_capacity" in self.group.attrs:
+            nodes = nodes[:int(self.group["scalars/n_nodes"][row])]
+        return nodes
+
+    @property
+    def remeshing(self) -> bool:
+        """Whether this run stores a mesh per row (its bone may be remeshed)."""
+        return "mesh_capacity" in self.group.attrs
+
+    def mesh(self, row: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(nodes, elements, region index) of the mesh analysed in row ``row`` of a
+        remeshing run (:attr:`remeshing`)."""
+        n_el = int(self.group["scalars/n_elements"][row])
+        return (self.mesh_nodes(row), np.asarray(self.group["mesh_elements"][row][:n_el], np.int64),
+                np.asarray(self.group["mesh_region"][row][:n_el], np.int64))
+
+    def remeshed_rows(self, n: int | None = None) -> np.ndarray:
+        """Flags (n,) of the rows after whose move the bone was remeshed."""
+        n = self.n_committed if n is None else n
+        if "scalars/remeshed" not in self.group:
+            return np.zeros(n, bool)
+        return np.asarray(self.group["scalars/remeshed"][:n]) == 1.0
 
 
 def _write_units(g: zarr.Group, surfaces, rate_K: float) -> None:
@@ -222,6 +278,9 @@ def _write_units(g: zarr.Group, surfaces, rate_K: float) -> None:
     for name in SCALARS:
         g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
     g["mesh_nodes"].attrs["unit"] = "mm"
+    if "mesh_elements" in g:
+        g["mesh_elements"].attrs["unit"] = "node index (-1: padding)"
+        g["mesh_region"].attrs["unit"] = "index into region_names (-1: padding)"
     g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
     g["committed"].attrs["unit"] = "bool"
     g.attrs["time_unit"] = time_unit_note(rate_K)

@@ -13,6 +13,7 @@ import attrs
 import numpy as np
 
 from hipstab.core.fem.quality import check_quality
+from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
 
@@ -48,6 +49,48 @@ class Context:
     quality_threshold: float = 0.2
     interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
+    remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
+    load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
+
+
+@attrs.frozen
+class RemeshPlan:
+    """When and how the bone is remeshed (``[run] remesh*``; docs/remeshing.md).
+
+    After an iteration's move, the bone is meshed anew from its outline when its worst
+    scaled Jacobian is below ``below`` or the iteration is a multiple of ``every`` (> 0);
+    ``size_mm`` is the model's interior element size; a new mesh with more than
+    ``max_nodes`` nodes (the history's row capacity) cannot be stored and ends the run.
+    """
+
+    below: float
+    every: int
+    size_mm: float
+    max_nodes: int
+
+    def due(self, iteration: int, worst: float) -> bool:
+        return worst < self.below or (self.every > 0 and iteration % self.every == 0)
+
+
+def loads_for(ctx: Context, geometry) -> np.ndarray:
+    """Nodal loads (N) of ``geometry``: the run's own until the bone is first remeshed, then
+    the model's loads on the new numbering (same load arguments)."""
+    if not geometry.info.get("remesh_count", 0):
+        return ctx.loads
+    return ctx.model.loads(geometry, **ctx.load_kwargs)
+
+
+def remeshed(ctx: Context, geometry):
+    """(new geometry, "") after remeshing, or (None, reason) if it cannot be meshed."""
+    try:
+        new = ctx.model.remeshed(geometry, ctx.remesh.size_mm)
+    except RemeshError as exc:
+        return None, f"the bone outline can no longer be meshed: {exc}"
+    if new.mesh.n_nodes > ctx.remesh.max_nodes:
+        return None, (f"the bone outline can no longer be meshed: the new mesh has {new.mesh.n_nodes} "
+                      f"nodes, more than the history's capacity {ctx.remesh.max_nodes} "
+                      f"(a larger [run] remesh_size_mm gives fewer)")
+    return new, ""
 
 
 def initial_state(ctx: Context, f_eff0: float) -> LoopState:
@@ -131,14 +174,16 @@ def _smooth(values: np.ndarray) -> np.ndarray:
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
     """Run one iteration; returns its record, the next state and the next geometry.
 
-    ``record.status`` is "running" or the stop status (failure, equilibrium, distortion).
+    ``record.status`` is "running" or the stop status (failure, equilibrium, distortion,
+    unmeshable). With ``ctx.remesh``, the moved bone is remeshed when due
+    (:class:`RemeshPlan`); the record's ``remeshed`` scalar says so (a resume replays it).
     """
     t0 = _time.perf_counter()
     s = ctx.sites
     k = state.iteration + 1
     delta = np.where(state.detached, -state.gap, interference_now(ctx.interference_rule, s, state.h))
     f_now = np.where(state.detached, 0.0, state.f_eff)
-    result = two_state_analysis(geometry, f_now, delta, ctx.loads, max_slip=ctx.max_slip,
+    result = two_state_analysis(geometry, f_now, delta, loads_for(ctx, geometry), max_slip=ctx.max_slip,
                                 stimulus_factor=ctx.law.stimulus_factor, stimulus=ctx.stimulus)
     t_global = _time.perf_counter() - t0
     pairs_xy = geometry.mesh.nodes[geometry.interface.pairs.bone]
@@ -183,6 +228,15 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
         disp[name] = _smooth(u_free[name] * dt)[:, None] * surf.normals
     new_geometry = ctx.model.moved(geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
+    remesh_reason, did_remesh = "", False
+    if ctx.remesh is not None and ctx.remesh.due(k, worst):
+        new_geometry, remesh_reason = remeshed(ctx, new_geometry)
+        if new_geometry is not None:
+            did_remesh = True
+            ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
+            if not ok:
+                remesh_reason = (f"the bone outline can no longer be meshed: the worst scaled "
+                                 f"Jacobian of the new mesh is {worst:.3f} < {ctx.quality_threshold}")
 
     smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
     f_new = site_f_eff(s, smax, p_rest)
@@ -194,11 +248,14 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
                           detached=detached, gap=gap, dt_scale=max(scale, 1.0 / 64), last_dh=dh,
                           dt=dt)
     status, reason = "running", ""
-    if not ok:
+    if remesh_reason:
+        status, reason = "unmeshable", remesh_reason
+    elif not ok:
         status, reason = "distortion", f"worst scaled Jacobian of the bone mesh {worst:.3f} < {ctx.quality_threshold}"
     rec = _record(k, new_state, status, reason, result, geometry, s, h_new, f_new, smax, u_free,
                   disp, dt, clamped, t_global, t_local, pairs_xy, nodes_now, worst=worst)
-    if status == "distortion":
+    rec.scalars["remeshed"] = float(did_remesh and status == "running")
+    if status != "running":
         return rec, new_state, geometry
     return rec, new_state, new_geometry
 
@@ -231,7 +288,8 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
         }
     scalars = {"time": float(state.time), "dt": float(dt), "dt_scale": float(state.dt_scale),
                "clamped": float(clamped), "t_global_s": t_global, "t_local_s": t_local,
-               "worst_jacobian": float(worst),
+               "worst_jacobian": float(worst), "remeshed": 0.0,
+               "n_nodes": float(geometry.mesh.n_nodes), "n_elements": float(geometry.mesh.n_elements),
                "contact_iterations": float(result.timings.get("contact_iterations", 0)),
                "newton_rest": float(result.timings.get("newton_rest", np.nan)),
                "newton_peak": float(result.timings.get("newton_peak", np.nan))}

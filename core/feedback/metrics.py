@@ -92,17 +92,19 @@ def resorbed_mask(group, h, h_min, detached) -> np.ndarray:
     return ((np.asarray(group) >= 0) & (np.asarray(h) < np.asarray(h_min))) | np.asarray(detached, bool)
 
 
-def iteration_metrics(geometry0, nodes0: np.ndarray, nodes_now: np.ndarray, sites: dict,
+def iteration_metrics(geometry0, nodes0: np.ndarray, surfaces_now, sites: dict,
                       group, h_min, side, s) -> dict[str, float]:
     """The :data:`SERIES` metrics of one iteration.
 
-    ``nodes0``/``nodes_now`` are the mesh node positions (mm) at the start and after the
-    iteration's accepted move; ``sites`` the iteration's site fields (``h``, ``detached``,
-    ``s_max`` in MPa, ``x``, ``y``).
+    ``nodes0`` are the initial mesh node positions (mm), ``surfaces_now`` maps each surface
+    name to its node positions (k, 2) after the iteration's accepted move (a surface keeps
+    its node count when the bone is remeshed, so node i of a surface is compared with its
+    initial node i); ``sites`` the iteration's site fields (``h``, ``detached``, ``s_max``
+    in MPa, ``x``, ``y``).
     """
     def lost(role):  # by the role the global model gives its surfaces (core names none)
-        return float(sum(resorbed_area(nodes0[sf.nodes], nodes_now[sf.nodes], sf.normals)
-                         for sf in geometry0.surfaces_with_role(role).values()))
+        return float(sum(resorbed_area(nodes0[sf.nodes], surfaces_now[name], sf.normals)
+                         for name, sf in geometry0.surfaces_with_role(role).items()))
 
     calcar = lost("calcar")
     mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])

@@ -20,7 +20,7 @@ from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 from .databases import database_records
 from .ends import end_zone_map
 from .history import History, RunLock
-from .loop import Context, initial_state, iterate
+from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, remeshed
 from .observers import RunObservers
 from .progress import FeedbackProgress
 from .sites import build_sites
@@ -28,6 +28,8 @@ from .state import LoopState
 from .vtu import VtuObserver
 
 HISTORY = "history.zarr"
+MESH_CAPACITY_FACTOR = 4
+"""A remeshing run's history rows hold meshes of up to this many times the initial node count."""
 
 
 def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
@@ -45,6 +47,11 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
         increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
     loads = model.loads(geometry, **resolved.loads)
     r = case.remodeling
+    plan = None
+    if case.run.remesh:  # resolve checked that the model can remesh
+        plan = RemeshPlan(below=case.run.remesh_below_scaled_jacobian, every=case.run.remesh_every,
+                          size_mm=case.run.remesh_size_mm,
+                          max_nodes=MESH_CAPACITY_FACTOR * geometry.mesh.n_nodes)
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap,
                   interference_rule=case.interface.interference_rule,
@@ -52,7 +59,8 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
                   end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
-                                       case.interface.end_zone_mm))
+                                       case.interface.end_zone_mm),
+                  remesh=plan, load_kwargs=dict(resolved.loads))
     return ctx, geometry
 
 
@@ -66,14 +74,24 @@ class _HistoryObserver:
 
 
 def _replay(ctx: Context, geometry, history: History, n: int):
-    """Geometry after the accepted moves of the first n committed rows (bit-identical)."""
+    """Geometry after the accepted moves and remesh events of the first n committed rows
+    (bit-identical: remeshing is deterministic)."""
     statuses = history.statuses(n)
+    again = history.remeshed_rows(n)
     names = list(geometry.surfaces)
     for i in range(n):
         if statuses[i] != "running":
             break
         disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in names}
         geometry = ctx.model.moved(geometry, disp)
+        if again[i]:
+            if ctx.remesh is None:
+                raise InputError(f"row {i} of the history was remeshed but the case has remeshing "
+                                 f"off", file=str(history.path), field="run.remesh")
+            geometry, why = remeshed(ctx, geometry)
+            if geometry is None:
+                raise InputError(f"replaying the remesh of row {i} failed: {why}",
+                                 file=str(history.path))
     return geometry
 
 
@@ -133,7 +151,8 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
     from . import metrics as M
 
     a = geometry0.interface
-    out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, geometry_after.mesh.nodes, rec.sites,
+    now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
+    out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
                               ctx.sites.group, ctx.sites.h_min, a.side, a.s)
     k = rec.iteration
     due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
@@ -148,7 +167,7 @@ def capacity_of(ctx: Context, rec) -> float:
     res = rec.result
     if not res.equilibrium and res.reason.startswith("rest state"):
         return 0.0
-    return load_capacity_factor(rec.geometry, res.f_eff, res.interference, ctx.loads,
+    return load_capacity_factor(rec.geometry, res.f_eff, res.interference, loads_for(ctx, rec.geometry),
                                 max_slip=ctx.max_slip, known_one=bool(res.equilibrium))["factor"]
 
 
@@ -187,7 +206,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
         history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
                                  n_sites=len(ctx.sites),
                                  surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
-                                 n_nodes=geometry.mesh.n_nodes)
+                                 n_nodes=geometry.mesh.n_nodes,
+                                 mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes)
+        if ctx.remesh is not None:
+            history.group.attrs["region_names"] = list(geometry.mesh.region_names)
         state = initial_state(ctx, case.interface.initial_f_eff)
         for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                          FeedbackProgress(case.run.max_iterations, quiet=quiet)):

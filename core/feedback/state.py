@@ -9,7 +9,8 @@ from typing import Any
 import attrs
 import numpy as np
 
-STATUSES = ("running", "equilibrium", "failure", "distortion", "max_iterations")
+STATUSES = ("running", "equilibrium", "failure", "distortion", "max_iterations", "unmeshable")
+"""Iteration and run statuses; a row's code in the history is the index (append only)."""
 
 
 @attrs.frozen(eq=False)

@@ -70,12 +70,21 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         mesh = geometry0.mesh
         bone = mesh.region_mask("bone")
         el = mesh.elements[bone]
-        n0, n1 = history.mesh_nodes(0), _final_nodes(history, geometry0, last)
-        a0, a1 = M.element_areas(n0, el), M.element_areas(n1, el)
+        n0 = history.mesh_nodes(0)
+        a0 = M.element_areas(n0, el)
         y_top = float(n0[mesh.region_nodes("bone"), 1].max())
         zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
-        met["bone_area_change_mm2_by_gruen_zone"] = {
-            str(z): float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+        if history.remeshing:  # the final bone mesh's elements, each in the zone of its centre
+            n1, el1 = final_bone_mesh(history, geometry0, last)
+            a1 = M.element_areas(n1, el1)
+            zones1 = M.gruen_zones(n1[el1].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
+            change = {z: float(np.sum(a1[zones1 == z]) - np.sum(a0[zones == z])) for z in range(1, 8)}
+        else:
+            a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
+            change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+        met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
+        if history.remeshing:
+            met["remeshes"] = int(history.remeshed_rows().sum())
         area = geometry0.interface.pairs.area
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
@@ -128,12 +137,44 @@ def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
 
 
 def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
-    """Mesh nodes after the last accepted move (the last row's nodes + its surface moves)."""
+    """Mesh nodes after the last accepted move (the last row's nodes + its surface moves).
+
+    A remeshing run's last mesh has other nodes: there, the initial mesh's nodes with every
+    surface node at its final place (the outline is right; interior nodes are not moved).
+    """
+    moved = history.statuses()[last] == "running"
+    if history.remeshing:
+        nodes = history.mesh_nodes(0).copy()
+        for name, surf in geometry0.surfaces.items():
+            nodes[surf.nodes] = history.surface(name, "position")[last]
+            if moved:
+                nodes[surf.nodes] += history.surface(name, "displacement")[last]
+        return nodes
     nodes = history.mesh_nodes(last).copy()
-    if history.statuses()[last] == "running":
+    if moved:
         for name, surf in geometry0.surfaces.items():
             nodes[surf.nodes] += history.surface(name, "displacement")[last]
     return nodes
+
+
+def final_bone_mesh(history: History, geometry0, last: int) -> tuple[np.ndarray, np.ndarray]:
+    """(nodes, bone elements) of a remeshing run after its last accepted move: the mesh of
+    the last row with its surface nodes moved by that row's surface moves (its interior
+    nodes are not moved: less than one step's smoothing of max_step_free_mm)."""
+    nodes, elements, region = history.mesh(last)
+    nodes = nodes.copy()
+    names = list(history.attrs.get("region_names", ["bone"]))
+    el = elements[region == names.index("bone")]
+    if history.statuses()[last] == "running":
+        at = {tuple(p): i for i, p in enumerate(nodes.tolist())}
+        for name in geometry0.surfaces:
+            pos = history.surface(name, "position")[last]
+            d = history.surface(name, "displacement")[last]
+            idx = [at.get(tuple(p)) for p in pos.tolist()]
+            if any(i is None for i in idx):
+                raise ValueError(f"surface {name}: positions of the last row not in its mesh")
+            nodes[np.asarray(idx)] = pos + d  # a node two surfaces share: the last one's move
+    return nodes, el
 
 
 def write_outputs(out: Path, history: History, geometry0, *, status: str, reason: str,
