@@ -66,10 +66,25 @@ class CaseAnalysis:
         return json.loads(paths["json"].read_text())
 
 
-def build_geometry(resolved):
-    """The case's initial global geometry (mesh level and ``[global.mesh_counts]``)."""
+def build_geometry(resolved, file: str = "<case>"):
+    """The case's initial global geometry (mesh level and ``[global.mesh_counts]``).
+
+    With ``[run] remesh`` the built bone is meshed once more by the model's remesher, its
+    outline refined to ``remesh_size_mm`` (docs/remeshing.md): the run, ``analyze`` and the
+    reports all start from that mesh.
+    """
+    from hipstab.core.errors import InputError
+    from hipstab.core.globalmodel.remesh import RemeshError
+
     case = resolved.case
-    return resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
+    geometry = resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
+    if case.run.remesh:
+        try:
+            geometry = resolved.global_model.remeshed(geometry, case.run.remesh_size_mm, refine=True)
+        except RemeshError as exc:
+            raise InputError(f"the initial bone cannot be remeshed at this size ({exc}); try "
+                             f"another remesh_size_mm", file=file, field="run.remesh_size_mm") from None
+    return geometry
 
 
 def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:

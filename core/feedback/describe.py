@@ -38,6 +38,8 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
         if cap:
             lines.append(f"capacity    interface load capacity ∫S_max dA: {cap['initial']:.4g} N "
                          f"initial → {cap['last']:.4g} N last")
+        if "remeshes" in m:
+            lines.append(f"remeshing   the bone was remeshed {m['remeshes']} times")
         zones = m.get("bone_area_change_mm2_by_gruen_zone", {})
         if zones:
             lines.append("Gruen zones bone area change [mm²]: "

@@ -59,8 +59,10 @@ class RemeshPlan:
 
     After an iteration's move, the bone is meshed anew from its outline when its worst
     scaled Jacobian is below ``below`` or the iteration is a multiple of ``every`` (> 0);
+    the new mesh is taken if :meth:`accept` says so, else the moved mesh is kept (the run
+    stops, status unmeshable, only when that one is below the distortion threshold too).
     ``size_mm`` is the model's interior element size; a new mesh with more than
-    ``max_nodes`` nodes (the history's row capacity) cannot be stored and ends the run.
+    ``max_nodes`` nodes (the history's row capacity) cannot be stored.
     """
 
     below: float
@@ -70,6 +72,10 @@ class RemeshPlan:
 
     def due(self, iteration: int, worst: float) -> bool:
         return worst < self.below or (self.every > 0 and iteration % self.every == 0)
+
+    def accept(self, worst_moved: float, worst_new: float) -> bool:
+        """A new mesh replaces the moved one if it is better, or good enough (>= below)."""
+        return worst_new > worst_moved or worst_new >= self.below
 
 
 def loads_for(ctx: Context, geometry) -> np.ndarray:
@@ -229,14 +235,17 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     new_geometry = ctx.model.moved(geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh = "", False
-    if ctx.remesh is not None and ctx.remesh.due(k, worst):
-        new_geometry, remesh_reason = remeshed(ctx, new_geometry)
-        if new_geometry is not None:
-            did_remesh = True
-            ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
-            if not ok:
-                remesh_reason = (f"the bone outline can no longer be meshed: the worst scaled "
-                                 f"Jacobian of the new mesh is {worst:.3f} < {ctx.quality_threshold}")
+    if ctx.remesh is not None and ctx.remesh.due(k, worst):  # always due when not ok
+        candidate, why = remeshed(ctx, new_geometry)
+        if candidate is not None:
+            ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
+            if ctx.remesh.accept(worst, worst_new):
+                new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
+            else:
+                why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f}"
+        if not ok:  # neither the moved nor a new mesh can be used
+            remesh_reason = (f"the bone outline can no longer be meshed: worst scaled Jacobian "
+                             f"{worst:.3f} < {ctx.quality_threshold}" + (f"; {why}" if why else ""))
 
     smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
     f_new = site_f_eff(s, smax, p_rest)

@@ -19,6 +19,9 @@ Surfaces are found by the role the global model gives them
 - ``bone_area_change_mm2_by_gruen_zone``: change of bone element area per Gruen zone:
   lateral (x > 0) 1–3 and medial (x < 0) 7–5 from proximal to distal, in thirds of the
   embedded stem length; zone 4 below the stem tip. Axisymmetric: zones 1–4 (r > 0).
+  Without remeshing each element counts in the zone of its initial centre; a remeshed run
+  has other elements at the end, so there the initial and final bone areas are both
+  measured by clipping the elements to the zones (:func:`gruen_zone_areas`).
 - ``interface_shear_capacity_N``: Σ S_max·A over interface sites (A the tributary contact
   area), at the first and the last iteration: the rest-state shear capacities added up as
   if all sites reached them at once and in one direction. ``load_capacity_N`` is the same
@@ -85,6 +88,53 @@ def gruen_zones(centroids: np.ndarray, y_tip: float, y_top: float, axisym: bool)
     lateral = centroids[:, 0] > 0 if not axisym else np.ones(len(centroids), bool)
     zone = np.where(lateral, 1 + band, 7 - band)
     return np.where(centroids[:, 1] < y_tip, 4, zone)
+
+
+def _clip(poly: np.ndarray, axis: int, value: float, keep_above: bool) -> np.ndarray:
+    """The part of a polygon on one side of the line x[axis] = value (Sutherland–Hodgman)."""
+    if len(poly) == 0:
+        return poly
+    side = (poly[:, axis] >= value) if keep_above else (poly[:, axis] <= value)
+    out = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        sp, sq = side[i], side[(i + 1) % len(poly)]
+        if sp:
+            out.append(p)
+        if sp != sq:
+            t = (value - p[axis]) / (q[axis] - p[axis])
+            out.append(p + t * (q - p))
+    return np.array(out) if out else np.zeros((0, 2))
+
+
+def _shoelace(poly: np.ndarray) -> float:
+    if len(poly) < 3:
+        return 0.0
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def gruen_zone_areas(nodes: np.ndarray, elements: np.ndarray, y_tip: float, y_top: float,
+                     axisym: bool) -> dict[int, float]:
+    """Bone area (mm²) in each Gruen zone, the elements' 8-node outlines clipped to the
+    zones (the zones of :func:`gruen_zones`: thirds of [y_tip, y_top], everything above
+    y_top in the proximal third, zone 4 below y_tip; x < 0 medial)."""
+    third = (y_top - y_tip) / 3.0
+    bands = [(y_top - third, np.inf), (y_tip + third, y_top - third), (y_tip, y_tip + third)]
+    out = {z: 0.0 for z in range(1, 8)}
+    ring = elements[:, [0, 4, 1, 5, 2, 6, 3, 7]]
+    for poly in nodes[ring]:
+        for k, (lo, hi) in enumerate(bands):
+            part = _clip(poly, 1, lo, True)
+            if np.isfinite(hi):
+                part = _clip(part, 1, hi, False)
+            if axisym:
+                out[1 + k] += _shoelace(part)
+            else:
+                out[1 + k] += _shoelace(_clip(part, 0, 0.0, True))
+                out[7 - k] += _shoelace(_clip(part, 0, 0.0, False))
+        out[4] += _shoelace(_clip(poly, 1, y_tip, False))
+    return out
 
 
 def resorbed_mask(group, h, h_min, detached) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from hipstab.core.case_analysis import build_geometry
 from hipstab.core.resolve import resolve
 
 from .run import load_run_case
@@ -15,7 +16,7 @@ def report(out: str | Path) -> dict:
     out = Path(out)
     case, history = load_run_case(out)
     resolved = resolve(case, str(out))
-    geometry0 = resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
+    geometry0 = build_geometry(resolved)
     a = history.attrs
     old = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
     return write_outputs(out, history, geometry0, status=a.get("final_status", "running"),

@@ -11,6 +11,7 @@ import numpy as np
 
 from hipstab.core import __version__
 from hipstab.core.case import Case, structure, unstructure
+from hipstab.core.case_analysis import build_geometry
 from hipstab.core.errors import InputError
 from hipstab.core.outdir import check_writable
 from hipstab.core.hookspecs import hookimpl
@@ -38,7 +39,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     the lookups (tests)."""
     case = resolved.case
     model = resolved.global_model
-    geometry = model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
+    geometry = build_geometry(resolved)
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     if increment is None:

@@ -74,11 +74,11 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         a0 = M.element_areas(n0, el)
         y_top = float(n0[mesh.region_nodes("bone"), 1].max())
         zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
-        if history.remeshing:  # the final bone mesh's elements, each in the zone of its centre
+        if history.remeshing:  # other elements at the end: both areas clipped to the zones
             n1, el1 = final_bone_mesh(history, geometry0, last)
-            a1 = M.element_areas(n1, el1)
-            zones1 = M.gruen_zones(n1[el1].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
-            change = {z: float(np.sum(a1[zones1 == z]) - np.sum(a0[zones == z])) for z in range(1, 8)}
+            z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, geometry0.axisymmetric)
+            z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, geometry0.axisymmetric)
+            change = {z: float(z1[z] - z0[z]) for z in range(1, 8)}
         else:
             a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
             change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}

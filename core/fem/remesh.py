@@ -23,11 +23,20 @@ FLIP = [0, 3, 2, 1, 7, 6, 5, 4]
 """Quad8 node order of the same element with the other orientation."""
 
 ATTEMPTS = ((6, 1), (5, 1), (8, 1))
-"""(Mesh.Algorithm, Mesh.RecombinationAlgorithm) every remesh tries (frontal-Delaunay,
-Delaunay, frontal-quad; blossom recombination); the all-quadrilateral result with the best
-worst scaled Jacobian is kept (the first of equals)."""
-FALLBACK = ((9, 1), (6, 0), (5, 0))
-"""Tried in turn only when no attempt of :data:`ATTEMPTS` gives quadrilaterals only."""
+"""(Mesh.Algorithm, Mesh.RecombinationAlgorithm) a remesh tries in turn (frontal-Delaunay,
+Delaunay, frontal-quad; blossom recombination) until one reaches :data:`GOOD_ENOUGH`; of the
+all-quadrilateral results the one with the best worst scaled Jacobian is kept (the first
+of equals), so the choice depends on the rings alone."""
+FALLBACK = ((9, 1),)
+"""Tried only when no attempt of :data:`ATTEMPTS` gives quadrilaterals only."""
+SIZE_FACTORS = (1.0, 0.8, 1.25, 0.65)
+"""Factors on the inside element size tried in turn when no attempt at the previous one
+gives quadrilaterals only."""
+HIGH_ORDER_OPTIMIZE = True
+"""Run gmsh's elastic high-order optimisation (it moves interior nodes away from curved
+boundary edges)."""
+GOOD_ENOUGH = 0.5
+"""An attempt whose worst scaled Jacobian reaches this is taken without trying the rest."""
 
 
 class MeshingError(ValueError):
@@ -72,7 +81,13 @@ def _mesh_once(rings, size_max, algorithm, recombination):
             corners = ring[0::2]
             sizes = _ring_sizes(corners, size_max)
             pts = [geo.addPoint(float(x), float(y), 0.0, float(h)) for (x, y), h in zip(corners, sizes)]
-            lines = [geo.addLine(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
+            # each element edge as a curve through its corner, mid and corner node, so that
+            # second order puts the mid node on it and the high-order optimisation sees it
+            lines = []
+            for i in range(len(pts)):
+                x, y = ring[2 * i + 1]
+                mid = geo.addPoint(float(x), float(y), 0.0, float(sizes[i]))
+                lines.append(geo.addSpline([pts[i], mid, pts[(i + 1) % len(pts)]]))
             surfaces.append(geo.addPlaneSurface([geo.addCurveLoop(lines)]))
             point_tags.append(pts)
             line_tags.append(lines)
@@ -85,6 +100,8 @@ def _mesh_once(rings, size_max, algorithm, recombination):
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.optimize("Laplace2D", niter=5)
         gmsh.model.mesh.setOrder(2)
+        if HIGH_ORDER_OPTIMIZE:
+            gmsh.model.mesh.optimize("HighOrderElastic")
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         index = {int(t): i for i, t in enumerate(tags)}
         xy = np.asarray(xyz, float).reshape(-1, 3)[:, :2].copy()
@@ -122,8 +139,9 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
 
     Returns ``(nodes (N, 2), elements (E, 8) counter-clockwise, ring_nodes)`` where
     ``ring_nodes[i][j]`` is the mesh node of point j of ring i (its coordinates are the
-    ring's, exactly). Raises :class:`MeshingError` if no attempt of :data:`ATTEMPTS` gives
-    quadrilaterals only, or if a ring is not a simple closed polygon.
+    ring's, exactly). Raises :class:`MeshingError` if no attempt (:data:`ATTEMPTS`, then
+    :data:`FALLBACK`, at the sizes of :data:`SIZE_FACTORS`) gives quadrilaterals only, or if
+    a ring is not a simple closed polygon.
     """
     rings = [np.asarray(r, float) for r in rings]
     for r in rings:
@@ -132,15 +150,19 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
         if _self_intersects(r[0::2]):
             raise MeshingError("the bone outline intersects itself")
     why, best, best_q = [], None, -np.inf
-    for algorithm, recombination in ATTEMPTS + FALLBACK:
-        if best is not None and (algorithm, recombination) in FALLBACK:
+    tries = [(f, a, r) for f in SIZE_FACTORS for a, r in ATTEMPTS + FALLBACK]
+    for factor, algorithm, recombination in tries:
+        if best is not None and ((algorithm, recombination) in FALLBACK or factor != tries[0][0]
+                                 and (algorithm, recombination) == ATTEMPTS[0]):
+            break  # the fallbacks and other sizes only when nothing worked
+        if best_q >= GOOD_ENOUGH:
             break
         try:
-            out, problem = _mesh_once(rings, size_max, algorithm, recombination)
+            out, problem = _mesh_once(rings, factor * size_max, algorithm, recombination)
         except Exception as exc:  # gmsh reports failures as plain exceptions
             out, problem = None, f"gmsh: {exc}"
         if out is None:
-            why.append(f"algorithm {algorithm}: {problem}")
+            why.append(f"size x{factor:g}, algorithm {algorithm}: {problem}")
             continue
         xy, el, ring_nodes = out
         for r, nodes in zip(rings, ring_nodes):

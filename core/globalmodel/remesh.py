@@ -5,8 +5,9 @@ remodeling surfaces, the bone side of the interface and the other boundary piece
 supported bottom edge), each ring with the bone on the left. :func:`remesh_bone` then
 
 - resamples every chain marked ``resample`` evenly in arc length along its quadratic element
-  edges, keeping its end nodes and its node count (so every surface keeps its node count and
-  the history its layout);
+  edges, keeping its end nodes, its kinks, the nodes of the model's node sets
+  (``load_sets``: supports, load points) and its node count (so every surface keeps its node
+  count and the history its layout);
 - meshes the rings with gmsh (:func:`hipstab.core.fem.remesh.mesh_rings`), size ``size_mm``
   inside, the boundary spacing at the boundary;
 - keeps every node and element of the other regions (the stem, side-plate nodes off the
@@ -73,49 +74,109 @@ KINK_DEG = 30.0
 when the chain is resampled (a corner of the outline, e.g. the trochanter's)."""
 
 
-def resample_chain(xy: np.ndarray) -> np.ndarray:
-    """The chain's nodes (corner, mid, …, corner) moved to even arc-length spacing along its
-    quadratic edges; the end nodes and the outline's kinks (:data:`KINK_DEG`) stay
-    (bit-identical), each piece between them keeps its node count.
-
-    >>> resample_chain(np.array([[0., 0.], [1., 0.], [3., 0.]]))[1].tolist()
-    [1.5, 0.0]
-    """
-    xy = np.asarray(xy, float)
-    if len(xy) < 3 or len(xy) % 2 == 0:
-        raise ValueError(f"a chain has an odd number >= 3 of nodes, got {len(xy)}")
+def _cuts(xy: np.ndarray, pinned: np.ndarray) -> list[int]:
+    """Chain positions that stay: the ends, the kinks and the pinned corner nodes."""
     d_in = xy[2:-1:2] - xy[1:-2:2]
     d_out = xy[3::2] - xy[2:-1:2]
     cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
         np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300)
     kinks = 2 + 2 * np.flatnonzero(cos < np.cos(np.radians(KINK_DEG)))
-    cuts = [0, *kinks.tolist(), len(xy) - 1]
+    held = np.flatnonzero(pinned[2:-1:2]) * 2 + 2
+    return [0, *np.union1d(kinks, held).tolist(), len(xy) - 1]
+
+
+def _check(xy: np.ndarray, pinned) -> tuple[np.ndarray, np.ndarray]:
+    xy = np.asarray(xy, float)
+    if len(xy) < 3 or len(xy) % 2 == 0:
+        raise ValueError(f"a chain has an odd number >= 3 of nodes, got {len(xy)}")
+    return xy, np.zeros(len(xy), bool) if pinned is None else np.asarray(pinned, bool)
+
+
+def resample_chain(xy: np.ndarray, pinned: np.ndarray | None = None) -> np.ndarray:
+    """The chain's nodes (corner, mid, …, corner) moved to even arc-length spacing along its
+    quadratic edges; the end nodes, the outline's kinks (:data:`KINK_DEG`) and the corner
+    nodes flagged in ``pinned`` stay (bit-identical), each piece between them keeps its node
+    count; a piece with a pinned mid node is left as it is.
+
+    >>> resample_chain(np.array([[0., 0.], [1., 0.], [3., 0.]]))[1].tolist()
+    [1.5, 0.0]
+    """
+    xy, pinned = _check(xy, pinned)
+    cuts = _cuts(xy, pinned)
     out = xy.copy()
     for a, b in zip(cuts[:-1], cuts[1:]):
-        out[a:b + 1] = _even(xy[a:b + 1])
+        if not pinned[a + 1:b].any():
+            out[a:b + 1] = _even(xy[a:b + 1], b - a + 1)
     return out
 
 
-def _even(xy: np.ndarray) -> np.ndarray:
+def refine_chain(xy: np.ndarray, pinned: np.ndarray | None, spacing: float, extra: bool = False):
+    """Like :func:`resample_chain`, but every piece between kept nodes whose element edges are
+    longer than ``spacing`` (mm) gets as many more as bring them to it (never fewer);
+    ``extra`` adds one more edge to the longest such piece (a ring needs an even edge count
+    to be meshed with quadrilaterals only).
+
+    Returns the new nodes and, per old node, its position in the new chain (-1: not kept).
+    """
+    xy, pinned = _check(xy, pinned)
+    cuts = _cuts(xy, pinned)
+    free = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if not pinned[a + 1:b].any()]
+    length = {p: np.linalg.norm(np.diff(_dense(xy[p[0]:p[1] + 1]), axis=0), axis=1).sum() for p in free}
+    longest = max(free, key=lambda p: length[p]) if (extra and free) else None
+    parts, where, start = [], np.full(len(xy), -1, np.int64), 0
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        piece = xy[a:b + 1]
+        if (a, b) not in length:
+            new = piece.copy()
+            where[a:b + 1] = start + np.arange(b - a + 1)
+        else:
+            edges = max((b - a) // 2, int(np.ceil(length[(a, b)] / spacing - 1e-9)))
+            edges += (a, b) == longest
+            new = _even(piece, 2 * edges + 1)
+            where[a], where[b] = start, start + len(new) - 1
+        parts.append(new if not parts else new[1:])
+        start += len(new) - 1
+    return np.vstack(parts), where
+
+
+def _even(xy: np.ndarray, count: int) -> np.ndarray:
     p = _dense(xy)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
-    target = np.linspace(0.0, arc[-1], len(xy))
+    target = np.linspace(0.0, arc[-1], count)
     out = np.column_stack([np.interp(target, arc, p[:, 0]), np.interp(target, arc, p[:, 1])])
     out[0], out[-1] = xy[0], xy[-1]
     return out
 
 
-def _ring(chains: Sequence[Chain], nodes: np.ndarray):
-    """(ring point coordinates, [(chain, new positions)]) of one closed ring of chains."""
-    pts, placed = [], []
+def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine_mm):
+    """(ring point coordinates, [(chain, new positions, old → new chain position)]) of one
+    closed ring of chains."""
     for i, c in enumerate(chains):
         nxt = chains[(i + 1) % len(chains)]
         if c.nodes[-1] != nxt.nodes[0]:
             raise RemeshError(f"outline chains do not join (node {c.nodes[-1]} then {nxt.nodes[0]})")
-        xy = resample_chain(nodes[c.nodes]) if c.resample else nodes[c.nodes]
-        placed.append((c, xy))
-        pts.append(xy[:-1])
-    return np.vstack(pts), placed
+
+    def build(extra_for):
+        placed = []
+        for i, c in enumerate(chains):
+            where = np.arange(len(c.nodes))
+            if not c.resample:
+                xy = nodes[c.nodes]
+            elif refine_mm is None:
+                xy = resample_chain(nodes[c.nodes], pinned[c.nodes])
+            else:
+                xy, where = refine_chain(nodes[c.nodes], pinned[c.nodes], refine_mm, extra=i == extra_for)
+            placed.append((c, xy, where))
+        return placed
+
+    placed = build(None)
+    if refine_mm is not None and sum(len(xy) - 1 for _, xy, _ in placed) % 4:  # odd edge count
+        grown = [i for i, (_, _, where) in enumerate(placed) if (where < 0).any()]  # refinable
+        if not grown:
+            raise RemeshError("the outline has an odd number of element edges and no chain to refine")
+        spacing = [np.linalg.norm(np.diff(placed[i][1], axis=0), axis=1).max() for i in grown]
+        placed = build(grown[int(np.argmax(spacing))])
+    return np.vstack([xy[:-1] for _, xy, _ in placed]), placed
 
 
 def _twins(mesh: Mesh) -> dict[int, int]:
@@ -131,8 +192,13 @@ def _twins(mesh: Mesh) -> dict[int, int]:
 
 
 def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
-                size_mm: float) -> GlobalGeometry:
+                size_mm: float, refine: bool = False) -> GlobalGeometry:
     """The geometry with its bone meshed anew from the outline ``rings`` (see the module doc).
+
+    ``refine``: also refine the outline chains to element edges of at most ``size_mm``
+    (:func:`refine_chain`) — the first remesh of a run, which sets the surfaces' node counts
+    for the whole run; chains whose inner nodes other elements share (e.g. side plates over
+    the canal) or that hold node-set nodes keep those pieces as they are.
 
     Raises
     ------
@@ -144,9 +210,17 @@ def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
     old = mesh.nodes
     bone_el = mesh.region_mask("bone")
     bone_nodes = mesh.region_nodes("bone")
+    pinned = np.zeros(mesh.n_nodes, bool)  # a node of a model node set (loads) stays put
+    for ids in geometry.load_sets.values():
+        pinned[np.asarray(ids, np.int64)] = True
+    twins = _twins(mesh)
+    kept_el = np.array([e for e in range(mesh.n_elements)
+                        if not bone_el[e] and e not in set(twins.values())], np.int64)
+    if refine:  # nodes other elements share keep their place in a refined chain
+        pinned[mesh.elements[kept_el].ravel()] = True
     ring_xy, placements = [], []
     for chains in rings:
-        xy, placed = _ring(list(chains), old)
+        xy, placed = _ring(list(chains), old, pinned, size_mm if refine else None)
         ring_xy.append(xy)
         placements.append(placed)
     try:
@@ -164,17 +238,17 @@ def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
     new_chain: dict[str, np.ndarray] = {}
     for placed, rnodes in zip(placements, ring_nodes):
         start = 0
-        for c, _ in placed:
-            idx = np.arange(start, start + len(c.nodes)) % len(rnodes)
+        for c, xy, where in placed:
+            idx = np.arange(start, start + len(xy)) % len(rnodes)
             new_ids = rnodes[idx] + n_keep
-            mapping[c.nodes] = new_ids  # a node at a chain joint maps the same from both sides
+            kept = where >= 0  # a node at a chain joint maps the same from both sides
+            mapping[c.nodes[kept]] = new_ids[where[kept]]
             if c.surface is not None:
                 new_chain[c.surface] = new_ids
-            start += len(c.nodes) - 1
+            start += len(xy) - 1
     nodes = np.vstack([old[keep], new_xy])
 
     # reference positions of the old bone nodes (the plate twins' geometry) → new bone nodes
-    twins = _twins(mesh)
     ref_old = old.copy()
     for e, p in twins.items():
         ref_old[mesh.elements[e]] = mesh.geom[p]
@@ -187,8 +261,6 @@ def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
 
     region = mesh.region
     r_bone, names = mesh.region_names.index("bone"), mesh.region_names
-    kept_el = [e for e in range(mesh.n_elements)
-               if not bone_el[e] and e not in set(twins.values())]
     kept_conn = mesh.elements[kept_el]
     bad = mapping[kept_conn] < 0
     if bad.any():

@@ -209,11 +209,12 @@ class SideplateModel:
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
         return move_surfaces(geometry, surface_node_displacements, held=geometry.load_sets["bottom"])
 
-    def remeshed(self, geometry: GlobalGeometry, size_mm: float) -> GlobalGeometry:
+    def remeshed(self, geometry: GlobalGeometry, size_mm: float, refine: bool = False) -> GlobalGeometry:
         """The geometry with the bone walls meshed anew by gmsh from their current outline
         (:func:`hipstab.core.globalmodel.remesh.remesh_bone`): interior element size
-        ``size_mm``, the surfaces resampled evenly (their node counts kept), the interface,
-        the stem and the side plates kept. Raises ``RemeshError`` when it cannot be meshed."""
+        ``size_mm``, the surfaces resampled evenly (their node counts kept; with ``refine``
+        refined to edges of at most ``size_mm``), the interface, the stem and the side plates
+        kept. Raises ``RemeshError`` when it cannot be meshed."""
         sf, itf = geometry.surfaces, geometry.interface
         xy = geometry.mesh.nodes
         bottom = np.intersect1d(geometry.load_sets["bottom"], geometry.mesh.region_nodes("bone"))
@@ -238,4 +239,4 @@ class SideplateModel:
         lateral = [chain("periosteal_lateral"), chain("lateral_corner"), interface("lateral", False),
                    chain("endosteal_lateral"),
                    base(sf["endosteal_lateral"].nodes[-1], sf["periosteal_lateral"].nodes[0])]
-        return remesh_bone(geometry, [medial, lateral], size_mm)
+        return remesh_bone(geometry, [medial, lateral], size_mm, refine=refine)

@@ -1,0 +1,98 @@
+"""Remeshing the side-plate model's bone (issue 17): what is kept, determinism, quality."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.fem.material import BONE, TITANIUM
+from hipstab.core.fem.quality import check_quality
+from hipstab.core.feedback.metrics import element_areas
+from hipstab.plugins.global_sideplate.model import SideplateModel
+
+
+def _area(mesh, region, own=True):
+    """Area of a region's elements, from their own geometry (plates) or their nodes."""
+    m = mesh.region_mask(region)
+    geom = mesh.geom[m] if own else mesh.nodes[mesh.elements[m]]
+    return float(element_areas(geom.reshape(-1, 2), np.arange(8 * m.sum()).reshape(-1, 8)).sum())
+
+
+@pytest.fixture(scope="module", params=["A", "B"])
+def remeshed(request):
+    model = SideplateModel(variant=request.param)
+    g = model.build("default", TITANIUM)
+    return model, g, model.remeshed(g, 4.0)
+
+
+def test_interface_nodes_and_pairs_are_kept_exactly(remeshed):
+    _, g, r = remeshed
+    a, b = g.interface, r.interface
+    assert np.array_equal(g.mesh.nodes[a.pairs.bone], r.mesh.nodes[b.pairs.bone])
+    assert np.array_equal(g.mesh.nodes[a.pairs.stem], r.mesh.nodes[b.pairs.stem])
+    for name in ("normal", "tangent", "area"):
+        assert np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name))
+    assert np.array_equal(a.side, b.side) and np.array_equal(a.s, b.s)
+
+
+def test_stem_mesh_is_kept_and_bone_is_new(remeshed):
+    _, g, r = remeshed
+    stem0 = g.mesh.nodes[g.mesh.elements[g.mesh.region_mask("stem")]]
+    stem1 = r.mesh.nodes[r.mesh.elements[r.mesh.region_mask("stem")]]
+    assert np.array_equal(stem0, stem1)
+    assert r.mesh.count("bone") != g.mesh.count("bone")
+    assert r.info["remesh_count"] == 1
+
+
+def test_bone_and_side_plate_areas_are_kept(remeshed):
+    model, g, r = remeshed
+    assert _area(r.mesh, "bone", own=False) == pytest.approx(_area(g.mesh, "bone", own=False), rel=1e-12)
+    # the plates keep their own (reference) geometry; variant B's plate edge at the
+    # trochanter is followed to within the elements that straddle it
+    tol = 1e-9 if model.variant == "A" else 5e-3
+    assert _area(r.mesh, "plate") == pytest.approx(_area(g.mesh, "plate"), rel=tol)
+    plate = r.mesh.region_mask("plate")
+    assert r.mesh.own_geometry[plate].all() and not r.mesh.own_geometry[r.mesh.region_mask("bone")].any()
+    # every plate element over the bone shares the new bone nodes (its DOFs)
+    bone_nodes = set(r.mesh.region_nodes("bone").tolist())
+    over = [e for e in np.flatnonzero(plate) if set(r.mesh.elements[e].tolist()) <= bone_nodes]
+    assert len(over) >= 0.9 * r.mesh.count("bone") if model.variant == "A" else len(over) > 0
+
+
+def test_surfaces_supports_and_loads_carry_over(remeshed):
+    model, g, r = remeshed
+    for name, s in g.surfaces.items():
+        assert len(r.surfaces[name].nodes) == len(s.nodes)
+        assert np.array_equal(r.mesh.nodes[r.surfaces[name].nodes[[0, -1]]], g.mesh.nodes[s.nodes[[0, -1]]])
+    assert len(r.fixed_dofs) == len(g.fixed_dofs)
+    assert np.array_equal(np.sort(r.mesh.nodes[r.fixed_dofs // 2], axis=0), np.sort(g.mesh.nodes[g.fixed_dofs // 2], axis=0))
+    kw = dict(moment_Nmm=80000.0, axial_N=100.0)
+    if model.variant == "B":
+        kw |= dict(abductor_axial_N=2100.0, abductor_moment_Nmm=15000.0)
+    f0, f1 = model.loads(g, **kw), model.loads(r, **kw)
+    for k, ids in g.load_sets.items():  # the load points themselves stay
+        assert np.array_equal(g.mesh.nodes[ids], r.mesh.nodes[r.load_sets[k]]), k
+    # same resultant and moment about the origin
+    m = lambda f, x: np.sum(x[:, 0] * f[:, 1] - x[:, 1] * f[:, 0])  # noqa: E731
+    assert np.allclose(f0.sum(0), f1.sum(0)) and m(f0, g.mesh.nodes) == pytest.approx(m(f1, r.mesh.nodes))
+
+
+def test_remeshing_is_deterministic():
+    model = SideplateModel()
+    g = model.build("default", BONE)
+    a, b = model.remeshed(g, 3.0), model.remeshed(g, 3.0)
+    assert np.array_equal(a.mesh.nodes, b.mesh.nodes) and np.array_equal(a.mesh.elements, b.mesh.elements)
+    assert np.array_equal(a.mesh.geom, b.mesh.geom)
+
+
+def test_remeshing_restores_the_quality_of_a_distorted_bone():
+    model = SideplateModel()
+    g = model.build("default", BONE)
+    k = len(g.surfaces["calcar"].nodes)
+    down = np.column_stack([np.zeros(k), -np.linspace(0.0, 2.9, k)])  # a sheared top element
+    moved = model.moved(g, {"calcar": down})
+    ok, worst = check_quality(moved.mesh, "bone", 0.2)
+    assert not ok
+    r = model.remeshed(moved, 4.0)
+    ok, worst_new = check_quality(r.mesh, "bone", 0.3)
+    assert ok, worst_new
+    # the new mesh fills the moved outline
+    assert _area(r.mesh, "bone", own=False) == pytest.approx(_area(moved.mesh, "bone", own=False), rel=1e-9)
