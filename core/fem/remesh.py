@@ -177,6 +177,12 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
     if best is None:
         raise MeshingError("no all-quadrilateral mesh (" + "; ".join(why) + ")")
     xy, el, ring_nodes = best
+    used = np.unique(el)  # gmsh also meshes the curves' mid points: nodes of no element
+    renum = -np.ones(len(xy), np.int64)
+    renum[used] = np.arange(len(used))
+    xy, el, ring_nodes = xy[used], renum[el], [renum[r] for r in ring_nodes]
+    if any((r < 0).any() for r in ring_nodes):
+        raise MeshingError("a boundary node is in no element")
     return xy, el, ring_nodes
 
 

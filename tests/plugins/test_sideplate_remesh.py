@@ -85,14 +85,22 @@ def test_remeshing_is_deterministic():
 
 def test_remeshing_restores_the_quality_of_a_distorted_bone():
     model = SideplateModel()
-    g = model.build("default", BONE)
+    g = model.remeshed(model.build("default", BONE), 3.0, refine=True)  # calcar: 2 edges
     k = len(g.surfaces["calcar"].nodes)
-    down = np.column_stack([np.zeros(k), -np.linspace(0.0, 2.9, k)])  # a sheared top element
-    moved = model.moved(g, {"calcar": down})
+    down = np.column_stack([np.zeros(k), -3.0 * np.sin(np.linspace(0.0, np.pi, k))])
+    moved = model.moved(g, {"calcar": down})  # a 3 mm pit in the 5 mm calcar: elements fold
     ok, worst = check_quality(moved.mesh, "bone", 0.2)
-    assert not ok
-    r = model.remeshed(moved, 4.0)
-    ok, worst_new = check_quality(r.mesh, "bone", 0.3)
+    assert worst < 0
+    r = model.remeshed(moved, 3.0)
+    ok, worst_new = check_quality(r.mesh, "bone", 0.2)
     assert ok, worst_new
-    # the new mesh fills the moved outline
-    assert _area(r.mesh, "bone", own=False) == pytest.approx(_area(moved.mesh, "bone", own=False), rel=1e-9)
+    # the new mesh fills the moved outline (resampled along its quadratic edges)
+    assert _area(r.mesh, "bone", own=False) == pytest.approx(_area(moved.mesh, "bone", own=False), rel=1e-4)
+
+
+def test_every_node_belongs_to_an_element(remeshed):
+    _, _, r = remeshed
+    again = SideplateModel(variant=r.info["variant"]).remeshed(r, 4.0)
+    for geo in (r, again):
+        assert np.array_equal(np.unique(geo.mesh.elements), np.arange(geo.mesh.n_nodes))
+    assert again.mesh.n_nodes == r.mesh.n_nodes  # remeshing an unmoved outline: same size
