@@ -288,7 +288,7 @@ class RunSection:
 
     @remesh_below_scaled_jacobian.validator
     def _above_stop(self, attribute, value):
-        if not value >= self.min_scaled_jacobian:
+        if self.remesh and not value >= self.min_scaled_jacobian:
             raise FieldError("remesh_below_scaled_jacobian",
                              f"must be >= min_scaled_jacobian ({self.min_scaled_jacobian}), got {value}")
 
