@@ -235,24 +235,8 @@ def serendipity(ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return N, dN * 2.0  # d/d(ref) = 2 d/d(s, t)
 
 
-def locate(geom: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The element of quad8 geometries ``geom`` (E, 8, 2) holding each point (P, 2), and its
-    reference coordinates in [0, 1]².
-
-    The inverse map of every nearby element is solved by Newton from the element's centre;
-    a point outside all of them (round-off at the boundary) goes to the element it is least
-    outside of, its reference coordinates clipped to the square.
-    """
-    from scipy.spatial import cKDTree
-
-    pts = np.asarray(points, float)
-    cen = geom.mean(axis=1)
-    rad = np.linalg.norm(geom - cen[:, None], axis=2).max(axis=1)
-    tree = cKDTree(cen)
-    lists = tree.query_ball_point(pts, 1.25 * rad.max() + 1e-9)
-    _, nearest = tree.query(pts)
-    ip = np.concatenate([np.full(len(c) + 1, i) for i, c in enumerate(lists)])
-    ie = np.concatenate([np.asarray(c + [nearest[i]], np.int64) for i, c in enumerate(lists)])
+def _invert(geom, pts, ip, ie):
+    """Newton inverse maps of candidate (point ip, element ie) pairs: (ξ, how far outside)."""
     g = geom[ie]
     p = pts[ip]
     xi = np.full((len(ip), 2), 0.5)
@@ -269,9 +253,52 @@ def locate(geom: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray
     N, _ = serendipity(xi)
     miss = np.linalg.norm(np.einsum("ca,cai->ci", N, g) - p, axis=1)
     outside = np.maximum(np.abs(xi - 0.5).max(axis=1) - 0.5, 0.0) + (miss > 1e-8)
+    return xi, outside
+
+
+def _best(ip, ie, xi, outside, n):
     order = np.lexsort((outside, ip))  # per point, the least-outside candidate first
     first = order[np.r_[True, ip[order][1:] != ip[order][:-1]]]
-    return ie[first], np.clip(xi[first], 0.0, 1.0)
+    elem, ref, out = np.empty(n, np.int64), np.empty((n, 2)), np.empty(n)
+    elem[ip[first]], ref[ip[first]], out[ip[first]] = ie[first], xi[first], outside[first]
+    return elem, ref, out
+
+
+def locate(geom: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The element of quad8 geometries ``geom`` (E, 8, 2) holding each point (P, 2), and its
+    reference coordinates in [0, 1]².
+
+    The inverse maps of the elements with the nearest centres are solved by Newton (then,
+    for points not inside any of them, of every element within reach); a point outside all
+    elements (round-off at the boundary) goes to the element it is least outside of, its
+    reference coordinates clipped to the square.
+    """
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(points, float)
+    cen = geom.mean(axis=1)
+    rad = np.linalg.norm(geom - cen[:, None], axis=2).max(axis=1)
+    tree = cKDTree(cen)
+    k = min(NEAREST, len(cen))
+    _, near = tree.query(pts, k=k)
+    near = np.asarray(near).reshape(len(pts), k)
+    ip = np.repeat(np.arange(len(pts)), k)
+    ie = near.ravel()
+    xi, outside = _invert(geom, pts, ip, ie)
+    elem, ref, out = _best(ip, ie, xi, outside, len(pts))
+    again = np.flatnonzero(out > 1e-9)
+    if again.size:  # not inside its nearest elements: try every element within reach
+        lists = tree.query_ball_point(pts[again], 1.25 * rad.max() + 1e-9)
+        ip2 = np.concatenate([np.full(len(c), i) for i, c in zip(again, lists)] + [again])
+        ie2 = np.concatenate([np.asarray(c, np.int64) for c in lists] + [elem[again]])
+        xi2, out2 = _invert(geom, pts, ip2, ie2)
+        e2, r2, o2 = _best(ip2, ie2, xi2, out2, len(pts))
+        elem[again], ref[again] = e2[again], r2[again]
+    return elem, np.clip(ref, 0.0, 1.0)
+
+
+NEAREST = 8
+"""Elements (nearest centres) first tried for each point by :func:`locate`."""
 
 
 def interpolate(values: np.ndarray, elem: np.ndarray, ref: np.ndarray) -> np.ndarray:
