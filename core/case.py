@@ -283,8 +283,9 @@ class RunSection:
                                              "min_scaled_jacobian)", _fraction)
     remesh_every: int = _f(0, "", "with remesh: also remesh every N iterations (0 = only by "
                            "quality)", _within(0, 1_000_000))
-    remesh_size_mm: float = _f(4.0, "mm", "with remesh: largest bone element size inside (the "
-                               "surface node spacing sets it at the outline)", _within(0.05, 100.0))
+    remesh_size_mm: float = _f(4.0, "mm", "with remesh: bone element size; the run's first remesh "
+                               "(before iteration 1) refines the outline to edges of at most this, "
+                               "the inside is meshed up to it", _within(0.05, 100.0))
 
     @remesh_below_scaled_jacobian.validator
     def _above_stop(self, attribute, value):

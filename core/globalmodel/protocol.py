@@ -145,3 +145,8 @@ class GlobalModel(Protocol):
     def metadata(self) -> dict[str, Any]:
         """Derived dimensions and other plain-JSON facts about the model."""
         ...
+
+    # Optional (not part of the runtime check): ``remeshed(geometry, size_mm, refine=False)
+    # -> GlobalGeometry``, the geometry with its bone meshed anew from its current outline
+    # (raising ``hipstab.core.globalmodel.remesh.RemeshError`` when it cannot be); a model
+    # that has it can run with ``[run] remesh`` (docs/remeshing.md).
