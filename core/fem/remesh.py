@@ -24,14 +24,15 @@ FLIP = [0, 3, 2, 1, 7, 6, 5, 4]
 
 ATTEMPTS = ((6, 1), (5, 1), (8, 1))
 """(Mesh.Algorithm, Mesh.RecombinationAlgorithm) a remesh tries in turn (frontal-Delaunay,
-Delaunay, frontal-quad; blossom recombination) until one reaches :data:`GOOD_ENOUGH`; of the
-all-quadrilateral results the one with the best worst scaled Jacobian is kept (the first
-of equals), so the choice depends on the rings alone."""
+Delaunay, frontal-quad; blossom recombination) until one reaches :data:`GOOD_ENOUGH`, at the
+sizes of :data:`SIZE_FACTORS`; of the all-quadrilateral results the one with the best worst
+scaled Jacobian is kept (the first of equals), so the choice depends on the rings alone."""
 FALLBACK = ((9, 1),)
 """Tried only when no attempt of :data:`ATTEMPTS` gives quadrilaterals only."""
-SIZE_FACTORS = (1.0, 0.8, 1.25, 0.65)
-"""Factors on the inside element size tried in turn when no attempt at the previous one
-gives quadrilaterals only."""
+SIZE_FACTORS = (1.0, 0.5, 0.8, 1.25)
+"""Factors on the inside element size tried in turn while no attempt at the previous ones
+gave quadrilaterals only with a worst scaled Jacobian of at least :data:`ACCEPTABLE`."""
+ACCEPTABLE = 0.3
 HIGH_ORDER_OPTIMIZE = True
 """Run gmsh's elastic high-order optimisation (it moves interior nodes away from curved
 boundary edges)."""
@@ -152,11 +153,12 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
     why, best, best_q = [], None, -np.inf
     tries = [(f, a, r) for f in SIZE_FACTORS for a, r in ATTEMPTS + FALLBACK]
     for factor, algorithm, recombination in tries:
-        if best is not None and ((algorithm, recombination) in FALLBACK or factor != tries[0][0]
-                                 and (algorithm, recombination) == ATTEMPTS[0]):
-            break  # the fallbacks and other sizes only when nothing worked
         if best_q >= GOOD_ENOUGH:
             break
+        if (algorithm, recombination) in FALLBACK and best is not None:
+            continue  # the fallbacks only when nothing worked at this size
+        if (algorithm, recombination) == ATTEMPTS[0] and best_q >= ACCEPTABLE:
+            break  # another size only while nothing acceptable was found
         try:
             out, problem = _mesh_once(rings, factor * size_max, algorithm, recombination)
         except Exception as exc:  # gmsh reports failures as plain exceptions

@@ -18,7 +18,9 @@ supported bottom edge), each ring with the bone on the left. :func:`remesh_bone`
   new bone element whose centre lies in a bone element with a plate twin gets a twin whose
   geometry is the *reference* position of its nodes — interpolated from the old twins'
   geometry — so the plates keep their original extent and shape while they share the new
-  bone nodes' DOFs. Other plate elements (over the canal and the stem) are kept, their bone
+  bone nodes' DOFs (a twin whose interpolated reference geometry folds — next to bone
+  without plates, whose nodes carry no reference position — takes its bone element's
+  geometry). Other plate elements (over the canal and the stem) are kept, their bone
   nodes mapped to the resampled chains;
 - maps fixed DOFs and node sets to the new numbering (a chain node to the node at the same
   place of its resampled chain).
@@ -35,10 +37,14 @@ import attrs
 import numpy as np
 
 from ..fem.mesh import Mesh
+from ..fem.quality import scaled_jacobian_of
 from ..fem.remesh import MeshingError, interpolate, locate, mesh_rings
 from .geometry import chain_normals
 from .protocol import GlobalGeometry
 
+MIN_TWIN_JACOBIAN = 0.05
+"""A rebuilt plate twin whose reference geometry is worse than this (folded) takes the
+geometry of its bone element instead."""
 SAMPLES_PER_EDGE = 32
 """Points per quadratic edge on which chain arc length is measured when resampling."""
 
@@ -278,7 +284,12 @@ def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
         regions.append(np.full(with_twin.size, r_plate))
         thickness.append(mesh.thickness[twin_of[with_twin]])
         own.append(mesh.own_geometry[twin_of[with_twin]])
-        geoms.append(ref_new[new_el[with_twin]])
+        twin_geom = ref_new[new_el[with_twin]]
+        # where the old twins' reference map folds (next to bone without plates, whose nodes
+        # have no reference position of their own) a twin takes its bone element's geometry
+        folded = scaled_jacobian_of(twin_geom) < MIN_TWIN_JACOBIAN
+        twin_geom[folded] = new_xy[new_el[with_twin[folded]]]
+        geoms.append(twin_geom)
     new_mesh = Mesh(nodes=nodes, elements=np.vstack(elements), region=np.concatenate(regions),
                     region_names=names, thickness=np.concatenate(thickness),
                     geom=np.concatenate(geoms), own_geometry=np.concatenate(own))
