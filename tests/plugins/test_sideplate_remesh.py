@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hipstab.core.fem.material import BONE, TITANIUM
-from hipstab.core.fem.quality import check_quality
+from hipstab.core.fem.quality import check_quality, scaled_jacobian_of
 from hipstab.core.feedback.metrics import element_areas
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
@@ -50,6 +50,8 @@ def test_bone_and_side_plate_areas_are_kept(remeshed):
     tol = 1e-9 if model.variant == "A" else 5e-3
     assert _area(r.mesh, "plate") == pytest.approx(_area(g.mesh, "plate"), rel=tol)
     plate = r.mesh.region_mask("plate")
+    for region in r.mesh.region_names:  # every element valid, the plates' own geometry too
+        assert scaled_jacobian_of(r.mesh.geom[r.mesh.region_mask(region)]).min() > 0.05, region
     assert r.mesh.own_geometry[plate].all() and not r.mesh.own_geometry[r.mesh.region_mask("bone")].any()
     # every plate element over the bone shares the new bone nodes (its DOFs)
     bone_nodes = set(r.mesh.region_nodes("bone").tolist())
