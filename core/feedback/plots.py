@@ -87,6 +87,17 @@ def outline_data(history: History, geometry0) -> dict:
     size = np.ptp(n0, axis=0).max()
     # remodeling moves are sub-millimetre: magnify them to ~3 % of the model size
     mag = float(max(1.0, np.floor(0.03 * size / moved))) if moved > 0 else 1.0
+    if n and history.remeshing and mag > 1:
+        # resampling slides surface nodes along the outline; magnified, that slide would
+        # distort the drawing: draw the normal moves only (a surface's end nodes, which
+        # resampling keeps and other surfaces share, with their whole move)
+        n1 = n1.copy()
+        for name, surf in geometry0.surfaces.items():
+            sf = surfaces[name]
+            normal = sf["p0"] + sf["d"][:, None] * surf.normals
+            normal[[0, -1]] = sf["p1"][[0, -1]]
+            sf["p1"] = normal
+            n1[surf.nodes[1:-1]] = normal[1:-1]
     return {"n0": n0, "n1": n1, "surfaces": surfaces, "moved": moved, "mag": mag}
 
 
