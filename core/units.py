@@ -39,6 +39,7 @@ SCALAR_UNITS = {
     "remeshed": "bool (1: the bone was remeshed after this iteration's move)",
     "n_nodes": "count (nodes of the mesh analysed in this iteration)",
     "n_elements": "count (elements of the mesh analysed in this iteration)",
+    "remesh_quality": "1 (worst scaled Jacobian of the last remesh attempt; 1: none yet)",
 }
 """Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
 

@@ -39,9 +39,10 @@ SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "wors
            "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
            "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
            "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor",
-           "remeshed", "n_nodes", "n_elements")
+           "remeshed", "n_nodes", "n_elements", "remesh_quality")
 """Per-iteration scalars; ``calcar_resorption_mm2`` … ``load_factor`` are the outcome
-series (``metrics.SERIES``, λ*); the last three the remeshing record (a row's mesh size)."""
+series (``metrics.SERIES``, λ*); the last four the remeshing record (a row's mesh size,
+``LoopState.remesh_quality`` after the row)."""
 
 
 class History:

@@ -53,6 +53,11 @@ class Context:
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
+RETRY_MARGIN = 0.02
+"""A quality-triggered remesh is tried again once the mesh is this much worse than the last
+attempt gave (scaled Jacobian)."""
+
+
 @attrs.frozen
 class RemeshPlan:
     """When and how the bone is remeshed (``[run] remesh*``; docs/remeshing.md).
@@ -70,8 +75,12 @@ class RemeshPlan:
     size_mm: float
     max_nodes: int
 
-    def due(self, iteration: int, worst: float) -> bool:
-        return worst < self.below or (self.every > 0 and iteration % self.every == 0)
+    def due(self, iteration: int, worst: float, last_attempt: float = 1.0) -> bool:
+        """Remesh now? When ``worst`` is below ``below`` and below what the last attempt gave
+        (``last_attempt`` − :data:`RETRY_MARGIN`: trying again on an outline whose remesh is
+        no better would only cost time), or every ``every`` iterations."""
+        by_quality = worst < self.below and worst < last_attempt - RETRY_MARGIN
+        return by_quality or (self.every > 0 and iteration % self.every == 0)
 
     def accept(self, worst_moved: float, worst_new: float) -> bool:
         """A new mesh replaces the moved one if it is better, or good enough (>= below)."""
@@ -234,11 +243,13 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
         disp[name] = _smooth(u_free[name] * dt)[:, None] * surf.normals
     new_geometry = ctx.model.moved(geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
-    remesh_reason, did_remesh = "", False
-    if ctx.remesh is not None and ctx.remesh.due(k, worst):  # always due when not ok
+    remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
+    if ctx.remesh is not None and (not ok or ctx.remesh.due(k, worst, state.remesh_quality)):
         candidate, why = remeshed(ctx, new_geometry)
+        attempt = -1.0  # no mesh: try again next time
         if candidate is not None:
             ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
+            attempt = worst_new
             if ctx.remesh.accept(worst, worst_new):
                 new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
             else:
@@ -255,7 +266,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     scale = state.dt_scale * 0.5 if flips > 0.2 * n_active else min(1.0, state.dt_scale * 1.25)
     new_state = LoopState(iteration=k, time=state.time + dt, h=h_new, f_eff=f_new,
                           detached=detached, gap=gap, dt_scale=max(scale, 1.0 / 64), last_dh=dh,
-                          dt=dt)
+                          dt=dt, remesh_quality=attempt)
     status, reason = "running", ""
     if remesh_reason:
         status, reason = "unmeshable", remesh_reason
@@ -298,6 +309,7 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
     scalars = {"time": float(state.time), "dt": float(dt), "dt_scale": float(state.dt_scale),
                "clamped": float(clamped), "t_global_s": t_global, "t_local_s": t_local,
                "worst_jacobian": float(worst), "remeshed": 0.0,
+               "remesh_quality": float(state.remesh_quality),
                "n_nodes": float(geometry.mesh.n_nodes), "n_elements": float(geometry.mesh.n_elements),
                "contact_iterations": float(result.timings.get("contact_iterations", 0)),
                "newton_rest": float(result.timings.get("newton_rest", np.nan)),

@@ -100,9 +100,11 @@ def _state_from_row(history: History, n: int) -> LoopState:
     i = n - 1
     sc = {k: float(history.group[f"scalars/{k}"][i]) for k in ("time", "dt", "dt_scale")}
     row = {k: np.asarray(history.group[f"sites/{k}"][i]) for k in ("h", "f_eff", "detached", "gap", "dh")}
+    q = (float(history.group["scalars/remesh_quality"][i])
+         if "scalars/remesh_quality" in history.group else 1.0)
     return LoopState(iteration=n, time=sc["time"], h=row["h"], f_eff=row["f_eff"],
                      detached=row["detached"].astype(bool), gap=row["gap"], dt_scale=sc["dt_scale"],
-                     last_dh=row["dh"], dt=sc["dt"])
+                     last_dh=row["dh"], dt=sc["dt"], remesh_quality=1.0 if np.isnan(q) else q)
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,

@@ -20,7 +20,7 @@ class LoopState:
     ``h`` ingrowth (mm), ``f_eff`` friction for the next analysis, ``detached`` sites whose
     bone resorbed away from the stem, ``gap`` their open gap (mm), ``dt_scale`` ∈ (0, 1]
     the factor on the movement limits (reduced where the process oscillates), ``last_dh``
-    the previous increments (to detect oscillation).
+    the previous increments (to detect oscillation), ``remesh_quality`` see below.
     """
 
     iteration: int
@@ -32,6 +32,9 @@ class LoopState:
     dt_scale: float
     last_dh: np.ndarray
     dt: float
+    remesh_quality: float = 1.0
+    """Remeshing runs: the worst scaled Jacobian the last remesh attempt gave (1 before
+    any): a quality-triggered remesh is tried again only once the mesh is worse than that."""
 
 
 @attrs.frozen(eq=False)

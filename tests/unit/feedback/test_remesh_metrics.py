@@ -22,3 +22,16 @@ def test_zone_areas_axisymmetric_count_every_element_as_lateral():
     z = gruen_zone_areas(nodes, el, 30.0, 90.0, axisym=True)
     assert [z[k] for k in (1, 2, 3, 4)] == pytest.approx([100.0, 100.0, 100.0, 150.0])
     assert z[5] == z[6] == z[7] == 0.0
+
+
+def test_remesh_plan_triggers():
+    from hipstab.core.feedback.loop import RETRY_MARGIN, RemeshPlan
+
+    plan = RemeshPlan(below=0.3, every=0, size_mm=4.0, max_nodes=10)
+    assert plan.due(5, 0.25) and not plan.due(5, 0.35)
+    # tried again only once the mesh is worse than the last attempt gave
+    assert not plan.due(5, 0.25, last_attempt=0.25 + RETRY_MARGIN / 2)
+    assert plan.due(5, 0.25, last_attempt=0.25 + 2 * RETRY_MARGIN)
+    every = RemeshPlan(below=0.3, every=4, size_mm=4.0, max_nodes=10)
+    assert every.due(8, 0.9) and not every.due(9, 0.9)
+    assert plan.accept(0.25, 0.26) and plan.accept(0.5, 0.31) and not plan.accept(0.28, 0.27)
