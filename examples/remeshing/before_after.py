@@ -58,9 +58,11 @@ def main(argv=None):
     t = float(history.scalar("time")[i])
     fig, axes = plt.subplots(2, 3, figsize=(12, 9), layout="constrained")
     xy = before.mesh.nodes[before.mesh.region_nodes("bone")]
+    stem = before.mesh.nodes[before.mesh.region_nodes("stem"), 0]
     top = float(xy[:, 1].max())
-    wins = [("whole bone", None), ("calcar", (-17, -8, top - 6, top + 1)),
-            ("lateral upper corner", (8, 17, top - 6, top + 1))]
+    wins = [("whole bone", None),
+            ("calcar", (float(xy[:, 0].min()) - 1, float(stem.min()) + 1, top - 8, top + 1)),
+            ("lateral upper corner", (float(stem.max()) - 1, float(xy[:, 0].max()) + 1, top - 8, top + 1))]
     for row, (geo, label) in enumerate(((before, "moved (before remeshing)"), (after, "remeshed"))):
         q = check_quality(geo.mesh, "bone")[1]
         for col, (title, win) in enumerate(wins):
