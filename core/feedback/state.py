@@ -9,7 +9,8 @@ from typing import Any
 import attrs
 import numpy as np
 
-STATUSES = ("running", "equilibrium", "failure", "distortion", "max_iterations")
+STATUSES = ("running", "equilibrium", "failure", "distortion", "max_iterations", "unmeshable")
+"""Iteration and run statuses; a row's code in the history is the index (append only)."""
 
 
 @attrs.frozen(eq=False)
@@ -19,7 +20,7 @@ class LoopState:
     ``h`` ingrowth (mm), ``f_eff`` friction for the next analysis, ``detached`` sites whose
     bone resorbed away from the stem, ``gap`` their open gap (mm), ``dt_scale`` ∈ (0, 1]
     the factor on the movement limits (reduced where the process oscillates), ``last_dh``
-    the previous increments (to detect oscillation).
+    the previous increments (to detect oscillation), ``remesh_quality`` see below.
     """
 
     iteration: int
@@ -31,6 +32,9 @@ class LoopState:
     dt_scale: float
     last_dh: np.ndarray
     dt: float
+    remesh_quality: float = 1.0
+    """Remeshing runs: the worst scaled Jacobian the last remesh attempt gave (1 before
+    any): a quality-triggered remesh is tried again only once the mesh is worse than that."""
 
 
 @attrs.frozen(eq=False)
