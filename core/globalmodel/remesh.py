@@ -31,7 +31,7 @@ is what lets a resumed run replay its remesh events bit-identically.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import attrs
 import numpy as np

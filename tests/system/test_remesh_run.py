@@ -12,7 +12,7 @@ from hipstab.core.case import loads
 from hipstab.core.errors import InputError
 from hipstab.core.feedback import resume, run
 from hipstab.core.feedback.history import History
-from hipstab.core.feedback.loop import iterate
+from hipstab.core.feedback.loop import initial_state, iterate
 from hipstab.core.feedback.run import setup
 from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.resolve import resolve
@@ -148,7 +148,7 @@ def _one_iteration(case, failing: bool):
     ctx, geometry = setup(resolve(case), "database", increment=grow_or_resorb)
     if failing:
         ctx = attrs.evolve(ctx, model=_Failing(ctx.model))
-    state = __import__("hipstab.core.feedback.loop", fromlist=["initial_state"]).initial_state(ctx, 1.0)
+    state = initial_state(ctx, 1.0)
     rec, _, new_geometry = iterate(ctx, state, geometry)
     return rec, geometry, new_geometry
 
