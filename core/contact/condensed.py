@@ -37,12 +37,23 @@ RIGID_TOL = 1e-9
 
 
 def _candidate_modes(nodes: np.ndarray, dofs: np.ndarray) -> np.ndarray:
-    """Translations in x and y and the in-plane rotation, on the given DOFs (|dofs| × 3)."""
-    node, comp = dofs // 2, dofs % 2
+    """Rigid-body candidates on the given DOFs: in 2-D (d = 2) the translations in x and y and
+    the in-plane rotation (|dofs| × 3); in 3-D the three translations and the three rotations
+    (|dofs| × 6). DOFs are interleaved, d per node, d = ``nodes.shape[1]``."""
+    dim = nodes.shape[1]
+    node, comp = dofs // dim, dofs % dim
     xy = nodes[node] - nodes[node].mean(axis=0)
     scale = max(float(np.abs(xy).max(initial=0.0)), 1e-12)
-    rot = np.where(comp == 0, -xy[:, 1], xy[:, 0]) / scale
-    return np.column_stack([(comp == 0).astype(float), (comp == 1).astype(float), rot])
+    if dim == 2:
+        rot = np.where(comp == 0, -xy[:, 1], xy[:, 0]) / scale
+        return np.column_stack([(comp == 0).astype(float), (comp == 1).astype(float), rot])
+    if dim != 3:
+        raise ValueError(f"nodes must be (N, 2) or (N, 3), got {nodes.shape}")
+    cols = [(comp == c).astype(float) for c in range(3)]
+    for axis in range(3):  # rotation about axis: u = e_axis × x
+        a, b = (axis + 1) % 3, (axis + 2) % 3
+        cols.append(np.where(comp == a, -xy[:, b], np.where(comp == b, xy[:, a], 0.0)) / scale)
+    return np.column_stack(cols)
 
 
 class _Body:
@@ -104,13 +115,15 @@ class Condensation:
     Parameters
     ----------
     K
-        Stiffness (2N × 2N, N/mm), interleaved DOFs.
+        Stiffness (dN × dN, N/mm), interleaved DOFs (d = 2 or 3, from ``nodes``).
     fixed
         DOFs with u = 0.
     pairs
-        The contact pairs.
+        The contact pairs: anything whose ``operators(n)`` returns the gap operator and the
+        tangential ones (one in 2-D, :class:`~.pairs.ContactPairs`; two in 3-D,
+        :class:`~.cone.ConePairs`); B stacks them, so W has d·m rows.
     nodes
-        (N, 2) node coordinates (mm), for the rigid-body modes of unsupported bodies.
+        (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
     """
 
     def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray):
@@ -122,8 +135,7 @@ class Condensation:
         self.m = len(pairs)
         fr = free_dofs(n, fixed)
         Kf = K[fr][:, fr].tocsr()
-        G, T = pairs.operators(n)
-        self.B = sp.vstack([G, T]).tocsr()            # (2m, n)
+        self.B = sp.vstack(list(pairs.operators(n))).tocsr()   # (d·m, n): gaps, then slips
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
         kmax = float(np.abs(Kf).max()) if Kf.nnz else 1.0
@@ -146,7 +158,7 @@ class Condensation:
         self.R = np.column_stack(modes_full) if modes_full else np.zeros((n, 0))
         self.k = self.R.shape[1]
         self.BR = self.B @ self.R                        # (2m, k)
-        self.W = np.zeros((2 * self.m, 2 * self.m))
+        self.W = np.zeros((self.B.shape[0], self.B.shape[0]))
         for body in self.bodies:
             if body.n_iface == 0:
                 continue

@@ -1,0 +1,343 @@
+"""3-D frictional node-to-node contact with an isotropic Coulomb cone, on the condensed interface.
+
+The 3-D counterpart of :mod:`.solver` (same unknowns, laws, stages and failure reports), with
+two tangential directions per pair. Unknowns: normal forces λ ≥ 0 (N, on the bone along +n),
+friction forces z ∈ R² (N; the force on the bone is −z₁t₁ − z₂t₂, on the stem the opposite)
+and the rigid-mode amplitudes α of unsupported bodies. With r = [λ; −z₁; −z₂]
+
+    g = g0 + d_n,   s = d_t − s_ref ∈ R²,   d = B K⁺ f + W r + B R α
+
+and the stems' equilibrium Rᵀ (f + Bᵀ r) = 0 (:class:`~.condensed.Condensation`, whose
+factorisation is dimension-agnostic). Coulomb's law with the isotropic cone |z| ≤ μλ (a disc
+in the tangent plane, not the pyramid of two 1-D laws) is Alart and Curnier's fixed point
+
+    C_n = λ − max(0, λ − ρ_n g) = 0,
+    C_t = z − P_{μλ̂}(z + ρ_t s) = 0,   λ̂ = max(0, λ − ρ_n g),
+
+P_b the projection onto the disc of radius b, with one scalar ρ_t per pair (a scalar keeps the
+projection isotropic, so a slipping pair's force opposes its slip exactly). With w = z + ρ_t s,
+ŵ = w/|w| and Π = I − ŵŵᵀ the generalised Jacobian per pair is
+
+    open  (λ̂ = 0):      ∂C_n = e_λ,     ∂C_t = e_z
+    stick (|w| ≤ μλ̂):   ∂C_n = ρ_n ∂g,  ∂C_t = −ρ_t ∂s
+    slip:                ∂C_n = ρ_n ∂g,  ∂C_t = e_z − μ ŵ (e_λ − ρ_n ∂g) − (μλ̂/|w|) Π (e_z + ρ_t ∂s)
+
+Unlike the 2-D law the slip rows are not piecewise linear (the slip direction turns), so the
+Newton converges quadratically near the solution rather than in one step once the sets are
+right. Globalised as in 2-D (backtracking on ½|C|², stages of ρ).
+
+Failure (never a silent state): "friction capacity exceeded" (the same message as 2-D) when the
+stem slides beyond 10 × ``max_slip`` or no step can reduce the residual with every closed pair
+slipping; non-converged otherwise; a converged state slipping more than ``max_slip`` fails.
+Unlike 2-D there is no reference fallback (the augmented-Lagrangian solver is 2-D only): a
+state the Newton does not solve is reported as not converged.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import attrs
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from .condensed import Condensation
+from .solver import CAPACITY, OPEN, RHO_STAGES, SLIP, STAGE_PATIENCE, STATUS_NAMES, STICK
+
+__all__ = ["ConePairs", "ConeState", "solve_cone", "OPEN", "STICK", "SLIP"]
+
+
+def _arr(dtype):
+    return lambda a: np.asarray(a, dtype=dtype)
+
+
+@attrs.frozen(eq=False)
+class ConePairs:
+    """Conforming 3-D node pairs (bone point, stem point) with an orthonormal frame (n, t₁, t₂)
+    and a tributary area. Gap g = g0 + (u_bone − u_stem)·n, n from the stem into the bone;
+    slips s_i = (u_bone − u_stem)·t_i. DOFs are interleaved, three per point."""
+
+    bone: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(m,) bone point"})
+    stem: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(m,) stem point"})
+    normal: np.ndarray = attrs.field(converter=_arr(float), metadata={"doc": "(m, 3) unit normal, stem → bone"})
+    t1: np.ndarray = attrs.field(converter=_arr(float), metadata={"doc": "(m, 3) first unit tangent"})
+    t2: np.ndarray = attrs.field(converter=_arr(float), metadata={"doc": "(m, 3) second unit tangent, n × t₁"})
+    area: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm^2", "doc": "(m,) tributary area"})
+
+    def __len__(self) -> int:
+        return len(self.bone)
+
+    @classmethod
+    def from_normals(cls, bone, stem, normal, area, axis=(0.0, 0.0, 1.0)) -> "ConePairs":
+        """Pairs whose t₁ is ``axis`` projected onto the tangent plane (normalised) and t₂ = n × t₁;
+        where the axis is (nearly) normal, t₁ is built from the x or y axis instead."""
+        n = np.asarray(normal, float)
+        n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        a = np.broadcast_to(np.asarray(axis, float), n.shape)
+        t1 = a - np.einsum("ij,ij->i", a, n)[:, None] * n
+        bad = np.linalg.norm(t1, axis=1) < 1e-6
+        if bad.any():
+            alt = np.where(np.abs(n[bad, 0:1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+            t1[bad] = alt - np.einsum("ij,ij->i", alt, n[bad])[:, None] * n[bad]
+        t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+        return cls(bone=bone, stem=stem, normal=n, t1=t1, t2=np.cross(n, t1), area=area)
+
+    def operators(self, n_dofs: int) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
+        """Sparse maps u → (u_bone − u_stem)·n, ·t₁, ·t₂ (each m × n_dofs)."""
+        m = len(self)
+        rows = np.repeat(np.arange(m), 6)
+        cols = np.column_stack([3 * self.bone + c for c in range(3)]
+                               + [3 * self.stem + c for c in range(3)]).ravel()
+
+        def op(v):
+            return sp.csr_matrix((np.hstack([v, -v]).ravel(), (rows, cols)), shape=(m, n_dofs))
+
+        return op(self.normal), op(self.t1), op(self.t2)
+
+
+@attrs.frozen(eq=False)
+class ConeState:
+    """A solved (or failed) 3-D contact state. Forces in N, lengths in mm, tractions in MPa."""
+
+    u: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(3P,) displacements"})
+    force_n: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m,) normal contact force ≥ 0"})
+    force_t: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m, 2) friction force on the bone along t₁, t₂"})
+    gap: np.ndarray = attrs.field(metadata={"unit": "mm"})
+    slip: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(m, 2) tangential relative displacement since u_ref"})
+    status_code: np.ndarray
+    area: np.ndarray = attrs.field(metadata={"unit": "mm^2"})
+    converged: bool
+    reason: str
+    iterations: int
+    timings: dict
+    rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0), metadata={"unit": "mm"})
+
+    @property
+    def status(self) -> np.ndarray:
+        """'open' | 'stick' | 'slip' per pair."""
+        return STATUS_NAMES[self.status_code]
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Contact pressure (MPa, ≥ 0): normal force over the tributary area."""
+        return self.force_n / self.area
+
+    @property
+    def shear(self) -> np.ndarray:
+        """(m, 2) friction traction on the bone along t₁, t₂ (MPa)."""
+        return self.force_t / self.area[:, None]
+
+    @property
+    def slip_magnitude(self) -> np.ndarray:
+        return np.linalg.norm(self.slip, axis=1)
+
+
+def _newton_step(J, C):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", sla.LinAlgWarning)
+        lu, piv = sla.lu_factor(J, check_finite=False)
+    d = np.abs(np.diag(lu))
+    if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
+        return sla.lu_solve((lu, piv), -C, check_finite=False), False
+    return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
+
+
+def _reduced_step(J, C, closed, m):
+    """Newton step with the open pairs eliminated (their rows set λ = z = 0)."""
+    o = np.flatnonzero(~closed)
+    if o.size == 0:
+        return _newton_step(J, C)
+    opened = np.concatenate([o, m + o, 2 * m + o])
+    act = np.setdiff1d(np.arange(len(C)), opened)
+    dx = np.empty_like(C)
+    dx[opened] = -C[opened]
+    if act.size:
+        rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened]
+        dx[act], singular = _newton_step(J[np.ix_(act, act)], rhs)
+        return dx, singular
+    return dx, False
+
+
+def _pair_mean(dt: np.ndarray, dn: np.ndarray) -> np.ndarray:
+    """Per pair the mean tangential flexibility of its unlocked directions (the normal one if
+    both are locked): 1/ρ_t, one scalar per pair so the projection stays isotropic."""
+    ok = ~np.isnan(dt)
+    cnt = ok.sum(axis=1)
+    tot = np.where(ok, dt, 0.0).sum(axis=1)
+    return np.where(cnt > 0, tot / np.maximum(cnt, 1), dn)
+
+
+def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndarray | None = None,
+               lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
+               alpha0: np.ndarray | None = None, max_slip: float = 1.0,
+               tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200) -> ConeState:
+    """Solve the 3-D frictional contact problem for loads f (3P,) on a condensed geometry.
+
+    Parameters as :func:`hipstab.core.contact.solver.solve_contact`; ``z0`` is (m, 2), the
+    friction forces z (the negative of a state's ``force_t``).
+    """
+    t0 = time.perf_counter()
+    m, k = system.m, system.k
+    if system.W.shape[0] != 3 * m:
+        raise ValueError("solve_cone needs a condensation of 3-D pairs (ConePairs)")
+    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    f = np.asarray(f, float).ravel()
+    W, BR = system.W, system.BR
+    diag = np.diag(W)
+    d0 = system.B @ system.particular(f)
+    sref = np.zeros(2 * m) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:]
+    Rf = system.R.T @ f
+    fscale = max(np.abs(f).max(initial=0.0),
+                 float(np.mean(1.0 / diag[:m])) * max(np.abs(g0).max(initial=0.0), 1e-6))
+    sgn = np.concatenate([np.ones(m), -np.ones(2 * m)])        # r = sgn · [λ, z₁, z₂]
+    Dd = np.hstack([W * sgn[None, :], BR])                     # ∂d/∂x, x = [λ, z₁, z₂, α]
+    Dg, D1, D2 = Dd[:m], Dd[m:2 * m], Dd[2 * m:]
+    E_rows = np.hstack([BR.T * sgn[None, :], np.zeros((k, k))])
+    eye = np.arange(m)
+    N = 3 * m + k
+    # a tangential direction without flexibility (both points held by supports along it) slips
+    # never and its friction force goes into the supports: that z component is set to 0
+    dmax = max(float(diag.max(initial=0.0)), 1e-300)
+    locked = np.column_stack([diag[m:2 * m], diag[2 * m:]]) <= 1e-12 * dmax     # (m, 2)
+    if (diag[:m] <= 1e-12 * dmax).any():
+        raise ValueError("a contact pair has no normal flexibility (both points held along n)")
+    dt = np.where(locked, np.nan, np.column_stack([diag[m:2 * m], diag[2 * m:]]))
+    dt_pair = _pair_mean(dt, diag[:m])
+
+    def residual(x, rho_n, rho_t):
+        d = d0 + Dd @ x
+        g = g0 + d[:m]
+        s = np.column_stack([d[m:2 * m], d[2 * m:]]) - sref.reshape(2, m).T
+        s = np.where(locked, 0.0, s)
+        lam, z = x[:m], np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
+        z = np.where(locked, 0.0, z)
+        a = lam - rho_n * g
+        closed = a > 0
+        b = mu * np.maximum(a, 0.0)
+        w = z + rho_t[:, None] * s
+        wn = np.linalg.norm(w, axis=1)
+        stick = closed & (wn <= b)
+        slip = closed & ~stick
+        what = np.where(wn[:, None] > 0, w / np.where(wn > 0, wn, 1.0)[:, None], 0.0)
+        Cn = np.where(closed, rho_n * g, lam)
+        Ct = np.where(stick[:, None], -rho_t[:, None] * s,
+                      np.where(slip[:, None], z - b[:, None] * what, z))
+        Ct = np.where(locked, np.column_stack([x[m:2 * m], x[2 * m:3 * m]]), Ct)
+        E = Rf + E_rows[:, :3 * m] @ x[:3 * m]
+        C = np.concatenate([Cn, Ct[:, 0], Ct[:, 1], E])
+        return C, (s, closed, stick, slip, what, wn, b)
+
+    def jacobian(aux, rho_n, rho_t):
+        s, closed, stick, slip, what, wn, b = aux
+        J = np.zeros((N, N))
+        J[:m] = np.where(closed[:, None], rho_n[:, None] * Dg, 0.0)
+        J[eye[~closed], eye[~closed]] = 1.0
+        Ds = (D1, D2)
+        for i in range(2):
+            R = J[(i + 1) * m:(i + 2) * m]                     # view: rows of C_t,i
+            R[:] = np.where(stick[:, None], -rho_t[:, None] * Ds[i], 0.0)
+            zi = (i + 1) * m + eye
+            R[eye[~stick], zi[~stick]] += 1.0                   # e_z for open and slipping pairs
+            # slip: − μ ŵ_i (e_λ − ρ_n ∂g) − (b/|w|) Σ_j Π_ij (e_zj + ρ_t ∂s_j)
+            cw = np.where(slip, mu * what[:, i], 0.0)
+            R[eye, eye] -= cw
+            R += (cw * rho_n)[:, None] * Dg
+            ratio = np.where(slip, b / np.where(wn > 0, wn, 1.0), 0.0)
+            for j in range(2):
+                P = (1.0 if i == j else 0.0) - what[:, i] * what[:, j]
+                c = ratio * P
+                R[eye, (j + 1) * m + eye] -= c
+                R -= (c * rho_t)[:, None] * Ds[j]
+        for i in range(2):
+            rows = (i + 1) * m + eye[locked[:, i]]
+            J[rows] = 0.0
+            J[rows, rows] = 1.0
+        J[3 * m:] = E_rows
+        return J
+
+    def converged(C, rho_n, rho_t):
+        return (np.abs(C[:m] / rho_n).max(initial=0.0) <= tol_gap
+                and np.abs(C[m:3 * m] / np.tile(rho_t, 2)).max(initial=0.0) <= tol_gap
+                and np.abs(C[3 * m:]).max(initial=0.0) <= tol_force * fscale)
+
+    z_init = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2)
+    x = np.concatenate([np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0),
+                        z_init[:, 0], z_init[:, 1],
+                        np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
+
+    def result(x, reason, ok, it, rho):
+        lam = x[:m].copy()
+        z = np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
+        al = x[3 * m:].copy()
+        if ok:  # exact on the converged sets: open pairs carry nothing, the rest lie in the cone
+            closed = residual(x, *rho)[1][1]
+            lam = np.where(closed, np.maximum(lam, 0.0), 0.0)
+            z = np.where(closed[:, None], z, 0.0)
+            zn = np.linalg.norm(z, axis=1)
+            over = zn > mu * lam
+            z[over] *= (mu * lam)[over, None] / zn[over, None]
+        z = np.where(locked, 0.0, z)
+        u = system.displacement(f, np.concatenate([lam, -z[:, 0], -z[:, 1]]), al)
+        d = system.B @ u
+        gap = g0 + d[:m]
+        slip = np.column_stack([d[m:2 * m], d[2 * m:]]) - sref.reshape(2, m).T
+        sm = np.linalg.norm(slip, axis=1)
+        code = np.where(lam <= 0.0, OPEN, np.where(sm <= 10 * tol_gap, STICK, SLIP))
+        timings = {"factorisation_s": 0.0, "contact_s": time.perf_counter() - t0, "newton_steps": it}
+        state = ConeState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
+                          area=np.broadcast_to(np.asarray(area, float), (m,)).copy(), converged=ok,
+                          reason=reason, iterations=it, timings=timings, rigid=al)
+        if ok and sm.max(initial=0.0) > max_slip:
+            return attrs.evolve(state, converged=False,
+                                reason=f"slip {sm.max():.3g} mm exceeds max_slip {max_slip} mm")
+        return state
+
+    it = 0
+    capacity = False
+    rho = (1.0 / diag[:m], 1.0 / dt_pair)
+    for factor in RHO_STAGES:
+        rho = (factor / diag[:m], factor / dt_pair)
+        C, aux = residual(x, *rho)
+        phi = best = 0.5 * C @ C
+        x_best, idle = x, 0
+        while it < max_newton:
+            if converged(C, *rho):
+                return result(x, "converged", True, it, rho)
+            it += 1
+            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m)
+            t = 1.0
+            while True:
+                xt = x + t * dx
+                Ct, auxt = residual(xt, *rho)
+                phit = 0.5 * Ct @ Ct
+                if phit <= (1.0 - 1e-4 * t) * phi or t < 1.0 / 64:
+                    break
+                t *= 0.5
+            if phit > phi:  # the search stalled at a kink of the merit: take the full step
+                xt = x + dx
+                Ct, auxt = residual(xt, *rho)
+                phit = 0.5 * Ct @ Ct
+            closed, slip = aux[1], aux[3]
+            capacity = singular and bool(slip[closed].all())
+            if capacity and phit >= phi * (1 - 1e-12):
+                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+            x, C, aux, phi = xt, Ct, auxt, phit
+            if np.linalg.norm(aux[0], axis=1).max(initial=0.0) > 10 * max_slip:
+                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+            if phi < best * (1 - 1e-6):
+                best, x_best, idle = phi, x, 0
+            else:
+                idle += 1
+                if idle >= STAGE_PATIENCE:
+                    break
+        x = x_best
+        if it >= max_newton:
+            break
+    if capacity:
+        return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
+    return result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho)

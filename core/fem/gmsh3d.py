@@ -1,0 +1,66 @@
+"""Read a gmsh model's quadratic tetrahedra into a :class:`~.solid3d.Solid`, bodies split.
+
+The model is meshed by the caller (any geometry); volumes are grouped into named regions.
+Regions listed in ``detach`` get their own copies of the nodes they share with other regions:
+a conforming mesh of two touching bodies becomes two bodies with matched nodes on their
+common surface, the node-to-node contact interface.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from .solid3d import Solid, solid_from_tet10
+
+TET10 = 11
+"""gmsh's element type number of the 10-node tetrahedron."""
+
+
+def read_tet10(regions: Mapping[str, Sequence[int]], detach: Sequence[str] = ()
+               ) -> tuple[Solid, list[str], np.ndarray]:
+    """The meshed gmsh model's tet10 elements of each region's volume entities.
+
+    Returns the solid (``region`` numbers index the returned names), the region names and
+    the (k, 2) point pairs (detached copy, original) at the same place.
+    """
+    import gmsh
+
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.full(int(tags.max()) + 1, -1, np.int64)
+    index[tags.astype(np.int64)] = np.arange(len(tags))
+    nodes = coords.reshape(-1, 3)
+    names = list(regions)
+    conn, reg = [], []
+    for r, name in enumerate(names):
+        for vol in regions[name]:
+            types, _, enodes = gmsh.model.mesh.getElements(3, int(vol))
+            for t, en in zip(types, enodes):
+                if t != TET10:
+                    raise ValueError(f"volume {vol}: element type {t} is not a 10-node tetrahedron "
+                                     "(mesh with order 2 and no recombination)")
+                c = index[np.asarray(en, np.int64).reshape(-1, 10)]
+                conn.append(c)
+                reg.append(np.full(len(c), r))
+    tets = np.vstack(conn)
+    region = np.concatenate(reg)
+    pairs = []
+    for name in detach:
+        r = names.index(name)
+        mine = np.unique(tets[region == r])
+        others = np.unique(tets[region != r])
+        shared = np.intersect1d(mine, others)
+        if shared.size == 0:
+            continue
+        new = len(nodes) + np.arange(len(shared))
+        nodes = np.vstack([nodes, nodes[shared]])
+        remap = np.arange(len(nodes))
+        remap[shared] = new
+        tets[region == r] = remap[tets[region == r]]
+        pairs.append(np.column_stack([new, shared]))
+    solid = solid_from_tet10(nodes, tets, region, order="gmsh")
+    where = np.full(len(nodes), -1, np.int64)
+    where[solid.source] = np.arange(solid.n_points)
+    pp = where[np.vstack(pairs)] if pairs else np.zeros((0, 2), np.int64)
+    return solid, names, pp

@@ -1,0 +1,259 @@
+"""3-D isotropic linear elasticity on quadratic (10-node) tetrahedra, assembled with scikit-fem.
+
+Points are the P2 nodes (vertices first, then one per edge, in scikit-fem's scalar P2 DOF
+order); DOFs are interleaved per point: point p has DOFs 3p, 3p+1, 3p+2 (x, y, z), the layout
+the contact operators and :class:`hipstab.core.contact.condensed.Condensation` use. The mesh
+may hold several disconnected bodies (contact pairs join them, not elements).
+
+Node order: gmsh's 10-node tetrahedron numbers its edge nodes 0-1, 1-2, 2-0, 3-0, 3-2, 3-1;
+scikit-fem's ``ElementTetP2`` takes them in the order of ``RefTet.edges`` (0-1, 1-2, 0-2, 0-3,
+1-3, 2-3), so nodes 8 and 9 swap (:data:`GMSH_TO_SKFEM`; checked by a patch test that
+reproduces a quadratic displacement field exactly on a curved mesh).
+"""
+
+from __future__ import annotations
+
+import attrs
+import numpy as np
+import scipy.sparse as sp
+from skfem import Basis, BilinearForm, ElementTetP0, ElementTetP2, ElementVector, FacetBasis, MeshTet2
+from skfem.helpers import ddot, sym_grad, trace
+
+GMSH_TO_SKFEM = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
+"""Column permutation taking gmsh's tet10 node order to scikit-fem's ElementTetP2 order."""
+
+
+def _arr(dtype):
+    return lambda a: np.asarray(a, dtype=dtype)
+
+
+@attrs.frozen(eq=False)
+class Solid:
+    """A quadratic tetrahedral mesh with per-element regions.
+
+    ``points`` are the P2 nodes, ``tets`` the (E, 10) point numbers of each element in
+    scikit-fem's local order, ``region`` the (E,) region number of each element.
+    """
+
+    mesh: MeshTet2
+    points: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm", "doc": "(P, 3)"})
+    tets: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(E, 10) point numbers"})
+    region: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(E,) region number"})
+    perm: np.ndarray = attrs.field(converter=_arr(np.int64),
+                                   metadata={"doc": "(3P,) scikit-fem vector DOF of each interleaved DOF"})
+    source: np.ndarray = attrs.field(converter=_arr(np.int64),
+                                     metadata={"doc": "(P,) input node number of each point"})
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_dofs(self) -> int:
+        return 3 * len(self.points)
+
+    def dofs(self, points: np.ndarray) -> np.ndarray:
+        """(k, 3) interleaved DOFs of the given points."""
+        p = np.asarray(points, np.int64)
+        return 3 * p[:, None] + np.arange(3)[None, :]
+
+    def basis(self, intorder: int = 3) -> Basis:
+        return Basis(self.mesh, ElementVector(ElementTetP2()), intorder=intorder)
+
+    def to_interleaved(self, v_skfem: np.ndarray) -> np.ndarray:
+        return np.asarray(v_skfem)[self.perm]
+
+    def to_skfem(self, v: np.ndarray) -> np.ndarray:
+        out = np.empty(len(self.perm))
+        out[self.perm] = v
+        return out
+
+    def volume(self, mask: np.ndarray | None = None) -> float:
+        """Volume (mm³) of the elements in ``mask`` (all by default)."""
+        b = Basis(self.mesh, ElementTetP0(), intorder=3)
+        vol = (b.dx).sum(axis=1)
+        return float(vol.sum() if mask is None else vol[np.asarray(mask, bool)].sum())
+
+
+def solid_from_tet10(nodes: np.ndarray, tets: np.ndarray, region: np.ndarray | None = None,
+                     order: str = "gmsh") -> Solid:
+    """Build a :class:`Solid` from node coordinates (N, 3) and (E, 10) connectivity.
+
+    ``order`` is the connectivity's local node order, ``"gmsh"`` or ``"skfem"``. Nodes used by
+    no element are dropped; points are renumbered to scikit-fem's P2 DOF order.
+    """
+    tets = np.asarray(tets, np.int64)
+    if order == "gmsh":
+        tets = tets[:, GMSH_TO_SKFEM]
+    elif order != "skfem":
+        raise ValueError(f"order must be 'gmsh' or 'skfem', got {order!r}")
+    nodes = np.asarray(nodes, float)
+    # positive orientation: swap vertices 1 and 2 (and their edges) where the volume is negative
+    v = nodes[tets[:, :4]]
+    det = np.einsum("ij,ij->i", np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]), v[:, 3] - v[:, 0])
+    flip = det < 0
+    if flip.any():
+        # swapping vertices 1 and 2: edges 0-1 ↔ 0-2 and 1-3 ↔ 2-3; edge 1-2 stays
+        tets[flip] = tets[flip][:, [0, 2, 1, 3, 6, 5, 4, 7, 9, 8]]
+    mesh = MeshTet2(nodes.T.copy(), tets.T.copy())
+    sb = Basis(mesh, ElementTetP2(), intorder=2)
+    points = sb.doflocs.T.copy()
+    vb = Basis(mesh, ElementVector(ElementTetP2()), intorder=2)
+    # scalar point p ↔ vector DOFs: vertices from nodal_dofs, edges from edge_dofs
+    nv = vb.nodal_dofs.shape[1]
+    vec = np.vstack([vb.nodal_dofs.T, vb.edge_dofs.T])           # (P, 3) in scalar point order
+    if len(vec) != len(points):
+        raise RuntimeError("unexpected P2 DOF layout")
+    # the scalar basis numbers vertices then edges too
+    if not (np.array_equal(sb.nodal_dofs[0], np.arange(nv))):
+        raise RuntimeError("unexpected scalar P2 DOF layout")
+    source = np.full(len(points), -1, np.int64)
+    source[sb.element_dofs.T] = tets
+    reg = np.zeros(mesh.nelements, np.int64) if region is None else np.asarray(region, np.int64)
+    return Solid(mesh=mesh, points=points, tets=sb.element_dofs.T.copy(), region=reg,
+                 perm=vec.ravel(), source=source)
+
+
+@BilinearForm
+def _elasticity(u, v, w):
+    eps_u, eps_v = sym_grad(u), sym_grad(v)
+    return 2.0 * w["mu"] * ddot(eps_u, eps_v) + w["lam"] * trace(eps_u) * trace(eps_v)
+
+
+def lame(E, nu):
+    """Lamé parameters (λ, μ) in MPa."""
+    E, nu = np.asarray(E, float), np.asarray(nu, float)
+    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+
+
+def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) -> sp.csr_matrix:
+    """Global stiffness (3P × 3P, N/mm, interleaved DOFs) from per-element E (MPa) and ν."""
+    basis = solid.basis(intorder)
+    lam, mu = lame(np.broadcast_to(E, (solid.mesh.nelements,)), np.broadcast_to(nu, (solid.mesh.nelements,)))
+    nq = basis.X.shape[1]
+    K = _elasticity.assemble(basis, lam=np.repeat(lam[:, None], nq, axis=1),
+                             mu=np.repeat(mu[:, None], nq, axis=1))
+    K = sp.csr_matrix(K)
+    p = solid.perm
+    return K[p][:, p].tocsr()
+
+
+def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
+    """Boundary facets (indices into ``mesh.facets``) whose three vertices are all in ``points``."""
+    inset = np.zeros(solid.n_points, bool)
+    inset[np.asarray(points, np.int64)] = True
+    bf = solid.mesh.boundary_facets()
+    return bf[inset[solid.mesh.facets[:, bf]].all(axis=0)]
+
+
+def traction_load(solid: Solid, facets: np.ndarray, traction, intorder: int = 4) -> np.ndarray:
+    """Consistent nodal forces (3P,) of a traction on boundary facets.
+
+    ``traction(x, n)`` returns the traction (3, …) in MPa at points x (3, …) with outward unit
+    normals n (3, …); e.g. a pressure p is ``lambda x, n: -p * n``.
+    """
+    from skfem import LinearForm
+
+    fb = FacetBasis(solid.mesh, ElementVector(ElementTetP2()), facets=np.asarray(facets), intorder=intorder)
+
+    @LinearForm
+    def form(v, w):
+        t = traction(w.x, w.n)
+        return t[0] * v[0] + t[1] * v[1] + t[2] * v[2]
+
+    return solid.to_interleaved(form.assemble(fb))
+
+
+def facet_area_weights(solid: Solid, facets: np.ndarray, intorder: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    """Surface integrals ∫ N_p dA (mm²) of the points' P2 shape functions over ``facets``,
+    and the lumped (row-sum of the HRZ-scaled surface mass) area per point: (consistent, lumped).
+
+    The consistent weights of a quadratic triangle are zero at its vertices, so pressures are
+    reported with the lumped areas (diagonal of the surface mass matrix scaled to the area).
+    """
+    from skfem import BilinearForm as BF, LinearForm
+
+    fb = FacetBasis(solid.mesh, ElementTetP2(), facets=np.asarray(facets), intorder=intorder)
+    one = LinearForm(lambda v, w: v).assemble(fb)
+    M = BF(lambda u, v, w: u * v).assemble(fb)
+    d = M.diagonal()
+    total = one.sum()
+    lumped = d * (total / d.sum()) if d.sum() > 0 else d
+    return one, lumped
+
+
+def surface_mass(solid: Solid, facets: np.ndarray, intorder: int = 4) -> sp.csr_matrix:
+    """Scalar P2 surface mass matrix (P × P, mm²) over ``facets``."""
+    fb = FacetBasis(solid.mesh, ElementTetP2(), facets=np.asarray(facets), intorder=intorder)
+    return sp.csr_matrix(BilinearForm(lambda u, v, w: u * v).assemble(fb))
+
+
+def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
+                 mask: np.ndarray | None = None) -> np.ndarray:
+    """Stress (P, 3, 3) in MPa at the points, averaged over the elements in ``mask`` that
+    share a point (NaN at points of no such element)."""
+    E = np.broadcast_to(np.asarray(E, float), (solid.mesh.nelements,))
+    nu = np.broadcast_to(np.asarray(nu, float), (solid.mesh.nelements,))
+    sel = np.ones(solid.mesh.nelements, bool) if mask is None else np.asarray(mask, bool)
+    X = ElementTetP2.doflocs.T                                   # (3, 10) reference nodes
+    basis = Basis(solid.mesh, ElementVector(ElementTetP2()), quadrature=(X, np.ones(10) / 60.0),
+                  elements=np.flatnonzero(sel))
+    G = basis.interpolate(solid.to_skfem(u)).grad                # (3, 3, E_sel, 10): du_i/dx_j
+    eps = 0.5 * (G + G.transpose(1, 0, 2, 3))
+    lam, mu = lame(E[sel], nu[sel])
+    tr = np.trace(eps, axis1=0, axis2=1)
+    sig = 2 * mu[None, None, :, None] * eps + (lam[:, None] * tr)[None, None] * np.eye(3)[:, :, None, None]
+    pts = solid.tets[sel]                                        # (E_sel, 10), local order = reference nodes
+    acc = np.zeros((solid.n_points, 3, 3))
+    cnt = np.zeros(solid.n_points)
+    np.add.at(acc, pts.ravel(), sig.transpose(2, 3, 0, 1).reshape(-1, 3, 3))
+    np.add.at(cnt, pts.ravel(), 1.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return acc / cnt[:, None, None]
+
+
+def facet_points(solid: Solid, facets: np.ndarray) -> np.ndarray:
+    """(F, 6) points of each quadratic facet: its 3 vertices, then the points on its edges
+    (vertex pairs 0-1, 1-2, 0-2)."""
+    from skfem.refdom import RefTet
+
+    v = solid.mesh.facets[:, np.asarray(facets)].T.astype(np.int64)   # (F, 3) vertices
+    P = solid.n_points
+    ed = np.asarray(RefTet.edges)
+    a = solid.tets[:, ed[:, 0]].ravel()
+    b = solid.tets[:, ed[:, 1]].ravel()
+    mid = solid.tets[:, 4:].ravel()
+    key = np.minimum(a, b) * P + np.maximum(a, b)
+    key, first = np.unique(key, return_index=True)
+    mid = mid[first]
+
+    def lookup(x, y):
+        kk = np.minimum(x, y) * P + np.maximum(x, y)
+        return mid[np.searchsorted(key, kk)]
+
+    return np.column_stack([v, lookup(v[:, 0], v[:, 1]), lookup(v[:, 1], v[:, 2]), lookup(v[:, 0], v[:, 2])])
+
+
+def patch_traction(solid: Solid, facets: np.ndarray, force: np.ndarray) -> np.ndarray:
+    """Nodal forces (P, …) on the surface ``facets`` → a traction (P, …) (MPa) at their points.
+
+    A quadratic triangle's consistent forces vanish at its vertices, so force / tributary
+    area is no pointwise traction. Each point's force is shared among its facets by area,
+    a facet's traction is its share over its area, and a point's traction is the
+    area-weighted mean over its facets (exact for a uniform traction on a flat mesh).
+    """
+    facets = np.asarray(facets)
+    fp = facet_points(solid, facets)                              # (F, 6)
+    fb = FacetBasis(solid.mesh, ElementTetP0(), facets=facets, intorder=2)
+    area = np.asarray(fb.dx.sum(axis=1))                           # (F,)
+    force = np.asarray(force, float)
+    tail = force.shape[1:]
+    wsum = np.zeros(solid.n_points)
+    np.add.at(wsum, fp.ravel(), np.repeat(area, 6))
+    share = area[:, None] / wsum[fp]                               # (F, 6)
+    Ff = np.einsum("fa,fa...->f...", share, force[fp])
+    tf = Ff / area.reshape((-1,) + (1,) * len(tail))
+    acc = np.zeros((solid.n_points,) + tail)
+    np.add.at(acc, fp.ravel(), np.repeat(tf * area.reshape((-1,) + (1,) * len(tail)), 6, axis=0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return acc / wsum.reshape((-1,) + (1,) * len(tail))
