@@ -172,7 +172,8 @@ def _pair_mean(dt: np.ndarray, dn: np.ndarray) -> np.ndarray:
 def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndarray | None = None,
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
-               tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200) -> ConeState:
+               tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200,
+               _probe: dict | None = None) -> ConeState:
     """Solve the 3-D frictional contact problem for loads f (3P,) on a condensed geometry.
 
     Parameters as :func:`hipstab.core.contact.solver.solve_contact`; ``z0`` is (m, 2), the
@@ -209,7 +210,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     dt = np.where(locked, np.nan, np.column_stack([diag[m:2 * m], diag[2 * m:]]))
     dt_pair = _pair_mean(dt, diag[:m])
 
-    def residual(x, rho_n, rho_t):
+    def residual(x, rho_n, rho_t, predictor=False):
         d = d0 + Dd @ x
         g = g0 + d[:m]
         s = np.column_stack([d[m:2 * m], d[2 * m:]]) - sref.reshape(2, m).T
@@ -221,7 +222,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         b = mu * np.maximum(a, 0.0)
         w = z + rho_t[:, None] * s
         wn = np.linalg.norm(w, axis=1)
-        stick = closed & (wn <= b)
+        stick = closed & ((wn <= b) | predictor)
         slip = closed & ~stick
         what = np.where(wn[:, None] > 0, w / np.where(wn > 0, wn, 1.0)[:, None], 0.0)
         Cn = np.where(closed, rho_n * g, lam)
@@ -265,6 +266,8 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
                 and np.abs(C[m:3 * m] / np.tile(rho_t, 2)).max(initial=0.0) <= tol_gap
                 and np.abs(C[3 * m:]).max(initial=0.0) <= tol_force * fscale)
 
+    if _probe is not None:  # the equations themselves, for the finite-difference check
+        _probe.update(residual=residual, jacobian=jacobian, rho=(1.0 / diag[:m], 1.0 / dt_pair))
     z_init = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2)
     x = np.concatenate([np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0),
                         z_init[:, 0], z_init[:, 1],
@@ -300,6 +303,15 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     it = 0
     capacity = False
     rho = (1.0 / diag[:m], 1.0 / dt_pair)
+    # elastic predictor: a load applied to a warm start makes every pair slip at first (the
+    # pinned solve of an unbalanced load); a Newton step on the slip rows' curved cone then
+    # overshoots, so the first step holds every closed pair stuck (the tied solution)
+    C, aux = residual(x, *rho)
+    if aux[3].any() and not converged(C, *rho):
+        Cp, auxp = residual(x, *rho, predictor=True)
+        dx, _ = _reduced_step(jacobian(auxp, *rho), Cp, auxp[1], m)
+        x = x + dx
+        it += 1
     for factor in RHO_STAGES:
         rho = (factor / diag[:m], factor / dt_pair)
         C, aux = residual(x, *rho)

@@ -64,3 +64,54 @@ def read_tet10(regions: Mapping[str, Sequence[int]], detach: Sequence[str] = ()
     where[solid.source] = np.arange(solid.n_points)
     pp = where[np.vstack(pairs)] if pairs else np.zeros((0, 2), np.int64)
     return solid, names, pp
+
+
+def rod_in_tube(r_inner: float, r_outer: float, tube_z: tuple[float, float],
+                rod_z: tuple[float, float], size: float, quarter: bool = False
+                ) -> tuple[Solid, list[str], np.ndarray]:
+    """A solid rod (radius ``r_inner``, z over ``rod_z``) inside a tube (``r_inner``–``r_outer``,
+    z over ``tube_z``) along the z axis, meshed conformingly with quadratic tetrahedra of size
+    ``size`` (mm) and split on their common surface: regions ``tube`` and ``rod``, and the
+    (k, 2) point pairs (tube point, rod point). ``quarter`` keeps x ≥ 0, y ≥ 0 only.
+    """
+    import gmsh
+
+    own = not gmsh.isInitialized()
+    if own:
+        gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add("rod_in_tube")
+        occ = gmsh.model.occ
+        z0, z1 = tube_z
+        s0, s1 = rod_z
+        outer = occ.addCylinder(0, 0, z0, 0, 0, z1 - z0, r_outer)
+        hole = occ.addCylinder(0, 0, z0, 0, 0, z1 - z0, r_inner)
+        tube, _ = occ.cut([(3, outer)], [(3, hole)])
+        rod = occ.addCylinder(0, 0, s0, 0, 0, s1 - s0, r_inner)
+        ents, _ = occ.fragment(tube, [(3, rod)])
+        if quarter:
+            lo, hi = min(z0, s0), max(z1, s1)
+            box = occ.addBox(0, 0, lo - 1, 2 * r_outer, 2 * r_outer, hi - lo + 2)
+            ents, _ = occ.intersect(ents, [(3, box)])
+        occ.synchronize()
+        vols = [t for d, t in gmsh.model.getEntities(3)]
+        inner = [v for v in vols if _inside_rod(v, r_inner)]
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        gmsh.model.mesh.generate(3)
+        gmsh.model.mesh.setOrder(2)
+        solid, names, pairs = read_tet10({"tube": [v for v in vols if v not in inner], "rod": inner},
+                                         detach=["tube"])
+        gmsh.model.remove()
+    finally:
+        if own:
+            gmsh.finalize()
+    return solid, names, pairs
+
+
+def _inside_rod(volume: int, r_inner: float) -> bool:
+    import gmsh
+
+    xmin, ymin, _, xmax, ymax, _ = gmsh.model.getBoundingBox(3, volume)
+    return max(abs(xmin), abs(xmax), abs(ymin), abs(ymax)) <= r_inner * (1 + 1e-6)
