@@ -31,6 +31,7 @@ BUILTIN_PLUGINS: tuple[str, ...] = (
     "hipstab.plugins.slot",
     "hipstab.plugins.global_axisym",
     "hipstab.plugins.global_sideplate",
+    "hipstab.plugins.global_3d",
 )
 """Modules loaded by :func:`create_plugin_manager` before third-party entry points."""
 

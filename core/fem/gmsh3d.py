@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+import attrs
 import numpy as np
 
 from .solid3d import Solid, solid_from_tet10
@@ -59,7 +60,7 @@ def read_tet10(regions: Mapping[str, Sequence[int]], detach: Sequence[str] = ()
         remap[shared] = new
         tets[region == r] = remap[tets[region == r]]
         pairs.append(np.column_stack([new, shared]))
-    solid = solid_from_tet10(nodes, tets, region, order="gmsh")
+    solid = attrs.evolve(solid_from_tet10(nodes, tets, region, order="gmsh"), names=names)
     where = np.full(len(nodes), -1, np.int64)
     where[solid.source] = np.arange(solid.n_points)
     pp = where[np.vstack(pairs)] if pairs else np.zeros((0, 2), np.int64)

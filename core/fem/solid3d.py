@@ -17,7 +17,6 @@ import attrs
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, BilinearForm, ElementTetP0, ElementTetP2, ElementVector, FacetBasis, MeshTet2
-from skfem.helpers import ddot, sym_grad, trace
 
 GMSH_TO_SKFEM = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
 """Column permutation taking gmsh's tet10 node order to scikit-fem's ElementTetP2 order."""
@@ -44,9 +43,35 @@ class Solid:
     source: np.ndarray = attrs.field(converter=_arr(np.int64),
                                      metadata={"doc": "(P,) input node number of each point"})
 
+    names: tuple = attrs.field(default=(), converter=tuple, metadata={"doc": "region names by number"})
+    dim = 3
+
     @property
     def n_points(self) -> int:
         return len(self.points)
+
+    # the members of the 2-D :class:`~.mesh.Mesh` that region-wise code uses
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.points
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.tets)
+
+    @property
+    def region_names(self) -> tuple:
+        return self.names
+
+    def region_mask(self, name: str) -> np.ndarray:
+        return self.region == self.names.index(name)
+
+    def region_nodes(self, name: str) -> np.ndarray:
+        return np.unique(self.tets[self.region_mask(name)])
 
     @property
     def n_dofs(self) -> int:
@@ -114,12 +139,6 @@ def solid_from_tet10(nodes: np.ndarray, tets: np.ndarray, region: np.ndarray | N
                  perm=vec.ravel(), source=source)
 
 
-@BilinearForm
-def _elasticity(u, v, w):
-    eps_u, eps_v = sym_grad(u), sym_grad(v)
-    return 2.0 * w["mu"] * ddot(eps_u, eps_v) + w["lam"] * trace(eps_u) * trace(eps_v)
-
-
 def lame(E, nu):
     """Lamé parameters (λ, μ) in MPa."""
     E, nu = np.asarray(E, float), np.asarray(nu, float)
@@ -127,15 +146,28 @@ def lame(E, nu):
 
 
 def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) -> sp.csr_matrix:
-    """Global stiffness (3P × 3P, N/mm, interleaved DOFs) from per-element E (MPa) and ν."""
-    basis = solid.basis(intorder)
-    lam, mu = lame(np.broadcast_to(E, (solid.mesh.nelements,)), np.broadcast_to(nu, (solid.mesh.nelements,)))
-    nq = basis.X.shape[1]
-    K = _elasticity.assemble(basis, lam=np.repeat(lam[:, None], nq, axis=1),
-                             mu=np.repeat(mu[:, None], nq, axis=1))
-    K = sp.csr_matrix(K)
-    p = solid.perm
-    return K[p][:, p].tocsr()
+    """Global stiffness (3P × 3P, N/mm, interleaved DOFs) from per-element E (MPa) and ν.
+
+    The scalar P2 basis gradients and quadrature weights come from scikit-fem; the element
+    matrices Kₑ[(a,i),(b,j)] = Σ_q w (λ ∂_i N_a ∂_j N_b + μ (∂_j N_a ∂_i N_b + δ_ij ∇N_a·∇N_b))
+    are formed as one batched product (several times faster than a generic form). With the
+    default ``intorder = 3`` the patch test is exact on curved elements too (∇N·det J is cubic).
+    """
+    ne = solid.mesh.nelements
+    basis = Basis(solid.mesh, ElementTetP2(), intorder=intorder)
+    G = np.stack([basis.basis[a][0].grad for a in range(10)])        # (10, 3, E, Q)
+    G = G.transpose(2, 3, 0, 1).reshape(ne, -1, 30)                 # (E, Q, 30): x = 3a + i
+    w = np.asarray(basis.dx)                                          # (E, Q)
+    M1 = np.matmul((G * w[..., None]).transpose(0, 2, 1), G).reshape(ne, 10, 3, 10, 3)
+    lam, mu = lame(np.broadcast_to(E, (ne,)), np.broadcast_to(nu, (ne,)))
+    tr = np.einsum("eakbk->eab", M1)
+    Ke = lam[:, None, None, None, None] * M1 + mu[:, None, None, None, None] * (
+        M1.transpose(0, 1, 4, 3, 2) + tr[:, :, None, :, None] * np.eye(3)[None, None, :, None, :])
+    dofs = (3 * solid.tets[:, :, None] + np.arange(3)).reshape(ne, 30)
+    rows = np.repeat(dofs, 30, axis=1).ravel()
+    cols = np.tile(dofs, (1, 30)).ravel()
+    n = solid.n_dofs
+    return sp.csr_matrix((Ke.reshape(-1), (rows, cols)), shape=(n, n))
 
 
 def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
@@ -257,3 +289,21 @@ def patch_traction(solid: Solid, facets: np.ndarray, force: np.ndarray) -> np.nd
     np.add.at(acc, fp.ravel(), np.repeat(tf * area.reshape((-1,) + (1,) * len(tail)), 6, axis=0))
     with np.errstate(invalid="ignore", divide="ignore"):
         return acc / wsum.reshape((-1,) + (1,) * len(tail))
+
+
+def point_normals(solid: Solid, facets: np.ndarray) -> np.ndarray:
+    """(P, 3) outward unit normals at the points of boundary ``facets`` (area-weighted mean of
+    the flat facets' normals; zero rows at other points)."""
+    facets = np.asarray(facets)
+    v = solid.mesh.facets[:, facets].T
+    P = solid.points
+    nrm = np.cross(P[v[:, 1]] - P[v[:, 0]], P[v[:, 2]] - P[v[:, 0]])      # length = 2 × area
+    elem = solid.mesh.f2t[0, facets]
+    centre = P[solid.tets[elem, :4]].mean(axis=1)
+    flip = np.einsum("ij,ij->i", nrm, P[v[:, 0]] - centre) < 0           # point away from the element
+    nrm[flip] *= -1
+    fp = facet_points(solid, facets)
+    acc = np.zeros((solid.n_points, 3))
+    np.add.at(acc, fp.ravel(), np.repeat(nrm, 6, axis=0))
+    ln = np.linalg.norm(acc, axis=1)
+    return np.where(ln[:, None] > 0, acc / np.where(ln > 0, ln, 1.0)[:, None], 0.0)

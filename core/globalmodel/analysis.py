@@ -92,7 +92,9 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     interference
         Radial overclosure δ per pair (mm, > 0 = interference), or a scalar.
     loads
-        Peak-state external nodal forces (N_nodes, 2) in N, e.g. ``model.loads(geometry, ...)``.
+        Peak-state external nodal forces (N_nodes, 2) in N, e.g. ``model.loads(geometry, ...)``;
+        (N_points, 3) for a 3-D geometry (``geometry.mesh.dim == 3``), which is solved by
+        :func:`.analysis3d.two_state_analysis_3d`.
     max_slip
         Slip (mm) in either state beyond which the fixation counts as failed.
     stimulus
@@ -101,6 +103,12 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     n_increments
         Load increments from rest to peak (friction is path dependent; 1 = one step).
     """
+    if getattr(geometry.mesh, "dim", 2) == 3:  # a 3-D geometry (quadratic tetrahedra)
+        from .analysis3d import two_state_analysis_3d
+
+        return two_state_analysis_3d(geometry, f_eff, interference, loads, max_slip=max_slip,
+                                     stimulus_factor=stimulus_factor, stimulus=stimulus,
+                                     n_increments=n_increments)
     t0 = time.perf_counter()
     m = len(geometry.interface)
     f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()

@@ -1,0 +1,145 @@
+"""Two-state analysis of a 3-D global geometry (mesh a :class:`~hipstab.core.fem.solid3d.Solid`).
+
+The 3-D path of :func:`~.analysis.two_state_analysis` (which dispatches here on
+``geometry.mesh.dim == 3``): quadratic-tetrahedron stiffness, one condensation, the rest state
+(interference only) and the peak state (interference + load, warm-started from rest) by the
+isotropic-cone Newton (:func:`hipstab.core.contact.cone.solve_cone`).
+
+What the 2-D local models get per interface pair (they live in the plane spanned by the
+surface normal n and the stem axis): σ_tt = t₁ᵀσt₁ with t₁ the stem axis projected onto the
+tangent plane, σ_nn = nᵀσn (bone nodal stress at the pair's bone point), and the micromotion
+magnitude |s_peak − s_rest| over both tangential directions. The hoop direction t₂ = n × t₁
+is dropped from the stresses (σ_22 and the shears σ_12, σ_1n, σ_2n): a local model is a
+plane-strain section through the thread, bead or slot along the stem axis, whose out-of-plane
+direction is the hoop direction, so a hoop stress has no place in it. The micromotion keeps
+both tangential directions (a sliding distance is a magnitude; a local model only needs how
+far the bone moves over the surface).
+
+Contact pressure and shear are patch-recovered tractions (force per area from the quadratic
+facets, :func:`hipstab.core.fem.solid3d.patch_traction`): the consistent force at a quadratic
+triangle's vertex is ≈ 0, so a node's force over its tributary area is no pressure.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import attrs
+import numpy as np
+
+from hipstab.core.stimuli import volumetric
+
+from ..contact.condensed import Condensation
+from ..contact.cone import ConeState, solve_cone
+from ..fem import solid3d as S
+from .protocol import GlobalGeometry
+
+
+@attrs.frozen(eq=False)
+class StateResult3D:
+    """One solved 3-D state: per interface pair (m,) values and the nodal bone stress."""
+
+    contact: ConeState
+    pressure: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "patch-recovered contact pressure"})
+    shear_vec: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "(m, 2) friction traction on the bone along t₁, t₂"})
+    sigma_t: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_tt (along the stem axis in the tangent plane)"})
+    sigma_n: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_nn in the bone at the pair"})
+    stress: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "(P, 3, 3) nodal bone stress"})
+
+    u = property(lambda self: self.contact.u)
+    status = property(lambda self: self.contact.status)
+
+    @property
+    def shear(self) -> np.ndarray:
+        """Friction traction along t₁ (the axial direction in the tangent plane), MPa."""
+        return self.shear_vec[:, 0]
+
+    @property
+    def slip(self) -> np.ndarray:
+        """|slip| in the tangent plane (mm)."""
+        return self.contact.slip_magnitude
+
+
+def _state(geometry: GlobalGeometry, c: ConeState, E, nu, facets) -> StateResult3D:
+    solid = geometry.mesh
+    pairs = geometry.interface.pairs
+    bone = np.zeros(solid.n_elements, bool)
+    for name in geometry.materials:
+        if name != "stem":
+            bone |= solid.region_mask(name)
+    sig = S.nodal_stress(solid, c.u, E, nu, mask=bone)
+    sb = sig[pairs.bone]
+    n, t1 = pairs.normal, pairs.t1
+    F = np.zeros((solid.n_points, 3))
+    F[pairs.bone] = np.column_stack([c.force_n, c.force_t])
+    tr = S.patch_traction(solid, facets, F)[pairs.bone]
+    return StateResult3D(contact=c, pressure=tr[:, 0], shear_vec=tr[:, 1:],
+                         sigma_t=np.einsum("mi,mij,mj->m", t1, sb, t1),
+                         sigma_n=np.einsum("mi,mij,mj->m", n, sb, n), stress=sig)
+
+
+def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
+                          max_slip: float = 1.0, stimulus_factor: float = 1.0,
+                          stimulus: Callable[..., np.ndarray] = volumetric,
+                          n_increments: int = 1):
+    """Rest and peak states of a 3-D geometry; returns a :class:`~.analysis.GlobalResult`.
+
+    ``loads`` are (P, 3) nodal forces (N). The geometry's ``info["interface_facets"]`` are the
+    bone-side facets of the interface (for the tractions). Surface stimuli are not computed
+    (3-D surface remodeling is not implemented): ``stimulus`` is empty.
+    """
+    from .analysis import GlobalResult
+
+    t0 = time.perf_counter()
+    solid = geometry.mesh
+    m = len(geometry.interface)
+    pairs = geometry.interface.pairs
+    f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    delta = np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    E, nu = geometry.element_materials()
+    K = S.stiffness(solid, E, nu)
+    timings = {"assembly_s": time.perf_counter() - t0, "factorisation_s": 0.0, "contact_s": 0.0,
+               "contact_iterations": 0}
+    facets = np.asarray(geometry.info["interface_facets"])
+    nan = np.full(m, np.nan)
+
+    def finish(ok, reason, rest, peak):
+        if rest is not None and peak is not None:
+            mm = np.linalg.norm(peak.contact.slip, axis=1)
+            sx, sy = peak.sigma_t - rest.sigma_t, peak.sigma_n - rest.sigma_n
+        else:
+            mm, sx, sy = nan, nan, nan
+        timings["total_s"] = time.perf_counter() - t0
+        return GlobalResult(equilibrium=ok, reason=reason, rest=rest, peak=peak, micromotion=mm,
+                            sigma_x=sx, sigma_y=sy, stimulus={}, f_eff=f_eff, interference=delta,
+                            timings=dict(timings))
+
+    t1 = time.perf_counter()
+    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points)
+    timings["factorisation_s"] = time.perf_counter() - t1
+    n = solid.n_dofs
+    rest_c = solve_cone(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
+    timings["contact_s"] += rest_c.timings["contact_s"]
+    timings["contact_iterations"] += rest_c.iterations
+    timings["newton_rest"] = rest_c.iterations
+    if not rest_c.converged:
+        return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu, facets), None)
+    rest = _state(geometry, rest_c, E, nu, facets)
+    f = np.asarray(loads, float).ravel()
+    cur = rest_c
+    for k in range(1, n_increments + 1):
+        cur = solve_cone(system, f * k / n_increments, -delta, f_eff, pairs.area, u_ref=cur.u,
+                         lam0=cur.force_n, z0=-cur.force_t, alpha0=cur.rigid, max_slip=max_slip)
+        timings["contact_s"] += cur.timings["contact_s"]
+        timings["contact_iterations"] += cur.iterations
+        timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
+        if not cur.converged:
+            return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu, facets))
+    G, T1, T2 = pairs.operators(n)
+    du = cur.u - rest_c.u
+    peak_c = attrs.evolve(cur, slip=np.column_stack([T1 @ du, T2 @ du]))
+    if peak_c.slip_magnitude.max(initial=0.0) > max_slip:
+        return finish(False, f"peak state: slip exceeds max_slip {max_slip} mm", rest,
+                      _state(geometry, peak_c, E, nu, facets))
+    return finish(True, "equilibrium", rest, _state(geometry, peak_c, E, nu, facets))

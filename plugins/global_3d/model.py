@@ -1,0 +1,199 @@
+"""3-D global model: an idealised proximal femur with a cementless stem (issue 18).
+
+Cortical tube of the side-plate model A's radii (R 15, r 10 mm) over z ∈ [0, L], a tapered
+proximal region (canal and outer surface widen by ``taper`` over the top ``taper_length``), the
+calcar cut (the bone top is the plane through x = −R at L − calcar_drop and x = +R at L), and a
+stem filling the canal from its tip to the bone top and protruding above it, of circular or
+rounded-rectangular section (:mod:`.geometry`). Quadratic tetrahedra from gmsh; bone and stem
+meshed conformingly and split on their common surface, so every interface point is a
+node-to-node contact pair (normal from the stem into the bone, t₁ along the stem axis in the
+tangent plane, t₂ the hoop direction).
+
+Axes: x medial (−) → lateral (+), y posterior (−) → anterior (+), z distal → proximal.
+Supports: u_z = 0 on the bone's bottom face, plus three determinate pins against its in-plane
+rigid modes (u_x at (0, ±R), u_y at (R, 0): hoop directions, so they carry no reaction under
+a self-equilibrated load). The stem floats (six rigid modes, held by contact alone).
+Loads on the stem top face, as in the pseudo 3-D models: ``moment_Nmm`` in the frontal (x–z)
+plane as the linear traction t_z = M x / I_y (medial compression > 0) and ``axial_N`` downward
+as a uniform traction. Not built: the trochanter block with the abductor (side-plate variant
+B) and the full force vectors of Table 4.
+
+Interface sites: ``side`` by quadrant of the angle about the stem axis (lateral |φ| < 45°,
+anterior, medial, posterior), ``s`` the fraction along the interface from its proximal end on
+that side (the calcar cut) to the stem tip.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import attrs
+import numpy as np
+
+from hipstab.core.contact.cone import ConePairs
+from hipstab.core.fem import solid3d as S
+from hipstab.core.fem.gmsh3d import read_tet10
+from hipstab.core.fem.material import BONE, Material
+from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
+from hipstab.core.params import param
+
+from .geometry import femur_volumes
+
+#: elements around the canal and along the embedded stem (interface size = 2πr / around,
+#: bulk size = embedded_length / along)
+MESH_PLANS = {
+    "coarse": dict(around=10, along=10),
+    "default": dict(around=16, along=16),
+    "fine": dict(around=28, along=28),
+}
+SECTIONS = ("circular", "rounded_rectangle")
+QUADRANTS = ("lateral", "anterior", "medial", "posterior")
+
+
+@attrs.frozen
+class Global3DModel:
+    """Idealised proximal femur and stem as 3-D solids.
+
+    >>> Global3DModel().metadata()["interface_length_mm"]
+    100.0
+    """
+
+    name: ClassVar[str] = "global_3d"
+    version: ClassVar[str] = "1"
+    mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
+
+    section: str = attrs.field(default="circular", validator=attrs.validators.in_(SECTIONS),
+                               metadata={"unit": "", "doc": "stem and canal section: circular | rounded_rectangle"})
+    outer_radius: float = param(15.0, "mm", "periosteal radius R below the tapered region", gt=0)
+    canal_radius: float = param(10.0, "mm", "canal radius r (medial-lateral half-width of a rounded rectangle)", gt=0)
+    canal_depth: float = param(8.0, "mm", "rounded rectangle: anterior-posterior half-depth", gt=0)
+    corner_radius: float = param(3.0, "mm", "rounded rectangle: corner radius", gt=0)
+    bone_length: float = param(160.0, "mm", "bone length L (z from 0 to L)", gt=0)
+    embedded_length: float = param(100.0, "mm", "stem length inside the bone, measured from the lateral top", gt=0)
+    stem_protrusion: float = param(15.0, "mm", "stem top above the bone's lateral top", gt=0)
+    taper: float = param(4.0, "mm", "widening of canal and outer surface over the tapered region", ge=0)
+    taper_length: float = param(40.0, "mm", "length of the tapered proximal region", gt=0)
+    calcar_drop: float = param(10.0, "mm", "calcar cut: medial top this much below the lateral top", ge=0)
+
+    def __attrs_post_init__(self):
+        if not self.outer_radius > self.canal_radius:
+            raise ValueError("outer_radius must exceed canal_radius")
+        if not self.embedded_length < self.bone_length:
+            raise ValueError("embedded_length must be < bone_length")
+        if not self.taper_length < self.bone_length:
+            raise ValueError("taper_length must be < bone_length")
+        if not self.calcar_drop < self.embedded_length:
+            raise ValueError("calcar_drop must be < embedded_length")
+        if self.section == "rounded_rectangle" and not self.corner_radius < min(self.canal_radius, self.canal_depth):
+            raise ValueError("corner_radius must be < canal_radius and canal_depth")
+
+    def dimensions(self) -> dict[str, Any]:
+        L = self.bone_length
+        return {"R": self.outer_radius, "r": self.canal_radius, "L": L, "tip": L - self.embedded_length,
+                "top": L + self.stem_protrusion, "taper": self.taper, "taper_length": self.taper_length,
+                "calcar_drop": self.calcar_drop, "section": self.section, "depth": self.canal_depth,
+                "corner": self.corner_radius}
+
+    def metadata(self) -> dict[str, Any]:
+        return {"model": self.name, "version": self.version, **attrs.asdict(self),
+                "interface_length_mm": self.embedded_length}
+
+    def _z_end(self, x: np.ndarray) -> np.ndarray:
+        """Bone top (calcar cut plane) at x: L − drop at x = −R, L at x = +R."""
+        R = self.outer_radius
+        return self.bone_length - self.calcar_drop * (R - np.asarray(x)) / (2 * R)
+
+    def build(self, mesh_level: str, implant: Material,
+              mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
+        import gmsh
+
+        p = mesh_plan(MESH_PLANS, mesh_level, mesh_counts)
+        d = self.dimensions()
+        size_i = 2 * np.pi * self.canal_radius / p["around"]
+        size = max(self.embedded_length / p["along"], size_i)
+        own = not gmsh.isInitialized()
+        if own:
+            gmsh.initialize()
+        try:
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.option.setNumber("General.NumThreads", 1)
+            gmsh.model.add("global_3d")
+            vols = femur_volumes(d, size, size_i)
+            solid, names, pp = read_tet10(vols, detach=["bone"])
+            gmsh.model.remove()
+        finally:
+            if own:
+                gmsh.finalize()
+        P = solid.points
+        bone_p, stem_p = pp[:, 0], pp[:, 1]
+        # the lateral (canal) surface only: facets whose normal is not along the axis
+        sf = S.boundary_facets(solid, stem_p)
+        bf = S.boundary_facets(solid, bone_p)
+        sf = sf[np.abs(_facet_normals(solid, sf)[:, 2]) < 0.7]
+        bf = bf[np.abs(_facet_normals(solid, bf)[:, 2]) < 0.7]
+        on = np.zeros(solid.n_points, bool)
+        on[np.unique(S.facet_points(solid, sf))] = True
+        keep = on[stem_p]
+        bone_p, stem_p = bone_p[keep], stem_p[keep]
+        normal = S.point_normals(solid, sf)[stem_p]              # stem outward = stem → bone
+        _, lumped = S.facet_area_weights(solid, bf)
+        pairs = ConePairs.from_normals(bone_p, stem_p, normal, lumped[bone_p], axis=(0.0, 0.0, 1.0))
+        xyz = P[bone_p]
+        phi = np.degrees(np.arctan2(xyz[:, 1], xyz[:, 0]))
+        side = np.where(np.abs(phi) < 45, "lateral", np.where(np.abs(phi) > 135, "medial",
+                                                             np.where(phi > 0, "anterior", "posterior")))
+        z_end = self._z_end(xyz[:, 0])
+        s = np.clip((z_end - xyz[:, 2]) / (z_end - d["tip"]), 0.0, 1.0)
+        itf = Interface(pairs=pairs, side=side, s=s)
+        bone_pts = solid.region_nodes("bone")
+        bottom = bone_pts[np.abs(P[bone_pts, 2]) < 1e-6]
+        R = self.outer_radius
+
+        def near(x, y):
+            return bottom[np.argmin(np.hypot(P[bottom, 0] - x, P[bottom, 1] - y))]
+
+        Ry = R if self.section == "circular" else self.canal_depth + (R - self.canal_radius)
+        fixed = np.concatenate([3 * bottom + 2, [3 * near(0.0, Ry), 3 * near(0.0, -Ry), 3 * near(R, 0.0) + 1]])
+        stem_pts = solid.region_nodes("stem")
+        top = stem_pts[np.abs(P[stem_pts, 2] - d["top"]) < 1e-6]
+        info = {"elements": {"bone": int(solid.region_mask("bone").sum()),
+                             "stem": int(solid.region_mask("stem").sum()), "interface": len(pairs)},
+                "dofs": solid.n_dofs, "mesh_level": mesh_level, "element_size_mm": size,
+                "interface_size_mm": size_i, "interface_facets": bf, **self.metadata()}
+        return GlobalGeometry(mesh=solid, axisymmetric=False, materials={"bone": BONE, "stem": implant},
+                              interface=itf, surfaces={}, fixed_dofs=np.unique(fixed),
+                              load_sets={"stem_top": top, "bottom": bottom}, info=info)
+
+    def loads(self, geometry: GlobalGeometry, moment_Nmm: float = 80000.0, axial_N: float = 0.0,
+              **unused: float) -> np.ndarray:
+        """(P, 3) nodal forces (N): the frontal moment (medial compression > 0) and the axial
+        load (downward) as tractions on the stem top face."""
+        if unused:
+            raise TypeError(f"global_3d does not take loads {sorted(unused)}")
+        solid = geometry.mesh
+        top = geometry.load_sets["stem_top"]
+        fac = S.boundary_facets(solid, top)
+        x = solid.points[:, 0]
+        # section properties from the same facet integration: A = ∫dA, ∫x dA, I = ∫(x − x̄)² dA
+        one = S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], 1 + 0 * X[0]])).reshape(-1, 3)[:, 2]
+        A = one.sum()
+        xbar = (one * x).sum() / A
+        lin = S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], X[0] - xbar])).reshape(-1, 3)[:, 2]
+        I = (lin * (x - xbar)).sum()
+        return (moment_Nmm / I * lin - axial_N / A * one)[:, None] * np.array([0.0, 0.0, 1.0])
+
+    def moved(self, geometry: GlobalGeometry,
+              surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
+        """Surface remodeling is not implemented in 3-D: the model has no remodeling surfaces,
+        so only an empty move is accepted (it returns the geometry unchanged)."""
+        if any(np.any(np.asarray(v) != 0) for v in surface_node_displacements.values()):
+            raise NotImplementedError("global_3d: surface remodeling in 3-D is not implemented")
+        return geometry
+
+
+def _facet_normals(solid: S.Solid, facets: np.ndarray) -> np.ndarray:
+    v = solid.mesh.facets[:, facets].T
+    P = solid.points
+    n = np.cross(P[v[:, 1]] - P[v[:, 0]], P[v[:, 2]] - P[v[:, 0]])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
