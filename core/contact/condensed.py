@@ -56,27 +56,30 @@ def _candidate_modes(nodes: np.ndarray, dofs: np.ndarray) -> np.ndarray:
     return np.column_stack(cols)
 
 
+def _pins(modes: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Statically determinate pins of a body with rigid modes ``modes`` (|dofs| × k): the k
+    best-conditioned rows of R, interior DOFs (``inner``) first."""
+    k = modes.shape[1]
+    if not k:
+        return np.zeros(0, np.int64)
+    for pool in (np.flatnonzero(inner), np.arange(len(modes))):
+        if len(pool) < k:
+            continue
+        _, _, piv = sla.qr(modes[pool].T, mode="economic", pivoting=True)
+        cand = pool[piv[:k]]
+        if np.linalg.matrix_rank(modes[cand]) == k:
+            return np.sort(cand)
+    raise ValueError("cannot pin the rigid-body modes of a floating body")
+
+
 class _Body:
     """One connected body: its DOFs, pins, factors and interface Schur complement."""
 
     def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray):
         self.dofs = dofs                      # global DOF numbers of the body (free, sorted)
         self.modes = modes                    # (|dofs|, k) orthonormal rigid modes
-        k = modes.shape[1]
         inner = ~np.isin(dofs, iface)
-        pins = np.zeros(0, np.int64)
-        if k:
-            # statically determinate pins: the k best-conditioned rows of R (interior first)
-            for pool in (np.flatnonzero(inner), np.arange(len(dofs))):
-                if len(pool) < k:
-                    continue
-                _, _, piv = sla.qr(modes[pool].T, mode="economic", pivoting=True)
-                cand = pool[piv[:k]]
-                if np.linalg.matrix_rank(modes[cand]) == k:
-                    pins = np.sort(cand)
-                    break
-            else:
-                raise ValueError("cannot pin the rigid-body modes of a floating body")
+        pins = _pins(modes, inner)
         keep = np.ones(len(dofs), bool)
         keep[pins] = False
         self.pins = pins
@@ -108,6 +111,13 @@ class _Body:
         out[self.order] = self.lu.solve(rhs[self.order])
         return out
 
+    def flexibility(self, Bi: np.ndarray) -> np.ndarray:
+        """Bi S⁻¹ Biᵀ for the interface columns Bi (rows × n_iface, sparse), S = L22 U22."""
+        Bi = Bi.toarray()
+        x = sla.solve_triangular(self.L22, Bi.T, lower=True, unit_diagonal=True, check_finite=False)
+        y = sla.solve_triangular(self.U22, x, lower=False, check_finite=False)
+        return Bi @ y
+
 
 class Condensation:
     """The stiffness of one geometry, factorised once and condensed onto the contact pairs.
@@ -124,9 +134,16 @@ class Condensation:
         :class:`~.cone.ConePairs`); B stacks them, so W has d·m rows.
     nodes
         (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
+    method
+        ``"lu"`` (default): one natural-order LU per body with the interface last, whose
+        trailing block is S; ``"substructure"``: S by slabs (:mod:`.schur`), for 3-D bodies,
+        where the natural-order LU fills the interface rows across the whole body.
     """
 
-    def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray):
+    def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
+                 method: str = "lu"):
+        if method not in ("lu", "substructure"):
+            raise ValueError(f"method must be 'lu' or 'substructure', got {method!r}")
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
@@ -149,7 +166,15 @@ class Condensation:
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
-            body = _Body(K, dofs, modes, iface)
+            if method == "lu":
+                body = _Body(K, dofs, modes, iface)
+            else:
+                from .schur import SubstructuredBody
+
+                xyz = np.asarray(nodes, float)[dofs // np.shape(nodes)[1]]
+                axis = int(np.argmax(np.ptp(xyz, axis=0)))
+                body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
+                                         np.flatnonzero(np.isin(dofs, iface)), xyz[:, axis])
             self.bodies.append(body)
             for j in range(modes.shape[1]):
                 r = np.zeros(n)
@@ -162,10 +187,7 @@ class Condensation:
         for body in self.bodies:
             if body.n_iface == 0:
                 continue
-            Bi = self.B[:, body.iface_dofs].toarray()   # (2m, q)
-            x = sla.solve_triangular(body.L22, Bi.T, lower=True, unit_diagonal=True, check_finite=False)
-            y = sla.solve_triangular(body.U22, x, lower=False, check_finite=False)
-            self.W += Bi @ y
+            self.W += body.flexibility(self.B[:, body.iface_dofs])   # Bi: (d·m, q)
         self.W = 0.5 * (self.W + self.W.T)
         self.timings = {"factorisation_s": time.perf_counter() - t0}
 

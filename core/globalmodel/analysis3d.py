@@ -116,7 +116,7 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
                             timings=dict(timings))
 
     t1 = time.perf_counter()
-    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points)
+    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points, method="substructure")
     timings["factorisation_s"] = time.perf_counter() - t1
     n = solid.n_dofs
     rest_c = solve_cone(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)

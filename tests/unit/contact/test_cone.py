@@ -17,6 +17,7 @@ from hipstab.core.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 E_TUBE, E_ROD, NU = 17000.0, 110000.0, 0.3
+SIZE_AXISYM = 4.0
 
 
 def _pairs(solid, pp):
@@ -165,7 +166,7 @@ def test_agrees_with_the_axisymmetric_model_of_the_same_cylinder():
     w2 = r2.peak.u.reshape(-1, 2)[top2, 1].mean() - r2.rest.u.reshape(-1, 2)[top2, 1].mean()
 
     ri, ro = model.bone_inner_radius, model.bone_outer_radius
-    solid, names, pp = rod_in_tube(ri, ro, (0.0, 30.0), (10.0, 40.0), size=3.0)
+    solid, names, pp = rod_in_tube(ri, ro, (0.0, 30.0), (10.0, 40.0), size=SIZE_AXISYM)
     P = solid.points
     tube_pts = np.unique(solid.tets[solid.region == names.index("tube")])
     bottom = tube_pts[np.abs(P[tube_pts, 2]) < 1e-9]
@@ -198,3 +199,23 @@ def test_agrees_with_the_axisymmetric_model_of_the_same_cylinder():
     assert abs(p3 / p2 - 1) < 0.03, (p3, p2)
     w3 = (peak.u - rest.u).reshape(-1, 3)[top, 2].mean()
     assert abs(w3 / w2 - 1) < 0.05, (w3, w2)
+
+
+def test_substructured_condensation_equals_the_natural_order_lu(plug):
+    """The slab Schur complement (:mod:`hipstab.core.contact.schur`) is the same W, and the
+    same pinned solves, as the trailing block of the natural-order LU."""
+    lu = plug["system"]
+    solid = plug["solid"]
+    sub = Condensation(lu.K, lu.fixed, lu.pairs, solid.points, method="substructure")
+    assert sub.k == lu.k == 6
+    assert np.allclose(sub.W, lu.W, rtol=0, atol=1e-9 * np.abs(lu.W).max())
+    f = _top_load(plug, 100.0, 30.0, 50.0)
+    r = np.random.default_rng(1).standard_normal(lu.B.shape[0])
+    # pinned solutions differ only by rigid modes when the pins differ; compare B K⁺ (f + Bᵀr)
+    # on a self-equilibrated load (the contact's unknowns make it so)
+    a = lu.B @ lu.particular(f + lu.B.T @ r)
+    b = sub.B @ sub.particular(f + sub.B.T @ r)
+    diff = a - b
+    # the difference lies in the span of B R (rigid-mode differences between the pinnings)
+    coef = np.linalg.lstsq(lu.BR, diff, rcond=None)[0]
+    assert np.abs(diff - lu.BR @ coef).max() < 1e-8 * np.abs(a).max()
