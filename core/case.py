@@ -25,7 +25,8 @@ from cattrs.gen import make_dict_structure_fn, make_dict_unstructure_fn, overrid
 from hipstab.core.errors import InputError
 from hipstab.core.materials import Material
 
-SIDES = ("medial", "lateral", "both")
+SIDES = ("medial", "lateral", "anterior", "posterior", "both")
+"""Segment sides; anterior and posterior exist on 3-D models (global_3d) only."""
 WALLS = ("roller", "fixed", "free")
 MESHES = ("coarse", "default", "fine")
 LOCAL_MODES = ("database", "direct")
@@ -176,7 +177,8 @@ class Loads:
 
 @attrs.frozen
 class SegmentSpec:
-    side: str = _f("both", "", "medial | lateral | both", _one_of(SIDES))
+    side: str = _f("both", "", "medial | lateral | anterior | posterior | both "
+                   "(anterior, posterior: 3-D global models)", _one_of(SIDES))
     from_: float = _f(0.0, "1", "start, fraction of interface length from the proximal end", _fraction)
     to: float = _f(1.0, "1", "end, fraction of interface length from the proximal end", _fraction)
     model: str = _f("screw", "", "registered local plugin, or 'smooth'")
@@ -295,8 +297,11 @@ COVERAGE_TOL = 1e-9
 
 
 def check_coverage(segments) -> None:
-    """Segments must cover [0, 1] per side without gap or overlap (FieldError naming one)."""
-    for side in ("medial", "lateral"):
+    """Segments must cover [0, 1] per side without gap or overlap (FieldError naming one):
+    medial and lateral always, anterior and posterior when a segment names them."""
+    named = {s.side for s in segments}
+    sides = ("medial", "lateral") + tuple(x for x in ("anterior", "posterior") if x in named)
+    for side in sides:
         mine = sorted(((s.from_, s.to, i) for i, s in enumerate(segments) if s.side in (side, "both")))
         if not mine:
             raise FieldError("segments", f"no segment covers the {side} side")

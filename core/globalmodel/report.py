@@ -42,6 +42,8 @@ def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
     itf = geometry.interface
     m = len(itf)
     xy = geometry.mesh.nodes[itf.pairs.bone]
+    if xy.shape[1] == 3:  # 3-D: x and the axial coordinate z (the 2-D models' y)
+        xy = xy[:, [0, 2]]
     s_max = np.full(m, np.nan) if s_max is None else np.asarray(s_max, float)
     peak, rest = result.peak, result.rest
     status = peak.status if peak is not None else (rest.status if rest is not None else np.full(m, "none"))
@@ -88,10 +90,20 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
 
 
 def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
-    """meshio quad8 mesh with rest/peak displacement and bone stress (plus ``extra`` point data)."""
+    """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
+    ``extra`` point data)."""
     import meshio
 
     mesh = geometry.mesh
+    if getattr(mesh, "dim", 2) == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
+        data = {}
+        for name, st in (("rest", result.rest), ("peak", result.peak)):
+            if st is not None:
+                data[f"u_{name}"] = st.u.reshape(-1, 3)
+                data[f"stress_{name}"] = np.nan_to_num(st.stress).reshape(-1, 9)
+        data.update(extra or {})
+        return meshio.Mesh(mesh.points, [("tetra10", mesh.tets)], point_data=data,
+                           cell_data={"region": [mesh.region.astype(np.int32)]})
     pts = np.column_stack([mesh.nodes, np.zeros(mesh.n_nodes)])
     data = {}
     for name, st in (("rest", result.rest), ("peak", result.peak)):
@@ -129,7 +141,31 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
     mesh = geometry.mesh
     st = result.peak or result.rest
     axi = geometry.axisymmetric
-    if st is not None:
+    dim3 = getattr(mesh, "dim", 2) == 3
+    vert = 2 if dim3 else 1                   # the coordinate along the stem axis
+    if dim3:
+        # a 3-D model is drawn as its frontal (x–z) section: the interface pairs within 10° of
+        # the medial and lateral meridians, each side's lines along its meridian of the quadrant
+        xyz = mesh.nodes[itf.pairs.bone]
+        phi = np.degrees(np.arctan2(xyz[:, 1], xyz[:, 0]))
+        centre = {"lateral": 0.0, "anterior": 90.0, "medial": 180.0, "posterior": -90.0}
+        near = {k: np.abs((phi - c + 180.0) % 360.0 - 180.0) < 10.0 for k, c in centre.items()}
+    if st is not None and dim3:
+        which = "peak" if result.peak is not None else "rest"
+        ax[0].set_title(f"{which} state, frontal section (interface pairs)\n"
+                        f"{'equilibrium' if result.equilibrium else 'FAILURE: ' + result.reason}",
+                        fontsize=9)
+        colors = {"stick": "tab:green", "slip": "tab:orange", "open": "tab:red"}
+        frontal = near["medial"] | near["lateral"]
+        for sname in colors:
+            msk = (st.status == sname) & frontal
+            ax[0].scatter(xyz[msk, 0], xyz[msk, 2], s=8, color=colors[sname],
+                          label=f"{sname} ({int((st.status == sname).sum())} of all)", zorder=3)
+        ax[0].legend(fontsize=7, title="contact (peak)", title_fontsize=7, loc="lower right")
+        ax[0].set_aspect("equal")
+        ax[0].set_xlabel("x [mm]   medial ← → lateral")
+        ax[0].set_ylabel("z [mm]  (proximal ↑)")
+    elif st is not None:
         u = st.u.reshape(-1, 2)
         scale = 0.1 * np.ptp(mesh.nodes, axis=0).max() / max(np.abs(u).max(), 1e-12)
         for reg, col in (("bone", "0.3"), ("stem", "tab:blue")):
@@ -153,9 +189,9 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
         ax[0].set_ylabel(("z" if axi else "y") + " [mm]  (proximal ↑)")
     for k, side in enumerate(sides):
         a = ax[1 + k]
-        msk = np.flatnonzero(itf.side == side)
-        msk = msk[np.argsort(mesh.nodes[itf.pairs.bone[msk], 1])]
-        y = mesh.nodes[itf.pairs.bone[msk], 1]
+        msk = np.flatnonzero((itf.side == side) & (near[side] if dim3 else True))
+        msk = msk[np.argsort(mesh.nodes[itf.pairs.bone[msk], vert])]
+        y = mesh.nodes[itf.pairs.bone[msk], vert]
         ends = [0, len(msk) - 1]
         for state, ls, label in ((result.rest, "--", "rest"), (result.peak, "-", "peak")):
             if state is None:
@@ -174,9 +210,9 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
                                        xytext=(6, -10 if i == ends[0] else 4), fontsize=7,
                                        color=color)
         a.axvline(0, color="0.6", lw=0.5)
-        a.set_title(f"{side} interface", fontsize=10)
+        a.set_title(f"{side} interface" + (" (meridian ± 10°)" if dim3 else ""), fontsize=10)
         a.set_xlabel("stress in the bone at the interface [MPa]  (compression < 0)")
-        a.set_ylabel(("z" if axi else "y") + " [mm]")
+        a.set_ylabel(("z" if axi or dim3 else "y") + " [mm]")
         a.grid(alpha=0.3)
     if len(ax) > 1:  # one legend for the stress panels, below them (no 'best': ~1 s a figure)
         handles, labels = ax[1].get_legend_handles_labels()
