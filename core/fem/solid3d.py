@@ -16,7 +16,7 @@ from __future__ import annotations
 import attrs
 import numpy as np
 import scipy.sparse as sp
-from skfem import Basis, BilinearForm, ElementTetP0, ElementTetP2, ElementVector, FacetBasis, MeshTet2
+from skfem import Basis, ElementTetP0, ElementTetP2, ElementVector, MeshTet2
 
 GMSH_TO_SKFEM = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
 """Column permutation taking gmsh's tet10 node order to scikit-fem's ElementTetP2 order."""
@@ -170,6 +170,52 @@ def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) ->
     return sp.csr_matrix((Ke.reshape(-1), (rows, cols)), shape=(n, n))
 
 
+
+# Dunavant's 7-point rule on the reference triangle (degree 5), weights summing to 1/2
+_A1, _B1 = 0.059715871789770, 0.470142064105115
+_A2, _B2 = 0.797426985353087, 0.101286507323456
+_TRI_X = np.array([[1 / 3, 1 / 3], [_B1, _B1], [_A1, _B1], [_B1, _A1], [_B2, _B2], [_A2, _B2], [_B2, _A2]])
+_TRI_W = 0.5 * np.array([0.225] + [0.132394152788506] * 3 + [0.125939180544827] * 3)
+
+
+def _t6(xi: np.ndarray):
+    """Quadratic-triangle shape functions (Q, 6) and their (ξ, η) derivatives (Q, 6, 2);
+    nodes: 3 vertices, then the edges 0-1, 1-2, 0-2."""
+    x, y = xi[:, 0], xi[:, 1]
+    L = np.stack([1 - x - y, x, y], axis=1)
+    dL = np.array([[-1.0, -1.0], [1.0, 0.0], [0.0, 1.0]])
+    N = np.column_stack([L[:, 0] * (2 * L[:, 0] - 1), L[:, 1] * (2 * L[:, 1] - 1), L[:, 2] * (2 * L[:, 2] - 1),
+                         4 * L[:, 0] * L[:, 1], 4 * L[:, 1] * L[:, 2], 4 * L[:, 0] * L[:, 2]])
+    dN = np.empty((len(xi), 6, 2))
+    for i in range(3):
+        dN[:, i] = (4 * L[:, i:i + 1] - 1) * dL[i]
+    for k, (i, j) in enumerate(((0, 1), (1, 2), (0, 2))):
+        dN[:, 3 + k] = 4 * (L[:, i:i + 1] * dL[j] + L[:, j:j + 1] * dL[i])
+    return N, dN
+
+
+def facet_quadrature(solid: Solid, facets: np.ndarray):
+    """Quadrature on the curved (quadratic) boundary ``facets``, computed on the facets
+    themselves (no inverse mapping into the elements, which fails on strongly curved ones).
+
+    Returns (points (F, 6), N (Q, 6), x (F, Q, 3), outward unit normal (F, Q, 3), weights
+    w·|J| (F, Q) in mm²).
+    """
+    facets = np.asarray(facets)
+    fp = facet_points(solid, facets)
+    X = solid.points[fp]                                           # (F, 6, 3)
+    N, dN = _t6(_TRI_X)
+    x = np.einsum("qa,fai->fqi", N, X)
+    J = np.einsum("qak,fai->fqik", dN, X)                           # (F, Q, 3, 2)
+    nrm = np.cross(J[..., 0], J[..., 1])
+    jac = np.linalg.norm(nrm, axis=-1)
+    nrm = nrm / jac[..., None]
+    elem = solid.mesh.f2t[0, facets]
+    centre = solid.points[solid.tets[elem, :4]].mean(axis=1)        # (F, 3)
+    out = np.einsum("fqi,fqi->fq", nrm, x - centre[:, None, :]).mean(axis=1) < 0
+    nrm[out] *= -1
+    return fp, N, x, nrm, jac * _TRI_W[None, :]
+
 def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
     """Boundary facets (indices into ``mesh.facets``) whose three vertices are all in ``points``."""
     inset = np.zeros(solid.n_points, bool)
@@ -178,46 +224,42 @@ def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
     return bf[inset[solid.mesh.facets[:, bf]].all(axis=0)]
 
 
-def traction_load(solid: Solid, facets: np.ndarray, traction, intorder: int = 4) -> np.ndarray:
+def traction_load(solid: Solid, facets: np.ndarray, traction) -> np.ndarray:
     """Consistent nodal forces (3P,) of a traction on boundary facets.
 
     ``traction(x, n)`` returns the traction (3, …) in MPa at points x (3, …) with outward unit
     normals n (3, …); e.g. a pressure p is ``lambda x, n: -p * n``.
     """
-    from skfem import LinearForm
-
-    fb = FacetBasis(solid.mesh, ElementVector(ElementTetP2()), facets=np.asarray(facets), intorder=intorder)
-
-    @LinearForm
-    def form(v, w):
-        t = traction(w.x, w.n)
-        return t[0] * v[0] + t[1] * v[1] + t[2] * v[2]
-
-    return solid.to_interleaved(form.assemble(fb))
+    fp, N, x, nrm, w = facet_quadrature(solid, facets)
+    t = np.asarray(traction(x.transpose(2, 0, 1), nrm.transpose(2, 0, 1)), float)   # (3, F, Q)
+    fe = np.einsum("qa,ifq,fq->fai", N, t, w)                      # (F, 6, 3)
+    f = np.zeros((solid.n_points, 3))
+    np.add.at(f, fp.ravel(), fe.reshape(-1, 3))
+    return f.ravel()
 
 
-def facet_area_weights(solid: Solid, facets: np.ndarray, intorder: int = 4) -> tuple[np.ndarray, np.ndarray]:
+def facet_area_weights(solid: Solid, facets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Surface integrals ∫ N_p dA (mm²) of the points' P2 shape functions over ``facets``,
-    and the lumped (row-sum of the HRZ-scaled surface mass) area per point: (consistent, lumped).
-
-    The consistent weights of a quadratic triangle are zero at its vertices, so pressures are
-    reported with the lumped areas (diagonal of the surface mass matrix scaled to the area).
-    """
-    from skfem import BilinearForm as BF, LinearForm
-
-    fb = FacetBasis(solid.mesh, ElementTetP2(), facets=np.asarray(facets), intorder=intorder)
-    one = LinearForm(lambda v, w: v).assemble(fb)
-    M = BF(lambda u, v, w: u * v).assemble(fb)
-    d = M.diagonal()
+    and the lumped area per point (the surface mass matrix's diagonal scaled to the area):
+    (consistent, lumped). The consistent weights of a quadratic triangle are zero at its
+    vertices; the lumped ones are positive everywhere."""
+    fp, N, x, nrm, w = facet_quadrature(solid, facets)
+    one = np.zeros(solid.n_points)
+    np.add.at(one, fp.ravel(), np.einsum("qa,fq->fa", N, w).ravel())
+    d = np.zeros(solid.n_points)
+    np.add.at(d, fp.ravel(), np.einsum("qa,fq->fa", N * N, w).ravel())
     total = one.sum()
     lumped = d * (total / d.sum()) if d.sum() > 0 else d
     return one, lumped
 
 
-def surface_mass(solid: Solid, facets: np.ndarray, intorder: int = 4) -> sp.csr_matrix:
+def surface_mass(solid: Solid, facets: np.ndarray) -> sp.csr_matrix:
     """Scalar P2 surface mass matrix (P × P, mm²) over ``facets``."""
-    fb = FacetBasis(solid.mesh, ElementTetP2(), facets=np.asarray(facets), intorder=intorder)
-    return sp.csr_matrix(BilinearForm(lambda u, v, w: u * v).assemble(fb))
+    fp, N, x, nrm, w = facet_quadrature(solid, facets)
+    Me = np.einsum("qa,qb,fq->fab", N, N, w)
+    rows = np.repeat(fp, 6, axis=1).ravel()
+    cols = np.tile(fp, (1, 6)).ravel()
+    return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(solid.n_points, solid.n_points))
 
 
 def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
@@ -275,9 +317,8 @@ def patch_traction(solid: Solid, facets: np.ndarray, force: np.ndarray) -> np.nd
     area-weighted mean over its facets (exact for a uniform traction on a flat mesh).
     """
     facets = np.asarray(facets)
-    fp = facet_points(solid, facets)                              # (F, 6)
-    fb = FacetBasis(solid.mesh, ElementTetP0(), facets=facets, intorder=2)
-    area = np.asarray(fb.dx.sum(axis=1))                           # (F,)
+    fp, _, _, _, w = facet_quadrature(solid, facets)              # fp: (F, 6)
+    area = w.sum(axis=1)                                           # (F,)
     force = np.asarray(force, float)
     tail = force.shape[1:]
     wsum = np.zeros(solid.n_points)

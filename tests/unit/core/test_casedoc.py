@@ -27,7 +27,8 @@ def test_every_case_key_is_in_the_reference():
 
 def test_ranges_are_read_from_the_validators():
     fields = {f.name: f for f in attrs.fields(C.SegmentSpec)}
-    assert describe_range(fields["side"].validator) == 'one of `"medial"`, `"lateral"`, `"both"`'
+    assert describe_range(fields["side"].validator) == ('one of `"medial"`, `"lateral"`, `"anterior"`, '
+                                                        '`"posterior"`, `"both"`')
     assert describe_range(fields["from_"].validator) == "0 … 1"
     assert describe_range(fields["coulomb_f"].validator) == "[0, 2], or absent"
     run = {f.name: f for f in attrs.fields(C.RunSection)}

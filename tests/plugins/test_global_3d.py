@@ -1,0 +1,115 @@
+"""global_3d: the femur geometry (matched pairs, frames, quadrants, fractions, supports),
+its loads (resultant and moment), and a two-state analysis through the GlobalModel protocol:
+bending signs, rest pressure against the axisymmetric model of the same tube, the case-file
+path (segments by quadrant)."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.fem import solid3d as S
+from hipstab.core.globalmodel import two_state_analysis
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.core.registry import get_registry
+from hipstab.plugins.global_3d.model import Global3DModel
+
+
+@pytest.fixture(scope="module")
+def femur():
+    m = Global3DModel()
+    return m, m.build("coarse", M["titanium"])
+
+
+def test_registered_as_a_global_model():
+    assert get_registry().global_model("global_3d") is Global3DModel
+
+
+def test_interface_pairs_are_matched_with_orthonormal_frames(femur):
+    m, g = femur
+    pr = g.interface.pairs
+    P = g.mesh.points
+    assert len(pr) > 100
+    assert np.allclose(P[pr.bone], P[pr.stem])
+    assert set(g.mesh.region[np.isin(g.mesh.tets, pr.bone).any(axis=1)]) == {g.mesh.names.index("bone")}
+    for a, b in ((pr.normal, pr.normal), (pr.t1, pr.t1), (pr.t2, pr.t2)):
+        assert np.allclose(np.einsum("ij,ij->i", a, b), 1.0)
+    assert np.allclose(np.einsum("ij,ij->i", pr.normal, pr.t1), 0.0, atol=1e-12)
+    # the normal points from the stem into the bone (away from the axis) ...
+    radial = P[pr.bone, :2] / np.linalg.norm(P[pr.bone, :2], axis=1, keepdims=True)
+    assert (np.einsum("ij,ij->i", pr.normal[:, :2], radial) > 0.9).all()
+    # ... and t1 runs along the axis (up to the taper's slope)
+    assert (pr.t1[:, 2] > 0.98).all()
+
+
+def test_sides_by_quadrant_and_fractions(femur):
+    m, g = femur
+    itf = g.interface
+    P = g.mesh.points[itf.pairs.bone]
+    assert set(itf.side) == {"medial", "lateral", "anterior", "posterior"}
+    assert (P[itf.side == "medial", 0] < 0).all() and (P[itf.side == "lateral", 0] > 0).all()
+    assert (P[itf.side == "anterior", 1] > 0).all() and (P[itf.side == "posterior", 1] < 0).all()
+    assert itf.s.min() == pytest.approx(0.0, abs=1e-6) and itf.s.max() == pytest.approx(1.0, abs=1e-6)
+    # the calcar cut: each side's interface ends on the cut plane, the medial one lower
+    for side in ("medial", "lateral", "anterior", "posterior"):
+        Q = P[itf.side == side]
+        top = Q[np.argmax(Q[:, 2])]
+        assert top[2] == pytest.approx(float(m._z_end(top[0])), abs=1e-6)
+    assert P[itf.side == "lateral", 2].max() - P[itf.side == "medial", 2].max() > 0.5 * m.calcar_drop
+
+
+def test_loads_resultant_and_moment(femur):
+    m, g = femur
+    f = m.loads(g, moment_Nmm=80000.0, axial_N=750.0)
+    top = g.load_sets["stem_top"]
+    assert np.abs(np.delete(f, top, axis=0)).max() < 1e-12 * np.abs(f).max()
+    assert np.abs(f[:, :2]).max() == 0.0
+    assert f[:, 2].sum() == pytest.approx(-750.0)
+    x = g.mesh.points[:, 0]
+    # medial compression: the couple pushes the medial side (x < 0) down
+    assert (x * f[:, 2]).sum() == pytest.approx(80000.0, rel=1e-9)
+    assert f[top[x[top] < 0], 2].sum() < 0 < f[top[x[top] > 0], 2].sum()
+
+
+def test_rounded_rectangular_stem_builds():
+    m = Global3DModel(section="rounded_rectangle", canal_radius=9.0, canal_depth=7.0, corner_radius=3.0)
+    g = m.build("coarse", M["titanium"])
+    P = g.mesh.points[g.interface.pairs.bone]
+    assert set(g.interface.side) == {"medial", "lateral", "anterior", "posterior"}
+    assert np.abs(P[:, 1]).max() < 7.0 + m.taper + 1e-6 and np.abs(P[:, 0]).max() > 9.0 - 1e-6
+
+
+def test_the_stem_floats_with_six_rigid_modes(femur):
+    from hipstab.core.contact.condensed import _candidate_modes
+
+    m, g = femur
+    E, nu = g.element_materials()
+    K = S.stiffness(g.mesh, E, nu)
+    stem = g.mesh.dofs(g.mesh.region_nodes("stem")).ravel()
+    assert not np.isin(stem, g.fixed_dofs).any()            # no support on the stem
+    R = _candidate_modes(g.mesh.points, stem)
+    assert R.shape[1] == 6
+    Ks = K[stem][:, stem]
+    assert np.abs(Ks @ R).max() < 1e-9 * abs(Ks).max()
+
+
+@pytest.mark.slow
+def test_two_state_analysis_bends_and_matches_the_axisymmetric_rest_pressure():
+    from hipstab.plugins.global_axisym.model import AxisymModel
+
+    m = Global3DModel(taper=0.0, calcar_drop=0.0)
+    g = m.build("coarse", M["titanium"])
+    r = two_state_analysis(g, 1.0, 0.01, m.loads(g, moment_Nmm=80000.0))
+    assert r.equilibrium, r.reason
+    itf = g.interface
+    mid = np.abs(itf.s - 0.5) < 0.2
+    # medial compression / lateral tension along the stem axis under the frontal moment
+    assert r.sigma_x[mid & (itf.side == "medial")].mean() < -2.0
+    assert r.sigma_x[mid & (itf.side == "lateral")].mean() > 2.0
+    assert np.all(np.isfinite(r.micromotion)) and r.micromotion.max() < 0.01
+    # rest pressure: the same tube as the axisymmetric model (rest state needs no bending)
+    ax = AxisymModel(bone_inner_radius=10.0, bone_outer_radius=15.0, bone_length=160.0,
+                     stem_tip_z=60.0, stem_top_z=175.0)
+    g2 = ax.build("default", M["titanium"])
+    r2 = two_state_analysis(g2, 1.0, 0.01, ax.loads(g2, axial_N=0.0))
+    p2 = r2.rest.pressure[np.abs(g2.interface.s - 0.5) < 0.2].mean()
+    p3 = r.rest.pressure[mid].mean()
+    assert abs(p3 / p2 - 1) < 0.03, (p3, p2)
