@@ -40,13 +40,15 @@ def timed_analysis(model, around, along):
 
 
 def mid_plane_lines(g, r, size):
-    """(side → (s, σ_tt, σ_nn, p)) of the 3-D pairs on the frontal mid-plane, sorted by s."""
+    """(side → (s, σ_tt, Δσ_tt, σ_nn, Δσ_nn, p)) of the 3-D pairs on the frontal mid-plane
+    (peak state; Δ = peak − rest, the amplitudes the local models get), sorted by s."""
     xyz = g.mesh.points[g.interface.pairs.bone]
     out = {}
     for side in ("medial", "lateral"):
         k = (g.interface.side == side) & (np.abs(xyz[:, 1]) < 0.5 * size)
         o = np.argsort(g.interface.s[k])
-        out[side] = tuple(a[k][o] for a in (g.interface.s, r.peak.sigma_t, r.peak.sigma_n, r.peak.pressure))
+        out[side] = tuple(a[k][o] for a in (g.interface.s, r.peak.sigma_t, r.sigma_x, r.peak.sigma_n,
+                                            r.sigma_y, r.peak.pressure))
     return out
 
 
@@ -64,18 +66,19 @@ def compare(around, along):
         return
     lines = mid_plane_lines(g3, r3, g3.info["interface_size_mm"])
     grid = np.linspace(0.1, 0.9, 9)
-    print(f"  {'side':8s} {'s':>5s} | {'σ_tt 2D':>9s} {'σ_tt 3D':>9s} | {'σ_nn 2D':>9s} {'σ_nn 3D':>9s} | "
-          f"{'p 2D':>7s} {'p 3D':>7s}   (MPa, peak state)")
+    names = ("σ_tt", "Δσ_tt", "σ_nn", "Δσ_nn", "p")
+    print("  peak state; Δ = peak − rest (the amplitudes the local models get); MPa; 2D | 3D")
+    print(f"  {'side':8s} {'s':>5s} " + " ".join(f"| {n + ' 2D':>9s} {n + ' 3D':>9s} " for n in names))
     for side in ("medial", "lateral"):
         k2 = g2.interface.side == side
         o2 = np.argsort(g2.interface.s[k2])
         s2 = g2.interface.s[k2][o2]
-        a2 = [np.interp(grid, s2, v[k2][o2]) for v in (r2.peak.sigma_t, r2.peak.sigma_n, r2.peak.pressure)]
+        a2 = [np.interp(grid, s2, v[k2][o2]) for v in (r2.peak.sigma_t, r2.sigma_x, r2.peak.sigma_n,
+                                                         r2.sigma_y, r2.peak.pressure)]
         s3, *v3 = lines[side]
         a3 = [np.interp(grid, s3, v) for v in v3]
         for i, s in enumerate(grid):
-            print(f"  {side:8s} {s:5.2f} | {a2[0][i]:9.2f} {a3[0][i]:9.2f} | {a2[1][i]:9.2f} {a3[1][i]:9.2f} | "
-                  f"{a2[2][i]:7.2f} {a3[2][i]:7.2f}")
+            print(f"  {side:8s} {s:5.2f} " + " ".join(f"| {a2[j][i]:9.2f} {a3[j][i]:9.2f} " for j in range(5)))
 
 
 def main(argv=None):
