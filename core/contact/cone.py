@@ -234,26 +234,29 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         return C, (s, closed, stick, slip, what, wn, b)
 
     def jacobian(aux, rho_n, rho_t):
+        # row blocks filled only where they apply: no (m × N) temporaries beyond those rows
         s, closed, stick, slip, what, wn, b = aux
         J = np.zeros((N, N))
-        J[:m] = np.where(closed[:, None], rho_n[:, None] * Dg, 0.0)
-        J[eye[~closed], eye[~closed]] = 1.0
+        cl, op = eye[closed], eye[~closed]
+        J[cl] = rho_n[cl, None] * Dg[cl]
+        J[op, op] = 1.0
         Ds = (D1, D2)
+        st, ns, sl = eye[stick], eye[~stick], eye[slip]
+        ratio = b[sl] / np.where(wn[sl] > 0, wn[sl], 1.0)
         for i in range(2):
-            R = J[(i + 1) * m:(i + 2) * m]                     # view: rows of C_t,i
-            R[:] = np.where(stick[:, None], -rho_t[:, None] * Ds[i], 0.0)
-            zi = (i + 1) * m + eye
-            R[eye[~stick], zi[~stick]] += 1.0                   # e_z for open and slipping pairs
-            # slip: − μ ŵ_i (e_λ − ρ_n ∂g) − (b/|w|) Σ_j Π_ij (e_zj + ρ_t ∂s_j)
-            cw = np.where(slip, mu * what[:, i], 0.0)
-            R[eye, eye] -= cw
-            R += (cw * rho_n)[:, None] * Dg
-            ratio = np.where(slip, b / np.where(wn > 0, wn, 1.0), 0.0)
-            for j in range(2):
-                P = (1.0 if i == j else 0.0) - what[:, i] * what[:, j]
-                c = ratio * P
-                R[eye, (j + 1) * m + eye] -= c
-                R -= (c * rho_t)[:, None] * Ds[j]
+            rows = (i + 1) * m
+            J[rows + st] = -rho_t[st, None] * Ds[i][st]
+            J[rows + ns, rows + ns] += 1.0                       # e_z for open and slipping pairs
+            if sl.size:
+                # slip: − μ ŵ_i (e_λ − ρ_n ∂g) − (b/|w|) Σ_j Π_ij (e_zj + ρ_t ∂s_j)
+                cw = mu[sl] * what[sl, i]
+                blk = (cw * rho_n[sl])[:, None] * Dg[sl]
+                blk[np.arange(sl.size), sl] -= cw
+                for j in range(2):
+                    c = ratio * ((1.0 if i == j else 0.0) - what[sl, i] * what[sl, j])
+                    blk -= (c * rho_t[sl])[:, None] * Ds[j][sl]
+                    blk[np.arange(sl.size), (j + 1) * m + sl] -= c
+                J[rows + sl] += blk
         for i in range(2):
             rows = (i + 1) * m + eye[locked[:, i]]
             J[rows] = 0.0

@@ -219,3 +219,30 @@ def test_substructured_condensation_equals_the_natural_order_lu(plug):
     # the difference lies in the span of B R (rigid-mode differences between the pinnings)
     coef = np.linalg.lstsq(lu.BR, diff, rcond=None)[0]
     assert np.abs(diff - lu.BR @ coef).max() < 1e-8 * np.abs(a).max()
+
+
+def test_jacobian_matches_finite_differences_of_the_residual(plug):
+    """The generalised Jacobian of the cone equations (slip rows with the turning direction)
+    against central differences, at a state where pairs slip (FEBio's element self-check)."""
+    system, pairs = plug["system"], plug["pairs"]
+    mu, delta = 0.4, 0.006
+    rest = solve_cone(system, np.zeros(plug["solid"].n_dofs), -delta, mu, pairs.area)
+    cap = mu * rest.force_n.sum()
+    f = _top_load(plug, 0.3 * cap, 0.1 * cap, 0.2 * cap * plug["R"])
+    probe = {}
+    solve_cone(system, f, -delta, mu, pairs.area, u_ref=rest.u, max_newton=0, _probe=probe)
+    res, jac, rho = probe["residual"], probe["jacobian"], probe["rho"]
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rest.force_n, -rest.force_t[:, 0], -rest.force_t[:, 1], rest.rigid])
+    x = x + rng.standard_normal(len(x)) * 0.05 * np.abs(x).max()
+    C, aux = res(x, *rho)
+    assert aux[3].sum() > 20                      # many slipping pairs: the curved rows are tested
+    J = jac(aux, *rho)
+    v = rng.standard_normal(len(x)) * np.abs(x).max()
+    h = 1e-8
+    fd = (res(x + h * v, *rho)[0] - res(x - h * v, *rho)[0]) / (2 * h)
+    # the sets must not change within ±h·v (else the check would cross a kink)
+    for sign in (1, -1):
+        a2 = res(x + sign * h * v, *rho)[1]
+        assert all(np.array_equal(a2[i], aux[i]) for i in (1, 2, 3))
+    assert np.abs(fd - J @ v).max() < 1e-5 * np.abs(J @ v).max()
