@@ -37,6 +37,10 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     case = resolved.case
     model = resolved.global_model
     geometry = model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
+    if getattr(geometry.mesh, "dim", 2) != 2:  # before any database is built or file written
+        raise InputError(f"global model {model.name!r} is 3-D: the feedback loop runs 2-D global "
+                         "models only (no 3-D surface remodeling yet); 'hipstab analyze' runs "
+                         "this case", field="global.model")
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     if increment is None:

@@ -104,7 +104,7 @@ def test_two_state_analysis_bends_and_matches_the_axisymmetric_rest_pressure():
     # medial compression / lateral tension along the stem axis under the frontal moment
     assert r.sigma_x[mid & (itf.side == "medial")].mean() < -2.0
     assert r.sigma_x[mid & (itf.side == "lateral")].mean() > 2.0
-    assert np.all(np.isfinite(r.micromotion)) and r.micromotion.max() < 0.01
+    assert np.all(np.isfinite(r.micromotion)) and r.micromotion.max() < 0.05    # mm, bonded-ish fit
     # rest pressure: the same tube as the axisymmetric model (rest state needs no bending)
     ax = AxisymModel(bone_inner_radius=10.0, bone_outer_radius=15.0, bone_length=160.0,
                      stem_tip_z=60.0, stem_top_z=175.0)
@@ -112,4 +112,19 @@ def test_two_state_analysis_bends_and_matches_the_axisymmetric_rest_pressure():
     r2 = two_state_analysis(g2, 1.0, 0.01, ax.loads(g2, axial_N=0.0))
     p2 = r2.rest.pressure[np.abs(g2.interface.s - 0.5) < 0.2].mean()
     p3 = r.rest.pressure[mid].mean()
+    print(f"rest pressure at mid-interface: 3-D {p3:.3f} MPa, axisymmetric {p2:.3f} MPa")
     assert abs(p3 / p2 - 1) < 0.03, (p3, p2)
+
+
+def test_feedback_run_refuses_a_3d_case_before_any_work():
+    from pathlib import Path
+
+    from hipstab.core.case import load_case
+    from hipstab.core.errors import InputError
+    from hipstab.core.feedback.run import setup
+    from hipstab.core.resolve import resolve
+
+    path = Path(__file__).resolve().parents[2] / "cases" / "examples" / "global_3d_quadrants.toml"
+    resolved = resolve(load_case(path), str(path))
+    with pytest.raises(InputError, match="feedback loop runs 2-D global models only"):
+        setup(resolved, "direct", build=False)

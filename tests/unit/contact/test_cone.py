@@ -198,6 +198,7 @@ def test_agrees_with_the_axisymmetric_model_of_the_same_cylinder():
     p3 = pt[np.abs(s3 - 0.5) < 0.2].mean()
     assert abs(p3 / p2 - 1) < 0.03, (p3, p2)
     w3 = (peak.u - rest.u).reshape(-1, 3)[top, 2].mean()
+    print(f"3-D vs axisymmetric: rest pressure {p3:.3f} / {p2:.3f} MPa, push-in {w3 * 1e3:.3f} / {w2 * 1e3:.3f} µm")
     assert abs(w3 / w2 - 1) < 0.05, (w3, w2)
 
 
