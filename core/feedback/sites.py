@@ -12,6 +12,7 @@ import attrs
 import numpy as np
 
 from hipstab.core.case import COVERAGE_TOL
+from hipstab.core.errors import InputError
 from hipstab.core.friction import capped_s_max, effective_friction
 from hipstab.core.resolve import ResolvedCase
 
@@ -63,7 +64,9 @@ def segment_of(resolved: ResolvedCase, side: str, s: float) -> int:
         if best is None and sp.from_ - COVERAGE_TOL <= s <= sp.to + COVERAGE_TOL:
             best = seg.index
     if best is None:
-        raise ValueError(f"no segment covers side {side!r} at s = {s}")
+        raise InputError(f"no segment covers side {side!r} at s = {s:g} (a 3-D model's interface "
+                         "has anterior and posterior sides too: name them or use side 'both')",
+                         field="interface.segments")
     return best
 
 
