@@ -31,7 +31,8 @@ def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
     """Dense S (q × q) of the SPD matrix K (n × n) onto the positions ``iface``.
 
     ``coord`` (n,) orders the interior into slabs (e.g. the DOFs' node coordinate along the
-    body's longest extent); ``parts`` slabs (default: about one per 1500 interior DOFs).
+    body's longest extent); ``parts`` slabs (default: the count of least estimated flops,
+    slab solves against the dense separator algebra).
     """
     K = sp.csr_matrix(K)
     n = K.shape[0]
@@ -39,18 +40,40 @@ def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
     is_if = np.zeros(n, bool)
     is_if[iface] = True
     interior = np.flatnonzero(~is_if)
-    if parts is None:
-        parts = max(1, len(interior) // 1500)
-    part = np.full(n, -1, np.int64)
-    if len(interior):
-        rank = np.argsort(np.argsort(coord[interior], kind="stable"), kind="stable")
-        part[interior] = rank * parts // len(interior)
-    # separators: interior DOFs coupled to an interior DOF of a later slab
     coo = K.tocoo()
     r, c = coo.row, coo.col
-    later = (part[r] >= 0) & (part[c] > part[r])
-    sep = np.zeros(n, bool)
-    sep[r[later]] = True
+    rank = np.zeros(n, np.int64)
+    if len(interior):
+        rank[interior] = np.argsort(np.argsort(coord[interior], kind="stable"), kind="stable")
+
+    def split(P):
+        part = np.full(n, -1, np.int64)
+        part[interior] = rank[interior] * P // max(len(interior), 1)
+        # separators: interior DOFs coupled to an interior DOF of a later slab
+        later = (part[r] >= 0) & (part[c] > part[r])
+        sep = np.zeros(n, bool)
+        sep[r[later]] = True
+        return part, sep
+
+    def cost(P, sep):
+        # flops, roughly: slab solves (nnz(L) ~ 7 n^(4/3) for 3-D meshes, one solve per outer
+        # DOF the slab touches) + the dense condensation of the separators
+        s_, q_ = int(sep.sum()), len(iface)
+        nk = max(len(interior) - s_, 1) / P
+        return 4 * P * 7 * nk ** (4 / 3) * (q_ / P + 2 * s_ / P) + s_ ** 3 / 3 + q_ * s_ ** 2 + (q_ + s_) ** 2
+
+    if parts is None:  # the slab count of least estimated cost
+        best = None
+        for P in (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64):
+            if P > max(1, len(interior) // 200):
+                break
+            part, sep = split(P)
+            c_ = cost(P, sep)
+            if best is None or c_ < best[0]:
+                best = (c_, P, part, sep)
+        _, parts, part, sep = best
+    else:
+        part, sep = split(parts)
     outer = np.concatenate([iface, np.flatnonzero(sep)])          # interface first
     pos = np.full(n, -1, np.int64)
     pos[outer] = np.arange(len(outer))
