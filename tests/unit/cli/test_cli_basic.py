@@ -29,7 +29,7 @@ def test_validate_good(capsys):
 
 BAD = {
     "unknown_plugin": ('model = "screw"', 'model = "scerw"', "interface.segments[0].model"),
-    "unknown_global": ('model = "global_sideplate"', 'model = "global_3d"', "global.model"),
+    "unknown_global": ('model = "global_sideplate"', 'model = "global_sideplates"', "global.model"),
     "wrong_type": ("coulomb_f = 0.3", 'coulomb_f = "0.3"', "interface.coulomb_f"),
     "unknown_key": ("coulomb_f = 0.3", "coulomb_f = 0.3\nfrictoin = 1.0", "interface"),
     "overlap": ("from = 0.38\nto = 1.0", "from = 0.30\nto = 1.0", "interface.segments[2]"),
