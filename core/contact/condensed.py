@@ -37,12 +37,39 @@ RIGID_TOL = 1e-9
 
 
 def _candidate_modes(nodes: np.ndarray, dofs: np.ndarray) -> np.ndarray:
-    """Translations in x and y and the in-plane rotation, on the given DOFs (|dofs| × 3)."""
-    node, comp = dofs // 2, dofs % 2
+    """Rigid-body candidates on the given DOFs: in 2-D (d = 2) the translations in x and y and
+    the in-plane rotation (|dofs| × 3); in 3-D the three translations and the three rotations
+    (|dofs| × 6). DOFs are interleaved, d per node, d = ``nodes.shape[1]``."""
+    dim = nodes.shape[1]
+    node, comp = dofs // dim, dofs % dim
     xy = nodes[node] - nodes[node].mean(axis=0)
     scale = max(float(np.abs(xy).max(initial=0.0)), 1e-12)
-    rot = np.where(comp == 0, -xy[:, 1], xy[:, 0]) / scale
-    return np.column_stack([(comp == 0).astype(float), (comp == 1).astype(float), rot])
+    if dim == 2:
+        rot = np.where(comp == 0, -xy[:, 1], xy[:, 0]) / scale
+        return np.column_stack([(comp == 0).astype(float), (comp == 1).astype(float), rot])
+    if dim != 3:
+        raise ValueError(f"nodes must be (N, 2) or (N, 3), got {nodes.shape}")
+    cols = [(comp == c).astype(float) for c in range(3)]
+    for axis in range(3):  # rotation about axis: u = e_axis × x
+        a, b = (axis + 1) % 3, (axis + 2) % 3
+        cols.append(np.where(comp == a, -xy[:, b], np.where(comp == b, xy[:, a], 0.0)) / scale)
+    return np.column_stack(cols)
+
+
+def _pins(modes: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Statically determinate pins of a body with rigid modes ``modes`` (|dofs| × k): the k
+    best-conditioned rows of R, interior DOFs (``inner``) first."""
+    k = modes.shape[1]
+    if not k:
+        return np.zeros(0, np.int64)
+    for pool in (np.flatnonzero(inner), np.arange(len(modes))):
+        if len(pool) < k:
+            continue
+        _, _, piv = sla.qr(modes[pool].T, mode="economic", pivoting=True)
+        cand = pool[piv[:k]]
+        if np.linalg.matrix_rank(modes[cand]) == k:
+            return np.sort(cand)
+    raise ValueError("cannot pin the rigid-body modes of a floating body")
 
 
 class _Body:
@@ -51,21 +78,8 @@ class _Body:
     def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray):
         self.dofs = dofs                      # global DOF numbers of the body (free, sorted)
         self.modes = modes                    # (|dofs|, k) orthonormal rigid modes
-        k = modes.shape[1]
         inner = ~np.isin(dofs, iface)
-        pins = np.zeros(0, np.int64)
-        if k:
-            # statically determinate pins: the k best-conditioned rows of R (interior first)
-            for pool in (np.flatnonzero(inner), np.arange(len(dofs))):
-                if len(pool) < k:
-                    continue
-                _, _, piv = sla.qr(modes[pool].T, mode="economic", pivoting=True)
-                cand = pool[piv[:k]]
-                if np.linalg.matrix_rank(modes[cand]) == k:
-                    pins = np.sort(cand)
-                    break
-            else:
-                raise ValueError("cannot pin the rigid-body modes of a floating body")
+        pins = _pins(modes, inner)
         keep = np.ones(len(dofs), bool)
         keep[pins] = False
         self.pins = pins
@@ -97,6 +111,13 @@ class _Body:
         out[self.order] = self.lu.solve(rhs[self.order])
         return out
 
+    def flexibility(self, Bi: np.ndarray) -> np.ndarray:
+        """Bi S⁻¹ Biᵀ for the interface columns Bi (rows × n_iface, sparse), S = L22 U22."""
+        Bi = Bi.toarray()
+        x = sla.solve_triangular(self.L22, Bi.T, lower=True, unit_diagonal=True, check_finite=False)
+        y = sla.solve_triangular(self.U22, x, lower=False, check_finite=False)
+        return Bi @ y
+
 
 class Condensation:
     """The stiffness of one geometry, factorised once and condensed onto the contact pairs.
@@ -104,16 +125,25 @@ class Condensation:
     Parameters
     ----------
     K
-        Stiffness (2N × 2N, N/mm), interleaved DOFs.
+        Stiffness (dN × dN, N/mm), interleaved DOFs (d = 2 or 3, from ``nodes``).
     fixed
         DOFs with u = 0.
     pairs
-        The contact pairs.
+        The contact pairs: anything whose ``operators(n)`` returns the gap operator and the
+        tangential ones (one in 2-D, :class:`~.pairs.ContactPairs`; two in 3-D,
+        :class:`~.cone.ConePairs`); B stacks them, so W has d·m rows.
     nodes
-        (N, 2) node coordinates (mm), for the rigid-body modes of unsupported bodies.
+        (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
+    method
+        ``"lu"`` (default): one natural-order LU per body with the interface last, whose
+        trailing block is S; ``"substructure"``: S by slabs (:mod:`.schur`), for 3-D bodies,
+        where the natural-order LU fills the interface rows across the whole body.
     """
 
-    def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray):
+    def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
+                 method: str = "lu"):
+        if method not in ("lu", "substructure"):
+            raise ValueError(f"method must be 'lu' or 'substructure', got {method!r}")
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
@@ -122,8 +152,7 @@ class Condensation:
         self.m = len(pairs)
         fr = free_dofs(n, fixed)
         Kf = K[fr][:, fr].tocsr()
-        G, T = pairs.operators(n)
-        self.B = sp.vstack([G, T]).tocsr()            # (2m, n)
+        self.B = sp.vstack(list(pairs.operators(n))).tocsr()   # (d·m, n): gaps, then slips
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
         kmax = float(np.abs(Kf).max()) if Kf.nnz else 1.0
@@ -137,7 +166,15 @@ class Condensation:
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
-            body = _Body(K, dofs, modes, iface)
+            if method == "lu":
+                body = _Body(K, dofs, modes, iface)
+            else:
+                from .schur import SubstructuredBody
+
+                xyz = np.asarray(nodes, float)[dofs // np.shape(nodes)[1]]
+                axis = int(np.argmax(np.ptp(xyz, axis=0)))
+                body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
+                                         np.flatnonzero(np.isin(dofs, iface)), xyz[:, axis])
             self.bodies.append(body)
             for j in range(modes.shape[1]):
                 r = np.zeros(n)
@@ -146,14 +183,11 @@ class Condensation:
         self.R = np.column_stack(modes_full) if modes_full else np.zeros((n, 0))
         self.k = self.R.shape[1]
         self.BR = self.B @ self.R                        # (2m, k)
-        self.W = np.zeros((2 * self.m, 2 * self.m))
+        self.W = np.zeros((self.B.shape[0], self.B.shape[0]))
         for body in self.bodies:
             if body.n_iface == 0:
                 continue
-            Bi = self.B[:, body.iface_dofs].toarray()   # (2m, q)
-            x = sla.solve_triangular(body.L22, Bi.T, lower=True, unit_diagonal=True, check_finite=False)
-            y = sla.solve_triangular(body.U22, x, lower=False, check_finite=False)
-            self.W += Bi @ y
+            self.W += body.flexibility(self.B[:, body.iface_dofs])   # Bi: (d·m, q)
         self.W = 0.5 * (self.W + self.W.T)
         self.timings = {"factorisation_s": time.perf_counter() - t0}
 
