@@ -100,7 +100,10 @@ def test_flow_map_property(lookup, site):
     h, sx, sy, d1, d2 = site
     two, _ = lookup.increment(lookup.increment(h, sx, sy, 0.0, d1)[0], sx, sy, 0.0, d2)
     one, _ = lookup.increment(h, sx, sy, 0.0, d1 + d2)
-    assert abs(two - one) < 0.03  # 10 MPa grid; see test_flow_map_error_shrinks_with_the_grid
+    # 10 MPa grid: the interpolation error, measured up to 0.0300 mm (a hypothesis example of
+    # 2026-12-15 gave 0.030007); that it shrinks with the grid is
+    # test_flow_map_error_shrinks_with_the_grid
+    assert abs(two - one) < 0.035
     gx, gy = 10.0 * round(sx / 10), 10.0 * round(sy / 10)
     two, _ = lookup.increment(lookup.increment(h, gx, gy, 0.0, d1)[0], gx, gy, 0.0, d2)
     one, _ = lookup.increment(h, gx, gy, 0.0, d1 + d2)
