@@ -15,8 +15,14 @@ stress recovery) in this process, without process start and output writing; the 
 
 from __future__ import annotations
 
-import importlib.util
 import os
+
+# BLAS threads only add overhead at these sizes: one thread before numpy loads, as the CLI
+# does (hipstab.core.cli); ccx gets its two threads in its own environment (run_ccx)
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import importlib.util  # noqa: E402
 import shutil
 import statistics
 import subprocess
