@@ -36,15 +36,13 @@ state the Newton does not solve is reported as not converged.
 from __future__ import annotations
 
 import time
-import warnings
 
 import attrs
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from .condensed import Condensation
-from .solver import CAPACITY, OPEN, RHO_STAGES, SLIP, STAGE_PATIENCE, STATUS_NAMES, STICK
+from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, staged_newton
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "OPEN", "STICK", "SLIP"]
 
@@ -132,32 +130,6 @@ class ConeState:
     @property
     def slip_magnitude(self) -> np.ndarray:
         return np.linalg.norm(self.slip, axis=1)
-
-
-def _newton_step(J, C):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", sla.LinAlgWarning)
-        lu, piv = sla.lu_factor(J, check_finite=False)
-    d = np.abs(np.diag(lu))
-    if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
-        return sla.lu_solve((lu, piv), -C, check_finite=False), False
-    return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
-
-
-def _reduced_step(J, C, closed, m):
-    """Newton step with the open pairs eliminated (their rows set λ = z = 0)."""
-    o = np.flatnonzero(~closed)
-    if o.size == 0:
-        return _newton_step(J, C)
-    opened = np.concatenate([o, m + o, 2 * m + o])
-    act = np.setdiff1d(np.arange(len(C)), opened)
-    dx = np.empty_like(C)
-    dx[opened] = -C[opened]
-    if act.size:
-        rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened]
-        dx[act], singular = _newton_step(J[np.ix_(act, act)], rhs)
-        return dx, singular
-    return dx, False
 
 
 def _pair_mean(dt: np.ndarray, dn: np.ndarray) -> np.ndarray:
@@ -304,7 +276,6 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         return state
 
     it = 0
-    capacity = False
     rho = (1.0 / diag[:m], 1.0 / dt_pair)
     # elastic predictor: a load applied to a warm start makes every pair slip at first (the
     # pinned solve of an unbalanced load); a Newton step on the slip rows' curved cone then
@@ -312,47 +283,10 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     C, aux = residual(x, *rho)
     if aux[3].any() and not converged(C, *rho):
         Cp, auxp = residual(x, *rho, predictor=True)
-        dx, _ = _reduced_step(jacobian(auxp, *rho), Cp, auxp[1], m)
+        dx, _ = _reduced_step(jacobian(auxp, *rho), Cp, auxp[1], m, 3)
         x = x + dx
         it += 1
-    for factor in RHO_STAGES:
-        rho = (factor / diag[:m], factor / dt_pair)
-        C, aux = residual(x, *rho)
-        phi = best = 0.5 * C @ C
-        x_best, idle = x, 0
-        while it < max_newton:
-            if converged(C, *rho):
-                return result(x, "converged", True, it, rho)
-            it += 1
-            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m)
-            t = 1.0
-            while True:
-                xt = x + t * dx
-                Ct, auxt = residual(xt, *rho)
-                phit = 0.5 * Ct @ Ct
-                if phit <= (1.0 - 1e-4 * t) * phi or t < 1.0 / 64:
-                    break
-                t *= 0.5
-            if phit > phi:  # the search stalled at a kink of the merit: take the full step
-                xt = x + dx
-                Ct, auxt = residual(xt, *rho)
-                phit = 0.5 * Ct @ Ct
-            closed, slip = aux[1], aux[3]
-            capacity = singular and bool(slip[closed].all())
-            if capacity and phit >= phi * (1 - 1e-12):
-                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
-            x, C, aux, phi = xt, Ct, auxt, phit
-            if np.linalg.norm(aux[0], axis=1).max(initial=0.0) > 10 * max_slip:
-                return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
-            if phi < best * (1 - 1e-6):
-                best, x_best, idle = phi, x, 0
-            else:
-                idle += 1
-                if idle >= STAGE_PATIENCE:
-                    break
-        x = x_best
-        if it >= max_newton:
-            break
-    if capacity:
-        return result(x, CAPACITY.format(10 * max_slip), False, it, rho)
-    return result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho)
+    return staged_newton(x, it, residual, jacobian, converged, result, lambda state: state,
+                         lambda factor: (factor / diag[:m], factor / dt_pair),
+                         lambda s: np.linalg.norm(s, axis=1).max(initial=0.0), m, 3,
+                         max_newton, max_slip)

@@ -117,13 +117,14 @@ def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
     return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
 
 
-def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int):
+def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int, blocks: int = 2):
     """Newton step with the open pairs eliminated: their rows are e_λ, e_z (the step sets
-    λ = z = 0 there), so only closed pairs and the rigid modes form a coupled system."""
+    λ = z = 0 there), so only closed pairs and the rigid modes form a coupled system.
+    ``blocks``: pair unknowns per pair ahead of the rigid amplitudes (2-D: λ, z; 3-D: 3)."""
     o = np.flatnonzero(~closed)
     if o.size == 0:
         return _newton_step(J, C)
-    opened = np.concatenate([o, m + o])
+    opened = np.concatenate([o + b * m for b in range(blocks)])
     act = np.setdiff1d(np.arange(len(C)), opened)
     dx = np.empty_like(C)
     dx[opened] = -C[opened]
@@ -234,14 +235,27 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         # with every closed pair slipping) are not proofs: the reference solver decides
         return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed)
 
-    # Newton stages: the solution does not depend on ρ, the active-set path does. A stage
-    # that stops improving (a cycle of open/stick/slip sets, possible with Coulomb friction)
-    # hands its best iterate to the next ρ of RHO_STAGES.
-    it = 0
+    return staged_newton(x, 0, residual, jacobian, converged, result, confirm,
+                         lambda factor: (factor / diag[:m], factor / diag[m:]),
+                         lambda s: np.abs(s).max(initial=0.0), m, 2, max_newton, max_slip)
+
+
+def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, slip_size,
+                  m: int, blocks: int, max_newton: int, max_slip: float):
+    """The globalised semismooth Newton of the 2-D and 3-D solvers, by stages of ρ.
+
+    The solution does not depend on ρ, the active-set path does: a stage that stops
+    improving (a cycle of open/stick/slip sets, possible with Coulomb friction) hands its
+    best iterate to the next factor of RHO_STAGES. ``residual(x, ρn, ρt)`` → (C, aux) with
+    aux = (slip, closed, stick, slipping, …); ``jacobian(aux, ρn, ρt)``; ``converged(C, ρn,
+    ρt)``; ``result(x, reason, ok, it, ρ)`` builds the state; ``fail(state)`` takes a failed
+    one (the 2-D solver hands it to the reference solver); ``rho_of(factor)`` → (ρn, ρt);
+    ``slip_size(slip)`` the largest slip (mm); ``it`` Newton steps already taken.
+    """
     capacity = False
-    rho = (1.0 / diag[:m], 1.0 / diag[m:])
+    rho = rho_of(1.0)
     for factor in RHO_STAGES:
-        rho = (factor / diag[:m], factor / diag[m:])
+        rho = rho_of(factor)
         C, aux = residual(x, *rho)
         phi = best = 0.5 * C @ C
         x_best, idle = x, 0
@@ -249,7 +263,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             if converged(C, *rho):
                 return result(x, "converged", True, it, rho)
             it += 1
-            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m)
+            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m, blocks)
             t = 1.0
             while True:
                 xt = x + t * dx
@@ -265,10 +279,10 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             closed, slip = aux[1], aux[3]
             capacity = singular and bool(slip[closed].all())
             if capacity and phit >= phi * (1 - 1e-12):
-                return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
+                return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
             x, C, aux, phi = xt, Ct, auxt, phit
-            if np.abs(aux[0]).max(initial=0.0) > 10 * max_slip:
-                return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
+            if slip_size(aux[0]) > 10 * max_slip:
+                return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
             if phi < best * (1 - 1e-6):
                 best, x_best, idle = phi, x, 0
             else:
@@ -279,8 +293,8 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         if it >= max_newton:
             break
     if capacity:
-        return confirm(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
-    return confirm(result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
+        return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
+    return fail(result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
 
 
 def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed):
