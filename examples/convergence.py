@@ -39,6 +39,13 @@ def _evolve_path(obj, dotted: str, value):
     return attrs.evolve(obj, **{name: _evolve_path(getattr(obj, name), rest, value)})
 
 
+def mesh_spec(spec: str) -> tuple[str, dict[str, int]]:
+    """``LEVEL[+NAME=COUNT...]`` → (level, mesh counts), e.g. ``default+wall=4+iface=64``: the
+    level's element counts with the named ones replaced (``[global.mesh_counts]``)."""
+    level, *counts = spec.split("+")
+    return level, {k: int(v) for k, v in (c.split("=", 1) for c in counts)}
+
+
 def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
             max_time: float | None, sets: tuple[tuple[str, float], ...]) -> dict:
     import attrs
@@ -49,8 +56,9 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     case = load_case(str(ROOT / path))
     r, rm = case.run, case.remodeling
+    level, counts = mesh_spec(mesh)
     case = attrs.evolve(
-        case, global_=attrs.evolve(case.global_, mesh=mesh),
+        case, global_=attrs.evolve(case.global_, mesh=level, mesh_counts={**case.global_.mesh_counts, **counts}),
         run=attrs.evolve(r, max_iterations=iters, database_step_MPa=step, capacity_every=-1,
                          max_time=max_time if max_time else r.max_time),
         remodeling=attrs.evolve(rm, max_step_interface_mm=rm.max_step_interface_mm * (0.5 if half else 1),
@@ -77,7 +85,8 @@ def start_capacity(path: str, mesh: str, out: str) -> dict:
         return json.loads(f.read_text())
     case = load_case(str(ROOT / path))
     r = resolve(case, path)
-    geo = r.global_model.build(mesh, r.implant)
+    level, counts = mesh_spec(mesh)
+    geo = r.global_model.build(level, r.implant, mesh_counts={**case.global_.mesh_counts, **counts} or None)
     sites = build_sites(r, geo.interface.side, geo.interface.s)
     t0 = time.perf_counter()
     cap = load_capacity_factor(geo, sites.initial_f_eff(case.interface.initial_f_eff), sites.interference,
@@ -119,7 +128,7 @@ def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
     for key, runs in by_case.items():
         t_common = min(s["time"] for _, _, s in runs)
         caps = {m: json.loads((out / key / m / "capacity_start.json").read_text())["factor"]
-                for m in ("coarse", "default", "fine") if (out / key / m / "capacity_start.json").exists()}
+                for m in dict.fromkeys(p[1] for p in plan) if (out / key / m / "capacity_start.json").exists()}
         lines += [f"### {key}: {CASES[key]} (common time {t_common:.0f})", "",
                   "| mesh / step | stop @ iteration | t stop | calcar mm² | lateral corner mm² | "
                   "interface resorbed mm (med / lat) | λ* first → last | calcar mm² @ common t | "
@@ -138,7 +147,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "convergence")
     ap.add_argument("--cases", default=",".join(CASES))
-    ap.add_argument("--meshes", default="coarse,default,fine")
+    ap.add_argument("--meshes", default="coarse,default,fine", help="mesh levels, each "
+                    "LEVEL[+NAME=COUNT...] to set element counts, e.g. default+wall=4")
     ap.add_argument("--steps", default="5,2,1")
     ap.add_argument("--halved", default="default:1", help="MESH:STEP[,MESH:STEP] runs with halved limits ('' = none)")
     ap.add_argument("--max-iterations", type=int, default=300)

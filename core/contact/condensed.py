@@ -31,6 +31,12 @@ from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
 
 from ..fem.solve import free_dofs
 from .pairs import ContactPairs
+from .schur import SubstructuredBody
+
+LU_MAX_DOFS = 4000
+"""Largest body (DOFs) that ``method="auto"`` condenses by the natural-order LU: measured on
+the side-plate meshes, the LU and the nested dissection cost the same at ≈ 4000 DOFs
+(71 vs 80 ms at 4724), the LU is 1.6× faster at 1000 and 5× slower at 33 000."""
 
 RIGID_TOL = 1e-9
 """A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
@@ -135,15 +141,17 @@ class Condensation:
     nodes
         (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
     method
-        ``"lu"`` (default): one natural-order LU per body with the interface last, whose
-        trailing block is S; ``"substructure"``: S by slabs (:mod:`.schur`), for 3-D bodies,
-        where the natural-order LU fills the interface rows across the whole body.
+        ``"lu"``: one natural-order LU per body with the interface last, whose trailing block
+        is S (cost ≈ n (b + q)²: the fastest for small 2-D bodies); ``"substructure"``: S by
+        nested dissection along the body's longest extent (:mod:`.schur`, cost ≈ q² s), for
+        refined 2-D and for 3-D bodies; ``"auto"`` (default): ``"lu"`` for a body of at most
+        :data:`LU_MAX_DOFS` DOFs, ``"substructure"`` above.
     """
 
     def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
-                 method: str = "lu"):
-        if method not in ("lu", "substructure"):
-            raise ValueError(f"method must be 'lu' or 'substructure', got {method!r}")
+                 method: str = "auto"):
+        if method not in ("auto", "lu", "substructure"):
+            raise ValueError(f"method must be 'auto', 'lu' or 'substructure', got {method!r}")
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
@@ -166,11 +174,9 @@ class Condensation:
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
-            if method == "lu":
+            if method == "lu" or (method == "auto" and len(dofs) <= LU_MAX_DOFS):
                 body = _Body(K, dofs, modes, iface)
             else:
-                from .schur import SubstructuredBody
-
                 xyz = np.asarray(nodes, float)[dofs // np.shape(nodes)[1]]
                 axis = int(np.argmax(np.ptp(xyz, axis=0)))
                 body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),

@@ -1,16 +1,21 @@
-"""Schur complement of a sparse SPD body stiffness onto its interface DOFs, by substructuring.
+"""Schur complement of a sparse SPD body stiffness onto its interface DOFs, by nested dissection
+along one coordinate.
 
-For 3-D bodies the natural-order LU of :mod:`.condensed` (interface last) fills the interface
-rows of L across the whole interior: its cost grows like q · n. Here the interior is cut into
-``parts`` slabs along the coordinate of largest extent; a slab's nodes adjacent to a later slab
-form the separators, so the slabs' remaining interiors decouple. Each slab interior is
-factorised (sparse, minimum-degree ordering) and condensed onto the outer DOFs it touches
-(interface and separators, a few hundred); the assembled outer matrix (dense) is then
-condensed onto the interface by a dense Cholesky of the separator block:
+The natural-order LU of :mod:`.condensed` (interface last) keeps every interface DOF alive
+while it eliminates the interior, so its cost grows like n · (b + q)² (n DOFs, band b, q
+interface DOFs) — seconds for a refined 2-D mesh, hours in 3-D. Here the DOFs are sorted by a
+coordinate along the body's longest extent and cut into leaves of a few bands each; a leaf
+keeps *alive* its interface DOFs and the DOFs coupled to another leaf, and eliminates the rest
+(dense Cholesky). Neighbouring ranges are then merged pairwise, up a binary tree: the merged
+matrix is the two children's Schur complements plus the stiffness coupling their alive DOFs,
+and a DOF that no longer couples outside the merged range is eliminated. At the root only the
+interface DOFs are alive:
 
     S = K_qq − K_qI K_II⁻¹ K_Iq      (exact; the same S as the trailing LU block)
 
-The pinned solves K_p⁻¹ f use one sparse factorisation of the whole body (minimum degree).
+Each merge only carries the interface DOFs of its own range, so the cost is ≈ 2 q² s (s the
+DOFs of a cross-section) instead of n q², all in dense BLAS-3 blocks. The pinned solves
+K_p⁻¹ f use one sparse factorisation of the whole body (minimum degree).
 """
 
 from __future__ import annotations
@@ -26,75 +31,75 @@ def _splu_spd(A: sp.spmatrix):
                      options=dict(SymmetricMode=True))
 
 
+def _eliminate(M: np.ndarray, keep: np.ndarray, elim: np.ndarray) -> np.ndarray:
+    """M_kk − M_ke M_ee⁻¹ M_ek (dense, M SPD)."""
+    if not elim.size:
+        return M if len(keep) == len(M) else M[np.ix_(keep, keep)]
+    try:
+        c = sla.cho_factor(M[np.ix_(elim, elim)], lower=True, check_finite=False, overwrite_a=True)
+    except np.linalg.LinAlgError:
+        raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes") from None
+    Mke = M[np.ix_(keep, elim)]
+    return M[np.ix_(keep, keep)] - Mke @ sla.cho_solve(c, Mke.T, check_finite=False)
+
+
 def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
-                     parts: int | None = None) -> np.ndarray:
-    """Dense S (q × q) of the SPD matrix K (n × n) onto the positions ``iface``.
+                     leaf_dofs: int | None = None) -> np.ndarray:
+    """Dense S (q × q) of the SPD matrix K (n × n) onto the positions ``iface`` (in that order).
 
-    ``coord`` (n,) orders the interior into slabs (e.g. the DOFs' node coordinate along the
-    body's longest extent); ``parts`` slabs (default: the count of least estimated flops,
-    slab solves against the dense separator algebra).
+    ``coord`` (n,) orders the DOFs (e.g. their node coordinate along the body's longest
+    extent); ``leaf_dofs`` DOFs per leaf (default: three times the median reach of a DOF's
+    couplings in that order, at least 192). Any order and leaf size give the same S; they
+    only decide the cost.
     """
-    K = sp.csr_matrix(K)
     n = K.shape[0]
-    iface = np.asarray(iface, np.int64)
+    order = np.argsort(coord, kind="stable")          # work in this order: ranks 0..n-1
+    rank = np.empty(n, np.int64)
+    rank[order] = np.arange(n)
+    Kr = sp.csr_matrix(K)[order][:, order].tocsr()
+    Kr.sum_duplicates()
     is_if = np.zeros(n, bool)
-    is_if[iface] = True
-    interior = np.flatnonzero(~is_if)
-    coo = K.tocoo()
-    r, c = coo.row, coo.col
-    rank = np.zeros(n, np.int64)
-    if len(interior):
-        rank[interior] = np.argsort(np.argsort(coord[interior], kind="stable"), kind="stable")
+    is_if[rank[np.asarray(iface, np.int64)]] = True
+    row = np.repeat(np.arange(n), np.diff(Kr.indptr))
+    col = Kr.indices
+    if leaf_dofs is None:
+        reach = np.zeros(n, np.int64)
+        np.maximum.at(reach, row, col - row)
+        leaf_dofs = max(192, 3 * int(np.median(reach[reach > 0]))) if (reach > 0).any() else 192
+    P = max(1, n // int(leaf_dofs))
+    bounds = np.arange(P + 1) * n // P                # leaf p: ranks bounds[p]..bounds[p+1]-1
+    leaf = np.repeat(np.arange(P), np.diff(bounds))
+    lo, hi = leaf.copy(), leaf.copy()                 # the leaves each DOF couples to
+    np.minimum.at(lo, row, leaf[col])
+    np.maximum.at(hi, row, leaf[col])
+    where = np.empty(n, np.int64)                     # scratch: position of a DOF in its alive set
 
-    def split(P):
-        part = np.full(n, -1, np.int64)
-        part[interior] = rank[interior] * P // max(len(interior), 1)
-        # separators: interior DOFs coupled to an interior DOF of a later slab
-        later = (part[r] >= 0) & (part[c] > part[r])
-        sep = np.zeros(n, bool)
-        sep[r[later]] = True
-        return part, sep
+    def reduce(dofs, M, first, last):                 # keep what couples outside leaves first..last-1
+        alive = is_if[dofs] | (lo[dofs] < first) | (hi[dofs] >= last)
+        return dofs[alive], _eliminate(M, np.flatnonzero(alive), np.flatnonzero(~alive))
 
-    def cost(P, sep):
-        # flops, roughly: slab solves (nnz(L) ~ 7 n^(4/3) for 3-D meshes, one solve per outer
-        # DOF the slab touches) + the dense condensation of the separators
-        s_, q_ = int(sep.sum()), len(iface)
-        nk = max(len(interior) - s_, 1) / P
-        return 4 * P * 7 * nk ** (4 / 3) * (q_ / P + 2 * s_ / P) + s_ ** 3 / 3 + q_ * s_ ** 2 + (q_ + s_) ** 2
-
-    if parts is None:  # the slab count of least estimated cost
-        best = None
-        for P in (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64):
-            if P > max(1, len(interior) // 200):
-                break
-            part, sep = split(P)
-            c_ = cost(P, sep)
-            if best is None or c_ < best[0]:
-                best = (c_, P, part, sep)
-        _, parts, part, sep = best
-    else:
-        part, sep = split(parts)
-    outer = np.concatenate([iface, np.flatnonzero(sep)])          # interface first
-    pos = np.full(n, -1, np.int64)
-    pos[outer] = np.arange(len(outer))
-    inner_part = np.where(sep | is_if, -1, part)
-    Souter = K[outer][:, outer].toarray()
-    for p in range(parts):
-        I = np.flatnonzero(inner_part == p)
-        if I.size == 0:
-            continue
-        KIo = K[I][:, outer]
-        touch = np.unique(KIo.indices)
-        if touch.size == 0:
-            continue
-        X = _splu_spd(K[I][:, I]).solve(KIo[:, touch].toarray())
-        Souter[np.ix_(touch, touch)] -= KIo[:, touch].T @ X
-    q = len(iface)
-    if len(outer) == q:
-        return 0.5 * (Souter + Souter.T)
-    Sqq, Sqs, Sss = Souter[:q, :q], Souter[:q, q:], Souter[q:, q:]
-    c = sla.cho_factor(Sss, lower=True, check_finite=False)
-    S = Sqq - Sqs @ sla.cho_solve(c, Sqs.T, check_finite=False)
+    nodes = []
+    for p in range(P):
+        a, b = bounds[p], bounds[p + 1]
+        nodes.append((p, p + 1, *reduce(np.arange(a, b), Kr[a:b, a:b].toarray(), p, p + 1)))
+    while len(nodes) > 1:
+        merged = []
+        for (first, mid, AL, SL), (_, last, AR, SR) in zip(nodes[0::2], nodes[1::2]):
+            A, nl = np.concatenate([AL, AR]), len(AL)
+            M = np.zeros((len(A), len(A)))
+            M[:nl, :nl], M[nl:, nl:] = SL, SR
+            a, m, b = bounds[first], bounds[mid], bounds[last]
+            cross = Kr[a:m, m:b].tocoo()              # couples alive DOFs only (by definition)
+            where[AL], where[AR] = np.arange(nl), nl + np.arange(len(AR))
+            i, j = where[a + cross.row], where[m + cross.col]
+            M[i, j] = cross.data
+            M[j, i] = cross.data
+            merged.append((first, last, *reduce(A, M, first, last)))
+        nodes = merged + nodes[len(merged) * 2:]
+    _, _, A, S = nodes[0]
+    where[A] = np.arange(len(A))
+    at = where[rank[np.asarray(iface, np.int64)]]
+    S = S[np.ix_(at, at)]
     return 0.5 * (S + S.T)
 
 
