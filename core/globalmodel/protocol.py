@@ -33,8 +33,9 @@ def mesh_plan(plans: Mapping[str, Mapping[str, int]], mesh_level: str,
     for name, count in (mesh_counts or {}).items():
         if name not in plan:
             raise ValueError(f"unknown mesh count {name!r} (known: {', '.join(plan)})")
-        if int(count) != count or count < 1:
-            raise ValueError(f"mesh count {name} must be a whole number >= 1, got {count}")
+        least = 0 if plan[name] == 0 else 1   # 0 in the plan: an optional zone, 0 = none
+        if int(count) != count or count < least:
+            raise ValueError(f"mesh count {name} must be a whole number >= {least}, got {count}")
         plan[name] = int(count)
     return plan
 

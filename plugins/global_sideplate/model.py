@@ -37,11 +37,15 @@ from hipstab.core.params import param
 from .dimensions import sideplate_dimensions
 
 #: columns per wall / stem / plate-over-canal; rows below the stem tip / along the interface /
-#: stem above the bone (dissertation §5.5: coarse 32/32/96, fine 64/128/192, default 128/64/256)
+#: stem above the bone (dissertation §5.5: coarse 32/32/96, fine 64/128/192, default 128/64/256);
+#: ``band``: rows of a band of the wall's thickness (R − r) under the bone top, where the
+#: calcar and the lateral corner resorb beside the singular interface end (0: no band, the
+#: interface rows run to the top; ``[global.mesh_counts] wall = 8, band = 8`` gives square
+#: elements there — docs/convergence.md)
 MESH_PLANS = {
-    "coarse": dict(wall=1, stem=2, inner=4, below=6, iface=10, top=6),
-    "default": dict(wall=1, stem=2, inner=2, below=32, iface=32, top=4),
-    "fine": dict(wall=1, stem=4, inner=4, below=12, iface=20, top=12),
+    "coarse": dict(wall=1, stem=2, inner=4, below=6, iface=10, top=6, band=0),
+    "default": dict(wall=1, stem=2, inner=2, below=32, iface=32, top=4, band=0),
+    "fine": dict(wall=1, stem=4, inner=4, below=12, iface=20, top=12, band=0),
 }
 SPREADS = ("point", "top")
 VARIANTS = {"A": dict(R=15.0, r=10.0, h_b=5.0, h_p=30.0), "B": dict(R=20.0, r=10.0, h_b=10.0, h_p=40.0)}
@@ -105,6 +109,8 @@ class SideplateModel:
             yt = L - self.trochanter_height
             n_t = max(1, round(p["iface"] * self.trochanter_height / self.embedded_length))
             breaks, counts = [0.0, tip, yt, L], [p["below"], p["iface"] - n_t, n_t]
+        if p["band"]:  # the top band of the wall's thickness gets its own rows
+            breaks, counts = breaks[:-1] + [L - (R - r), L], counts + [p["band"]]
         yb = graded(breaks, counts)
         ys = np.concatenate([yb[yb >= tip - 1e-9], graded([L, top], [p["top"]])[1:]])  # conforming
         xw_l = np.linspace(-R, -r, p["wall"] + 1)
@@ -158,7 +164,7 @@ class SideplateModel:
         sets = {"stem_top": np.array([b.find("stem", x, top) for x in xs_top]), "bottom": bottom}
         if self.variant == "B":
             sets["trochanter_top"] = np.array([b.find("bone", x, L) for x in xt])
-        info = {"elements": {k: mesh.count(k) for k in ("bone", "stem", "plate")} | {"interface": 2 * p["iface"]},
+        info = {"elements": {k: mesh.count(k) for k in ("bone", "stem", "plate")} | {"interface": 2 * (p["iface"] + p["band"])},
                 "mesh_level": mesh_level, **self.metadata()}
         return GlobalGeometry(mesh=mesh, axisymmetric=False,
                               materials={"bone": BONE, "plate": BONE, "stem": implant}, interface=itf,

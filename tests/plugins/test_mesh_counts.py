@@ -24,7 +24,26 @@ def test_counts_override_only_what_they_name():
     a = m.build("default", M["titanium"])
     b = m.build("default", M["titanium"], {"iface": 40})
     assert len(b.interface) > len(a.interface)
-    assert m.mesh_count_names == ("wall", "stem", "inner", "below", "iface", "top")
+    assert m.mesh_count_names == ("wall", "stem", "inner", "below", "iface", "top", "band")
+
+
+@pytest.mark.parametrize("variant", ["A", "B"])
+def test_top_band_rows_under_the_bone_top(variant):
+    """``band`` rows of the wall's thickness under the bone top (square elements with
+    ``wall = band``); band 0, the levels' value, is the dissertation's mesh unchanged."""
+    m = SideplateModel(variant=variant)
+    d = m.dimensions()
+    a = m.build("default", M["titanium"])
+    assert m.build("default", M["titanium"], {"band": 0}).mesh.n_nodes == a.mesh.n_nodes
+    g = m.build("default", M["titanium"], {"wall": 4, "band": 4})
+    L, t = m.bone_length, d["R"] - d["r"]
+    y = np.unique(np.round(g.mesh.nodes[g.interface.pairs.bone, 1], 9))
+    top = y[y >= L - t - 1e-9]
+    assert np.allclose(np.diff(top), t / 8)                  # 4 rows with mid-nodes
+    assert len(g.interface) == len(a.interface) + 2 * 2 * 4   # both sides, 2 nodes per row
+    assert g.info["elements"]["interface"] == 2 * (32 + 4)
+    calcar = g.mesh.nodes[g.surfaces["calcar"].nodes]
+    assert len(calcar) == 2 * 4 + 1 and np.allclose(calcar[:, 1], L)
 
 
 @pytest.mark.parametrize("counts", [{"nope": 3}, {"iface": 0}, {"iface": 2.5}])
