@@ -33,7 +33,7 @@ def main() -> None:
     ap.add_argument("--mesh", default="coarse")
     args = ap.parse_args()
     case = load_case(args.case)
-    case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=args.mesh),
+    case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=args.mesh, mesh_counts={}),
                         run=attrs.evolve(case.run, max_iterations=args.iterations))
     out = Path(tempfile.mkdtemp()) / "run"
     t0 = time.perf_counter()

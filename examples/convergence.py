@@ -40,8 +40,9 @@ def _evolve_path(obj, dotted: str, value):
 
 
 def mesh_spec(spec: str) -> tuple[str, dict[str, int]]:
-    """``LEVEL[+NAME=COUNT...]`` → (level, mesh counts), e.g. ``default+wall=4+iface=64``: the
-    level's element counts with the named ones replaced (``[global.mesh_counts]``)."""
+    """``LEVEL[+NAME=COUNT...]`` → (level, mesh counts), e.g. ``default+wall=8+band=8``: the
+    level's element counts with the named ones replaced. They replace the case file's
+    ``[global.mesh_counts]``: ``default`` is the dissertation's default mesh."""
     level, *counts = spec.split("+")
     return level, {k: int(v) for k, v in (c.split("=", 1) for c in counts)}
 
@@ -58,7 +59,7 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
     r, rm = case.run, case.remodeling
     level, counts = mesh_spec(mesh)
     case = attrs.evolve(
-        case, global_=attrs.evolve(case.global_, mesh=level, mesh_counts={**case.global_.mesh_counts, **counts}),
+        case, global_=attrs.evolve(case.global_, mesh=level, mesh_counts=counts),
         run=attrs.evolve(r, max_iterations=iters, database_step_MPa=step, capacity_every=-1,
                          max_time=max_time if max_time else r.max_time),
         remodeling=attrs.evolve(rm, max_step_interface_mm=rm.max_step_interface_mm * (0.5 if half else 1),
@@ -86,7 +87,7 @@ def start_capacity(path: str, mesh: str, out: str) -> dict:
     case = load_case(str(ROOT / path))
     r = resolve(case, path)
     level, counts = mesh_spec(mesh)
-    geo = r.global_model.build(level, r.implant, mesh_counts={**case.global_.mesh_counts, **counts} or None)
+    geo = r.global_model.build(level, r.implant, mesh_counts=counts or None)
     sites = build_sites(r, geo.interface.side, geo.interface.s)
     t0 = time.perf_counter()
     cap = load_capacity_factor(geo, sites.initial_f_eff(case.interface.initial_f_eff), sites.interference,
@@ -114,7 +115,21 @@ def _row(label: str, s: dict, at: dict, d: Path) -> str:
             f"{f(lam.get('last'))} | {eq} | {s.get('clamped_lookups', 0)} | {s.get('wall_s', 0):.0f} |")
 
 
-def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
+def _at_times(runs, times) -> list[str]:
+    """Calcar / lateral-corner resorption (mm²) of every run at each of ``times``."""
+    from hipstab.core.feedback.summary import metrics_at
+
+    head = " | ".join(f"t {t:g}" for t in times)
+    lines = ["", f"Calcar / lateral corner mm² at equal remodeling time (– : the run stopped before):", "",
+             f"| mesh / step | {head} |", "|---|" + "---|" * len(times)]
+    for label, d, _ in runs:
+        cells = [f"{a['calcar_resorption_mm2']:.3f} / {a['lateral_corner_resorption_mm2']:.3f}"
+                 if a.get("reached") else "–" for a in metrics_at(d, times)]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def table(out: Path, plan: list[tuple[str, str, float, bool]], times=()) -> str:
     from hipstab.core.feedback.summary import metrics_at
 
     lines = []
@@ -139,6 +154,8 @@ def table(out: Path, plan: list[tuple[str, str, float, bool]]) -> str:
         if caps:
             lines.append("")
             lines.append("λ* of the first configuration: " + ", ".join(f"{m} {v:.2f}" for m, v in caps.items()))
+        if times:
+            lines += _at_times(runs, times)
         lines.append("")
     return "\n".join(lines)
 
@@ -148,7 +165,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "convergence")
     ap.add_argument("--cases", default=",".join(CASES))
     ap.add_argument("--meshes", default="coarse,default,fine", help="mesh levels, each "
-                    "LEVEL[+NAME=COUNT...] to set element counts, e.g. default+wall=4")
+                    "LEVEL[+NAME=COUNT...] to set element counts, e.g. default+wall=8+band=8 "
+                    "(the case files' own mesh_counts are not used)")
     ap.add_argument("--steps", default="5,2,1")
     ap.add_argument("--halved", default="default:1", help="MESH:STEP[,MESH:STEP] runs with halved limits ('' = none)")
     ap.add_argument("--max-iterations", type=int, default=300)
@@ -159,6 +177,8 @@ def main() -> None:
     ap.add_argument("--doc", type=Path, default=None, help="Markdown file to write the tables "
                     "into (between <!-- tables:LABEL --> markers, e.g. docs/convergence.md)")
     ap.add_argument("--label", default="study", help="marker label of the tables in --doc")
+    ap.add_argument("--at-times", default="", help="T1,T2,...: also tabulate calcar and lateral "
+                    "corner at these remodeling times")
     ap.add_argument("--table-only", action="store_true", help="run nothing: tabulate the "
                     "finished runs of the plan")
     ap.add_argument("--capacity", action="store_true", help="also λ* of each case's first "
@@ -186,7 +206,8 @@ def main() -> None:
         for fut in futures:
             fut.result()
     text = (f"Runs in `{args.out.name}/`: max_iterations {args.max_iterations}, max_time "
-            f"{args.max_time}, case overrides {dict(sets) or 'none'}.\n\n" + table(args.out, plan))
+            f"{args.max_time}, case overrides {dict(sets) or 'none'}.\n\n"
+            + table(args.out, plan, [float(t) for t in filter(None, args.at_times.split(","))]))
     print(text)
     if args.doc:
         write_doc(args.doc, text, args.label)

@@ -41,7 +41,7 @@ def run_variant(name: str, iters: int, base: str) -> dict:
     path, itf, seg = VARIANTS[name]
     case = load_case(ROOT / "cases" / path)
     segs = tuple(attrs.evolve(s, **seg) for s in case.interface.segments)
-    case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse"),
+    case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse", mesh_counts={}),
                         interface=attrs.evolve(case.interface, segments=segs, **itf),
                         run=attrs.evolve(case.run, max_iterations=iters, database_step_MPa=5.0))
     out = Path(base) / name.replace(" ", "_").replace(",", "")

@@ -4,8 +4,10 @@
         [--max-iterations 100] [--db-step 5] [--jobs 2] [--only table7] [--at-time T]
 
 ``--mesh``, ``--max-iterations`` and ``--db-step`` override the case files (the shipped
-cases use the default mesh, 300 iterations and the 1 MPa databases); the overrides are
-printed with the table so a reader knows what was run.
+cases use the default mesh — Tables 7 and 8 with 8 wall columns and the 8-row top band of
+``[global.mesh_counts]`` — 300 iterations and the 1 MPa databases; ``--mesh`` drops the
+case files' counts); the overrides are printed with the table so a reader knows what was
+run.
 
 Runs stop at different remodeling times (the movement limits set Δt, and it differs
 between cases), so the first table — at each run's stop — does not compare like with
@@ -33,7 +35,8 @@ def run_one(path: str, out: str, mesh: str | None, iters: int | None, step: floa
 
     case = load_case(path)
     g, r = case.global_, case.run
-    case = attrs.evolve(case, global_=attrs.evolve(g, mesh=mesh or g.mesh),
+    case = attrs.evolve(case, global_=attrs.evolve(g, mesh=mesh or g.mesh,
+                                                           mesh_counts={} if mesh else g.mesh_counts),
                         run=attrs.evolve(r, max_iterations=iters or r.max_iterations,
                                          database_step_MPa=step or r.database_step_MPa))
     t0 = time.perf_counter()
@@ -63,7 +66,8 @@ def _num(v) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=ROOT / "runs" / "cases")
-    ap.add_argument("--mesh", default=None)
+    ap.add_argument("--mesh", default=None, help="mesh level for every case, with the level's "
+                    "own counts (the case files' [global.mesh_counts] dropped)")
     ap.add_argument("--max-iterations", type=int, default=None)
     ap.add_argument("--db-step", type=float, default=None)
     ap.add_argument("--jobs", type=int, default=2)

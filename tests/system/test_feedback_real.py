@@ -23,7 +23,7 @@ pytestmark = pytest.mark.slow
 @pytest.fixture(scope="module")
 def case():
     c = load_case(CASE)
-    return attrs.evolve(c, global_=attrs.evolve(c.global_, mesh="coarse"),
+    return attrs.evolve(c, global_=attrs.evolve(c.global_, mesh="coarse", mesh_counts={}),
                         run=attrs.evolve(c.run, max_iterations=2))
 
 

@@ -31,7 +31,7 @@ def cache(tmp_path_factory):
 
 def _coarse(path, **run):
     case = load_case(ROOT / path)
-    return attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse"),
+    return attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse", mesh_counts={}),
                         run=attrs.evolve(case.run, database_step_MPa=10.0, capacity_every=0, **run))
 
 
@@ -94,9 +94,34 @@ def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
     times = {}
     for mesh in ("coarse", "fine"):
         case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200)
-        case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh))
+        case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh, mesh_counts={}))
         run(case, tmp_path / mesh, quiet=True)
         times[mesh] = _half_detached_time(tmp_path / mesh)
     print("half detached at", times)
     assert 700.0 < times["coarse"] < 1000.0
     assert abs(times["fine"] / times["coarse"] - 1.0) < 0.03
+
+
+def _bone_top(counts, out):
+    case = _coarse("cases/table7/case1.toml", max_time=260.0, max_iterations=40)
+    case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="default", mesh_counts=counts))
+    run(case, out, quiet=True)
+    return metrics_at(out, [250.0])[0]
+
+
+def test_bone_top_resorption_converges_once_the_top_is_resolved(cache, tmp_path):
+    """Table 7 case 1 (model A): calcar and lateral-corner resorption at t = 250 on the
+    shipped mesh (8 wall columns, 8-row top band: 0.625 mm squares under the bone top) and
+    on its refinement (16 × 16) agree within 6 %; the dissertation's default mesh (one
+    column, 3.1 mm rows) under-resorbs the calcar ≥ 2× — the singular interface end smears
+    its strain over the whole 5 mm calcar. Measured with 1 MPa databases: calcar 0.381 /
+    0.393, corner 0.351 / 0.359 (8 / 16), default mesh 0.131 / 0.270 (docs/convergence.md)."""
+    shipped = _bone_top({"wall": 8, "band": 8}, tmp_path / "8")
+    finer = _bone_top({"wall": 16, "band": 16}, tmp_path / "16")
+    coarse = _bone_top({}, tmp_path / "1")
+    print("t 250:", {k: (a["calcar_resorption_mm2"], a["lateral_corner_resorption_mm2"])
+                     for k, a in (("8", shipped), ("16", finer), ("dissertation", coarse))})
+    assert shipped["reached"] and finer["reached"] and coarse["reached"]
+    for name in ("calcar_resorption_mm2", "lateral_corner_resorption_mm2"):
+        assert abs(shipped[name] / finer[name] - 1.0) < 0.06, (name, shipped[name], finer[name])
+    assert shipped["calcar_resorption_mm2"] > 2.0 * coarse["calcar_resorption_mm2"]
