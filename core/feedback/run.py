@@ -175,8 +175,11 @@ def capacity_of(ctx: Context, rec) -> float:
     res = rec.result
     if not res.equilibrium and res.reason.startswith("rest state"):
         return 0.0
+    # warm: each trial starts from the largest load carried so far (the same one-step
+    # problem from rest; on Table 7 case 1's shipped mesh 26 s instead of 80 s, λ* 29.00 vs
+    # 29.25, within the 1 % bracket: fewer trials need the full-system fallback)
     return load_capacity_factor(rec.geometry, res.f_eff, res.interference, loads_for(ctx, rec.geometry),
-                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium))["factor"]
+                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium), warm=True)["factor"]
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
