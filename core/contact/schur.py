@@ -31,6 +31,10 @@ def _splu_spd(A: sp.spmatrix):
                      options=dict(SymmetricMode=True))
 
 
+DENSE_LEAF = 1500
+"""Largest leaf interior (DOFs) eliminated densely; larger ones (3-D slabs) by sparse LU."""
+
+
 def _eliminate(M: np.ndarray, keep: np.ndarray, elim: np.ndarray) -> np.ndarray:
     """M_kk − M_ke M_ee⁻¹ M_ek (dense, M SPD)."""
     if not elim.size:
@@ -81,7 +85,17 @@ def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
     nodes = []
     for p in range(P):
         a, b = bounds[p], bounds[p + 1]
-        nodes.append((p, p + 1, *reduce(np.arange(a, b), Kr[a:b, a:b].toarray(), p, p + 1)))
+        D = np.arange(a, b)
+        alive = is_if[D] | (lo[D] < p) | (hi[D] > p)
+        if (~alive).sum() <= DENSE_LEAF:
+            nodes.append((p, p + 1, *reduce(D, Kr[a:b, a:b].toarray(), p, p + 1)))
+            continue
+        # a large leaf interior (3-D: a slab of several cross-sections): sparse elimination
+        Kl = Kr[a:b, a:b].tocsr()
+        A, I = np.flatnonzero(alive), np.flatnonzero(~alive)
+        KIA = Kl[I][:, A]
+        S = Kl[A][:, A].toarray() - KIA.T @ _splu_spd(Kl[I][:, I]).solve(KIA.toarray())
+        nodes.append((p, p + 1, D[A], S))
     while len(nodes) > 1:
         merged = []
         for (first, mid, AL, SL), (_, last, AR, SR) in zip(nodes[0::2], nodes[1::2]):
