@@ -40,11 +40,14 @@ def _eliminate(M: np.ndarray, keep: np.ndarray, elim: np.ndarray) -> np.ndarray:
     if not elim.size:
         return M if len(keep) == len(M) else M[np.ix_(keep, keep)]
     try:
-        c = sla.cho_factor(M[np.ix_(elim, elim)], lower=True, check_finite=False, overwrite_a=True)
+        L = sla.cholesky(M[np.ix_(elim, elim)], lower=True, check_finite=False, overwrite_a=True)
     except np.linalg.LinAlgError:
         raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes") from None
-    Mke = M[np.ix_(keep, elim)]
-    return M[np.ix_(keep, keep)] - Mke @ sla.cho_solve(c, Mke.T, check_finite=False)
+    Y = sla.solve_triangular(L, M[np.ix_(elim, keep)], lower=True, check_finite=False, overwrite_b=True)
+    S = M[np.ix_(keep, keep)]
+    # S − Yᵀ Y (= M_ke M_ee⁻¹ M_ek): one rank-e update of the lower triangle, mirrored
+    S = sla.blas.dsyrk(-1.0, Y, beta=1.0, c=S, trans=1, lower=1, overwrite_c=1)
+    return np.tril(S) + np.tril(S, -1).T
 
 
 def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
