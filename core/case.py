@@ -288,12 +288,30 @@ class RunSection:
     remesh_size_mm: float = _f(4.0, "mm", "with remesh: bone element size; the run's first remesh "
                                "(before iteration 1) refines the outline to edges of at most this, "
                                "the inside is meshed up to it", _within(0.05, 100.0))
+    remesh_surface_size_mm: float = _f(0.0, "mm", "with remesh: element size on the remodeling "
+                                       "surfaces at the bone top beside the interface (side-plate "
+                                       "model: calcar and lateral corner), graded to "
+                                       "remesh_size_mm away from them, on the outline and inside "
+                                       "(0 = remesh_size_mm: no size control)", _within(0.0, 100.0))
 
     @remesh_below_scaled_jacobian.validator
     def _above_stop(self, attribute, value):
         if self.remesh and not value >= self.min_scaled_jacobian:
             raise FieldError("remesh_below_scaled_jacobian",
                              f"must be >= min_scaled_jacobian ({self.min_scaled_jacobian}), got {value}")
+
+    @remesh_surface_size_mm.validator
+    def _not_above_size(self, attribute, value):
+        if value and not 0.05 <= value <= self.remesh_size_mm:
+            raise FieldError("remesh_surface_size_mm", f"must be 0 or lie in [0.05, remesh_size_mm "
+                             f"({self.remesh_size_mm:g})] mm, got {value!r}")
+
+    @property
+    def remesh_surface_size(self) -> float | None:
+        """``remesh_surface_size_mm`` when it controls the size (set and below
+        ``remesh_size_mm``), else None."""
+        v = self.remesh_surface_size_mm
+        return float(v) if v and v < self.remesh_size_mm else None
 
 
 @attrs.frozen

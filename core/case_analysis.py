@@ -70,7 +70,8 @@ def build_geometry(resolved, file: str = "<case>"):
     """The case's initial global geometry (mesh level and ``[global.mesh_counts]``).
 
     With ``[run] remesh`` the built bone is meshed once more by the model's remesher, its
-    outline refined to ``remesh_size_mm`` (docs/remeshing.md): the run, ``analyze`` and the
+    outline refined to ``remesh_size_mm`` (and ``remesh_surface_size_mm`` on the surfaces at the
+    bone top; docs/remeshing.md): the run, ``analyze`` and the
     reports all start from that mesh.
     """
     from hipstab.core.errors import InputError
@@ -80,10 +81,14 @@ def build_geometry(resolved, file: str = "<case>"):
     geometry = resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
     if case.run.remesh:
         try:
-            geometry = resolved.global_model.remeshed(geometry, case.run.remesh_size_mm, refine=True)
+            sizes = {} if case.run.remesh_surface_size is None else {
+                "surface_size_mm": case.run.remesh_surface_size}
+            geometry = resolved.global_model.remeshed(geometry, case.run.remesh_size_mm, refine=True,
+                                                      **sizes)
         except RemeshError as exc:
             raise InputError(f"the initial bone cannot be remeshed at this size ({exc}); try "
-                             f"another remesh_size_mm", file=file, field="run.remesh_size_mm") from None
+                             f"another remesh_size_mm or remesh_surface_size_mm", file=file,
+                             field="run.remesh_size_mm") from None
     return geometry
 
 

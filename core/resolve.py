@@ -183,6 +183,10 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
     if case.run.remesh and not callable(getattr(gmodel, "remeshed", None)):
         raise InputError(f"global model {g.model!r} cannot remesh its bone (it has no 'remeshed')",
                          file=file, field="run.remesh")
+    if case.run.remesh and case.run.remesh_surface_size is not None and not _takes(
+            gmodel.remeshed, "surface_size_mm"):
+        raise InputError(f"global model {g.model!r} has no surface size control in remeshing",
+                         file=file, field="run.remesh_surface_size_mm")
     for name, count in g.mesh_counts.items():
         if name not in gcls.mesh_count_names:
             raise InputError(f"unknown mesh count {name!r} (known: {', '.join(gcls.mesh_count_names)})",
@@ -227,3 +231,11 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
         segs.append(ResolvedSegment(i, spec, model, f, interference))
     return ResolvedCase(case, gmodel, mats[g.implant_material], mats["bone"], tuple(segs), stim,
                         _model_loads(gmodel, case, file))
+
+
+def _takes(function, keyword: str) -> bool:
+    """Whether ``function`` accepts the keyword argument ``keyword``."""
+    import inspect
+
+    params = inspect.signature(function).parameters
+    return keyword in params or any(p.kind is p.VAR_KEYWORD for p in params.values())

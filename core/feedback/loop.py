@@ -66,7 +66,8 @@ class RemeshPlan:
     scaled Jacobian is below ``below`` or the iteration is a multiple of ``every`` (> 0);
     the new mesh is taken if :meth:`accept` says so, else the moved mesh is kept (the run
     stops, status unmeshable, only when that one is below the distortion threshold too).
-    ``size_mm`` is the model's interior element size; a new mesh with more than
+    ``size_mm`` is the model's interior element size, ``surface_size_mm`` (None: none) the
+    size on the model's remodeling surfaces at the bone top; a new mesh with more than
     ``max_nodes`` nodes (the history's row capacity) cannot be stored.
     """
 
@@ -74,6 +75,12 @@ class RemeshPlan:
     every: int
     size_mm: float
     max_nodes: int
+    surface_size_mm: float | None = None
+
+    def sizes(self) -> dict:
+        """The size keywords of the model's ``remeshed`` (``surface_size_mm`` only when set,
+        so a model without surface size control is called as before)."""
+        return {} if self.surface_size_mm is None else {"surface_size_mm": self.surface_size_mm}
 
     def due(self, iteration: int, worst: float, last_attempt: float = 1.0) -> bool:
         """Remesh now? When ``worst`` is below ``below`` and below what the last attempt gave
@@ -98,7 +105,7 @@ def loads_for(ctx: Context, geometry) -> np.ndarray:
 def remeshed(ctx: Context, geometry):
     """(new geometry, "") after remeshing, or (None, reason) if it cannot be meshed."""
     try:
-        new = ctx.model.remeshed(geometry, ctx.remesh.size_mm)
+        new = ctx.model.remeshed(geometry, ctx.remesh.size_mm, **ctx.remesh.sizes())
     except RemeshError as exc:
         return None, f"the bone outline can no longer be meshed: {exc}"
     if new.mesh.n_nodes > ctx.remesh.max_nodes:

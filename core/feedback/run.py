@@ -56,6 +56,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     if case.run.remesh:  # resolve checked that the model can remesh
         plan = RemeshPlan(below=case.run.remesh_below_scaled_jacobian, every=case.run.remesh_every,
                           size_mm=case.run.remesh_size_mm,
+                          surface_size_mm=case.run.remesh_surface_size,
                           max_nodes=MESH_CAPACITY_FACTOR * geometry.mesh.n_nodes)
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import attrs
 import numpy as np
 
 from .quality import scaled_jacobian_of
@@ -38,6 +39,34 @@ HIGH_ORDER_OPTIMIZE = True
 boundary edges)."""
 GOOD_ENOUGH = 0.5
 """An attempt whose worst scaled Jacobian reaches this is taken without trying the rest."""
+
+
+GROWTH = 0.2
+"""Growth of the wanted element edge length per mm of distance from the focus surfaces of a
+:class:`Grading` (mm/mm: neighbouring edges differ by about 20 %)."""
+
+
+@attrs.frozen(eq=False)
+class Grading:
+    """Wanted element edge length (mm): ``fine_mm`` on the focus curves (sampled by the
+    points ``near`` (P, 2)), growing by ``growth`` per mm of distance from them, at most
+    ``size_mm``."""
+
+    near: np.ndarray = attrs.field(converter=lambda a: np.asarray(a, float))
+    fine_mm: float
+    size_mm: float
+    growth: float = GROWTH
+
+    @property
+    def reach_mm(self) -> float:
+        """Distance (mm) from the focus curves at which the size reaches ``size_mm``."""
+        return max(self.size_mm - self.fine_mm, 0.0) / self.growth
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        from scipy.spatial import cKDTree
+
+        d, _ = cKDTree(self.near).query(np.asarray(points, float).reshape(-1, 2))
+        return np.minimum(self.size_mm, self.fine_mm + self.growth * d)
 
 
 class MeshingError(ValueError):
@@ -69,7 +98,25 @@ def _ring_sizes(corners: np.ndarray, size_max: float) -> np.ndarray:
     return np.minimum(0.5 * (d + np.roll(d, 1)), size_max)
 
 
-def _mesh_once(rings, size_max, algorithm, recombination):
+def _background(grading: Grading, size_max: float, lines) -> None:
+    """gmsh's background size: ``grading``'s law from the distance to the curves ``lines``,
+    capped at ``size_max``."""
+    import gmsh
+
+    f = gmsh.model.mesh.field
+    dist = f.add("Distance")
+    f.setNumbers(dist, "CurvesList", [float(t) for t in lines])
+    f.setNumber(dist, "Sampling", 16)
+    th = f.add("Threshold")
+    f.setNumber(th, "InField", dist)
+    f.setNumber(th, "SizeMin", min(grading.fine_mm, size_max))
+    f.setNumber(th, "SizeMax", size_max)
+    f.setNumber(th, "DistMin", 0.0)
+    f.setNumber(th, "DistMax", max(size_max - grading.fine_mm, 0.0) / grading.growth + 1e-9)
+    f.setAsBackgroundMesh(th)
+
+
+def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=None):
     import gmsh
 
     gmsh.initialize(readConfigFiles=False)
@@ -93,6 +140,10 @@ def _mesh_once(rings, size_max, algorithm, recombination):
             point_tags.append(pts)
             line_tags.append(lines)
         geo.synchronize()
+        focus_lines = [] if grading is None else [t for lines, f in zip(line_tags, focus)
+                                                  for t, on in zip(lines, f) if on]
+        if focus_lines:
+            _background(grading, size_max, focus_lines)
         for lines in line_tags:
             for tag in lines:
                 gmsh.model.mesh.setTransfiniteCurve(tag, 2)
@@ -135,8 +186,13 @@ def _mesh_once(rings, size_max, algorithm, recombination):
         gmsh.finalize()
 
 
-def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
+def mesh_rings(rings: Sequence[np.ndarray], size_max: float, grading: Grading | None = None,
+               focus: Sequence[np.ndarray] | None = None):
     """All-quad8 mesh of the regions bounded by ``rings`` (each (2k, 2), see the module doc).
+
+    ``grading`` (with ``focus``: per ring, a flag per element edge, i.e. per ring corner and
+    the edge that follows it) sets the inside element size from the distance to the flagged
+    edges (:class:`Grading`); without it the size follows the boundary spacing alone.
 
     Returns ``(nodes (N, 2), elements (E, 8) counter-clockwise, ring_nodes)`` where
     ``ring_nodes[i][j]`` is the mesh node of point j of ring i (its coordinates are the
@@ -160,7 +216,7 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float):
         if (algorithm, recombination) == ATTEMPTS[0] and best_q >= ACCEPTABLE:
             break  # another size only while nothing acceptable was found
         try:
-            out, problem = _mesh_once(rings, factor * size_max, algorithm, recombination)
+            out, problem = _mesh_once(rings, factor * size_max, algorithm, recombination, grading, focus)
         except Exception as exc:  # gmsh reports failures as plain exceptions
             out, problem = None, f"gmsh: {exc}"
         if out is None:

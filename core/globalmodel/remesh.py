@@ -38,7 +38,7 @@ import numpy as np
 
 from ..fem.mesh import Mesh
 from ..fem.quality import scaled_jacobian_of
-from ..fem.remesh import MeshingError, interpolate, locate, mesh_rings
+from ..fem.remesh import Grading, MeshingError, interpolate, locate, mesh_rings
 from .geometry import chain_normals
 from .protocol import GlobalGeometry
 
@@ -98,11 +98,13 @@ def _check(xy: np.ndarray, pinned) -> tuple[np.ndarray, np.ndarray]:
     return xy, np.zeros(len(xy), bool) if pinned is None else np.asarray(pinned, bool)
 
 
-def resample_chain(xy: np.ndarray, pinned: np.ndarray | None = None) -> np.ndarray:
+def resample_chain(xy: np.ndarray, pinned: np.ndarray | None = None, spacing=None) -> np.ndarray:
     """The chain's nodes (corner, mid, …, corner) moved to even arc-length spacing along its
     quadratic edges; the end nodes, the outline's kinks (:data:`KINK_DEG`) and the corner
     nodes flagged in ``pinned`` stay (bit-identical), each piece between them keeps its node
-    count; a piece with a pinned mid node is left as it is.
+    count; a piece with a pinned mid node is left as it is. ``spacing`` (a callable, points
+    (P, 2) → wanted edge length (P,) mm; None: even) grades the nodes: equal steps of
+    ∫ ds / spacing instead of arc length.
 
     >>> resample_chain(np.array([[0., 0.], [1., 0.], [3., 0.]]))[1].tolist()
     [1.5, 0.0]
@@ -112,22 +114,24 @@ def resample_chain(xy: np.ndarray, pinned: np.ndarray | None = None) -> np.ndarr
     out = xy.copy()
     for a, b in zip(cuts[:-1], cuts[1:]):
         if not pinned[a + 1:b].any():
-            out[a:b + 1] = _even(xy[a:b + 1], b - a + 1)
+            out[a:b + 1] = _even(xy[a:b + 1], b - a + 1, spacing)
     return out
 
 
-def refine_chain(xy: np.ndarray, pinned: np.ndarray | None, spacing: float, extra: bool = False):
+def refine_chain(xy: np.ndarray, pinned: np.ndarray | None, spacing, extra: bool = False):
     """Like :func:`resample_chain`, but every piece between kept nodes whose element edges are
-    longer than ``spacing`` (mm) gets as many more as bring them to it (never fewer);
-    ``extra`` adds one more edge to the longest such piece (a ring needs an even edge count
-    to be meshed with quadrilaterals only).
+    longer than ``spacing`` (mm; or a callable, points (P, 2) → edge length (P,) mm: the
+    piece gets ⌈∫ ds / spacing⌉ edges, graded like it) gets as many more as bring them to it
+    (never fewer); ``extra`` adds one more edge to the longest such piece (a ring needs an
+    even edge count to be meshed with quadrilaterals only).
 
     Returns the new nodes and, per old node, its position in the new chain (-1: not kept).
     """
     xy, pinned = _check(xy, pinned)
     cuts = _cuts(xy, pinned)
     free = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if not pinned[a + 1:b].any()]
-    length = {p: np.linalg.norm(np.diff(_dense(xy[p[0]:p[1] + 1]), axis=0), axis=1).sum() for p in free}
+    graded = callable(spacing)
+    length = {p: _measure(xy[p[0]:p[1] + 1], spacing if graded else None)[-1] for p in free}
     longest = max(free, key=lambda p: length[p]) if (extra and free) else None
     parts, where, start = [], np.full(len(xy), -1, np.int64), 0
     for a, b in zip(cuts[:-1], cuts[1:]):
@@ -136,16 +140,34 @@ def refine_chain(xy: np.ndarray, pinned: np.ndarray | None, spacing: float, extr
             new = piece.copy()
             where[a:b + 1] = start + np.arange(b - a + 1)
         else:
-            edges = max((b - a) // 2, int(np.ceil(length[(a, b)] / spacing - 1e-9)))
+            wanted = length[(a, b)] if graded else length[(a, b)] / spacing
+            edges = max((b - a) // 2, int(np.ceil(wanted - 1e-9)))
             edges += (a, b) == longest
-            new = _even(piece, 2 * edges + 1)
+            new = _even(piece, 2 * edges + 1, spacing if graded else None)
             where[a], where[b] = start, start + len(new) - 1
         parts.append(new if not parts else new[1:])
         start += len(new) - 1
     return np.vstack(parts), where
 
 
-def _even(xy: np.ndarray, count: int) -> np.ndarray:
+def _measure(xy: np.ndarray, spacing=None) -> np.ndarray:
+    """Cumulative arc length (mm; with ``spacing``: ∫ ds / spacing, edges) at the points of
+    :func:`_dense` along a chain."""
+    p = _dense(xy)
+    ds = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    if spacing is not None:
+        ds = ds / spacing(0.5 * (p[1:] + p[:-1]))
+    return np.concatenate([[0.0], np.cumsum(ds)])
+
+
+def _even(xy: np.ndarray, count: int, spacing=None) -> np.ndarray:
+    """``count`` nodes along the chain at equal steps of :func:`_measure` (ends kept)."""
+    if spacing is not None:
+        p, arc = _dense(xy), _measure(xy, spacing)
+        target = np.linspace(0.0, arc[-1], count)
+        out = np.column_stack([np.interp(target, arc, p[:, 0]), np.interp(target, arc, p[:, 1])])
+        out[0], out[-1] = xy[0], xy[-1]
+        return out
     p = _dense(xy)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
     target = np.linspace(0.0, arc[-1], count)
@@ -154,9 +176,10 @@ def _even(xy: np.ndarray, count: int) -> np.ndarray:
     return out
 
 
-def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine_mm):
+def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine_mm, grading=None):
     """(ring point coordinates, [(chain, new positions, old → new chain position)]) of one
-    closed ring of chains."""
+    closed ring of chains; ``grading`` (None or a :class:`~hipstab.core.fem.remesh.Grading`)
+    grades the resampled and refined chains."""
     for i, c in enumerate(chains):
         nxt = chains[(i + 1) % len(chains)]
         if c.nodes[-1] != nxt.nodes[0]:
@@ -169,9 +192,10 @@ def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine
             if not c.resample:
                 xy = nodes[c.nodes]
             elif refine_mm is None:
-                xy = resample_chain(nodes[c.nodes], pinned[c.nodes])
+                xy = resample_chain(nodes[c.nodes], pinned[c.nodes], grading)
             else:
-                xy, where = refine_chain(nodes[c.nodes], pinned[c.nodes], refine_mm, extra=i == extra_for)
+                xy, where = refine_chain(nodes[c.nodes], pinned[c.nodes],
+                                         refine_mm if grading is None else grading, extra=i == extra_for)
             placed.append((c, xy, where))
         return placed
 
@@ -197,14 +221,41 @@ def _twins(mesh: Mesh) -> dict[int, int]:
     return out
 
 
+def _grading(rings, nodes, size_mm, surface_size_mm, focus):
+    """The :class:`~hipstab.core.fem.remesh.Grading` toward the ``focus`` surfaces' current
+    outline (None: no surface size, or not below ``size_mm``)."""
+    if surface_size_mm is None or not surface_size_mm < size_mm:
+        return None
+    near = [_dense(nodes[c.nodes]) for chains in rings for c in chains if c.surface in focus]
+    if not near:
+        raise ValueError(f"no outline chain is one of the focus surfaces {tuple(focus)}")
+    return Grading(np.vstack(near), float(surface_size_mm), float(size_mm))
+
+
+def _focus_edges(placements, focus) -> list[np.ndarray]:
+    """Per ring, whether each of its element edges lies on a focus surface."""
+    out = []
+    for placed in placements:
+        out.append(np.concatenate([np.full((len(xy) - 1) // 2, c.surface in focus)
+                                   for c, xy, _ in placed]))
+    return out
+
+
 def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
-                size_mm: float, refine: bool = False) -> GlobalGeometry:
+                size_mm: float, refine: bool = False, surface_size_mm: float | None = None,
+                focus: Sequence[str] = ()) -> GlobalGeometry:
     """The geometry with its bone meshed anew from the outline ``rings`` (see the module doc).
 
     ``refine``: also refine the outline chains to element edges of at most ``size_mm``
     (:func:`refine_chain`) — the first remesh of a run, which sets the surfaces' node counts
     for the whole run; chains whose inner nodes other elements share (e.g. side plates over
     the canal) or that hold node-set nodes keep those pieces as they are.
+
+    ``surface_size_mm`` (< ``size_mm``; None: no size control) is the element size on the
+    ``focus`` surfaces (names; e.g. the calcar and the lateral corner): chains are refined
+    and resampled graded (:class:`~hipstab.core.fem.remesh.Grading`: that size on the focus
+    surfaces, growing by :data:`~hipstab.core.fem.remesh.GROWTH` per mm of distance from
+    them up to ``size_mm``), and gmsh grades the inside alike.
 
     Raises
     ------
@@ -224,13 +275,15 @@ def remesh_bone(geometry: GlobalGeometry, rings: Sequence[Sequence[Chain]],
                         if not bone_el[e] and e not in set(twins.values())], np.int64)
     if refine:  # nodes other elements share keep their place in a refined chain
         pinned[mesh.elements[kept_el].ravel()] = True
+    grading = _grading(rings, old, size_mm, surface_size_mm, set(focus))
     ring_xy, placements = [], []
     for chains in rings:
-        xy, placed = _ring(list(chains), old, pinned, size_mm if refine else None)
+        xy, placed = _ring(list(chains), old, pinned, size_mm if refine else None, grading)
         ring_xy.append(xy)
         placements.append(placed)
+    focus_edges = _focus_edges(placements, set(focus)) if grading is not None else None
     try:
-        new_xy, new_el, ring_nodes = mesh_rings(ring_xy, size_mm)
+        new_xy, new_el, ring_nodes = mesh_rings(ring_xy, size_mm, grading, focus_edges)
     except MeshingError as exc:
         raise RemeshError(str(exc)) from None
 

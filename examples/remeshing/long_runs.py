@@ -1,7 +1,7 @@
 """Run a shipped case with and without bone remeshing, past the old distortion stop (issue 17).
 
     python examples/remeshing/long_runs.py CASE.toml --out DIR [--remesh] [--size MM]
-        [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
+        [--surface-size MM] [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
         [--mesh default] [--capacity-every -1|0|N]
 
 The overrides are dotted case keys (``hipstab.override``) and are printed with the result:
@@ -24,6 +24,8 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--remesh", action="store_true")
     ap.add_argument("--size", type=float, default=4.0)
+    ap.add_argument("--surface-size", type=float, default=0.0,
+                    help="[run] remesh_surface_size_mm (0: remesh_size_mm)")
     ap.add_argument("--below", type=float, default=0.3)
     ap.add_argument("--every", type=int, default=0)
     ap.add_argument("--max-iterations", type=int, default=300)
@@ -39,7 +41,7 @@ def main(argv=None):
                "run.capacity_every": a.capacity_every, "run.remesh": a.remesh}
     if a.remesh:
         changes |= {"run.remesh_size_mm": a.size, "run.remesh_below_scaled_jacobian": a.below,
-                    "run.remesh_every": a.every}
+                    "run.remesh_every": a.every, "run.remesh_surface_size_mm": a.surface_size}
     if a.max_time is not None:
         changes["run.max_time"] = a.max_time
     if a.mesh:

@@ -48,6 +48,9 @@ MESH_PLANS = {
     "fine": dict(wall=1, stem=4, inner=4, below=12, iface=20, top=12, band=0),
 }
 SPREADS = ("point", "top")
+FOCUS_SURFACES = ("calcar", "lateral_corner")
+"""The surfaces a remesh's ``surface_size_mm`` applies to (the bone top's, beside the
+interface's ends)."""
 VARIANTS = {"A": dict(R=15.0, r=10.0, h_b=5.0, h_p=30.0), "B": dict(R=20.0, r=10.0, h_b=10.0, h_p=40.0)}
 
 
@@ -215,12 +218,15 @@ class SideplateModel:
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
         return move_surfaces(geometry, surface_node_displacements, held=geometry.load_sets["bottom"])
 
-    def remeshed(self, geometry: GlobalGeometry, size_mm: float, refine: bool = False) -> GlobalGeometry:
+    def remeshed(self, geometry: GlobalGeometry, size_mm: float, refine: bool = False,
+                 surface_size_mm: float | None = None) -> GlobalGeometry:
         """The geometry with the bone walls meshed anew by gmsh from their current outline
         (:func:`hipstab.core.globalmodel.remesh.remesh_bone`): interior element size
         ``size_mm``, the surfaces resampled evenly (their node counts kept; with ``refine``
         refined to edges of at most ``size_mm``), the interface, the stem and the side plates
-        kept. Raises ``RemeshError`` when it cannot be meshed."""
+        kept. ``surface_size_mm`` (mm, below ``size_mm``): element size on the calcar and the
+        lateral corner (the bone top's remodeling surfaces), graded to ``size_mm`` away from
+        them, on the outline and inside. Raises ``RemeshError`` when it cannot be meshed."""
         sf, itf = geometry.surfaces, geometry.interface
         xy = geometry.mesh.nodes
         bottom = np.intersect1d(geometry.load_sets["bottom"], geometry.mesh.region_nodes("bone"))
@@ -245,4 +251,5 @@ class SideplateModel:
         lateral = [chain("periosteal_lateral"), chain("lateral_corner"), interface("lateral", False),
                    chain("endosteal_lateral"),
                    base(sf["endosteal_lateral"].nodes[-1], sf["periosteal_lateral"].nodes[0])]
-        return remesh_bone(geometry, [medial, lateral], size_mm, refine=refine)
+        return remesh_bone(geometry, [medial, lateral], size_mm, refine=refine,
+                           surface_size_mm=surface_size_mm, focus=FOCUS_SURFACES)
