@@ -157,7 +157,7 @@ def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=No
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         index = {int(t): i for i, t in enumerate(tags)}
         xy = np.asarray(xyz, float).reshape(-1, 3)[:, :2].copy()
-        elements, n_tri = [], 0
+        elements, left = [], []
         for s in surfaces:
             types, _, nodes = gmsh.model.mesh.getElements(2, s)
             for tp, nd in zip(types, nodes):
@@ -165,9 +165,11 @@ def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=No
                 if n_per == 8:
                     elements.append(np.asarray(nd, np.int64).reshape(-1, 8))
                 else:
-                    n_tri += len(nd) // n_per
-        if n_tri:
-            return None, f"{n_tri} triangles left"
+                    tri = np.vectorize(index.get, otypes=[np.int64])(np.asarray(nd, np.int64).reshape(-1, n_per))
+                    left.append(xy[tri].mean(axis=1))
+        if left:
+            at = np.vstack(left)
+            return None, f"{len(at)} triangles left (the first at x {at[0, 0]:.1f}, y {at[0, 1]:.1f} mm)"
         ring_nodes = []
         for pts, lines in zip(point_tags, line_tags):
             corner = [index[int(gmsh.model.mesh.getNodes(0, p)[0][0])] for p in pts]

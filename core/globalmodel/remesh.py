@@ -131,7 +131,8 @@ def refine_chain(xy: np.ndarray, pinned: np.ndarray | None, spacing, extra: bool
     cuts = _cuts(xy, pinned)
     free = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if not pinned[a + 1:b].any()]
     graded = callable(spacing)
-    length = {p: _measure(xy[p[0]:p[1] + 1], spacing if graded else None)[-1] for p in free}
+    length = {p: (_measure(xy[p[0]:p[1] + 1], spacing)[-1] if graded else
+                  np.linalg.norm(np.diff(_dense(xy[p[0]:p[1] + 1]), axis=0), axis=1).sum()) for p in free}
     longest = max(free, key=lambda p: length[p]) if (extra and free) else None
     parts, where, start = [], np.full(len(xy), -1, np.int64), 0
     for a, b in zip(cuts[:-1], cuts[1:]):

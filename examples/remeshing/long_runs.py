@@ -2,7 +2,7 @@
 
     python examples/remeshing/long_runs.py CASE.toml --out DIR [--remesh] [--size MM]
         [--surface-size MM] [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
-        [--mesh default] [--capacity-every -1|0|N]
+        [--mesh default] [--count NAME=N ...] [--capacity-every -1|0|N]
 
 The overrides are dotted case keys (``hipstab.override``) and are printed with the result:
 status, reason, iterations, remodeling time, remeshes, calcar and lateral-corner resorption
@@ -32,6 +32,9 @@ def main(argv=None):
     ap.add_argument("--max-time", type=float, default=None)
     ap.add_argument("--db-step", type=float, default=5.0)
     ap.add_argument("--mesh", default=None)
+    ap.add_argument("--count", action="append", default=[],
+                    help="[global.mesh_counts] NAME=N (e.g. band=8: the initial mesh's interface "
+                         "rows under the bone top), repeatable")
     ap.add_argument("--capacity-every", type=int, default=0)
     a = ap.parse_args(argv)
 
@@ -46,6 +49,9 @@ def main(argv=None):
         changes["run.max_time"] = a.max_time
     if a.mesh:
         changes["global.mesh"] = a.mesh
+    for item in a.count:
+        name, _, n = item.partition("=")
+        changes[f"global.mesh_counts.{name}"] = int(n)
     case = hipstab.load_case(a.case, changes)
     t0 = time.perf_counter()
     s = hipstab.run(case, a.out, quiet=True).summary

@@ -106,3 +106,56 @@ def test_every_node_belongs_to_an_element(remeshed):
     for geo in (r, again):
         assert np.array_equal(np.unique(geo.mesh.elements), np.arange(geo.mesh.n_nodes))
     assert again.mesh.n_nodes == r.mesh.n_nodes  # remeshing an unmoved outline: same size
+
+
+def _edges(geometry, name):
+    xy = geometry.mesh.nodes[geometry.surfaces[name].nodes[0::2]]
+    return np.linalg.norm(np.diff(xy, axis=0), axis=1)
+
+
+@pytest.fixture(scope="module")
+def surface_sized():
+    model = SideplateModel()
+    g = model.build("default", BONE)
+    return model, g, {s: model.remeshed(g, 4.0, refine=True, surface_size_mm=s) for s in (0.625, 0.3125)}
+
+
+def test_surface_size_puts_small_elements_on_the_calcar_and_corner(surface_sized):
+    model, g, by_size = surface_sized
+    for size, r in by_size.items():
+        for name in ("calcar", "lateral_corner"):  # 5 mm each
+            e = _edges(r, name)
+            assert len(e) >= 5.0 / size and e.max() <= 1.01 * size, (size, name)
+        # the bone elements on the calcar are about that small, and the inside grades to 4 mm
+        calcar = set(r.surfaces["calcar"].nodes.tolist())
+        bone = np.flatnonzero(r.mesh.region_mask("bone"))
+        on = [e for e in bone if len(calcar & set(r.mesh.elements[e].tolist())) >= 3]  # an edge on it
+        side = np.sqrt(element_areas(r.mesh.nodes, r.mesh.elements[on]))
+        assert side.max() < 3 * size, size
+        per = _edges(r, "periosteal_medial")  # from the calcar's end down the wall: graded
+        assert per[0] <= 1.01 * size and per[-1] > 4 * per[0] and (np.diff(per) >= -1e-9).all()
+        assert check_quality(r.mesh, "bone", 0.3)[0]
+        itf = g.interface.pairs.bone
+        assert np.array_equal(g.mesh.nodes[itf], r.mesh.nodes[r.interface.pairs.bone])
+    assert by_size[0.3125].mesh.count("bone") > by_size[0.625].mesh.count("bone")
+
+
+def test_surface_size_is_kept_by_later_remeshes_and_deterministic(surface_sized):
+    model, _, by_size = surface_sized
+    r = by_size[0.625]
+    a = model.remeshed(r, 4.0, surface_size_mm=0.625)
+    b = model.remeshed(r, 4.0, surface_size_mm=0.625)
+    assert np.array_equal(a.mesh.nodes, b.mesh.nodes) and np.array_equal(a.mesh.elements, b.mesh.elements)
+    for name, s in r.surfaces.items():  # same node counts, the graded spacing kept
+        assert len(a.surfaces[name].nodes) == len(s.nodes)
+        assert np.allclose(_edges(a, name), _edges(r, name), rtol=0.05), name
+
+
+def test_no_surface_size_leaves_remeshing_as_it_was():
+    model = SideplateModel()
+    g = model.build("default", BONE)
+    plain = model.remeshed(g, 4.0, refine=True)
+    for same in (model.remeshed(g, 4.0, refine=True, surface_size_mm=None),
+                 model.remeshed(g, 4.0, refine=True, surface_size_mm=4.0)):
+        assert np.array_equal(plain.mesh.nodes, same.mesh.nodes)
+        assert np.array_equal(plain.mesh.elements, same.mesh.elements)

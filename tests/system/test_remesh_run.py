@@ -37,11 +37,15 @@ remesh = {remesh}
 remesh_every = {every}
 remesh_below_scaled_jacobian = {below}
 remesh_size_mm = 3.0
-"""
+remesh_surface_size_mm = {surface}
+{counts}"""
 
 
-def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3):
-    return loads(CASE.format(n=n, remesh=remesh, every=every, jac=jac, below=below))
+def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0):
+    """``surface`` > 0: that size on calcar and corner, the interface's top 5 mm in 1 mm rows."""
+    counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
+    return loads(CASE.format(n=n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
+                             counts=counts))
 
 
 def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
@@ -60,8 +64,9 @@ def _arrays(h: History) -> dict:
     return out
 
 
-def test_resume_across_a_remesh_is_bit_identical(tmp_path):
-    case = make_case(n=4, every=2)
+@pytest.mark.parametrize("surface", [0.0, 1.0])  # 1 mm: size control on calcar and corner
+def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface):
+    case = make_case(n=4, every=2, surface=surface)
     calls = {"n": 0, "limit": 10**9}
 
     def counted(*args):
@@ -86,6 +91,8 @@ def test_resume_across_a_remesh_is_bit_identical(tmp_path):
         assert a[name].tobytes() == b[name].tobytes(), name
     full = History.open(tmp_path / "full" / "history.zarr")
     assert full.remeshed_rows().tolist() == [False, True, False, True]
+    calcar_edges = (full.surface("calcar", "position").shape[1] - 1) // 2  # a 5 mm calcar
+    assert calcar_edges >= (5.0 / surface if surface else 2)
 
 
 def test_history_rows_hold_each_iterations_mesh(tmp_path):
@@ -123,7 +130,7 @@ def test_remeshing_off_keeps_the_fixed_mesh_history(tmp_path):
 
 
 def test_a_model_that_cannot_remesh_is_refused_before_running(tmp_path):
-    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3)
+    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="")
                  .replace("global_sideplate", "global_axisym").replace('implant_material = "titanium"',
                                                                         'implant_material = "steel"'))
     with pytest.raises(InputError, match="cannot remesh"):

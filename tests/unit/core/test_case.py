@@ -116,6 +116,8 @@ BAD = {
     "negative length": ('[interface]\ninterference_mm = -0.01\n', "interface.interference_mm"),
     "fraction outside [0, 1]": ("", "interface.segments[0].to"),
     "bad literal": ('[run]\nlocal = "lookup"\n', "run.local"),
+    "surface size above the remesh size": ('[run]\nremesh_size_mm = 2.0\nremesh_surface_size_mm = 3.0\n',
+                                           "run.remesh_surface_size_mm"),
 }
 
 
@@ -129,6 +131,12 @@ def test_bad_values_name_the_field(what):
     assert err.value.file == "bad.toml"
     assert err.value.field == field, str(err.value)
     assert "\n" not in str(err.value)
+
+
+def test_remesh_surface_size_defaults_to_no_size_control():
+    assert C.RunSection().remesh_surface_size is None  # 0: remesh_size_mm
+    assert C.RunSection(remesh_surface_size_mm=4.0).remesh_surface_size is None
+    assert C.RunSection(remesh_surface_size_mm=0.625).remesh_surface_size == 0.625
 
 
 def test_overlapping_segments():

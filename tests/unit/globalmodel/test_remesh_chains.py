@@ -2,7 +2,10 @@
 
 import numpy as np
 
-from hipstab.core.globalmodel.remesh import resample_chain
+import pytest
+
+from hipstab.core.fem.remesh import Grading
+from hipstab.core.globalmodel.remesh import refine_chain, resample_chain
 
 
 def test_resampling_a_straight_chain_spaces_it_evenly_and_keeps_its_ends():
@@ -34,3 +37,26 @@ def test_resampling_follows_the_quadratic_edges():
     assert np.allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-3)
     ang = np.arctan2(out[:, 1], out[:, 0])
     assert np.allclose(np.diff(ang), np.pi / 16, atol=2e-3)
+
+
+def test_graded_resampling_follows_the_wanted_spacing():
+    # a straight 10 mm chain of 5 edges; wanted edge length 0.5 mm at x = 0, growing 0.2 mm/mm
+    x = np.linspace(0.0, 10.0, 11)
+    xy = np.column_stack([x, np.zeros_like(x)])
+    grading = Grading(near=[[0.0, 0.0]], fine_mm=0.5, size_mm=4.0)
+    out = resample_chain(xy, spacing=grading)
+    assert np.array_equal(out[[0, -1]], xy[[0, -1]]) and (out[:, 1] == 0).all()
+    edges = np.diff(out[0::2, 0])
+    assert (np.diff(edges) > 0).all()  # finer toward the focus point
+    # refining: ⌈∫ ds / spacing⌉ edges (never fewer than before), graded alike
+    new, where = refine_chain(xy, None, grading)
+    wanted = np.log1p(0.2 * 10.0 / 0.5) / 0.2  # ∫₀¹⁰ dx / (0.5 + 0.2 x)
+    assert (len(new) - 1) // 2 == int(np.ceil(wanted)) and where[0] == 0 and where[-1] == len(new) - 1
+    assert np.diff(new[0::2, 0])[0] == pytest.approx(0.5, rel=0.25)
+
+
+def test_a_grading_is_capped_at_the_inside_size():
+    g = Grading(near=[[0.0, 0.0], [1.0, 0.0]], fine_mm=0.625, size_mm=4.0)
+    assert g(np.array([[0.5, 0.0], [0.0, 5.0], [0.0, 100.0]])).tolist() == pytest.approx(
+        [0.625 + 0.2 * 0.5, 0.625 + 0.2 * 5.0, 4.0])
+    assert g.reach_mm == pytest.approx((4.0 - 0.625) / 0.2)
