@@ -249,6 +249,12 @@ class RemodelingSection:
     sampling_depth_mm: float = _f(0.0025, "mm", "local models: stimulus sampling depth d_s "
                                   "(default from the study in docs/reproduction.md)",
                                   _within(0.0, 0.1, lo_open=True))
+    offset_corners: bool = _f(False, "", "a free-surface kink (a corner node where the outline "
+                              "turns by more than 30 degrees) whose front stays sharp (a resorbing "
+                              "convex or an apposing reflex corner) moves like the offset outline, "
+                              "1/cos(turn/2) times its normal move (at most 2 times), so it keeps "
+                              "its angle; false: by its normal move, like every other node (such a "
+                              "corner then sharpens into a spike)")
 
     @s0_plus.validator
     def _above(self, attribute, value):

@@ -50,6 +50,7 @@ class Context:
     interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
+    offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -193,6 +194,49 @@ def _smooth(values: np.ndarray) -> np.ndarray:
     return out
 
 
+KINK_COS = np.cos(np.radians(30.0))
+"""A surface corner node where the outline turns by more than 30° is a kink."""
+MAX_CORNER_FACTOR = 2.0
+"""Largest offset factor of a kink's move (a turn of 120°)."""
+
+
+def corner_factors(xy: np.ndarray, move: np.ndarray) -> np.ndarray:
+    """Factors (k,) on the normal moves ``move`` (k,; mm, > 0 outward) of a surface chain's
+    nodes ``xy`` (k, 2; corner, mid, …, corner, bone on the left): 1/cos(θ/2) (at most
+    :data:`MAX_CORNER_FACTOR`) at an inner kink of turn θ whose front stays sharp — a
+    convex corner moving in, a reflex one moving out — where the offset outline's corner
+    moves that much farther than its faces; 1 elsewhere.
+
+    >>> sq = np.array([[0., 0.], [1., 0.], [2., 0.], [2., 1.], [2., 2.]])  # a left (convex) turn
+    >>> corner_factors(sq, -np.ones(5)).round(4).tolist()
+    [1.0, 1.0, 1.4142, 1.0, 1.0]
+    """
+    out = np.ones(len(xy))
+    i = np.arange(2, len(xy) - 2, 2)
+    if not i.size:
+        return out
+    d_in, d_out = xy[i] - xy[i - 1], xy[i + 1] - xy[i]
+    cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
+        np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300)
+    convex = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] > 0
+    sharp = (cos < KINK_COS) & np.where(convex, move[i] < 0, move[i] > 0)
+    half = np.sqrt(np.clip(0.5 * (1.0 + cos), 0.0, 1.0))
+    out[i[sharp]] = np.minimum(1.0 / np.maximum(half[sharp], 1e-300), MAX_CORNER_FACTOR)
+    return out
+
+
+def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
+    """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
+    (kinks with ``ctx.offset_corners`` by :func:`corner_factors`)."""
+    disp = {}
+    for name, surf in geometry.surfaces.items():
+        m = _smooth(u_free[name] * dt)
+        if ctx.offset_corners:
+            m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
+        disp[name] = m[:, None] * surf.normals
+    return disp
+
+
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
     """Run one iteration; returns its record, the next state and the next geometry.
 
@@ -245,9 +289,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     h_new = np.where(reattach, s.h_min, h_new)
 
     # free surfaces: move along the outward normal, smoothly
-    disp = {}
-    for name, surf in geometry.surfaces.items():
-        disp[name] = _smooth(u_free[name] * dt)[:, None] * surf.normals
+    disp = _free_moves(ctx, geometry, u_free, dt)
     new_geometry = ctx.model.moved(geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality

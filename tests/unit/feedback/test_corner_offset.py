@@ -1,0 +1,46 @@
+"""Kinks of a moving free surface with [remodeling] offset_corners (core/feedback/loop.py)."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.feedback.loop import corner_factors
+from hipstab.core.globalmodel.geometry import chain_normals
+
+
+def _corner_angle(xy, i):
+    a, b = xy[i - 2] - xy[i], xy[i + 2] - xy[i]
+    return np.degrees(np.arccos(a @ b / np.linalg.norm(a) / np.linalg.norm(b)))
+
+
+def _l_chain():
+    """Along +x to (4, 0), then along +y: a convex 90° corner (bone on the left) at node 8."""
+    s = np.linspace(0.0, 4.0, 9)
+    return np.vstack([np.column_stack([s, 0 * s]), np.column_stack([4 + 0 * s[1:], s[1:]])])
+
+
+@pytest.mark.parametrize("offset", [False, True])
+def test_a_resorbing_convex_corner_keeps_its_angle_only_when_offset(offset):
+    xy = _l_chain()
+    move = np.full(len(xy), -0.05)  # uniform resorption, 0.05 mm
+    if offset:
+        move = move * corner_factors(xy, move)
+    xy = xy + move[:, None] * chain_normals(xy)
+    if offset:  # the corner of the offset outline, 0.05 mm in from both faces
+        assert xy[8] == pytest.approx([3.95, 0.05], abs=1e-12)
+        assert _corner_angle(xy, 8) == pytest.approx(90.0, abs=1e-9)
+    else:  # the corner lags behind its faces: the outline sharpens there
+        assert xy[8] == pytest.approx([4.0 - 0.05 / np.sqrt(2.0), 0.05 / np.sqrt(2.0)], abs=1e-12)
+        assert _corner_angle(xy, 8) < 89.0
+
+
+def test_factors_only_at_kinks_whose_front_stays_sharp():
+    xy = _l_chain()
+    out = np.ones(len(xy))
+    assert corner_factors(xy, out).tolist() == out.tolist()  # a convex corner growing: rounds
+    reflex = xy[::-1].copy()  # the same corner, bone on the other side
+    f = corner_factors(reflex, out)
+    assert f[8] == pytest.approx(np.sqrt(2.0)) and np.delete(f, 8).tolist() == [1.0] * 16
+    smooth = np.column_stack([np.cos(np.linspace(0, 1, 17)), np.sin(np.linspace(0, 1, 17))])
+    assert (corner_factors(smooth, -out) == 1.0).all()  # no kink
+    sharp = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [1.5, 0.2], [1.0, 0.4]])  # a 158° turn
+    assert corner_factors(sharp, -np.ones(5))[2] == 2.0  # capped
