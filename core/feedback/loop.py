@@ -51,6 +51,7 @@ class Context:
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
+    interface_ends_follow: bool = False  # [remodeling] interface_ends_follow (_free_moves)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -225,12 +226,27 @@ def corner_factors(xy: np.ndarray, move: np.ndarray) -> np.ndarray:
     return out
 
 
+def _follow_interface_ends(m: np.ndarray, nodes: np.ndarray, interface: np.ndarray) -> np.ndarray:
+    """Normal moves ``m`` (k,) of a surface chain with each end node that is an interface
+    node (``interface``) moved like the chain's next corner node."""
+    out = m.copy()
+    if len(m) >= 3:
+        for end, nxt in ((0, 2), (-1, -3)):
+            if nodes[end] in interface:
+                out[end] = m[nxt]
+    return out
+
+
 def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
-    (kinks with ``ctx.offset_corners`` by :func:`corner_factors`)."""
+    (kinks with ``ctx.offset_corners`` by :func:`corner_factors`; interface end nodes with
+    ``ctx.interface_ends_follow`` like their next corner node)."""
     disp = {}
+    itf = set(np.asarray(geometry.interface.pairs.bone).tolist()) if ctx.interface_ends_follow else set()
     for name, surf in geometry.surfaces.items():
         m = _smooth(u_free[name] * dt)
+        if ctx.interface_ends_follow:
+            m = _follow_interface_ends(m, surf.nodes, itf)
         if ctx.offset_corners:
             m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
         disp[name] = m[:, None] * surf.normals
