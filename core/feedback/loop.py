@@ -237,11 +237,49 @@ def _follow_interface_ends(m: np.ndarray, nodes: np.ndarray, interface: np.ndarr
     return out
 
 
+def _joint_move(t_in, t_out, n_in, n_out, m_in: float, m_out: float) -> np.ndarray | None:
+    """The move (2,) mm of the corner node where one surface ends (direction ``t_in``,
+    normal ``n_in``, normal move ``m_in``) and the next begins (``t_out``, ``n_out``,
+    ``m_out``) that keeps both faces' offsets meeting there: d · n_in = m_in,
+    d · n_out = m_out (its length at most :data:`MAX_CORNER_FACTOR` × the larger move);
+    None where the outline turns by less than 30° there, or the front rounds off (a convex
+    corner growing out on both faces, a reflex one resorbing on both)."""
+    cos = float(t_in @ t_out) / max(float(np.linalg.norm(t_in) * np.linalg.norm(t_out)), 1e-300)
+    convex = t_in[0] * t_out[1] - t_in[1] * t_out[0] > 0
+    rounds = (m_in > 0 and m_out > 0) if convex else (m_in < 0 and m_out < 0)
+    if cos >= KINK_COS or rounds:
+        return None
+    d = np.linalg.solve(np.array([n_in, n_out], float), np.array([m_in, m_out], float))
+    cap = MAX_CORNER_FACTOR * max(abs(m_in), abs(m_out))
+    length = float(np.linalg.norm(d))
+    return d if length <= cap else d * (cap / length)
+
+
+def _offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.ndarray]) -> None:
+    """Set the moves of the nodes where one moving surface ends and another begins (e.g. the
+    calcar and the periosteal surface at the bone's outer top corner) by :func:`_joint_move`,
+    in place."""
+    xy = geometry.mesh.nodes
+    sf = geometry.surfaces
+    starts = {int(s.nodes[0]): name for name, s in sf.items() if name in moves}
+    for a, s in sf.items():
+        b = starts.get(int(s.nodes[-1]))
+        if a not in moves or b is None or b == a or len(s.nodes) < 3 or len(sf[b].nodes) < 3:
+            continue
+        nb = sf[b].nodes
+        d = _joint_move(xy[s.nodes[-1]] - xy[s.nodes[-2]], xy[nb[1]] - xy[nb[0]], s.normals[-1],
+                        sf[b].normals[0], float(moves[a][-1]), float(moves[b][0]))
+        if d is not None:
+            disp[a][-1] = d
+            disp[b][0] = d
+
+
 def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
-    (kinks with ``ctx.offset_corners`` by :func:`corner_factors`; interface end nodes with
-    ``ctx.interface_ends_follow`` like their next corner node)."""
-    disp = {}
+    (with ``ctx.offset_corners`` kinks by :func:`corner_factors` and the joints of two
+    surfaces by :func:`_offset_joints`; with ``ctx.interface_ends_follow`` interface end
+    nodes like their next corner node)."""
+    disp, moves = {}, {}
     itf = set(np.asarray(geometry.interface.pairs.bone).tolist()) if ctx.interface_ends_follow else set()
     for name, surf in geometry.surfaces.items():
         m = _smooth(u_free[name] * dt)
@@ -249,7 +287,10 @@ def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
             m = _follow_interface_ends(m, surf.nodes, itf)
         if ctx.offset_corners:
             m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
+        moves[name] = m
         disp[name] = m[:, None] * surf.normals
+    if ctx.offset_corners:
+        _offset_joints(geometry, moves, disp)
     return disp
 
 

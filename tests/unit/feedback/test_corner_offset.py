@@ -54,3 +54,17 @@ def test_interface_end_nodes_can_follow_their_next_corner():
     assert _follow_interface_ends(m, nodes, {10}).tolist() == [-0.2, -0.1, -0.2, -0.25, -0.3]
     assert _follow_interface_ends(m, nodes, {14}).tolist() == [0.07, -0.1, -0.2, -0.25, -0.2]
     assert _follow_interface_ends(m, nodes, set()).tolist() == m.tolist()
+
+
+def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_point():
+    from hipstab.core.feedback.loop import _joint_move
+
+    # a surface along -x (bone below) ends at the outer top corner, the next runs down (bone
+    # to its right, +x): a convex corner; both faces resorb 0.1 mm
+    t_in, t_out = np.array([-1.0, 0.0]), np.array([0.0, -1.0])
+    n_in, n_out = np.array([0.0, 1.0]), np.array([-1.0, 0.0])
+    d = _joint_move(t_in, t_out, n_in, n_out, -0.1, -0.1)
+    assert d == pytest.approx([0.1, -0.1])  # 0.1 mm in from both faces
+    assert _joint_move(t_in, t_out, n_in, n_out, 0.1, 0.1) is None  # growing: rounds off
+    assert _joint_move(t_in, t_in, n_in, n_in, -0.1, -0.1) is None  # straight on: no corner
+    assert _joint_move(t_in, np.array([-1.0, -0.1]), n_in, n_in, -0.1, -0.1) is None  # 6° turn
