@@ -255,10 +255,6 @@ class RemodelingSection:
                               "1/cos(turn/2) times its normal move (at most 2 times), so it keeps "
                               "its angle; false: by its normal move, like every other node (such a "
                               "corner then sharpens into a spike)")
-    interface_ends_follow: bool = _f(False, "", "a free surface's end node on the interface (at "
-                                     "the stem's edge, where the stress is singular and its rate "
-                                     "grows with mesh refinement) moves like the surface's next "
-                                     "corner node; false: by its own rate")
 
     @s0_plus.validator
     def _above(self, attribute, value):

@@ -51,7 +51,6 @@ class Context:
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
-    interface_ends_follow: bool = False  # [remodeling] interface_ends_follow (_free_moves)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -226,17 +225,6 @@ def corner_factors(xy: np.ndarray, move: np.ndarray) -> np.ndarray:
     return out
 
 
-def _follow_interface_ends(m: np.ndarray, nodes: np.ndarray, interface: np.ndarray) -> np.ndarray:
-    """Normal moves ``m`` (k,) of a surface chain with each end node that is an interface
-    node (``interface``) moved like the chain's next corner node."""
-    out = m.copy()
-    if len(m) >= 3:
-        for end, nxt in ((0, 2), (-1, -3)):
-            if nodes[end] in interface:
-                out[end] = m[nxt]
-    return out
-
-
 def _joint_move(t_in, t_out, n_in, n_out, m_in: float, m_out: float) -> np.ndarray | None:
     """The move (2,) mm of the corner node where one surface ends (direction ``t_in``,
     normal ``n_in``, normal move ``m_in``) and the next begins (``t_out``, ``n_out``,
@@ -277,14 +265,10 @@ def _offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.nd
 def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
     (with ``ctx.offset_corners`` kinks by :func:`corner_factors` and the joints of two
-    surfaces by :func:`_offset_joints`; with ``ctx.interface_ends_follow`` interface end
-    nodes like their next corner node)."""
+    surfaces by :func:`_offset_joints`)."""
     disp, moves = {}, {}
-    itf = set(np.asarray(geometry.interface.pairs.bone).tolist()) if ctx.interface_ends_follow else set()
     for name, surf in geometry.surfaces.items():
         m = _smooth(u_free[name] * dt)
-        if ctx.interface_ends_follow:
-            m = _follow_interface_ends(m, surf.nodes, itf)
         if ctx.offset_corners:
             m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
         moves[name] = m

@@ -66,8 +66,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
                   end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
                                        case.interface.end_zone_mm),
-                  remesh=plan, offset_corners=r.offset_corners,
-                  interface_ends_follow=r.interface_ends_follow, load_kwargs=dict(resolved.loads))
+                  remesh=plan, offset_corners=r.offset_corners, load_kwargs=dict(resolved.loads))
     return ctx, geometry
 
 

@@ -2,7 +2,7 @@
 
     python examples/remeshing/long_runs.py CASE.toml --out DIR [--remesh] [--size MM]
         [--surface-size MM] [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
-        [--mesh default] [--count NAME=N ...] [--offset-corners] [--follow-ends] [--capacity-every -1|0|N]
+        [--mesh default] [--count NAME=N ...] [--offset-corners] [--capacity-every -1|0|N]
 
 The overrides are dotted case keys (``hipstab.override``) and are printed with the result:
 status, reason, iterations, remodeling time, remeshes, calcar and lateral-corner resorption
@@ -37,8 +37,6 @@ def main(argv=None):
                          "rows under the bone top), repeatable")
     ap.add_argument("--offset-corners", action="store_true",
                     help="[remodeling] offset_corners = true (kinks keep their angle)")
-    ap.add_argument("--follow-ends", action="store_true",
-                    help="[remodeling] interface_ends_follow = true")
     ap.add_argument("--capacity-every", type=int, default=0)
     a = ap.parse_args(argv)
 
@@ -51,8 +49,6 @@ def main(argv=None):
                     "run.remesh_every": a.every, "run.remesh_surface_size_mm": a.surface_size}
     if a.offset_corners:
         changes["remodeling.offset_corners"] = True
-    if a.follow_ends:
-        changes["remodeling.interface_ends_follow"] = True
     if a.max_time is not None:
         changes["run.max_time"] = a.max_time
     if a.mesh:

@@ -46,16 +46,6 @@ def test_factors_only_at_kinks_whose_front_stays_sharp():
     assert corner_factors(sharp, -np.ones(5))[2] == 2.0  # capped
 
 
-def test_interface_end_nodes_can_follow_their_next_corner():
-    from hipstab.core.feedback.loop import _follow_interface_ends
-
-    m = np.array([0.07, -0.1, -0.2, -0.25, -0.3])  # the end node 10 at the stem's edge rises
-    nodes = np.array([10, 11, 12, 13, 14])
-    assert _follow_interface_ends(m, nodes, {10}).tolist() == [-0.2, -0.1, -0.2, -0.25, -0.3]
-    assert _follow_interface_ends(m, nodes, {14}).tolist() == [0.07, -0.1, -0.2, -0.25, -0.2]
-    assert _follow_interface_ends(m, nodes, set()).tolist() == m.tolist()
-
-
 def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_point():
     from hipstab.core.feedback.loop import _joint_move
 
