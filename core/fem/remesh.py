@@ -5,7 +5,8 @@ last mid closes the ring back to the first corner), the region on the left of tr
 mesh's boundary edges are exactly the ring's (corner, mid, corner) triples: gmsh places one
 element edge on each straight line between consecutive ring corners and the mid nodes are
 then set to the ring's. Interior nodes are gmsh's (all-quadrilateral, recombined, incomplete
-second order).
+second order). The inside size follows the boundary spacing, capped at a maximum, or a
+:class:`Grading` (a size growing with the distance from flagged boundary edges).
 
 Deterministic: gmsh runs single-threaded with fixed options and is initialised afresh on
 every call, so the same rings give bit-identical meshes.

@@ -9,7 +9,8 @@ supported bottom edge), each ring with the bone on the left. :func:`remesh_bone`
   (``load_sets``: supports, load points) and its node count (so every surface keeps its node
   count and the history its layout);
 - meshes the rings with gmsh (:func:`hipstab.core.fem.remesh.mesh_rings`), size ``size_mm``
-  inside, the boundary spacing at the boundary;
+  inside, the boundary spacing at the boundary (with ``surface_size_mm``, both graded from
+  that size on the ``focus`` surfaces, :class:`~hipstab.core.fem.remesh.Grading`);
 - keeps every node and element of the other regions (the stem, side-plate nodes off the
   bone) and the interface nodes exactly (same coordinates; the interface pairs, their
   normals, tangents and areas carry over unchanged, only the node numbers change);
@@ -162,15 +163,13 @@ def _measure(xy: np.ndarray, spacing=None) -> np.ndarray:
 
 
 def _even(xy: np.ndarray, count: int, spacing=None) -> np.ndarray:
-    """``count`` nodes along the chain at equal steps of :func:`_measure` (ends kept)."""
-    if spacing is not None:
-        p, arc = _dense(xy), _measure(xy, spacing)
-        target = np.linspace(0.0, arc[-1], count)
-        out = np.column_stack([np.interp(target, arc, p[:, 0]), np.interp(target, arc, p[:, 1])])
-        out[0], out[-1] = xy[0], xy[-1]
-        return out
+    """``count`` nodes along the chain at equal steps of arc length (with ``spacing``: of
+    ∫ ds / spacing, :func:`_measure`), the ends kept."""
     p = _dense(xy)
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    if spacing is None:
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    else:
+        arc = _measure(xy, spacing)
     target = np.linspace(0.0, arc[-1], count)
     out = np.column_stack([np.interp(target, arc, p[:, 0]), np.interp(target, arc, p[:, 1])])
     out[0], out[-1] = xy[0], xy[-1]
