@@ -253,8 +253,9 @@ class RemodelingSection:
                               "turns by more than 30 degrees) whose front stays sharp (a resorbing "
                               "convex or an apposing reflex corner) moves like the offset outline, "
                               "1/cos(turn/2) times its normal move (at most 2 times), so it keeps "
-                              "its angle; false: by its normal move, like every other node (such a "
-                              "corner then sharpens into a spike)")
+                              "its angle, and the node where two moving surfaces meet moves to "
+                              "where both faces' offsets meet; false: every node by its normal "
+                              "move (such corners then sharpen into spikes)")
 
     @s0_plus.validator
     def _above(self, attribute, value):

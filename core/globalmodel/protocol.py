@@ -150,4 +150,6 @@ class GlobalModel(Protocol):
     # Optional (not part of the runtime check): ``remeshed(geometry, size_mm, refine=False)
     # -> GlobalGeometry``, the geometry with its bone meshed anew from its current outline
     # (raising ``hipstab.core.globalmodel.remesh.RemeshError`` when it cannot be); a model
-    # that has it can run with ``[run] remesh`` (docs/remeshing.md).
+    # that has it can run with ``[run] remesh`` (docs/remeshing.md), and one whose
+    # ``remeshed`` also takes ``surface_size_mm`` (mm, the size on its remodeling surfaces
+    # at the bone top) with ``[run] remesh_surface_size_mm``.
