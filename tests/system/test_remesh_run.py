@@ -29,6 +29,7 @@ model = "screw"
 initial_ingrowth_mm = 0.25
 [remodeling]
 max_step_free_mm = 0.5
+offset_corners = {offset}
 [run]
 max_iterations = {n}
 capacity_every = -1
@@ -41,11 +42,11 @@ remesh_surface_size_mm = {surface}
 {counts}"""
 
 
-def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0):
+def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false"):
     """``surface`` > 0: that size on calcar and corner, the interface's top 5 mm in 1 mm rows."""
     counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
     return loads(CASE.format(n=n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
-                             counts=counts))
+                             counts=counts, offset=offset))
 
 
 def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
@@ -64,9 +65,9 @@ def _arrays(h: History) -> dict:
     return out
 
 
-@pytest.mark.parametrize("surface", [0.0, 1.0])  # 1 mm: size control on calcar and corner
-def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface):
-    case = make_case(n=4, every=2, surface=surface)
+@pytest.mark.parametrize("surface, offset", [(0.0, "false"), (1.0, "true")])  # 1 mm on calcar, corner
+def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset):
+    case = make_case(n=4, every=2, surface=surface, offset=offset)
     calls = {"n": 0, "limit": 10**9}
 
     def counted(*args):
@@ -130,7 +131,8 @@ def test_remeshing_off_keeps_the_fixed_mesh_history(tmp_path):
 
 
 def test_a_model_that_cannot_remesh_is_refused_before_running(tmp_path):
-    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="")
+    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="",
+                             offset="false")
                  .replace("global_sideplate", "global_axisym").replace('implant_material = "titanium"',
                                                                         'implant_material = "steel"'))
     with pytest.raises(InputError, match="cannot remesh"):
