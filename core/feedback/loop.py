@@ -50,6 +50,7 @@ class Context:
     interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
+    offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -66,7 +67,8 @@ class RemeshPlan:
     scaled Jacobian is below ``below`` or the iteration is a multiple of ``every`` (> 0);
     the new mesh is taken if :meth:`accept` says so, else the moved mesh is kept (the run
     stops, status unmeshable, only when that one is below the distortion threshold too).
-    ``size_mm`` is the model's interior element size; a new mesh with more than
+    ``size_mm`` is the model's interior element size, ``surface_size_mm`` (None: none) the
+    size on the model's remodeling surfaces at the bone top; a new mesh with more than
     ``max_nodes`` nodes (the history's row capacity) cannot be stored.
     """
 
@@ -74,6 +76,12 @@ class RemeshPlan:
     every: int
     size_mm: float
     max_nodes: int
+    surface_size_mm: float | None = None
+
+    def sizes(self) -> dict:
+        """The size keywords of the model's ``remeshed`` (``surface_size_mm`` only when set,
+        so a model without surface size control is called as before)."""
+        return {} if self.surface_size_mm is None else {"surface_size_mm": self.surface_size_mm}
 
     def due(self, iteration: int, worst: float, last_attempt: float = 1.0) -> bool:
         """Remesh now? When ``worst`` is below ``below`` and below what the last attempt gave
@@ -98,7 +106,7 @@ def loads_for(ctx: Context, geometry) -> np.ndarray:
 def remeshed(ctx: Context, geometry):
     """(new geometry, "") after remeshing, or (None, reason) if it cannot be meshed."""
     try:
-        new = ctx.model.remeshed(geometry, ctx.remesh.size_mm)
+        new = ctx.model.remeshed(geometry, ctx.remesh.size_mm, **ctx.remesh.sizes())
     except RemeshError as exc:
         return None, f"the bone outline can no longer be meshed: {exc}"
     if new.mesh.n_nodes > ctx.remesh.max_nodes:
@@ -186,6 +194,90 @@ def _smooth(values: np.ndarray) -> np.ndarray:
     return out
 
 
+KINK_COS = np.cos(np.radians(30.0))
+"""A surface corner node where the outline turns by more than 30° is a kink."""
+MAX_CORNER_FACTOR = 2.0
+"""Largest offset factor of a kink's move (a turn of 120°)."""
+
+
+def corner_factors(xy: np.ndarray, move: np.ndarray) -> np.ndarray:
+    """Factors (k,) on the normal moves ``move`` (k,; mm, > 0 outward) of a surface chain's
+    nodes ``xy`` (k, 2; corner, mid, …, corner, bone on the left): 1/cos(θ/2) (at most
+    :data:`MAX_CORNER_FACTOR`) at an inner kink of turn θ whose front stays sharp — a
+    convex corner moving in, a reflex one moving out — where the offset outline's corner
+    moves that much farther than its faces; 1 elsewhere.
+
+    >>> sq = np.array([[0., 0.], [1., 0.], [2., 0.], [2., 1.], [2., 2.]])  # a left (convex) turn
+    >>> corner_factors(sq, -np.ones(5)).round(4).tolist()
+    [1.0, 1.0, 1.4142, 1.0, 1.0]
+    """
+    out = np.ones(len(xy))
+    i = np.arange(2, len(xy) - 2, 2)
+    if not i.size:
+        return out
+    d_in, d_out = xy[i] - xy[i - 1], xy[i + 1] - xy[i]
+    cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
+        np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300)
+    convex = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] > 0
+    sharp = (cos < KINK_COS) & np.where(convex, move[i] < 0, move[i] > 0)
+    half = np.sqrt(np.clip(0.5 * (1.0 + cos), 0.0, 1.0))
+    out[i[sharp]] = np.minimum(1.0 / np.maximum(half[sharp], 1e-300), MAX_CORNER_FACTOR)
+    return out
+
+
+def _joint_move(t_in, t_out, n_in, n_out, m_in: float, m_out: float) -> np.ndarray | None:
+    """The move (2,) mm of the corner node where one surface ends (direction ``t_in``,
+    normal ``n_in``, normal move ``m_in``) and the next begins (``t_out``, ``n_out``,
+    ``m_out``) that keeps both faces' offsets meeting there: d · n_in = m_in,
+    d · n_out = m_out (its length at most :data:`MAX_CORNER_FACTOR` × the larger move);
+    None where the outline turns by less than 30° there, or the front rounds off (a convex
+    corner growing out on both faces, a reflex one resorbing on both)."""
+    cos = float(t_in @ t_out) / max(float(np.linalg.norm(t_in) * np.linalg.norm(t_out)), 1e-300)
+    convex = t_in[0] * t_out[1] - t_in[1] * t_out[0] > 0
+    rounds = (m_in > 0 and m_out > 0) if convex else (m_in < 0 and m_out < 0)
+    if cos >= KINK_COS or rounds:
+        return None
+    d = np.linalg.solve(np.array([n_in, n_out], float), np.array([m_in, m_out], float))
+    cap = MAX_CORNER_FACTOR * max(abs(m_in), abs(m_out))
+    length = float(np.linalg.norm(d))
+    return d if length <= cap else d * (cap / length)
+
+
+def _offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.ndarray]) -> None:
+    """Set the moves of the nodes where one moving surface ends and another begins (e.g. the
+    calcar and the periosteal surface at the bone's outer top corner) by :func:`_joint_move`,
+    in place."""
+    xy = geometry.mesh.nodes
+    sf = geometry.surfaces
+    starts = {int(s.nodes[0]): name for name, s in sf.items() if name in moves}
+    for a, s in sf.items():
+        b = starts.get(int(s.nodes[-1]))
+        if a not in moves or b is None or b == a or len(s.nodes) < 3 or len(sf[b].nodes) < 3:
+            continue
+        nb = sf[b].nodes
+        d = _joint_move(xy[s.nodes[-1]] - xy[s.nodes[-2]], xy[nb[1]] - xy[nb[0]], s.normals[-1],
+                        sf[b].normals[0], float(moves[a][-1]), float(moves[b][0]))
+        if d is not None:
+            disp[a][-1] = d
+            disp[b][0] = d
+
+
+def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
+    """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
+    (with ``ctx.offset_corners`` kinks by :func:`corner_factors` and the joints of two
+    surfaces by :func:`_offset_joints`)."""
+    disp, moves = {}, {}
+    for name, surf in geometry.surfaces.items():
+        m = _smooth(u_free[name] * dt)
+        if ctx.offset_corners:
+            m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
+        moves[name] = m
+        disp[name] = m[:, None] * surf.normals
+    if ctx.offset_corners:
+        _offset_joints(geometry, moves, disp)
+    return disp
+
+
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
     """Run one iteration; returns its record, the next state and the next geometry.
 
@@ -238,9 +330,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     h_new = np.where(reattach, s.h_min, h_new)
 
     # free surfaces: move along the outward normal, smoothly
-    disp = {}
-    for name, surf in geometry.surfaces.items():
-        disp[name] = _smooth(u_free[name] * dt)[:, None] * surf.normals
+    disp = _free_moves(ctx, geometry, u_free, dt)
     new_geometry = ctx.model.moved(geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality

@@ -1,8 +1,8 @@
 """Run a shipped case with and without bone remeshing, past the old distortion stop (issue 17).
 
     python examples/remeshing/long_runs.py CASE.toml --out DIR [--remesh] [--size MM]
-        [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
-        [--mesh default] [--capacity-every -1|0|N]
+        [--surface-size MM] [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
+        [--mesh default] [--count NAME=N ...] [--offset-corners] [--capacity-every -1|0|N]
 
 The overrides are dotted case keys (``hipstab.override``) and are printed with the result:
 status, reason, iterations, remodeling time, remeshes, calcar and lateral-corner resorption
@@ -24,12 +24,19 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("--remesh", action="store_true")
     ap.add_argument("--size", type=float, default=4.0)
+    ap.add_argument("--surface-size", type=float, default=0.0,
+                    help="[run] remesh_surface_size_mm (0: remesh_size_mm)")
     ap.add_argument("--below", type=float, default=0.3)
     ap.add_argument("--every", type=int, default=0)
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--max-time", type=float, default=None)
     ap.add_argument("--db-step", type=float, default=5.0)
     ap.add_argument("--mesh", default=None)
+    ap.add_argument("--count", action="append", default=[],
+                    help="[global.mesh_counts] NAME=N (e.g. band=8: the initial mesh's interface "
+                         "rows under the bone top), repeatable")
+    ap.add_argument("--offset-corners", action="store_true",
+                    help="[remodeling] offset_corners = true (kinks keep their angle)")
     ap.add_argument("--capacity-every", type=int, default=0)
     a = ap.parse_args(argv)
 
@@ -39,11 +46,16 @@ def main(argv=None):
                "run.capacity_every": a.capacity_every, "run.remesh": a.remesh}
     if a.remesh:
         changes |= {"run.remesh_size_mm": a.size, "run.remesh_below_scaled_jacobian": a.below,
-                    "run.remesh_every": a.every}
+                    "run.remesh_every": a.every, "run.remesh_surface_size_mm": a.surface_size}
+    if a.offset_corners:
+        changes["remodeling.offset_corners"] = True
     if a.max_time is not None:
         changes["run.max_time"] = a.max_time
     if a.mesh:
         changes["global.mesh"] = a.mesh
+    for item in a.count:
+        name, _, n = item.partition("=")
+        changes[f"global.mesh_counts.{name}"] = int(n)
     case = hipstab.load_case(a.case, changes)
     t0 = time.perf_counter()
     s = hipstab.run(case, a.out, quiet=True).summary
