@@ -116,6 +116,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
           observers: RunObservers, t_start: float) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
     timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
+    hint = _last_load_factor(history)
     try:
         prior = history.statuses()
         if prior and prior[-1] != "running":  # a finished run: nothing to iterate
@@ -126,7 +127,10 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
                 rec, state, geometry = iterate(ctx, state, geometry)
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
-                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last))
+                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last,
+                                                   hint=hint))
+                if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
+                    hint = rec.scalars["load_factor"]
                 timings["global"] += rec.scalars["t_global_s"]
                 timings["local"] += rec.scalars["t_local_s"]
                 t_obs = time.perf_counter()
@@ -150,12 +154,25 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
     return summary
 
 
-def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, last: bool) -> dict:
+def _last_load_factor(history: History) -> float | None:
+    """The last positive λ* of the committed rows (the bracket hint of the next one), None if
+    there is none. Read from the store, so a resumed run starts its bisections where the
+    uninterrupted one did."""
+    if "scalars/load_factor" not in history.group or not history.n_committed:
+        return None
+    lf = history.scalar("load_factor")
+    lf = lf[np.isfinite(lf) & (lf > 0)]
+    return float(lf[-1]) if lf.size else None
+
+
+def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, last: bool,
+                    hint: float | None = None) -> dict:
     """The metrics series of one committed iteration (``metrics.SERIES``) and its load factor.
 
     ``load_factor`` (λ*, see :mod:`hipstab.core.globalmodel.capacity`) is computed for the
     configuration analysed in this iteration when it is the first or the last one, or a
-    multiple of ``every``; NaN otherwise (always with ``every = -1``).
+    multiple of ``every``; NaN otherwise (always with ``every = -1``). ``hint``: the run's
+    previous λ*, where the bisection's bracket starts.
     """
     from . import metrics as M
 
@@ -165,12 +182,13 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
                               ctx.sites.group, ctx.sites.h_min, a.side, a.s)
     k = rec.iteration
     due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
-    out["load_factor"] = capacity_of(ctx, rec) if due else float("nan")
+    out["load_factor"] = capacity_of(ctx, rec, hint) if due else float("nan")
     return out
 
 
-def capacity_of(ctx: Context, rec) -> float:
-    """λ* of the configuration analysed in iteration ``rec`` (0 if even its rest state fails)."""
+def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
+    """λ* of the configuration analysed in iteration ``rec`` (0 if even its rest state fails);
+    ``hint``: where the bracket starts (the run's previous λ*)."""
     from hipstab.core.globalmodel.capacity import load_capacity_factor
 
     res = rec.result
@@ -180,7 +198,8 @@ def capacity_of(ctx: Context, rec) -> float:
     # problem from rest; on Table 7 case 1's shipped mesh 26 s instead of 80 s, λ* 29.00 vs
     # 29.25, within the 1 % bracket: fewer trials need the full-system fallback)
     return load_capacity_factor(rec.geometry, res.f_eff, res.interference, loads_for(ctx, rec.geometry),
-                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium), warm=True)["factor"]
+                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium), warm=True,
+                                hint=hint)["factor"]
 
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,

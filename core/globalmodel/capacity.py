@@ -28,13 +28,24 @@ RTOL = 0.01
 """Relative width of the final bisection bracket."""
 
 
+HINT_STEP = 0.1
+"""With a hint, the first bracket is [hint, hint·(1 + HINT_STEP)] (or below), widened ×2 until
+it holds the limit."""
+
+
 def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_MAX,
-                       rtol: float = RTOL, known_one: bool | None = None) -> tuple[float, int]:
+                       rtol: float = RTOL, known_one: bool | None = None,
+                       hint: float | None = None) -> tuple[float, int]:
     """Largest λ in (0, lam_max] with ``ok(λ)`` (assumed monotone); (λ, calls made).
 
     Returns the lower end of the final bracket (a λ that was shown to carry), 0.0 when even
     λ = lam_max·2⁻²⁰ fails, ``lam_max`` when that carries. ``known_one`` skips the call
-    at λ = 1 when its outcome is already known.
+    at λ = 1 when its outcome is already known. ``hint`` (e.g. the λ* of a nearby
+    configuration) starts the bracket there instead of at 1: about half the calls when the
+    limit is within a few per cent of it; any hint gives a λ within the same ``rtol``.
+
+    >>> bracket_and_bisect(lambda lam: lam < 27.3, hint=26.0)
+    (27.1..., 6)
     """
     calls = 0
 
@@ -43,6 +54,36 @@ def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_M
         calls += 1
         return ok(lam)
 
+    if hint is not None and np.isfinite(hint) and 0.0 < hint < lam_max:
+        step = 1.0 + HINT_STEP
+        if test(hint):
+            lo, hi = hint, None
+            while hi is None and lo < lam_max:
+                trial = min(lo * step, lam_max)
+                if test(trial):
+                    lo = trial
+                    step *= step
+                else:
+                    hi = trial
+            if hi is None:
+                return lam_max, calls
+        else:
+            lo, hi = None, hint
+            for _ in range(40):
+                trial = hi / step
+                if test(trial):
+                    lo = trial
+                    break
+                hi, step = trial, step * step
+            if lo is None:
+                return 0.0, calls
+        while hi - lo > rtol * lo:
+            mid = 0.5 * (lo + hi)
+            if test(mid):
+                lo = mid
+            else:
+                hi = mid
+        return lo, calls
     one = test(1.0) if known_one is None else known_one
     if one:
         lo, hi = 1.0, None
@@ -77,7 +118,7 @@ def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_M
 def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
                          max_slip: float = 1.0, known_one: bool | None = None,
                          lam_max: float = LAMBDA_MAX, rtol: float = RTOL,
-                         warm: bool = False) -> dict:
+                         warm: bool = False, hint: float | None = None) -> dict:
     """λ* of one configuration (see the module docstring).
 
     Parameters as :func:`two_state_analysis` (f_eff per pair, interference δ in mm, loads
@@ -116,5 +157,5 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
             best.update(lam=lam, state=cur)
         return bool(carried)
 
-    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one)
+    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
     return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}

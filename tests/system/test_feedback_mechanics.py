@@ -8,6 +8,7 @@ resume, lock, stop statuses — fast; the real local models are used in
 
 import json
 
+import attrs
 import numpy as np
 import pytest
 
@@ -80,6 +81,9 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_
 
     monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", rows_per_chunk)
     case = make_case(n=4)
+    # λ* at every row: each bisection's bracket starts at the previous λ*, which a resumed
+    # run reads back from the stored rows
+    case = attrs.evolve(case, run=attrs.evolve(case.run, capacity_every=1))
     counter = killing_after(10**9)
     run(case, tmp_path / "full", increment=counter, quiet=True)
     total = counter.__closure__[0].cell_contents["n"]
@@ -95,6 +99,8 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_
     for name in ("h", "f_eff", "s_max", "pressure_rest", "sigma_x"):
         assert a.site(name).tobytes() == b.site(name).tobytes(), name
     assert a.group["mesh_nodes"][:].tobytes() == b.group["mesh_nodes"][:].tobytes()
+    lf = a.scalar("load_factor")
+    assert np.isfinite(lf).all() and lf.tobytes() == b.scalar("load_factor").tobytes(), lf
 
 
 def test_second_run_into_same_directory_is_refused(tmp_path):
