@@ -79,6 +79,31 @@ def _state(geometry: GlobalGeometry, contact: ContactState, E, nu) -> StateResul
     return StateResult(contact=contact, sigma_t=st, sigma_n=sn, stress=nf.stress, strain=nf.strain)
 
 
+CONTINUATION = (0.5, 0.75, 0.9, 1.0)
+"""Load fractions of the retry of a failed peak state (:func:`_continued`)."""
+
+
+def _continued(system, f, g0, f_eff, area, rest, max_slip, failed, account, timings):
+    """The peak state again, when its Newton iteration from the rest state failed: the same
+    problem (slip measured from rest, the whole load), reached by solving at the load
+    fractions :data:`CONTINUATION` in turn, each started from the previous one's forces.
+    Newton's iteration from rest can end in a false "friction capacity exceeded" where
+    equilibrium exists (Table 7 case 7, bone stem: from rest no equilibrium at 1.0 and 1.1
+    × the load, but at 0.9 and 2.0; from the 0.9 state Newton and the reference solver both
+    converge at 1.0, max slip 0.043 mm). Returns the 1.0 state, or ``failed`` when a
+    fraction fails."""
+    timings["peak_continuation"] = 1
+    cur = rest
+    for frac in CONTINUATION:
+        cur = solve_contact(system, frac * f, g0, f_eff, area, u_ref=rest.u, lam0=cur.force_n,
+                            z0=-cur.force_t, alpha0=cur.rigid, max_slip=max_slip)
+        account(cur)
+        timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
+        if not cur.converged:
+            return failed
+    return cur
+
+
 def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                        max_slip: float = 1.0, stimulus_factor: float = 1.0,
                        stimulus: Callable[..., np.ndarray] = volumetric,
@@ -159,6 +184,8 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
                             max_slip=max_slip)
         account(cur)
         timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
+        if not cur.converged and n_increments == 1:
+            cur = _continued(system, f, -delta, f_eff, pairs.area, rest_c, max_slip, cur, account, timings)
         if not cur.converged:
             return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
     peak_c = attrs.evolve(cur, slip=pairs.operators(n)[1] @ (cur.u - rest_c.u))
