@@ -77,13 +77,7 @@ def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_M
                 hi, step = trial, step * step
             if lo is None:
                 return 0.0, calls
-        while hi - lo > rtol * lo:
-            mid = 0.5 * (lo + hi)
-            if test(mid):
-                lo = mid
-            else:
-                hi = mid
-        return lo, calls
+        return _bisect(test, lo, hi, rtol), calls
     one = test(1.0) if known_one is None else known_one
     if one:
         lo, hi = 1.0, None
@@ -106,13 +100,18 @@ def bracket_and_bisect(ok: Callable[[float], bool], *, lam_max: float = LAMBDA_M
             hi = trial
         if lo is None:
             return 0.0, calls
+    return _bisect(test, lo, hi, rtol), calls
+
+
+def _bisect(test, lo: float, hi: float, rtol: float) -> float:
+    """Halve the bracket [lo, hi] (lo carries, hi does not) to width rtol·lo; its lower end."""
     while hi - lo > rtol * lo:
         mid = 0.5 * (lo + hi)
         if test(mid):
             lo = mid
         else:
             hi = mid
-    return lo, calls
+    return lo
 
 
 def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
