@@ -8,7 +8,8 @@ common surface, the node-to-node contact interface.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 import attrs
 import numpy as np
@@ -67,6 +68,26 @@ def read_tet10(regions: Mapping[str, Sequence[int]], detach: Sequence[str] = ()
     return solid, names, pp
 
 
+@contextmanager
+def gmsh_model(name: str) -> Iterator[None]:
+    """A fresh gmsh model ``name``, single-threaded and silent (deterministic meshes); removed
+    when the block ends normally, gmsh finalised if this call initialised it."""
+    import gmsh
+
+    own = not gmsh.isInitialized()
+    if own:
+        gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add(name)
+        yield
+        gmsh.model.remove()
+    finally:
+        if own:
+            gmsh.finalize()
+
+
 def rod_in_tube(r_inner: float, r_outer: float, tube_z: tuple[float, float],
                 rod_z: tuple[float, float], size: float, quarter: bool = False
                 ) -> tuple[Solid, list[str], np.ndarray]:
@@ -77,13 +98,7 @@ def rod_in_tube(r_inner: float, r_outer: float, tube_z: tuple[float, float],
     """
     import gmsh
 
-    own = not gmsh.isInitialized()
-    if own:
-        gmsh.initialize()
-    try:
-        gmsh.option.setNumber("General.Terminal", 0)
-        gmsh.option.setNumber("General.NumThreads", 1)
-        gmsh.model.add("rod_in_tube")
+    with gmsh_model("rod_in_tube"):
         occ = gmsh.model.occ
         z0, z1 = tube_z
         s0, s1 = rod_z
@@ -104,10 +119,6 @@ def rod_in_tube(r_inner: float, r_outer: float, tube_z: tuple[float, float],
         gmsh.model.mesh.setOrder(2)
         solid, names, pairs = read_tet10({"tube": [v for v in vols if v not in inner], "rod": inner},
                                          detach=["tube"])
-        gmsh.model.remove()
-    finally:
-        if own:
-            gmsh.finalize()
     return solid, names, pairs
 
 

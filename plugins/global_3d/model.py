@@ -33,7 +33,7 @@ import numpy as np
 
 from hipstab.core.contact.cone import ConePairs
 from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import read_tet10
+from hipstab.core.fem.gmsh3d import gmsh_model, read_tet10
 from hipstab.core.fem.material import BONE, Material
 from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
 from hipstab.core.params import param
@@ -106,25 +106,12 @@ class Global3DModel:
 
     def build(self, mesh_level: str, implant: Material,
               mesh_counts: Mapping[str, int] | None = None) -> GlobalGeometry:
-        import gmsh
-
         p = mesh_plan(MESH_PLANS, mesh_level, mesh_counts)
         d = self.dimensions()
         size_i = 2 * np.pi * self.canal_radius / p["around"]
         size = max(self.embedded_length / p["along"], size_i)
-        own = not gmsh.isInitialized()
-        if own:
-            gmsh.initialize()
-        try:
-            gmsh.option.setNumber("General.Terminal", 0)
-            gmsh.option.setNumber("General.NumThreads", 1)
-            gmsh.model.add("global_3d")
-            vols = femur_volumes(d, size, size_i)
-            solid, names, pp = read_tet10(vols, detach=["bone"])
-            gmsh.model.remove()
-        finally:
-            if own:
-                gmsh.finalize()
+        with gmsh_model("global_3d"):
+            solid, names, pp = read_tet10(femur_volumes(d, size, size_i), detach=["bone"])
         P = solid.points
         bone_p, stem_p = pp[:, 0], pp[:, 1]
         # the lateral (canal) surface only: facets whose normal is not along the axis
