@@ -81,23 +81,25 @@ def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
     np.maximum.at(hi, row, leaf[col])
     where = np.empty(n, np.int64)                     # scratch: position of a DOF in its alive set
 
-    def reduce(dofs, M, first, last):                 # keep what couples outside leaves first..last-1
-        alive = is_if[dofs] | (lo[dofs] < first) | (hi[dofs] >= last)
-        return dofs[alive], _eliminate(M, np.flatnonzero(alive), np.flatnonzero(~alive))
+    def alive(dofs, first, last):                     # what couples outside leaves first..last-1
+        return is_if[dofs] | (lo[dofs] < first) | (hi[dofs] >= last)
+
+    def reduce(dofs, M, first, last):
+        keep = alive(dofs, first, last)
+        return dofs[keep], _eliminate(M, np.flatnonzero(keep), np.flatnonzero(~keep))
 
     nodes = []
     for p in range(P):
         a, b = bounds[p], bounds[p + 1]
         D = np.arange(a, b)
-        alive = is_if[D] | (lo[D] < p) | (hi[D] > p)
-        if (~alive).sum() <= DENSE_LEAF:
-            nodes.append((p, p + 1, *reduce(D, Kr[a:b, a:b].toarray(), p, p + 1)))
-            continue
-        # a large leaf interior (3-D: a slab of several cross-sections): sparse elimination
-        Kl = Kr[a:b, a:b].tocsr()
-        A, I = np.flatnonzero(alive), np.flatnonzero(~alive)
-        KIA = Kl[I][:, A]
-        S = Kl[A][:, A].toarray() - KIA.T @ _splu_spd(Kl[I][:, I]).solve(KIA.toarray())
+        keep = alive(D, p, p + 1)
+        A, I = np.flatnonzero(keep), np.flatnonzero(~keep)
+        if len(I) <= DENSE_LEAF:
+            S = _eliminate(Kr[a:b, a:b].toarray(), A, I)
+        else:  # a large leaf interior (3-D: a slab of several cross-sections): sparse elimination
+            Kl = Kr[a:b, a:b].tocsr()
+            KIA = Kl[I][:, A]
+            S = Kl[A][:, A].toarray() - KIA.T @ _splu_spd(Kl[I][:, I]).solve(KIA.toarray())
         nodes.append((p, p + 1, D[A], S))
     while len(nodes) > 1:
         merged = []
