@@ -120,7 +120,7 @@ def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
     analysis_mesh(result, geometry).write(str(path))
 
 
-END_NOTE = ("○ interface ends (bone top, stem tip): stress concentrations at the corners of the "
+END_NOTE = ("○ interface ends (bone top, stem tip): stress concentrations at the corners of the\n"
             "model, mesh-dependent; compare meshes away from them")
 
 
@@ -131,6 +131,7 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.collections import LineCollection
 
     from ..fem.element import EDGES
 
@@ -168,11 +169,11 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
     elif st is not None:
         u = st.u.reshape(-1, 2)
         scale = 0.1 * np.ptp(mesh.nodes, axis=0).max() / max(np.abs(u).max(), 1e-12)
+        deformed = mesh.nodes + scale * u
         for reg, col in (("bone", "0.3"), ("stem", "tab:blue")):
-            tri = mesh.elements[mesh.region_mask(reg)][:, EDGES]
-            for e in tri.reshape(-1, 3):
-                p = mesh.nodes[e] + scale * u[e]
-                ax[0].plot(p[:, 0], p[:, 1], color=col, lw=0.5)
+            edges = mesh.elements[mesh.region_mask(reg)][:, EDGES].reshape(-1, 3)
+            ax[0].add_collection(LineCollection(deformed[edges], colors=col, linewidths=0.5))
+        ax[0].autoscale_view()
         which = "peak" if result.peak is not None else "rest"
         ax[0].set_title(f"{which} state, displacement ×{scale:.0f}\n"
                         f"{'equilibrium' if result.equilibrium else 'FAILURE: ' + result.reason}",
