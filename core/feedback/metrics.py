@@ -169,6 +169,22 @@ def iteration_metrics(geometry0, nodes0: np.ndarray, surfaces_now, sites: dict,
             "interface_shear_capacity_N": cap}
 
 
+def periosteal_humps(geometry0, position0: dict, final: dict) -> dict[str, float]:
+    """Largest outward move (mm, ≥ 0) of each side's periosteal surface within
+    :data:`TIP_WINDOW_MM` of the stem tip's height, from the initial positions ``position0``
+    to ``final`` (surface name → (k, 2) node positions, mm)."""
+    stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
+    y_tip = float(stem_y.min())
+    hump = {}
+    for name, surf in geometry0.surfaces_with_role("periosteal").items():
+        d = np.einsum("ij,ij->i", final[name] - position0[name], surf.normals)
+        near = np.abs(position0[name][:, 1] - y_tip) <= TIP_WINDOW_MM
+        value = max(float(np.max(np.where(near, d, -np.inf), initial=0.0)), 0.0)
+        for sd in (("medial", "lateral") if surf.side == "both" else (surf.side,)):
+            hump[sd] = value
+    return hump
+
+
 def at_times(times, series: dict[str, np.ndarray], report_times) -> list[dict]:
     """Series metrics at ``report_times``, linear in time between committed rows.
 

@@ -57,15 +57,7 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         met["interface_resorbed_length_mm"] = lengths
         stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
         y_tip = float(stem_y.min())
-        hump = {}
-        for name, surf in geometry0.surfaces_with_role("periosteal").items():
-            d = np.einsum("ij,ij->i", final[name] - pos[name][0], surf.normals)
-            near = np.abs(pos[name][0][:, 1] - y_tip) <= M.TIP_WINDOW_MM
-            value = float(np.max(np.where(near, d, -np.inf), initial=0.0))
-            value = max(value, 0.0)
-            sides = ("medial", "lateral") if surf.side == "both" else (surf.side,)
-            for sd in sides:
-                hump[sd] = value
+        hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
         met["periosteal_hump_mm"] = hump
         mesh = geometry0.mesh
         bone = mesh.region_mask("bone")
@@ -134,6 +126,42 @@ def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
     history = History.open(Path(out) / "history.zarr")
     series = {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
     return M.at_times(history.scalar("time"), series, times)
+
+
+def outcomes_at(out: str | Path, times) -> list[dict[str, Any]]:
+    """:func:`metrics_at` plus, at each remodeling time reached, the periosteal humps
+    (``periosteal_hump_mm``: side → mm, the surfaces interpolated linearly in time between
+    committed rows like the series) and the developed friction (``f_eff_mean``: side → the
+    area-weighted mean f_eff of the attached sites, from the analysis of the iteration whose
+    step spans t)."""
+    from hipstab.core.case_analysis import build_geometry
+    from hipstab.core.resolve import resolve
+
+    from .run import load_run_case
+
+    rows = metrics_at(out, times)
+    case, history = load_run_case(Path(out))
+    geometry0 = build_geometry(resolve(case, str(out)))
+    t = history.scalar("time")
+    names = list(geometry0.surfaces)
+    pos0 = {k: history.surface(k, "position")[0] for k in names}
+    ends = {k: history.surface(k, "position") + history.surface(k, "displacement") for k in names}
+    side = np.asarray(history.attrs["site_side"])
+    area = geometry0.interface.pairs.area
+    for row in rows:
+        if not row.get("reached"):
+            continue
+        i = int(np.searchsorted(t, row["time"], side="left"))
+        t0 = t[i - 1] if i else 0.0
+        w = (row["time"] - t0) / (t[i] - t0) if t[i] > t0 else 1.0
+        now = {k: (1.0 - w) * (ends[k][i - 1] if i else pos0[k]) + w * ends[k][i] for k in names}
+        row["periosteal_hump_mm"] = M.periosteal_humps(geometry0, pos0, now)
+        f, attached = history.site("f_eff")[i], history.site("detached")[i] == 0
+        row["f_eff_mean"] = {}
+        for sd in dict.fromkeys(side.tolist()):
+            on = (side == sd) & attached & np.isfinite(f)
+            row["f_eff_mean"][sd] = float(np.sum(f[on] * area[on]) / np.sum(area[on])) if on.any() else 0.0
+    return rows
 
 
 def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:

@@ -13,7 +13,7 @@ import pytest
 
 from hipstab.core.case import load_case
 from hipstab.core.feedback import run
-from hipstab.core.feedback.summary import metrics_at
+from hipstab.core.feedback.summary import metrics_at, outcomes_at
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
@@ -45,7 +45,7 @@ def stiffness_runs(cache, tmp_path_factory):
                        report_times=(T_EQUAL, 1e6))
         assert case.global_.implant_material == material
         summary = run(case, out / material, quiet=True)
-        res[material] = (summary, metrics_at(out / material, [T_EQUAL])[0])
+        res[material] = (summary, metrics_at(out / material, [T_EQUAL])[0], out / material)
     return res
 
 
@@ -53,7 +53,7 @@ def test_stiffer_stem_resorbs_more_at_equal_time(stiffness_runs):
     """Dissertation §6.2 d: the stiffer the stem, the more calcar and lateral-corner
     resorption — compared at equal remodeling time, not at equal iteration count."""
     at = {k: v[1] for k, v in stiffness_runs.items()}
-    for k, (summary, a) in stiffness_runs.items():
+    for k, (summary, a, _) in stiffness_runs.items():
         print(k, summary["status"], summary["iterations"], round(summary["time"]), a)
     assert all(a["reached"] for a in at.values()), {k: v[0]["status"] for k, v in stiffness_runs.items()}
     for name in ("calcar_resorption_mm2", "lateral_corner_resorption_mm2"):
@@ -64,7 +64,7 @@ def test_stiffer_stem_resorbs_more_at_equal_time(stiffness_runs):
 
 
 def test_summary_reports_equal_time_metrics_and_capacity(stiffness_runs):
-    for summary, at in stiffness_runs.values():
+    for summary, at, _ in stiffness_runs.values():
         m = summary["metrics"]
         rep = m["at_times"][f"{T_EQUAL:g}"]
         assert rep["reached"] and rep["iteration"] == at["iteration"]
@@ -74,6 +74,23 @@ def test_summary_reports_equal_time_metrics_and_capacity(stiffness_runs):
         assert lam["initial"] > 1.0 and lam["last"] > 1.0  # these runs stop at max_time, not failing
         assert set(lam["by_iteration"]) == {"1", str(summary["iterations"])}  # capacity_every = 0
         assert m["interface_shear_capacity_N"] == m["load_capacity_N"]
+
+
+def test_outcomes_at_adds_humps_and_friction_to_the_series(stiffness_runs):
+    """outcomes_at: the series of metrics_at, plus humps that meet the summary's at the
+    stop and a developed friction within the sites' range."""
+    from hipstab.core.feedback.history import History
+
+    for summary, at, out in stiffness_runs.values():
+        stop = summary["time"]
+        mid, end = outcomes_at(out, [T_EQUAL, stop])
+        assert {k: v for k, v in mid.items() if k in at} == at
+        assert end["periosteal_hump_mm"] == pytest.approx(summary["metrics"]["periosteal_hump_mm"], abs=1e-12)
+        h = History.open(out / "history.zarr")
+        f = h.site("f_eff")[mid["iteration"] - 1]
+        for value in mid["f_eff_mean"].values():
+            assert np.nanmin(f) - 1e-12 <= value <= np.nanmax(f) + 1e-12
+        assert outcomes_at(out, [2 * stop])[0] == {"time": 2 * stop, "reached": False}
 
 
 def _half_detached_time(out):
