@@ -31,8 +31,11 @@ Stopping: penetration of closed pairs and slip of sticking pairs (|C|/ρ, mm) �
 Failure (never a silent state): when the load exceeds what the interface can carry no solution
 exists: the stem's rigid-body equilibrium cannot be met with every force on its Coulomb bound.
 The iteration is then reported as failed — "friction capacity exceeded" when the stem slides
-beyond 10 × ``max_slip``, or when no step can reduce the equilibrium residual with every closed
-pair slipping — and as non-converged otherwise. A converged state with slip above ``max_slip``
+beyond 10 × ``max_slip``, or when in every stage of ρ no step can reduce the equilibrium
+residual with every closed pair slipping — and as non-converged otherwise. (A stage that
+meets such a step hands over to the next ρ: on Table 7 case 1's load-capacity trials the
+next stage found the equilibrium the reference solver found, in milliseconds instead of
+seconds.) A converged state with slip above ``max_slip``
 (default 1 mm) is a failure too.
 """
 
@@ -80,6 +83,8 @@ class ContactState:
     timings: dict
     rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0),
                                     metadata={"unit": "mm", "doc": "amplitudes of the unsupported bodies' rigid modes"})
+    slipped: bool = attrs.field(default=False, metadata={
+        "doc": "an equilibrium was found, but its slip exceeds max_slip (so converged is False)"})
 
     @property
     def status(self) -> np.ndarray:
@@ -140,7 +145,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                   alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                   tol_gap: float = 1e-7, tol_force: float = 1e-9,
-                  max_newton: int = 200) -> ContactState:
+                  max_newton: int = 200, confirm: bool = True) -> ContactState:
     """Solve the frictional contact problem for loads f (2N,) on a condensed geometry.
 
     Parameters
@@ -230,12 +235,14 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                              iterations=it, timings=timings, rigid=al)
         return _finish(state, max_slip) if ok else state
 
-    def confirm(failed):
+    def decide(failed):
         # the Newton's signs of a missing equilibrium (a stem sliding away, a singular step
         # with every closed pair slipping) are not proofs: the reference solver decides
+        if not confirm:
+            return failed
         return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed)
 
-    return staged_newton(x, 0, residual, jacobian, converged, result, confirm,
+    return staged_newton(x, 0, residual, jacobian, converged, result, decide,
                          lambda factor: (factor / diag[:m], factor / diag[m:]),
                          lambda s: np.abs(s).max(initial=0.0), m, 2, max_newton, max_slip)
 
@@ -279,7 +286,7 @@ def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, sl
             closed, slip = aux[1], aux[3]
             capacity = singular and bool(slip[closed].all())
             if capacity and phit >= phi * (1 - 1e-12):
-                return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
+                break  # no step with every closed pair slipping: the next ρ, or the verdict
             x, C, aux, phi = xt, Ct, auxt, phit
             if slip_size(aux[0]) > 10 * max_slip:
                 return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
@@ -341,5 +348,6 @@ def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, 
 def _finish(state: ContactState, max_slip: float) -> ContactState:
     slip = np.abs(state.slip).max(initial=0.0)
     if slip > max_slip:
-        return attrs.evolve(state, converged=False, reason=f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm")
+        return attrs.evolve(state, converged=False, slipped=True,
+                            reason=f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm")
     return state

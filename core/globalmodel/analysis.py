@@ -83,25 +83,39 @@ CONTINUATION = (0.5, 0.75, 0.9, 1.0)
 """Load fractions of the retry of a failed peak state (:func:`_continued`)."""
 
 
+def continue_load(system, f, g0, f_eff, area, rest, start, lam_from: float, lam_to: float,
+                  max_slip: float, confirm: bool, on_state: Callable | None = None):
+    """Solve at the loads (λ_from + c (λ_to − λ_from)) · f for c in :data:`CONTINUATION`,
+    each started from the previous state's forces (the first from ``start``, the state at
+    λ_from), slip measured from ``rest``: the same one-step problem, a closer starting point.
+    ``on_state(λ, state)`` sees every state and may stop the path by returning True. Returns
+    the last state solved (a failed one ends the path)."""
+    cur = start
+    for c in CONTINUATION:
+        lam = lam_from + c * (lam_to - lam_from)
+        cur = solve_contact(system, lam * f, g0, f_eff, area, u_ref=rest.u, lam0=cur.force_n,
+                            z0=-cur.force_t, alpha0=cur.rigid, max_slip=max_slip, confirm=confirm)
+        if (on_state is not None and on_state(lam, cur)) or not cur.converged:
+            break
+    return cur
+
+
 def _continued(system, f, g0, f_eff, area, rest, max_slip, failed, account, timings):
     """The peak state again, when its Newton iteration from the rest state failed: the same
-    problem (slip measured from rest, the whole load), reached by solving at the load
-    fractions :data:`CONTINUATION` in turn, each started from the previous one's forces.
-    Newton's iteration from rest can end in a false "friction capacity exceeded" where
-    equilibrium exists (Table 7 case 7, bone stem: from rest no equilibrium at 1.0 and 1.1
-    × the load, but at 0.9 and 2.0; from the 0.9 state Newton and the reference solver both
-    converge at 1.0, max slip 0.043 mm). Returns the 1.0 state, or ``failed`` when a
-    fraction fails."""
+    problem (slip measured from rest, the whole load), reached by :func:`continue_load` from
+    the rest state. Newton's iteration from rest can end in a false "friction capacity
+    exceeded" where equilibrium exists (Table 7 case 7, bone stem: from rest no equilibrium at
+    1.0 and 1.1 × the load, but at 0.9 and 2.0; from the 0.9 state Newton and the reference
+    solver both converge at 1.0, max slip 0.043 mm). Returns the 1.0 state, or ``failed``
+    when a fraction fails."""
     timings["peak_continuation"] = 1
-    cur = rest
-    for frac in CONTINUATION:
-        cur = solve_contact(system, frac * f, g0, f_eff, area, u_ref=rest.u, lam0=cur.force_n,
-                            z0=-cur.force_t, alpha0=cur.rigid, max_slip=max_slip)
-        account(cur)
-        timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
-        if not cur.converged:
-            return failed
-    return cur
+
+    def seen(lam, state):
+        account(state)
+        timings["newton_peak"] = timings.get("newton_peak", 0) + state.iterations
+
+    cur = continue_load(system, f, g0, f_eff, area, rest, rest, 0.0, 1.0, max_slip, True, seen)
+    return cur if cur.converged else failed
 
 
 def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,

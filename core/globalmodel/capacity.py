@@ -132,6 +132,7 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     from ..contact.condensed import Condensation
     from ..contact.solver import solve_contact
     from ..fem.assembly import stiffness
+    from .analysis import continue_load
 
     m = len(geometry.interface)
     mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
@@ -147,14 +148,39 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     T = pairs.operators(len(f))[1]
     best = {"lam": 0.0, "state": rest}
 
+    def slip(state) -> float:
+        return float(np.abs(T @ (state.u - rest.u)).max(initial=0.0))
+
+    def carry(lam, state) -> bool:
+        carried = state.converged and slip(state) <= max_slip
+        if carried and lam > best["lam"]:
+            best.update(lam=lam, state=state)
+        return carried
+
     def ok(lam: float) -> bool:
         start = best["state"] if warm else rest
-        cur = solve_contact(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
-                            z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
-        carried = cur.converged and np.abs(T @ (cur.u - rest.u)).max(initial=0.0) <= max_slip
-        if carried and lam > best["lam"]:
-            best.update(lam=lam, state=cur)
-        return bool(carried)
+        kw = dict(u_ref=rest.u, lam0=start.force_n, z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
+        cur = solve_contact(system, lam * f, g0, mu, pairs.area, confirm=not warm, **kw)
+        if warm and not cur.converged and not cur.slipped:
+            # before the reference solver decides (seconds on a refined mesh): the path from
+            # the largest carried load; a state on it that slips beyond max_slip decides
+            # (ok is monotone in λ), one that fails hands over to the reference
+            verdict = {}
+
+            def seen(lam_c, state):
+                if state.slipped:
+                    verdict["lam"] = lam_c
+                elif state.converged:
+                    carry(lam_c, state)
+                return "lam" in verdict
+
+            cur = continue_load(system, f, g0, mu, pairs.area, rest, start, best["lam"], lam,
+                                max_slip, False, seen)
+            if "lam" in verdict:
+                return False
+            if not cur.converged:
+                cur = solve_contact(system, lam * f, g0, mu, pairs.area, **kw)
+        return bool(carry(lam, cur))
 
     lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
     return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}

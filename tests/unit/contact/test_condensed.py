@@ -243,3 +243,19 @@ def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(se
                               z0=-rest.force_t, alpha0=rest.rigid)
     assert fb.converged and fb.timings["fallback_full"] == 1
     assert np.abs(fb.pressure - peak.pressure).max() < 0.05
+
+
+def test_without_confirm_a_failed_newton_is_returned_as_it_is(setup):
+    """confirm=False: the Newton iteration's failure comes back without the reference
+    solver (no fallback in the timings); an equilibrium beyond max_slip is flagged slipped."""
+    _, g, _, system, f = setup
+    mu, pr = np.full(system.m, 0.05), g.interface.pairs
+    rest = solve_contact(system, np.zeros_like(f), -0.001, mu, pr.area)
+    start = dict(u_ref=rest.u, lam0=rest.force_n, z0=-rest.force_t, alpha0=rest.rigid)
+    c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, confirm=False, **start)
+    assert not c.converged and not c.slipped and "fallback" not in c.timings
+    ok = solve_contact(system, f, -0.01, 1.0, pr.area, **start)
+    assert ok.converged and not ok.slipped
+    tight = 0.5 * np.abs(ok.slip).max()
+    s = solve_contact(system, f, -0.01, 1.0, pr.area, max_slip=tight, **start)
+    assert s.slipped and not s.converged and "exceeds max_slip" in s.reason

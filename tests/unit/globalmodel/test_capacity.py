@@ -70,3 +70,34 @@ def test_pushout_capacity_is_the_coulomb_limit_under_load():
     assert abs(MU * np.sum(res.peak.pressure * A) / carried - 1.0) < 0.01
     assert np.mean(res.peak.status == "slip") > 0.9
     assert not two_state_analysis(geo, MU, DELTA, cap * 1.01 * loads).equilibrium
+
+
+def test_warm_trials_that_newton_fails_go_along_the_load_path_first(monkeypatch):
+    """With ``warm``, a trial whose Newton iteration fails is solved along the path from the
+    largest carried load (analysis.continue_load) before the reference solver decides: a
+    trial forced to fail once gives the same λ* as without, and no extra fallback (the
+    reference still confirms the trials beyond the limit)."""
+    import hipstab.core.contact.solver as solver
+
+    model, geo, loads = _pushout("coarse", 0.28)
+    real = solver.solve_contact
+
+    def run(force: bool):
+        seen = {"forced": 0, "fallback": 0}
+
+        def flaky(system, f, *args, confirm=True, **kw):
+            state = real(system, f, *args, confirm=confirm, **kw)
+            seen["fallback"] += int(state.timings.get("fallback", 0))
+            if force and not confirm and np.abs(f).max() > 0 and not seen["forced"]:
+                seen["forced"] += 1
+                return attrs.evolve(state, converged=False, slipped=False, reason="forced failure")
+            return state
+
+        monkeypatch.setattr(solver, "solve_contact", flaky)
+        lam = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.002, warm=True)["factor"]
+        return lam, seen
+
+    plain, seen_plain = run(False)
+    forced, seen_forced = run(True)
+    assert seen_forced["forced"] == 1 and seen_forced["fallback"] == seen_plain["fallback"]
+    assert forced == pytest.approx(plain, rel=0.002)

@@ -1,0 +1,210 @@
+"""The dissertation's global-loop observations (§6.2–6.4, §7.2) at equal remodeling time,
+from the 26 shipped cases at their shipped settings.
+
+    python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2]
+                                      [--out docs/reproduction/loop.json]
+
+Runs each case of cases/table6..8 that has no finished run in ``--runs`` (as
+``examples/run_dissertation_cases.py --out RUNS`` does: shipped mesh, databases and iteration
+limit), then compares the cases each observation names. A comparison is made at the earliest
+stop time of the cases it compares (runs stop at different times: the movement limits set
+Δt), with :func:`hipstab.core.feedback.summary.outcomes_at`. The JSON is what
+``examples/reproduce.py`` renders into docs/reproduction.md.
+
+Criteria, stated here because the dissertation's words are qualitative:
+
+- *similar*: every resorption metric (calcar and lateral-corner areas, resorbed interface
+  length medial and lateral) differs by at most :data:`SIMILAR_REL` of the larger value, or
+  by at most the floor :data:`FLOOR` (0.1 mm², 2 mm) for small values;
+- *more*: strictly larger at the common time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SIMILAR_REL = 0.25
+"""Largest relative difference (of the larger value) of a metric called similar."""
+FLOOR = {"calcar": 0.1, "corner": 0.1, "iface_med": 2.0, "iface_lat": 2.0}
+"""Absolute differences (mm², mm) below which two values count as similar whatever their ratio."""
+RESORPTION = tuple(FLOOR)
+LABEL = {"calcar": "calcar", "corner": "lateral corner", "iface_med": "interface resorbed medial",
+         "iface_lat": "interface resorbed lateral"}
+
+# (ref, kind, groups, note): the cases each observation compares, as table/case names.
+COMPARISONS = (
+    ("§6.2 a", "similar", [("t7c1", "t7c6"), ("t7c2", "t7c8")], "screws vs beads, Model A (100 % and 38 % coated)"),
+    ("§6.2 b", "similar", [("t7c1", "t7c4"), ("t7c6", "t7c12"), ("t7c8", "t7c10")], "interference 0.01 vs 0.02 mm"),
+    ("§6.2 c", "similar", [("t7c8", "t7c11"), ("t7c2", "t7c3")], "initial ingrowth 0.25 vs 0.15 (beads), 0.48 vs 0.24 mm (screws)"),
+    ("§6.2 d", "stiffer", [("t7c5", "t7c6", "t7c7")], "steel, titanium, bone stem"),
+    ("§6.2 e", "similar", [("t7c6", "t7c9")], "axial load 0 vs 100 N"),
+    ("§6.2 f", "coating", [("t7c6", "t7c8"), ("t7c1", "t7c2")], "100 % vs 38 % coated, Model A"),
+    ("§6.3 a", "similar", [("t8c1", "t8c4"), ("t8c3", "t8c5")], "screws vs beads, Model B"),
+    ("§6.3 b", "friction", [("t8c1", "t8c4"), ("t8c3", "t8c5")], "screws vs beads, Model B"),
+    ("§6.3 c", "coating", [("t8c1", "t8c3"), ("t8c4", "t8c5")], "100 % vs 38 % coated, Model B"),
+    ("§7.2 c", "humps", [("t7c1", "t7c4"), ("t7c6", "t7c12"), ("t7c8", "t7c10")], "interference 0.01 vs 0.02 mm"),
+)
+MODEL_A = tuple(f"t7c{k}" for k in range(1, 14))
+MODEL_B = tuple(f"t8c{k}" for k in range(1, 6))
+
+
+def case_path(name: str) -> Path:
+    table, case = name[1], name.split("c")[1]
+    return ROOT / "cases" / f"table{table}" / f"case{case}.toml"
+
+
+def run_dir(runs: Path, name: str) -> Path:
+    p = case_path(name)
+    return runs / p.parent.name / p.stem
+
+
+def _run(args):
+    name, runs = args
+    from run_dissertation_cases import run_one
+
+    out = run_dir(Path(runs), name)
+    summary = run_one(str(case_path(name)), str(out), None, None, None)
+    (out / "summary_with_wall.json").write_text(json.dumps(summary))
+    return name
+
+
+def ensure_runs(runs: Path, names, jobs: int) -> None:
+    todo = [n for n in names if not (run_dir(runs, n) / "summary_with_wall.json").exists()]
+    if not todo:
+        return
+    print(f"running {len(todo)} shipped cases into {runs} ({jobs} jobs)", flush=True)
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for name in pool.map(_run, [(n, str(runs)) for n in todo]):
+            print(f"  {name} done", flush=True)
+
+
+def _values(row: dict) -> dict:
+    return {"calcar": row["calcar_resorption_mm2"], "corner": row["lateral_corner_resorption_mm2"],
+            "iface_med": row["interface_resorbed_medial_mm"], "iface_lat": row["interface_resorbed_lateral_mm"],
+            "hump_med": row["periosteal_hump_mm"].get("medial", 0.0),
+            "hump_lat": row["periosteal_hump_mm"].get("lateral", 0.0),
+            "f_eff": sum(row["f_eff_mean"].values()) / max(1, len(row["f_eff_mean"]))}
+
+
+def at_common_time(runs: Path, names, stops: dict) -> tuple[float, dict]:
+    """(t, {name: values}) at the earliest stop time of ``names``."""
+    from hipstab.core.feedback.summary import outcomes_at
+
+    t = min(stops[n] for n in names)
+    return t, {n: _values(outcomes_at(run_dir(runs, n), [t])[0]) for n in names}
+
+
+def similar(a: float, b: float, key: str) -> bool:
+    return abs(a - b) <= max(SIMILAR_REL * max(abs(a), abs(b)), FLOOR[key])
+
+
+def _fmt(v: dict, keys) -> str:
+    return ", ".join(f"{k} {v[k]:.3g}" for k in keys)
+
+
+def verdict(kind: str, t: float, vals: dict, group) -> tuple[bool, str]:
+    """(holds?, numbers) of one comparison at time t."""
+    v = [vals[n] for n in group]
+    names = " vs ".join(group)
+    if kind == "similar":
+        bad = [f"{LABEL[k]} {v[0][k]:.2f} vs {v[1][k]:.2f}" for k in RESORPTION if not similar(v[0][k], v[1][k], k)]
+        nums = "; ".join(f"{n}: {_fmt(x, RESORPTION)}" for n, x in zip(group, v))
+        return not bad, f"{names} at t {t:.0f}: {nums}" + (f" — differ: {', '.join(bad)}" if bad else "")
+    if kind == "stiffer":
+        ok = all(v[0][k] > v[1][k] > v[2][k] for k in ("calcar", "corner"))
+        hump = v[0]["hump_med"] + v[0]["hump_lat"] >= v[1]["hump_med"] + v[1]["hump_lat"] >= v[2]["hump_med"] + v[2]["hump_lat"]
+        nums = "; ".join(f"{n}: {_fmt(x, ('calcar', 'corner', 'hump_med', 'hump_lat'))}" for n, x in zip(group, v))
+        return ok, f"{names} at t {t:.0f}: {nums} (humps in that order: {'yes' if hump else 'no'})"
+    if kind == "coating":
+        full, part = (x["iface_med"] + x["iface_lat"] for x in v)
+        return full > part, (f"{names} at t {t:.0f}: interface resorbed (med + lat) {full:.1f} vs {part:.1f} mm; "
+                             f"humps {v[0]['hump_med']:.3f}/{v[0]['hump_lat']:.3f} vs "
+                             f"{v[1]['hump_med']:.3f}/{v[1]['hump_lat']:.3f} mm")
+    if kind == "friction":
+        return v[0]["f_eff"] > v[1]["f_eff"], (f"{names} at t {t:.0f}: mean developed f_eff "
+                                               f"{v[0]['f_eff']:.2f} vs {v[1]['f_eff']:.2f}")
+    if kind == "humps":
+        ok = v[1]["hump_med"] > v[0]["hump_med"] and v[1]["hump_lat"] < v[0]["hump_lat"]
+        return ok, (f"{names} at t {t:.0f}: medial hump {v[0]['hump_med']:.4f} → {v[1]['hump_med']:.4f}, "
+                    f"lateral {v[0]['hump_lat']:.4f} → {v[1]['hump_lat']:.4f} mm")
+    raise ValueError(kind)
+
+
+def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
+    """Whether every case of ``names`` shows ``keys`` > 0 at the group's common time."""
+    t, vals = at_common_time(runs, names, stops)
+    none = [n for n in names if not all(vals[n][k] > 0 for k in keys)]
+    return not none, (f"{label} at t {t:.0f} (earliest stop): {len(names) - len(none)} of {len(names)} cases"
+                      + (f"; not in {', '.join(none)}" if none else ""))
+
+
+def study(runs: Path) -> dict:
+    names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B))
+    summaries = {n: json.loads((run_dir(runs, n) / "summary_with_wall.json").read_text()) for n in names}
+    stops = {n: s["time"] for n, s in summaries.items()}
+    verdicts, rows = {}, []
+    for ref, kind, groups, note in COMPARISONS:
+        parts = []
+        for g in groups:
+            t, vals = at_common_time(runs, g, stops)
+            ok, text = verdict(kind, t, vals, g)
+            parts.append((ok, text))
+            rows.append(dict(ref=ref, kind=kind, cases=list(g), time=t, values=vals, holds=ok))
+        held = sum(ok for ok, _ in parts)
+        verdicts[ref] = dict(number=f"{note}: {held} of {len(parts)} hold — " + " | ".join(t for _, t in parts),
+                             verdict="agrees" if held == len(parts) else "disagrees",
+                             flip="" if held == len(parts) else FLIPS.get(ref, ""))
+    ok_a, text_a = every_case(runs, MODEL_A, stops, ("calcar",), "calcar resorption, Model A")
+    ok_b, text_b = every_case(runs, MODEL_B, stops, ("calcar",), "calcar resorption, Model B")
+    d = verdicts["§6.2 d"]
+    verdicts["§7.2 a"] = dict(number=f"{text_a}; {text_b}; stiffer stem: {d['verdict']} (§6.2 d)",
+                              verdict="agrees" if ok_a and ok_b and d["verdict"] == "agrees" else "disagrees",
+                              flip=FLIPS["§7.2 a"] if not (ok_a and ok_b) else "")
+    ok_ia, text_ia = every_case(runs, MODEL_A, stops, ("iface_med", "iface_lat"), "interface resorption medial and lateral, Model A")
+    ok_ib, text_ib = every_case(runs, MODEL_B, stops, ("iface_med", "iface_lat"), "Model B")
+    coat = [verdicts[r]["verdict"] for r in ("§6.2 f", "§6.3 c")]
+    verdicts["§7.2 b"] = dict(number=f"{text_ia}; {text_ib}; more with more coating: §6.2 f {coat[0]}, §6.3 c {coat[1]}",
+                              verdict="agrees" if ok_ia and ok_ib and coat == ["agrees"] * 2 else "disagrees",
+                              flip=FLIPS["§7.2 b"])
+    verdicts["§6.4 b"] = dict(number=f"proximal (calcar) resorption: {text_a}",
+                              verdict="agrees" if ok_a else "disagrees", flip="" if ok_a else FLIPS["§7.2 a"])
+    return dict(created=time.strftime("%Y-%m-%d %H:%M"), criteria=dict(similar_rel=SIMILAR_REL, floor=FLOOR),
+                runs={n: dict(status=s["status"], iterations=s["iterations"], time=s["time"],
+                              reason=s.get("reason", "")) for n, s in summaries.items()},
+                comparisons=rows, verdicts=verdicts)
+
+
+FLIPS = {
+    "§6.2 a": "the mesh: on the dissertation's one-column wall mesh the calcar under-resorbs ≈ 3× (docs/convergence.md)",
+    "§6.2 b": "—",
+    "§6.2 c": "—",
+    "§6.2 f": "the run length: the resorbed interface length grows after the earliest stop (distortion); docs/convergence.md",
+    "§6.3 c": "the run length: Model B stops for distortion at t ≈ 690 (docs/convergence.md); remeshing (docs/remeshing.md) runs past it",
+    "§7.2 a": "the mesh (docs/convergence.md)",
+    "§7.2 b": "the run length: interface resorption needs the sites to detach, which most runs do not reach before their distortion stop",
+    "§7.2 c": "the interference's effect on the humps is below 1 µm at the common time",
+}
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", default=str(ROOT / "runs" / "cases"), help="run directories (default runs/cases)")
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes for missing runs (default 2)")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction" / "loop.json"))
+    a = ap.parse_args(argv)
+    runs = Path(a.runs)
+    ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"}), a.jobs)
+    data = study(runs)
+    Path(a.out).write_text(json.dumps(data, indent=1))
+    for ref, v in data["verdicts"].items():
+        print(f"{ref}: {v['verdict']} — {v['number']}")
+    print(f"wrote {a.out}")
+
+
+if __name__ == "__main__":
+    main()
