@@ -177,7 +177,8 @@ def model_parameters(cls: type) -> list[dict[str, Any]]:
             continue
         default = f.default
         if isinstance(default, attrs.Factory):  # type: ignore[arg-type]
-            default = default.factory()
+            # a default that depends on other fields: the default instance's value
+            default = getattr(cls(), f.name) if default.takes_self else default.factory()
         rows.append(
             {
                 "name": f.name,

@@ -57,12 +57,39 @@ class SlotModel(LocalModelBase):
                               metadata={"unit": "", "doc": "slot-mouth corner variant: none | sharp | rounded"})
     corner_cavity_radius_mm: float = param(0.02, "mm", "radius of the 3/4-circle corner cavity", gt=0)
     corner_rounding_mm: float = param(0.005, "mm", "rounding radius of the rounded corner", gt=0)
-    h_min: float = param(0.005, "mm", "resorbed below this ingrowth", gt=0)
+    h_min: float = attrs.field(
+        default=attrs.Factory(lambda self: max(0.005, self.cavity_floor), takes_self=True),
+        metadata={"unit": "mm", "doc": "resorbed below this ingrowth (default 0.005; with a "
+                  "corner cavity, its depth on the wall + END_MARGIN × its radius)",
+                  "bounds": {"gt": 0, "ge": None, "lt": None, "le": None}})
+
+    @h_min.validator
+    def _h_min(self, attribute, value):
+        if not value > 0:
+            raise ValueError(f"h_min must be > 0, got {value}")
+        if value < self.cavity_floor - 1e-12:
+            raise ValueError(f"h_min ({value} mm) is above the corner cavity's lower end: with corner "
+                             f"{self.corner!r} it must be >= {self.cavity_floor:.4g} mm (the cavity's "
+                             "depth on the wall + END_MARGIN x its radius; the cell cannot represent a "
+                             "front that reaches the cavity)")
 
     @pitch_mm.validator
     def _pitch(self, attribute, value):
         if not value > self.width_mm:
             raise ValueError(f"pitch_mm ({value}) must exceed width_mm ({self.width_mm})")
+
+    @property
+    def cavity_floor(self) -> float:
+        """Depth (mm) below the mouth to which the corner cavity's wall end reaches, plus
+        END_MARGIN × its radius; 0 without a corner variant. B (the front on the wall) must
+        stay below it: above, the wall segment B→C would run down past the cavity and the
+        outline cross itself, so a corner variant's ingrowth range starts here — a front that
+        climbs to the cavity has lost its bearing on the wall and counts as resorbed."""
+        if self.corner == "none":
+            return 0.0
+        R = self.corner_cavity_radius_mm
+        rr = self.corner_rounding_mm if self.corner == "rounded" else 0.0
+        return rr + math.sqrt(R * R - rr * rr) + END_MARGIN * R
 
     @property
     def h_max(self) -> float:

@@ -7,19 +7,25 @@ import pytest
 
 from hipstab.core.local import LocalSettings, simulate
 from hipstab.core.testing import check_local_model
-from hipstab.plugins.slot.model import SlotModel
+from hipstab.plugins.slot.model import END_MARGIN, SlotModel
 
 
-CAVITY_ENDS = pytest.mark.xfail(
-    strict=True, reason="known defect (issue 12, slot geometry): for h below the cavity's lower "
-    "end on the wall, the wall segment B→C runs down past the cavity start and the outline crosses "
-    "itself; the kit's [inside] check finds it. Remove this mark with the cavity-ends fix.")
-
-
-@pytest.mark.parametrize("corner", ["none", pytest.param("sharp", marks=CAVITY_ENDS),
-                                    pytest.param("rounded", marks=CAVITY_ENDS)])
+@pytest.mark.parametrize("corner", ["none", "sharp", "rounded"])
 def test_conformance(corner):
     check_local_model(SlotModel(corner=corner))
+
+
+def test_a_corner_variant_starts_its_range_below_the_cavity():
+    """Issue 12: for h above the cavity's lower end on the wall the wall segment B→C ran
+    down past the cavity and the outline crossed itself (the kit's [inside] check failed).
+    A corner variant's range starts at the cavity's depth + END_MARGIN × its radius."""
+    sharp, rounded = SlotModel(corner="sharp"), SlotModel(corner="rounded")
+    assert SlotModel().h_min == 0.005 and SlotModel().cavity_floor == 0.0
+    assert sharp.h_min == pytest.approx(0.02 * (1 + END_MARGIN))
+    assert rounded.h_min == pytest.approx(0.005 + math.sqrt(0.02**2 - 0.005**2) + END_MARGIN * 0.02)
+    assert SlotModel(corner="sharp", h_min=0.03).h_min == 0.03
+    with pytest.raises(ValueError, match="corner cavity's lower end"):
+        SlotModel(corner="sharp", h_min=0.01)
 
 
 def test_mesh_plan_26_elements_like_the_dissertation():
