@@ -1,7 +1,7 @@
 """Regenerate docs/reproduction.md: the dissertation's local results, result by result.
 
     python examples/reproduce.py [--quick] [--jobs N] [--out docs/reproduction.md]
-                                 [--from-json FILE]
+                                 [--from-json FILE] [--global] [--loop RUNS]
 
 Runs every local simulation the report quotes (slot Table 1 and Figs. 9–11 at three sampling
 depths d_s, the mesh refinement, the traction-free wall; screw Fig. 13, Fig. 14, fixed vs
@@ -10,9 +10,10 @@ and the figures next to it, then renders the Markdown from those numbers only: e
 the document comes from this run. ``--from-json`` re-renders from a saved results file
 without computing; ``--quick`` uses a coarser movement limit and fewer stresses (minutes
 instead of tens of minutes; its numbers are labelled as such). Global-loop observations are
-reported from ``<out dir>/reproduction/global.json`` when present (written by
-``--global``, which runs the axisymmetric Table 6 cases at coarse settings); otherwise they
-are listed as not re-run.
+reported from ``<out dir>/reproduction/global.json`` (written by ``--global``, which runs
+the axisymmetric Table 6 cases at coarse settings) and ``<out dir>/reproduction/loop.json``
+(written by ``--loop RUNS``: the 26 shipped cases at equal remodeling time,
+``examples/reproduce_loop.py``) when present; otherwise they are listed as not re-run.
 """
 
 from __future__ import annotations
@@ -248,6 +249,9 @@ def main(argv=None):
     ap.add_argument("--from-json", help="render from this results.json without computing")
     ap.add_argument("--global", dest="run_global", action="store_true",
                     help="also run the axisymmetric global sensitivity (see reproduce_global.py)")
+    ap.add_argument("--loop", metavar="RUNS",
+                    help="also compare the 26 shipped cases at equal remodeling time (reproduce_loop.py), "
+                         "running the ones missing in RUNS")
     a = ap.parse_args(argv)
     out = Path(a.out)
     outdir = out.parent / "reproduction"
@@ -267,8 +271,13 @@ def main(argv=None):
         from reproduce_global import run_all
 
         run_all(outdir / "global.json", jobs=a.jobs)
-    gpath = outdir / "global.json"
+    if a.loop:
+        from reproduce_loop import main as loop_main
+
+        loop_main(["--runs", a.loop, "--jobs", str(a.jobs), "--out", str(outdir / "loop.json")])
+    gpath, lpath = outdir / "global.json", outdir / "loop.json"
     data["global"] = json.loads(gpath.read_text()) if gpath.exists() else None
+    data["loop"] = json.loads(lpath.read_text()) if lpath.exists() else None
     data["figures"] = figures(data["results"], outdir)
     from reproduce_text import render
 

@@ -22,6 +22,7 @@ Criteria, stated here because the dissertation's words are qualitative:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -88,15 +89,22 @@ def _values(row: dict) -> dict:
             "iface_med": row["interface_resorbed_medial_mm"], "iface_lat": row["interface_resorbed_lateral_mm"],
             "hump_med": row["periosteal_hump_mm"].get("medial", 0.0),
             "hump_lat": row["periosteal_hump_mm"].get("lateral", 0.0),
-            "f_eff": sum(row["f_eff_mean"].values()) / max(1, len(row["f_eff_mean"]))}
+            "f_eff": sum(row["f_eff_mean"].values()) / max(1, len(row["f_eff_mean"])),
+            "detached": sum(row["sites_detached"].values())}
+
+
+@functools.lru_cache(maxsize=None)
+def outcome(runs: Path, name: str, t: float) -> dict:
+    """The :func:`_values` of run ``name`` at remodeling time t."""
+    from hipstab.core.feedback.summary import outcomes_at
+
+    return _values(outcomes_at(run_dir(runs, name), [t])[0])
 
 
 def at_common_time(runs: Path, names, stops: dict) -> tuple[float, dict]:
     """(t, {name: values}) at the earliest stop time of ``names``."""
-    from hipstab.core.feedback.summary import outcomes_at
-
     t = min(stops[n] for n in names)
-    return t, {n: _values(outcomes_at(run_dir(runs, n), [t])[0]) for n in names}
+    return t, {n: outcome(runs, n, t) for n in names}
 
 
 def similar(a: float, b: float, key: str) -> bool:
@@ -105,6 +113,21 @@ def similar(a: float, b: float, key: str) -> bool:
 
 def _fmt(v: dict, keys) -> str:
     return ", ".join(f"{k} {v[k]:.3g}" for k in keys)
+
+
+def cause(kind: str, vals: dict, group) -> str:
+    """What the numbers show behind a comparison that does not hold (no sensitivity run)."""
+    v = [vals[n] for n in group]
+    det = ", ".join(f"{n} {x['detached']}" for n, x in zip(group, v))
+    if kind in ("similar", "coating"):
+        off = [k for k in RESORPTION if not similar(v[0][k], v[-1][k], k)]
+        if kind == "coating" or set(off) <= {"iface_med", "iface_lat"}:
+            return f"the resorbed interface is the detached sites: {det} detached"
+        return "differ in " + ", ".join(LABEL[k] for k in off)
+    if kind == "humps":
+        return (f"hump sizes (medial/lateral, mm): " + ", ".join(
+            f"{n} {x['hump_med']:.4f}/{x['hump_lat']:.4f}" for n, x in zip(group, v)))
+    return ""
 
 
 def verdict(kind: str, t: float, vals: dict, group) -> tuple[bool, str]:
@@ -136,15 +159,21 @@ def verdict(kind: str, t: float, vals: dict, group) -> tuple[bool, str]:
 
 
 def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
-    """Whether every case of ``names`` shows ``keys`` > 0 at the group's common time."""
-    t, vals = at_common_time(runs, names, stops)
-    none = [n for n in names if not all(vals[n][k] > 0 for k in keys)]
-    return not none, (f"{label} at t {t:.0f} (earliest stop): {len(names) - len(none)} of {len(names)} cases"
+    """Whether every case of ``names`` shows ``keys`` > 0 at its own stop (each case is
+    judged by itself, as each of the dissertation's figures shows one case at its stop)."""
+    none = [n for n in names if not all(outcome(runs, n, stops[n])[k] > 0 for k in keys)]
+    return not none, (f"{label} at each run's stop: {len(names) - len(none)} of {len(names)} cases"
                       + (f"; not in {', '.join(none)}" if none else ""))
 
 
+def _key(name: str) -> tuple[int, int]:
+    table, case = name[1:].split("c")
+    return int(table), int(case)
+
+
 def study(runs: Path) -> dict:
-    names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B))
+    names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B),
+                   key=_key)
     summaries = {n: json.loads((run_dir(runs, n) / "summary_with_wall.json").read_text()) for n in names}
     stops = {n: s["time"] for n, s in summaries.items()}
     verdicts, rows = {}, []
@@ -153,42 +182,33 @@ def study(runs: Path) -> dict:
         for g in groups:
             t, vals = at_common_time(runs, g, stops)
             ok, text = verdict(kind, t, vals, g)
-            parts.append((ok, text))
+            parts.append((ok, text, "" if ok else f"{' vs '.join(g)}: {cause(kind, vals, g)}"))
             rows.append(dict(ref=ref, kind=kind, cases=list(g), time=t, values=vals, holds=ok))
-        held = sum(ok for ok, _ in parts)
-        verdicts[ref] = dict(number=f"{note}: {held} of {len(parts)} hold — " + " | ".join(t for _, t in parts),
+        held = sum(ok for ok, _, _ in parts)
+        verdicts[ref] = dict(number=f"{note}: {held} of {len(parts)} hold — " + " | ".join(t for _, t, _ in parts),
                              verdict="agrees" if held == len(parts) else "disagrees",
-                             flip="" if held == len(parts) else FLIPS.get(ref, ""))
+                             cause="; ".join(w for _, _, w in parts if w and not w.endswith(": ")))
     ok_a, text_a = every_case(runs, MODEL_A, stops, ("calcar",), "calcar resorption, Model A")
-    ok_b, text_b = every_case(runs, MODEL_B, stops, ("calcar",), "calcar resorption, Model B")
+    ok_b, text_b = every_case(runs, MODEL_B, stops, ("calcar",), "Model B")
     d = verdicts["§6.2 d"]
     verdicts["§7.2 a"] = dict(number=f"{text_a}; {text_b}; stiffer stem: {d['verdict']} (§6.2 d)",
                               verdict="agrees" if ok_a and ok_b and d["verdict"] == "agrees" else "disagrees",
-                              flip=FLIPS["§7.2 a"] if not (ok_a and ok_b) else "")
-    ok_ia, text_ia = every_case(runs, MODEL_A, stops, ("iface_med", "iface_lat"), "interface resorption medial and lateral, Model A")
+                              cause=d["cause"])
+    ok_ia, text_ia = every_case(runs, MODEL_A, stops, ("iface_med", "iface_lat"),
+                                "interface resorption medial and lateral, Model A")
     ok_ib, text_ib = every_case(runs, MODEL_B, stops, ("iface_med", "iface_lat"), "Model B")
     coat = [verdicts[r]["verdict"] for r in ("§6.2 f", "§6.3 c")]
+    missing = [n for n in MODEL_A + MODEL_B if outcome(runs, n, stops[n])["detached"] == 0]
     verdicts["§7.2 b"] = dict(number=f"{text_ia}; {text_ib}; more with more coating: §6.2 f {coat[0]}, §6.3 c {coat[1]}",
                               verdict="agrees" if ok_ia and ok_ib and coat == ["agrees"] * 2 else "disagrees",
-                              flip=FLIPS["§7.2 b"])
+                              cause=(f"no site has detached by the stop in {', '.join(missing)} (interface "
+                                    "resorption is detachment: h below h_min)") if missing else "")
     verdicts["§6.4 b"] = dict(number=f"proximal (calcar) resorption: {text_a}",
-                              verdict="agrees" if ok_a else "disagrees", flip="" if ok_a else FLIPS["§7.2 a"])
+                              verdict="agrees" if ok_a else "disagrees", cause="")
     return dict(created=time.strftime("%Y-%m-%d %H:%M"), criteria=dict(similar_rel=SIMILAR_REL, floor=FLOOR),
                 runs={n: dict(status=s["status"], iterations=s["iterations"], time=s["time"],
                               reason=s.get("reason", "")) for n, s in summaries.items()},
                 comparisons=rows, verdicts=verdicts)
-
-
-FLIPS = {
-    "§6.2 a": "the mesh: on the dissertation's one-column wall mesh the calcar under-resorbs ≈ 3× (docs/convergence.md)",
-    "§6.2 b": "—",
-    "§6.2 c": "—",
-    "§6.2 f": "the run length: the resorbed interface length grows after the earliest stop (distortion); docs/convergence.md",
-    "§6.3 c": "the run length: Model B stops for distortion at t ≈ 690 (docs/convergence.md); remeshing (docs/remeshing.md) runs past it",
-    "§7.2 a": "the mesh (docs/convergence.md)",
-    "§7.2 b": "the run length: interface resorption needs the sites to detach, which most runs do not reach before their distortion stop",
-    "§7.2 c": "the interference's effect on the humps is below 1 µm at the common time",
-}
 
 
 def main(argv=None) -> None:

@@ -302,6 +302,13 @@ GLOBAL_FINDINGS = (
 )
 
 
+NOT_ASSESSED = {
+    "§6.4 c": "no trochanter metric over a run yet (its first-analysis stimulus: §7.2 e)",
+    "§6.4 d": "a statement about the comparison with clinical data, not a computed result",
+    "§7.2 d": "no case with non-uniform initial ingrowth or interference is shipped",
+}
+
+
 def _trochanter(lines, tro, tally):
     if not tro:
         return {}
@@ -325,6 +332,38 @@ def _trochanter(lines, tro, tally):
              f"no option removes it; fewest with {best[0]}: {best[1]['resorbing']} of {best[1]['nodes']}")}
 
 
+def _loop(lines, loop) -> dict:
+    """The §6.2–6.4 / §7.2 comparisons of examples/reproduce_loop.py (shipped cases, equal
+    remodeling time); returns their verdicts for the tally."""
+    if not loop:
+        return {}
+    c = loop["criteria"]
+    lines += ["## Global loop at equal remodeling time (the 26 shipped cases)", "",
+              f"From `python examples/reproduce_loop.py` ({loop['created']}): every case of Tables 6–8 "
+              "at its shipped settings (resolved bone-top meshes, 1 MPa databases), each comparison at "
+              "the earliest stop time of the cases it compares (tNcK: Table N case K). *Similar*: every resorption metric within "
+              f"{c['similar_rel']:.0%} of the larger value or within {c['floor']['calcar']} mm² / "
+              f"{c['floor']['iface_med']} mm. Claims about all cases judge each case at its own stop. "
+              "A disagreement's last column is what the numbers show behind it (no sensitivity run: "
+              "these runs are the shipped settings only).", "",
+              "| case | status | iterations | stop t |", "|---|---|---|---|"]
+    for name, r in loop["runs"].items():
+        lines.append(f"| {name} | {r['status']} | {r['iterations']} | {r['time']:.0f} |")
+    lines += ["", "| where | cases | t | calcar mm² | lateral corner mm² | interface resorbed mm (med / lat) "
+              "| hump mm (med / lat) | mean f_eff | holds |", "|---|---|---|---|---|---|---|---|---|"]
+    for row in loop["comparisons"]:
+        vals = [row["values"][n] for n in row["cases"]]
+        one = lambda fmt, *keys: " ; ".join(" / ".join(fmt.format(v[k]) for k in keys) for v in vals)  # noqa: E731
+        cells = [row["ref"], " vs ".join(row["cases"]), f"{row['time']:.0f}", one("{:.3f}", "calcar"),
+                 one("{:.3f}", "corner"), one("{:.1f}", "iface_med", "iface_lat"),
+                 one("{:.4f}", "hump_med", "hump_lat"), one("{:.2f}", "f_eff"), "yes" if row["holds"] else "no"]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    return {ref: dict(number=v["number"], verdict=v["verdict"],
+                      flip=("no sensitivity run; the numbers show: " + v["cause"]) if v.get("cause") else "")
+            for ref, v in loop["verdicts"].items()}
+
+
 def _global(lines, g, tally, extra=None):
     lines += ["## Global-loop observations (§6.1–6.4, §7.2)", ""]
     done = {}
@@ -343,8 +382,8 @@ def _global(lines, g, tally, extra=None):
             v = done[ref]
             tally.add(ref, finding, v["number"], v["verdict"], v.get("flip", ""))
         else:
-            tally.add(ref, finding, "not re-run here (global loop at converged settings: docs/convergence.md)",
-                      "not assessed")
+            tally.add(ref, finding, NOT_ASSESSED.get(ref, "not re-run here (`examples/reproduce_loop.py` "
+                                                          "fills the global-loop rows)"), "not assessed")
 
 
 OPTIONS = """## Options for the choices the dissertation leaves open
@@ -395,6 +434,7 @@ def render(data, rows, ds_list):
     _screw_walls(lines, res, tally)
     _table5(lines, data["table5"], tally)
     extra = _trochanter(lines, data.get("trochanter"), tally)
+    extra.update(_loop(lines, data.get("loop")))
     _global(lines, data.get("global"), tally, extra)
     lines += ["## Every observation: dissertation vs hipstab", "",
               "| where | the dissertation finds (our words) | hipstab | verdict | what flips a disagreement |",

@@ -131,9 +131,9 @@ def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
 def outcomes_at(out: str | Path, times) -> list[dict[str, Any]]:
     """:func:`metrics_at` plus, at each remodeling time reached, the periosteal humps
     (``periosteal_hump_mm``: side → mm, the surfaces interpolated linearly in time between
-    committed rows like the series) and the developed friction (``f_eff_mean``: side → the
-    area-weighted mean f_eff of the attached sites, from the analysis of the iteration whose
-    step spans t)."""
+    committed rows like the series), the developed friction (``f_eff_mean``: side → the
+    area-weighted mean f_eff of the attached sites) and ``sites_detached`` (side → count),
+    both from the iteration whose step spans t."""
     from hipstab.core.case_analysis import build_geometry
     from hipstab.core.resolve import resolve
 
@@ -157,10 +157,11 @@ def outcomes_at(out: str | Path, times) -> list[dict[str, Any]]:
         now = {k: (1.0 - w) * (ends[k][i - 1] if i else pos0[k]) + w * ends[k][i] for k in names}
         row["periosteal_hump_mm"] = M.periosteal_humps(geometry0, pos0, now)
         f, attached = history.site("f_eff")[i], history.site("detached")[i] == 0
-        row["f_eff_mean"] = {}
+        row["f_eff_mean"], row["sites_detached"] = {}, {}
         for sd in dict.fromkeys(side.tolist()):
             on = (side == sd) & attached & np.isfinite(f)
             row["f_eff_mean"][sd] = float(np.sum(f[on] * area[on]) / np.sum(area[on])) if on.any() else 0.0
+            row["sites_detached"][sd] = int(np.sum((side == sd) & ~attached))
     return rows
 
 

@@ -1,0 +1,52 @@
+"""examples/reproduce_loop.py: the criteria of the global-loop comparisons."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+EX = Path(__file__).resolve().parents[3] / "examples"
+sys.path.insert(0, str(EX))
+
+import reproduce_loop as rl  # noqa: E402
+
+
+def _v(calcar=1.0, corner=1.0, med=0.0, lat=0.0, hm=0.0, hl=0.0, f=1.0, detached=0):
+    return dict(calcar=calcar, corner=corner, iface_med=med, iface_lat=lat, hump_med=hm,
+                hump_lat=hl, f_eff=f, detached=detached)
+
+
+def test_similar_is_relative_above_the_floor_and_absolute_below():
+    assert rl.similar(1.0, 0.8, "calcar") and not rl.similar(1.0, 0.7, "calcar")
+    assert rl.similar(0.05, 0.0, "calcar")            # below the 0.1 mm² floor
+    assert rl.similar(1.5, 0.0, "iface_med") and not rl.similar(25.0, 0.0, "iface_med")
+
+
+@pytest.mark.parametrize("kind, a, b, holds", [
+    ("similar", _v(), _v(calcar=1.1), True),
+    ("similar", _v(), _v(med=25.0, detached=30), False),
+    ("coating", _v(med=70.0, lat=80.0), _v(med=25.0, lat=24.0), True),
+    ("coating", _v(), _v(), False),                   # "more" is strict
+    ("friction", _v(f=2.7), _v(f=2.0), True),
+    ("humps", _v(hm=0.04, hl=0.02), _v(hm=0.06, hl=0.01), True),
+    ("humps", _v(hm=0.06, hl=0.01), _v(hm=0.04, hl=0.0), False),
+])
+def test_verdicts(kind, a, b, holds):
+    ok, text = rl.verdict(kind, 300.0, {"x": a, "y": b}, ("x", "y"))
+    assert ok is holds and "x vs y at t 300" in text
+    if not ok and kind in ("similar", "coating"):
+        assert "detached" in rl.cause(kind, {"x": a, "y": b}, ("x", "y"))
+
+
+def test_stiffer_stem_ordering():
+    vals = {"s": _v(0.47, 0.46), "t": _v(0.46, 0.43), "b": _v(0.20, 0.40)}
+    assert rl.verdict("stiffer", 302.0, vals, ("s", "t", "b"))[0]
+    vals["b"] = _v(0.5, 0.4)
+    assert not rl.verdict("stiffer", 302.0, vals, ("s", "t", "b"))[0]
+
+
+def test_every_comparison_names_shipped_cases():
+    for _, _, groups, _ in rl.COMPARISONS:
+        for g in groups:
+            for name in g:
+                assert rl.case_path(name).exists(), name
