@@ -1,7 +1,7 @@
 """The dissertation's global-loop observations (§6.2–6.4, §7.2) at equal remodeling time,
 from the 26 shipped cases at their shipped settings.
 
-    python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2]
+    python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2] [--no-sensitivity]
                                       [--out docs/reproduction/loop.json]
 
 Runs each case of cases/table6..8 that has no finished run in ``--runs`` (as
@@ -9,7 +9,10 @@ Runs each case of cases/table6..8 that has no finished run in ``--runs`` (as
 limit), then compares the cases each observation names. A comparison is made at the earliest
 stop time of the cases it compares (runs stop at different times: the movement limits set
 Δt), with :func:`hipstab.core.feedback.summary.outcomes_at`. The JSON is what
-``examples/reproduce.py`` renders into docs/reproduction.md.
+``examples/reproduce.py`` renders into docs/reproduction.md. Each comparison that does not
+hold is re-run with each global-only option of issue 12 (:data:`OPTIONS`: τ_cap "none", the
+"resorption" interference rule) applied to all its cases, into ``RUNS/<option>/``, and the
+report says which option flips it.
 
 Criteria, stated here because the dissertation's words are qualitative:
 
@@ -50,6 +53,11 @@ COMPARISONS = (
     ("§6.3 c", "coating", [("t8c1", "t8c3"), ("t8c4", "t8c5")], "100 % vs 38 % coated, Model B"),
     ("§7.2 c", "humps", [("t7c1", "t7c4"), ("t7c6", "t7c12"), ("t7c8", "t7c10")], "interference 0.01 vs 0.02 mm"),
 )
+OPTIONS = {  # the global-only choices of issue 12 a disagreement may depend on (case-file overrides)
+    "tau_cap none": {"interface.tau_cap_MPa": "none"},
+    "interference resorption": {"interface.interference_rule": "resorption"},
+}
+"""Each disagreeing comparison is re-run with each option applied to all of its cases."""
 MODEL_A = tuple(f"t7c{k}" for k in range(1, 14))
 MODEL_B = tuple(f"t8c{k}" for k in range(1, 6))
 
@@ -64,23 +72,37 @@ def run_dir(runs: Path, name: str) -> Path:
     return runs / p.parent.name / p.stem
 
 
+def _slug(option: str) -> str:
+    return option.replace(" ", "_")
+
+
 def _run(args):
-    name, runs = args
-    from run_dissertation_cases import run_one
+    name, runs, option = args
+    import shutil
 
-    out = run_dir(Path(runs), name)
-    summary = run_one(str(case_path(name)), str(out), None, None, None)
+    import hipstab
+    from hipstab.core.feedback.run import run
+
+    out = run_dir(Path(runs) / _slug(option) if option else Path(runs), name)
+    if out.exists():  # a killed run: start it again
+        shutil.rmtree(out)
+    t0 = time.perf_counter()
+    summary = run(hipstab.load_case(case_path(name), OPTIONS.get(option, {})), out, quiet=True,
+                  file=str(case_path(name)))
+    summary["wall_s"] = time.perf_counter() - t0
     (out / "summary_with_wall.json").write_text(json.dumps(summary))
-    return name
+    return name, option
 
 
-def ensure_runs(runs: Path, names, jobs: int) -> None:
-    todo = [n for n in names if not (run_dir(runs, n) / "summary_with_wall.json").exists()]
+def ensure_runs(runs: Path, names, jobs: int, option: str = "") -> None:
+    base = runs / _slug(option) if option else runs
+    todo = [n for n in names if not (run_dir(base, n) / "summary_with_wall.json").exists()]
     if not todo:
         return
-    print(f"running {len(todo)} shipped cases into {runs} ({jobs} jobs)", flush=True)
+    what = f"with {option}" if option else "shipped"
+    print(f"running {len(todo)} cases ({what}) into {base} ({jobs} jobs)", flush=True)
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for name in pool.map(_run, [(n, str(runs)) for n in todo]):
+        for name, _ in pool.map(_run, [(n, str(runs), option) for n in todo]):
             print(f"  {name} done", flush=True)
 
 
@@ -166,12 +188,34 @@ def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
                       + (f"; not in {', '.join(none)}" if none else ""))
 
 
+def sensitivity(runs: Path, kind: str, groups, jobs: int) -> str:
+    """Which option of :data:`OPTIONS` makes every comparison of ``groups`` hold (each group
+    at its own earliest stop time under that option)."""
+    out = []
+    for option in OPTIONS:
+        names = sorted({n for g in groups for n in g}, key=_key)
+        ensure_runs(runs, names, jobs, option)
+        base = runs / _slug(option)
+        stops = {n: json.loads((run_dir(base, n) / "summary_with_wall.json").read_text())["time"] for n in names}
+        results = []
+        for g in groups:
+            t, vals = at_common_time(base, g, stops)
+            results.append((verdict(kind, t, vals, g)[0], f"{' vs '.join(g)} at t {t:.0f}"))
+        held = [text for ok, text in results if ok]
+        out.append(f"{option}: {'flips it' if len(held) == len(groups) else 'does not flip it'} "
+                   f"({len(held)} of {len(groups)} hold: " + ", ".join(
+                       f"{text} {'holds' if ok else 'not'}" for ok, text in results) + ")")
+    return "; ".join(out)
+
+
 def _key(name: str) -> tuple[int, int]:
     table, case = name[1:].split("c")
     return int(table), int(case)
 
 
-def study(runs: Path) -> dict:
+def study(runs: Path, jobs: int = 0) -> dict:
+    """Verdicts of every comparison; with ``jobs`` > 0 the disagreeing ones are re-run with
+    each of :data:`OPTIONS` (missing runs made with ``jobs`` workers)."""
     names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B),
                    key=_key)
     summaries = {n: json.loads((run_dir(runs, n) / "summary_with_wall.json").read_text()) for n in names}
@@ -185,15 +229,17 @@ def study(runs: Path) -> dict:
             parts.append((ok, text, "" if ok else f"{' vs '.join(g)}: {cause(kind, vals, g)}"))
             rows.append(dict(ref=ref, kind=kind, cases=list(g), time=t, values=vals, holds=ok))
         held = sum(ok for ok, _, _ in parts)
+        failing = [g for g, (ok, _, _) in zip(groups, parts) if not ok]
         verdicts[ref] = dict(number=f"{note}: {held} of {len(parts)} hold — " + " | ".join(t for _, t, _ in parts),
                              verdict="agrees" if held == len(parts) else "disagrees",
-                             cause="; ".join(w for _, _, w in parts if w and not w.endswith(": ")))
+                             cause="; ".join(w for _, _, w in parts if w and not w.endswith(": ")),
+                             flip=sensitivity(runs, kind, failing, jobs) if failing and jobs else "")
     ok_a, text_a = every_case(runs, MODEL_A, stops, ("calcar",), "calcar resorption, Model A")
     ok_b, text_b = every_case(runs, MODEL_B, stops, ("calcar",), "Model B")
     d = verdicts["§6.2 d"]
     verdicts["§7.2 a"] = dict(number=f"{text_a}; {text_b}; stiffer stem: {d['verdict']} (§6.2 d)",
                               verdict="agrees" if ok_a and ok_b and d["verdict"] == "agrees" else "disagrees",
-                              cause=d["cause"])
+                              cause=d["cause"], flip=d.get("flip", ""))
     ok_ia, text_ia = every_case(runs, MODEL_A, stops, ("iface_med", "iface_lat"),
                                 "interface resorption medial and lateral, Model A")
     ok_ib, text_ib = every_case(runs, MODEL_B, stops, ("iface_med", "iface_lat"), "Model B")
@@ -202,9 +248,11 @@ def study(runs: Path) -> dict:
     verdicts["§7.2 b"] = dict(number=f"{text_ia}; {text_ib}; more with more coating: §6.2 f {coat[0]}, §6.3 c {coat[1]}",
                               verdict="agrees" if ok_ia and ok_ib and coat == ["agrees"] * 2 else "disagrees",
                               cause=(f"no site has detached by the stop in {', '.join(missing)} (interface "
-                                    "resorption is detachment: h below h_min)") if missing else "")
+                                    "resorption is detachment: h below h_min)") if missing else "",
+                              flip="; ".join(f"{r}: {verdicts[r]['flip']}" for r in ("§6.2 f", "§6.3 c")
+                                             if verdicts[r].get("flip")))
     verdicts["§6.4 b"] = dict(number=f"proximal (calcar) resorption: {text_a}",
-                              verdict="agrees" if ok_a else "disagrees", cause="")
+                              verdict="agrees" if ok_a else "disagrees", cause="", flip="")
     return dict(created=time.strftime("%Y-%m-%d %H:%M"), criteria=dict(similar_rel=SIMILAR_REL, floor=FLOOR),
                 runs={n: dict(status=s["status"], iterations=s["iterations"], time=s["time"],
                               reason=s.get("reason", "")) for n, s in summaries.items()},
@@ -216,10 +264,12 @@ def main(argv=None) -> None:
     ap.add_argument("--runs", default=str(ROOT / "runs" / "cases"), help="run directories (default runs/cases)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes for missing runs (default 2)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction" / "loop.json"))
+    ap.add_argument("--no-sensitivity", dest="sensitivity", action="store_false",
+                    help="do not re-run the disagreeing comparisons with each option of OPTIONS")
     a = ap.parse_args(argv)
     runs = Path(a.runs)
     ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"}), a.jobs)
-    data = study(runs)
+    data = study(runs, a.jobs if a.sensitivity else 0)
     Path(a.out).write_text(json.dumps(data, indent=1))
     for ref, v in data["verdicts"].items():
         print(f"{ref}: {v['verdict']} — {v['number']}")

@@ -344,8 +344,9 @@ def _loop(lines, loop) -> dict:
               "the earliest stop time of the cases it compares (tNcK: Table N case K). *Similar*: every resorption metric within "
               f"{c['similar_rel']:.0%} of the larger value or within {c['floor']['calcar']} mm² / "
               f"{c['floor']['iface_med']} mm. Claims about all cases judge each case at its own stop. "
-              "A disagreement's last column is what the numbers show behind it (no sensitivity run: "
-              "these runs are the shipped settings only).", "",
+              "A disagreement is re-run with each global-only option of issue 12 (τ_cap none, the "
+              "resorption interference rule) on all its cases; its last column says which flips it, and "
+              "what the shipped runs show behind it.", "",
               "| case | status | iterations | stop t |", "|---|---|---|---|"]
     for name, r in loop["runs"].items():
         lines.append(f"| {name} | {r['status']} | {r['iterations']} | {r['time']:.0f} |")
@@ -359,8 +360,11 @@ def _loop(lines, loop) -> dict:
                  one("{:.4f}", "hump_med", "hump_lat"), one("{:.2f}", "f_eff"), "yes" if row["holds"] else "no"]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
-    return {ref: dict(number=v["number"], verdict=v["verdict"],
-                      flip=("no sensitivity run; the numbers show: " + v["cause"]) if v.get("cause") else "")
+    def flip(v):
+        parts = [v["flip"]] if v.get("flip") else ["no sensitivity run"]
+        return "; ".join(parts + ([f"the shipped runs show: {v['cause']}"] if v.get("cause") else []))
+
+    return {ref: dict(number=v["number"], verdict=v["verdict"], flip=flip(v) if v["verdict"] != "agrees" else "")
             for ref, v in loop["verdicts"].items()}
 
 
