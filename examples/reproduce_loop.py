@@ -1,7 +1,7 @@
 """The dissertation's global-loop observations (§6.2–6.4, §7.2) at equal remodeling time,
 from the 26 shipped cases at their shipped settings.
 
-    python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2] [--no-sensitivity]
+    python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2] [--no-sensitivity] [--options ...]
                                       [--out docs/reproduction/loop.json]
 
 Runs each case of cases/table6..8 that has no finished run in ``--runs`` (as
@@ -54,10 +54,12 @@ COMPARISONS = (
     ("§7.2 c", "humps", [("t7c1", "t7c4"), ("t7c6", "t7c12"), ("t7c8", "t7c10")], "interference 0.01 vs 0.02 mm"),
 )
 OPTIONS = {  # the global-only choices of issue 12 a disagreement may depend on (case-file overrides)
-    "tau_cap none": {"interface.tau_cap_MPa": "none"},
     "interference resorption": {"interface.interference_rule": "resorption"},
+    "tau_cap none": {"interface.tau_cap_MPa": "none"},
 }
-"""Each disagreeing comparison is re-run with each option applied to all of its cases."""
+"""Each disagreeing comparison is re-run with each option applied to all of its cases
+(``--options`` chooses; τ_cap none costs ≈ 12 s per Model A iteration: its interlocked
+sites send most peak states to the reference solver)."""
 MODEL_A = tuple(f"t7c{k}" for k in range(1, 14))
 MODEL_B = tuple(f"t8c{k}" for k in range(1, 6))
 
@@ -188,11 +190,11 @@ def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
                       + (f"; not in {', '.join(none)}" if none else ""))
 
 
-def sensitivity(runs: Path, kind: str, groups, jobs: int) -> str:
+def sensitivity(runs: Path, kind: str, groups, jobs: int, options) -> str:
     """Which option of :data:`OPTIONS` makes every comparison of ``groups`` hold (each group
     at its own earliest stop time under that option)."""
     out = []
-    for option in OPTIONS:
+    for option in options:
         names = sorted({n for g in groups for n in g}, key=_key)
         ensure_runs(runs, names, jobs, option)
         base = runs / _slug(option)
@@ -213,9 +215,9 @@ def _key(name: str) -> tuple[int, int]:
     return int(table), int(case)
 
 
-def study(runs: Path, jobs: int = 0) -> dict:
-    """Verdicts of every comparison; with ``jobs`` > 0 the disagreeing ones are re-run with
-    each of :data:`OPTIONS` (missing runs made with ``jobs`` workers)."""
+def study(runs: Path, jobs: int = 1, options=()) -> dict:
+    """Verdicts of every comparison; the disagreeing ones re-run with each of ``options``
+    (names of :data:`OPTIONS`; missing runs made with ``jobs`` workers)."""
     names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B),
                    key=_key)
     summaries = {n: json.loads((run_dir(runs, n) / "summary_with_wall.json").read_text()) for n in names}
@@ -233,7 +235,7 @@ def study(runs: Path, jobs: int = 0) -> dict:
         verdicts[ref] = dict(number=f"{note}: {held} of {len(parts)} hold — " + " | ".join(t for _, t, _ in parts),
                              verdict="agrees" if held == len(parts) else "disagrees",
                              cause="; ".join(w for _, _, w in parts if w and not w.endswith(": ")),
-                             flip=sensitivity(runs, kind, failing, jobs) if failing and jobs else "")
+                             flip=sensitivity(runs, kind, failing, jobs, options) if failing and options else "")
     ok_a, text_a = every_case(runs, MODEL_A, stops, ("calcar",), "calcar resorption, Model A")
     ok_b, text_b = every_case(runs, MODEL_B, stops, ("calcar",), "Model B")
     d = verdicts["§6.2 d"]
@@ -265,11 +267,13 @@ def main(argv=None) -> None:
     ap.add_argument("--jobs", type=int, default=2, help="worker processes for missing runs (default 2)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "reproduction" / "loop.json"))
     ap.add_argument("--no-sensitivity", dest="sensitivity", action="store_false",
-                    help="do not re-run the disagreeing comparisons with each option of OPTIONS")
+                    help="do not re-run the disagreeing comparisons with the options")
+    ap.add_argument("--options", nargs="+", choices=sorted(OPTIONS), default=list(OPTIONS),
+                    help="options the disagreeing comparisons are re-run with (default: all)")
     a = ap.parse_args(argv)
     runs = Path(a.runs)
     ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"}), a.jobs)
-    data = study(runs, a.jobs if a.sensitivity else 0)
+    data = study(runs, a.jobs, a.options if a.sensitivity else ())
     Path(a.out).write_text(json.dumps(data, indent=1))
     for ref, v in data["verdicts"].items():
         print(f"{ref}: {v['verdict']} — {v['number']}")
