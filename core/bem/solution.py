@@ -143,15 +143,89 @@ def _nodal_tangential_derivative(disc, u):
 
 
 @njit(cache=True)
-def _to_local(M, Q):
+def _to_local(M, normals, tangents):
     """Columns of ``M`` (·, 2N) from global x/y to each node's local (n, t) components."""
     out = np.empty_like(M)
     for r in range(M.shape[0]):
-        for k in range(Q.shape[0]):
+        for k in range(normals.shape[0]):
             a, b = M[r, 2 * k], M[r, 2 * k + 1]
-            out[r, 2 * k] = a * Q[k, 0, 0] + b * Q[k, 1, 0]
-            out[r, 2 * k + 1] = a * Q[k, 0, 1] + b * Q[k, 1, 1]
+            out[r, 2 * k] = a * normals[k, 0] + b * normals[k, 1]
+            out[r, 2 * k + 1] = a * tangents[k, 0] + b * tangents[k, 1]
     return out
+
+
+@njit(cache=True)
+def _columns(M, idx):
+    """``M[:, idx]`` in Fortran order, the layout numpy's fancy indexing gives (BLAS sums
+    a matrix-vector product in an order that depends on it)."""
+    return np.asfortranarray(M[:, idx])
+
+
+@njit(cache=True)
+def _linear_system(H, G, normals, tangents, known, vals, corner_cols, ca, cb, up, null):
+    """The square system ``S z = r`` of the unknowns and the columns ``cols`` they fill.
+
+    ``known`` (2N,) flags the local (n, t) components with prescribed displacement, ``vals``
+    (2N,) their prescribed local values (mm or MPa). The unknowns are u where it is not
+    prescribed, else t; a shared corner (rows ``ca``, ``cb``; ``corner_cols`` their four
+    columns each) replaces its unknown-u columns by the columns of ``w`` in
+    ``u = up + null @ w`` and drops the equations of ``cb``. The products are those of the
+    former numpy code, with its memory layouts (the same bits).
+    """
+    Hl, Gl = _to_local(H, normals, tangents), _to_local(G, normals, tangents)
+    kn, unk = np.nonzero(known)[0], np.nonzero(~known)[0]
+    rhs = _columns(Gl, unk) @ vals[unk] - _columns(Hl, kn) @ vals[kn]
+    keep_cols = np.ones(known.size, np.bool_)
+    keep_rows = np.ones(known.size, np.bool_)
+    extra = np.zeros((known.size, null.shape[1]))
+    if ca.size:
+        ck = corner_cols[known[corner_cols]]
+        rhs += _columns(Hl, ck) @ vals[ck]  # their u enters through up
+        keep_cols[corner_cols[~known[corner_cols]]] = False
+        Hab = np.empty((known.size, 2 * ca.size))
+        for c in range(ca.size):
+            for i in range(2):
+                Hab[:, 2 * c + i] = H[:, 2 * ca[c] + i] + H[:, 2 * cb[c] + i]
+                keep_rows[2 * cb[c] + i] = False
+        rhs -= Hab @ up.ravel()
+        if null.shape[1]:
+            extra = Hab @ null
+    cols, rows = np.nonzero(keep_cols)[0], np.nonzero(keep_rows)[0]
+    S = np.empty((rows.size, cols.size + extra.shape[1]))
+    for r in range(rows.size):
+        i = rows[r]
+        for c in range(cols.size):
+            j = cols[c]
+            S[r, c] = -Gl[i, j] if known[j] else Hl[i, j]
+        for c in range(extra.shape[1]):
+            S[r, cols.size + c] = extra[i, c]
+    return S, rhs[rows], cols
+
+
+@njit(cache=True)
+def _nodal_fields(z, cols, normals, tangents, known, vals, ca, cb, up, null):
+    """Global x/y displacement and traction (N, 2 each) from the solved unknowns ``z``."""
+    n = normals.shape[0]
+    x = np.zeros(2 * n)
+    x[cols] = z[:cols.size]
+    u = np.empty((n, 2))
+    t = np.empty((n, 2))
+    for k in range(n):
+        ul, tl = np.empty(2), np.empty(2)
+        for c in range(2):
+            j = 2 * k + c
+            ul[c], tl[c] = (vals[j], x[j]) if known[j] else (x[j], vals[j])
+        for i in range(2):
+            u[k, i] = normals[k, i] * ul[0] + tangents[k, i] * ul[1]
+            t[k, i] = normals[k, i] * tl[0] + tangents[k, i] * tl[1]
+    if ca.size:
+        shared = up.copy()
+        if null.shape[1]:
+            shared += (null @ np.ascontiguousarray(z[cols.size:])).reshape(-1, 2)
+        for c in range(ca.size):
+            u[ca[c]] = shared[c]
+            u[cb[c]] = shared[c]
+    return u, t
 
 
 @njit(cache=True)
@@ -228,41 +302,16 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     _check_material(E, nu)
     disc = discretise(mesh)
     H, G = assemble_discretisation(disc, E, nu)
-    n = disc.n_nodes
-    # local frame columns Q_k = [n_k, t_k]: global = Q · local
-    Q = np.stack([disc.normals, disc.tangents], -1)  # (N, 2 [global], 2 [local])
-    Hl, Gl = _to_local(H, Q), _to_local(G, Q)
-    known_u = disc.u_known.ravel()
-    vals = disc.bc_values.ravel()
-    A = np.where(known_u[None, :], -Gl, Hl)
-    rhs = Gl[:, ~known_u] @ vals[~known_u] - Hl[:, known_u] @ vals[known_u]
-    # shared corners: one displacement u = u_p + null·w for both copies, one row block
-    keep_cols = np.ones(2 * n, bool)
-    keep_rows = np.ones(2 * n, bool)
-    if disc.corner_pairs:
-        ca, cb = np.array(disc.corner_pairs).T
-        cols = np.stack([2 * ca, 2 * ca + 1, 2 * cb, 2 * cb + 1], -1).ravel()
-        kn = known_u[cols]
-        rhs += Hl[:, cols[kn]] @ vals[cols[kn]]  # their u enters through u_p instead
-        keep_cols[cols[~kn]] = False
-        H3 = H.reshape(2 * n, n, 2)
-        Hab = (H3[:, ca] + H3[:, cb]).reshape(2 * n, -1)  # (2N, 2K)
-        rhs -= Hab @ disc.corner_up.ravel()
-        keep_rows[np.stack([2 * cb, 2 * cb + 1], -1).ravel()] = False
-        A = np.concatenate([A[:, keep_cols], Hab @ disc.corner_null], axis=1)[keep_rows]
-        rhs = rhs[keep_rows]
     _check_supported(disc)
-    z = np.linalg.solve(A, rhs)
-    x = np.zeros(2 * n)
-    x[keep_cols] = z[: int(keep_cols.sum())]
-    u_loc = np.where(known_u, vals, x).reshape(n, 2)
-    t_loc = np.where(known_u, x, vals).reshape(n, 2)
-    u = np.einsum("kjc,kc->kj", Q, u_loc)
-    t = np.einsum("kjc,kc->kj", Q, t_loc)
-    if disc.corner_pairs:
-        shared = disc.corner_up + (disc.corner_null @ z[int(keep_cols.sum()):]).reshape(-1, 2)
-        u[ca] = shared
-        u[cb] = shared
+    pairs = np.array(disc.corner_pairs, np.int64).reshape(-1, 2)
+    ca, cb = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+    corner_cols = np.stack([2 * ca, 2 * ca + 1, 2 * cb, 2 * cb + 1], -1).ravel()
+    known, vals = disc.u_known.ravel(), disc.bc_values.ravel()
+    S, rhs, cols = _linear_system(H, G, disc.normals, disc.tangents, known, vals, corner_cols,
+                                  ca, cb, disc.corner_up, disc.corner_null)
+    z = np.linalg.solve(S, rhs)  # numpy's LAPACK: scipy's (numba's) differs in the last bits
+    u, t = _nodal_fields(z, cols, disc.normals, disc.tangents, known, vals, ca, cb,
+                         disc.corner_up, disc.corner_null)
 
     duds = _nodal_tangential_derivative(disc, u)
     stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
