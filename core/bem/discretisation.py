@@ -31,6 +31,7 @@ import functools
 
 import attrs
 import numpy as np
+from numba import njit
 
 from .mesh import Mesh
 
@@ -140,7 +141,10 @@ def _topology(plan: tuple[int, ...]):
     n_el = e_offset
     e_all = np.concatenate([np.repeat(np.arange(n_el), 3), out[2]])
     xi_all = np.concatenate([np.tile([-1.0, 0.0, 1.0], n_el), out[3]])
-    out = out + (e_all, xi_all)
+    # junctions: last node of segment k, first node of segment k + 1
+    starts = np.array([sl.start for sl in slices])
+    junctions = (np.array([sl.stop - 1 for sl in slices]), np.roll(starts, -1))
+    out = out + (e_all, xi_all) + junctions
     for arr in out:
         arr.setflags(write=False)
     return out + (tuple(slices),)
@@ -149,7 +153,7 @@ def _topology(plan: tuple[int, ...]):
 def discretise(mesh: Mesh) -> Discretisation:
     """Build nodes, elements, collocation points and local conditions for ``mesh``."""
     plan = tuple(seg.n_elements for seg in mesh.segments)
-    (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all,
+    (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all, ja, jb,
      slices) = _topology(plan)
     params = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
     jac = 0.5 * (np.abs(params[:, 4] * params[:, 6]) + np.linalg.norm(params[:, 2:4], axis=1))
@@ -172,28 +176,19 @@ def discretise(mesh: Mesh) -> Discretisation:
     for seg, sl in zip(mesh.segments, slices):
         u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
 
-    pairs, ups, nulls = [], [], []
+    shared, ups, nulls, widths = _shared_corners(normals, tangents, u_known, values, ja, jb)
+    sel = np.nonzero(shared)[0]
+    a = ja[sel]
     colloc_elem, colloc_xi, colloc_on = colloc_elem0, colloc_xi0.copy(), colloc_on0.copy()
-    ends = [i for sl in slices for i in (sl.start, sl.stop - 1)]
-    frames = (normals[ends].tolist(), tangents[ends].tolist(), u_known[ends].tolist(),
-              values[ends].tolist())
-    for k, sl in enumerate(slices):
-        a, b = sl.stop - 1, slices[(k + 1) % len(slices)].start
-        shared = _shared_corner(*frames, 2 * k + 1, 2 * ((k + 1) % len(slices)))
-        if shared is None:
-            continue
-        pairs.append((a, b))
-        ups.append(shared[0])
-        nulls.append(shared[1])
-        colloc_on[a] = True
-        colloc_xi[a] = 1.0  # the corner itself, end of the last element of segment k
-        cp[a] = nodes[a]
+    colloc_on[a] = True
+    colloc_xi[a] = 1.0  # the corner itself, end of the last element of its segment
+    cp[a] = nodes[a]
     return Discretisation(
         nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac, table=table,
         segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
         colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
-        u_known=u_known, bc_values=values, corner_pairs=tuple(pairs),
-        corner_up=np.array(ups).reshape(-1, 2), corner_null=_block_diag(nulls),
+        u_known=u_known, bc_values=values, corner_pairs=tuple(zip(a.tolist(), jb[sel].tolist())),
+        corner_up=ups[sel], corner_null=_block_diag([nulls[j, :, :widths[j]] for j in sel]),
     )
 
 
@@ -207,11 +202,12 @@ def _block_diag(blocks):
     return out
 
 
-def _shared_corner(normals, tangents, u_known, values, a, b):
-    """``(u_p, null)`` if corner copies a, b can share one displacement, else None.
+@njit(cache=True)
+def _shared_corners(normals, tangents, u_known, values, ja, jb):
+    """Which junctions (copies ``ja[j]``, ``jb[j]``) can share one displacement u = u_p + null·w.
 
-    ``normals``, ``tangents``, ``u_known``, ``values``: per-node rows as Python lists
-    (this runs for every junction of every mesh: plain floats are faster than numpy here).
+    Returns ``(shared (J,), u_p (J, 2), null (J, 2, 2), width (J,))``: the null-space basis of
+    junction j is ``null[j, :, :width[j]]``.
 
     Sharing needs exactly two unknowns at the corner (its one collocation point gives two
     equations): the free directions of the shared displacement plus the traction
@@ -219,32 +215,49 @@ def _shared_corner(normals, tangents, u_known, values, a, b):
     for free/loaded–anything-but-doubly-supported corners; e.g. a roller beside a fixed
     side, two fixed sides or two collinear rollers keep independent copies with off-node
     collocation (their displacement is prescribed anyway, or their extra traction unknown
-    needs the second equation).
+    needs the second equation).  Inconsistent prescribed displacements keep them apart too.
     """
-    rows, vals = [], []
-    for node in (a, b):
-        for c, d in enumerate((normals[node], tangents[node])):
-            if u_known[node][c]:
-                rows.append((d[0], d[1]))
-                vals.append(values[node][c])
-    if not rows:
-        return np.zeros(2), np.eye(2)
-    # rows are unit vectors: rank 2 iff some row is not parallel to the first
-    (d1x, d1y), v1 = rows[0], vals[0]
-    cross = [abs(d1x * dy - d1y * dx) for dx, dy in rows]
-    k = max(range(len(cross)), key=cross.__getitem__)
-    rank = 2 if cross[k] > 1e-8 else 1
-    if (2 - rank) + len(rows) != 2:
-        return None
-    if rank == 2:
-        (dkx, dky), vk = rows[k], vals[k]
-        det = d1x * dky - d1y * dkx
-        up = np.array([(v1 * dky - d1y * vk) / det, (d1x * vk - v1 * dkx) / det])
-        null = np.zeros((2, 0))
-    else:
-        up = v1 * np.array([d1x, d1y])
-        null = np.array([[-d1y], [d1x]])
-    resid = max(abs(dx * up[0] + dy * up[1] - v) for (dx, dy), v in zip(rows, vals))
-    if resid > 1e-9 * (1.0 + max(abs(v) for v in vals)):
-        return None  # inconsistent prescribed displacements: keep the copies apart
-    return up, null
+    J = ja.size
+    shared = np.zeros(J, np.bool_)
+    ups = np.zeros((J, 2))
+    nulls = np.zeros((J, 2, 2))
+    widths = np.zeros(J, np.int64)
+    rows = np.empty((4, 2))
+    vals = np.empty(4)
+    for j in range(J):
+        m = 0  # the prescribed displacement components of both copies: direction, value
+        for node in (ja[j], jb[j]):
+            for c in range(2):
+                if u_known[node, c]:
+                    d = normals[node] if c == 0 else tangents[node]
+                    rows[m, 0], rows[m, 1], vals[m] = d[0], d[1], values[node, c]
+                    m += 1
+        if m == 0:
+            shared[j], widths[j] = True, 2
+            nulls[j, 0, 0] = nulls[j, 1, 1] = 1.0
+            continue
+        # rows are unit vectors: rank 2 iff some row is not parallel to the first
+        d1x, d1y, v1 = rows[0, 0], rows[0, 1], vals[0]
+        k, best = 0, -1.0
+        for i in range(m):
+            cross = abs(d1x * rows[i, 1] - d1y * rows[i, 0])
+            if cross > best:
+                k, best = i, cross
+        rank = 2 if best > 1e-8 else 1
+        if (2 - rank) + m != 2:
+            continue
+        if rank == 2:
+            dkx, dky, vk = rows[k, 0], rows[k, 1], vals[k]
+            det = d1x * dky - d1y * dkx
+            up0, up1 = (v1 * dky - d1y * vk) / det, (d1x * vk - v1 * dkx) / det
+        else:
+            up0, up1 = v1 * d1x, v1 * d1y
+            nulls[j, 0, 0], nulls[j, 1, 0], widths[j] = -d1y, d1x, 1
+        resid, vmax = 0.0, 0.0
+        for i in range(m):
+            resid = max(resid, abs(rows[i, 0] * up0 + rows[i, 1] * up1 - vals[i]))
+            vmax = max(vmax, abs(vals[i]))
+        if resid <= 1e-9 * (1.0 + vmax):
+            shared[j] = True
+            ups[j, 0], ups[j, 1] = up0, up1
+    return shared, ups, nulls, widths

@@ -87,19 +87,6 @@ class Solution:
         return interior_stress(self.disc, p, self.displacement, self.traction, self.E, self.nu)
 
 
-def _stress_from_boundary(t, duds, nrm, tan, E, nu):
-    """Boundary stress (K, 3) from traction and tangential displacement derivative (plane strain)."""
-    s_nn = np.einsum("ki,ki->k", t, nrm)
-    s_nt = np.einsum("ki,ki->k", t, tan)
-    e_tt = np.einsum("ki,ki->k", duds, tan)
-    s_tt = E / (1.0 - nu * nu) * e_tt + nu / (1.0 - nu) * s_nn
-    n, s = nrm, tan
-    sxx = s_nn * n[:, 0] ** 2 + s_tt * s[:, 0] ** 2 + 2.0 * s_nt * n[:, 0] * s[:, 0]
-    syy = s_nn * n[:, 1] ** 2 + s_tt * s[:, 1] ** 2 + 2.0 * s_nt * n[:, 1] * s[:, 1]
-    sxy = s_nn * n[:, 0] * n[:, 1] + s_tt * s[:, 0] * s[:, 1] + s_nt * (n[:, 0] * s[:, 1] + n[:, 1] * s[:, 0])
-    return np.stack([sxx, syy, sxy], -1)
-
-
 _D5 = np.array([
     [-25, 48, -36, 16, -3], [-3, -10, 18, -6, 1], [1, -8, 0, 8, -1], [-1, 6, -18, 10, 3], [3, -16, 36, -48, 25],
 ]) / 12.0
@@ -127,19 +114,40 @@ def _stencils(plan: tuple[int, ...]):
     return np.concatenate(idx), np.concatenate(wts)
 
 
-def _nodal_tangential_derivative(disc, u):
-    """du/ds at the nodes (N, 2) from the nodal values of each segment.
+def _boundary_stress(disc, u, t, E, nu):
+    """Boundary stress (N, 3: σxx, σyy, σxy, MPa) at the nodes from traction and du/ds.
 
     The nodes of a segment are equally spaced in arc length (equal elements, exact
     geometry), so du/ds is the derivative of the quartic through five consecutive nodes
     (centred where possible, one-sided at the segment ends): nodal values are O(h³)
     accurate and the quartic does not add the O(h²) error of differentiating one
-    quadratic element.  Segments of one element use their quadratic.
+    quadratic element.  Segments of one element use their quadratic.  σ_tt follows from
+    the tangential strain by plane-strain Hooke.
     """
     plan = tuple((sl.stop - sl.start - 1) // 2 for sl in disc.segment_slices)
     idx, wts = _stencils(plan)
     h = disc.jac[disc.colloc_elem]  # node spacing in arc length, per node
-    return np.einsum("nw,nwi->ni", wts, u[idx]) / h[:, None]
+    return _stress_from_boundary(t, u, idx, wts, h, disc.normals, disc.tangents, float(E), float(nu))
+
+
+@njit(cache=True)
+def _stress_from_boundary(t, u, idx, wts, h, nrm, tan, E, nu):
+    """Stress (N, 3) from traction t and du/ds = Σ_w wts·u[idx] / h (plane strain)."""
+    out = np.empty((t.shape[0], 3))
+    for k in range(t.shape[0]):
+        d0, d1 = 0.0, 0.0
+        for w in range(idx.shape[1]):
+            d0 += wts[k, w] * u[idx[k, w], 0]
+            d1 += wts[k, w] * u[idx[k, w], 1]
+        d0, d1 = d0 / h[k], d1 / h[k]
+        n0, n1, s0, s1 = nrm[k, 0], nrm[k, 1], tan[k, 0], tan[k, 1]
+        s_nn = t[k, 0] * n0 + t[k, 1] * n1
+        s_nt = t[k, 0] * s0 + t[k, 1] * s1
+        s_tt = E / (1.0 - nu * nu) * (d0 * s0 + d1 * s1) + nu / (1.0 - nu) * s_nn
+        out[k, 0] = s_nn * (n0 * n0) + s_tt * (s0 * s0) + 2.0 * s_nt * n0 * s0
+        out[k, 1] = s_nn * (n1 * n1) + s_tt * (s1 * s1) + 2.0 * s_nt * n1 * s1
+        out[k, 2] = s_nn * n0 * n1 + s_tt * s0 * s1 + s_nt * (n0 * s1 + n1 * s0)
+    return out
 
 
 @njit(cache=True)
@@ -313,8 +321,7 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     u, t = _nodal_fields(z, cols, disc.normals, disc.tangents, known, vals, ca, cb,
                          disc.corner_up, disc.corner_null)
 
-    duds = _nodal_tangential_derivative(disc, u)
-    stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
+    stress = _boundary_stress(disc, u, t, E, nu)
     for arr in (disc.nodes, disc.normals, disc.tangents, u, t, stress):
         arr.setflags(write=False)
     return Solution(
