@@ -236,15 +236,33 @@ def _nodal_fields(z, cols, normals, tangents, known, vals, ca, cb, up, null):
     return u, t
 
 
+CLEARLY_SUPPORTED = 1e-3
+"""A margin σ/√K above this is settled by a Cholesky test of the Gram matrix (no SVD)."""
+
+
 @njit(cache=True)
-def _rigid_body_margin(u_known, normals, tangents, nodes):
-    """Smallest singular value (/√K) of the K prescribed components' response to the rigid
-    motions (a_x, a_y, ω): zero when some rigid-body motion is left free."""
+def _positive_definite_3(g, shift):
+    """Is the symmetric 3×3 ``g − shift·I`` positive definite (Cholesky pivots > 0)?"""
+    l00 = g[0, 0] - shift
+    if not l00 > 0.0:
+        return False
+    l10, l20 = g[1, 0] / l00, g[2, 0] / l00
+    l11 = g[1, 1] - shift - l10 * g[1, 0]
+    if not l11 > 0.0:
+        return False
+    l21 = (g[2, 1] - l20 * g[1, 0]) / l11
+    return g[2, 2] - shift - l20 * g[2, 0] - l21 * l21 * l11 > 0.0
+
+
+@njit(cache=True)
+def _rigid_body_supported(u_known, normals, tangents, nodes, tol):
+    """Is the smallest singular value (/√K) of the K prescribed components' response to the
+    rigid motions (a_x, a_y, ω) at least ``tol`` (zero when some rigid motion is free)?"""
     K = 0
     for i in range(u_known.shape[0]):
         K += u_known[i, 0] + u_known[i, 1]
     if K < 3:
-        return 0.0
+        return False
     size = max(nodes[:, 0].max() - nodes[:, 0].min(), nodes[:, 1].max() - nodes[:, 1].min())
     M = np.empty((K, 3))
     r = 0
@@ -256,12 +274,15 @@ def _rigid_body_margin(u_known, normals, tangents, nodes):
                 M[r, 0], M[r, 1] = dx, dy
                 M[r, 2] = (dy * nodes[i, 0] - dx * nodes[i, 1]) / size
                 r += 1
-    return np.linalg.svd(M, full_matrices=False)[1][-1] / np.sqrt(K)
+    # λ_min(MᵀM / K) = (σ_min/√K)²: a clear margin needs no SVD
+    if tol <= CLEARLY_SUPPORTED and _positive_definite_3(M.T @ M / K, CLEARLY_SUPPORTED ** 2):
+        return True
+    return np.linalg.svd(M, full_matrices=False)[1][-1] / np.sqrt(K) >= tol
 
 
 def _check_supported(disc):
     """Raise unless the prescribed displacement components exclude all rigid-body motions."""
-    if _rigid_body_margin(disc.u_known, disc.normals, disc.tangents, disc.nodes) < 1e-8:
+    if not _rigid_body_supported(disc.u_known, disc.normals, disc.tangents, disc.nodes, 1e-8):
         raise ValueError(
             "BEM problem is not supported against rigid-body motion: prescribe displacement "
             "components (Roller, Fixed, Displacement) that block both translations and the rotation"

@@ -55,18 +55,17 @@ def _moved_end(moved, neighbour, at_start):
 def _move_surface(model, cell, run, nodes, normals, u, dt, main=None):
     """Moved nodes of one surface; ``main`` is the moved main front (None: this is it)."""
     moved = nodes + smooth_increments(u[:, None] * dt * normals, SMOOTHING)
-    start = _moved_end(moved, cell[run.before], True)
     end = _moved_end(moved, cell[run.after], False)
     if main is None:
         # A stays on the symmetry line x = 0, and by symmetry the front crosses it
-        # perpendicularly: zero slope at A (one-sided quadratic, dy/dx = 0)
-        y_a = (4.0 * moved[1, 1] - moved[2, 1]) / 3.0 if len(moved) >= 3 else start[1]
-        start = np.array([0.0, y_a])
+        # perpendicularly: zero slope at A (one-sided quadratic through ≥ 3 nodes, dy/dx = 0)
+        start = np.array([0.0, (4.0 * moved[1, 1] - moved[2, 1]) / 3.0])
         end = np.asarray(model.slide_to_wall(end), float)
     else:
         # an extra surface's ends must stay on their own stretch of the neighbouring
         # segments (the neighbour's full line/circle reaches past B, into the slot mouth...)
         place = local_member(model, "place_surface_end")
+        start = _moved_end(moved, cell[run.before], True)
         start = np.asarray(place(run.name, cell[run.before].name, start, main), float)
         end = np.asarray(place(run.name, cell[run.after].name, end, main), float)
     moved[0], moved[-1] = start, end
