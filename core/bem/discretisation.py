@@ -28,11 +28,13 @@ Nodal interpolation stays continuous within a segment.
 from __future__ import annotations
 
 import functools
+import math
 
 import attrs
 import numpy as np
 from numba import njit
 
+from .integration import element_point
 from .mesh import Mesh
 
 __all__ = ["Discretisation", "discretise", "shape", "END_COLLOCATION"]
@@ -55,7 +57,7 @@ class Discretisation:
     tangents: np.ndarray  # (N, 2) direction of travel
     elem_nodes: np.ndarray  # (E, 3) node rows of each element
     jac: np.ndarray  # (E,) ds/dξ, constant on each element (mm)
-    # (10, E) constants of the exact element map (see _geometry_table); rows 0–6 are the
+    # (10, E) constants of the exact element map (see _element_table); rows 0–6 are the
     # element parameters of geometry.element_map: base x, y, lin x, y, radius, θ0, Δθ
     table: np.ndarray
     segment_slices: tuple[slice, ...]
@@ -83,16 +85,47 @@ class Discretisation:
         return _geometry(self.table, elem, xi)
 
 
-def _geometry_table(params, jac):
-    """(10, E) per-element constants of the exact element map (lines and arcs at once).
+@njit(cache=True)
+def _element_table(params):
+    """Jacobians ds/dξ (E,) and the (10, E) constants of the exact element map.
 
     ``params`` (E, 7): base x, y; lin x, y; radius; θ0; Δθ (``Curve.element_params``).
     Rows: those seven, then ½·radius·Δθ/J and ½·lin x, y/J — the point is
     ``base + radius·(cos θ, sin θ) + s·lin`` at ``θ = θ0 + s·Δθ``, ``s = (ξ+1)/2``.
     """
-    return np.ascontiguousarray(np.column_stack([
-        params, 0.5 * params[:, 4] * params[:, 6] / jac, 0.5 * params[:, 2:4] / jac[:, None],
-    ]).T)
+    E = params.shape[0]
+    jac = np.empty(E)
+    table = np.empty((10, E))
+    for e in range(E):
+        p = params[e]
+        jac[e] = 0.5 * (abs(p[4] * p[6]) + math.sqrt(p[2] * p[2] + p[3] * p[3]))
+        table[:7, e] = p
+        table[7, e] = 0.5 * p[4] * p[6] / jac[e]
+        table[8, e] = 0.5 * p[2] / jac[e]
+        table[9, e] = 0.5 * p[3] / jac[e]
+    return jac, table
+
+
+@njit(cache=True)
+def _node_frames(table, e_all, xi_all, rows, n_nodes):
+    """Nodes, unit tangents and outward normals (n_nodes, 2 each) at the (element, ξ)
+    pairs of the element nodes (the first ``rows.size``, scattered to node ``rows``), and
+    the points of the remaining pairs (the collocation points)."""
+    m = rows.size
+    nodes = np.zeros((n_nodes, 2))
+    tangents = np.zeros((n_nodes, 2))
+    normals = np.zeros((n_nodes, 2))
+    cp = np.empty((e_all.size - m, 2))
+    for k in range(e_all.size):
+        x, y, nx, ny = element_point(table, e_all[k], xi_all[k])
+        if k < m:
+            i = rows[k]
+            nodes[i, 0], nodes[i, 1] = x, y
+            normals[i, 0], normals[i, 1] = nx, ny
+            tangents[i, 0], tangents[i, 1] = -ny, nx
+        else:
+            cp[k - m, 0], cp[k - m, 1] = x, y
+    return nodes, tangents, normals, cp
 
 
 def _geometry(table, elem, xi):
@@ -156,20 +189,10 @@ def discretise(mesh: Mesh) -> Discretisation:
     (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all, ja, jb,
      slices) = _topology(plan)
     params = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
-    jac = 0.5 * (np.abs(params[:, 4] * params[:, 6]) + np.linalg.norm(params[:, 2:4], axis=1))
-    n_nodes = slices[-1].stop
-
+    jac, table = _element_table(params)
     # node coordinates and frames (exact on the curve) and collocation points, one pass
-    n_el = len(elem_nodes)
-    table = _geometry_table(params, jac)
-    x, t, nrm = _geometry(table, e_all, xi_all)
-    m = 3 * n_el
-    nodes = np.zeros((n_nodes, 2))
-    tangents = np.zeros((n_nodes, 2))
-    normals = np.zeros((n_nodes, 2))
-    rows = elem_nodes.ravel()
-    nodes[rows], tangents[rows], normals[rows] = x[:m], t[:m], nrm[:m]
-    cp = x[m:]
+    n_nodes = slices[-1].stop
+    nodes, tangents, normals, cp = _node_frames(table, e_all, xi_all, elem_nodes.ravel(), n_nodes)
 
     u_known = np.zeros((n_nodes, 2), bool)
     values = np.zeros((n_nodes, 2))
