@@ -158,23 +158,21 @@ def scatter_block(G, H, p, nodes3, blk, skip_h_node):
 
 
 @njit(cache=True, inline="always")
-def _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize, sx, sw):
-    """The quadrature rule of the pair (point (px, py), element ``e``) by its tier.
-
-    Writes the ξ of the points into ``xs`` and their weights in arc length (× J) into ``ws``;
-    returns ``(n, q0)``: the point count and, for a regular tier, the offset of its rule in
-    the concatenated tier rules ``gx`` (−1 for a graded subdivision).
-    """
-    J = jac[e]
+def _tier(table, jac, e, px, py, lower):
+    """The tier of the pair (point (px, py), element ``e``) by its distance: the index of its
+    regular Gauss rule, or −1 for a graded subdivision; and the closest ξ and distance (mm)."""
     xi_star, dist = _project(table, e, px, py)
-    rho = dist / (2.0 * J)
+    rho = dist / (2.0 * jac[e])
     for k in range(lower.size):
         if rho >= lower[k]:
-            q0, n = goff[k], gsize[k]
-            for q in range(n):
-                xs[q] = gx[q0 + q]
-                ws[q] = gw[q0 + q] * J
-            return n, q0
+            return k, xi_star, dist
+    return -1, xi_star, dist
+
+
+@njit(cache=True, inline="always")
+def _graded_rule(xs, ws, buf, J, xi_star, dist, sx, sw):
+    """Points ξ (into ``xs``) and arc-length weights (× J, into ``ws``) of the graded
+    subdivision about ``xi_star`` for a point at ``dist`` (mm); returns their count."""
     nb = graded_into(buf, xi_star, dist / J, 1.0)
     n = 0
     for i in range(nb - 1):
@@ -184,13 +182,14 @@ def _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize, s
             xs[n] = mid + half * sx[q]
             ws[n] = half * sw[q] * J
             n += 1
-    return n, -1
+    return n
 
 
 @njit(cache=True)
 def _regular_into(G, H, points, skip, table, jac, elem_nodes, nu, mu,
                   lower, gx, gw, goff, gsize, sx, sw):
     M, E = points.shape[0], table.shape[1]
+    # geometry and weighted shape functions of every element at the regular tiers' points
     rule_x, rule_n, rule_wn = tier_geometry(table, jac, gx, gw)
     blk = np.empty((8, 3))
     buf = np.empty(MAX_BREAKPOINTS)
@@ -201,18 +200,17 @@ def _regular_into(G, H, points, skip, table, jac, elem_nodes, nu, mu,
         for e in range(E):
             if skip[p, e]:
                 continue
-            n, q0 = _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize,
-                               sx, sw)
+            k, xi_star, dist = _tier(table, jac, e, px, py, lower)
             blk[:] = 0.0
-            if q0 >= 0:  # a regular tier: geometry and weighted shape functions tabulated
-                for q in range(q0, q0 + n):
+            if k >= 0:
+                for q in range(goff[k], goff[k] + gsize[k]):
                     k8 = kelvin_ut_point(rule_x[e, q, 0] - px, rule_x[e, q, 1] - py,
                                          rule_n[e, q, 0], rule_n[e, q, 1], nu, mu)
                     for c in range(8):
                         for a in range(3):
                             blk[c, a] += k8[c] * rule_wn[e, q, a]
             else:
-                for q in range(n):
+                for q in range(_graded_rule(xs, ws, buf, jac[e], xi_star, dist, sx, sw)):
                     _add_ut(blk, table, e, xs[q], ws[q], px, py, nu, mu)
             scatter_block(G, H, p, elem_nodes[e], blk, -1)
 
@@ -268,9 +266,9 @@ def somigliana_point(rx, ry, nx, ny, tx, ty, ux, uy, nu, mu):
 
 
 @njit(cache=True, inline="always")
-def _add_somigliana(out, p, e, table, xi, wj, px, py, nodes3, disp, trac, u0, grad, s0, x0,
-                    nu, mu):
-    x, y, nx, ny = element_point(table, e, xi)
+def _add_somigliana(out, p, e, x, y, nx, ny, xi, wj, px, py, nodes3, disp, trac, u0, grad, s0,
+                    x0, nu, mu):
+    """Add the weighted integrand at the element point (x, y) (normal n, local ξ) to ``out[p]``."""
     n0 = 0.5 * xi * (xi - 1.0)
     n1 = 1.0 - xi * xi
     n2 = 0.5 * xi * (xi + 1.0)
@@ -294,6 +292,7 @@ def _add_somigliana(out, p, e, table, xi, wj, px, py, nodes3, disp, trac, u0, gr
 def _somigliana_sum(points, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
                     nu, mu, lower, gx, gw, goff, gsize, sx, sw):
     M, E = points.shape[0], table.shape[1]
+    rule_x, rule_n, _ = tier_geometry(table, jac, gx, gw)
     out = np.zeros((M, 3))
     buf = np.empty(MAX_BREAKPOINTS)
     xs = np.empty(MAX_BREAKPOINTS * sx.size)
@@ -301,11 +300,17 @@ def _somigliana_sum(points, table, jac, nodes3, disp, trac, u0, grad, s0, x0,
     for p in range(M):
         px, py = points[p, 0], points[p, 1]
         for e in range(E):
-            n, _ = _pair_rule(xs, ws, buf, table, jac, e, px, py, lower, gx, gw, goff, gsize,
-                              sx, sw)
-            for q in range(n):
-                _add_somigliana(out, p, e, table, xs[q], ws[q], px, py, nodes3, disp, trac,
-                                u0, grad, s0, x0, nu, mu)
+            k, xi_star, dist = _tier(table, jac, e, px, py, lower)
+            if k >= 0:
+                for q in range(goff[k], goff[k] + gsize[k]):
+                    _add_somigliana(out, p, e, rule_x[e, q, 0], rule_x[e, q, 1], rule_n[e, q, 0],
+                                    rule_n[e, q, 1], gx[q], gw[q] * jac[e], px, py, nodes3, disp,
+                                    trac, u0, grad, s0, x0, nu, mu)
+            else:
+                for q in range(_graded_rule(xs, ws, buf, jac[e], xi_star, dist, sx, sw)):
+                    x, y, nx, ny = element_point(table, e, xs[q])
+                    _add_somigliana(out, p, e, x, y, nx, ny, xs[q], ws[q], px, py, nodes3, disp,
+                                    trac, u0, grad, s0, x0, nu, mu)
     return out
 
 
