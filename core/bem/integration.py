@@ -232,6 +232,20 @@ def regular_into(G, H, disc, points, skip, nu, mu):
                   disc.table, disc.jac, disc.elem_nodes, float(nu), float(mu), *_RULES)
 
 
+@njit(cache=True, inline="always")
+def _somigliana_component(ti, tj, ei, ej, ui, uj, ni, nj, dg, te, ue, un, drdn, a, cd, cs, nu):
+    """One stress component ij of ``D t − S u`` (``dg`` = δ_ij; e = r/|r|)."""
+    eiej = ei * ej
+    d = cd * (a * (ti * ej + tj * ei - dg * te) + 2.0 * eiej * te)
+    s = cs * (
+        2.0 * drdn * (a * dg * ue + nu * (ui * ej + uj * ei) - 4.0 * eiej * ue)
+        + 2.0 * nu * (ni * ej + nj * ei) * ue
+        + a * (2.0 * un * eiej + nj * ui + ni * uj)
+        - (1.0 - 4.0 * nu) * un * dg
+    )
+    return d - s
+
+
 @njit(cache=True)
 def somigliana_point(rx, ry, nx, ny, tx, ty, ux, uy, nu, mu):
     """``Σ_k D_kij t_k − S_kij u_k`` (xx, yy, xy) at one field point: see :mod:`.kernels`."""
@@ -245,24 +259,9 @@ def somigliana_point(rx, ry, nx, ny, tx, ty, ux, uy, nu, mu):
     ue = ux * ex + uy * ey
     un = ux * nx + uy * ny
     drdn = ex * nx + ey * ny
-    res = np.empty(3)
-    for m in range(3):
-        if m == 0:
-            ti, tj, ei, ej, ui, uj, ni, nj, dg = tx, tx, ex, ex, ux, ux, nx, nx, 1.0
-        elif m == 1:
-            ti, tj, ei, ej, ui, uj, ni, nj, dg = ty, ty, ey, ey, uy, uy, ny, ny, 1.0
-        else:
-            ti, tj, ei, ej, ui, uj, ni, nj, dg = tx, ty, ex, ey, ux, uy, nx, ny, 0.0
-        eiej = ei * ej
-        d = cd * (a * (ti * ej + tj * ei - dg * te) + 2.0 * eiej * te)
-        s = cs * (
-            2.0 * drdn * (a * dg * ue + nu * (ui * ej + uj * ei) - 4.0 * eiej * ue)
-            + 2.0 * nu * (ni * ej + nj * ei) * ue
-            + a * (2.0 * un * eiej + nj * ui + ni * uj)
-            - (1.0 - 4.0 * nu) * un * dg
-        )
-        res[m] = d - s
-    return res[0], res[1], res[2]
+    return (_somigliana_component(tx, tx, ex, ex, ux, ux, nx, nx, 1.0, te, ue, un, drdn, a, cd, cs, nu),
+            _somigliana_component(ty, ty, ey, ey, uy, uy, ny, ny, 1.0, te, ue, un, drdn, a, cd, cs, nu),
+            _somigliana_component(tx, ty, ex, ey, ux, uy, nx, ny, 0.0, te, ue, un, drdn, a, cd, cs, nu))
 
 
 @njit(cache=True, inline="always")
