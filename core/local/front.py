@@ -118,15 +118,25 @@ def resample(points, n_nodes: int, oversample: int = 40) -> np.ndarray:
     the total chord dropped), sampled at ``oversample`` points per node for its arc
     length; its ends are kept exactly.
     """
-    points = np.asarray(points, float)
-    chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(points, axis=0).T))]
-    keep = np.r_[True, np.diff(chord) > 1e-12 * max(chord[-1], 1e-300)]
+    return _resample(np.ascontiguousarray(points, dtype=float), int(n_nodes), int(oversample))
+
+
+@njit(cache=True)
+def _resample(points, n_nodes, oversample):
+    K = points.shape[0]
+    chord = np.zeros(K)
+    for i in range(1, K):
+        chord[i] = chord[i - 1] + math.hypot(points[i, 0] - points[i - 1, 0],
+                                             points[i, 1] - points[i - 1, 1])
+    tol = 1e-12 * max(chord[K - 1], 1e-300)
+    keep = np.ones(K, np.bool_)
+    for i in range(1, K):
+        keep[i] = chord[i] - chord[i - 1] > tol
     if keep.sum() < 2:
         raise ValueError("front collapsed to a point")
-    dense = _natural_spline_dense(np.ascontiguousarray(points[keep]), chord[keep],
-                                  oversample * max(n_nodes, len(points)))
+    dense = _natural_spline_dense(points[keep], chord[keep], oversample * max(n_nodes, K))
     out = _equal_arc(dense, n_nodes)
-    out[0], out[-1] = points[0], points[-1]
+    out[0], out[-1] = points[0], points[K - 1]
     return out
 
 
