@@ -75,6 +75,7 @@ class Discretisation:
     corner_pairs: tuple[tuple[int, int], ...] = ()
     corner_up: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 2)))
     corner_null: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 0)))
+    corner_rows: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 2), np.int64))  # pairs (K, 2)
 
     @property
     def n_nodes(self) -> int:
@@ -212,6 +213,7 @@ def discretise(mesh: Mesh) -> Discretisation:
         colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
         u_known=u_known, bc_values=values, corner_pairs=tuple(zip(a.tolist(), jb[sel].tolist())),
         corner_up=ups[sel], corner_null=_block_diag([nulls[j, :, :widths[j]] for j in sel]),
+        corner_rows=np.stack([a, jb[sel]], -1),
     )
 
 

@@ -170,14 +170,14 @@ def _columns(M, idx):
 
 
 @njit(cache=True)
-def _linear_system(H, G, normals, tangents, known, vals, corner_cols, ca, cb, up, null):
+def _linear_system(H, G, normals, tangents, known, vals, corners, up, null):
     """The square system ``S z = r`` of the unknowns and the columns ``cols`` they fill.
 
     ``known`` (2N,) flags the local (n, t) components with prescribed displacement, ``vals``
     (2N,) their prescribed local values (mm or MPa). The unknowns are u where it is not
-    prescribed, else t; a shared corner (rows ``ca``, ``cb``; ``corner_cols`` their four
-    columns each) replaces its unknown-u columns by the columns of ``w`` in
-    ``u = up + null @ w`` and drops the equations of ``cb``. The products are those of the
+    prescribed, else t; a shared corner (node rows ``corners[c]`` = a, b) replaces the
+    unknown-u columns of both copies by the columns of ``w`` in ``u = up + null @ w`` and
+    drops the equations of b. The products are those of the
     former numpy code, with its memory layouts (the same bits).
     """
     Hl, Gl = _to_local(H, normals, tangents), _to_local(G, normals, tangents)
@@ -186,15 +186,20 @@ def _linear_system(H, G, normals, tangents, known, vals, corner_cols, ca, cb, up
     keep_cols = np.ones(known.size, np.bool_)
     keep_rows = np.ones(known.size, np.bool_)
     extra = np.zeros((known.size, null.shape[1]))
-    if ca.size:
+    K = corners.shape[0]
+    if K:
+        corner_cols = np.empty(4 * K, np.int64)
+        for c in range(K):
+            for m in range(4):  # x/y columns of a, then of b
+                corner_cols[4 * c + m] = 2 * corners[c, m // 2] + m % 2
         ck = corner_cols[known[corner_cols]]
         rhs += _columns(Hl, ck) @ vals[ck]  # their u enters through up
         keep_cols[corner_cols[~known[corner_cols]]] = False
-        Hab = np.empty((known.size, 2 * ca.size))
-        for c in range(ca.size):
+        Hab = np.empty((known.size, 2 * K))
+        for c in range(K):
             for i in range(2):
-                Hab[:, 2 * c + i] = H[:, 2 * ca[c] + i] + H[:, 2 * cb[c] + i]
-                keep_rows[2 * cb[c] + i] = False
+                Hab[:, 2 * c + i] = H[:, 2 * corners[c, 0] + i] + H[:, 2 * corners[c, 1] + i]
+                keep_rows[2 * corners[c, 1] + i] = False
         rhs -= Hab @ up.ravel()
         if null.shape[1]:
             extra = Hab @ null
@@ -211,7 +216,7 @@ def _linear_system(H, G, normals, tangents, known, vals, corner_cols, ca, cb, up
 
 
 @njit(cache=True)
-def _nodal_fields(z, cols, normals, tangents, known, vals, ca, cb, up, null):
+def _nodal_fields(z, cols, normals, tangents, known, vals, corners, up, null):
     """Global x/y displacement and traction (N, 2 each) from the solved unknowns ``z``."""
     n = normals.shape[0]
     x = np.zeros(2 * n)
@@ -226,13 +231,13 @@ def _nodal_fields(z, cols, normals, tangents, known, vals, ca, cb, up, null):
         for i in range(2):
             u[k, i] = normals[k, i] * ul[0] + tangents[k, i] * ul[1]
             t[k, i] = normals[k, i] * tl[0] + tangents[k, i] * tl[1]
-    if ca.size:
+    if corners.shape[0]:
         shared = up.copy()
         if null.shape[1]:
             shared += (null @ np.ascontiguousarray(z[cols.size:])).reshape(-1, 2)
-        for c in range(ca.size):
-            u[ca[c]] = shared[c]
-            u[cb[c]] = shared[c]
+        for c in range(corners.shape[0]):
+            u[corners[c, 0]] = shared[c]
+            u[corners[c, 1]] = shared[c]
     return u, t
 
 
@@ -332,14 +337,11 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     disc = discretise(mesh)
     H, G = assemble_discretisation(disc, E, nu)
     _check_supported(disc)
-    pairs = np.array(disc.corner_pairs, np.int64).reshape(-1, 2)
-    ca, cb = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
-    corner_cols = np.stack([2 * ca, 2 * ca + 1, 2 * cb, 2 * cb + 1], -1).ravel()
     known, vals = disc.u_known.ravel(), disc.bc_values.ravel()
-    S, rhs, cols = _linear_system(H, G, disc.normals, disc.tangents, known, vals, corner_cols,
-                                  ca, cb, disc.corner_up, disc.corner_null)
+    S, rhs, cols = _linear_system(H, G, disc.normals, disc.tangents, known, vals, disc.corner_rows,
+                                  disc.corner_up, disc.corner_null)
     z = np.linalg.solve(S, rhs)  # numpy's LAPACK: scipy's (numba's) differs in the last bits
-    u, t = _nodal_fields(z, cols, disc.normals, disc.tangents, known, vals, ca, cb,
+    u, t = _nodal_fields(z, cols, disc.normals, disc.tangents, known, vals, disc.corner_rows,
                          disc.corner_up, disc.corner_null)
 
     stress = _boundary_stress(disc, u, t, E, nu)
