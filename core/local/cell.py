@@ -14,6 +14,7 @@ import math
 
 import attrs
 import numpy as np
+from numba import njit
 
 from hipstab.core.bem import Arc, Line, Mesh, Segment
 from hipstab.core.protocols import MeshPlan
@@ -57,20 +58,32 @@ def build_mesh(cell, plan: MeshPlan) -> Mesh:
 
 def surface_state(solution, run: SurfaceRun):
     """(nodes, outward normals) of a remodeling surface (2·n + 1 rows) from a solution."""
-    nodes, normals = [], []
-    for k in range(run.first, run.last + 1):
-        sl = solution.segment_slices[k]
-        x, nv = solution.nodes[sl], solution.normals[sl]
-        if nodes:
-            normals[-1] = normals[-1] + nv[0]      # junction: average the two copies
-            nodes.extend(x[1:])
-            normals.extend(nv[1:])
-        else:
-            nodes.extend(x)
-            normals.extend(nv)
-    nodes, normals = np.array(nodes), np.array(normals)
-    normals /= np.linalg.norm(normals, axis=1)[:, None]
-    return nodes, normals
+    slices = solution.segment_slices[run.first:run.last + 1]
+    return _surface_rows(solution.nodes, solution.normals, np.array([sl.start for sl in slices]),
+                         np.array([sl.stop for sl in slices]))
+
+
+@njit(cache=True)
+def _surface_rows(nodes, normals, starts, stops):
+    """Rows ``starts[k]:stops[k]`` of consecutive segments joined: a junction (last row of
+    one, first of the next) once, its normal the normalised sum of the two copies."""
+    m = 1 + np.sum(stops - starts - 1)
+    x = np.empty((m, 2))
+    nv = np.empty((m, 2))
+    i = 0
+    for k in range(starts.size):
+        for r in range(starts[k], stops[k]):
+            if r == starts[k] and k > 0:  # junction: average the two copies
+                nv[i - 1, 0] += normals[r, 0]
+                nv[i - 1, 1] += normals[r, 1]
+                continue
+            x[i, 0], x[i, 1] = nodes[r, 0], nodes[r, 1]
+            nv[i, 0], nv[i, 1] = normals[r, 0], normals[r, 1]
+            i += 1
+    for i in range(m):
+        length = math.sqrt(nv[i, 0] * nv[i, 0] + nv[i, 1] * nv[i, 1])
+        nv[i, 0], nv[i, 1] = nv[i, 0] / length, nv[i, 1] / length
+    return x, nv
 
 
 def intersect_curve(point, direction, curve) -> np.ndarray | None:

@@ -43,6 +43,13 @@ def _outline(model, front, extras, wall, sx, sy):
     return model.outline(front, wall, sx, sy)
 
 
+def _velocity(stimulus, law, micromotion_mm):
+    """U of eq. 5 (mm per unit time), deposition scaled by eq. 6 under micromotion (without
+    it eq. 6 is the identity)."""
+    u = rate(stimulus, law)
+    return effective_rate(u, micromotion_mm, law.micromotion_critical_mm) if micromotion_mm else u
+
+
 def _moved_end(moved, neighbour, at_start):
     """Where the moved surface's end tangent line meets its neighbouring segment's curve."""
     p, q = (moved[0], moved[1]) if at_start else (moved[-1], moved[-2])
@@ -104,7 +111,7 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
         stimulus = stims[0]
         if status is not None:      # stopped after the last move: stimulus now on the final front
             break
-        us = [effective_rate(rate(s, law), micromotion_mm, law.micromotion_critical_mm) for s in stims]
+        us = [_velocity(s, law, micromotion_mm) for s in stims]
         u_max = max(float(np.max(np.abs(u))) for u in us)
         if t >= t_end:
             status = "time_limit"

@@ -24,9 +24,9 @@ def sample_points(nodes: np.ndarray, normals: np.ndarray, depth: float) -> np.nd
     pts = nodes - depth * normals
     for end, nxt in ((0, 1), (-1, -2)):
         t = nodes[nxt] - nodes[end]
-        t = t / np.linalg.norm(t)
-        reach = min(depth, 0.45 * float(np.linalg.norm(nodes[nxt] - nodes[end])))
-        pts[end] = nodes[end] + reach * t - depth * normals[end]
+        length = np.linalg.norm(t)
+        reach = min(depth, 0.45 * float(length))
+        pts[end] = nodes[end] + reach * (t / length) - depth * normals[end]
     return pts
 
 
