@@ -5,9 +5,11 @@ Usage (from the repository root)::
     python bench/database.py lookup                  # µs per site, vectorised over 64 sites
     python bench/database.py sample --plugin screw   # mean cost of one trajectory (random
                                                      # points of the 1 MPa grid) → full-build time
-    python bench/database.py full [--plugin screw --plugin bead]
+    python bench/database.py full [--plugin screw --plugin bead] [--reference DB]
                                                      # the real default 61×61×2 build, 2 workers:
-                                                     # wall time vs the 10-minute target
+                                                     # wall time vs the 3-minute target and the
+                                                     # old build; --reference: compare the built
+                                                     # store with DB (e.g. the cached one)
     python bench/database.py efficiency              # 1 → 2 workers on a real 7×7 sub-grid
     python bench/database.py error --db A.zarr [--db B.zarr] [--sites 24] [--on-grid]
                                                      # lookup vs direct simulation, mm
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -86,8 +89,11 @@ def bench_sample(args):
          full_build_2_workers_min_ideal=round(FULL_TRAJECTORIES * mean / 120, 1))
 
 
-TARGET_MIN = 10.0
-"""Full-build target per local model on this 2-core machine (issue 5)."""
+TARGET_MIN = 3.0
+"""Full-build target per local model on this 2-core machine (issue 12, item 5; issue 5: 10)."""
+
+OLD_FULL_S = {"screw": 658.0, "bead": 795.0}
+"""Full 61×61×2 builds on 2 workers before the speed-up (2026-12-15, code 15ba0ea), s."""
 
 
 def bench_full(args):
@@ -103,11 +109,18 @@ def bench_full(args):
             import zarr
 
             steps = int(np.asarray(zarr.open_group(str(Path(tmp) / "db.zarr"), mode="r")["steps"]).sum())
-        emit(bench="full_build", plugin=name, grid="61x61x2", workers=args.workers,
-             wall_s=round(wall, 1), wall_min=round(wall / 60, 2),
-             ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
-             workers_busy=round(res.task_seconds / (args.workers * wall), 3),
-             stored_steps=steps, statuses=res.statuses)
+            emit(bench="full_build", plugin=name, grid="61x61x2", workers=args.workers,
+                 wall_s=round(wall, 1), wall_min=round(wall / 60, 2),
+                 ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
+                 ratio_to_old=round(wall / OLD_FULL_S[name], 3) if name in OLD_FULL_S else None,
+                 workers_busy=round(res.task_seconds / (args.workers * wall), 3),
+                 stored_steps=steps, statuses=res.statuses, load_average=os.getloadavg())
+            for ref in args.reference or []:
+                if zarr.open_group(ref, mode="r").attrs["plugin"] == name:
+                    from database_diff import diff
+
+                    emit(bench="full_build_vs_reference", plugin=name, reference=ref,
+                         **diff(ref, str(Path(tmp) / "db.zarr")))
 
 
 def bench_efficiency(args):
@@ -177,6 +190,7 @@ def main(argv=None):
     s = sub.add_parser("full")
     s.add_argument("--plugin", action="append", help="default: screw and bead")
     s.add_argument("--workers", type=int, default=2)
+    s.add_argument("--reference", action="append", help="store to compare the build with")
     s.set_defaults(func=bench_full)
     s = sub.add_parser("efficiency")
     s.add_argument("--plugin", default="screw")
