@@ -114,6 +114,10 @@ def bench_full(args):
                  ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
                  ratio_to_old=round(wall / OLD_FULL_S[name], 3) if name in OLD_FULL_S else None,
                  workers_busy=round(res.task_seconds / (args.workers * wall), 3),
+                 # on a machine shared with other work the tasks' CPU time is the steadier
+                 # number: its share per worker is the wall time the build needs alone
+                 task_cpu_s=round(res.task_cpu_seconds, 1),
+                 cpu_per_worker_s=round(res.task_cpu_seconds / args.workers, 1),
                  stored_steps=steps, statuses=res.statuses, load_average=os.getloadavg())
             for ref in args.reference or []:
                 if zarr.open_group(ref, mode="r").attrs["plugin"] == name:

@@ -78,11 +78,12 @@ class ChunkReport:
     seconds: float
     statuses: tuple[tuple[str, int], ...]
     steps: int
+    cpu_seconds: float = 0.0  # CPU time of the task's thread (its wall time is ``seconds``)
 
 
 def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkReport:
     """Simulate and write one chunk (σx row ``row``, σy columns ``col0:col1``)."""
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.thread_time()
     root = zarr.open_group(spec.path, mode="r+")
     sx = float(root["sigma_x"][row])
     sy = np.asarray(root["sigma_y"][col0:col1])
@@ -138,7 +139,7 @@ def compute_chunk(spec: BuildSpec, row: int, col0: int, col1: int) -> ChunkRepor
     inverse = {v: k for k, v in STATUS_CODES.items()}
     return ChunkReport(row, col0, int(status.size), time.perf_counter() - start,
                        tuple((inverse[int(n)], int(c)) for n, c in zip(names, counts)),
-                       int(steps.sum()))
+                       int(steps.sum()), time.thread_time() - cpu_start)
 
 
 def _sign_even(name: str) -> bool:
@@ -198,6 +199,7 @@ class BuildResult:
     task_seconds: float
     statuses: dict[str, int]
     problems: tuple[str, ...] = ()
+    task_cpu_seconds: float = 0.0
 
 
 def prepare_store(path: Path, ident: dict, grid: StressGrid, times: TimeGrid, h_init,
@@ -297,11 +299,12 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                      mirror_symmetric(model, simulate, grid, settings))
     total = len(chunk_slices(grid.n, grid.n, min(chunk_y, grid.n)))
     statuses: dict[str, int] = {}
-    task_seconds = 0.0
+    task_seconds = task_cpu_seconds = 0.0
 
     def record(rep: ChunkReport):
-        nonlocal task_seconds
+        nonlocal task_seconds, task_cpu_seconds
         task_seconds += rep.seconds
+        task_cpu_seconds += rep.cpu_seconds
         for name, count in rep.statuses:
             statuses[name] = statuses.get(name, 0) + count
 
@@ -345,7 +348,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                 finally:
                     cl.cancel(futures)
     return BuildResult(path, total, len(pending), repaired, time.perf_counter() - started,
-                       task_seconds, statuses, tuple(problems))
+                       task_seconds, statuses, tuple(problems), task_cpu_seconds)
 
 
 def time_grid_from_attrs(grid_attrs: dict) -> TimeGrid:
