@@ -329,15 +329,16 @@ def _uniform_states(points, table, jac, nodes3, disp, trac, E, nu):
         tx, ty = -ny, nx
         N = (0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0))
         dN = (xi - 0.5, -2.0 * xi, xi + 0.5)
-        u = np.zeros(2)
-        t = np.zeros(2)
-        du = np.zeros(2)
+        u0x = u0y = t0x = t0y = du0x = du0y = 0.0
         for a in range(3):
             k = nodes3[e, a]
-            for c in range(2):
-                u[c] += N[a] * disp[k, c]
-                t[c] += N[a] * trac[k, c]
-                du[c] += dN[a] * disp[k, c] / jac[e]
+            u0x += N[a] * disp[k, 0]
+            u0y += N[a] * disp[k, 1]
+            t0x += N[a] * trac[k, 0]
+            t0y += N[a] * trac[k, 1]
+            du0x += dN[a] * disp[k, 0] / jac[e]
+            du0y += dN[a] * disp[k, 1] / jac[e]
+        u, t, du = (u0x, u0y), (t0x, t0y), (du0x, du0y)
         # boundary stress from traction and tangential strain (plane strain Hooke)
         s_nn = t[0] * nx + t[1] * ny
         s_nt = t[0] * tx + t[1] * ty
