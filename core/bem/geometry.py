@@ -16,8 +16,8 @@ __all__ = ["Line", "Arc"]
 
 
 def _point(value) -> tuple[float, float]:
-    x, y = (float(v) for v in value)
-    return (x, y)
+    x, y = value
+    return (float(x), float(y))
 
 
 def _finite(instance, attribute, value):

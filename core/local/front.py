@@ -21,7 +21,8 @@ COLLINEAR_TOL = 1e-7
 
 def arc_through(p0, p1, p2) -> Arc | Line:
     """The circular arc from ``p0`` through ``p1`` to ``p2`` (a Line when collinear)."""
-    (x0, y0), (x1, y1), (x2, y2) = ((float(p[0]), float(p[1])) for p in (p0, p1, p2))
+    x0, y0, x1, y1 = float(p0[0]), float(p0[1]), float(p1[0]), float(p1[1])
+    x2, y2 = float(p2[0]), float(p2[1])
     ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x0, y2 - y0   # a = p1 − p0, b = chord p2 − p0
     cross = bx * ay - by * ax
     if abs(cross) <= COLLINEAR_TOL * (bx * bx + by * by):
@@ -33,7 +34,7 @@ def arc_through(p0, p1, p2) -> Arc | Line:
     uy = (ax * bb - bx * aa) / d
     cx, cy = x0 + ux, y0 + uy
     r = math.hypot(ux, uy)
-    a0, a1, a2 = (math.atan2(y - cy, x - cx) for x, y in ((x0, y0), (x1, y1), (x2, y2)))
+    a0, a1, a2 = math.atan2(y0 - cy, x0 - cx), math.atan2(y1 - cy, x1 - cx), math.atan2(y2 - cy, x2 - cx)
     two_pi = 2.0 * math.pi
     sweep = (a2 - a0) % two_pi
     if (a1 - a0) % two_pi < sweep:        # p1 lies on the counter-clockwise way round
