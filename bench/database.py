@@ -4,7 +4,8 @@ Usage (from the repository root)::
 
     python bench/database.py lookup                  # µs per site, vectorised over 64 sites
     python bench/database.py sample --plugin screw   # mean cost of one trajectory (random
-                                                     # points of the 1 MPa grid) → full-build time
+                                                     # points of the 1 MPa grid; wall and CPU
+                                                     # time, CPU ms per step) → full-build time
     python bench/database.py full [--plugin screw --plugin bead] [--reference DB]
                                                      # the real default 61×61×2 build, 2 workers:
                                                      # wall time vs the 3-minute target and the
@@ -72,19 +73,26 @@ def bench_sample(args):
     model = get_registry().local_model(args.plugin)()
     rng = np.random.default_rng(args.seed)
     grid = StressGrid(step=1.0).values
-    times, statuses = [], {}
+    times, cpu, steps, statuses = [], [], 0, {}
+    simulate(model, 0.0, -10.0, float(model.h_min), args.wall, LocalSettings(max_steps=2))  # compile
     for _ in range(args.points):
         sx, sy = rng.choice(grid), rng.choice(grid)
         for h0 in model.initial_ingrowths:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = simulate(model, float(sx), float(sy), float(h0), args.wall, LocalSettings(),
                            t_end=1e6)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+            steps += res.steps
             statuses[res.status] = statuses.get(res.status, 0) + 1
     mean = float(np.mean(times))
     emit(bench="trajectory_cost", plugin=args.plugin, trajectories=len(times),
          mean_s=round(mean, 3), median_s=round(float(np.median(times)), 3),
          max_s=round(float(np.max(times)), 3), statuses=statuses,
+         # CPU time: the steadier number on a machine shared with other work
+         mean_cpu_s=round(float(np.mean(cpu)), 3),
+         cpu_ms_per_step=round(1e3 * float(np.sum(cpu)) / max(steps, 1), 3),
+         load_average=os.getloadavg(),
          full_build_1_worker_min=round(FULL_TRAJECTORIES * mean / 60, 1),
          full_build_2_workers_min_ideal=round(FULL_TRAJECTORIES * mean / 120, 1))
 
