@@ -177,8 +177,8 @@ def _linear_system(H, G, normals, tangents, known, vals, corners, up, null):
     (2N,) their prescribed local values (mm or MPa). The unknowns are u where it is not
     prescribed, else t; a shared corner (node rows ``corners[c]`` = a, b) replaces the
     unknown-u columns of both copies by the columns of ``w`` in ``u = up + null @ w`` and
-    drops the equations of b. The products are those of the
-    former numpy code, with its memory layouts (the same bits).
+    drops the equations of b. The right-hand side is summed by BLAS over column blocks in
+    Fortran order, the layout of the numpy code this replaced: the same sums, bit for bit.
     """
     Hl, Gl = _to_local(H, normals, tangents), _to_local(G, normals, tangents)
     kn, unk = np.nonzero(known)[0], np.nonzero(~known)[0]
@@ -224,13 +224,12 @@ def _nodal_fields(z, cols, normals, tangents, known, vals, corners, up, null):
     u = np.empty((n, 2))
     t = np.empty((n, 2))
     for k in range(n):
-        ul, tl = np.empty(2), np.empty(2)
-        for c in range(2):
-            j = 2 * k + c
-            ul[c], tl[c] = (vals[j], x[j]) if known[j] else (x[j], vals[j])
+        j, m = 2 * k, 2 * k + 1  # local normal, tangential component
+        un, tn = (vals[j], x[j]) if known[j] else (x[j], vals[j])
+        ut, tt = (vals[m], x[m]) if known[m] else (x[m], vals[m])
         for i in range(2):
-            u[k, i] = normals[k, i] * ul[0] + tangents[k, i] * ul[1]
-            t[k, i] = normals[k, i] * tl[0] + tangents[k, i] * tl[1]
+            u[k, i] = normals[k, i] * un + tangents[k, i] * ut
+            t[k, i] = normals[k, i] * tn + tangents[k, i] * tt
     if corners.shape[0]:
         shared = up.copy()
         if null.shape[1]:
