@@ -95,6 +95,29 @@ def test_unsupported_problem_rejected():
         solve(mesh, E, NU)
 
 
+def test_rigid_body_check_fast_path_agrees_with_the_singular_value():
+    """The Cholesky test that settles clear margins agrees with the SVD margin it skips."""
+    from hipstab.core.bem.solution import CLEARLY_SUPPORTED, _positive_definite_3, _rigid_body_supported
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        m = rng.normal(size=(6, 3)) * rng.uniform(0.0, 2.0, 3)
+        gram = m.T @ m / 6
+        clear = np.linalg.svd(m, compute_uv=False)[-1] / np.sqrt(6) > CLEARLY_SUPPORTED * (1 + 1e-9)
+        assert _positive_definite_3(gram, CLEARLY_SUPPORTED ** 2) == clear or abs(
+            np.linalg.svd(m, compute_uv=False)[-1] / np.sqrt(6) - CLEARLY_SUPPORTED) < 1e-9
+    # rollers on a square (off the midpoints, so the rotation is blocked): supported (fast
+    # path); a roller point on one side only: not (SVD)
+    nrm = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    tan = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    pts = np.array([[0.2, 0.0], [1.0, 0.3], [0.7, 1.0], [0.0, 0.6]])  # off the side midpoints
+    rollers = np.array([[True, False]] * 4)
+    assert _rigid_body_supported(rollers, nrm, tan, pts, 1e-8)
+    one_side = np.zeros((4, 2), bool)
+    one_side[0, 0] = True
+    assert not _rigid_body_supported(one_side, nrm, tan, pts, 1e-8)
+
+
 def test_material_validated():
     with pytest.raises(ValueError):
         solve(rectangle(1, 1, 1, 1), -1.0, 0.3)
