@@ -201,30 +201,42 @@ def discretise(mesh: Mesh) -> Discretisation:
         u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
 
     shared, ups, nulls, widths = _shared_corners(normals, tangents, u_known, values, ja, jb)
-    sel = np.nonzero(shared)[0]
-    a = ja[sel]
-    colloc_elem, colloc_xi, colloc_on = colloc_elem0, colloc_xi0.copy(), colloc_on0.copy()
-    colloc_on[a] = True
-    colloc_xi[a] = 1.0  # the corner itself, end of the last element of its segment
-    cp[a] = nodes[a]
+    colloc_xi, colloc_on = colloc_xi0.copy(), colloc_on0.copy()
+    corner_rows, corner_up, corner_null = _corner_layout(shared, ups, nulls, widths, ja, jb, nodes,
+                                                         cp, colloc_xi, colloc_on)
     return Discretisation(
         nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac, table=table,
         segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
-        colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
-        u_known=u_known, bc_values=values, corner_pairs=tuple(zip(a.tolist(), jb[sel].tolist())),
-        corner_up=ups[sel], corner_null=_block_diag([nulls[j, :, :widths[j]] for j in sel]),
-        corner_rows=np.stack([a, jb[sel]], -1),
+        colloc_elem=colloc_elem0, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
+        u_known=u_known, bc_values=values,
+        corner_pairs=tuple(tuple(r) for r in corner_rows.tolist()), corner_up=corner_up,
+        corner_null=corner_null, corner_rows=corner_rows,
     )
 
 
-def _block_diag(blocks):
-    """Block-diagonal (2K, Σ k) matrix of (2, k) blocks."""
-    out = np.zeros((2 * len(blocks), sum(b.shape[1] for b in blocks)))
+@njit(cache=True)
+def _corner_layout(shared, ups, nulls, widths, ja, jb, nodes, cp, colloc_xi, colloc_on):
+    """The shared corners of :func:`_shared_corners`: node rows (K, 2), stacked u_p (K, 2)
+    and block-diagonal null-space bases (2K, Σ width); each is collocated at the corner
+    itself, the end of the last element of its segment (``cp``, ``colloc_xi``,
+    ``colloc_on`` updated in place)."""
+    sel = np.nonzero(shared)[0]
+    K = sel.size
+    rows = np.empty((K, 2), np.int64)
+    up = np.empty((K, 2))
+    null = np.zeros((2 * K, widths[sel].sum()))
     col = 0
-    for c, b in enumerate(blocks):
-        out[2 * c: 2 * c + 2, col: col + b.shape[1]] = b
-        col += b.shape[1]
-    return out
+    for c in range(K):
+        j = sel[c]
+        a = ja[j]
+        rows[c, 0], rows[c, 1] = a, jb[j]
+        up[c] = ups[j]
+        null[2 * c:2 * c + 2, col:col + widths[j]] = nulls[j, :, :widths[j]]
+        col += widths[j]
+        colloc_on[a] = True
+        colloc_xi[a] = 1.0
+        cp[a] = nodes[a]
+    return rows, up, null
 
 
 @njit(cache=True)
