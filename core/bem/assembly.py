@@ -80,9 +80,11 @@ def _singular_setup(disc):
         logterm = np.where(off, np.log((1.0 - xic) / (1.0 + xic)), 0.0)
     subtracted = np.sum(wt0 / (xi - xic[:, None]), axis=1)  # the jacobian cancels
     scal = np.where(off, logterm - subtracted, 0.0)
+    skip = np.zeros((disc.n_nodes, len(disc.elem_nodes)), bool)  # pairs left to these rules
+    skip[p, e] = True
     out = dict(p=p, e=e, xic=xic, a=a, ell0=ell0, shape_l=shape_l, xi=xi, wt0=wt0,
                shape_q=shape(xi), lg=np.log(1.0 / np.tile(eta_g, 2)), off=off, scal=scal,
-               Nc=shape(xic))
+               Nc=shape(xic), skip=skip)
     if len(_SETUP_CACHE) > 64:
         _SETUP_CACHE.clear()
     _SETUP_CACHE[key] = out
@@ -148,15 +150,12 @@ def assemble_discretisation(disc: Discretisation, E: float, nu: float):
     """H and G (each (2N, 2N)) of a discretised boundary; see :func:`assemble`."""
     mu = E / (2.0 * (1.0 + nu))
     n = disc.n_nodes
-    n_el = len(disc.elem_nodes)
     setup = _singular_setup(disc)
     sp, se = setup["p"], setup["e"]
-    skip = np.zeros((n, n_el), bool)
-    skip[sp, se] = True
 
     G = np.zeros((2 * n, 2 * n))
     H = np.zeros((2 * n, 2 * n))
-    regular_into(G, H, disc, disc.colloc_points, skip, nu, mu)
+    regular_into(G, H, disc, disc.colloc_points, setup["skip"], nu, mu)
     c = setup
     _singular_into(G, H, disc.colloc_points, disc.table, disc.jac, disc.elem_nodes, sp, se,
                    c["xic"], c["a"], c["ell0"], c["shape_l"], c["xi"], c["wt0"], c["shape_q"],
