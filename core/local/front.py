@@ -47,7 +47,8 @@ def element_curves(nodes: np.ndarray) -> list[Arc | Line]:
     nodes = np.asarray(nodes, float)
     if len(nodes) < 3 or len(nodes) % 2 == 0:
         raise ValueError(f"a front needs 2n+1 >= 3 nodes, got {len(nodes)}")
-    return [arc_through(nodes[k], nodes[k + 1], nodes[k + 2]) for k in range(0, len(nodes) - 2, 2)]
+    pts = nodes.tolist()
+    return [arc_through(pts[k], pts[k + 1], pts[k + 2]) for k in range(0, len(pts) - 2, 2)]
 
 
 @njit(cache=True)
