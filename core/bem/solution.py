@@ -166,7 +166,11 @@ def _to_local(M, normals, tangents):
 def _columns(M, idx):
     """``M[:, idx]`` in Fortran order, the layout numpy's fancy indexing gives (BLAS sums
     a matrix-vector product in an order that depends on it)."""
-    return np.asfortranarray(M[:, idx])
+    out = np.empty((idx.size, M.shape[0])).T
+    for r in range(M.shape[0]):
+        for c in range(idx.size):
+            out[r, c] = M[r, idx[c]]
+    return out
 
 
 @njit(cache=True)
