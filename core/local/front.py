@@ -144,12 +144,19 @@ def _resample(points, n_nodes, oversample):
 
 def smooth_increments(d: np.ndarray, weight: float) -> np.ndarray:
     """Light 3-point smoothing of nodal moves (ends untouched); damps saw-tooth modes."""
-    d = np.asarray(d, float).copy()
-    if weight <= 0 or len(d) < 3:
+    d = np.array(d, dtype=float)
+    return _smooth(d.reshape(len(d), -1), float(weight)).reshape(d.shape)
+
+
+@njit(cache=True)
+def _smooth(d, weight):
+    if weight <= 0 or d.shape[0] < 3:
         return d
-    inner = 0.5 * (d[:-2] + d[2:])
-    d[1:-1] = (1.0 - weight) * d[1:-1] + weight * inner
-    return d
+    out = d.copy()
+    for i in range(1, d.shape[0] - 1):
+        for c in range(d.shape[1]):
+            out[i, c] = (1.0 - weight) * d[i, c] + weight * (0.5 * (d[i - 1, c] + d[i + 1, c]))
+    return out
 
 
 def length(nodes) -> float:
