@@ -4,10 +4,13 @@ Usage (from the repository root)::
 
     python bench/database.py lookup                  # µs per site, vectorised over 64 sites
     python bench/database.py sample --plugin screw   # mean cost of one trajectory (random
-                                                     # points of the 1 MPa grid) → full-build time
-    python bench/database.py full [--plugin screw --plugin bead]
+                                                     # points of the 1 MPa grid; wall and CPU
+                                                     # time, CPU ms per step) → full-build time
+    python bench/database.py full [--plugin screw --plugin bead] [--reference DB]
                                                      # the real default 61×61×2 build, 2 workers:
-                                                     # wall time vs the 10-minute target
+                                                     # wall time vs the 3-minute target and the
+                                                     # old build; --reference: compare the built
+                                                     # store with DB (e.g. the cached one)
     python bench/database.py efficiency              # 1 → 2 workers on a real 7×7 sub-grid
     python bench/database.py error --db A.zarr [--db B.zarr] [--sites 24] [--on-grid]
                                                      # lookup vs direct simulation, mm
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -69,25 +73,35 @@ def bench_sample(args):
     model = get_registry().local_model(args.plugin)()
     rng = np.random.default_rng(args.seed)
     grid = StressGrid(step=1.0).values
-    times, statuses = [], {}
+    times, cpu, steps, statuses = [], [], 0, {}
+    simulate(model, 0.0, -10.0, float(model.h_min), args.wall, LocalSettings(max_steps=2))  # compile
     for _ in range(args.points):
         sx, sy = rng.choice(grid), rng.choice(grid)
         for h0 in model.initial_ingrowths:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             res = simulate(model, float(sx), float(sy), float(h0), args.wall, LocalSettings(),
                            t_end=1e6)
             times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+            steps += res.steps
             statuses[res.status] = statuses.get(res.status, 0) + 1
     mean = float(np.mean(times))
     emit(bench="trajectory_cost", plugin=args.plugin, trajectories=len(times),
          mean_s=round(mean, 3), median_s=round(float(np.median(times)), 3),
          max_s=round(float(np.max(times)), 3), statuses=statuses,
+         # CPU time: the steadier number on a machine shared with other work
+         mean_cpu_s=round(float(np.mean(cpu)), 3),
+         cpu_ms_per_step=round(1e3 * float(np.sum(cpu)) / max(steps, 1), 3),
+         load_average=os.getloadavg(),
          full_build_1_worker_min=round(FULL_TRAJECTORIES * mean / 60, 1),
          full_build_2_workers_min_ideal=round(FULL_TRAJECTORIES * mean / 120, 1))
 
 
-TARGET_MIN = 10.0
-"""Full-build target per local model on this 2-core machine (issue 5)."""
+TARGET_MIN = 3.0
+"""Full-build target per local model on this 2-core machine (issue 12, item 5; issue 5: 10)."""
+
+OLD_FULL_S = {"screw": 658.0, "bead": 795.0}
+"""Full 61×61×2 builds on 2 workers before the speed-up (2026-12-15, code 15ba0ea), s."""
 
 
 def bench_full(args):
@@ -103,11 +117,22 @@ def bench_full(args):
             import zarr
 
             steps = int(np.asarray(zarr.open_group(str(Path(tmp) / "db.zarr"), mode="r")["steps"]).sum())
-        emit(bench="full_build", plugin=name, grid="61x61x2", workers=args.workers,
-             wall_s=round(wall, 1), wall_min=round(wall / 60, 2),
-             ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
-             workers_busy=round(res.task_seconds / (args.workers * wall), 3),
-             stored_steps=steps, statuses=res.statuses)
+            emit(bench="full_build", plugin=name, grid="61x61x2", workers=args.workers,
+                 wall_s=round(wall, 1), wall_min=round(wall / 60, 2),
+                 ratio_to_target=round(wall / 60 / TARGET_MIN, 3),
+                 ratio_to_old=round(wall / OLD_FULL_S[name], 3) if name in OLD_FULL_S else None,
+                 workers_busy=round(res.task_seconds / (args.workers * wall), 3),
+                 # on a machine shared with other work the tasks' CPU time is the steadier
+                 # number: its share per worker is the wall time the build needs alone
+                 task_cpu_s=round(res.task_cpu_seconds, 1),
+                 cpu_per_worker_s=round(res.task_cpu_seconds / args.workers, 1),
+                 stored_steps=steps, statuses=res.statuses, load_average=os.getloadavg())
+            for ref in args.reference or []:
+                if zarr.open_group(ref, mode="r").attrs["plugin"] == name:
+                    from database_diff import diff
+
+                    emit(bench="full_build_vs_reference", plugin=name, reference=ref,
+                         **diff(ref, str(Path(tmp) / "db.zarr")))
 
 
 def bench_efficiency(args):
@@ -177,6 +202,7 @@ def main(argv=None):
     s = sub.add_parser("full")
     s.add_argument("--plugin", action="append", help="default: screw and bead")
     s.add_argument("--workers", type=int, default=2)
+    s.add_argument("--reference", action="append", help="store to compare the build with")
     s.set_defaults(func=bench_full)
     s = sub.add_parser("efficiency")
     s.add_argument("--plugin", default="screw")

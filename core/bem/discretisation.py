@@ -28,10 +28,13 @@ Nodal interpolation stays continuous within a segment.
 from __future__ import annotations
 
 import functools
+import math
 
 import attrs
 import numpy as np
+from numba import njit
 
+from .integration import element_point
 from .mesh import Mesh
 
 __all__ = ["Discretisation", "discretise", "shape", "END_COLLOCATION"]
@@ -54,7 +57,7 @@ class Discretisation:
     tangents: np.ndarray  # (N, 2) direction of travel
     elem_nodes: np.ndarray  # (E, 3) node rows of each element
     jac: np.ndarray  # (E,) ds/dξ, constant on each element (mm)
-    # (10, E) constants of the exact element map (see _geometry_table); rows 0–6 are the
+    # (10, E) constants of the exact element map (see _element_table); rows 0–6 are the
     # element parameters of geometry.element_map: base x, y, lin x, y, radius, θ0, Δθ
     table: np.ndarray
     segment_slices: tuple[slice, ...]
@@ -72,6 +75,7 @@ class Discretisation:
     corner_pairs: tuple[tuple[int, int], ...] = ()
     corner_up: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 2)))
     corner_null: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 0)))
+    corner_rows: np.ndarray = attrs.field(factory=lambda: np.zeros((0, 2), np.int64))  # pairs (K, 2)
 
     @property
     def n_nodes(self) -> int:
@@ -82,16 +86,47 @@ class Discretisation:
         return _geometry(self.table, elem, xi)
 
 
-def _geometry_table(params, jac):
-    """(10, E) per-element constants of the exact element map (lines and arcs at once).
+@njit(cache=True)
+def _element_table(params):
+    """Jacobians ds/dξ (E,) and the (10, E) constants of the exact element map.
 
     ``params`` (E, 7): base x, y; lin x, y; radius; θ0; Δθ (``Curve.element_params``).
     Rows: those seven, then ½·radius·Δθ/J and ½·lin x, y/J — the point is
     ``base + radius·(cos θ, sin θ) + s·lin`` at ``θ = θ0 + s·Δθ``, ``s = (ξ+1)/2``.
     """
-    return np.ascontiguousarray(np.column_stack([
-        params, 0.5 * params[:, 4] * params[:, 6] / jac, 0.5 * params[:, 2:4] / jac[:, None],
-    ]).T)
+    E = params.shape[0]
+    jac = np.empty(E)
+    table = np.empty((10, E))
+    for e in range(E):
+        p = params[e]
+        jac[e] = 0.5 * (abs(p[4] * p[6]) + math.sqrt(p[2] * p[2] + p[3] * p[3]))
+        table[:7, e] = p
+        table[7, e] = 0.5 * p[4] * p[6] / jac[e]
+        table[8, e] = 0.5 * p[2] / jac[e]
+        table[9, e] = 0.5 * p[3] / jac[e]
+    return jac, table
+
+
+@njit(cache=True)
+def _node_frames(table, e_all, xi_all, rows, n_nodes):
+    """Nodes, unit tangents and outward normals (n_nodes, 2 each) at the (element, ξ)
+    pairs of the element nodes (the first ``rows.size``, scattered to node ``rows``), and
+    the points of the remaining pairs (the collocation points)."""
+    m = rows.size
+    nodes = np.zeros((n_nodes, 2))
+    tangents = np.zeros((n_nodes, 2))
+    normals = np.zeros((n_nodes, 2))
+    cp = np.empty((e_all.size - m, 2))
+    for k in range(e_all.size):
+        x, y, nx, ny = element_point(table, e_all[k], xi_all[k])
+        if k < m:
+            i = rows[k]
+            nodes[i, 0], nodes[i, 1] = x, y
+            normals[i, 0], normals[i, 1] = nx, ny
+            tangents[i, 0], tangents[i, 1] = -ny, nx
+        else:
+            cp[k - m, 0], cp[k - m, 1] = x, y
+    return nodes, tangents, normals, cp
 
 
 def _geometry(table, elem, xi):
@@ -140,7 +175,10 @@ def _topology(plan: tuple[int, ...]):
     n_el = e_offset
     e_all = np.concatenate([np.repeat(np.arange(n_el), 3), out[2]])
     xi_all = np.concatenate([np.tile([-1.0, 0.0, 1.0], n_el), out[3]])
-    out = out + (e_all, xi_all)
+    # junctions: last node of segment k, first node of segment k + 1
+    starts = np.array([sl.start for sl in slices])
+    junctions = (np.array([sl.stop - 1 for sl in slices]), np.roll(starts, -1))
+    out = out + (e_all, xi_all) + junctions
     for arr in out:
         arr.setflags(write=False)
     return out + (tuple(slices),)
@@ -149,69 +187,64 @@ def _topology(plan: tuple[int, ...]):
 def discretise(mesh: Mesh) -> Discretisation:
     """Build nodes, elements, collocation points and local conditions for ``mesh``."""
     plan = tuple(seg.n_elements for seg in mesh.segments)
-    (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all,
+    (elem_nodes, elem_segment, colloc_elem0, colloc_xi0, colloc_on0, e_all, xi_all, ja, jb,
      slices) = _topology(plan)
     params = np.array([r for seg in mesh.segments for r in seg.curve.element_params(seg.n_elements)])
-    jac = 0.5 * (np.abs(params[:, 4] * params[:, 6]) + np.linalg.norm(params[:, 2:4], axis=1))
-    n_nodes = slices[-1].stop
-
+    jac, table = _element_table(params)
     # node coordinates and frames (exact on the curve) and collocation points, one pass
-    n_el = len(elem_nodes)
-    table = _geometry_table(params, jac)
-    x, t, nrm = _geometry(table, e_all, xi_all)
-    m = 3 * n_el
-    nodes = np.zeros((n_nodes, 2))
-    tangents = np.zeros((n_nodes, 2))
-    normals = np.zeros((n_nodes, 2))
-    rows = elem_nodes.ravel()
-    nodes[rows], tangents[rows], normals[rows] = x[:m], t[:m], nrm[:m]
-    cp = x[m:]
+    n_nodes = slices[-1].stop
+    nodes, tangents, normals, cp = _node_frames(table, e_all, xi_all, elem_nodes.ravel(), n_nodes)
 
     u_known = np.zeros((n_nodes, 2), bool)
     values = np.zeros((n_nodes, 2))
     for seg, sl in zip(mesh.segments, slices):
         u_known[sl], values[sl] = seg.bc.local(normals[sl], tangents[sl])
 
-    pairs, ups, nulls = [], [], []
-    colloc_elem, colloc_xi, colloc_on = colloc_elem0, colloc_xi0.copy(), colloc_on0.copy()
-    ends = [i for sl in slices for i in (sl.start, sl.stop - 1)]
-    frames = (normals[ends].tolist(), tangents[ends].tolist(), u_known[ends].tolist(),
-              values[ends].tolist())
-    for k, sl in enumerate(slices):
-        a, b = sl.stop - 1, slices[(k + 1) % len(slices)].start
-        shared = _shared_corner(*frames, 2 * k + 1, 2 * ((k + 1) % len(slices)))
-        if shared is None:
-            continue
-        pairs.append((a, b))
-        ups.append(shared[0])
-        nulls.append(shared[1])
-        colloc_on[a] = True
-        colloc_xi[a] = 1.0  # the corner itself, end of the last element of segment k
-        cp[a] = nodes[a]
+    shared, ups, nulls, widths = _shared_corners(normals, tangents, u_known, values, ja, jb)
+    colloc_xi, colloc_on = colloc_xi0.copy(), colloc_on0.copy()
+    corner_rows, corner_up, corner_null = _corner_layout(shared, ups, nulls, widths, ja, jb, nodes,
+                                                         cp, colloc_xi, colloc_on)
     return Discretisation(
         nodes=nodes, normals=normals, tangents=tangents, elem_nodes=elem_nodes, jac=jac, table=table,
         segment_slices=slices, elem_segment=elem_segment, colloc_points=cp,
-        colloc_elem=colloc_elem, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
-        u_known=u_known, bc_values=values, corner_pairs=tuple(pairs),
-        corner_up=np.array(ups).reshape(-1, 2), corner_null=_block_diag(nulls),
+        colloc_elem=colloc_elem0, colloc_xi=colloc_xi, colloc_on_node=colloc_on,
+        u_known=u_known, bc_values=values,
+        corner_pairs=tuple(tuple(r) for r in corner_rows.tolist()), corner_up=corner_up,
+        corner_null=corner_null, corner_rows=corner_rows,
     )
 
 
-def _block_diag(blocks):
-    """Block-diagonal (2K, Σ k) matrix of (2, k) blocks."""
-    out = np.zeros((2 * len(blocks), sum(b.shape[1] for b in blocks)))
+@njit(cache=True)
+def _corner_layout(shared, ups, nulls, widths, ja, jb, nodes, cp, colloc_xi, colloc_on):
+    """The shared corners of :func:`_shared_corners`: node rows (K, 2), stacked u_p (K, 2)
+    and block-diagonal null-space bases (2K, Σ width); each is collocated at the corner
+    itself, the end of the last element of its segment (``cp``, ``colloc_xi``,
+    ``colloc_on`` updated in place)."""
+    sel = np.nonzero(shared)[0]
+    K = sel.size
+    rows = np.empty((K, 2), np.int64)
+    up = np.empty((K, 2))
+    null = np.zeros((2 * K, widths[sel].sum()))
     col = 0
-    for c, b in enumerate(blocks):
-        out[2 * c: 2 * c + 2, col: col + b.shape[1]] = b
-        col += b.shape[1]
-    return out
+    for c in range(K):
+        j = sel[c]
+        a = ja[j]
+        rows[c, 0], rows[c, 1] = a, jb[j]
+        up[c] = ups[j]
+        null[2 * c:2 * c + 2, col:col + widths[j]] = nulls[j, :, :widths[j]]
+        col += widths[j]
+        colloc_on[a] = True
+        colloc_xi[a] = 1.0
+        cp[a] = nodes[a]
+    return rows, up, null
 
 
-def _shared_corner(normals, tangents, u_known, values, a, b):
-    """``(u_p, null)`` if corner copies a, b can share one displacement, else None.
+@njit(cache=True)
+def _shared_corners(normals, tangents, u_known, values, ja, jb):
+    """Which junctions (copies ``ja[j]``, ``jb[j]``) can share one displacement u = u_p + null·w.
 
-    ``normals``, ``tangents``, ``u_known``, ``values``: per-node rows as Python lists
-    (this runs for every junction of every mesh: plain floats are faster than numpy here).
+    Returns ``(shared (J,), u_p (J, 2), null (J, 2, 2), width (J,))``: the null-space basis of
+    junction j is ``null[j, :, :width[j]]``.
 
     Sharing needs exactly two unknowns at the corner (its one collocation point gives two
     equations): the free directions of the shared displacement plus the traction
@@ -219,32 +252,49 @@ def _shared_corner(normals, tangents, u_known, values, a, b):
     for free/loaded–anything-but-doubly-supported corners; e.g. a roller beside a fixed
     side, two fixed sides or two collinear rollers keep independent copies with off-node
     collocation (their displacement is prescribed anyway, or their extra traction unknown
-    needs the second equation).
+    needs the second equation).  Inconsistent prescribed displacements keep them apart too.
     """
-    rows, vals = [], []
-    for node in (a, b):
-        for c, d in enumerate((normals[node], tangents[node])):
-            if u_known[node][c]:
-                rows.append((d[0], d[1]))
-                vals.append(values[node][c])
-    if not rows:
-        return np.zeros(2), np.eye(2)
-    # rows are unit vectors: rank 2 iff some row is not parallel to the first
-    (d1x, d1y), v1 = rows[0], vals[0]
-    cross = [abs(d1x * dy - d1y * dx) for dx, dy in rows]
-    k = max(range(len(cross)), key=cross.__getitem__)
-    rank = 2 if cross[k] > 1e-8 else 1
-    if (2 - rank) + len(rows) != 2:
-        return None
-    if rank == 2:
-        (dkx, dky), vk = rows[k], vals[k]
-        det = d1x * dky - d1y * dkx
-        up = np.array([(v1 * dky - d1y * vk) / det, (d1x * vk - v1 * dkx) / det])
-        null = np.zeros((2, 0))
-    else:
-        up = v1 * np.array([d1x, d1y])
-        null = np.array([[-d1y], [d1x]])
-    resid = max(abs(dx * up[0] + dy * up[1] - v) for (dx, dy), v in zip(rows, vals))
-    if resid > 1e-9 * (1.0 + max(abs(v) for v in vals)):
-        return None  # inconsistent prescribed displacements: keep the copies apart
-    return up, null
+    J = ja.size
+    shared = np.zeros(J, np.bool_)
+    ups = np.zeros((J, 2))
+    nulls = np.zeros((J, 2, 2))
+    widths = np.zeros(J, np.int64)
+    rows = np.empty((4, 2))
+    vals = np.empty(4)
+    for j in range(J):
+        m = 0  # the prescribed displacement components of both copies: direction, value
+        for node in (ja[j], jb[j]):
+            for c in range(2):
+                if u_known[node, c]:
+                    d = normals[node] if c == 0 else tangents[node]
+                    rows[m, 0], rows[m, 1], vals[m] = d[0], d[1], values[node, c]
+                    m += 1
+        if m == 0:
+            shared[j], widths[j] = True, 2
+            nulls[j, 0, 0] = nulls[j, 1, 1] = 1.0
+            continue
+        # rows are unit vectors: rank 2 iff some row is not parallel to the first
+        d1x, d1y, v1 = rows[0, 0], rows[0, 1], vals[0]
+        k, best = 0, -1.0
+        for i in range(m):
+            cross = abs(d1x * rows[i, 1] - d1y * rows[i, 0])
+            if cross > best:
+                k, best = i, cross
+        rank = 2 if best > 1e-8 else 1
+        if (2 - rank) + m != 2:
+            continue
+        if rank == 2:
+            dkx, dky, vk = rows[k, 0], rows[k, 1], vals[k]
+            det = d1x * dky - d1y * dkx
+            up0, up1 = (v1 * dky - d1y * vk) / det, (d1x * vk - v1 * dkx) / det
+        else:
+            up0, up1 = v1 * d1x, v1 * d1y
+            nulls[j, 0, 0], nulls[j, 1, 0], widths[j] = -d1y, d1x, 1
+        resid, vmax = 0.0, 0.0
+        for i in range(m):
+            resid = max(resid, abs(rows[i, 0] * up0 + rows[i, 1] * up1 - vals[i]))
+            vmax = max(vmax, abs(vals[i]))
+        if resid <= 1e-9 * (1.0 + vmax):
+            shared[j] = True
+            ups[j, 0], ups[j, 1] = up0, up1
+    return shared, ups, nulls, widths

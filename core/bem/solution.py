@@ -87,19 +87,6 @@ class Solution:
         return interior_stress(self.disc, p, self.displacement, self.traction, self.E, self.nu)
 
 
-def _stress_from_boundary(t, duds, nrm, tan, E, nu):
-    """Boundary stress (K, 3) from traction and tangential displacement derivative (plane strain)."""
-    s_nn = np.einsum("ki,ki->k", t, nrm)
-    s_nt = np.einsum("ki,ki->k", t, tan)
-    e_tt = np.einsum("ki,ki->k", duds, tan)
-    s_tt = E / (1.0 - nu * nu) * e_tt + nu / (1.0 - nu) * s_nn
-    n, s = nrm, tan
-    sxx = s_nn * n[:, 0] ** 2 + s_tt * s[:, 0] ** 2 + 2.0 * s_nt * n[:, 0] * s[:, 0]
-    syy = s_nn * n[:, 1] ** 2 + s_tt * s[:, 1] ** 2 + 2.0 * s_nt * n[:, 1] * s[:, 1]
-    sxy = s_nn * n[:, 0] * n[:, 1] + s_tt * s[:, 0] * s[:, 1] + s_nt * (n[:, 0] * s[:, 1] + n[:, 1] * s[:, 0])
-    return np.stack([sxx, syy, sxy], -1)
-
-
 _D5 = np.array([
     [-25, 48, -36, 16, -3], [-3, -10, 18, -6, 1], [1, -8, 0, 8, -1], [-1, 6, -18, 10, 3], [3, -16, 36, -48, 25],
 ]) / 12.0
@@ -127,42 +114,163 @@ def _stencils(plan: tuple[int, ...]):
     return np.concatenate(idx), np.concatenate(wts)
 
 
-def _nodal_tangential_derivative(disc, u):
-    """du/ds at the nodes (N, 2) from the nodal values of each segment.
+def _boundary_stress(disc, u, t, E, nu):
+    """Boundary stress (N, 3: σxx, σyy, σxy, MPa) at the nodes from traction and du/ds.
 
     The nodes of a segment are equally spaced in arc length (equal elements, exact
     geometry), so du/ds is the derivative of the quartic through five consecutive nodes
     (centred where possible, one-sided at the segment ends): nodal values are O(h³)
     accurate and the quartic does not add the O(h²) error of differentiating one
-    quadratic element.  Segments of one element use their quadratic.
+    quadratic element.  Segments of one element use their quadratic.  σ_tt follows from
+    the tangential strain by plane-strain Hooke.
     """
     plan = tuple((sl.stop - sl.start - 1) // 2 for sl in disc.segment_slices)
     idx, wts = _stencils(plan)
     h = disc.jac[disc.colloc_elem]  # node spacing in arc length, per node
-    return np.einsum("nw,nwi->ni", wts, u[idx]) / h[:, None]
+    return _stress_from_boundary(t, u, idx, wts, h, disc.normals, disc.tangents, float(E), float(nu))
 
 
 @njit(cache=True)
-def _to_local(M, Q):
-    """Columns of ``M`` (·, 2N) from global x/y to each node's local (n, t) components."""
-    out = np.empty_like(M)
-    for r in range(M.shape[0]):
-        for k in range(Q.shape[0]):
-            a, b = M[r, 2 * k], M[r, 2 * k + 1]
-            out[r, 2 * k] = a * Q[k, 0, 0] + b * Q[k, 1, 0]
-            out[r, 2 * k + 1] = a * Q[k, 0, 1] + b * Q[k, 1, 1]
+def _stress_from_boundary(t, u, idx, wts, h, nrm, tan, E, nu):
+    """Stress (N, 3) from traction t and du/ds = Σ_w wts·u[idx] / h (plane strain)."""
+    out = np.empty((t.shape[0], 3))
+    for k in range(t.shape[0]):
+        d0, d1 = 0.0, 0.0
+        for w in range(idx.shape[1]):
+            d0 += wts[k, w] * u[idx[k, w], 0]
+            d1 += wts[k, w] * u[idx[k, w], 1]
+        d0, d1 = d0 / h[k], d1 / h[k]
+        n0, n1, s0, s1 = nrm[k, 0], nrm[k, 1], tan[k, 0], tan[k, 1]
+        s_nn = t[k, 0] * n0 + t[k, 1] * n1
+        s_nt = t[k, 0] * s0 + t[k, 1] * s1
+        s_tt = E / (1.0 - nu * nu) * (d0 * s0 + d1 * s1) + nu / (1.0 - nu) * s_nn
+        out[k, 0] = s_nn * (n0 * n0) + s_tt * (s0 * s0) + 2.0 * s_nt * n0 * s0
+        out[k, 1] = s_nn * (n1 * n1) + s_tt * (s1 * s1) + 2.0 * s_nt * n1 * s1
+        out[k, 2] = s_nn * n0 * n1 + s_tt * s0 * s1 + s_nt * (n0 * s1 + n1 * s0)
     return out
 
 
 @njit(cache=True)
-def _rigid_body_margin(u_known, normals, tangents, nodes):
-    """Smallest singular value (/√K) of the K prescribed components' response to the rigid
-    motions (a_x, a_y, ω): zero when some rigid-body motion is left free."""
+def _to_local(M, normals, tangents):
+    """Columns of ``M`` (·, 2N) from global x/y to each node's local (n, t) components."""
+    out = np.empty_like(M)
+    for r in range(M.shape[0]):
+        for k in range(normals.shape[0]):
+            a, b = M[r, 2 * k], M[r, 2 * k + 1]
+            out[r, 2 * k] = a * normals[k, 0] + b * normals[k, 1]
+            out[r, 2 * k + 1] = a * tangents[k, 0] + b * tangents[k, 1]
+    return out
+
+
+@njit(cache=True)
+def _columns(M, idx):
+    """``M[:, idx]`` in Fortran order, the layout numpy's fancy indexing gives (BLAS sums
+    a matrix-vector product in an order that depends on it)."""
+    out = np.empty((idx.size, M.shape[0])).T
+    for r in range(M.shape[0]):
+        for c in range(idx.size):
+            out[r, c] = M[r, idx[c]]
+    return out
+
+
+@njit(cache=True)
+def _linear_system(H, G, normals, tangents, known, vals, corners, up, null):
+    """The square system ``S z = r`` of the unknowns and the columns ``cols`` they fill.
+
+    ``known`` (2N,) flags the local (n, t) components with prescribed displacement, ``vals``
+    (2N,) their prescribed local values (mm or MPa). The unknowns are u where it is not
+    prescribed, else t; a shared corner (node rows ``corners[c]`` = a, b) replaces the
+    unknown-u columns of both copies by the columns of ``w`` in ``u = up + null @ w`` and
+    drops the equations of b. The right-hand side is summed by BLAS over column blocks in
+    Fortran order, the layout of the numpy code this replaced: the same sums, bit for bit.
+    """
+    Hl, Gl = _to_local(H, normals, tangents), _to_local(G, normals, tangents)
+    kn, unk = np.nonzero(known)[0], np.nonzero(~known)[0]
+    rhs = _columns(Gl, unk) @ vals[unk] - _columns(Hl, kn) @ vals[kn]
+    keep_cols = np.ones(known.size, np.bool_)
+    keep_rows = np.ones(known.size, np.bool_)
+    extra = np.zeros((known.size, null.shape[1]))
+    K = corners.shape[0]
+    if K:
+        corner_cols = np.empty(4 * K, np.int64)
+        for c in range(K):
+            for m in range(4):  # x/y columns of a, then of b
+                corner_cols[4 * c + m] = 2 * corners[c, m // 2] + m % 2
+        ck = corner_cols[known[corner_cols]]
+        rhs += _columns(Hl, ck) @ vals[ck]  # their u enters through up
+        keep_cols[corner_cols[~known[corner_cols]]] = False
+        Hab = np.empty((known.size, 2 * K))
+        for c in range(K):
+            for i in range(2):
+                Hab[:, 2 * c + i] = H[:, 2 * corners[c, 0] + i] + H[:, 2 * corners[c, 1] + i]
+                keep_rows[2 * corners[c, 1] + i] = False
+        rhs -= Hab @ up.ravel()
+        if null.shape[1]:
+            extra = Hab @ null
+    cols, rows = np.nonzero(keep_cols)[0], np.nonzero(keep_rows)[0]
+    S = np.empty((rows.size, cols.size + extra.shape[1]))
+    for r in range(rows.size):
+        i = rows[r]
+        for c in range(cols.size):
+            j = cols[c]
+            S[r, c] = -Gl[i, j] if known[j] else Hl[i, j]
+        for c in range(extra.shape[1]):
+            S[r, cols.size + c] = extra[i, c]
+    return S, rhs[rows], cols
+
+
+@njit(cache=True)
+def _nodal_fields(z, cols, normals, tangents, known, vals, corners, up, null):
+    """Global x/y displacement and traction (N, 2 each) from the solved unknowns ``z``."""
+    n = normals.shape[0]
+    x = np.zeros(2 * n)
+    x[cols] = z[:cols.size]
+    u = np.empty((n, 2))
+    t = np.empty((n, 2))
+    for k in range(n):
+        j, m = 2 * k, 2 * k + 1  # local normal, tangential component
+        un, tn = (vals[j], x[j]) if known[j] else (x[j], vals[j])
+        ut, tt = (vals[m], x[m]) if known[m] else (x[m], vals[m])
+        for i in range(2):
+            u[k, i] = normals[k, i] * un + tangents[k, i] * ut
+            t[k, i] = normals[k, i] * tn + tangents[k, i] * tt
+    if corners.shape[0]:
+        shared = up.copy()
+        if null.shape[1]:
+            shared += (null @ np.ascontiguousarray(z[cols.size:])).reshape(-1, 2)
+        for c in range(corners.shape[0]):
+            u[corners[c, 0]] = shared[c]
+            u[corners[c, 1]] = shared[c]
+    return u, t
+
+
+CLEARLY_SUPPORTED = 1e-3
+"""A margin σ/√K above this is settled by a Cholesky test of the Gram matrix (no SVD)."""
+
+
+@njit(cache=True)
+def _positive_definite_3(g, shift):
+    """Is the symmetric 3×3 ``g − shift·I`` positive definite (Cholesky pivots > 0)?"""
+    l00 = g[0, 0] - shift
+    if not l00 > 0.0:
+        return False
+    l10, l20 = g[1, 0] / l00, g[2, 0] / l00
+    l11 = g[1, 1] - shift - l10 * g[1, 0]
+    if not l11 > 0.0:
+        return False
+    l21 = (g[2, 1] - l20 * g[1, 0]) / l11
+    return g[2, 2] - shift - l20 * g[2, 0] - l21 * l21 * l11 > 0.0
+
+
+@njit(cache=True)
+def _rigid_body_supported(u_known, normals, tangents, nodes, tol):
+    """Is the smallest singular value (/√K) of the K prescribed components' response to the
+    rigid motions (a_x, a_y, ω) at least ``tol`` (zero when some rigid motion is free)?"""
     K = 0
     for i in range(u_known.shape[0]):
         K += u_known[i, 0] + u_known[i, 1]
     if K < 3:
-        return 0.0
+        return False
     size = max(nodes[:, 0].max() - nodes[:, 0].min(), nodes[:, 1].max() - nodes[:, 1].min())
     M = np.empty((K, 3))
     r = 0
@@ -174,12 +282,15 @@ def _rigid_body_margin(u_known, normals, tangents, nodes):
                 M[r, 0], M[r, 1] = dx, dy
                 M[r, 2] = (dy * nodes[i, 0] - dx * nodes[i, 1]) / size
                 r += 1
-    return np.linalg.svd(M, full_matrices=False)[1][-1] / np.sqrt(K)
+    # λ_min(MᵀM / K) = (σ_min/√K)²: a clear margin needs no SVD
+    if tol <= CLEARLY_SUPPORTED and _positive_definite_3(M.T @ M / K, CLEARLY_SUPPORTED ** 2):
+        return True
+    return np.linalg.svd(M, full_matrices=False)[1][-1] / np.sqrt(K) >= tol
 
 
 def _check_supported(disc):
     """Raise unless the prescribed displacement components exclude all rigid-body motions."""
-    if _rigid_body_margin(disc.u_known, disc.normals, disc.tangents, disc.nodes) < 1e-8:
+    if not _rigid_body_supported(disc.u_known, disc.normals, disc.tangents, disc.nodes, 1e-8):
         raise ValueError(
             "BEM problem is not supported against rigid-body motion: prescribe displacement "
             "components (Roller, Fixed, Displacement) that block both translations and the rotation"
@@ -228,44 +339,15 @@ def solve(mesh: Mesh, E: float, nu: float) -> Solution:
     _check_material(E, nu)
     disc = discretise(mesh)
     H, G = assemble_discretisation(disc, E, nu)
-    n = disc.n_nodes
-    # local frame columns Q_k = [n_k, t_k]: global = Q · local
-    Q = np.stack([disc.normals, disc.tangents], -1)  # (N, 2 [global], 2 [local])
-    Hl, Gl = _to_local(H, Q), _to_local(G, Q)
-    known_u = disc.u_known.ravel()
-    vals = disc.bc_values.ravel()
-    A = np.where(known_u[None, :], -Gl, Hl)
-    rhs = Gl[:, ~known_u] @ vals[~known_u] - Hl[:, known_u] @ vals[known_u]
-    # shared corners: one displacement u = u_p + null·w for both copies, one row block
-    keep_cols = np.ones(2 * n, bool)
-    keep_rows = np.ones(2 * n, bool)
-    if disc.corner_pairs:
-        ca, cb = np.array(disc.corner_pairs).T
-        cols = np.stack([2 * ca, 2 * ca + 1, 2 * cb, 2 * cb + 1], -1).ravel()
-        kn = known_u[cols]
-        rhs += Hl[:, cols[kn]] @ vals[cols[kn]]  # their u enters through u_p instead
-        keep_cols[cols[~kn]] = False
-        H3 = H.reshape(2 * n, n, 2)
-        Hab = (H3[:, ca] + H3[:, cb]).reshape(2 * n, -1)  # (2N, 2K)
-        rhs -= Hab @ disc.corner_up.ravel()
-        keep_rows[np.stack([2 * cb, 2 * cb + 1], -1).ravel()] = False
-        A = np.concatenate([A[:, keep_cols], Hab @ disc.corner_null], axis=1)[keep_rows]
-        rhs = rhs[keep_rows]
     _check_supported(disc)
-    z = np.linalg.solve(A, rhs)
-    x = np.zeros(2 * n)
-    x[keep_cols] = z[: int(keep_cols.sum())]
-    u_loc = np.where(known_u, vals, x).reshape(n, 2)
-    t_loc = np.where(known_u, x, vals).reshape(n, 2)
-    u = np.einsum("kjc,kc->kj", Q, u_loc)
-    t = np.einsum("kjc,kc->kj", Q, t_loc)
-    if disc.corner_pairs:
-        shared = disc.corner_up + (disc.corner_null @ z[int(keep_cols.sum()):]).reshape(-1, 2)
-        u[ca] = shared
-        u[cb] = shared
+    known, vals = disc.u_known.ravel(), disc.bc_values.ravel()
+    S, rhs, cols = _linear_system(H, G, disc.normals, disc.tangents, known, vals, disc.corner_rows,
+                                  disc.corner_up, disc.corner_null)
+    z = np.linalg.solve(S, rhs)  # numpy's LAPACK: scipy's (numba's) differs in the last bits
+    u, t = _nodal_fields(z, cols, disc.normals, disc.tangents, known, vals, disc.corner_rows,
+                         disc.corner_up, disc.corner_null)
 
-    duds = _nodal_tangential_derivative(disc, u)
-    stress = _stress_from_boundary(t, duds, disc.normals, disc.tangents, E, nu)
+    stress = _boundary_stress(disc, u, t, E, nu)
     for arr in (disc.nodes, disc.normals, disc.tangents, u, t, stress):
         arr.setflags(write=False)
     return Solution(

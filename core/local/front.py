@@ -21,7 +21,8 @@ COLLINEAR_TOL = 1e-7
 
 def arc_through(p0, p1, p2) -> Arc | Line:
     """The circular arc from ``p0`` through ``p1`` to ``p2`` (a Line when collinear)."""
-    (x0, y0), (x1, y1), (x2, y2) = ((float(p[0]), float(p[1])) for p in (p0, p1, p2))
+    x0, y0, x1, y1 = float(p0[0]), float(p0[1]), float(p1[0]), float(p1[1])
+    x2, y2 = float(p2[0]), float(p2[1])
     ax, ay, bx, by = x1 - x0, y1 - y0, x2 - x0, y2 - y0   # a = p1 − p0, b = chord p2 − p0
     cross = bx * ay - by * ax
     if abs(cross) <= COLLINEAR_TOL * (bx * bx + by * by):
@@ -33,7 +34,7 @@ def arc_through(p0, p1, p2) -> Arc | Line:
     uy = (ax * bb - bx * aa) / d
     cx, cy = x0 + ux, y0 + uy
     r = math.hypot(ux, uy)
-    a0, a1, a2 = (math.atan2(y - cy, x - cx) for x, y in ((x0, y0), (x1, y1), (x2, y2)))
+    a0, a1, a2 = math.atan2(y0 - cy, x0 - cx), math.atan2(y1 - cy, x1 - cx), math.atan2(y2 - cy, x2 - cx)
     two_pi = 2.0 * math.pi
     sweep = (a2 - a0) % two_pi
     if (a1 - a0) % two_pi < sweep:        # p1 lies on the counter-clockwise way round
@@ -46,7 +47,8 @@ def element_curves(nodes: np.ndarray) -> list[Arc | Line]:
     nodes = np.asarray(nodes, float)
     if len(nodes) < 3 or len(nodes) % 2 == 0:
         raise ValueError(f"a front needs 2n+1 >= 3 nodes, got {len(nodes)}")
-    return [arc_through(nodes[k], nodes[k + 1], nodes[k + 2]) for k in range(0, len(nodes) - 2, 2)]
+    pts = nodes.tolist()
+    return [arc_through(pts[k], pts[k + 1], pts[k + 2]) for k in range(0, len(pts) - 2, 2)]
 
 
 @njit(cache=True)
@@ -118,26 +120,43 @@ def resample(points, n_nodes: int, oversample: int = 40) -> np.ndarray:
     the total chord dropped), sampled at ``oversample`` points per node for its arc
     length; its ends are kept exactly.
     """
-    points = np.asarray(points, float)
-    chord = np.r_[0.0, np.cumsum(np.hypot(*np.diff(points, axis=0).T))]
-    keep = np.r_[True, np.diff(chord) > 1e-12 * max(chord[-1], 1e-300)]
+    return _resample(np.ascontiguousarray(points, dtype=float), int(n_nodes), int(oversample))
+
+
+@njit(cache=True)
+def _resample(points, n_nodes, oversample):
+    K = points.shape[0]
+    chord = np.zeros(K)
+    for i in range(1, K):
+        chord[i] = chord[i - 1] + math.hypot(points[i, 0] - points[i - 1, 0],
+                                             points[i, 1] - points[i - 1, 1])
+    tol = 1e-12 * max(chord[K - 1], 1e-300)
+    keep = np.ones(K, np.bool_)
+    for i in range(1, K):
+        keep[i] = chord[i] - chord[i - 1] > tol
     if keep.sum() < 2:
         raise ValueError("front collapsed to a point")
-    dense = _natural_spline_dense(np.ascontiguousarray(points[keep]), chord[keep],
-                                  oversample * max(n_nodes, len(points)))
+    dense = _natural_spline_dense(points[keep], chord[keep], oversample * max(n_nodes, K))
     out = _equal_arc(dense, n_nodes)
-    out[0], out[-1] = points[0], points[-1]
+    out[0], out[-1] = points[0], points[K - 1]
     return out
 
 
 def smooth_increments(d: np.ndarray, weight: float) -> np.ndarray:
     """Light 3-point smoothing of nodal moves (ends untouched); damps saw-tooth modes."""
-    d = np.asarray(d, float).copy()
-    if weight <= 0 or len(d) < 3:
+    d = np.array(d, dtype=float)
+    return _smooth(d.reshape(len(d), -1), float(weight)).reshape(d.shape)
+
+
+@njit(cache=True)
+def _smooth(d, weight):
+    if weight <= 0 or d.shape[0] < 3:
         return d
-    inner = 0.5 * (d[:-2] + d[2:])
-    d[1:-1] = (1.0 - weight) * d[1:-1] + weight * inner
-    return d
+    out = d.copy()
+    for i in range(1, d.shape[0] - 1):
+        for c in range(d.shape[1]):
+            out[i, c] = (1.0 - weight) * d[i, c] + weight * (0.5 * (d[i - 1, c] + d[i + 1, c]))
+    return out
 
 
 def length(nodes) -> float:

@@ -43,6 +43,13 @@ def _outline(model, front, extras, wall, sx, sy):
     return model.outline(front, wall, sx, sy)
 
 
+def _velocity(stimulus, law, micromotion_mm):
+    """U of eq. 5 (mm per unit time), deposition scaled by eq. 6 under micromotion (without
+    it eq. 6 is the identity)."""
+    u = rate(stimulus, law)
+    return effective_rate(u, micromotion_mm, law.micromotion_critical_mm) if micromotion_mm else u
+
+
 def _moved_end(moved, neighbour, at_start):
     """Where the moved surface's end tangent line meets its neighbouring segment's curve."""
     p, q = (moved[0], moved[1]) if at_start else (moved[-1], moved[-2])
@@ -55,18 +62,17 @@ def _moved_end(moved, neighbour, at_start):
 def _move_surface(model, cell, run, nodes, normals, u, dt, main=None):
     """Moved nodes of one surface; ``main`` is the moved main front (None: this is it)."""
     moved = nodes + smooth_increments(u[:, None] * dt * normals, SMOOTHING)
-    start = _moved_end(moved, cell[run.before], True)
     end = _moved_end(moved, cell[run.after], False)
     if main is None:
         # A stays on the symmetry line x = 0, and by symmetry the front crosses it
-        # perpendicularly: zero slope at A (one-sided quadratic, dy/dx = 0)
-        y_a = (4.0 * moved[1, 1] - moved[2, 1]) / 3.0 if len(moved) >= 3 else start[1]
-        start = np.array([0.0, y_a])
+        # perpendicularly: zero slope at A (one-sided quadratic through ≥ 3 nodes, dy/dx = 0)
+        start = np.array([0.0, (4.0 * moved[1, 1] - moved[2, 1]) / 3.0])
         end = np.asarray(model.slide_to_wall(end), float)
     else:
         # an extra surface's ends must stay on their own stretch of the neighbouring
         # segments (the neighbour's full line/circle reaches past B, into the slot mouth...)
         place = local_member(model, "place_surface_end")
+        start = _moved_end(moved, cell[run.before], True)
         start = np.asarray(place(run.name, cell[run.before].name, start, main), float)
         end = np.asarray(place(run.name, cell[run.after].name, end, main), float)
     moved[0], moved[-1] = start, end
@@ -105,7 +111,7 @@ def run(model, sigma_x, sigma_y, h0, wall, settings, micromotion_mm, t_end):
         stimulus = stims[0]
         if status is not None:      # stopped after the last move: stimulus now on the final front
             break
-        us = [effective_rate(rate(s, law), micromotion_mm, law.micromotion_critical_mm) for s in stims]
+        us = [_velocity(s, law, micromotion_mm) for s in stims]
         u_max = max(float(np.max(np.abs(u))) for u in us)
         if t >= t_end:
             status = "time_limit"
