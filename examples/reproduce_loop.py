@@ -89,8 +89,10 @@ def _run(args):
     if out.exists():  # a killed run: start it again
         shutil.rmtree(out)
     t0 = time.perf_counter()
-    summary = run(hipstab.load_case(case_path(name), OPTIONS.get(option, {})), out, quiet=True,
-                  file=str(case_path(name)))
+    # an option's run only needs its outline and sites: no load-capacity bisections (a failed
+    # run's last one alone took 12 of Table 7 case 1's 12.5 minutes with the resorption rule)
+    over = {**OPTIONS[option], "run.capacity_every": -1} if option else {}
+    summary = run(hipstab.load_case(case_path(name), over), out, quiet=True, file=str(case_path(name)))
     summary["wall_s"] = time.perf_counter() - t0
     (out / "summary_with_wall.json").write_text(json.dumps(summary))
     return name, option
