@@ -194,21 +194,29 @@ def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
 
 def sensitivity(runs: Path, kind: str, groups, jobs: int, options) -> str:
     """Which option of :data:`OPTIONS` makes every comparison of ``groups`` hold (each group
-    at its own earliest stop time under that option)."""
+    at its own earliest stop time under that option). A group with a run that fails
+    mechanically does not count as flipped: the dissertation's runs of these cases do not
+    fail, so the option replaces one disagreement by another."""
     out = []
     for option in options:
         names = sorted({n for g in groups for n in g}, key=_key)
         ensure_runs(runs, names, jobs, option)
         base = runs / _slug(option)
-        stops = {n: json.loads((run_dir(base, n) / "summary_with_wall.json").read_text())["time"] for n in names}
+        ends = {n: json.loads((run_dir(base, n) / "summary_with_wall.json").read_text()) for n in names}
+        stops = {n: e["time"] for n, e in ends.items()}
         results = []
         for g in groups:
             t, vals = at_common_time(base, g, stops)
-            results.append((verdict(kind, t, vals, g)[0], f"{' vs '.join(g)} at t {t:.0f}"))
-        held = [text for ok, text in results if ok]
-        out.append(f"{option}: {'flips it' if len(held) == len(groups) else 'does not flip it'} "
-                   f"({len(held)} of {len(groups)} hold: " + ", ".join(
-                       f"{text} {'holds' if ok else 'not'}" for ok, text in results) + ")")
+            failed = [n for n in g if ends[n]["status"] == "failure"]
+            if failed:  # the dissertation's runs of these cases do not fail: nothing to compare
+                results.append((False, f"{' vs '.join(g)}: " + ", ".join(
+                    f"{n} fails at t {stops[n]:.0f}" for n in failed)))
+            else:
+                ok = verdict(kind, t, vals, g)[0]
+                results.append((ok, f"{' vs '.join(g)} at t {t:.0f} {'holds' if ok else 'does not hold'}"))
+        held = sum(ok for ok, _ in results)
+        out.append(f"{option}: {'flips it' if held == len(groups) else 'does not flip it'} "
+                   f"({'; '.join(text for _, text in results)})")
     return "; ".join(out)
 
 
