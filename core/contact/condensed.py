@@ -27,16 +27,23 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee
+from scipy.sparse.csgraph import connected_components
 
 from ..fem.solve import free_dofs
 from .pairs import ContactPairs
 from .schur import SubstructuredBody
 
-LU_MAX_DOFS = 4000
-"""Largest body (DOFs) that ``method="auto"`` condenses by the natural-order LU: measured on
-the side-plate meshes, the LU and the nested dissection cost the same at ≈ 4000 DOFs
-(71 vs 80 ms at 4724), the LU is 1.6× faster at 1000 and 5× slower at 33 000."""
+LU_MAX_DOFS = 20000
+"""Largest 2-D body (DOFs) that ``method="auto"`` condenses by the LU with the interior in
+dissection order (:func:`_dissection_order`). Measured, whole condensation: Table 7 case 1's
+shipped bone (8100 DOFs) ≈ 150 against ≈ 200 ms, Table 8 case 1's (17 064) ≈ 480 against
+≈ 600 ms with the nested-dissection Schur complement of :mod:`.schur` (medians of 6, the
+machine noisy); with the former reverse Cuthill–McKee interior the LU was faster only below
+≈ 4000 DOFs. Not measured above 17 064."""
+LU_MAX_DOFS_3D = 4000
+"""The same for a 3-D body (a bisection along one axis leaves separators of whole sections)."""
+DISSECTION_LEAF = 200
+"""DOFs below which :func:`_dissection_order` stops bisecting."""
 
 RIGID_TOL = 1e-9
 """A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
@@ -78,10 +85,32 @@ def _pins(modes: np.ndarray, inner: np.ndarray) -> np.ndarray:
     raise ValueError("cannot pin the rigid-body modes of a floating body")
 
 
+def _dissection_order(A: sp.csr_matrix, coord: np.ndarray, idx: np.ndarray,
+                      leaf: int = DISSECTION_LEAF) -> np.ndarray:
+    """``idx`` (positions in A) in an elimination order of little fill for a body long along
+    ``coord``: bisect along ``coord``; the DOFs of the first half that couple to the second
+    (the separator) go after both halves, each half ordered the same way. With the interface
+    DOFs ordered after all of them, the LU's trailing block is still the Schur complement;
+    the order decides only the cost (on the CalculiX mesh's bone, 1269 DOFs: 81 000 nonzeros
+    in L against 114 000 with reverse Cuthill–McKee)."""
+    srt = idx[np.argsort(coord[idx], kind="stable")]
+    if len(srt) <= leaf:
+        return srt
+    first, second = srt[: len(srt) // 2], srt[len(srt) // 2:]
+    mark = np.zeros(A.shape[0], bool)
+    mark[second] = True
+    rows = A[first]
+    hits = np.concatenate([[0], np.cumsum(mark[rows.indices])])
+    cut = hits[rows.indptr[1:]] > hits[rows.indptr[:-1]]
+    return np.concatenate([_dissection_order(A, coord, first[~cut], leaf),
+                           _dissection_order(A, coord, second, leaf), first[cut]])
+
+
 class _Body:
     """One connected body: its DOFs, pins, factors and interface Schur complement."""
 
-    def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray):
+    def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray,
+                 coord: np.ndarray):
         self.dofs = dofs                      # global DOF numbers of the body (free, sorted)
         self.modes = modes                    # (|dofs|, k) orthonormal rigid modes
         inner = ~np.isin(dofs, iface)
@@ -91,9 +120,8 @@ class _Body:
         self.pins = pins
         interior = np.flatnonzero(keep & inner)
         boundary = np.flatnonzero(keep & ~inner)
-        Kb = K[dofs][:, dofs]
-        A = Kb[interior][:, interior]
-        order = interior[reverse_cuthill_mckee(sp.csr_matrix(A), symmetric_mode=True)] if len(interior) else interior
+        Kb = sp.csr_matrix(K[dofs][:, dofs])
+        order = _dissection_order(Kb, coord, interior)
         self.order = np.concatenate([order, boundary])   # local positions, interface last
         self.n_iface = len(boundary)
         Kp = Kb[self.order][:, self.order].tocsc()
@@ -141,11 +169,12 @@ class Condensation:
     nodes
         (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
     method
-        ``"lu"``: one natural-order LU per body with the interface last, whose trailing block
-        is S (cost ≈ n (b + q)²: the fastest for small 2-D bodies); ``"substructure"``: S by
-        nested dissection along the body's longest extent (:mod:`.schur`, cost ≈ q² s), for
-        refined 2-D and for 3-D bodies; ``"auto"`` (default): ``"lu"`` for a body of at most
-        :data:`LU_MAX_DOFS` DOFs, ``"substructure"`` above.
+        ``"lu"``: one LU per body, the interior in dissection order and the interface last,
+        whose trailing block is S (the fastest for 2-D bodies); ``"substructure"``: S by
+        nested dissection along the body's longest extent in dense blocks (:mod:`.schur`,
+        cost ≈ q² s), for 3-D bodies; ``"auto"`` (default): ``"lu"`` for a body of at most
+        :data:`LU_MAX_DOFS` DOFs (2-D) or :data:`LU_MAX_DOFS_3D` (3-D), ``"substructure"``
+        above.
     """
 
     def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
@@ -174,13 +203,14 @@ class Condensation:
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
-            if method == "lu" or (method == "auto" and len(dofs) <= LU_MAX_DOFS):
-                body = _Body(K, dofs, modes, iface)
+            dim = np.shape(nodes)[1]
+            xyz = np.asarray(nodes, float)[dofs // dim]
+            coord = xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))]   # along the longest extent
+            if method == "lu" or (method == "auto" and len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)):
+                body = _Body(K, dofs, modes, iface, coord)
             else:
-                xyz = np.asarray(nodes, float)[dofs // np.shape(nodes)[1]]
-                axis = int(np.argmax(np.ptp(xyz, axis=0)))
                 body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
-                                         np.flatnonzero(np.isin(dofs, iface)), xyz[:, axis])
+                                         np.flatnonzero(np.isin(dofs, iface)), coord)
             self.bodies.append(body)
             for j in range(modes.shape[1]):
                 r = np.zeros(n)

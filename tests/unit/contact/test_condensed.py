@@ -3,6 +3,7 @@ Newton agrees with the reference Uzawa solver, converges in few steps at interlo
 (μ = 50) from zero and from a warm start, and keeps the contact laws at every pair."""
 
 import numpy as np
+import scipy.sparse as sp
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -259,3 +260,20 @@ def test_without_confirm_a_failed_newton_is_returned_as_it_is(setup):
     tight = 0.5 * np.abs(ok.slip).max()
     s = solve_contact(system, f, -0.01, 1.0, pr.area, max_slip=tight, **start)
     assert s.slipped and not s.converged and "exceeds max_slip" in s.reason
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_dissection_order_and_the_lu_give_the_substructured_flexibility(name):
+    """The LU's interior order (bisection along the body, separators after the halves) is a
+    permutation of the interior, and the LU's W equals the nested dissection's."""
+    from hipstab.core.contact.condensed import _dissection_order
+
+    _, g, K, system, _ = _setup(name, "default")
+    body = max(system.bodies, key=lambda b: len(b.dofs))
+    Kb = sp.csr_matrix(K)[body.dofs][:, body.dofs]
+    coord = g.mesh.nodes[body.dofs // 2, 1]
+    idx = np.arange(len(body.dofs))
+    order = _dissection_order(Kb, coord, idx, leaf=40)
+    assert np.array_equal(np.sort(order), idx)
+    sub = Condensation(K, g.fixed_dofs, g.interface.pairs, g.mesh.nodes, method="substructure")
+    assert np.abs(sub.W - system.W).max() <= 1e-9 * np.abs(system.W).max()
