@@ -183,7 +183,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="PATH", help="zarr store to write")
     p.add_argument("--scheduler", metavar="ADDR", help="a running dask scheduler, tcp://host:port")
     p.add_argument("--workers", type=int, default=2, metavar="N",
-                   help="local cluster workers (default 2; 0 = in this process)")
+                   help="local worker processes (default 2; 0 = in this process; --scheduler: dask's)")
     p.add_argument("--force", action="store_true",
                    help="overwrite a store built for other attributes, or a damaged one")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",

@@ -182,8 +182,9 @@ def test_incomplete_store_is_not_looked_up(tmp_path, screw, settings):
         DatabaseLookup.open(path)
 
 
-def test_two_worker_local_cluster_build(tmp_path, screw, settings, built):
-    path = tmp_path / "dask.zarr"
+def test_two_worker_local_build(tmp_path, screw, settings, built):
+    """Two local worker processes write the same bytes as the build in this process."""
+    path = tmp_path / "pool.zarr"
     result = build_database(screw, path, settings=settings, step=10, workers=2,
                             simulate=simulate, progress=False)
     assert result.chunks_computed == 7
