@@ -184,6 +184,15 @@ def mirror_symmetric(model, simulate, grid: StressGrid, settings=None) -> bool:
     return bool(local_member(model, "sign_symmetric"))
 
 
+def _blocking_counts(pending, waiting, n: int) -> dict[int, int]:
+    """Pending chunks per row that a waiting (mirror) row depends on."""
+    left: dict[int, int] = {}
+    for chunk in pending:
+        if n - 1 - chunk[0] in waiting:
+            left[chunk[0]] = left.get(chunk[0], 0) + 1
+    return left
+
+
 def _mirror_order(pending, n):
     """Split pending chunks into those to run now (rows σx ≤ 0, and mirror rows whose
     partner row is complete) and, per row, those that wait for their partner row."""
@@ -338,10 +347,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             import concurrent.futures as cf
             import multiprocessing as mp
 
-            left = {}
-            for chunk in pending:
-                if grid.n - 1 - chunk[0] in waiting:
-                    left[chunk[0]] = left.get(chunk[0], 0) + 1
+            left = _blocking_counts(pending, waiting, grid.n)
             with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
                                         initializer=_pool_init, initargs=(spec,)) as pool:
                 running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
@@ -372,10 +378,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                                      key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
 
                 futures = [submit(chunk) for chunk in ready]
-                left = {}  # pending chunks per row that a waiting (mirror) row depends on
-                for chunk in pending:
-                    if grid.n - 1 - chunk[0] in waiting:
-                        left[chunk[0]] = left.get(chunk[0], 0) + 1
+                left = _blocking_counts(pending, waiting, grid.n)
                 queue = as_completed(futures)
                 try:
                     for fut in queue:
