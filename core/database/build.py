@@ -337,6 +337,18 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
     with progress_bar(progress) as bar:
         task = bar.add_task(f"{model.name} database ({grid.n}×{grid.n}×2)",
                             total=total, completed=total - len(pending))
+        left = _blocking_counts(pending, waiting, grid.n)
+
+        def finished(rep: ChunkReport) -> list:
+            """Account a finished chunk; the mirror chunks it releases."""
+            record(rep)
+            bar.advance(task)
+            if rep.row in left:
+                left[rep.row] -= 1
+                if left[rep.row] == 0:
+                    return waiting.pop(grid.n - 1 - rep.row)
+            return []
+
         if pending and workers == 0 and scheduler is None and client is None:
             for chunk in ready + [c for row in sorted(waiting) for c in waiting[row]]:
                 record(compute_chunk(spec, *chunk))
@@ -347,7 +359,6 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             import concurrent.futures as cf
             import multiprocessing as mp
 
-            left = _blocking_counts(pending, waiting, grid.n)
             with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
                                         initializer=_pool_init, initargs=(spec,)) as pool:
                 running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
@@ -355,14 +366,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                     while running:
                         done, running = cf.wait(running, return_when=cf.FIRST_COMPLETED)
                         for fut in done:
-                            rep = fut.result()
-                            record(rep)
-                            bar.advance(task)
-                            if rep.row in left:
-                                left[rep.row] -= 1
-                                if left[rep.row] == 0:
-                                    running |= {pool.submit(_pool_chunk, *chunk)
-                                                for chunk in waiting.pop(grid.n - 1 - rep.row)}
+                            running |= {pool.submit(_pool_chunk, *chunk) for chunk in finished(fut.result())}
                 finally:
                     for fut in running:
                         fut.cancel()
@@ -378,19 +382,12 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                                      key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
 
                 futures = [submit(chunk) for chunk in ready]
-                left = _blocking_counts(pending, waiting, grid.n)
                 queue = as_completed(futures)
                 try:
                     for fut in queue:
-                        rep = fut.result()
-                        record(rep)
-                        bar.advance(task)
-                        if rep.row in left:
-                            left[rep.row] -= 1
-                            if left[rep.row] == 0:
-                                for chunk in waiting.pop(grid.n - 1 - rep.row):
-                                    futures.append(submit(chunk))
-                                    queue.add(futures[-1])
+                        for chunk in finished(fut.result()):
+                            futures.append(submit(chunk))
+                            queue.add(futures[-1])
                 finally:
                     cl.cancel(futures)
     return BuildResult(path, total, len(pending), repaired, time.perf_counter() - started,
