@@ -88,10 +88,10 @@ def compare(a: dict, b: dict, lo: float, hi: float) -> dict:
     return res
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "reproduction")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     res = {name: bonded(level, counts) for name, (level, counts) in MESHES.items()}
     m = SideplateModel(variant="A")
     lo, hi = m.bone_length - m.embedded_length, m.bone_length

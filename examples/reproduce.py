@@ -275,6 +275,12 @@ def main(argv=None):
         from reproduce_loop import main as loop_main
 
         loop_main(["--runs", a.loop, "--jobs", str(a.jobs), "--out", str(outdir / "loop.json")])
+    mpath = outdir / "mesh_study.json"
+    if not mpath.exists() or not (outdir / "fig22_23.png").exists():
+        from mesh_study_fig22 import main as mesh_main
+
+        mesh_main(["--out", str(outdir)])
+    data["mesh_study"] = json.loads(mpath.read_text())
     gpath, lpath = outdir / "global.json", outdir / "loop.json"
     data["global"] = json.loads(gpath.read_text()) if gpath.exists() else None
     data["loop"] = json.loads(lpath.read_text()) if lpath.exists() else None

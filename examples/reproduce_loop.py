@@ -10,9 +10,12 @@ limit), then compares the cases each observation names. A comparison is made at 
 stop time of the cases it compares (runs stop at different times: the movement limits set
 Δt), with :func:`hipstab.core.feedback.summary.outcomes_at`. The JSON is what
 ``examples/reproduce.py`` renders into docs/reproduction.md. Each comparison that does not
-hold is re-run with each global-only option of issue 12 (:data:`OPTIONS`: τ_cap "none", the
-"resorption" interference rule) applied to all its cases, into ``RUNS/<option>/``, and the
-report says which option flips it.
+hold is re-run with each option of issue 12 (:data:`OPTIONS`: τ_cap "none", the "resorption"
+interference rule, sampling depths d_s 1.25 and 5 µm beside the shipped 2.5) applied to all its
+cases, into ``RUNS/<option>/``, and the report says which option flips it. §6.4 c (the
+trochanter over a run) is judged on Model B's runs and re-run on Table 8 case 1 with the
+trochanter options (:data:`TROCHANTER_OPTIONS`); §7.2 d compares Table 7 cases 1 and 6 with
+their non-uniform variants (:data:`EXTRA_CASES`).
 
 Criteria, stated here because the dissertation's words are qualitative:
 
@@ -52,19 +55,38 @@ COMPARISONS = (
     ("§6.3 b", "friction", [("t8c1", "t8c4"), ("t8c3", "t8c5")], "screws vs beads, Model B"),
     ("§6.3 c", "coating", [("t8c1", "t8c3"), ("t8c4", "t8c5")], "100 % vs 38 % coated, Model B"),
     ("§7.2 c", "humps", [("t7c1", "t7c4"), ("t7c6", "t7c12"), ("t7c8", "t7c10")], "interference 0.01 vs 0.02 mm"),
+    ("§7.2 d", "similar", [("t7c1", "t7c1n"), ("t7c6", "t7c6n")],
+     "uniform vs non-uniform initial ingrowth and interference (screws 0.36 / 0.48 mm, beads 0.15 / 0.25 mm "
+     "over the proximal / distal half, δ0 0.005 → 0.015 mm)"),
 )
-OPTIONS = {  # the global-only choices of issue 12 a disagreement may depend on (case-file overrides)
+EXTRA_CASES = {"t7c1n": "examples/nonuniform_screws.toml", "t7c6n": "examples/nonuniform_beads.toml"}
+"""Cases that are not the dissertation's: Table 7 cases 1 and 6 with non-uniform initial
+ingrowth and interference (§7.2 d), under cases/."""
+OPTIONS = {  # the choices of issue 12 a disagreement may depend on (case-file overrides)
     "interference resorption": {"interface.interference_rule": "resorption"},
     "tau_cap none": {"interface.tau_cap_MPa": "none"},
+    "d_s 1.25 µm": {"remodeling.sampling_depth_mm": 0.00125},
+    "d_s 5 µm": {"remodeling.sampling_depth_mm": 0.005},
 }
 """Each disagreeing comparison is re-run with each option applied to all of its cases
 (``--options`` chooses; τ_cap none costs ≈ 12 s per Model A iteration: its interlocked
-sites send most peak states to the reference solver)."""
+sites send most peak states to the reference solver; a sampling depth d_s other than the
+shipped 2.5 µm needs its own screw and bead databases, ≈ 4 min to build on 2 cores)."""
+TROCHANTER_OPTIONS = {  # Model B's trochanter choices (global params), run on Table 8 case 1
+    "taper 0.5": {"global.params.trochanter_taper": 0.5},
+    "8 × 20 block": {"global.params.trochanter_width": 8.0, "global.params.trochanter_height": 20.0},
+    "taper 0.5 + spread + medial": {"global.params.trochanter_taper": 0.5, "global.params.abductor_spread": "top",
+                                    "global.params.abductor_medial_ratio": 0.653},
+}
+"""§6.4 c is re-run on Table 8 case 1 with each (the block and the abductor's application are
+this code's idealisation: the dissertation gives neither)."""
 MODEL_A = tuple(f"t7c{k}" for k in range(1, 14))
 MODEL_B = tuple(f"t8c{k}" for k in range(1, 6))
 
 
 def case_path(name: str) -> Path:
+    if name in EXTRA_CASES:
+        return ROOT / "cases" / EXTRA_CASES[name]
     table, case = name[1], name.split("c")[1]
     return ROOT / "cases" / f"table{table}" / f"case{case}.toml"
 
@@ -75,7 +97,7 @@ def run_dir(runs: Path, name: str) -> Path:
 
 
 def _slug(option: str) -> str:
-    return option.replace(" ", "_")
+    return option.replace(" × ", "x").replace(" + ", "+").replace(" ", "_").replace("µ", "u")
 
 
 def _run(args):
@@ -91,7 +113,7 @@ def _run(args):
     t0 = time.perf_counter()
     # an option's run only needs its outline and sites: no load-capacity bisections (a failed
     # run's last one alone took 12 of Table 7 case 1's 12.5 minutes with the resorption rule)
-    over = {**OPTIONS[option], "run.capacity_every": -1} if option else {}
+    over = {**{**OPTIONS, **TROCHANTER_OPTIONS}[option], "run.capacity_every": -1} if option else {}
     summary = run(hipstab.load_case(case_path(name), over), out, quiet=True, file=str(case_path(name)))
     summary["wall_s"] = time.perf_counter() - t0
     (out / "summary_with_wall.json").write_text(json.dumps(summary))
@@ -184,6 +206,60 @@ def verdict(kind: str, t: float, vals: dict, group) -> tuple[bool, str]:
     raise ValueError(kind)
 
 
+@functools.lru_cache(maxsize=None)
+def trochanter(runs: Path, name: str, t: float) -> tuple[float, float]:
+    """(resorbed, deposited) area in mm² of the trochanter block's periosteal surface of run
+    ``name`` at remodeling time t (linear in time between committed rows): the lateral
+    periosteal nodes lateral of the cortex (x > R), its lower edge and lateral side."""
+    import numpy as np
+
+    from hipstab.core.case_analysis import build_geometry
+    from hipstab.core.feedback.metrics import surface_change
+    from hipstab.core.feedback.run import load_run_case
+    from hipstab.core.resolve import resolve
+
+    out = run_dir(runs, name)
+    case, history = load_run_case(out)
+    normals = build_geometry(resolve(case, str(out))).surfaces["periosteal_lateral"].normals
+    times = history.scalar("time")
+    pos = history.surface("periosteal_lateral", "position")
+    ends = pos + history.surface("periosteal_lateral", "displacement")
+    i = min(int(np.searchsorted(times, t, side="left")), len(times) - 1)
+    t0 = times[i - 1] if i else 0.0
+    w = min(1.0, (t - t0) / (times[i] - t0)) if times[i] > t0 else 1.0
+    now = (1.0 - w) * (ends[i - 1] if i else pos[0]) + w * ends[i]
+    block = pos[0][:, 0] > pos[0][:, 0].min() + 1e-6
+    return surface_change(pos[0][block], now[block], normals[block])
+
+
+def trochanter_verdict(runs: Path, stops: dict, jobs: int, sensitivity_on: bool) -> dict:
+    """§6.4 c: no trochanter resorption (at most the area floor) in every Model B run at its
+    stop; otherwise Table 8 case 1 re-run with each of :data:`TROCHANTER_OPTIONS`, each
+    compared with the shipped run at their common time."""
+    floor = FLOOR["calcar"]
+    tro = {n: trochanter(runs, n, stops[n]) for n in MODEL_B}
+    bad = [n for n, (r, _) in tro.items() if r > floor]
+    number = ("trochanter block (lateral periosteal surface x > R) resorbed / deposited at each run's stop: "
+              + ", ".join(f"{n} {r:.2f} / {d:.2f} mm² (t {stops[n]:.0f})" for n, (r, d) in tro.items()))
+    flips = []
+    if bad and sensitivity_on:
+        for option in TROCHANTER_OPTIONS:
+            ensure_runs(runs, ["t8c1"], jobs, option)
+            base = runs / _slug(option)
+            end = json.loads((run_dir(base, "t8c1") / "summary_with_wall.json").read_text())
+            if end["status"] == "failure":
+                flips.append(f"{option}: does not flip it (t8c1 fails at t {end['time']:.0f})")
+                continue
+            t = min(end["time"], stops["t8c1"])
+            r, d = trochanter(base, "t8c1", t)
+            r0, _ = trochanter(runs, "t8c1", t)
+            flips.append(f"{option}: {'flips it' if r <= floor else 'does not flip it'} (t8c1 at t {t:.0f}: "
+                         f"resorbed {r:.2f} mm², shipped {r0:.2f}; deposited {d:.2f})")
+    return dict(number=number, verdict="disagrees" if bad else "agrees",
+                cause=(f"the block's lower lateral side resorbs in {', '.join(bad)}" if bad else ""),
+                flip="; ".join(flips))
+
+
 def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
     """Whether every case of ``names`` shows ``keys`` > 0 at its own stop (each case is
     judged by itself, as each of the dissertation's figures shows one case at its stop)."""
@@ -220,9 +296,9 @@ def sensitivity(runs: Path, kind: str, groups, jobs: int, options) -> str:
     return "; ".join(out)
 
 
-def _key(name: str) -> tuple[int, int]:
+def _key(name: str) -> tuple[int, int, str]:
     table, case = name[1:].split("c")
-    return int(table), int(case)
+    return int(table), int(case.rstrip("n")), case
 
 
 def study(runs: Path, jobs: int = 1, options=()) -> dict:
@@ -263,6 +339,7 @@ def study(runs: Path, jobs: int = 1, options=()) -> dict:
                                     "resorption is detachment: h below h_min)") if missing else "",
                               flip="; ".join(f"{r}: {verdicts[r]['flip']}" for r in ("§6.2 f", "§6.3 c")
                                              if verdicts[r].get("flip")))
+    verdicts["§6.4 c"] = trochanter_verdict(runs, stops, jobs, bool(options))
     verdicts["§6.4 b"] = dict(number=f"proximal (calcar) resorption: {text_a}",
                               verdict="agrees" if ok_a else "disagrees", cause="", flip="")
     return dict(created=time.strftime("%Y-%m-%d %H:%M"), criteria=dict(similar_rel=SIMILAR_REL, floor=FLOOR),
@@ -282,7 +359,8 @@ def main(argv=None) -> None:
                     help="options the disagreeing comparisons are re-run with (default: all)")
     a = ap.parse_args(argv)
     runs = Path(a.runs)
-    ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"}), a.jobs)
+    ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"} | set(EXTRA_CASES), key=_key),
+                a.jobs)
     data = study(runs, a.jobs, a.options if a.sensitivity else ())
     Path(a.out).write_text(json.dumps(data, indent=1))
     for ref, v in data["verdicts"].items():

@@ -278,6 +278,53 @@ def _table5(lines, t5, tally):
     lines.append("")
 
 
+def _mesh_study(lines, ms, tally):
+    """§5.5 (Figs. 22–23): the bonded model A on the dissertation's coarse and finer meshes,
+    its Fig. 24 mesh and the shipped one (examples/mesh_study_fig22.py)."""
+    if not ms:
+        return
+    from mesh_study_fig22 import END_MM, compare
+
+    y = ms["coarse"]["medial"]["y"]
+    lo, hi = min(y), max(y)
+    cols = list(compare(ms["fine"], ms["coarse"], lo, hi))
+    lines += ["## §5.5, Figs. 22–23 — the global mesh study", "",
+              "Model A with the stem bonded to the bone (as the dissertation's study: no contact), 750 N axial "
+              "and 80 N·m at the stem top; the bone's recovered stresses at the interface in its frame (σ_tt "
+              "along the stem, σ_nn normal, τ_nt) on the dissertation's coarse (32 bone / 32 stem / 96 plate "
+              "elements) and finer (64 / 128 / 192) meshes, its Fig. 24 mesh (our default) and the shipped "
+              f"bone-top mesh. Largest |Δσ| against the coarse mesh, MPa: ≥ {END_MM:g} mm from the bone top and "
+              "the stem tip / everywhere (from `python examples/mesh_study_fig22.py`).", "",
+              "| mesh | nodes | " + " | ".join(c.replace("sigma_", "σ_").replace("tau_", "τ_") for c in cols) + " |",
+              "|" + "---|" * (len(cols) + 2)]
+    cmp = {}
+    for name in ms:
+        if name == "coarse":
+            continue
+        cmp[name] = compare(ms[name], ms["coarse"], lo, hi)
+        lines.append(f"| {name} | {ms[name]['nodes']} | "
+                     + " | ".join(f"{a:.2f} / {b:.2f}" for a, b in cmp[name].values()) + " |")
+    end = {name: max(abs(v) for side in ("medial", "lateral") for c in ("sigma_tt", "sigma_nn", "tau_nt")
+                     for v in ms[name][side][c]) for name in ms}
+    lines += ["", "Largest |σ| at the interface (at an end) per mesh, MPa: "
+              + ", ".join(f"{k} {v:.1f}" for k, v in end.items()) + ".", "",
+              "![Figs. 22–23: interface stresses on four meshes](reproduction/fig22_23.png)", ""]
+    inner = max(a for a, _ in cmp["fine"].values())
+    whole = max(b for _, b in cmp["fine"].values())
+    tally.add("§5.5, Figs. 22–23", "coarse and finer meshes give the same interface stresses except at the two "
+              "connection discontinuities (bone top, stem tip)",
+              f"fine vs coarse ≥ {END_MM:g} mm from the ends: largest |Δσ| {inner:.2f} MPa (σ_tt ≈ ∓10 MPa there)",
+              "agrees" if inner <= 4.0 else "disagrees",
+              "" if inner <= 4.0 else "no option of the study")
+    tally.add("§5.5", "the maximum stresses of the two meshes differ by less than 4 MPa",
+              f"fine vs coarse everywhere: {whole:.2f} MPa; the end values grow with refinement "
+              f"(largest |σ| coarse {end['coarse']:.1f}, fine {end['fine']:.1f}, shipped "
+              f"{end[list(ms)[-1]]:.1f} MPa)", "agrees" if whole < 4.0 else "disagrees",
+              "" if whole < 4.0 else "nothing can: the ends are bi-material corners, singular in the elastic "
+              "solution, so their nodal values are a function of the mesh; the loop takes interface stresses "
+              "5 mm from the ends (`[interface] end_zone_mm`)")
+
+
 GLOBAL_FINDINGS = (
     ("§6.1", "axisymmetric model: low interface stress, resorption and early mechanical failure in most cases"),
     ("§6.1 beads", "the axisymmetric model fails more easily with beads than with screw threads"),
@@ -303,9 +350,7 @@ GLOBAL_FINDINGS = (
 
 
 NOT_ASSESSED = {
-    "§6.4 c": "no trochanter metric over a run yet (its first-analysis stimulus: §7.2 e)",
     "§6.4 d": "a statement about the comparison with clinical data, not a computed result",
-    "§7.2 d": "no case with non-uniform initial ingrowth or interference is shipped",
 }
 
 
@@ -344,9 +389,11 @@ def _loop(lines, loop) -> dict:
               "the earliest stop time of the cases it compares (tNcK: Table N case K). *Similar*: every resorption metric within "
               f"{c['similar_rel']:.0%} of the larger value or within {c['floor']['calcar']} mm² / "
               f"{c['floor']['iface_med']} mm. Claims about all cases judge each case at its own stop. "
-              "A disagreement is re-run with each global-only option of issue 12 (τ_cap none, the "
-              "resorption interference rule) on all its cases; its last column says which flips it, and "
-              "what the shipped runs show behind it.", "",
+              "A disagreement is re-run with each option of issue 12 (τ_cap none, the resorption "
+              "interference rule, sampling depth d_s 1.25 and 5 µm with their own databases) on all its "
+              "cases, the trochanter (§6.4 c) with the trochanter options on Table 8 case 1; its last "
+              "column says which flips it, and what the shipped runs show behind it. A run that fails "
+              "mechanically does not flip anything: the dissertation's runs of these cases do not fail.", "",
               "| case | status | iterations | stop t |", "|---|---|---|---|"]
     for name, r in loop["runs"].items():
         lines.append(f"| {name} | {r['status']} | {r['iterations']} | {r['time']:.0f} |")
@@ -437,6 +484,7 @@ def render(data, rows, ds_list):
     _shapes(lines, res, tally, dflt)
     _screw_walls(lines, res, tally)
     _table5(lines, data["table5"], tally)
+    _mesh_study(lines, data.get("mesh_study"), tally)
     extra = _trochanter(lines, data.get("trochanter"), tally)
     extra.update(_loop(lines, data.get("loop")))
     _global(lines, data.get("global"), tally, extra)

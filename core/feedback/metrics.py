@@ -57,10 +57,19 @@ def _ds(xy: np.ndarray) -> np.ndarray:
 
 
 def resorbed_area(position0, position1, normals) -> float:
+    """Area (mm², per mm of depth) swept inward by a surface chain moving from ``position0``
+    to ``position1`` (nodes in chain order; ``normals`` outward, at ``position0``)."""
+    return surface_change(position0, position1, normals)[0]
+
+
+def surface_change(position0, position1, normals) -> tuple[float, float]:
+    """(resorbed, deposited) areas (mm²) of a surface chain: the inward and the outward
+    normal moves of its nodes, each weighted by its share of the chain's length."""
     if position0 is None or len(position0) < 2:
-        return 0.0
+        return 0.0, 0.0
     d = np.einsum("ij,ij->i", position1 - position0, normals)
-    return float(np.sum(np.maximum(-d, 0.0) * _ds(position0)))
+    ds = _ds(position0)
+    return float(np.sum(np.maximum(-d, 0.0) * ds)), float(np.sum(np.maximum(d, 0.0) * ds))
 
 
 def interface_length(side, s, x, y, mask) -> dict[str, float]:

@@ -34,3 +34,23 @@ def test_table1_verdict(got, verdict):
     text = rt.render(data, reproduce.TABLE1[:1], (ds,))
     row = next(line for line in text.splitlines() if line.startswith("| §3.2–3.3, Table 1"))
     assert f"| {verdict} |" in row
+
+
+def _ms(inner, end):
+    """A mesh study whose fine mesh differs from the coarse one by ``inner`` MPa away from the
+    ends and by ``end`` MPa at the two end nodes."""
+    y = [60.0 + 5.0 * k for k in range(21)]
+    line = lambda d, e: {"y": y, "sigma_tt": [-10.0 + (e if k in (0, 20) else d) for k in range(21)],  # noqa: E731
+                         "sigma_nn": [0.0] * 21, "tau_nt": [0.0] * 21}
+    return {"coarse": {"nodes": 100, "medial": line(0.0, 0.0), "lateral": line(0.0, 0.0)},
+            "fine": {"nodes": 200, "medial": line(inner, end), "lateral": line(inner, end)}}
+
+
+@pytest.mark.parametrize("inner, end, away, everywhere", [(1.0, 2.0, "agrees", "agrees"),
+                                                          (1.0, 6.0, "agrees", "disagrees"),
+                                                          (4.5, 6.0, "disagrees", "disagrees")])
+def test_mesh_study_verdicts_follow_the_4_mpa_finding(inner, end, away, everywhere):
+    tally = rt.Tally()
+    rt._mesh_study([], _ms(inner, end), tally)
+    (ref1, *_, v1, _), (ref2, *_, v2, _) = tally.rows
+    assert ref1.startswith("§5.5") and ref2 == "§5.5" and (v1, v2) == (away, everywhere)

@@ -50,3 +50,9 @@ def test_every_comparison_names_shipped_cases():
         for g in groups:
             for name in g:
                 assert rl.case_path(name).exists(), name
+
+
+def test_extra_cases_sort_after_their_originals_and_options_have_plain_directory_names():
+    assert sorted(["t7c6n", "t7c1", "t7c10", "t7c1n", "t7c6"], key=rl._key) == ["t7c1", "t7c1n", "t7c6", "t7c6n", "t7c10"]
+    for option in list(rl.OPTIONS) + list(rl.TROCHANTER_OPTIONS):
+        assert rl._slug(option).isascii() and " " not in rl._slug(option)

@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hipstab.core.feedback.ends import apply_end_zone, end_zone_map
-from hipstab.core.feedback.metrics import SERIES, at_times
+from hipstab.core.feedback.metrics import SERIES, at_times, resorbed_area, surface_change
 
 
 def test_at_times_interpolates_in_time_not_rows():
@@ -66,3 +68,21 @@ def test_end_zone_zero_keeps_nodal_values():
     assert end_zone_map(side, s, xy, 0.0) is None
     v = np.arange(10.0)
     assert np.array_equal(apply_end_zone(None, v), v)
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 40), length=st.floats(0.5, 50.0), move=st.floats(-0.5, 0.5),
+       angle=st.floats(0.0, 6.283))
+def test_surface_change_of_a_uniform_normal_move_is_move_times_length(n, length, move, angle):
+    """A straight chain moved by ``move`` along its normal sweeps |move|·length, on the
+    resorbed side for an inward move and on the deposited side for an outward one, whatever
+    its orientation and node count; a tangential move changes nothing."""
+    t = np.array([np.cos(angle), np.sin(angle)])
+    normal = np.array([-t[1], t[0]])
+    p0 = np.linspace(0.0, length, n)[:, None] * t
+    normals = np.tile(normal, (n, 1))
+    resorbed, deposited = surface_change(p0, p0 + move * normal, normals)
+    assert resorbed == pytest.approx(max(-move, 0.0) * length, abs=1e-12)
+    assert deposited == pytest.approx(max(move, 0.0) * length, abs=1e-12)
+    assert resorbed_area(p0, p0 + move * normal, normals) == resorbed
+    assert surface_change(p0, p0 + 0.3 * t, normals) == pytest.approx((0.0, 0.0), abs=1e-12)
