@@ -9,11 +9,14 @@ free flank; Table 5 dimensions), writes the numbers to ``<out dir>/reproduction/
 and the figures next to it, then renders the Markdown from those numbers only: every value in
 the document comes from this run. ``--from-json`` re-renders from a saved results file
 without computing; ``--quick`` uses a coarser movement limit and fewer stresses (minutes
-instead of tens of minutes; its numbers are labelled as such). Global-loop observations are
-reported from ``<out dir>/reproduction/global.json`` (written by ``--global``, which runs
-the axisymmetric Table 6 cases at coarse settings) and ``<out dir>/reproduction/loop.json``
-(written by ``--loop RUNS``: the 26 shipped cases at equal remodeling time,
+instead of tens of minutes; its numbers are labelled as such). The §5.5 global mesh study
+comes from ``<out dir>/reproduction/mesh_study.json`` (``examples/mesh_study_fig22.py``, run
+when missing, seconds). Global-loop observations (§6.1–6.4, §7.2) are reported from
+``<out dir>/reproduction/loop.json`` (written by ``--loop RUNS``: the 26 shipped cases and
+three variants at shipped settings, equal remodeling time, with the sensitivity runs;
 ``examples/reproduce_loop.py``) when present; otherwise they are listed as not re-run.
+``--global`` adds the older coarse-settings axisymmetric study (``reproduce_global.py``,
+``global.json``), whose §6.1 verdicts the loop's shipped-settings ones replace.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The dissertation's global-loop observations (§6.2–6.4, §7.2) at equal remodeling time,
+"""The dissertation's global-loop observations (§6.1–6.4, §7.2) at equal remodeling time,
 from the 26 shipped cases at their shipped settings.
 
     python examples/reproduce_loop.py [--runs runs/cases] [--jobs 2] [--no-sensitivity] [--options ...]
@@ -59,9 +59,11 @@ COMPARISONS = (
      "uniform vs non-uniform initial ingrowth and interference (screws 0.36 / 0.48 mm, beads 0.15 / 0.25 mm "
      "over the proximal / distal half, δ0 0.005 → 0.015 mm)"),
 )
-EXTRA_CASES = {"t7c1n": "examples/nonuniform_screws.toml", "t7c6n": "examples/nonuniform_beads.toml"}
-"""Cases that are not the dissertation's: Table 7 cases 1 and 6 with non-uniform initial
-ingrowth and interference (§7.2 d), under cases/."""
+EXTRA_CASES = {"t6c1b": "examples/table6_case1_beads.toml",
+               "t7c1n": "examples/nonuniform_screws.toml", "t7c6n": "examples/nonuniform_beads.toml"}
+"""Cases that are not the dissertation's, under cases/: Table 6 case 1 with beads (§6.1), and
+Table 7 cases 1 and 6 with non-uniform initial ingrowth and interference (§7.2 d)."""
+AXISYM = ("t6c1", "t6c2", "t6c3")
 OPTIONS = {  # the choices of issue 12 a disagreement may depend on (case-file overrides)
     "interference resorption": {"interface.interference_rule": "resorption"},
     "tau_cap none": {"interface.tau_cap_MPa": "none"},
@@ -260,6 +262,53 @@ def trochanter_verdict(runs: Path, stops: dict, jobs: int, sensitivity_on: bool)
                 flip="; ".join(flips))
 
 
+def _end(runs: Path, name: str, option: str = "") -> dict:
+    base = runs / _slug(option) if option else runs
+    return json.loads((run_dir(base, name) / "summary_with_wall.json").read_text())
+
+
+def _how(s: dict) -> str:
+    return f"{s['status']} at t {s['time']:.0f} ({s['iterations']} iterations)"
+
+
+def _fails_sooner(bead: dict, screw: dict) -> bool:
+    return bead["status"] == "failure" and (screw["status"] != "failure" or bead["time"] < screw["time"])
+
+
+def axisym_verdicts(runs: Path, jobs: int, options) -> dict:
+    """§6.1 / §6.4 a: the axisymmetric cases (Table 6 at shipped settings) fail mechanically
+    in most cases (at least 2 of 3); §6.1 beads: the bead variant of case 1 fails sooner than
+    case 1. A verdict that does not hold is re-run with each of ``options`` on its cases; an
+    option flips it when the runs then fail as the dissertation says."""
+    ends = {n: _end(runs, n) for n in AXISYM + ("t6c1b",)}
+    fails = [n for n in AXISYM if ends[n]["status"] == "failure"]
+    ok = len(fails) >= 2
+    flips, bead_flips = [], []
+    lam = lambda s: s.get("metrics", {}).get("load_capacity_factor", {})  # noqa: E731
+    easier = _fails_sooner(ends["t6c1b"], ends["t6c1"])
+    for option in options if not (ok and easier) else ():
+        names = (AXISYM if not ok else ()) + (("t6c1", "t6c1b") if not easier else ())
+        ensure_runs(runs, sorted(set(names), key=_key), jobs, option)
+        e = {n: _end(runs, n, option) for n in set(names)}
+        if not ok:
+            nf = sum(e[n]["status"] == "failure" for n in AXISYM)
+            flips.append(f"{option}: {'flips it' if nf >= 2 else 'does not flip it'} ("
+                         + ", ".join(f"{n} {_how(e[n])}" for n in AXISYM) + ")")
+        if not easier:
+            b = _fails_sooner(e["t6c1b"], e["t6c1"])
+            bead_flips.append(f"{option}: {'flips it' if b else 'does not flip it'} (beads {_how(e['t6c1b'])}, "
+                              f"screws {_how(e['t6c1'])})")
+    v61 = dict(number=f"shipped settings: {len(fails)} of 3 fail mechanically — "
+                      + ", ".join(f"{n} {_how(ends[n])}" for n in AXISYM),
+               verdict="agrees" if ok else "disagrees", flip="; ".join(flips),
+               cause="" if ok else "every run stops by mesh distortion with the interface attached")
+    b, s = ends["t6c1b"], ends["t6c1"]
+    cap = lambda x: f"λ* {lam(x).get('initial') or 0:.1f} → {lam(x).get('last') or 0:.1f}"  # noqa: E731
+    vb = dict(number=f"beads (t6c1b) {_how(b)}, {cap(b)}; screws (t6c1) {_how(s)}, {cap(s)}",
+              verdict="agrees" if easier else "disagrees", flip="; ".join(bead_flips), cause="")
+    return {"§6.1": v61, "§6.4 a": dict(v61), "§6.1 beads": vb}
+
+
 def every_case(runs: Path, names, stops, keys, label) -> tuple[bool, str]:
     """Whether every case of ``names`` shows ``keys`` > 0 at its own stop (each case is
     judged by itself, as each of the dissertation's figures shows one case at its stop)."""
@@ -298,14 +347,14 @@ def sensitivity(runs: Path, kind: str, groups, jobs: int, options) -> str:
 
 def _key(name: str) -> tuple[int, int, str]:
     table, case = name[1:].split("c")
-    return int(table), int(case.rstrip("n")), case
+    return int(table), int(case.rstrip("bn")), case
 
 
 def study(runs: Path, jobs: int = 1, options=()) -> dict:
     """Verdicts of every comparison; the disagreeing ones re-run with each of ``options``
     (names of :data:`OPTIONS`; missing runs made with ``jobs`` workers)."""
-    names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B),
-                   key=_key)
+    names = sorted({n for _, _, groups, _ in COMPARISONS for g in groups for n in g} | set(MODEL_A) | set(MODEL_B)
+                   | set(AXISYM) | set(EXTRA_CASES), key=_key)
     summaries = {n: json.loads((run_dir(runs, n) / "summary_with_wall.json").read_text()) for n in names}
     stops = {n: s["time"] for n, s in summaries.items()}
     verdicts, rows = {}, []
@@ -340,6 +389,7 @@ def study(runs: Path, jobs: int = 1, options=()) -> dict:
                               flip="; ".join(f"{r}: {verdicts[r]['flip']}" for r in ("§6.2 f", "§6.3 c")
                                              if verdicts[r].get("flip")))
     verdicts["§6.4 c"] = trochanter_verdict(runs, stops, jobs, bool(options))
+    verdicts.update(axisym_verdicts(runs, jobs, options))
     verdicts["§6.4 b"] = dict(number=f"proximal (calcar) resorption: {text_a}",
                               verdict="agrees" if ok_a else "disagrees", cause="", flip="")
     return dict(created=time.strftime("%Y-%m-%d %H:%M"), criteria=dict(similar_rel=SIMILAR_REL, floor=FLOOR),
@@ -359,8 +409,7 @@ def main(argv=None) -> None:
                     help="options the disagreeing comparisons are re-run with (default: all)")
     a = ap.parse_args(argv)
     runs = Path(a.runs)
-    ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | {"t6c1", "t6c2", "t6c3"} | set(EXTRA_CASES), key=_key),
-                a.jobs)
+    ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | set(AXISYM) | set(EXTRA_CASES), key=_key), a.jobs)
     data = study(runs, a.jobs, a.options if a.sensitivity else ())
     Path(a.out).write_text(json.dumps(data, indent=1))
     for ref, v in data["verdicts"].items():

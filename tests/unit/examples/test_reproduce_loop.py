@@ -54,5 +54,16 @@ def test_every_comparison_names_shipped_cases():
 
 def test_extra_cases_sort_after_their_originals_and_options_have_plain_directory_names():
     assert sorted(["t7c6n", "t7c1", "t7c10", "t7c1n", "t7c6"], key=rl._key) == ["t7c1", "t7c1n", "t7c6", "t7c6n", "t7c10"]
+    assert sorted(["t7c1", "t6c1b", "t6c2", "t6c1"], key=rl._key) == ["t6c1", "t6c1b", "t6c2", "t7c1"]
+    assert all(rl.case_path(n).exists() for n in rl.EXTRA_CASES)
     for option in list(rl.OPTIONS) + list(rl.TROCHANTER_OPTIONS):
         assert rl._slug(option).isascii() and " " not in rl._slug(option)
+
+
+@pytest.mark.parametrize("bead, screw, sooner", [
+    (dict(status="failure", time=50.0), dict(status="distortion", time=1800.0), True),
+    (dict(status="failure", time=50.0), dict(status="failure", time=40.0), False),
+    (dict(status="distortion", time=1800.0), dict(status="distortion", time=1800.0), False),
+])
+def test_beads_fail_sooner_only_by_a_mechanical_failure(bead, screw, sooner):
+    assert rl._fails_sooner(bead, screw) is sooner
