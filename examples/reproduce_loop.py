@@ -398,6 +398,82 @@ def study(runs: Path, jobs: int = 1, options=()) -> dict:
                 comparisons=rows, verdicts=verdicts)
 
 
+FIGURE_CASES = (("t7c1", "screws 0.48 mm, 100 %"), ("t7c3", "screws 0.24 mm, 38 %"),
+                 ("t7c1n", "screws 0.36 / 0.48 mm"), ("t7c6", "beads 0.25 mm, 100 %"))
+"""The cases of the interface figure: detachment decides most loop disagreements."""
+
+
+def _series(out: Path) -> tuple:
+    from hipstab.core.feedback.history import History
+
+    h = History.open(out / "history.zarr")
+    t = h.scalar("time")
+    return t, h.scalar("interface_resorbed_medial_mm") + h.scalar("interface_resorbed_lateral_mm")
+
+
+def figures(runs: Path, outdir: Path, options=()) -> dict:
+    """``loop_interface.png`` (resorbed interface length against remodeling time for
+    :data:`FIGURE_CASES`, shipped and with each option that has a run) and
+    ``loop_trochanter.png`` (the normal move of Table 8 case 1's trochanter block surface at
+    the stop, shipped and with each trochanter option). Returns {name: file} of those written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = {}
+    fig, axes = plt.subplots(1, len(FIGURE_CASES), figsize=(3.2 * len(FIGURE_CASES), 3.2), sharey=True)
+    for ax, (name, label) in zip(axes, FIGURE_CASES):
+        for k, option in enumerate(("",) + tuple(options)):
+            d = run_dir(runs / _slug(option) if option else runs, name)
+            if not (d / "summary_with_wall.json").exists():
+                continue
+            t, length = _series(d)
+            ax.plot(t, length, "-" if not option else "--", color=f"C{k}", lw=1.2,
+                    label=option or "shipped")
+        ax.set_title(f"{name}: {label}", fontsize=8)
+        ax.set_xlabel("remodeling time")
+    axes[0].set_ylabel("interface resorbed, medial + lateral (mm)")
+    axes[0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(outdir / "loop_interface.png", dpi=110)
+    plt.close(fig)
+    written["loop_interface"] = "loop_interface.png"
+    import numpy as np
+
+    from hipstab.core.case_analysis import build_geometry
+    from hipstab.core.feedback.run import load_run_case
+    from hipstab.core.resolve import resolve
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.4))
+    for k, option in enumerate(("",) + tuple(TROCHANTER_OPTIONS)):
+        d = run_dir(runs / _slug(option) if option else runs, "t8c1")
+        if not (d / "summary_with_wall.json").exists():
+            continue
+        case, h = load_run_case(d)
+        normals = build_geometry(resolve(case, str(d))).surfaces["periosteal_lateral"].normals
+        pos = h.surface("periosteal_lateral", "position")
+        end = pos[-1] + h.surface("periosteal_lateral", "displacement")[-1]
+        block = pos[0][:, 0] > pos[0][:, 0].min() + 1e-6
+        p0 = pos[0][block]
+        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p0, axis=0), axis=1))])
+        move = np.einsum("ij,ij->i", end[block] - p0, normals[block])
+        if not option:
+            ax.axvline(arc[int(np.argmax(p0[:, 0] >= p0[:, 0].max() - 1e-6))], color="0.6", lw=0.6, ls=":")
+        ax.plot(arc, move, "-", color=f"C{k}", lw=1.2,
+                label=f"{option or 'shipped 15 × 40 block'} (t {h.scalar('time')[-1]:.0f})")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("arc length along the block: lower edge, lower lateral corner (dotted), lateral side (mm)", fontsize=8)
+    ax.set_ylabel("normal move at the stop (mm)\n< 0 resorbed, > 0 deposited")
+    ax.set_title("Table 8 case 1: the trochanter block's periosteal surface", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(outdir / "loop_trochanter.png", dpi=110)
+    plt.close(fig)
+    written["loop_trochanter"] = "loop_trochanter.png"
+    return written
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", default=str(ROOT / "runs" / "cases"), help="run directories (default runs/cases)")
@@ -411,6 +487,7 @@ def main(argv=None) -> None:
     runs = Path(a.runs)
     ensure_runs(runs, sorted(set(MODEL_A) | set(MODEL_B) | set(AXISYM) | set(EXTRA_CASES), key=_key), a.jobs)
     data = study(runs, a.jobs, a.options if a.sensitivity else ())
+    data["figures"] = figures(runs, Path(a.out).parent, a.options if a.sensitivity else ())
     Path(a.out).write_text(json.dumps(data, indent=1))
     for ref, v in data["verdicts"].items():
         print(f"{ref}: {v['verdict']} — {v['number']}")
