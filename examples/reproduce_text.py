@@ -407,6 +407,17 @@ def _loop(lines, loop) -> dict:
                  one("{:.4f}", "hump_med", "hump_lat"), one("{:.2f}", "f_eff"), "yes" if row["holds"] else "no"]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
+    figs = loop.get("figures", {})
+    if "loop_interface" in figs:
+        lines += ["Most disagreements of the loop come down to interface detachment (a site whose "
+                  "ingrowth falls below h_min); how much of the interface has resorbed over time, shipped "
+                  "and with each option that has a run (an option's line ends where its run stops):", "",
+                  f"![interface resorbed against remodeling time](reproduction/{figs['loop_interface']})", ""]
+    if "loop_trochanter" in figs:
+        lines += ["§6.4 c: the normal move of Table 8 case 1's trochanter block surface at the stop, shipped and "
+                  "with each trochanter option:", "",
+                  f"![trochanter block surface moves](reproduction/{figs['loop_trochanter']})", ""]
+
     def flip(v):
         parts = [v["flip"]] if v.get("flip") else ["no sensitivity run"]
         return "; ".join(parts + ([f"the shipped runs show: {v['cause']}"] if v.get("cause") else []))
