@@ -385,7 +385,10 @@ def _loop(lines, loop) -> dict:
     c = loop["criteria"]
     lines += ["## Global loop at equal remodeling time (the 26 shipped cases)", "",
               f"From `python examples/reproduce_loop.py` ({loop['created']}): every case of Tables 6–8 "
-              "at its shipped settings (resolved bone-top meshes, 1 MPa databases), each comparison at "
+              "at its shipped settings (resolved bone-top meshes, 1 MPa databases) and three variants of them "
+              "(t6c1b: Table 6 case 1 with beads, `cases/examples/table6_case1_beads.toml`; t7c1n, t7c6n: "
+              "Table 7 cases 1 and 6 with non-uniform initial ingrowth and interference, "
+              "`cases/examples/nonuniform_screws.toml`, `nonuniform_beads.toml`), each comparison at "
               "the earliest stop time of the cases it compares (tNcK: Table N case K). *Similar*: every resorption metric within "
               f"{c['similar_rel']:.0%} of the larger value or within {c['floor']['calcar']} mm² / "
               f"{c['floor']['iface_med']} mm. Claims about all cases judge each case at its own stop. "
