@@ -430,10 +430,10 @@ def _loop(lines, loop) -> dict:
 
 
 def _global(lines, g, tally, extra=None):
-    lines += ["## Global-loop observations (§6.1–6.4, §7.2)", ""]
     done = {}
-    if g:
-        lines += [g.get("note", ""), "", "| case | status | iterations | reason | load capacity kN (initial → last) |",
+    if g:  # the older coarse-settings axisymmetric study (reproduce_global.py), when run
+        lines += ["## Axisymmetric cases at coarse settings (§6.1)", "",
+                  g.get("note", ""), "", "| case | status | iterations | reason | load capacity kN (initial → last) |",
                   "|---|---|---|---|---|"]
         for name, s in g["runs"].items():
             cap = s.get("capacity_kN") or ["", ""]
