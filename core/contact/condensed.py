@@ -42,8 +42,9 @@ machine noisy); with the former reverse Cuthill–McKee interior the LU was fast
 ≈ 4000 DOFs. Not measured above 17 064."""
 LU_MAX_DOFS_3D = 4000
 """The same for a 3-D body (a bisection along one axis leaves separators of whole sections)."""
-DISSECTION_LEAF = 200
-"""DOFs below which :func:`_dissection_order` stops bisecting."""
+DISSECTION_LEAF = 50
+"""DOFs below which :func:`_dissection_order` stops bisecting (factor nonzeros of the shipped
+side-plate bones grow by 2–10 % from 25 to 200; 50 was the fastest measured)."""
 
 RIGID_TOL = 1e-9
 """A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
@@ -85,15 +86,24 @@ def _pins(modes: np.ndarray, inner: np.ndarray) -> np.ndarray:
     raise ValueError("cannot pin the rigid-body modes of a floating body")
 
 
-def _dissection_order(A: sp.csr_matrix, coord: np.ndarray, idx: np.ndarray,
+def _dissection_order(A: sp.csr_matrix, xyz: np.ndarray, idx: np.ndarray,
                       leaf: int = DISSECTION_LEAF) -> np.ndarray:
-    """``idx`` (positions in A) in an elimination order of little fill for a body long along
-    ``coord``: bisect along ``coord``; the DOFs of the first half that couple to the second
-    (the separator) go after both halves, each half ordered the same way. With the interface
-    DOFs ordered after all of them, the LU's trailing block is still the Schur complement;
-    the order decides only the cost (on the CalculiX mesh's bone, 1269 DOFs: 81 000 nonzeros
-    in L against 114 000 with reverse Cuthill–McKee)."""
-    srt = idx[np.argsort(coord[idx], kind="stable")]
+    """``idx`` (positions in A) in an elimination order of little fill (nested dissection by
+    coordinates): bisect the DOFs at the median of the coordinate of their longest extent
+    (``xyz``: (n, d) node coordinates of A's DOFs); the DOFs of the first half that couple to
+    the second (the separator) go after both halves, each half ordered the same way, down to
+    ``leaf`` DOFs (sorted along their longest extent). Choosing the axis per part, not once for
+    the body, keeps the separators short where a part is wider than long (the side-plate
+    bones' resolved tops). With the interface DOFs ordered after all of them, the LU's
+    trailing block is still the Schur complement; the order decides only the cost. Factor
+    nonzeros (L + U), bodies as shipped: Table 7 case 1's bone (8100 DOFs) 2.18 M with one
+    axis for the whole body → 1.51 M; Table 8 case 1's (17 064) 7.24 M → 3.99 M; nonzeros in L
+    of the CalculiX mesh's bone (1269 DOFs) 84 900 → 76 200 (114 000 with reverse
+    Cuthill–McKee)."""
+    if len(idx) <= 1:
+        return idx
+    axis = int(np.argmax(np.ptp(xyz[idx], axis=0)))
+    srt = idx[np.argsort(xyz[idx, axis], kind="stable")]
     if len(srt) <= leaf:
         return srt
     first, second = srt[: len(srt) // 2], srt[len(srt) // 2:]
@@ -102,15 +112,15 @@ def _dissection_order(A: sp.csr_matrix, coord: np.ndarray, idx: np.ndarray,
     rows = A[first]
     hits = np.concatenate([[0], np.cumsum(mark[rows.indices])])
     cut = hits[rows.indptr[1:]] > hits[rows.indptr[:-1]]
-    return np.concatenate([_dissection_order(A, coord, first[~cut], leaf),
-                           _dissection_order(A, coord, second, leaf), first[cut]])
+    return np.concatenate([_dissection_order(A, xyz, first[~cut], leaf),
+                           _dissection_order(A, xyz, second, leaf), first[cut]])
 
 
 class _Body:
     """One connected body: its DOFs, pins, factors and interface Schur complement."""
 
     def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray,
-                 coord: np.ndarray):
+                 xyz: np.ndarray):
         self.dofs = dofs                      # global DOF numbers of the body (free, sorted)
         self.modes = modes                    # (|dofs|, k) orthonormal rigid modes
         inner = ~np.isin(dofs, iface)
@@ -121,7 +131,7 @@ class _Body:
         interior = np.flatnonzero(keep & inner)
         boundary = np.flatnonzero(keep & ~inner)
         Kb = sp.csr_matrix(K[dofs][:, dofs])
-        order = _dissection_order(Kb, coord, interior)
+        order = _dissection_order(Kb, xyz, interior)
         self.order = np.concatenate([order, boundary])   # local positions, interface last
         self.n_iface = len(boundary)
         Kp = Kb[self.order][:, self.order].tocsc()
@@ -207,7 +217,7 @@ class Condensation:
             xyz = np.asarray(nodes, float)[dofs // dim]
             coord = xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))]   # along the longest extent
             if method == "lu" or (method == "auto" and len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)):
-                body = _Body(K, dofs, modes, iface, coord)
+                body = _Body(K, dofs, modes, iface, xyz)
             else:
                 body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
                                          np.flatnonzero(np.isin(dofs, iface)), coord)

@@ -4,6 +4,7 @@ Newton agrees with the reference Uzawa solver, converges in few steps at interlo
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -271,9 +272,33 @@ def test_dissection_order_and_the_lu_give_the_substructured_flexibility(name):
     _, g, K, system, _ = _setup(name, "default")
     body = max(system.bodies, key=lambda b: len(b.dofs))
     Kb = sp.csr_matrix(K)[body.dofs][:, body.dofs]
-    coord = g.mesh.nodes[body.dofs // 2, 1]
+    xy = g.mesh.nodes[body.dofs // 2]
     idx = np.arange(len(body.dofs))
-    order = _dissection_order(Kb, coord, idx, leaf=40)
+    order = _dissection_order(Kb, xy, idx, leaf=40)
     assert np.array_equal(np.sort(order), idx)
     sub = Condensation(K, g.fixed_dofs, g.interface.pairs, g.mesh.nodes, method="substructure")
     assert np.abs(sub.W - system.W).max() <= 1e-9 * np.abs(system.W).max()
+
+
+def test_dissection_order_cuts_a_square_along_both_axes():
+    """On a square grid (5-point Laplacian, 40 × 40) the order bisects across whichever extent
+    is longer, so its LU fill is half the banded (natural) order's; one axis only (the x
+    coordinates squashed) would be worse than the band."""
+    from hipstab.core.contact.condensed import _dissection_order
+
+    n = 40
+    T = sp.diags([-1.0, 2.1, -1.0], [-1, 0, 1], (n, n))
+    A = sp.csr_matrix(sp.kron(sp.identity(n), T) + sp.kron(T, sp.identity(n)))
+    xy = np.array([(i, j) for j in range(n) for i in range(n)], float)
+
+    def fill(order):
+        lu = spla.splu(A[order][:, order].tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0,
+                       options=dict(SymmetricMode=True))
+        return lu.L.nnz + lu.U.nnz
+
+    idx = np.arange(n * n)
+    order = _dissection_order(A, xy, idx, leaf=20)
+    assert np.array_equal(np.sort(order), idx)
+    assert fill(order) < 0.6 * fill(idx)
+    squashed = xy * [1e-6, 1.0]
+    assert fill(_dissection_order(A, squashed, idx, leaf=20)) > fill(idx)
