@@ -109,9 +109,11 @@ def _dissection_order(A: sp.csr_matrix, xyz: np.ndarray, idx: np.ndarray,
     first, second = srt[: len(srt) // 2], srt[len(srt) // 2:]
     mark = np.zeros(A.shape[0], bool)
     mark[second] = True
-    rows = A[first]
-    hits = np.concatenate([[0], np.cumsum(mark[rows.indices])])
-    cut = hits[rows.indptr[1:]] > hits[rows.indptr[:-1]]
+    start, count = A.indptr[first], np.diff(A.indptr)[first]  # the rows of ``first``, gathered
+    ends = np.cumsum(count)
+    cols = A.indices[np.repeat(start - ends + count, count) + np.arange(ends[-1] if len(ends) else 0)]
+    hits = np.concatenate([[0], np.cumsum(mark[cols])])
+    cut = hits[ends] > hits[ends - count]
     return np.concatenate([_dissection_order(A, xyz, first[~cut], leaf),
                            _dissection_order(A, xyz, second, leaf), first[cut]])
 
