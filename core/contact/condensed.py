@@ -35,11 +35,11 @@ from .schur import SubstructuredBody
 
 LU_MAX_DOFS = 20000
 """Largest 2-D body (DOFs) that ``method="auto"`` condenses by the LU with the interior in
-dissection order (:func:`_dissection_order`). Measured, whole condensation: Table 7 case 1's
-shipped bone (8100 DOFs) ≈ 150 against ≈ 200 ms, Table 8 case 1's (17 064) ≈ 480 against
-≈ 600 ms with the nested-dissection Schur complement of :mod:`.schur` (medians of 6, the
-machine noisy); with the former reverse Cuthill–McKee interior the LU was faster only below
-≈ 4000 DOFs. Not measured above 17 064."""
+dissection order (:func:`_dissection_order`). Measured, whole condensation (medians of 7, one
+BLAS thread): Table 7 case 1's shipped bone (8100 DOFs) ≈ 105 ms (≈ 125 with one bisection
+axis for the whole body, ≈ 200 by the nested-dissection Schur complement of :mod:`.schur`);
+Table 8 case 1's (17 064) ≈ 240 ms (≈ 390 with one axis, ≈ 600 by :mod:`.schur`). Not
+measured above 17 064."""
 LU_MAX_DOFS_3D = 4000
 """The same for a 3-D body (a bisection along one axis leaves separators of whole sections)."""
 DISSECTION_LEAF = 50
