@@ -292,8 +292,14 @@ def axisym_verdicts(runs: Path, jobs: int, options) -> dict:
         e = {n: _end(runs, n, option) for n in set(names)}
         if not ok:
             nf = sum(e[n]["status"] == "failure" for n in AXISYM)
+            a_runs = [d for d in (run_dir(runs / _slug(option), n) for n in MODEL_A)
+                      if (d / "summary_with_wall.json").exists()]
+            a_fail = sum(json.loads((d / "summary_with_wall.json").read_text())["status"] == "failure"
+                         for d in a_runs)
+            catch = (f"; but with it {a_fail} of the {len(a_runs)} Model A runs made fail, which the "
+                     "dissertation's do not" if nf >= 2 and a_fail else "")
             flips.append(f"{option}: {'flips it' if nf >= 2 else 'does not flip it'} ("
-                         + ", ".join(f"{n} {_how(e[n])}" for n in AXISYM) + ")")
+                         + ", ".join(f"{n} {_how(e[n])}" for n in AXISYM) + catch + ")")
         if not easier:
             b = _fails_sooner(e["t6c1b"], e["t6c1"])
             bead_flips.append(f"{option}: {'flips it' if b else 'does not flip it'} (beads {_how(e['t6c1b'])}, "
