@@ -144,11 +144,16 @@ def _values(row: dict) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def outcome(runs: Path, name: str, t: float) -> dict:
-    """The :func:`_values` of run ``name`` at remodeling time t."""
-    from hipstab.core.feedback.summary import outcomes_at
+def _loaded(out: Path):
+    from hipstab.core.feedback.summary import Outcomes
 
-    return _values(outcomes_at(run_dir(runs, name), [t])[0])
+    return Outcomes(out)
+
+
+@functools.lru_cache(maxsize=None)
+def outcome(runs: Path, name: str, t: float) -> dict:
+    """The :func:`_values` of run ``name`` at remodeling time t (each run loaded once)."""
+    return _values(_loaded(run_dir(runs, name)).at([t])[0])
 
 
 def at_common_time(runs: Path, names, stops: dict) -> tuple[float, dict]:
@@ -215,14 +220,10 @@ def trochanter(runs: Path, name: str, t: float) -> tuple[float, float]:
     periosteal nodes lateral of the cortex (x > R), its lower edge and lateral side."""
     import numpy as np
 
-    from hipstab.core.case_analysis import build_geometry
     from hipstab.core.feedback.metrics import surface_change
-    from hipstab.core.feedback.run import load_run_case
-    from hipstab.core.resolve import resolve
 
-    out = run_dir(runs, name)
-    case, history = load_run_case(out)
-    normals = build_geometry(resolve(case, str(out))).surfaces["periosteal_lateral"].normals
+    run = _loaded(run_dir(runs, name))
+    history, normals = run.history, run.geometry0.surfaces["periosteal_lateral"].normals
     times = history.scalar("time")
     pos = history.surface("periosteal_lateral", "position")
     ends = pos + history.surface("periosteal_lateral", "displacement")

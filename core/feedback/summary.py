@@ -128,41 +128,57 @@ def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
     return M.at_times(history.scalar("time"), series, times)
 
 
+class Outcomes:
+    """A finished (or killed) run in directory ``out``, loaded once — its history, case and
+    initial geometry — for :meth:`at` many remodeling times (what :func:`outcomes_at` does
+    for one call)."""
+
+    def __init__(self, out: str | Path):
+        from hipstab.core.case_analysis import build_geometry
+        from hipstab.core.resolve import resolve
+
+        from .run import load_run_case
+
+        self.out = Path(out)
+        case, self.history = load_run_case(self.out)
+        self.geometry0 = build_geometry(resolve(case, str(self.out)))
+        h = self.history
+        self.series = {k: h.scalar(k) for k in M.SERIES if f"scalars/{k}" in h.group}
+        self.t = h.scalar("time")
+        names = list(self.geometry0.surfaces)
+        self.pos0 = {k: h.surface(k, "position")[0] for k in names}
+        self.ends = {k: h.surface(k, "position") + h.surface(k, "displacement") for k in names}
+        self.side = np.asarray(h.attrs["site_side"])
+        self.f_eff, self.detached = h.site("f_eff"), h.site("detached")
+
+    def at(self, times) -> list[dict[str, Any]]:
+        """The rows of :func:`outcomes_at` at remodeling ``times``."""
+        rows = M.at_times(self.t, self.series, times)
+        t, side, area = self.t, self.side, self.geometry0.interface.pairs.area
+        for row in rows:
+            if not row.get("reached"):
+                continue
+            i = int(np.searchsorted(t, row["time"], side="left"))
+            t0 = t[i - 1] if i else 0.0
+            w = (row["time"] - t0) / (t[i] - t0) if t[i] > t0 else 1.0
+            now = {k: (1.0 - w) * (e[i - 1] if i else self.pos0[k]) + w * e[i] for k, e in self.ends.items()}
+            row["periosteal_hump_mm"] = M.periosteal_humps(self.geometry0, self.pos0, now)
+            f, attached = self.f_eff[i], self.detached[i] == 0
+            row["f_eff_mean"], row["sites_detached"] = {}, {}
+            for sd in dict.fromkeys(side.tolist()):
+                on = (side == sd) & attached & np.isfinite(f)
+                row["f_eff_mean"][sd] = float(np.sum(f[on] * area[on]) / np.sum(area[on])) if on.any() else 0.0
+                row["sites_detached"][sd] = int(np.sum((side == sd) & ~attached))
+        return rows
+
+
 def outcomes_at(out: str | Path, times) -> list[dict[str, Any]]:
     """:func:`metrics_at` plus, at each remodeling time reached, the periosteal humps
     (``periosteal_hump_mm``: side → mm, the surfaces interpolated linearly in time between
     committed rows like the series), the developed friction (``f_eff_mean``: side → the
     area-weighted mean f_eff of the attached sites) and ``sites_detached`` (side → count),
-    both from the iteration whose step spans t."""
-    from hipstab.core.case_analysis import build_geometry
-    from hipstab.core.resolve import resolve
-
-    from .run import load_run_case
-
-    rows = metrics_at(out, times)
-    case, history = load_run_case(Path(out))
-    geometry0 = build_geometry(resolve(case, str(out)))
-    t = history.scalar("time")
-    names = list(geometry0.surfaces)
-    pos0 = {k: history.surface(k, "position")[0] for k in names}
-    ends = {k: history.surface(k, "position") + history.surface(k, "displacement") for k in names}
-    side = np.asarray(history.attrs["site_side"])
-    area = geometry0.interface.pairs.area
-    for row in rows:
-        if not row.get("reached"):
-            continue
-        i = int(np.searchsorted(t, row["time"], side="left"))
-        t0 = t[i - 1] if i else 0.0
-        w = (row["time"] - t0) / (t[i] - t0) if t[i] > t0 else 1.0
-        now = {k: (1.0 - w) * (ends[k][i - 1] if i else pos0[k]) + w * ends[k][i] for k in names}
-        row["periosteal_hump_mm"] = M.periosteal_humps(geometry0, pos0, now)
-        f, attached = history.site("f_eff")[i], history.site("detached")[i] == 0
-        row["f_eff_mean"], row["sites_detached"] = {}, {}
-        for sd in dict.fromkeys(side.tolist()):
-            on = (side == sd) & attached & np.isfinite(f)
-            row["f_eff_mean"][sd] = float(np.sum(f[on] * area[on]) / np.sum(area[on])) if on.any() else 0.0
-            row["sites_detached"][sd] = int(np.sum((side == sd) & ~attached))
-    return rows
+    both from the iteration whose step spans t. Many calls on one run: :class:`Outcomes`."""
+    return Outcomes(out).at(times)
 
 
 def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
