@@ -13,7 +13,7 @@ import pytest
 
 from hipstab.core.case import load_case
 from hipstab.core.feedback import run
-from hipstab.core.feedback.summary import metrics_at, outcomes_at
+from hipstab.core.feedback.summary import Outcomes, metrics_at, outcomes_at
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
@@ -91,6 +91,8 @@ def test_outcomes_at_adds_humps_and_friction_to_the_series(stiffness_runs):
         for value in mid["f_eff_mean"].values():
             assert np.nanmin(f) - 1e-12 <= value <= np.nanmax(f) + 1e-12
         assert outcomes_at(out, [2 * stop])[0] == {"time": 2 * stop, "reached": False}
+        run = Outcomes(out)                           # loaded once: the same rows, one time at a time
+        assert [run.at([t])[0] for t in (T_EQUAL, stop)] == [mid, end]
 
 
 def _half_detached_time(out):
