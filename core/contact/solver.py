@@ -42,7 +42,6 @@ seconds.) A converged state with slip above ``max_slip``
 from __future__ import annotations
 
 import time
-import warnings
 
 import attrs
 import numpy as np
@@ -112,13 +111,20 @@ def pair_arrays(m: int, g0, mu, f):
 
 
 def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Solve J d = −C; least squares where J is singular (returns d, singular?)."""
-    with warnings.catch_warnings():  # singularity is tested below, not warned about
-        warnings.simplefilter("ignore", sla.LinAlgWarning)
-        lu, piv = sla.lu_factor(J, check_finite=False)
+    """Solve J d = −C; least squares where J is singular (returns d, singular?).
+
+    LAPACK's getrf/getrs directly (what ``lu_factor``/``lu_solve`` call): a zero pivot is
+    read from the factors, not caught as a warning — ``warnings.catch_warnings`` is not
+    thread-safe, and two runs in one process's threads saw its filter leak."""
+    getrf, getrs = sla.get_lapack_funcs(("getrf", "getrs"), (J,))
+    lu, piv, info = getrf(J)
+    if info < 0:
+        raise ValueError(f"getrf: illegal argument {-info}")
     d = np.abs(np.diag(lu))
     if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
-        return sla.lu_solve((lu, piv), -C, check_finite=False), False
+        x, info = getrs(lu, piv, -C)
+        if info == 0:
+            return x, False
     return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
 
 
