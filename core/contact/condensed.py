@@ -100,22 +100,28 @@ def _dissection_order(A: sp.csr_matrix, xyz: np.ndarray, idx: np.ndarray,
     axis for the whole body → 1.51 M; Table 8 case 1's (17 064) 7.24 M → 3.99 M; nonzeros in L
     of the CalculiX mesh's bone (1269 DOFs) 84 900 → 76 200 (114 000 with reverse
     Cuthill–McKee)."""
-    if len(idx) <= 1:
-        return idx
-    axis = int(np.argmax(np.ptp(xyz[idx], axis=0)))
-    srt = idx[np.argsort(xyz[idx, axis], kind="stable")]
-    if len(srt) <= leaf:
-        return srt
-    first, second = srt[: len(srt) // 2], srt[len(srt) // 2:]
-    mark = np.zeros(A.shape[0], bool)
-    mark[second] = True
-    start, count = A.indptr[first], np.diff(A.indptr)[first]  # the rows of ``first``, gathered
-    ends = np.cumsum(count)
-    cols = A.indices[np.repeat(start - ends + count, count) + np.arange(ends[-1] if len(ends) else 0)]
-    hits = np.concatenate([[0], np.cumsum(mark[cols])])
-    cut = hits[ends] > hits[ends - count]
-    return np.concatenate([_dissection_order(A, xyz, first[~cut], leaf),
-                           _dissection_order(A, xyz, second, leaf), first[cut]])
+    indptr, indices, rowlen = A.indptr, A.indices, np.diff(A.indptr)
+    mark = np.zeros(A.shape[0], bool)                 # scratch: the second half, cleared after use
+
+    def order(idx):
+        if len(idx) <= 1:
+            return idx
+        pts = xyz[idx]
+        axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
+        srt = idx[np.argsort(pts[:, axis], kind="stable")]
+        if len(srt) <= leaf:
+            return srt
+        first, second = srt[: len(srt) // 2], srt[len(srt) // 2:]
+        start, count = indptr[first], rowlen[first]   # the rows of ``first``, gathered
+        ends = np.cumsum(count)
+        cols = indices[np.repeat(start - ends + count, count) + np.arange(ends[-1])]
+        mark[second] = True
+        hits = np.concatenate([[0], np.cumsum(mark[cols])])
+        mark[second] = False
+        cut = hits[ends] > hits[ends - count]
+        return np.concatenate([order(first[~cut]), order(second), first[cut]])
+
+    return order(np.asarray(idx))
 
 
 class _Body:
