@@ -218,21 +218,12 @@ def trochanter(runs: Path, name: str, t: float) -> tuple[float, float]:
     """(resorbed, deposited) area in mm² of the trochanter block's periosteal surface of run
     ``name`` at remodeling time t (linear in time between committed rows): the lateral
     periosteal nodes lateral of the cortex (x > R), its lower edge and lateral side."""
-    import numpy as np
-
     from hipstab.core.feedback.metrics import surface_change
 
     run = _loaded(run_dir(runs, name))
-    history, normals = run.history, run.geometry0.surfaces["periosteal_lateral"].normals
-    times = history.scalar("time")
-    pos = history.surface("periosteal_lateral", "position")
-    ends = pos + history.surface("periosteal_lateral", "displacement")
-    i = min(int(np.searchsorted(times, t, side="left")), len(times) - 1)
-    t0 = times[i - 1] if i else 0.0
-    w = min(1.0, (t - t0) / (times[i] - t0)) if times[i] > t0 else 1.0
-    now = (1.0 - w) * (ends[i - 1] if i else pos[0]) + w * ends[i]
-    block = pos[0][:, 0] > pos[0][:, 0].min() + 1e-6
-    return surface_change(pos[0][block], now[block], normals[block])
+    p0, now = run.pos0["periosteal_lateral"], run.surfaces_at(t)["periosteal_lateral"]
+    block = p0[:, 0] > p0[:, 0].min() + 1e-6
+    return surface_change(p0[block], now[block], run.geometry0.surfaces["periosteal_lateral"].normals[block])
 
 
 def trochanter_verdict(runs: Path, stops: dict, jobs: int, sensitivity_on: bool) -> dict:
@@ -448,27 +439,23 @@ def figures(runs: Path, outdir: Path, options=()) -> dict:
     written["loop_interface"] = "loop_interface.png"
     import numpy as np
 
-    from hipstab.core.case_analysis import build_geometry
-    from hipstab.core.feedback.run import load_run_case
-    from hipstab.core.resolve import resolve
-
     fig, ax = plt.subplots(figsize=(6.5, 3.4))
     for k, option in enumerate(("",) + tuple(TROCHANTER_OPTIONS)):
         d = run_dir(runs / _slug(option) if option else runs, "t8c1")
         if not (d / "summary_with_wall.json").exists():
             continue
-        case, h = load_run_case(d)
-        normals = build_geometry(resolve(case, str(d))).surfaces["periosteal_lateral"].normals
-        pos = h.surface("periosteal_lateral", "position")
-        end = pos[-1] + h.surface("periosteal_lateral", "displacement")[-1]
-        block = pos[0][:, 0] > pos[0][:, 0].min() + 1e-6
-        p0 = pos[0][block]
+        run = _loaded(d)
+        normals = run.geometry0.surfaces["periosteal_lateral"].normals
+        start = run.pos0["periosteal_lateral"]
+        end = run.surfaces_at(float(run.t[-1]))["periosteal_lateral"]
+        block = start[:, 0] > start[:, 0].min() + 1e-6
+        p0 = start[block]
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p0, axis=0), axis=1))])
         move = np.einsum("ij,ij->i", end[block] - p0, normals[block])
         if not option:
             ax.axvline(arc[int(np.argmax(p0[:, 0] >= p0[:, 0].max() - 1e-6))], color="0.6", lw=0.6, ls=":")
         ax.plot(arc, move, "-", color=f"C{k}", lw=1.2,
-                label=f"{option or 'shipped 15 × 40 block'} (t {h.scalar('time')[-1]:.0f})")
+                label=f"{option or 'shipped 15 × 40 block'} (t {run.t[-1]:.0f})")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("arc length along the block: lower edge, lower lateral corner (dotted), lateral side (mm)", fontsize=8)
     ax.set_ylabel("normal move at the stop (mm)\n< 0 resorbed, > 0 deposited")

@@ -151,18 +151,28 @@ class Outcomes:
         self.side = np.asarray(h.attrs["site_side"])
         self.f_eff, self.detached = h.site("f_eff"), h.site("detached")
 
+    def _step(self, time: float) -> tuple[int, float]:
+        """(row i whose step spans ``time``, weight of its end): the last row beyond the stop."""
+        t = self.t
+        i = min(int(np.searchsorted(t, time, side="left")), len(t) - 1)
+        t0 = t[i - 1] if i else 0.0
+        return i, (min(1.0, (time - t0) / (t[i] - t0)) if t[i] > t0 else 1.0)
+
+    def surfaces_at(self, time: float) -> dict[str, np.ndarray]:
+        """Each surface's node positions (mm) at remodeling ``time``, linear in time between
+        committed rows (from the initial positions before the first; the stop's beyond it)."""
+        i, w = self._step(time)
+        return {k: (1.0 - w) * (e[i - 1] if i else self.pos0[k]) + w * e[i] for k, e in self.ends.items()}
+
     def at(self, times) -> list[dict[str, Any]]:
         """The rows of :func:`outcomes_at` at remodeling ``times``."""
         rows = M.at_times(self.t, self.series, times)
-        t, side, area = self.t, self.side, self.geometry0.interface.pairs.area
+        side, area = self.side, self.geometry0.interface.pairs.area
         for row in rows:
             if not row.get("reached"):
                 continue
-            i = int(np.searchsorted(t, row["time"], side="left"))
-            t0 = t[i - 1] if i else 0.0
-            w = (row["time"] - t0) / (t[i] - t0) if t[i] > t0 else 1.0
-            now = {k: (1.0 - w) * (e[i - 1] if i else self.pos0[k]) + w * e[i] for k, e in self.ends.items()}
-            row["periosteal_hump_mm"] = M.periosteal_humps(self.geometry0, self.pos0, now)
+            i, _ = self._step(row["time"])
+            row["periosteal_hump_mm"] = M.periosteal_humps(self.geometry0, self.pos0, self.surfaces_at(row["time"]))
             f, attached = self.f_eff[i], self.detached[i] == 0
             row["f_eff_mean"], row["sites_detached"] = {}, {}
             for sd in dict.fromkeys(side.tolist()):
