@@ -42,7 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .condensed import Condensation
-from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, bounded_mu, staged_newton
+from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, staged_newton
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "OPEN", "STICK", "SLIP"]
 
@@ -156,7 +156,9 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     if system.W.shape[0] != 3 * m:
         raise ValueError("solve_cone needs a condensation of 3-D pairs (ConePairs)")
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = bounded_mu(m, mu)
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
     f = np.asarray(f, float).ravel()
     W, BR = system.W, system.BR
     diag = np.diag(W)

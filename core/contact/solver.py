@@ -101,27 +101,13 @@ class ContactState:
         return self.force_t / self.area
 
 
-MU_BONDED = 1.0e6
-"""A Coulomb coefficient above this is taken as this: μ = ∞ (an interlock with no shear cap,
-``[interface] tau_cap_MPa = "none"``, at a site with no pressure to divide by) means a closed
-pair that sticks. A finite stand-in keeps the laws' products finite (∞ · 0 is NaN at open
-pairs) and is indistinguishable in the results: such a pair slips only once its friction
-force exceeds 10⁶ × its normal force."""
-
-
-def bounded_mu(m: int, mu) -> np.ndarray:
-    """Coulomb coefficients as an (m,) array (a scalar broadcast), ≥ 0, capped at :data:`MU_BONDED`."""
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0) or np.any(np.isnan(mu)):
-        raise ValueError("friction coefficients must be >= 0 (not NaN)")
-    return np.minimum(mu, MU_BONDED)
-
-
 def pair_arrays(m: int, g0, mu, f):
-    """Initial gaps and Coulomb coefficients (:func:`bounded_mu`) as (m,) arrays (scalars
-    broadcast), loads flat."""
+    """Initial gaps and Coulomb coefficients as (m,) arrays (scalars broadcast), loads flat."""
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    return g0, bounded_mu(m, mu), np.asarray(f, float).ravel()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    return g0, mu, np.asarray(f, float).ravel()
 
 
 def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
