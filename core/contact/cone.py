@@ -42,7 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .condensed import Condensation
-from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, staged_newton
+from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, coulomb_bound, staged_newton
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "OPEN", "STICK", "SLIP"]
 
@@ -191,7 +191,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         z = np.where(locked, 0.0, z)
         a = lam - rho_n * g
         closed = a > 0
-        b = mu * np.maximum(a, 0.0)
+        b = coulomb_bound(mu, a)
         w = z + rho_t[:, None] * s
         wn = np.linalg.norm(w, axis=1)
         stick = closed & ((wn <= b) | predictor)
@@ -199,7 +199,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         what = np.where(wn[:, None] > 0, w / np.where(wn > 0, wn, 1.0)[:, None], 0.0)
         Cn = np.where(closed, rho_n * g, lam)
         Ct = np.where(stick[:, None], -rho_t[:, None] * s,
-                      np.where(slip[:, None], z - b[:, None] * what, z))
+                      z - np.multiply(b[:, None], what, out=np.zeros_like(what), where=slip[:, None]))
         Ct = np.where(locked, np.column_stack([x[m:2 * m], x[2 * m:3 * m]]), Ct)
         E = Rf + E_rows[:, :3 * m] @ x[:3 * m]
         C = np.concatenate([Cn, Ct[:, 0], Ct[:, 1], E])
@@ -257,8 +257,9 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
             lam = np.where(closed, np.maximum(lam, 0.0), 0.0)
             z = np.where(closed[:, None], z, 0.0)
             zn = np.linalg.norm(z, axis=1)
-            over = zn > mu * lam
-            z[over] *= (mu * lam)[over, None] / zn[over, None]
+            bound = coulomb_bound(mu, lam)
+            over = zn > bound
+            z[over] *= bound[over, None] / zn[over, None]
         z = np.where(locked, 0.0, z)
         u = system.displacement(f, np.concatenate([lam, -z[:, 0], -z[:, 1]]), al)
         d = system.B @ u

@@ -101,6 +101,12 @@ class ContactState:
         return self.force_t / self.area
 
 
+def coulomb_bound(mu: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """μ·p where p > 0, else 0: the Coulomb bound, without ∞·0 where μ = ∞ (an interlock with
+    no shear cap, ``tau_cap_MPa = "none"``): such a pair sticks while closed."""
+    return np.multiply(mu, p, out=np.zeros(np.shape(p)), where=np.asarray(p) > 0)
+
+
 def pair_arrays(m: int, g0, mu, f):
     """Initial gaps and Coulomb coefficients as (m,) arrays (scalars broadcast), loads flat."""
     g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
@@ -193,13 +199,13 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         s = d[m:] - sref
         a = lam - rho_n * g
         closed = a > 0
-        b = mu * np.maximum(a, 0.0)
+        b = coulomb_bound(mu, a)
         w = z + rho_t * s
         stick = closed & (np.abs(w) <= b)
         slip = closed & ~stick
         sg = np.sign(w)
         Cn = np.where(closed, rho_n * g, lam)
-        Ct = np.where(stick, -rho_t * s, np.where(slip, z - b * sg, z))
+        Ct = np.where(stick, -rho_t * s, z - np.multiply(b, sg, out=np.zeros(m), where=slip))
         E = Rf + E_rows[:, :2 * m] @ x[:2 * m]
         return np.concatenate([Cn, Ct, E]), (s, closed, stick, slip, sg)
 
@@ -209,7 +215,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         J[:m] = np.where(closed[:, None], rho_n[:, None] * Dg, 0.0)
         J[eye[~closed], eye[~closed]] = 1.0
         J[m:2 * m] = np.where(stick[:, None], -rho_t[:, None] * Ds, 0.0)
-        ms = mu * sg * slip                               # μ sgn(w) on slipping pairs
+        ms = np.multiply(mu, sg, out=np.zeros(m), where=slip)   # μ sgn(w) on slipping pairs
         J[m:2 * m] += (ms * rho_n)[:, None] * Dg
         J[m + eye[~stick], m + eye[~stick]] += 1.0         # e_z for open and slipping pairs
         J[m + eye, eye] -= ms
@@ -230,7 +236,8 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
         if ok:  # exact on the converged sets: open pairs carry nothing, the rest lie in the cone
             closed = residual(x, *rho)[1][1]
             lam = np.where(closed, np.maximum(lam, 0.0), 0.0)
-            z = np.clip(np.where(closed, z, 0.0), -mu * lam, mu * lam)
+            bound = coulomb_bound(mu, lam)
+            z = np.clip(np.where(closed, z, 0.0), -bound, bound)
         u = system.displacement(f, np.concatenate([lam, -z]), al)
         d = system.B @ u
         gap, slip = g0 + d[:m], d[m:] - sref

@@ -302,3 +302,27 @@ def test_dissection_order_cuts_a_square_along_both_axes():
     assert fill(order) < 0.6 * fill(idx)
     squashed = xy * [1e-6, 1.0]
     assert fill(_dissection_order(A, squashed, idx, leaf=20)) > fill(idx)
+
+
+def test_an_uncapped_interlock_mu_infinite_sticks_and_stays_finite(setup):
+    """μ = ∞ at half of the pairs (an interlock with τ_cap "none" at a site without pressure):
+    the semismooth Newton converges without the reference solver and without a NaN or a
+    floating-point warning (∞·0 at open pairs), and no closed pair with μ = ∞ slips."""
+    import warnings
+
+    from hipstab.core.contact.solver import SLIP
+
+    _, g, _, system, f = setup
+    pairs = g.interface.pairs
+    mu = np.full(system.m, 0.5)
+    mu[::2] = np.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        rest = solve_contact(system, np.zeros_like(f), -0.01, mu, pairs.area)
+        peak = solve_contact(system, f, -0.01, mu, pairs.area, u_ref=rest.u, lam0=rest.force_n,
+                             z0=-rest.force_t, alpha0=rest.rigid)
+    assert rest.converged and peak.converged
+    assert not peak.timings.get("fallback", 0) and np.isfinite(peak.u).all()
+    bonded = np.isinf(mu) & (peak.force_n > 0)
+    assert bonded.any() and (peak.status_code[bonded] != SLIP).all()
+    assert np.isfinite(peak.force_t).all()
