@@ -242,7 +242,7 @@ def trochanter_verdict(runs: Path, stops: dict, jobs: int, sensitivity_on: bool)
             base = runs / _slug(option)
             end = json.loads((run_dir(base, "t8c1") / "summary_with_wall.json").read_text())
             if end["status"] == "failure":
-                flips.append(f"{option}: does not flip it (t8c1 fails at t {end['time']:.0f})")
+                flips.append(f"{option}: does not flip it ({_fails('t8c1', end)})")
                 continue
             t = min(end["time"], stops["t8c1"])
             r, d = trochanter(base, "t8c1", t)
@@ -259,21 +259,37 @@ def _end(runs: Path, name: str, option: str = "") -> dict:
     return json.loads((run_dir(base, name) / "summary_with_wall.json").read_text())
 
 
+def _kind(s: dict) -> str:
+    """" (contact non-convergence)" for a failure that is the solvers' (no equilibrium found,
+    none shown missing), "" for a mechanical one (friction capacity or max_slip exceeded)."""
+    return " (contact non-convergence)" if s["status"] == "failure" and "converge" in s.get("reason", "") else ""
+
+
 def _how(s: dict) -> str:
-    return f"{s['status']} at t {s['time']:.0f} ({s['iterations']} iterations)"
+    return f"{s['status']} at t {s['time']:.0f} ({s['iterations']} iterations){_kind(s)}"
+
+
+def _fails(name: str, s: dict) -> str:
+    return f"{name} fails at t {s['time']:.0f}{_kind(s)}"
+
+
+def _mechanical(s: dict) -> bool:
+    """A mechanical failure of the interface (friction capacity or max_slip exceeded), not a
+    contact non-convergence."""
+    return s["status"] == "failure" and not _kind(s)
 
 
 def _fails_sooner(bead: dict, screw: dict) -> bool:
-    return bead["status"] == "failure" and (screw["status"] != "failure" or bead["time"] < screw["time"])
+    return _mechanical(bead) and (not _mechanical(screw) or bead["time"] < screw["time"])
 
 
 def axisym_verdicts(runs: Path, jobs: int, options) -> dict:
     """§6.1 / §6.4 a: the axisymmetric cases (Table 6 at shipped settings) fail mechanically
-    in most cases (at least 2 of 3); §6.1 beads: the bead variant of case 1 fails sooner than
-    case 1. A verdict that does not hold is re-run with each of ``options`` on its cases; an
+    in most cases (at least 2 of 3; a contact non-convergence is not a mechanical failure);
+    §6.1 beads: the bead variant of case 1 fails mechanically sooner than case 1. A verdict that does not hold is re-run with each of ``options`` on its cases; an
     option flips it when the runs then fail as the dissertation says."""
     ends = {n: _end(runs, n) for n in AXISYM + ("t6c1b",)}
-    fails = [n for n in AXISYM if ends[n]["status"] == "failure"]
+    fails = [n for n in AXISYM if _mechanical(ends[n])]
     ok = len(fails) >= 2
     flips, bead_flips = [], []
     lam = lambda s: s.get("metrics", {}).get("load_capacity_factor", {})  # noqa: E731
@@ -283,13 +299,12 @@ def axisym_verdicts(runs: Path, jobs: int, options) -> dict:
         ensure_runs(runs, sorted(set(names), key=_key), jobs, option)
         e = {n: _end(runs, n, option) for n in set(names)}
         if not ok:
-            nf = sum(e[n]["status"] == "failure" for n in AXISYM)
+            nf = sum(_mechanical(e[n]) for n in AXISYM)
             a_runs = [d for d in (run_dir(runs / _slug(option), n) for n in MODEL_A)
                       if (d / "summary_with_wall.json").exists()]
-            a_fail = sum(json.loads((d / "summary_with_wall.json").read_text())["status"] == "failure"
-                         for d in a_runs)
-            catch = (f"; but with it {a_fail} of the {len(a_runs)} Model A runs made fail, which the "
-                     "dissertation's do not" if nf >= 2 and a_fail else "")
+            a_fail = sum(_mechanical(json.loads((d / "summary_with_wall.json").read_text())) for d in a_runs)
+            catch = (f"; but with it {a_fail} of the {len(a_runs)} Model A runs made fail mechanically, which "
+                     "the dissertation's do not" if nf >= 2 and a_fail else "")
             flips.append(f"{option}: {'flips it' if nf >= 2 else 'does not flip it'} ("
                          + ", ".join(f"{n} {_how(e[n])}" for n in AXISYM) + catch + ")")
         if not easier:
@@ -332,8 +347,7 @@ def sensitivity(runs: Path, kind: str, groups, jobs: int, options) -> str:
             t, vals = at_common_time(base, g, stops)
             failed = [n for n in g if ends[n]["status"] == "failure"]
             if failed:  # the dissertation's runs of these cases do not fail: nothing to compare
-                results.append((False, f"{' vs '.join(g)}: " + ", ".join(
-                    f"{n} fails at t {stops[n]:.0f}" for n in failed)))
+                results.append((False, f"{' vs '.join(g)}: " + ", ".join(_fails(n, ends[n]) for n in failed)))
             else:
                 ok = verdict(kind, t, vals, g)[0]
                 results.append((ok, f"{' vs '.join(g)} at t {t:.0f} {'holds' if ok else 'does not hold'}"))

@@ -60,10 +60,25 @@ def test_extra_cases_sort_after_their_originals_and_options_have_plain_directory
         assert rl._slug(option).isascii() and " " not in rl._slug(option)
 
 
+CAP = "peak state: no equilibrium: friction capacity exceeded"
+NC = "peak state: contact Newton iteration did not converge in 71 steps"
+
+
 @pytest.mark.parametrize("bead, screw, sooner", [
-    (dict(status="failure", time=50.0), dict(status="distortion", time=1800.0), True),
-    (dict(status="failure", time=50.0), dict(status="failure", time=40.0), False),
+    (dict(status="failure", time=50.0, reason=CAP), dict(status="distortion", time=1800.0), True),
+    (dict(status="failure", time=50.0, reason=CAP), dict(status="failure", time=40.0, reason=CAP), False),
+    (dict(status="failure", time=50.0, reason=NC), dict(status="distortion", time=1800.0), False),
+    (dict(status="failure", time=50.0, reason=CAP), dict(status="failure", time=40.0, reason=NC), True),
     (dict(status="distortion", time=1800.0), dict(status="distortion", time=1800.0), False),
 ])
 def test_beads_fail_sooner_only_by_a_mechanical_failure(bead, screw, sooner):
     assert rl._fails_sooner(bead, screw) is sooner
+
+
+def test_a_failure_says_whether_the_solvers_or_the_interface_gave_up():
+    nc = dict(status="failure", time=1090.0, iterations=46,
+              reason="peak state: contact Newton iteration did not converge in 71 steps")
+    mech = dict(status="failure", time=63.0, iterations=4, reason="peak state: no equilibrium: friction capacity exceeded")
+    assert rl._fails("t7c1", nc) == "t7c1 fails at t 1090 (contact non-convergence)"
+    assert rl._fails("t7c1", mech) == "t7c1 fails at t 63"
+    assert "non-convergence" not in rl._how(dict(status="distortion", time=1805.0, iterations=88, reason="x"))
