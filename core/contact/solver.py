@@ -102,8 +102,8 @@ class ContactState:
 
 
 def coulomb_bound(mu: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """μ·p where p > 0, else 0: the Coulomb bound, without ∞·0 where μ = ∞ (an interlock with
-    no shear cap, ``tau_cap_MPa = "none"``): such a pair sticks while closed."""
+    """μ·p where p > 0, else 0: the Coulomb bound, without ∞·0 where μ = ∞ (seen with
+    ``tau_cap_MPa = "none"``, the uncapped interlock): such a pair sticks while closed."""
     return np.multiply(mu, p, out=np.zeros(np.shape(p)), where=np.asarray(p) > 0)
 
 
