@@ -305,7 +305,7 @@ def test_dissection_order_cuts_a_square_along_both_axes():
 
 
 def test_an_uncapped_interlock_mu_infinite_sticks_and_stays_finite(setup):
-    """μ = ∞ at half of the pairs (an interlock with τ_cap "none" at a site without pressure):
+    """μ = ∞ at half of the pairs (seen with τ_cap "none", the uncapped interlock):
     the semismooth Newton converges without the reference solver and without a NaN or a
     floating-point warning (∞·0 at open pairs), and no closed pair with μ = ∞ slips."""
     import warnings
