@@ -302,9 +302,13 @@ def axisym_verdicts(runs: Path, jobs: int, options) -> dict:
             nf = sum(_mechanical(e[n]) for n in AXISYM)
             a_runs = [d for d in (run_dir(runs / _slug(option), n) for n in MODEL_A)
                       if (d / "summary_with_wall.json").exists()]
-            a_fail = sum(_mechanical(json.loads((d / "summary_with_wall.json").read_text())) for d in a_runs)
-            catch = (f"; but with it {a_fail} of the {len(a_runs)} Model A runs made fail mechanically, which "
-                     "the dissertation's do not" if nf >= 2 and a_fail else "")
+            a_ends = [json.loads((d / "summary_with_wall.json").read_text()) for d in a_runs]
+            a_fail = sum(map(_mechanical, a_ends))
+            a_nc = sum(1 for e in a_ends if e["status"] == "failure" and _kind(e))
+            catch = (f"; but with it, of the {len(a_runs)} Model A runs made, {a_fail} fail mechanically and "
+                     f"{a_nc} end in a contact non-convergence (t {min(e['time'] for e in a_ends if e['status'] == 'failure'):.0f}"
+                     f"–{max(e['time'] for e in a_ends if e['status'] == 'failure'):.0f}), where the dissertation's "
+                     "Model A runs go on" if nf >= 2 and (a_fail or a_nc) else "")
             flips.append(f"{option}: {'flips it' if nf >= 2 else 'does not flip it'} ("
                          + ", ".join(f"{n} {_how(e[n])}" for n in AXISYM) + catch + ")")
         if not easier:
