@@ -419,14 +419,6 @@ FIGURE_CASES = (("t7c1", "screws 0.48 mm, 100 %"), ("t7c3", "screws 0.24 mm, 38 
 """The cases of the interface figure: detachment decides most loop disagreements."""
 
 
-def _series(out: Path) -> tuple:
-    from hipstab.core.feedback.history import History
-
-    h = History.open(out / "history.zarr")
-    t = h.scalar("time")
-    return t, h.scalar("interface_resorbed_medial_mm") + h.scalar("interface_resorbed_lateral_mm")
-
-
 def figures(runs: Path, outdir: Path, options=()) -> dict:
     """``loop_interface.png`` (resorbed interface length against remodeling time for
     :data:`FIGURE_CASES`, shipped and with each option that has a run) and
@@ -444,8 +436,9 @@ def figures(runs: Path, outdir: Path, options=()) -> dict:
             d = run_dir(runs / _slug(option) if option else runs, name)
             if not (d / "summary_with_wall.json").exists():
                 continue
-            t, length = _series(d)
-            ax.plot(t, length, "-" if not option else "--", color=f"C{k}", lw=1.2,
+            run = _loaded(d)
+            length = run.series["interface_resorbed_medial_mm"] + run.series["interface_resorbed_lateral_mm"]
+            ax.plot(run.t, length, "-" if not option else "--", color=f"C{k}", lw=1.2,
                     label=option or "shipped")
         ax.set_title(f"{name}: {label}", fontsize=8)
         ax.set_xlabel("remodeling time")

@@ -223,12 +223,12 @@ class Condensation:
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
             dim = np.shape(nodes)[1]
             xyz = np.asarray(nodes, float)[dofs // dim]
-            coord = xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))]   # along the longest extent
             if method == "lu" or (method == "auto" and len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)):
                 body = _Body(K, dofs, modes, iface, xyz)
-            else:
+            else:  # sorted along the body's longest extent
                 body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
-                                         np.flatnonzero(np.isin(dofs, iface)), coord)
+                                         np.flatnonzero(np.isin(dofs, iface)),
+                                         xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))])
             self.bodies.append(body)
             for j in range(modes.shape[1]):
                 r = np.zeros(n)

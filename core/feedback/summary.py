@@ -115,17 +115,20 @@ def _at_times(history: History) -> dict[str, Any]:
     """Series metrics at the case's ``run.report_times`` (keyed by the time as text)."""
     case = json.loads(history.attrs["case_json"])
     times = case.get("run", {}).get("report_times", [])
-    series = {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
-    rows = M.at_times(history.scalar("time"), series, times)
+    rows = M.at_times(history.scalar("time"), _series(history), times)
     return {f"{r['time']:g}": {k: v for k, v in r.items() if k != "time"} for r in rows}
+
+
+def _series(history: History) -> dict[str, np.ndarray]:
+    """The stored series metrics (:data:`metrics.SERIES`) of a history, by name."""
+    return {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
 
 
 def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
     """Series metrics of the run in directory ``out`` at remodeling ``times`` (any run,
     whatever its ``report_times``): one dict per time, see :func:`metrics.at_times`."""
     history = History.open(Path(out) / "history.zarr")
-    series = {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
-    return M.at_times(history.scalar("time"), series, times)
+    return M.at_times(history.scalar("time"), _series(history), times)
 
 
 class Outcomes:
@@ -143,7 +146,7 @@ class Outcomes:
         case, self.history = load_run_case(self.out)
         self.geometry0 = build_geometry(resolve(case, str(self.out)))
         h = self.history
-        self.series = {k: h.scalar(k) for k in M.SERIES if f"scalars/{k}" in h.group}
+        self.series = _series(h)
         self.t = h.scalar("time")
         names = list(self.geometry0.surfaces)
         self.pos0 = {k: h.surface(k, "position")[0] for k in names}
