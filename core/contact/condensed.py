@@ -30,6 +30,7 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from ..fem.solve import free_dofs
+from .frontal import Fronts
 from .pairs import ContactPairs
 from .schur import SubstructuredBody
 
@@ -171,6 +172,38 @@ class _Body:
         return Bi @ y
 
 
+class _FrontalBody:
+    """One connected body condensed by :class:`.frontal.Fronts` (the same dissection tree as
+    :class:`_Body`, eliminated in dense fronts, compiled); the same members."""
+
+    def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray,
+                 xyz: np.ndarray):
+        self.dofs, self.modes = dofs, modes
+        inner = ~np.isin(dofs, iface)
+        self.pins = _pins(modes, inner)
+        keep = np.ones(len(dofs), bool)
+        keep[self.pins] = False
+        self.keep = np.flatnonzero(keep)
+        loc = np.cumsum(keep) - 1                         # body position → pinned position
+        kd = dofs[self.keep]
+        interior, boundary = loc[keep & inner], loc[keep & ~inner]
+        self.fronts = Fronts(K[kd][:, kd], interior, boundary, xyz[self.keep], DISSECTION_LEAF)
+        self.order = self.keep[self.fronts.order]
+        self.n_iface = len(boundary)
+        self.iface_dofs = kd[boundary]
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """K_p⁻¹ rhs on the body (rhs and result over the body's DOFs; pins give 0)."""
+        out = np.zeros(len(self.dofs))
+        out[self.keep] = self.fronts.solve(rhs[self.keep])
+        return out
+
+    def flexibility(self, Bi) -> np.ndarray:
+        """Bi S⁻¹ Biᵀ = Yᵀ Y with Y = L⁻¹ Biᵀ, S = L Lᵀ (the root's Cholesky)."""
+        Y = sla.solve_triangular(self.fronts.L_root, Bi.toarray().T, lower=True, check_finite=False)
+        return Y.T @ Y
+
+
 class Condensation:
     """The stiffness of one geometry, factorised once and condensed onto the contact pairs.
 
@@ -197,8 +230,8 @@ class Condensation:
 
     def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
                  method: str = "auto"):
-        if method not in ("auto", "lu", "substructure"):
-            raise ValueError(f"method must be 'auto', 'lu' or 'substructure', got {method!r}")
+        if method not in ("auto", "frontal", "lu", "substructure"):
+            raise ValueError(f"method must be 'auto', 'frontal', 'lu' or 'substructure', got {method!r}")
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
@@ -223,7 +256,10 @@ class Condensation:
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
             dim = np.shape(nodes)[1]
             xyz = np.asarray(nodes, float)[dofs // dim]
-            if method == "lu" or (method == "auto" and len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)):
+            small = len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)
+            if method == "frontal" or (method == "auto" and small):
+                body = _FrontalBody(K, dofs, modes, iface, xyz)
+            elif method == "lu":
                 body = _Body(K, dofs, modes, iface, xyz)
             else:  # sorted along the body's longest extent
                 body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),

@@ -152,6 +152,31 @@ def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int, bloc
     return dx, False
 
 
+def _stick_predictor(x, residual, jacobian, rho, mu, m: int) -> tuple[np.ndarray, int]:
+    """The warm start's closed pairs all sticking under the new load (one linear solve), its
+    forces then returned onto the Coulomb cone (λ ≥ 0, |z| ≤ μλ): the elastic predictor and
+    return map of plasticity. Kept where it lowers the merit ½|C|² of the warm start.
+
+    From the rest state, every pair first slips under the peak load (the slip is measured
+    from the rest state, the friction forces are the rest's), a singular Newton system until
+    the slip zone has shrunk to its size; from the predictor the Newton starts near it. CalculiX
+    reference mesh: 4 peak steps instead of 14 (bench/global_vs_calculix.py). Returns the start
+    and the linear solves spent (1, counted as a Newton step; 0 where it was not kept)."""
+    C, (s, closed, _, _, sg) = residual(x, *rho)
+    stick = (s, closed, closed, np.zeros(m, bool), sg)
+    Cs = C.copy()
+    Cs[m:2 * m] = np.where(closed, -rho[1] * s, C[m:2 * m])
+    dx, singular = _reduced_step(jacobian(stick, *rho), Cs, closed, m, 2)
+    if singular:
+        return x, 1
+    xt = x + dx
+    lam = np.maximum(xt[:m], 0.0)
+    bound = coulomb_bound(mu, lam)
+    xt[:m], xt[m:2 * m] = lam, np.clip(xt[m:2 * m], -bound, bound)
+    Ct = residual(xt, *rho)[0]
+    return (xt if Ct @ Ct < C @ C else x), 1
+
+
 def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.ndarray,
                   area: np.ndarray, u_ref: np.ndarray | None = None,
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
@@ -230,6 +255,9 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
     x = np.concatenate([np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0),
                         np.zeros(m) if z0 is None else np.asarray(z0, float),
                         np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
+    taken = 0
+    if lam0 is not None:  # a warm start (the peak from the rest state, a load step)
+        x, taken = _stick_predictor(x, residual, jacobian, (1.0 / diag[:m], 1.0 / diag[m:]), mu, m)
 
     def result(x, reason, ok, it, rho):
         lam, z, al = x[:m].copy(), x[m:2 * m].copy(), x[2 * m:].copy()
@@ -255,7 +283,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
             return failed
         return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed)
 
-    return staged_newton(x, 0, residual, jacobian, converged, result, decide,
+    return staged_newton(x, taken, residual, jacobian, converged, result, decide,
                          lambda factor: (factor / diag[:m], factor / diag[m:]),
                          lambda s: np.abs(s).max(initial=0.0), m, 2, max_newton, max_slip)
 

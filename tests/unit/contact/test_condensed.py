@@ -141,7 +141,7 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     tolerance), flagged in the timings, with its rigid-mode amplitudes recovered."""
     import hipstab.core.contact.solver as solver
 
-    _, g, _, system, f = setup
+    _, g, K, system, f = setup
     mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
     rest, peak = _states(system, g, f, mu)
     monkeypatch.setattr(solver, "RHO_STAGES", ())
@@ -152,8 +152,20 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     assert np.abs(fb.pressure - peak.pressure).max() < 0.05
     assert np.abs(fb.u - peak.u).max() < 1e-5 * np.abs(peak.u).max()
     r = np.concatenate([fb.force_n, fb.force_t])
-    # to the reference solver's own equilibrium tolerance
-    assert np.allclose(system.displacement(f, r, fb.rigid), fb.u, rtol=0, atol=1e-5 * np.abs(fb.u).max())
+    # the reference's own equilibrium tolerance is in forces (its inner Newton may stop on a
+    # stalled line search at uzawa.STALL_TOL × its load scale), and the recovered state differs
+    # from the reference's u by exactly K⁺ of that residual: nothing is added by the recovery
+    from hipstab.core.contact import uzawa
+
+    fr = free_dofs(K.shape[0], g.fixed_dofs)
+    res = (K @ fb.u - f - system.B.T @ r)[fr]
+    c = float(np.mean(np.abs(K.diagonal()[np.concatenate([2 * pr.bone, 2 * pr.bone + 1])])))
+    fscale = max(np.abs(f[fr]).max(), c * 0.01)                 # uzawa's load scale
+    assert np.abs(res).max() <= uzawa.STALL_TOL * fscale
+    diff = system.displacement(f, r, fb.rigid) - fb.u
+    pins = np.concatenate([b.dofs[b.pins] for b in system.bodies])  # they carry Rᵀ res
+    away = ~np.isin(fr, pins)
+    assert np.allclose((K @ diff)[fr][away], -res[away], rtol=0, atol=1e-9 * fscale)
 
 
 @pytest.mark.parametrize("mu_kind", ["uniform", "interlocked"])
@@ -171,11 +183,15 @@ def test_condensed_reference_solver_is_the_full_one(setup, mu_kind):
     rest = solve_contact_uzawa_condensed(system, np.zeros_like(f), -0.01, mu)
     peak = solve_contact_uzawa_condensed(system, f, -0.01, mu, u_ref=rest.u, lam0=rest.force_n,
                                          z0=-rest.force_t)
+    # both stop when an outer update changes the forces by ≤ ρ·tol_gap (ρ = the mean bone
+    # diagonal, tol_gap 1e-7 mm): their tractions agree to that over the smallest pair area
+    c = float(np.mean(np.abs(K.diagonal()[np.concatenate([2 * pr.bone, 2 * pr.bone + 1])])))
+    tol = c * 1e-7 / pr.area.min()
     for new, old in ((rest, full_rest), (peak, full_peak)):
         assert new.converged and old.converged, (new.reason, old.reason)
         assert abs(new.iterations - old.iterations) <= 2, (new.iterations, old.iterations)
-        assert np.abs(new.pressure - old.pressure).max() < 1e-3
-        assert np.abs(new.shear - old.shear).max() < 1e-3
+        assert np.abs(new.pressure - old.pressure).max() < tol
+        assert np.abs(new.shear - old.shear).max() < tol
         # the full solver reports its primal u, this one u of the reported forces: they
         # differ by the constraint tolerance (1e-7 mm), through the stem's rigid motion
         assert np.abs(new.u - old.u).max() < max(1e-6, 1e-5 * np.abs(old.u).max())
