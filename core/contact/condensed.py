@@ -30,7 +30,7 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from ..fem.solve import free_dofs
-from .frontal import Fronts
+from .frontal import Fronts, submatrix
 from .pairs import ContactPairs
 from .schur import SubstructuredBody
 
@@ -187,7 +187,7 @@ class _FrontalBody:
         loc = np.cumsum(keep) - 1                         # body position → pinned position
         kd = dofs[self.keep]
         interior, boundary = loc[keep & inner], loc[keep & ~inner]
-        self.fronts = Fronts(K[kd][:, kd], interior, boundary, xyz[self.keep], DISSECTION_LEAF)
+        self.fronts = Fronts(submatrix(K, kd), interior, boundary, xyz[self.keep], DISSECTION_LEAF)
         self.order = self.keep[self.fronts.order]
         self.n_iface = len(boundary)
         self.iface_dofs = kd[boundary]
@@ -239,7 +239,7 @@ class Condensation:
         self.n = n
         self.m = len(pairs)
         fr = free_dofs(n, fixed)
-        Kf = K[fr][:, fr].tocsr()
+        Kf = submatrix(K, fr)
         self.B = sp.vstack(list(pairs.operators(n))).tocsr()   # (d·m, n): gaps, then slips
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
@@ -249,7 +249,7 @@ class Condensation:
         for c in range(ncomp):
             loc = np.flatnonzero(label == c)
             dofs = fr[loc]
-            Kc = Kf[loc][:, loc]
+            Kc = submatrix(Kf, loc)
             cand = _candidate_modes(np.asarray(nodes, float), dofs)
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)

@@ -20,6 +20,7 @@ module :mod:`.condensed` where ``method="auto"`` picks it).
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 from numba import njit
 
 
@@ -351,6 +352,48 @@ def frontal_solve(rhs, piv_ptr, piv, u_ptr, u, fac, fac_ptr, L_root):
         for t in range(p):
             b[piv[piv_ptr[v] + t]] = x[t]
     return b
+
+
+@njit(cache=True)
+def _gather(indptr, indices, data, idx, n):
+    pos = np.full(n, -1, np.int64)
+    for t in range(len(idx)):
+        pos[idx[t]] = t
+    cnt = 0
+    for t in range(len(idx)):
+        for q in range(indptr[idx[t]], indptr[idx[t] + 1]):
+            if pos[indices[q]] >= 0:
+                cnt += 1
+    ptr = np.zeros(len(idx) + 1, np.int64)
+    col = np.empty(cnt, np.int64)
+    val = np.empty(cnt)
+    at = 0
+    for t in range(len(idx)):
+        start = at
+        for q in range(indptr[idx[t]], indptr[idx[t] + 1]):
+            j = pos[indices[q]]
+            if j >= 0:
+                col[at] = j
+                val[at] = data[q]
+                at += 1
+        for a in range(start + 1, at):                 # insertion sort: rows are short and
+            c, x = col[a], val[a]                      # mostly sorted already
+            b = a - 1
+            while b >= start and col[b] > c:
+                col[b + 1], val[b + 1] = col[b], val[b]
+                b -= 1
+            col[b + 1], val[b + 1] = c, x
+        ptr[t + 1] = at
+    return ptr, col, val
+
+
+def submatrix(A: sp.csr_matrix, idx: np.ndarray) -> sp.csr_matrix:
+    """A[idx][:, idx] (CSR, sorted indices) for distinct ``idx``, without scipy's fancy
+    indexing (several copies and checks per call: ≈ 0.3 ms each at 1300 rows)."""
+    A = sp.csr_matrix(A)
+    ptr, col, val = _gather(A.indptr.astype(np.int64), A.indices.astype(np.int64),
+                            A.data.astype(float), np.asarray(idx, np.int64), A.shape[0])
+    return sp.csr_matrix((val, col, ptr), shape=(len(idx), len(idx)))
 
 
 class Fronts:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 
 from .element import EDGES, gauss_1d, gauss_shape, line_shape, shape
 from .material import elasticity
@@ -50,12 +51,132 @@ def element_dofs(elements: np.ndarray) -> np.ndarray:
     return d
 
 
+@njit(cache=True)
+def _element_matrices(geom, D, N, dN, w, axisym, thickness):
+    """Ke = Σ_p wt Bᵀ D B of quad8 elements (E, 16, 16), B's sparsity written out; returns
+    (Ke, ok) with ok False at a non-positive Jacobian."""
+    ne, npt = geom.shape[0], len(w)
+    Ke = np.zeros((ne, 16, 16))
+    gx, gy, h = np.empty(8), np.empty(8), np.zeros(8)
+    bx, by = np.empty(4), np.empty(4)
+    for e in range(ne):
+        De = D[e]
+        for p in range(npt):
+            j00 = j01 = j10 = j11 = r = 0.0
+            for a in range(8):
+                x, y = geom[e, a, 0], geom[e, a, 1]
+                j00 += x * dN[p, a, 0]
+                j01 += x * dN[p, a, 1]
+                j10 += y * dN[p, a, 0]
+                j11 += y * dN[p, a, 1]
+                r += N[p, a] * x
+            det = j00 * j11 - j01 * j10
+            if det <= 0.0:
+                return Ke, False
+            i00, i11, i01, i10 = j11 / det, j00 / det, -j01 / det, -j10 / det
+            for a in range(8):
+                gx[a] = dN[p, a, 0] * i00 + dN[p, a, 1] * i10
+                gy[a] = dN[p, a, 0] * i01 + dN[p, a, 1] * i11
+                if axisym:
+                    h[a] = N[p, a] / r
+            wt = det * w[p] * (2.0 * np.pi * r if axisym else thickness[e])
+            for b in range(8):   # D B for node b's two columns: B[:, 2b] = (gx, 0, gy, h), B[:, 2b+1] = (0, gy, gx, 0)
+                for k in range(4):
+                    bx[k] = wt * (De[k, 0] * gx[b] + De[k, 2] * gy[b] + De[k, 3] * h[b])
+                    by[k] = wt * (De[k, 1] * gy[b] + De[k, 2] * gx[b])
+                for a in range(8):
+                    Ke[e, 2 * a, 2 * b] += gx[a] * bx[0] + gy[a] * bx[2] + h[a] * bx[3]
+                    Ke[e, 2 * a, 2 * b + 1] += gx[a] * by[0] + gy[a] * by[2] + h[a] * by[3]
+                    Ke[e, 2 * a + 1, 2 * b] += gy[a] * bx[1] + gx[a] * bx[2]
+                    Ke[e, 2 * a + 1, 2 * b + 1] += gy[a] * by[1] + gx[a] * by[2]
+    return Ke, True
+
+
+@njit(cache=True)
+def _assemble_csr(elements, Ke, n_nodes):
+    """CSR (indptr, indices, data) of Σ_e Ke scattered on interleaved DOFs: the rows of node
+    a hold, for every node b sharing an element with a (sorted), the columns 2b and 2b + 1."""
+    ne, nen = elements.shape
+    cnt = np.zeros(n_nodes + 1, np.int64)                 # node → elements (CSR)
+    for e in range(ne):
+        for a in range(nen):
+            cnt[elements[e, a] + 1] += 1
+    eptr = np.cumsum(cnt)
+    elist = np.empty(eptr[-1], np.int64)
+    fill = eptr[:-1].copy()
+    for e in range(ne):
+        for a in range(nen):
+            elist[fill[elements[e, a]]] = e
+            fill[elements[e, a]] += 1
+    stamp = np.full(n_nodes, -1, np.int64)
+    nptr = np.zeros(n_nodes + 1, np.int64)                # node → neighbour nodes (sorted)
+    nbr = np.empty(eptr[-1] * nen, np.int64)
+    at = 0
+    for a in range(n_nodes):
+        start = at
+        for t in range(eptr[a], eptr[a + 1]):
+            e = elist[t]
+            for k in range(nen):
+                b = elements[e, k]
+                if stamp[b] != a:
+                    stamp[b] = a
+                    nbr[at] = b
+                    at += 1
+        nbr[start:at] = np.sort(nbr[start:at])
+        nptr[a + 1] = at
+    indptr = np.zeros(2 * n_nodes + 1, np.int64)
+    for a in range(n_nodes):
+        ln = 2 * (nptr[a + 1] - nptr[a])
+        indptr[2 * a + 1] = indptr[2 * a] + ln
+        indptr[2 * a + 2] = indptr[2 * a + 1] + ln
+    indices = np.empty(indptr[-1], np.int64)
+    for a in range(n_nodes):
+        for i in range(2):
+            o = indptr[2 * a + i]
+            for t in range(nptr[a], nptr[a + 1]):
+                indices[o + 2 * (t - nptr[a])] = 2 * nbr[t]
+                indices[o + 2 * (t - nptr[a]) + 1] = 2 * nbr[t] + 1
+    data = np.zeros(indptr[-1])
+    pos = np.full(n_nodes, -1, np.int64)
+    for e in range(ne):
+        for a in range(nen):
+            A = elements[e, a]
+            for t in range(nptr[A], nptr[A + 1]):
+                pos[nbr[t]] = t - nptr[A]
+            for i in range(2):
+                o = indptr[2 * A + i]
+                for b in range(nen):
+                    q = o + 2 * pos[elements[e, b]]
+                    data[q] += Ke[e, 2 * a + i, 2 * b]
+                    data[q + 1] += Ke[e, 2 * a + i, 2 * b + 1]
+    return indptr, indices, data
+
+
 def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
               mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
     """Global stiffness (2N × 2N, N/mm) from per-element E (MPa) and ν.
 
-    ``mask`` restricts assembly to a subset of elements (e.g. one region).
+    ``mask`` restricts assembly to a subset of elements (e.g. one region). Compiled
+    (:func:`_element_matrices`, :func:`_assemble_csr`); :func:`stiffness_reference` is the
+    batched numpy form it is tested against.
     """
+    sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
+    _, w, N, dN = gauss_shape(order)
+    D = elasticity(np.asarray(E, float)[sel], np.asarray(nu, float)[sel])
+    thick = np.asarray(mesh.thickness, float)[sel] if not axisym else np.zeros(int(sel.sum()))
+    Ke, ok = _element_matrices(np.ascontiguousarray(mesh.geom[sel], float), np.ascontiguousarray(D),
+                               np.ascontiguousarray(N, float), np.ascontiguousarray(dN, float),
+                               np.ascontiguousarray(w, float), bool(axisym), thick)
+    if not ok:
+        raise ValueError("element with non-positive Jacobian (inverted or clockwise element)")
+    n = 2 * mesh.n_nodes
+    indptr, indices, data = _assemble_csr(np.ascontiguousarray(mesh.elements[sel], np.int64), Ke, mesh.n_nodes)
+    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
+
+
+def stiffness_reference(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
+              mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
+    """:func:`stiffness` by batched numpy products (COO → CSR): its test reference."""
     sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
     geom = mesh.geom[sel]
     _, w, N, dN = gauss_shape(order)

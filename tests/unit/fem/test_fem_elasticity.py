@@ -77,3 +77,36 @@ def test_convergence_rate_quad8():
         hs.append(5.0 / n)
     slope = np.polyfit(np.log(hs), np.log(errs), 1)[0]
     assert slope > 2.5, slope  # quadratic elements: displacement error O(h^3)
+
+
+def test_compiled_stiffness_is_the_batched_numpy_one():
+    """The compiled assembly (element loops, direct CSR) against the batched-numpy reference:
+    the same pattern and values (plane strain with thickness per element, axisymmetric, a
+    masked region), on a distorted mesh; an inverted element is refused by both."""
+    import pytest
+
+    from hipstab.core.fem.assembly import stiffness_reference
+
+    b = MeshBuilder()
+    b.add_block("bone", np.linspace(1.0, 5.0, 5), np.linspace(0, 3, 4), thickness=2.0)
+    b.add_block("stem", np.linspace(5.0, 7.0, 3), np.linspace(0, 3, 4), thickness=0.5)
+    m = b.build()
+    rng = np.random.default_rng(4)
+    p = m.nodes.copy()
+    inner = (p[:, 0] > 1) & (p[:, 0] < 7) & (p[:, 1] > 0) & (p[:, 1] < 3)
+    p[inner] += rng.uniform(-0.1, 0.1, (inner.sum(), 2))
+    m = m.with_nodes(p)
+    E = rng.uniform(1e3, 2e5, m.n_elements)
+    nu = rng.uniform(0.2, 0.4, m.n_elements)
+    mask = np.arange(m.n_elements) % 3 != 0
+    for axisym in (False, True):
+        for sel in (None, mask):
+            K1, K0 = stiffness(m, E, nu, axisym, mask=sel), stiffness_reference(m, E, nu, axisym, mask=sel)
+            K0.sort_indices()
+            assert K1.has_sorted_indices
+            assert np.array_equal(K1.indptr, K0.indptr) and np.array_equal(K1.indices, K0.indices)
+            assert abs(K1 - K0).max() <= 1e-13 * abs(K0).max()
+    q = m.nodes.copy()
+    q[m.elements[0, :4]] = q[m.elements[0, [1, 0, 3, 2]]]             # mirror element 0
+    with pytest.raises(ValueError, match="non-positive Jacobian"):
+        stiffness(m.with_nodes(q), E, nu, False)
