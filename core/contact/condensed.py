@@ -174,9 +174,10 @@ class _Body:
 
 class _FrontalBody:
     """One connected body condensed by :class:`.frontal.Fronts` (the same dissection tree as
-    :class:`_Body`, eliminated in dense fronts, compiled); the same members."""
+    :class:`_Body`, eliminated in dense fronts, compiled); the same members. ``Kb``: the body's
+    own stiffness (over ``dofs``)."""
 
-    def __init__(self, K: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray,
+    def __init__(self, Kb: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, iface: np.ndarray,
                  xyz: np.ndarray):
         self.dofs, self.modes = dofs, modes
         inner = ~np.isin(dofs, iface)
@@ -187,7 +188,7 @@ class _FrontalBody:
         loc = np.cumsum(keep) - 1                         # body position → pinned position
         kd = dofs[self.keep]
         interior, boundary = loc[keep & inner], loc[keep & ~inner]
-        self.fronts = Fronts(submatrix(K, kd), interior, boundary, xyz[self.keep], DISSECTION_LEAF)
+        self.fronts = Fronts(submatrix(Kb, self.keep), interior, boundary, xyz[self.keep], DISSECTION_LEAF)
         self.order = self.keep[self.fronts.order]
         self.n_iface = len(boundary)
         self.iface_dofs = kd[boundary]
@@ -244,31 +245,35 @@ class Condensation:
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
         kmax = float(np.abs(Kf).max()) if Kf.nnz else 1.0
-        self.bodies: list[_Body] = []
-        modes_full = []
-        for c in range(ncomp):
+        dim = np.shape(nodes)[1]
+        nodes = np.asarray(nodes, float)
+
+        def body_of(c):
             loc = np.flatnonzero(label == c)
             dofs = fr[loc]
             Kc = submatrix(Kf, loc)
-            cand = _candidate_modes(np.asarray(nodes, float), dofs)
+            cand = _candidate_modes(nodes, dofs)
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)
             modes = np.linalg.qr(cand[:, ok])[0] if ok.any() else np.zeros((len(dofs), 0))
-            dim = np.shape(nodes)[1]
-            xyz = np.asarray(nodes, float)[dofs // dim]
+            xyz = nodes[dofs // dim]
             small = len(dofs) <= (LU_MAX_DOFS if dim == 2 else LU_MAX_DOFS_3D)
             if method == "frontal" or (method == "auto" and small):
-                body = _FrontalBody(K, dofs, modes, iface, xyz)
-            elif method == "lu":
-                body = _Body(K, dofs, modes, iface, xyz)
-            else:  # sorted along the body's longest extent
-                body = SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
-                                         np.flatnonzero(np.isin(dofs, iface)),
-                                         xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))])
-            self.bodies.append(body)
-            for j in range(modes.shape[1]):
+                return _FrontalBody(Kc, dofs, modes, iface, xyz)
+            if method == "lu":
+                return _Body(K, dofs, modes, iface, xyz)
+            # sorted along the body's longest extent
+            return SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
+                                     np.flatnonzero(np.isin(dofs, iface)),
+                                     xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))])
+
+        # (two threads, one body each, were measured slower: 1.10× on the CalculiX mesh)
+        self.bodies = [body_of(c) for c in range(ncomp)]
+        modes_full = []
+        for body in self.bodies:
+            for j in range(body.modes.shape[1]):
                 r = np.zeros(n)
-                r[dofs] = modes[:, j]
+                r[body.dofs] = body.modes[:, j]
                 modes_full.append(r)
         self.R = np.column_stack(modes_full) if modes_full else np.zeros((n, 0))
         self.k = self.R.shape[1]

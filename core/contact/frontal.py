@@ -364,8 +364,8 @@ def _gather(indptr, indices, data, idx, n):
         for q in range(indptr[idx[t]], indptr[idx[t] + 1]):
             if pos[indices[q]] >= 0:
                 cnt += 1
-    ptr = np.zeros(len(idx) + 1, np.int64)
-    col = np.empty(cnt, np.int64)
+    ptr = np.zeros(len(idx) + 1, np.int32)        # scipy's own index type: no conversion
+    col = np.empty(cnt, np.int32)
     val = np.empty(cnt)
     at = 0
     for t in range(len(idx)):
@@ -391,8 +391,9 @@ def submatrix(A: sp.csr_matrix, idx: np.ndarray) -> sp.csr_matrix:
     """A[idx][:, idx] (CSR, sorted indices) for distinct ``idx``, without scipy's fancy
     indexing (several copies and checks per call: ≈ 0.3 ms each at 1300 rows)."""
     A = sp.csr_matrix(A)
-    ptr, col, val = _gather(A.indptr.astype(np.int64), A.indices.astype(np.int64),
-                            A.data.astype(float), np.asarray(idx, np.int64), A.shape[0])
+    if A.nnz >= 2**31:
+        raise ValueError("submatrix: more than 2³¹ nonzeros")
+    ptr, col, val = _gather(A.indptr, A.indices, np.asarray(A.data, float), np.asarray(idx, np.int64), A.shape[0])
     return sp.csr_matrix((val, col, ptr), shape=(len(idx), len(idx)))
 
 
@@ -409,7 +410,7 @@ class Fronts:
         A = A.tocsr()
         A.sort_indices()
         n = A.shape[0]
-        indptr, indices = A.indptr.astype(np.int64), A.indices.astype(np.int64)
+        indptr, indices = A.indptr, A.indices
         order, start, stop, parent, nn = dissection_tree(indptr, indices, np.ascontiguousarray(xyz, float),
                                                          np.asarray(interior, np.int64), leaf)
         iface = np.asarray(iface, np.int64)
@@ -417,7 +418,7 @@ class Fronts:
         piv = np.concatenate([iface] + [order[a:b] for a, b in zip(start[1:], stop[1:])]).astype(np.int64)
         u_ptr, u, ch_ptr, ch = _fronts(indptr, indices, piv_ptr, piv, parent, n)
         try:
-            S, fac, fac_ptr, dmin, dmax = _factorise(indptr, indices, A.data.astype(float), piv_ptr, piv,
+            S, fac, fac_ptr, dmin, dmax = _factorise(indptr, indices, np.asarray(A.data, float), piv_ptr, piv,
                                                      u_ptr, u, ch_ptr, ch, n)
         except np.linalg.LinAlgError:
             raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes") from None
