@@ -19,9 +19,60 @@ module :mod:`.condensed` where ``method="auto"`` picks it).
 
 from __future__ import annotations
 
+import llvmlite.binding as ll
 import numpy as np
 import scipy.sparse as sp
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import get_cython_function_address, intrinsic
+
+# LAPACK/BLAS from scipy's own libraries, called from compiled code by symbol name (so the
+# compiled functions can be cached on disk: a ctypes pointer could not be)
+for _lib, _name in (("lapack", "dpotrf"), ("blas", "dtrsm"), ("blas", "dsyrk")):
+    ll.add_symbol(f"hipstab_{_name}", get_cython_function_address(f"scipy.linalg.cython_{_lib}", _name))
+_dpotrf = types.ExternalFunction("hipstab_dpotrf", types.void(*([types.voidptr] * 5)))
+_dtrsm = types.ExternalFunction("hipstab_dtrsm", types.void(*([types.voidptr] * 11)))
+_dsyrk = types.ExternalFunction("hipstab_dsyrk", types.void(*([types.voidptr] * 10)))
+
+
+@intrinsic
+def _ptr(typingctx, arr):
+    """The data pointer of a contiguous array (or view) as void*, for the BLAS calls."""
+    def codegen(context, builder, sig, args):
+        ary = context.make_array(sig.args[0])(context, builder, args[0])
+        return builder.bitcast(ary.data, cgutils.voidptr_t)
+    return types.voidptr(arr), codegen
+
+
+@njit(cache=True)
+def _eliminate_front(F, p):
+    """Partial Cholesky of the front F (f × f, C order, symmetric) on its first p pivots, in
+    place, by LAPACK/BLAS on the column-major view (which is F itself): F_PP = L Lᵀ (potrf),
+    X = L⁻¹ F_PU (trsm, into F[:p, p:]), F_UU −= Xᵀ X (syrk, one triangle, then mirrored).
+    L ends up transposed in F[:p, :p]'s upper triangle. Returns potrf's info (> 0: not SPD)."""
+    f = F.shape[0]
+    u = f - p
+    flat = F.reshape(-1)
+    pi = np.array([p], np.int32)
+    ui = np.array([u], np.int32)
+    ld = np.array([f], np.int32)
+    info = np.zeros(1, np.int32)
+    lo, ri = np.array([76], np.uint8), np.array([82], np.uint8)         # 'L', 'R'
+    no, tr = np.array([78], np.uint8), np.array([84], np.uint8)         # 'N', 'T'
+    one, minus = np.array([1.0]), np.array([-1.0])
+    _dpotrf(_ptr(lo), _ptr(pi), _ptr(flat), _ptr(ld), _ptr(info))
+    if info[0] != 0 or u == 0:
+        return info[0]
+    B = flat[p:]
+    _dtrsm(_ptr(ri), _ptr(lo), _ptr(tr), _ptr(no), _ptr(ui), _ptr(pi), _ptr(one),
+           _ptr(flat), _ptr(ld), _ptr(B), _ptr(ld))
+    C = flat[p + p * f:]
+    _dsyrk(_ptr(lo), _ptr(no), _ptr(ui), _ptr(pi), _ptr(minus), _ptr(B), _ptr(ld),
+           _ptr(one), _ptr(C), _ptr(ld))
+    for a in range(p, f):                # syrk wrote F_UU's upper triangle (C view)
+        for b in range(a + 1, f):
+            F[b, a] = F[a, b]
+    return 0
 
 
 @njit(cache=True)
@@ -255,21 +306,17 @@ def _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n_all)
             S = F
             break
         if p:
-            L = np.linalg.cholesky(F[:p, :p])
-            for t in range(p):
-                dd = L[t, t] * L[t, t]
+            if _eliminate_front(F, p) != 0:
+                return S, fac, fac_ptr, -1.0, dmax            # not positive definite
+            o = fac_ptr[v]
+            for i in range(p):                                 # L (lower) from F's upper triangle
+                dd = F[i, i] * F[i, i]
                 dmin = min(dmin, dd)
                 dmax = max(dmax, dd)
-            o = fac_ptr[v]
-            fac[o:o + p * p] = L.ravel()
-            if nu:
-                X = np.linalg.solve(L, F[:p, p:])
-                fac[o + p * p:o + p * p + p * nu] = X.ravel()
-                upd = F[p:, p:] - np.dot(X.T, X)
-            else:
-                upd = np.zeros((0, 0))
-        else:
-            upd = F[p:, p:].copy()
+                for j in range(p):
+                    fac[o + i * p + j] = F[j, i] if j <= i else 0.0
+            fac[o + p * p:o + p * p + p * nu] = F[:p, p:].ravel()
+        upd = F[p:, p:].copy()
         st_off[v] = sp
         stack[sp:sp + nu * nu] = upd.ravel()
         sp += nu * nu
@@ -397,6 +444,25 @@ def submatrix(A: sp.csr_matrix, idx: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((val, col, ptr), shape=(len(idx), len(idx)))
 
 
+@njit(cache=True)
+def _condense(indptr, indices, data, xyz, interior, iface, leaf):
+    """Tree, fronts and elimination in one compiled call (one cache load at start-up)."""
+    order, start, stop, parent, nn = dissection_tree(indptr, indices, xyz, interior, leaf)
+    q = len(iface)
+    piv_ptr = np.zeros(nn + 1, np.int64)
+    piv_ptr[1] = q
+    for v in range(1, nn):
+        piv_ptr[v + 1] = piv_ptr[v] + stop[v] - start[v]
+    piv = np.empty(piv_ptr[nn], np.int64)
+    piv[:q] = iface
+    for v in range(1, nn):
+        piv[piv_ptr[v]:piv_ptr[v + 1]] = order[start[v]:stop[v]]
+    n = len(indptr) - 1
+    u_ptr, u, ch_ptr, ch = _fronts(indptr, indices, piv_ptr, piv, parent, n)
+    S, fac, fac_ptr, dmin, dmax = _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n)
+    return order, piv_ptr, piv, u_ptr, u, fac, fac_ptr, S, dmin, dmax
+
+
 class Fronts:
     """A body's multifrontal factorisation with its interface DOFs kept to the root.
 
@@ -410,18 +476,12 @@ class Fronts:
         A = A.tocsr()
         A.sort_indices()
         n = A.shape[0]
-        indptr, indices = A.indptr, A.indices
-        order, start, stop, parent, nn = dissection_tree(indptr, indices, np.ascontiguousarray(xyz, float),
-                                                         np.asarray(interior, np.int64), leaf)
         iface = np.asarray(iface, np.int64)
-        piv_ptr = np.concatenate([[0, len(iface)], len(iface) + np.cumsum(stop[1:] - start[1:])]).astype(np.int64)
-        piv = np.concatenate([iface] + [order[a:b] for a, b in zip(start[1:], stop[1:])]).astype(np.int64)
-        u_ptr, u, ch_ptr, ch = _fronts(indptr, indices, piv_ptr, piv, parent, n)
-        try:
-            S, fac, fac_ptr, dmin, dmax = _factorise(indptr, indices, np.asarray(A.data, float), piv_ptr, piv,
-                                                     u_ptr, u, ch_ptr, ch, n)
-        except np.linalg.LinAlgError:
-            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes") from None
+        order, piv_ptr, piv, u_ptr, u, fac, fac_ptr, S, dmin, dmax = _condense(
+            A.indptr, A.indices, np.asarray(A.data, float), np.ascontiguousarray(xyz, float),
+            np.asarray(interior, np.int64), iface, leaf)
+        if dmin < 0:
+            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
         self.order = np.concatenate([order, iface])
         self.S = 0.5 * (S + S.T)
         self._tree = (piv_ptr, piv, u_ptr, u, fac, fac_ptr)

@@ -29,13 +29,17 @@ class ContactPairs:
         return len(self.bone)
 
     def operators(self, n_dofs: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-        """Sparse G (normal) and T (tangential) maps u → (u_bone − u_stem)·n, ·t."""
+        """Sparse G (normal) and T (tangential) maps u → (u_bone − u_stem)·n, ·t (CSR built
+        directly: four entries per row, columns sorted)."""
         m = len(self)
-        rows = np.repeat(np.arange(m), 4)
-        cols = np.column_stack([2 * self.bone, 2 * self.bone + 1, 2 * self.stem, 2 * self.stem + 1]).ravel()
+        cols = np.column_stack([2 * self.bone, 2 * self.bone + 1, 2 * self.stem, 2 * self.stem + 1])
+        first = (self.bone < self.stem)[:, None]          # sorted: the smaller node's DOFs first
+        cols = np.where(first, cols, cols[:, [2, 3, 0, 1]]).ravel()
+        indptr = np.arange(0, 4 * m + 1, 4)
 
         def op(v):
-            vals = np.column_stack([v[:, 0], v[:, 1], -v[:, 0], -v[:, 1]]).ravel()
-            return sp.csr_matrix((vals, (rows, cols)), shape=(m, n_dofs))
+            vals = np.column_stack([v[:, 0], v[:, 1], -v[:, 0], -v[:, 1]])
+            vals = np.where(first, vals, vals[:, [2, 3, 0, 1]]).ravel()
+            return sp.csr_matrix((vals, cols, indptr), shape=(m, n_dofs))
 
         return op(self.normal), op(self.tangent)

@@ -152,6 +152,18 @@ def _assemble_csr(elements, Ke, n_nodes):
     return indptr, indices, data
 
 
+@njit(cache=True)
+def _stiffness_csr(geom, D, N, dN, w, axisym, thickness, elements, n_nodes):
+    """Element matrices and their CSR sum in one compiled call (one cache load at start-up);
+    ok False at a non-positive Jacobian."""
+    Ke, ok = _element_matrices(geom, D, N, dN, w, axisym, thickness)
+    if not ok:
+        e = np.zeros(0, np.int64)
+        return e, e, np.zeros(0), False
+    indptr, indices, data = _assemble_csr(elements, Ke, n_nodes)
+    return indptr, indices, data, True
+
+
 def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
               mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
     """Global stiffness (2N × 2N, N/mm) from per-element E (MPa) and ν.
@@ -164,13 +176,13 @@ def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
     _, w, N, dN = gauss_shape(order)
     D = elasticity(np.asarray(E, float)[sel], np.asarray(nu, float)[sel])
     thick = np.asarray(mesh.thickness, float)[sel] if not axisym else np.zeros(int(sel.sum()))
-    Ke, ok = _element_matrices(np.ascontiguousarray(mesh.geom[sel], float), np.ascontiguousarray(D),
-                               np.ascontiguousarray(N, float), np.ascontiguousarray(dN, float),
-                               np.ascontiguousarray(w, float), bool(axisym), thick)
+    indptr, indices, data, ok = _stiffness_csr(
+        np.ascontiguousarray(mesh.geom[sel], float), np.ascontiguousarray(D), np.ascontiguousarray(N, float),
+        np.ascontiguousarray(dN, float), np.ascontiguousarray(w, float), bool(axisym), thick,
+        np.ascontiguousarray(mesh.elements[sel], np.int64), mesh.n_nodes)
     if not ok:
         raise ValueError("element with non-positive Jacobian (inverted or clockwise element)")
     n = 2 * mesh.n_nodes
-    indptr, indices, data = _assemble_csr(np.ascontiguousarray(mesh.elements[sel], np.int64), Ke, mesh.n_nodes)
     return sp.csr_matrix((data, indices, indptr), shape=(n, n))
 
 

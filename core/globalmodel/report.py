@@ -127,18 +127,20 @@ END_NOTE = ("○ interface ends (bone top, stem tip): stress concentrations at t
 def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: str = "") -> None:
     """Deformed mesh with contact status, and σ_tt, σ_nn, −pressure along each side of the
     interface (Figs. 22–23), the interface-end values marked as such."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # a bare Figure (no pyplot) and a fixed layout: pyplot's import and the constrained
+    # layout's solver cost ≈ 0.3 s of a 2 s `hipstab analyze`
     from matplotlib.collections import LineCollection
+    from matplotlib.figure import Figure
 
     from ..fem.element import EDGES
 
     itf = geometry.interface
     sides = list(dict.fromkeys(itf.side.tolist()))
-    fig, ax = plt.subplots(1, 1 + len(sides), figsize=(4 + 4.8 * len(sides), 6.8),
-                           layout="constrained", width_ratios=[0.8] + [1] * len(sides))
+    width = 4 + 4.8 * len(sides)
+    fig = Figure(figsize=(width, 6.8))
+    ax = fig.subplots(1, 1 + len(sides), gridspec_kw=dict(
+        width_ratios=[0.8] + [1] * len(sides), left=0.55 / width, right=1 - 0.3 / width,
+        bottom=0.15, top=0.84, wspace=0.25))
     mesh = geometry.mesh
     st = result.peak or result.rest
     axi = geometry.axisymmetric
@@ -217,8 +219,7 @@ def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: s
         a.grid(alpha=0.3)
     if len(ax) > 1:  # one legend for the stress panels, below them (no 'best': ~1 s a figure)
         handles, labels = ax[1].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=6, fontsize=8)
+        fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8)
     fig.suptitle((f"{title}\n" if title else "") + "global analysis: rest = interference fit, "
                  f"peak = fit + load\n{END_NOTE}", fontsize=9)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
