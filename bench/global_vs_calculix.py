@@ -5,7 +5,8 @@ bone 4 radial × 45 axial elements (6 below the stem tip), stem 4 × 48, 39 inte
 of 5/3 mm with matching nodes; steel stem, δ = 0.01 mm, μ = 1, rest state (interference) and
 peak state (+ 10 kN axial). CalculiX (``ccx``, 2 threads) solves the same two steps with
 surface-to-surface penalty contact (tests/unit/globalmodel/ccx_deck.py). The two are run
-alternately; medians and the ratio are printed, then the results side by side: rest pressure
+alternately; medians, their ratio and the median of the per-run ratios (robust to the machine's
+drift) are printed, then the results side by side: rest pressure
 at mid-interface, peak pressure at z = 50 mm, the slip zone and the largest micromotion.
 
 hipstab's time is the two-state analysis (assembly, factorisation, both contact states,
@@ -110,8 +111,10 @@ def main(runs: int = 3) -> None:
             t_ccx.append(tc), t_hip.append(th), t_proc.append(tp)
             print(f"run {k + 1}: ccx {tc:.2f} s   hipstab analysis {th * 1e3:.1f} ms   hipstab analyze process {tp:.2f} s", flush=True)
     mc, mh, mp = (statistics.median(x) for x in (t_ccx, t_hip, t_proc))
+    paired = statistics.median(c / h for c, h in zip(t_ccx, t_hip))
     print(f"\nmedian of {runs}: ccx {mc:.2f} s | hipstab two-state analysis {mh * 1e3:.1f} ms "
-          f"(ratio {mc / mh:.0f}x) | hipstab analyze whole process {mp:.2f} s (ratio {mc / mp:.1f}x)")
+          f"(ratio {mc / mh:.0f}x; median of the per-run ratios {paired:.0f}x) | hipstab analyze "
+          f"whole process {mp:.2f} s (ratio {mc / mp:.1f}x)")
     print(f"hipstab split: {', '.join(f'{k} {v * 1e3:.1f} ms' if k.endswith('_s') else f'{k} {v}' for k, v in r.timings.items())}")
 
     # results side by side
