@@ -56,14 +56,13 @@ class CaseAnalysis:
         """Unit of every :attr:`interface` column ("" for labels, "1" dimensionless)."""
         return {k: u for k, (u, _) in INTERFACE_COLUMNS.items()}
 
-    def write(self, out: str | Path, figure=None) -> dict:
+    def write(self, out: str | Path) -> dict:
         """Write interface.csv, analysis.json, analysis.png and analysis.vtu into ``out``;
-        returns the analysis.json content. ``figure``: see
-        :func:`hipstab.core.globalmodel.report.write_analysis`."""
+        returns the analysis.json content."""
         from hipstab.core.globalmodel.report import write_analysis
 
         paths = write_analysis(self.result, self.geometry, out, extra=self.extra,
-                               s_max=self.s_max, figure=figure)
+                               s_max=self.s_max)
         return json.loads(paths["json"].read_text())
 
 

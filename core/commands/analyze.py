@@ -12,19 +12,14 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     The computation is :func:`hipstab.core.case_analysis.analyze_case`, which
     :func:`hipstab.analyze` also calls.
     """
-    from hipstab.core.globalmodel.figure_process import FigureProcess
+    from hipstab.core.case import load_case
+    from hipstab.core.case_analysis import analyze_case as compute
 
-    figure = FigureProcess()  # imports matplotlib beside the analysis, on the second core
-    try:
-        from hipstab.core.case import load_case
-        from hipstab.core.case_analysis import analyze_case as compute
-        from hipstab.core.outdir import check_writable
+    from hipstab.core.outdir import check_writable
 
-        case = load_case(case_path)
-        check_writable(out, "--out")  # refused before any work
-        return compute(case, str(case_path)).write(out, figure=figure)
-    finally:
-        figure.close()
+    case = load_case(case_path)
+    check_writable(out, "--out")  # refused before any work
+    return compute(case, str(case_path)).write(out)
 
 
 def _cmd_analyze(args) -> int:

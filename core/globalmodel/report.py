@@ -58,19 +58,13 @@ def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
 
 
 def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extra: dict | None = None,
-                   s_max: np.ndarray | None = None, plot: bool = True, vtu: bool = True,
-                   figure=None) -> dict[str, Path]:
+                   s_max: np.ndarray | None = None, plot: bool = True, vtu: bool = True) -> dict[str, Path]:
     """Write the analysis files into ``out_dir``; returns their paths by kind.
 
     ``s_max`` (MPa, per interface pair) is supplied by the caller; NaN when absent.
-    ``figure``: a :class:`~.figure_process.FigureProcess` that draws analysis.png beside
-    the other files (``hipstab analyze``); default: drawn here.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    title = str((extra or {}).get("title", ""))
-    if plot and figure is not None:
-        figure.submit(out / "analysis.png", result, geometry, title)
     cols = interface_columns(result, geometry, s_max)
     m = len(geometry.interface)
     paths = {"csv": out / "interface.csv", "json": out / "analysis.json"}
@@ -91,10 +85,7 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
         write_vtu(paths["vtu"], result, geometry)
     if plot:
         paths["png"] = out / "analysis.png"
-        if figure is not None:
-            figure.finish()
-        else:
-            plot_analysis(paths["png"], result, geometry, title=title)
+        plot_analysis(paths["png"], result, geometry, title=str((extra or {}).get("title", "")))
     return paths
 
 
