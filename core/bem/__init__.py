@@ -40,17 +40,7 @@ later processes load them from ``__pycache__``).
 from .conditions import Displacement, Fixed, Free, NormalStress, Roller, Traction
 from .geometry import Arc, Line
 from .mesh import Mesh, Segment
-
-
-def __getattr__(name):
-    # the solver (and its compiled kernels) loads on first use: the local plugins import
-    # their geometry from here whenever the registry loads, and `hipstab analyze` never solves
-    if name in ("solve", "Solution"):
-        from . import solution
-
-        return getattr(solution, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
+from .solution import Solution, solve
 
 __all__ = [
     "Line", "Arc", "Segment", "Mesh", "solve", "Solution",

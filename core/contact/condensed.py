@@ -1,9 +1,9 @@
 """One factorisation per geometry: the stiffness condensed onto the contact pairs.
 
 No element joins the bodies that the contact couples (bone with its side plates, stem), so the
-free-DOF stiffness is block diagonal over them. Each body is factorised once with its interface
-DOFs ordered last: the trailing block of its LU factors is then the Schur complement S of the
-body onto those DOFs, and the interface flexibility is
+free-DOF stiffness is block diagonal over them. Each body is condensed once onto its interface
+DOFs (its Schur complement S: the root front of :mod:`.frontal`, or the trailing block of a
+SuperLU factorisation with the interface DOFs last), and the interface flexibility is
 
     W = B K⁺ Bᵀ = Σ_bodies B_I S⁻¹ B_Iᵀ          (2m × 2m, mm/N; rows: gaps, then slips)
 
@@ -35,17 +35,19 @@ from .pairs import ContactPairs
 from .schur import SubstructuredBody
 
 LU_MAX_DOFS = 20000
-"""Largest 2-D body (DOFs) that ``method="auto"`` condenses by the LU with the interior in
-dissection order (:func:`_dissection_order`). Measured, whole condensation (medians of 7, one
-BLAS thread): Table 7 case 1's shipped bone (8100 DOFs) ≈ 105 ms (≈ 125 with one bisection
-axis for the whole body, ≈ 200 by the nested-dissection Schur complement of :mod:`.schur`);
-Table 8 case 1's (17 064) ≈ 240 ms (≈ 390 with one axis, ≈ 600 by :mod:`.schur`). Not
-measured above 17 064."""
+"""Largest 2-D body (DOFs) that ``method="auto"`` condenses by the fronts of :mod:`.frontal`
+(the interior in dissection order, :func:`_dissection_order`). Measured, whole condensation
+(medians of 7, one BLAS thread, frontal / SuperLU LU): Table 6 case 1's bodies (579 + 359
+DOFs) 5.4 / 10.4 ms; Table 7 case 1's (bone 8100 DOFs) 59 / 114 ms; Table 8 case 1's (bone
+17 064) 143 / 292 ms (≈ 600 by the nested-dissection Schur complement of :mod:`.schur`).
+Not measured above 17 064."""
 LU_MAX_DOFS_3D = 4000
 """The same for a 3-D body (a bisection along one axis leaves separators of whole sections)."""
 DISSECTION_LEAF = 50
 """DOFs below which :func:`_dissection_order` stops bisecting (factor nonzeros of the shipped
-side-plate bones grow by 2–10 % from 25 to 200; 50 was the fastest measured)."""
+side-plate bones grow by 2–10 % from 25 to 200; 50 was the fastest measured for SuperLU; for
+the fronts, 32–50 within the noise on the CalculiX mesh and side-plate A default, 16 and
+above 80 slower)."""
 
 RIGID_TOL = 1e-9
 """A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
@@ -221,10 +223,12 @@ class Condensation:
     nodes
         (N, d) node coordinates (mm), for the rigid-body modes of unsupported bodies.
     method
-        ``"lu"``: one LU per body, the interior in dissection order and the interface last,
-        whose trailing block is S (the fastest for 2-D bodies); ``"substructure"``: S by
-        nested dissection along the body's longest extent in dense blocks (:mod:`.schur`,
-        cost ≈ q² s), for 3-D bodies; ``"auto"`` (default): ``"lu"`` for a body of at most
+        ``"frontal"``: the dissection tree eliminated in dense fronts with the interface
+        kept to the root (:mod:`.frontal`, compiled; the fastest for 2-D bodies); ``"lu"``:
+        one SuperLU LU per body, the same interior order and the interface last, whose
+        trailing block is S (the reference); ``"substructure"``: S by nested dissection along
+        the body's longest extent in dense blocks (:mod:`.schur`, cost ≈ q² s), for 3-D
+        bodies; ``"auto"`` (default): ``"frontal"`` for a body of at most
         :data:`LU_MAX_DOFS` DOFs (2-D) or :data:`LU_MAX_DOFS_3D` (3-D), ``"substructure"``
         above.
     """

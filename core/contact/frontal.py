@@ -161,6 +161,19 @@ def dissection_tree(indptr, indices, xyz, interior, leaf):
 
 
 @njit(cache=True)
+def _outside(cand, node_of, lo, hi, stamp, v, buf, k):
+    """Append to buf[k:] the DOFs of ``cand`` outside the subtree [lo, hi) not yet taken
+    for node v (``stamp``); returns the new count."""
+    for j in cand:
+        w = node_of[j]
+        if (w < lo or w >= hi) and stamp[j] != v:
+            stamp[j] = v
+            buf[k] = j
+            k += 1
+    return k
+
+
+@njit(cache=True)
 def _fronts(indptr, indices, piv_ptr, piv, parent, n_all):
     """U of every front (DOFs outside its subtree coupled to it), as (u_ptr, u): node v's are
     u[u_ptr[v]:u_ptr[v + 1]], in ascending elimination rank."""
@@ -198,24 +211,12 @@ def _fronts(indptr, indices, piv_ptr, piv, parent, n_all):
     for v in range(nn - 1, -1, -1):
         lo, hi = v, v + size[v]
         k = 0
-        for t in range(piv_ptr[v], piv_ptr[v + 1]):
+        for t in range(piv_ptr[v], piv_ptr[v + 1]):      # the pivots' couplings
             i = piv[t]
-            for q in range(indptr[i], indptr[i + 1]):
-                j = indices[q]
-                w = node_of[j]
-                if (w < lo or w >= hi) and stamp[j] != v:
-                    stamp[j] = v
-                    buf[k] = j
-                    k += 1
-        for c in range(ch_ptr[v], ch_ptr[v + 1]):
+            k = _outside(indices[indptr[i]:indptr[i + 1]], node_of, lo, hi, stamp, v, buf, k)
+        for c in range(ch_ptr[v], ch_ptr[v + 1]):          # the children's fronts
             cv = ch[c]
-            for t in range(u_start[cv], u_start[cv] + u_len[cv]):
-                j = u[t]
-                w = node_of[j]
-                if (w < lo or w >= hi) and stamp[j] != v:
-                    stamp[j] = v
-                    buf[k] = j
-                    k += 1
+            k = _outside(u[u_start[cv]:u_start[cv] + u_len[cv]], node_of, lo, hi, stamp, v, buf, k)
         if used + k > cap:
             cap = 2 * (used + k)
             grown = np.empty(cap, np.int64)
@@ -350,54 +351,37 @@ def _upper_solve(L, b):
 
 
 @njit(cache=True)
+def _front_factors(v, piv_ptr, u_ptr, fac, fac_ptr):
+    """Node v's pivots p, update size nu, L (p × p) and X (p × nu) from the packed factors."""
+    p = piv_ptr[v + 1] - piv_ptr[v]
+    nu = u_ptr[v + 1] - u_ptr[v]
+    o = fac_ptr[v]
+    return p, nu, fac[o:o + p * p].reshape((p, p)), fac[o + p * p:o + p * p + p * nu].reshape((p, nu))
+
+
+@njit(cache=True)
 def frontal_solve(rhs, piv_ptr, piv, u_ptr, u, fac, fac_ptr, L_root):
     """K⁻¹ rhs (positions of the factorised matrix) from the fronts and the root's Cholesky."""
     nn = len(piv_ptr) - 1
     b = rhs.copy()
     for v in range(nn - 1, 0, -1):                       # forward, children first
-        p = piv_ptr[v + 1] - piv_ptr[v]
-        nu = u_ptr[v + 1] - u_ptr[v]
+        p, nu, L, X = _front_factors(v, piv_ptr, u_ptr, fac, fac_ptr)
         if p == 0:
             continue
-        o = fac_ptr[v]
-        L = fac[o:o + p * p].reshape((p, p))
-        bp = np.empty(p)
-        for t in range(p):
-            bp[t] = b[piv[piv_ptr[v] + t]]
-        y = _lower_solve(L, bp)
-        for t in range(p):
-            b[piv[piv_ptr[v] + t]] = y[t]
+        y = _lower_solve(L, b[piv[piv_ptr[v]:piv_ptr[v + 1]]])
+        b[piv[piv_ptr[v]:piv_ptr[v + 1]]] = y
         if nu:
-            X = fac[o + p * p:o + p * p + p * nu].reshape((p, nu))
-            w = np.dot(X.T, y)
-            for t in range(nu):
-                b[u[u_ptr[v] + t]] -= w[t]
+            b[u[u_ptr[v]:u_ptr[v + 1]]] -= np.dot(X.T, y)
     q = piv_ptr[1] - piv_ptr[0]                           # the root: S x = b
-    bq = np.empty(q)
-    for t in range(q):
-        bq[t] = b[piv[t]]
-    xq = _upper_solve(L_root, _lower_solve(L_root, bq))
-    for t in range(q):
-        b[piv[t]] = xq[t]
+    b[piv[:q]] = _upper_solve(L_root, _lower_solve(L_root, b[piv[:q]]))
     for v in range(1, nn):                                 # backward, parents first
-        p = piv_ptr[v + 1] - piv_ptr[v]
-        nu = u_ptr[v + 1] - u_ptr[v]
+        p, nu, L, X = _front_factors(v, piv_ptr, u_ptr, fac, fac_ptr)
         if p == 0:
             continue
-        o = fac_ptr[v]
-        L = fac[o:o + p * p].reshape((p, p))
-        y = np.empty(p)
-        for t in range(p):
-            y[t] = b[piv[piv_ptr[v] + t]]
+        y = b[piv[piv_ptr[v]:piv_ptr[v + 1]]]
         if nu:
-            X = fac[o + p * p:o + p * p + p * nu].reshape((p, nu))
-            xu = np.empty(nu)
-            for t in range(nu):
-                xu[t] = b[u[u_ptr[v] + t]]
-            y -= np.dot(X, xu)
-        x = _upper_solve(L, y)
-        for t in range(p):
-            b[piv[piv_ptr[v] + t]] = x[t]
+            y -= np.dot(X, b[u[u_ptr[v]:u_ptr[v + 1]]])
+        b[piv[piv_ptr[v]:piv_ptr[v + 1]]] = _upper_solve(L, y)
     return b
 
 
