@@ -447,6 +447,9 @@ def _condense(indptr, indices, data, xyz, interior, iface, leaf):
     return order, piv_ptr, piv, u_ptr, u, fac, fac_ptr, S, dmin, dmax
 
 
+SINGULAR = "singular body stiffness: a body is under-supported beyond its rigid modes"
+
+
 class Fronts:
     """A body's multifrontal factorisation with its interface DOFs kept to the root.
 
@@ -459,24 +462,24 @@ class Fronts:
     def __init__(self, A, interior, iface, xyz, leaf: int):
         A = A.tocsr()
         A.sort_indices()
-        n = A.shape[0]
         iface = np.asarray(iface, np.int64)
         order, piv_ptr, piv, u_ptr, u, fac, fac_ptr, S, dmin, dmax = _condense(
             A.indptr, A.indices, np.asarray(A.data, float), np.ascontiguousarray(xyz, float),
             np.asarray(interior, np.int64), iface, leaf)
         if dmin < 0:
-            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
+            raise ValueError(SINGULAR)
         self.order = np.concatenate([order, iface])
         self.S = 0.5 * (S + S.T)
         self._tree = (piv_ptr, piv, u_ptr, u, fac, fac_ptr)
         try:
             self.L_root = np.linalg.cholesky(self.S) if len(iface) else np.zeros((0, 0))
         except np.linalg.LinAlgError:
-            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes") from None
+            raise ValueError(SINGULAR) from None
         d = np.diag(self.L_root) ** 2
         dmin, dmax = min(dmin, d.min(initial=np.inf)), max(dmax, d.max(initial=0.0))
         if np.isfinite(dmin) and dmin <= 1e-12 * dmax:   # the LU's test on its pivots U_ii = L_ii²
-            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
+            raise ValueError(SINGULAR)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
+        """A⁻¹ b (positions of A)."""
         return frontal_solve(np.asarray(b, float), *self._tree, self.L_root)
