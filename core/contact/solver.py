@@ -206,7 +206,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
     g0, mu, f = pair_arrays(m, g0, mu, f)
     W, BR = system.W, system.BR
     diag = np.diag(W)
-    u0 = system.particular(f)
+    u0 = system.particular(f) if f.any() else np.zeros(system.n)   # the rest state: no load
     d0 = system.B @ u0
     sref = np.zeros(m) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:]
     Rf = system.R.T @ f

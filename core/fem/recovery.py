@@ -30,32 +30,47 @@ class NodalFields:
         return self.strain[:, 0] + self.strain[:, 1] + self.strain[:, 3]
 
 
+class NodalRecovery:
+    """Nodal strain/stress recovery of one mesh and material over the elements in ``mask``,
+    its strain operator built once for any number of displacements (the rest and peak
+    states of one geometry): ``NodalRecovery(...)(u)`` → :class:`NodalFields`."""
+
+    def __init__(self, mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool, mask: np.ndarray):
+        mask = np.asarray(mask, bool)
+        geom = mesh.geom[mask]
+        N, dN = shape(REF_NODES)
+        _, grad = kinematics(geom, dN)
+        B = strain_operator(geom, N, grad, axisym)
+        if axisym:  # on the axis u_r/r → ∂u_r/∂r
+            on_axis = np.abs(geom[..., 0]) < 1e-12
+            B[on_axis, 3, :] = B[on_axis, 0, :]
+        self.B = B
+        self.dofs = element_dofs(mesh.elements[mask])
+        self.D = elasticity(E[mask], nu[mask])
+        self.nodes = mesh.elements[mask].ravel()
+        self.n_nodes = mesh.n_nodes
+        self.count = np.bincount(self.nodes, minlength=mesh.n_nodes).astype(float)
+
+    def __call__(self, u: np.ndarray) -> NodalFields:
+        """Nodal fields of the displacement u (2N,)."""
+        ue = np.asarray(u, float)[self.dofs]
+        eps = np.einsum("epij,ej->epi", self.B, ue)
+        sig = np.einsum("eij,epj->epi", self.D, eps)
+        strain = np.zeros((self.n_nodes, 4))
+        stress = np.zeros((self.n_nodes, 4))
+        for k in range(4):
+            strain[:, k] = np.bincount(self.nodes, eps[..., k].ravel(), minlength=self.n_nodes)
+            stress[:, k] = np.bincount(self.nodes, sig[..., k].ravel(), minlength=self.n_nodes)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            strain /= self.count[:, None]
+            stress /= self.count[:, None]
+        return NodalFields(strain=strain, stress=stress)
+
+
 def nodal_fields(mesh: Mesh, u: np.ndarray, E: np.ndarray, nu: np.ndarray, axisym: bool,
                  mask: np.ndarray) -> NodalFields:
     """Recover nodal strain/stress from the displacement u (2N,) over elements in ``mask``."""
-    mask = np.asarray(mask, bool)
-    geom = mesh.geom[mask]
-    N, dN = shape(REF_NODES)
-    _, grad = kinematics(geom, dN)
-    B = strain_operator(geom, N, grad, axisym)
-    if axisym:  # on the axis u_r/r → ∂u_r/∂r
-        on_axis = np.abs(geom[..., 0]) < 1e-12
-        B[on_axis, 3, :] = B[on_axis, 0, :]
-    ue = np.asarray(u, float)[element_dofs(mesh.elements[mask])]
-    eps = np.einsum("epij,ej->epi", B, ue)
-    D = elasticity(E[mask], nu[mask])
-    sig = np.einsum("eij,epj->epi", D, eps)
-    nodes = mesh.elements[mask].ravel()
-    cnt = np.bincount(nodes, minlength=mesh.n_nodes).astype(float)
-    strain = np.zeros((mesh.n_nodes, 4))
-    stress = np.zeros((mesh.n_nodes, 4))
-    for k in range(4):
-        strain[:, k] = np.bincount(nodes, eps[..., k].ravel(), minlength=mesh.n_nodes)
-        stress[:, k] = np.bincount(nodes, sig[..., k].ravel(), minlength=mesh.n_nodes)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        strain /= cnt[:, None]
-        stress /= cnt[:, None]
-    return NodalFields(strain=strain, stress=stress)
+    return NodalRecovery(mesh, E, nu, axisym, mask)(u)
 
 
 def rotate(stress: np.ndarray, t: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

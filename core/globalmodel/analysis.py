@@ -19,7 +19,7 @@ from hipstab.core.stimuli import volumetric
 from ..contact.condensed import Condensation
 from ..contact.solver import ContactState, solve_contact
 from ..fem.assembly import stiffness
-from ..fem.recovery import nodal_fields, rotate
+from ..fem.recovery import NodalRecovery, rotate
 from .protocol import GlobalGeometry, GlobalModel
 
 
@@ -71,9 +71,8 @@ def stimulus_components(strain: np.ndarray, stress: np.ndarray, axisym: bool):
     return (e, stress) if axisym else (e[:, :3], stress[:, :3])
 
 
-def _state(geometry: GlobalGeometry, contact: ContactState, E, nu) -> StateResult:
-    mesh = geometry.mesh
-    nf = nodal_fields(mesh, contact.u, E, nu, geometry.axisymmetric, mesh.region_mask("bone"))
+def _state(geometry: GlobalGeometry, contact: ContactState, recover: NodalRecovery) -> StateResult:
+    nf = recover(contact.u)
     pr = geometry.interface.pairs
     st, sn = rotate(nf.stress[pr.bone], pr.tangent, pr.normal)
     return StateResult(contact=contact, sigma_t=st, sigma_n=sn, stress=nf.stress, strain=nf.strain)
@@ -187,9 +186,10 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     rest_c = solve_contact(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
     account(rest_c)
     timings["newton_rest"] = rest_c.iterations
+    recover = NodalRecovery(geometry.mesh, E, nu, geometry.axisymmetric, geometry.mesh.region_mask("bone"))
     if not rest_c.converged:
-        return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu), None)
-    rest = _state(geometry, rest_c, E, nu)
+        return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, recover), None)
+    rest = _state(geometry, rest_c, recover)
     f = np.asarray(loads, float).ravel()
     cur = rest_c
     for k in range(1, n_increments + 1):
@@ -201,12 +201,12 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         if not cur.converged and n_increments == 1:
             cur = _continued(system, f, -delta, f_eff, pairs.area, rest_c, max_slip, cur, account, timings)
         if not cur.converged:
-            return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu))
+            return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, recover))
     peak_c = attrs.evolve(cur, slip=pairs.operators(n)[1] @ (cur.u - rest_c.u))
     if np.abs(peak_c.slip).max(initial=0.0) > max_slip:
         return finish(False, f"peak state: slip exceeds max_slip {max_slip} mm", rest,
-                      _state(geometry, peak_c, E, nu))
-    return finish(True, "equilibrium", rest, _state(geometry, peak_c, E, nu))
+                      _state(geometry, peak_c, recover))
+    return finish(True, "equilibrium", rest, _state(geometry, peak_c, recover))
 
 
 def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mapping[str, float],
