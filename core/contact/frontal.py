@@ -271,6 +271,10 @@ def _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n_all)
     loc = np.full(n_all, -1, np.int64)
     dmin, dmax = np.inf, 0.0
     S = np.zeros((0, 0))
+    fmax = 0
+    for v in range(nn):
+        fmax = max(fmax, piv_ptr[v + 1] - piv_ptr[v] + u_ptr[v + 1] - u_ptr[v])
+    work = np.empty(fmax * fmax)                     # one front buffer, reused (no page faults)
     for v in range(nn - 1, -1, -1):
         p = piv_ptr[v + 1] - piv_ptr[v]
         nu = u_ptr[v + 1] - u_ptr[v]
@@ -279,7 +283,8 @@ def _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n_all)
             loc[piv[piv_ptr[v] + t]] = t
         for t in range(nu):
             loc[u[u_ptr[v] + t]] = p + t
-        F = np.zeros((f, f))
+        F = work[:f * f].reshape((f, f))
+        F[:] = 0.0
         for t in range(p):
             i = piv[piv_ptr[v] + t]
             for q in range(indptr[i], indptr[i + 1]):
@@ -292,11 +297,12 @@ def _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n_all)
             cv = ch[c]
             cu = u_ptr[cv + 1] - u_ptr[cv]
             off = st_off[cv]
+            at = loc[u[u_ptr[cv]:u_ptr[cv + 1]]]       # the child's update rows in this front
             for a in range(cu):
-                la = loc[u[u_ptr[cv] + a]]
+                la = at[a]
                 base = off + a * cu
                 for b in range(cu):
-                    F[la, loc[u[u_ptr[cv] + b]]] += stack[base + b]
+                    F[la, at[b]] += stack[base + b]
         if ch_ptr[v + 1] > ch_ptr[v]:                   # pop them in one go
             sp = st_off[ch[ch_ptr[v + 1] - 1]]
         for t in range(p):
@@ -304,7 +310,7 @@ def _factorise(indptr, indices, data, piv_ptr, piv, u_ptr, u, ch_ptr, ch, n_all)
         for t in range(nu):
             loc[u[u_ptr[v] + t]] = -1
         if v == 0:
-            S = F
+            S = F.copy()
             break
         if p:
             if _eliminate_front(F, p) != 0:
