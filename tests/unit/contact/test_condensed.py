@@ -342,3 +342,38 @@ def test_an_uncapped_interlock_mu_infinite_sticks_and_stays_finite(setup):
     bonded = np.isinf(mu) & (peak.force_n > 0)
     assert bonded.any() and (peak.status_code[bonded] != SLIP).all()
     assert np.isfinite(peak.force_t).all()
+
+
+@pytest.mark.parametrize("mu_kind", ["uniform", "interlocked"])
+def test_the_stick_predictor_changes_the_path_not_the_state(setup, mu_kind, monkeypatch):
+    """A warm start begins from the stick predictor with its return map: the peak state is
+    the one the Newton finds from the rest forces alone (same forces to the solver's
+    tolerance), in no more Newton steps than from the rest forces (its own solve counted as
+    one more), and the predictor's start lies in the Coulomb cone."""
+    import hipstab.core.contact.solver as solver
+
+    _, g, _, system, f = setup
+    m, pr = system.m, g.interface.pairs
+    mu = np.full(m, 0.6) if mu_kind == "uniform" else np.where(np.arange(m) % 3 == 0, 50.0, 0.8)
+    rest, with_pred = _states(system, g, f, mu)
+    seen = {}
+    original = solver._stick_predictor
+
+    def spy(x, *args):
+        out, taken = original(x, *args)
+        seen["start"] = out
+        return out, taken
+
+    monkeypatch.setattr(solver, "_stick_predictor", spy)
+    solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
+                         z0=-rest.force_t, alpha0=rest.rigid)
+    lam, z = seen["start"][:m], seen["start"][m:2 * m]
+    assert np.all(lam >= 0) and np.all(np.abs(z) <= mu * lam * (1 + 1e-12) + 1e-12)
+    monkeypatch.setattr(solver, "_stick_predictor", lambda x, *a: (x, 0))
+    without = solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
+                                   z0=-rest.force_t, alpha0=rest.rigid)
+    assert with_pred.converged and without.converged
+    scale = np.abs(without.force_n).max()
+    assert np.abs(with_pred.force_n - without.force_n).max() <= 1e-6 * scale
+    assert np.abs(with_pred.force_t - without.force_t).max() <= 1e-6 * scale
+    assert with_pred.iterations <= without.iterations + 1, (with_pred.iterations, without.iterations)
