@@ -191,7 +191,6 @@ class _FrontalBody:
         kd = dofs[self.keep]
         interior, boundary = loc[keep & inner], loc[keep & ~inner]
         self.fronts = Fronts(submatrix(Kb, self.keep), interior, boundary, xyz[self.keep], DISSECTION_LEAF)
-        self.order = self.keep[self.fronts.order]
         self.n_iface = len(boundary)
         self.iface_dofs = kd[boundary]
 

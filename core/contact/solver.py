@@ -161,7 +161,7 @@ def _stick_predictor(x, residual, jacobian, rho, mu, m: int) -> tuple[np.ndarray
     from the rest state, the friction forces are the rest's), a singular Newton system until
     the slip zone has shrunk to its size; from the predictor the Newton starts near it. CalculiX
     reference mesh: 4 peak steps instead of 14 (bench/global_vs_calculix.py). Returns the start
-    and the linear solves spent (1, counted as a Newton step; 0 where it was not kept)."""
+    and the linear solves spent: 1, counted as a Newton step, whether its start is kept or not."""
     C, (s, closed, _, _, sg) = residual(x, *rho)
     stick = (s, closed, closed, np.zeros(m, bool), sg)
     Cs = C.copy()
