@@ -24,6 +24,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import importlib.util  # noqa: E402
+import json
 import shutil
 import statistics
 import subprocess
@@ -83,11 +84,14 @@ def run_hipstab(geometry, loads) -> tuple[float, object]:
     return time.perf_counter() - t0, r
 
 
-def run_analyze_process(case: Path, out: Path) -> float:
+def run_analyze_process(case: Path, out: Path) -> tuple[float, float]:
+    """Wall time of a whole ``hipstab analyze`` process, and its own analysis time (the
+    uncompiled one-shot path: numpy assembly, SuperLU condensation) from analysis.json."""
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "hipstab.core.cli", "analyze", str(case), "--out", str(out)],
                    check=True, capture_output=True)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    return wall, json.loads((out / "analysis.json").read_text())["timings"]["total_s"]
 
 
 def main(runs: int = 3) -> None:
@@ -99,7 +103,7 @@ def main(runs: int = 3) -> None:
     loads = model.loads(g, axial_N=AXIAL)
     print(f"mesh: {g.info['elements']} elements, {g.mesh.n_nodes} nodes, {len(g.interface)} interface pairs")
     run_hipstab(g, loads)  # compile/warm caches once
-    t_ccx, t_hip, t_proc = [], [], []
+    t_ccx, t_hip, t_proc, t_one = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         case = tmp / "ref.toml"
@@ -107,14 +111,16 @@ def main(runs: int = 3) -> None:
         for k in range(runs):
             tc, frd = run_ccx(deck, g, tmp)
             th, r = run_hipstab(g, loads)
-            tp = run_analyze_process(case, tmp / f"an{k}")
-            t_ccx.append(tc), t_hip.append(th), t_proc.append(tp)
-            print(f"run {k + 1}: ccx {tc:.2f} s   hipstab analysis {th * 1e3:.1f} ms   hipstab analyze process {tp:.2f} s", flush=True)
-    mc, mh, mp = (statistics.median(x) for x in (t_ccx, t_hip, t_proc))
+            tp, to = run_analyze_process(case, tmp / f"an{k}")
+            t_ccx.append(tc), t_hip.append(th), t_proc.append(tp), t_one.append(to)
+            print(f"run {k + 1}: ccx {tc:.2f} s   hipstab analysis {th * 1e3:.1f} ms   hipstab analyze "
+                  f"process {tp:.2f} s (its uncompiled analysis {to * 1e3:.1f} ms)", flush=True)
+    mc, mh, mp, mo = (statistics.median(x) for x in (t_ccx, t_hip, t_proc, t_one))
     paired = statistics.median(c / h for c, h in zip(t_ccx, t_hip))
     print(f"\nmedian of {runs}: ccx {mc:.2f} s | hipstab two-state analysis {mh * 1e3:.1f} ms "
           f"(ratio {mc / mh:.0f}x; median of the per-run ratios {paired:.0f}x) | hipstab analyze "
-          f"whole process {mp:.2f} s (ratio {mc / mp:.1f}x)")
+          f"whole process {mp:.2f} s (ratio {mc / mp:.1f}x), its uncompiled analysis "
+          f"{mo * 1e3:.1f} ms (ratio {mc / mo:.0f}x)")
     print(f"hipstab split: {', '.join(f'{k} {v * 1e3:.1f} ms' if k.endswith('_s') else f'{k} {v}' for k, v in r.timings.items())}")
 
     # results side by side

@@ -56,13 +56,15 @@ class CaseAnalysis:
         """Unit of every :attr:`interface` column ("" for labels, "1" dimensionless)."""
         return {k: u for k, (u, _) in INTERFACE_COLUMNS.items()}
 
-    def write(self, out: str | Path) -> dict:
+    def write(self, out: str | Path, figure_process=None) -> dict:
         """Write interface.csv, analysis.json, analysis.png and analysis.vtu into ``out``;
-        returns the analysis.json content."""
+        returns the analysis.json content. ``figure_process``: see
+        :func:`~hipstab.core.globalmodel.report.write_analysis` (the figure is complete once
+        it is joined)."""
         from hipstab.core.globalmodel.report import write_analysis
 
         paths = write_analysis(self.result, self.geometry, out, extra=self.extra,
-                               s_max=self.s_max)
+                               s_max=self.s_max, figure_process=figure_process)
         return json.loads(paths["json"].read_text())
 
 
@@ -92,8 +94,12 @@ def build_geometry(resolved, file: str = "<case>"):
     return geometry
 
 
-def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:
+def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> CaseAnalysis:
     """Resolve ``case`` and run its two-state global analysis (no remodeling).
+
+    One analysis: by default it loads no compiled kernel (``compiled=False``, see
+    :func:`~hipstab.core.globalmodel.analysis.two_state_analysis`), whose one-time load
+    costs more than it saves here; the CLI and the API give the same bits.
 
     Raises :class:`~hipstab.core.errors.InputError` for a case that does not resolve
     (unknown plugin, material, impossible parameter), naming ``file`` and the field.
@@ -114,7 +120,7 @@ def analyze_case(case: Case, file: str = "<case>") -> CaseAnalysis:
                                 model.loads(geometry, **resolved.loads),
                                 max_slip=case.interface.max_slip_mm,
                                 stimulus_factor=case.remodeling.stimulus_factor,
-                                stimulus=resolved.stimulus)
+                                stimulus=resolved.stimulus, compiled=compiled)
     p_rest = result.rest.pressure if result.rest is not None else np.zeros(len(sites))
     s_max = site_s_max(sites, sites.h_init, p_rest, case.interface.tau_cap_MPa)
     extra = {"case": file, "title": case.title, "model": model.name,

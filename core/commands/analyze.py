@@ -10,16 +10,22 @@ def analyze_case(case_path: Path, out: Path) -> dict:
     analysis.png and analysis.vtu into ``out``; returns the analysis.json content.
 
     The computation is :func:`hipstab.core.case_analysis.analyze_case`, which
-    :func:`hipstab.analyze` also calls.
+    :func:`hipstab.analyze` also calls (loading no compiled kernel: their one-time load
+    costs more than they save in one analysis). The figure is drawn in a process forked
+    now, which imports matplotlib while this one imports the solver and solves
+    (docs/contact.md, "One analysis as a whole process").
     """
-    from hipstab.core.case import load_case
-    from hipstab.core.case_analysis import analyze_case as compute
+    from hipstab.core.analysis_figure import preload
+    from hipstab.core.forked import Forked
 
-    from hipstab.core.outdir import check_writable
+    with Forked(preload, "drawing analysis.png") as figure:
+        from hipstab.core.case import load_case
+        from hipstab.core.case_analysis import analyze_case as compute
+        from hipstab.core.outdir import check_writable
 
-    case = load_case(case_path)
-    check_writable(out, "--out")  # refused before any work
-    return compute(case, str(case_path)).write(out)
+        case = load_case(case_path)
+        check_writable(out, "--out")  # refused before any work
+        return compute(case, str(case_path)).write(out, figure_process=figure)
 
 
 def _cmd_analyze(args) -> int:

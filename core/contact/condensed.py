@@ -127,6 +127,11 @@ def _dissection_order(A: sp.csr_matrix, xyz: np.ndarray, idx: np.ndarray,
     return order(np.asarray(idx))
 
 
+def _submatrix_scipy(A: sp.csr_matrix, idx: np.ndarray) -> sp.csr_matrix:
+    """:func:`.frontal.submatrix` by scipy's fancy indexing (no compiled code)."""
+    return sp.csr_matrix(A[idx][:, idx])
+
+
 class _Body:
     """One connected body: its DOFs, pins, factors and interface Schur complement."""
 
@@ -225,7 +230,8 @@ class Condensation:
         ``"frontal"``: the dissection tree eliminated in dense fronts with the interface
         kept to the root (:mod:`.frontal`, compiled; the fastest for 2-D bodies); ``"lu"``:
         one SuperLU LU per body, the same interior order and the interface last, whose
-        trailing block is S (the reference); ``"substructure"``: S by nested dissection along
+        trailing block is S (the reference; no compiled code: ``two_state_analysis(...,
+        compiled=False)``); ``"substructure"``: S by nested dissection along
         the body's longest extent in dense blocks (:mod:`.schur`, cost ≈ q² s), for 3-D
         bodies; ``"auto"`` (default): ``"frontal"`` for a body of at most
         :data:`LU_MAX_DOFS` DOFs (2-D) or :data:`LU_MAX_DOFS_3D` (3-D), ``"substructure"``
@@ -243,7 +249,8 @@ class Condensation:
         self.n = n
         self.m = len(pairs)
         fr = free_dofs(n, fixed)
-        Kf = submatrix(K, fr)
+        take = _submatrix_scipy if method == "lu" else submatrix
+        Kf = take(K, fr)
         self.B = sp.vstack(list(pairs.operators(n))).tocsr()   # (d·m, n): gaps, then slips
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
@@ -254,7 +261,7 @@ class Condensation:
         def body_of(c):
             loc = np.flatnonzero(label == c)
             dofs = fr[loc]
-            Kc = submatrix(Kf, loc)
+            Kc = take(Kf, loc)
             cand = _candidate_modes(nodes, dofs)
             res = np.abs(Kc @ cand).max(axis=0)
             ok = res <= RIGID_TOL * kmax * np.abs(cand).max(axis=0)

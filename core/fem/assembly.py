@@ -165,13 +165,16 @@ def _stiffness_csr(geom, D, N, dN, w, axisym, thickness, elements, n_nodes):
 
 
 def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
-              mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
+              mask: np.ndarray | None = None, order: int = 3, compiled: bool = True) -> sp.csr_matrix:
     """Global stiffness (2N × 2N, N/mm) from per-element E (MPa) and ν.
 
     ``mask`` restricts assembly to a subset of elements (e.g. one region). Compiled
     (:func:`_element_matrices`, :func:`_assemble_csr`); :func:`stiffness_reference` is the
-    batched numpy form it is tested against.
+    batched numpy form it is tested against, and what ``compiled=False`` returns (no compiled
+    code loaded: for a process that assembles once).
     """
+    if not compiled:
+        return stiffness_reference(mesh, E, nu, axisym, mask, order)
     sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
     _, w, N, dN = gauss_shape(order)
     D = elasticity(np.asarray(E, float)[sel], np.asarray(nu, float)[sel])

@@ -120,7 +120,7 @@ def _continued(system, f, g0, f_eff, area, rest, max_slip, failed, account, timi
 def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                        max_slip: float = 1.0, stimulus_factor: float = 1.0,
                        stimulus: Callable[..., np.ndarray] = volumetric,
-                       n_increments: int = 1) -> GlobalResult:
+                       n_increments: int = 1, compiled: bool = True) -> GlobalResult:
     """Rest and peak states of one geometry.
 
     Parameters
@@ -140,6 +140,12 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         ``hipstab_stimulus_functions``; default λ·|tr Δε|.
     n_increments
         Load increments from rest to peak (friction is path dependent; 1 = one step).
+    compiled
+        False: assemble by numpy and condense by SuperLU (``Condensation(method="lu")``), so
+        that no compiled kernel is loaded. numba's one-time load of compiled code (≈ 0.5 s
+        per process) outweighs the ≈ 30 ms they save in one analysis: a process that solves
+        once (``hipstab analyze``) passes False; the same states to the solver's tolerance.
+        2-D only.
     """
     if getattr(geometry.mesh, "dim", 2) == 3:  # a 3-D geometry (quadratic tetrahedra)
         from .analysis3d import two_state_analysis_3d
@@ -152,7 +158,7 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
     f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
     delta = np.broadcast_to(np.asarray(interference, float), (m,)).copy()
     E, nu = geometry.element_materials()
-    K = stiffness(geometry.mesh, E, nu, geometry.axisymmetric)
+    K = stiffness(geometry.mesh, E, nu, geometry.axisymmetric, compiled=compiled)
     t_asm = time.perf_counter() - t0
     pairs = geometry.interface.pairs
     n = K.shape[0]
@@ -181,7 +187,8 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         timings["contact_iterations"] += c.iterations
 
     t1 = time.perf_counter()
-    system = Condensation(K, geometry.fixed_dofs, pairs, geometry.mesh.nodes)
+    system = Condensation(K, geometry.fixed_dofs, pairs, geometry.mesh.nodes,
+                          method="auto" if compiled else "lu")
     timings["factorisation_s"] = time.perf_counter() - t1
     rest_c = solve_contact(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
     account(rest_c)
