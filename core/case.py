@@ -114,6 +114,21 @@ MAX_INTERFERENCE_MM = 0.5
 """Largest radial overclosure accepted (press fits are 0.01–0.1 mm)."""
 MAX_LOAD_N = 5.0e4
 MAX_MOMENT_NMM = 1.0e6
+Vector = tuple[float, float, float]
+"""A force vector (x medial → lateral, y posterior → anterior, z distal → proximal)."""
+
+
+def _vector_ok(instance, attribute, value):
+    if value is not None and not all(abs(x) <= MAX_LOAD_N for x in value):
+        raise ValueError(f"every component must lie in [{-MAX_LOAD_N:g}, {MAX_LOAD_N:g}] N, got {list(value)}")
+
+
+def _vector(value, _type):
+    if value is None:
+        return None
+    if not (isinstance(value, (list, tuple)) and len(value) == 3):
+        raise TypeError(f"expected [x, y, z] (three numbers), got {_clip(value)}")
+    return tuple(_strict(float, (int, float))(x, float) for x in value)
 
 
 def _tau_cap_ok(instance, attribute, value):
@@ -173,6 +188,12 @@ class Loads:
     abductor_moment_Nmm: float | None = _f(None, "N*mm", "a global model's own load (global_sideplate "
                                            "B: couple on the trochanter), passed when given",
                                            v.optional(_within(-MAX_MOMENT_NMM, MAX_MOMENT_NMM)))
+    head_force_N: Vector | None = _f(None, "N", "a global model's own load (global_3d: force vector "
+                                     "[x, y, z] on the stem top, e.g. Table 4's H), passed when given",
+                                     _vector_ok)
+    abductor_force_N: Vector | None = _f(None, "N", "a global model's own load (global_3d B: force "
+                                         "vector [x, y, z] on the trochanter top, e.g. Table 4's A), "
+                                         "passed when given", _vector_ok)
 
 
 @attrs.frozen
@@ -411,6 +432,8 @@ def _make_converter() -> cattrs.Converter:
     c.register_structure_hook(float | Distribution, _interference)
     c.register_structure_hook(float | str, _tau_cap)
     c.register_structure_hook(float | None, lambda x, t: None if x is None else _strict(float, (int, float))(x, t))
+    c.register_structure_hook(Vector | None, _vector)
+    c.register_unstructure_hook(Vector | None, lambda x: None if x is None else list(x))
     c.register_structure_hook_func(lambda t: t == dict[str, Any], _table)
     c.register_unstructure_hook(float | Distribution,
                                 lambda x: [list(p) for p in x] if isinstance(x, tuple) else x)

@@ -8,6 +8,7 @@ outer surface grows by the same amount, so the cortical wall keeps its thickness
 cut removes the bone above the plane through (x = −R, z = L − calcar_drop) and (x = +R, z = L),
 lowering the medial top. The stem occupies the canal from ``tip`` to L (it is the canal's
 shape there, so bone and stem conform) and continues above the bone with its top section.
+Variant B adds a greater-trochanter block fused to the lateral wall (:func:`trochanter_box`).
 """
 
 from __future__ import annotations
@@ -29,11 +30,22 @@ def _section(occ, z: float, half_x: float, half_y: float, corner: float, circula
     return wire
 
 
+def trochanter_box(d: dict) -> tuple[float, float, float, float, float, float]:
+    """The trochanter block (variant B) as (x0, y0, z0, dx, dy, dz), mm: from the middle of
+    the untapered lateral wall (x0 = (R + r) / 2) out to ``trochanter_width`` beyond R,
+    ``trochanter_depth`` wide in y about y = 0, from L − ``trochanter_height`` up to the
+    lateral top L. Where the tapered canal reaches into it, the canal is cut out again."""
+    x0 = 0.5 * (d["R"] + d["r"])
+    return (x0, -0.5 * d["trochanter_depth"], d["L"] - d["trochanter_height"],
+            d["R"] + d["trochanter_width"] - x0, d["trochanter_depth"], d["trochanter_height"])
+
+
 def femur_volumes(d: dict, size: float, size_interface: float | None = None) -> dict:
     """Build and mesh the model in the current gmsh session; returns the volume tags by role.
 
     ``d`` holds the dimensions (mm): R, r, L, tip, top, taper, taper_length, calcar_drop,
-    section ("circular" | "rounded_rectangle"), depth (canal half-depth in y), corner.
+    section ("circular" | "rounded_rectangle"), depth (canal half-depth in y), corner, and
+    for variant B (``d["variant"] == "B"``) trochanter_width, _depth and _height.
     """
     import gmsh
 
@@ -62,7 +74,8 @@ def femur_volumes(d: dict, size: float, size_interface: float | None = None) -> 
     levels_bone = [0.0, zt, L] if dr > 0 else [0.0, L]
     outer_v = loft(levels_bone, outer)
     canal_v = loft(levels_bone, canal)
-    bone, _ = occ.cut(outer_v, canal_v)
+    trochanter = d.get("variant") == "B"
+    bone, _ = occ.cut(outer_v, canal_v, removeTool=not trochanter)  # B: the canal is cut again
     if d["calcar_drop"] > 0:
         ang = math.atan2(d["calcar_drop"], 2 * R)
         big = 4 * (R + dr + 10)
@@ -71,6 +84,9 @@ def femur_volumes(d: dict, size: float, size_interface: float | None = None) -> 
         occ.rotate([(3, box)], 0, 0, L, 0, 1, 0, -ang)   # tilt: medial (x < 0) side lower
         occ.translate([(3, box)], 0, 0, -d["calcar_drop"] / 2)
         bone, _ = occ.cut(bone, [(3, box)])
+    if trochanter:
+        bone, _ = occ.fuse(bone, [(3, occ.addBox(*trochanter_box(d)))])
+        bone, _ = occ.cut(bone, canal_v)
     stem_levels = [tip] + ([zt] if dr > 0 and zt > tip else []) + [L]
     stem_in = loft(stem_levels, canal)
     hx, hy = canal(L)

@@ -15,8 +15,12 @@ rigid modes (u_x at (0, ±R), u_y at (R, 0): hoop directions, so they carry no r
 a self-equilibrated load). The stem floats (six rigid modes, held by contact alone).
 Loads on the stem top face, as in the pseudo 3-D models: ``moment_Nmm`` in the frontal (x–z)
 plane as the linear traction t_z = M x / I_y (medial compression > 0) and ``axial_N`` downward
-as a uniform traction. Not built: the trochanter block with the abductor (side-plate variant
-B) and the full force vectors of Table 4.
+as a uniform traction; ``head_force_N`` (a force vector, e.g. Table 4's H) as a uniform
+traction. Variant B adds a greater-trochanter block on the lateral wall at the bone top
+(:func:`.geometry.trochanter_box`) and the abductor on its top face: ``abductor_axial_N``
+(proximal > 0) and ``abductor_moment_Nmm`` (frontal couple) as in side-plate variant B, or
+``abductor_force_N`` (e.g. Table 4's A) as a uniform traction. The head's lever arm is the
+couple ``moment_Nmm`` (the pseudo 3-D models' M1), not a modelled neck.
 
 Interface sites: ``side`` by quadrant of the angle about the stem axis (lateral |φ| < 45°,
 anterior, medial, posterior), ``s`` the fraction along the interface from its proximal end on
@@ -38,7 +42,7 @@ from hipstab.core.fem.material import BONE, Material
 from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
 from hipstab.core.params import param
 
-from .geometry import femur_volumes
+from .geometry import femur_volumes, trochanter_box
 
 #: elements around the canal and along the embedded stem (interface size = 2πr / around,
 #: bulk size = embedded_length / along)
@@ -75,6 +79,11 @@ class Global3DModel:
     taper: float = param(4.0, "mm", "widening of canal and outer surface over the tapered region", ge=0)
     taper_length: float = param(40.0, "mm", "length of the tapered proximal region", gt=0)
     calcar_drop: float = param(10.0, "mm", "calcar cut: medial top this much below the lateral top", ge=0)
+    variant: str = attrs.field(default="A", validator=attrs.validators.in_(("A", "B")),
+                               metadata={"unit": "", "doc": "A: no abductor, B: abductor + trochanter block"})
+    trochanter_width: float = param(15.0, "mm", "variant B: lateral extent of the trochanter block beyond R", gt=0)
+    trochanter_depth: float = param(20.0, "mm", "variant B: anterior-posterior width of the block", gt=0)
+    trochanter_height: float = param(40.0, "mm", "variant B: block height below the lateral top", gt=0)
 
     def __attrs_post_init__(self):
         if not self.outer_radius > self.canal_radius:
@@ -87,13 +96,19 @@ class Global3DModel:
             raise ValueError("calcar_drop must be < embedded_length")
         if self.section == "rounded_rectangle" and not self.corner_radius < min(self.canal_radius, self.canal_depth):
             raise ValueError("corner_radius must be < canal_radius and canal_depth")
+        if self.variant == "B" and not self.trochanter_height < self.embedded_length:
+            raise ValueError("trochanter_height must be < embedded_length")
+        if self.variant == "B" and not self.trochanter_depth < 2 * self.outer_radius:
+            raise ValueError("trochanter_depth must be < 2 outer_radius")
 
     def dimensions(self) -> dict[str, Any]:
         L = self.bone_length
         return {"R": self.outer_radius, "r": self.canal_radius, "L": L, "tip": L - self.embedded_length,
                 "top": L + self.stem_protrusion, "taper": self.taper, "taper_length": self.taper_length,
                 "calcar_drop": self.calcar_drop, "section": self.section, "depth": self.canal_depth,
-                "corner": self.corner_radius}
+                "corner": self.corner_radius, "variant": self.variant,
+                "trochanter_width": self.trochanter_width, "trochanter_depth": self.trochanter_depth,
+                "trochanter_height": self.trochanter_height}
 
     def metadata(self) -> dict[str, Any]:
         return {"model": self.name, "version": self.version, **attrs.asdict(self),
@@ -144,31 +159,37 @@ class Global3DModel:
         fixed = np.concatenate([3 * bottom + 2, [3 * near(0.0, Ry), 3 * near(0.0, -Ry), 3 * near(R, 0.0) + 1]])
         stem_pts = solid.region_nodes("stem")
         top = stem_pts[np.abs(P[stem_pts, 2] - d["top"]) < 1e-6]
+        sets = {"stem_top": top, "bottom": bottom}
+        if self.variant == "B":  # the block's top face (bone points at z = L over its footprint)
+            x0, y0, _, _, dy, _ = trochanter_box(d)
+            q = P[bone_pts]
+            sets["trochanter_top"] = bone_pts[(np.abs(q[:, 2] - self.bone_length) < 1e-6)
+                                              & (q[:, 0] >= x0 - 1e-6) & (np.abs(q[:, 1]) <= y0 + dy + 1e-6)]
         info = {"elements": {"bone": int(solid.region_mask("bone").sum()),
                              "stem": int(solid.region_mask("stem").sum()), "interface": len(pairs)},
                 "dofs": solid.n_dofs, "mesh_level": mesh_level, "element_size_mm": size,
                 "interface_size_mm": size_i, "interface_facets": bf, **self.metadata()}
         return GlobalGeometry(mesh=solid, axisymmetric=False, materials={"bone": BONE, "stem": implant},
                               interface=itf, surfaces={}, fixed_dofs=np.unique(fixed),
-                              load_sets={"stem_top": top, "bottom": bottom}, info=info)
+                              load_sets=sets, info=info)
 
     def loads(self, geometry: GlobalGeometry, moment_Nmm: float = 80000.0, axial_N: float = 0.0,
-              **unused: float) -> np.ndarray:
-        """(P, 3) nodal forces (N): the frontal moment (medial compression > 0) and the axial
-        load (downward) as tractions on the stem top face."""
+              head_force_N=None, abductor_axial_N: float = 0.0, abductor_moment_Nmm: float = 0.0,
+              abductor_force_N=None, **unused: float) -> np.ndarray:
+        """(P, 3) nodal forces (N). On the stem top: the frontal couple ``moment_Nmm`` (medial
+        compression > 0), the axial load ``axial_N`` (downward) and the force vector
+        ``head_force_N`` (x, y, z; uniform traction). Variant B, on the trochanter's top: the
+        abductor pull ``abductor_axial_N`` (proximal > 0), its frontal couple
+        ``abductor_moment_Nmm`` and the force vector ``abductor_force_N``."""
         if unused:
             raise TypeError(f"global_3d does not take loads {sorted(unused)}")
-        solid = geometry.mesh
-        top = geometry.load_sets["stem_top"]
-        fac = S.boundary_facets(solid, top)
-        x = solid.points[:, 0]
-        # section properties from the same facet integration: A = ∫dA, ∫x dA, I = ∫(x − x̄)² dA
-        one = S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], 1 + 0 * X[0]])).reshape(-1, 3)[:, 2]
-        A = one.sum()
-        xbar = (one * x).sum() / A
-        lin = S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], X[0] - xbar])).reshape(-1, 3)[:, 2]
-        I = (lin * (x - xbar)).sum()
-        return (moment_Nmm / I * lin - axial_N / A * one)[:, None] * np.array([0.0, 0.0, 1.0])
+        f = _face_loads(geometry.mesh, geometry.load_sets["stem_top"], moment_Nmm, -axial_N, head_force_N)
+        if abductor_axial_N or abductor_moment_Nmm or abductor_force_N is not None:
+            if self.variant != "B":
+                raise ValueError("abductor loads need variant 'B' (the trochanter block)")
+            f += _face_loads(geometry.mesh, geometry.load_sets["trochanter_top"], abductor_moment_Nmm,
+                             abductor_axial_N, abductor_force_N)
+        return f
 
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
@@ -177,6 +198,29 @@ class Global3DModel:
         if any(np.any(np.asarray(v) != 0) for v in surface_node_displacements.values()):
             raise NotImplementedError("global_3d: surface remodeling in 3-D is not implemented")
         return geometry
+
+
+def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: float,
+                force_N=None) -> np.ndarray:
+    """(P, 3) nodal forces (N) on the plane face z = const through ``points``: the frontal
+    couple as the linear traction t_z = M (x − x̄) / I (resultant zero, moment M about y, so
+    x > x̄ is pulled up), ``axial_N`` along +z and the vector ``force_N`` as uniform tractions.
+    A, x̄ and I come from the same facet integration, so the resultants are exact."""
+    fac = S.boundary_facets(solid, points)
+    x = solid.points[:, 0]
+
+    def consistent(fn):
+        return S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], fn(X)])).reshape(-1, 3)[:, 2]
+
+    one = consistent(lambda X: 1 + 0 * X[0])
+    A = one.sum()
+    xbar = (one * x).sum() / A
+    lin = consistent(lambda X: X[0] - xbar)
+    I = (lin * (x - xbar)).sum()
+    f = (moment_Nmm / I * lin + axial_N / A * one)[:, None] * np.array([0.0, 0.0, 1.0])
+    if force_N is not None:
+        f += (one / A)[:, None] * np.asarray(force_N, float)[None, :]
+    return f
 
 
 def _facet_normals(solid: S.Solid, facets: np.ndarray) -> np.ndarray:
