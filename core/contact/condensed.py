@@ -195,7 +195,8 @@ class _FrontalBody:
         loc = np.cumsum(keep) - 1                         # body position → pinned position
         kd = dofs[self.keep]
         interior, boundary = loc[keep & inner], loc[keep & ~inner]
-        self.fronts = Fronts(submatrix(Kb, self.keep), interior, boundary, xyz[self.keep], DISSECTION_LEAF)
+        Kp = Kb if len(self.keep) == len(dofs) else submatrix(Kb, self.keep)   # no pins: Kb itself
+        self.fronts = Fronts(Kp, interior, boundary, xyz[self.keep], DISSECTION_LEAF)
         self.n_iface = len(boundary)
         self.iface_dofs = kd[boundary]
 
@@ -254,7 +255,7 @@ class Condensation:
         self.B = sp.vstack(list(pairs.operators(n))).tocsr()   # (d·m, n): gaps, then slips
         iface = np.unique(self.B.indices)
         ncomp, label = connected_components(Kf, directed=False)
-        kmax = float(np.abs(Kf).max()) if Kf.nnz else 1.0
+        kmax = float(np.abs(Kf.data).max()) if Kf.nnz else 1.0
         dim = np.shape(nodes)[1]
         nodes = np.asarray(nodes, float)
 
