@@ -67,6 +67,20 @@ class Chain:
     surface: str | None = None
 
 
+def edge_chain(geometry: GlobalGeometry, set_name: str, lo: int, hi: int) -> Chain:
+    """The bone nodes of node set ``set_name`` (e.g. a supported bottom edge along x, or r)
+    from node ``lo`` to node ``hi``, ordered by x: the ring's chain between the ends of two
+    side surfaces, resampled. Raises ``RemeshError`` when the set's nodes between them do
+    not run from one to the other."""
+    xy = geometry.mesh.nodes
+    ids = np.intersect1d(geometry.load_sets[set_name], geometry.mesh.region_nodes("bone"))
+    ids = ids[(xy[ids, 0] >= xy[lo, 0] - 1e-9) & (xy[ids, 0] <= xy[hi, 0] + 1e-9)]
+    ids = ids[np.argsort(xy[ids, 0], kind="stable")]
+    if len(ids) < 3 or ids[0] != lo or ids[-1] != hi:
+        raise RemeshError(f"the bone's {set_name} edge does not join its side surfaces")
+    return Chain(ids, resample=True)
+
+
 def _dense(xy: np.ndarray) -> np.ndarray:
     """Points along the quadratic edges (corner, mid, corner) of a chain."""
     k = (len(xy) - 1) // 2

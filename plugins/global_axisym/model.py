@@ -5,6 +5,7 @@ initial overclosure of every pair, so the meshes conform), z ∈ [z_tip, z_top];
 r = r_i, z ∈ [z_tip, L]. Supports: bone bottom u_z = 0, stem axis u_r = 0. Load: axial force on
 the stem top as a uniform traction (downward positive). Interface pairs are labelled
 ``'lateral'`` (r > 0 is drawn on the right); a case segment with side "both" covers them.
+The bone can be remeshed from its outline (``remeshed``, issue 17; docs/remeshing.md).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from hipstab.core.fem.material import BONE, Material
 from hipstab.core.fem.mesh import MeshBuilder, graded
 from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
 from hipstab.core.globalmodel.protocol import GlobalGeometry, mesh_plan
+from hipstab.core.globalmodel.remesh import Chain, edge_chain, remesh_bone
 
 _pos = attrs.validators.gt(0.0)
 _nonneg = attrs.validators.ge(0.0)
@@ -30,6 +32,9 @@ MESH_PLANS = {
     "default": dict(bone_r=3, below=6, iface=20, stem_r=2, top=5),
     "fine": dict(bone_r=6, below=12, iface=40, stem_r=4, top=10),
 }
+FOCUS_SURFACES = ("bone_top",)
+"""The surfaces a remesh's ``surface_size_mm`` applies to (the bone top, the calcar role,
+beside the interface's proximal end)."""
 
 
 def _field(default, doc, validator=_pos):
@@ -122,3 +127,26 @@ class AxisymModel:
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
         return move_surfaces(geometry, surface_node_displacements,
                              held=geometry.load_sets["bottom"])
+
+    def remeshed(self, geometry: GlobalGeometry, size_mm: float, refine: bool = False,
+                 surface_size_mm: float | None = None) -> GlobalGeometry:
+        """The geometry with the bone tube meshed anew by gmsh from its current outline
+        (:func:`hipstab.core.globalmodel.remesh.remesh_bone`): interior element size
+        ``size_mm``, the surfaces resampled evenly (their node counts kept; with ``refine``
+        refined to edges of at most ``size_mm``), the interface and the stem kept.
+        ``surface_size_mm`` (mm, below ``size_mm``): element size on the bone top (the
+        calcar, beside the interface's proximal end), graded to ``size_mm`` away from it, on
+        the outline and inside. Raises ``RemeshError`` when it cannot be meshed."""
+        sf = geometry.surfaces
+
+        def chain(name):
+            return Chain(sf[name].nodes, resample=True, surface=name)
+
+        # one ring, bone on the left (counter-clockwise in r–z): up the periosteal surface,
+        # inward along the bone top, down the interface (its bone nodes kept exactly), down
+        # the endosteal surface, outward along the supported bottom edge
+        ring = [chain("periosteal"), chain("bone_top"),
+                Chain(geometry.interface.pairs.bone, resample=False), chain("endosteal"),
+                edge_chain(geometry, "bottom", sf["endosteal"].nodes[-1], sf["periosteal"].nodes[0])]
+        return remesh_bone(geometry, [ring], size_mm, refine=refine,
+                           surface_size_mm=surface_size_mm, focus=FOCUS_SURFACES)

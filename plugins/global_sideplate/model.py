@@ -31,7 +31,7 @@ from hipstab.core.fem.material import BONE, Material
 from hipstab.core.fem.mesh import MeshBuilder, graded
 from hipstab.core.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
 from hipstab.core.globalmodel.protocol import GlobalGeometry, mesh_plan
-from hipstab.core.globalmodel.remesh import Chain, RemeshError, remesh_bone
+from hipstab.core.globalmodel.remesh import Chain, edge_chain, remesh_bone
 from hipstab.core.params import param
 
 from .dimensions import sideplate_dimensions
@@ -228,8 +228,6 @@ class SideplateModel:
         lateral corner (the bone top's remodeling surfaces), graded to ``size_mm`` away from
         them, on the outline and inside. Raises ``RemeshError`` when it cannot be meshed."""
         sf, itf = geometry.surfaces, geometry.interface
-        xy = geometry.mesh.nodes
-        bottom = np.intersect1d(geometry.load_sets["bottom"], geometry.mesh.region_nodes("bone"))
 
         def chain(name):
             return Chain(sf[name].nodes, resample=True, surface=name)
@@ -239,11 +237,7 @@ class SideplateModel:
             return Chain(ids[::-1] if reverse else ids, resample=False)
 
         def base(lo, hi):  # the bone's supported bottom edge between two chain ends
-            ids = bottom[(xy[bottom, 0] >= xy[lo, 0] - 1e-9) & (xy[bottom, 0] <= xy[hi, 0] + 1e-9)]
-            ids = ids[np.argsort(xy[ids, 0], kind="stable")]
-            if len(ids) < 3 or ids[0] != lo or ids[-1] != hi:
-                raise RemeshError("the bone's bottom edge does not join its side surfaces")
-            return Chain(ids, resample=True)
+            return edge_chain(geometry, "bottom", lo, hi)
 
         medial = [chain("periosteal_medial"),
                   base(sf["periosteal_medial"].nodes[-1], sf["endosteal_medial"].nodes[0]),
