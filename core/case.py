@@ -297,7 +297,8 @@ class RunSection:
                                "the inside is meshed up to it", _within(0.05, 100.0))
     remesh_surface_size_mm: float = _f(0.0, "mm", "with remesh: element size on the remodeling "
                                        "surfaces at the bone top beside the interface (side-plate "
-                                       "model: calcar and lateral corner), graded to "
+                                       "model: calcar and lateral corner; axisymmetric: bone "
+                                       "top), graded to "
                                        "remesh_size_mm away from them, on the outline and inside "
                                        "(0 = remesh_size_mm: no size control)", _within(0.0, 100.0))
 
