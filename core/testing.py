@@ -1,5 +1,5 @@
-"""Conformance kit for plugins: :func:`check_local_model` and :func:`check_global_model`
-(the global checks live in :mod:`hipstab.core.globalmodel.conformance`).
+"""Conformance kit for plugins: :func:`check_local_model`, :func:`check_global_model` and
+:func:`check_remeshed` (the global checks live in :mod:`hipstab.core.globalmodel.conformance`).
 
 Each check is a small function that raises :class:`AssertionError` whose message starts
 with the model name and the check's name in brackets (``"screw: [front-nodes] ..."``), so
@@ -22,12 +22,12 @@ import numpy as np
 from hipstab.core.bem import Free, NormalStress, solve
 from hipstab.core.bem.discretisation import discretise, shape
 from hipstab.core.bem.quadrature import gauss
-from hipstab.core.globalmodel.conformance import check_global_model
+from hipstab.core.globalmodel.conformance import check_global_model, check_remeshed
 from hipstab.core.local.cell import MAIN, build_mesh, project_curve, surface_runs
 from hipstab.core.local.front import resample
 from hipstab.core.protocols import LocalInterfaceModel, local_member, plan_for
 
-__all__ = ["check_local_model", "check_global_model", "declared_corners", "traction_resultant"]
+__all__ = ["check_local_model", "check_global_model", "check_remeshed", "declared_corners", "traction_resultant"]
 
 ROLES = {"front", "wall", "side", "top", "symmetry", "implant"}
 SIGMA_X, SIGMA_Y = -3.0, -7.0

@@ -1,5 +1,6 @@
-"""The global half of the conformance kit: :func:`check_global_model` (re-exported by
-:mod:`hipstab.core.testing`). Failures name the check in brackets, like the local kit's.
+"""The global half of the conformance kit: :func:`check_global_model` and, for a model that
+remeshes, :func:`check_remeshed` (both re-exported by :mod:`hipstab.core.testing`).
+Failures name the check in brackets, like the local kit's.
 """
 
 from __future__ import annotations
@@ -64,6 +65,54 @@ def check_global_model(model, mesh_level: str = "coarse", implant=None, loads: d
     idx = np.array(sorted(moved_iface), dtype=np.int64)
     if idx.size and not np.allclose(g2.mesh.nodes[idx], g.mesh.nodes[idx]):
         _fail(model, "motion", "interface nodes moved with a free-surface move")
+
+
+def check_remeshed(model, before, after, refined: bool = False) -> None:
+    """Raise AssertionError naming the first part of the remesh contract that ``after``
+    (``model.remeshed(before, ..., refine=refined)``, the outline unmoved or moved) breaks.
+
+    ``remesh``: the interface pairs' nodes at the same places and their normals, tangents,
+    areas, sides and s unchanged, bit for bit; the stem's elements on the same node places;
+    the same surfaces (role, side, end nodes in place, the node count kept — with
+    ``refined`` the same or more); the same supports (DOF
+    components at the same places) and node sets at the same places; every node in an
+    element. Then the ``mesh`` and ``surfaces`` checks of :func:`check_global_model` on
+    ``after`` (the bone still counter-clockwise and closed, normals still outward).
+    """
+    a, b = before.interface, after.interface
+    xa, xb = before.mesh.nodes, after.mesh.nodes
+    if not (np.array_equal(xa[a.pairs.bone], xb[b.pairs.bone])
+            and np.array_equal(xa[a.pairs.stem], xb[b.pairs.stem])):
+        _fail(model, "remesh", "interface nodes moved or were reordered")
+    for name in ("normal", "tangent", "area"):
+        if not np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name)):
+            _fail(model, "remesh", f"the interface pairs' {name} changed")
+    if not (np.array_equal(a.side, b.side) and np.array_equal(a.s, b.s)):
+        _fail(model, "remesh", "the interface pairs' side or s changed")
+    stem = lambda g: g.mesh.nodes[g.mesh.elements[g.mesh.region_mask("stem")]]  # noqa: E731
+    if not np.array_equal(stem(before), stem(after)):
+        _fail(model, "remesh", "the stem mesh changed")
+    if list(after.surfaces) != list(before.surfaces):
+        _fail(model, "remesh", f"surfaces {list(before.surfaces)} became {list(after.surfaces)}")
+    for name, s in before.surfaces.items():
+        t = after.surfaces[name]
+        if (t.role, t.side) != (s.role, s.side) or len(t.nodes) < len(s.nodes) or (
+                len(t.nodes) != len(s.nodes) and not refined):
+            _fail(model, "remesh", f"surface {name!r} changed its role, side or node count "
+                  f"({len(s.nodes)} → {len(t.nodes)})")
+        if not np.array_equal(xb[t.nodes[[0, -1]]], xa[s.nodes[[0, -1]]]):
+            _fail(model, "remesh", f"surface {name!r}: an end node moved")
+    supports = lambda g: sorted(map(tuple, np.column_stack(  # noqa: E731
+        [g.mesh.nodes[g.fixed_dofs // 2], g.fixed_dofs % 2])))
+    if supports(before) != supports(after):
+        _fail(model, "remesh", "the supports (fixed DOFs) are not at the same places")
+    for k, ids in before.load_sets.items():
+        if k not in after.load_sets or not np.array_equal(xa[ids], xb[after.load_sets[k]]):
+            _fail(model, "remesh", f"node set {k!r} is not at the same places")
+    if not np.array_equal(np.unique(after.mesh.elements), np.arange(after.mesh.n_nodes)):
+        _fail(model, "remesh", "a node belongs to no element")
+    _check_global_mesh(model, after)
+    _check_global_surfaces(model, after)
 
 
 def _boundary_edges(mesh, mask):

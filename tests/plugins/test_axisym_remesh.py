@@ -10,6 +10,7 @@ from hipstab.core.feedback.metrics import element_areas
 from hipstab.core.globalmodel import two_state_analysis
 from hipstab.core.materials import BUILTIN_MATERIALS as M
 from hipstab.core.resolve import resolve
+from hipstab.core.testing import check_remeshed
 from hipstab.plugins.global_axisym.model import FOCUS_SURFACES, AxisymModel
 
 MODEL = AxisymModel()
@@ -36,14 +37,9 @@ def remeshed(built):
     return built, MODEL.remeshed(built, 4.0)
 
 
-def test_interface_nodes_and_pairs_are_kept_exactly(remeshed):
+def test_interface_stem_surfaces_and_supports_are_kept(remeshed):
     g, r = remeshed
-    a, b = g.interface, r.interface
-    assert np.array_equal(g.mesh.nodes[a.pairs.bone], r.mesh.nodes[b.pairs.bone])
-    assert np.array_equal(g.mesh.nodes[a.pairs.stem], r.mesh.nodes[b.pairs.stem])
-    for name in ("normal", "tangent", "area"):
-        assert np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name))
-    assert np.array_equal(a.side, b.side) and np.array_equal(a.s, b.s)
+    check_remeshed(MODEL, g, r)  # the interface and the stem bit for bit, surfaces, supports, sets
 
 
 def test_stem_mesh_is_kept_and_bone_is_new(remeshed):
@@ -73,19 +69,12 @@ def test_bone_area_is_kept_and_every_element_valid(remeshed):
 def test_surfaces_supports_and_loads_carry_over(remeshed):
     g, r = remeshed
     outward = {"periosteal": (1.0, 0.0), "bone_top": (0.0, 1.0), "endosteal": (-1.0, 0.0)}
-    for name, s in g.surfaces.items():
-        t = r.surfaces[name]
-        assert len(t.nodes) == len(s.nodes) and (t.role, t.side) == (s.role, s.side)
-        assert np.array_equal(r.mesh.nodes[t.nodes[[0, -1]]], g.mesh.nodes[s.nodes[[0, -1]]])
+    for name, t in r.surfaces.items():
         assert np.allclose(t.normals, outward[name]), name  # the bone still on the left
-    for k, ids in g.load_sets.items():  # the bottom edge and the stem top stay as they are
-        assert np.array_equal(g.mesh.nodes[ids], r.mesh.nodes[r.load_sets[k]]), k
-    # the same supports: bottom u_z, stem axis u_r, and every new node at z = 0 is held
-    key = lambda geo: sorted(map(tuple, np.column_stack([geo.mesh.nodes[geo.fixed_dofs // 2],  # noqa: E731
-                                                          geo.fixed_dofs % 2])))
-    assert key(r) == key(g)
+    # every node at z = 0 is held (the bottom edge's nodes are the built ones)
     bottom = np.flatnonzero(np.isclose(r.mesh.nodes[:, 1], 0.0))
     assert set((2 * bottom + 1).tolist()) <= set(r.fixed_dofs.tolist())
+    assert len(bottom) == len(g.load_sets["bottom"])
     f0, f1 = MODEL.loads(g, axial_N=AXIAL_N), MODEL.loads(r, axial_N=AXIAL_N)
     assert np.allclose(f0.sum(0), f1.sum(0)) and f1.sum(0)[1] == pytest.approx(-AXIAL_N)
 
@@ -96,12 +85,11 @@ def test_remeshing_is_deterministic(built):
     assert np.array_equal(a.fixed_dofs, b.fixed_dofs)
 
 
-def test_every_node_belongs_to_an_element(remeshed):
+def test_remeshing_an_unmoved_outline_again_keeps_its_size(remeshed):
     _, r = remeshed
     again = MODEL.remeshed(r, 4.0)
-    for geo in (r, again):
-        assert np.array_equal(np.unique(geo.mesh.elements), np.arange(geo.mesh.n_nodes))
-    assert again.mesh.n_nodes == r.mesh.n_nodes  # remeshing an unmoved outline: same size
+    check_remeshed(MODEL, r, again)
+    assert again.mesh.n_nodes == r.mesh.n_nodes and again.info["remesh_count"] == 2
 
 
 def test_remeshing_restores_the_quality_of_a_distorted_bone(built):
@@ -116,7 +104,7 @@ def test_remeshing_restores_the_quality_of_a_distorted_bone(built):
     # the new mesh fills the moved outline: resampled along its quadratic edges, whose new
     # parabolas through the pit's steep walls differ from the old by ≈ 0.15 mm² (4e-4)
     assert _bone_area(r.mesh) == pytest.approx(_bone_area(moved.mesh), rel=1e-3)
-    assert np.array_equal(moved.mesh.nodes[moved.interface.pairs.bone], r.mesh.nodes[r.interface.pairs.bone])
+    check_remeshed(MODEL, moved, r)
 
 
 def test_surface_size_puts_small_elements_on_the_bone_top(built):
@@ -133,7 +121,7 @@ def test_surface_size_puts_small_elements_on_the_bone_top(built):
         per = _edges(r, "periosteal")  # z 0 → L: graded from the bone top's end down
         assert per[-1] <= 1.1 * size and per[0] > 4 * per[-1], size
         assert check_quality(r.mesh, "bone", 0.3)[0], size
-        assert np.array_equal(built.mesh.nodes[built.interface.pairs.bone], r.mesh.nodes[r.interface.pairs.bone])
+        check_remeshed(MODEL, built, r, refined=True)
         counts[size] = r.mesh.count("bone")
     assert counts[0.3125] > counts[0.625]
 

@@ -6,6 +6,7 @@ import pytest
 from hipstab.core.fem.material import BONE, TITANIUM
 from hipstab.core.fem.quality import check_quality, scaled_jacobian_of
 from hipstab.core.feedback.metrics import element_areas
+from hipstab.core.testing import check_remeshed
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
 
@@ -24,13 +25,8 @@ def remeshed(request):
 
 
 def test_interface_nodes_and_pairs_are_kept_exactly(remeshed):
-    _, g, r = remeshed
-    a, b = g.interface, r.interface
-    assert np.array_equal(g.mesh.nodes[a.pairs.bone], r.mesh.nodes[b.pairs.bone])
-    assert np.array_equal(g.mesh.nodes[a.pairs.stem], r.mesh.nodes[b.pairs.stem])
-    for name in ("normal", "tangent", "area"):
-        assert np.array_equal(getattr(a.pairs, name), getattr(b.pairs, name))
-    assert np.array_equal(a.side, b.side) and np.array_equal(a.s, b.s)
+    model, g, r = remeshed
+    check_remeshed(model, g, r)  # the interface and the stem bit for bit, surfaces, supports, sets
 
 
 def test_stem_mesh_is_kept_and_bone_is_new(remeshed):

@@ -15,9 +15,10 @@ import pytest
 
 from hipstab.core.bem import Fixed, Free, Line, NormalStress, Roller
 from hipstab.core.local.front import resample
+from hipstab.core.materials import BUILTIN_MATERIALS as M
 from hipstab.core.local.model import front_segments
 from hipstab.core.protocols import CellSegment, MeshPlan
-from hipstab.core.testing import check_global_model, check_local_model
+from hipstab.core.testing import check_global_model, check_local_model, check_remeshed
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.screw.model import ScrewModel
 
@@ -334,6 +335,38 @@ def test_global_motion_drags_the_interface():
             return attrs.evolve(g2, mesh=g2.mesh.with_nodes(nodes))
 
     _global_caught(Drag, "motion")
+
+
+def _remesh_caught(broken, check="remesh"):
+    """``broken(geometry)`` changes one thing of a correct remesh; the kit names it."""
+    model = AxisymModel()
+    g = model.build("coarse", M["steel"])
+    r = model.remeshed(g, 3.0)
+    check_remeshed(model, g, r)
+    with pytest.raises(AssertionError, match=rf"\[{check}\]"):
+        check_remeshed(model, g, broken(r))
+
+
+def test_remesh_moves_an_interface_node():
+    def broken(r):
+        nodes = r.mesh.nodes.copy()
+        nodes[r.interface.pairs.bone[3], 1] += 1e-9
+        return attrs.evolve(r, mesh=r.mesh.with_nodes(nodes))
+
+    _remesh_caught(broken)
+
+
+def test_remesh_drops_a_support():
+    _remesh_caught(lambda r: attrs.evolve(r, fixed_dofs=r.fixed_dofs[1:]))
+
+
+def test_remesh_reverses_a_surface():
+    def broken(r):
+        s = r.surfaces["periosteal"]
+        return attrs.evolve(r, surfaces={**r.surfaces, "periosteal": attrs.evolve(
+            s, nodes=s.nodes[::-1], normals=-s.normals[::-1])})
+
+    _remesh_caught(broken)
 
 
 def test_fixed_is_a_wall_condition():
