@@ -130,11 +130,3 @@ def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
     """ParaView file: quad8 cells, peak/rest displacement and bone stress as point data."""
     analysis_mesh(result, geometry).write(str(path))
 
-
-def plot_analysis(path, result: GlobalResult, geometry: GlobalGeometry, title: str = "") -> None:
-    """Deformed mesh with contact status, and σ_tt, σ_nn, −pressure along each side of the
-    interface (Figs. 22–23), the interface-end values marked as such
-    (:mod:`hipstab.core.analysis_figure`)."""
-    from hipstab.core.analysis_figure import draw, figure_data
-
-    draw(path, figure_data(result, geometry, title))

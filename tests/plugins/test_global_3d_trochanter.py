@@ -72,7 +72,7 @@ def test_table4_forces_and_abductor_couples_have_exact_resultants(femur_b):
     fm = m.loads(g, moment_Nmm=0.0, abductor_moment_Nmm=15000.0)
     assert np.allclose(fm.sum(axis=0), 0.0, atol=1e-9)
     assert (fm[:, 2] * P[:, 0]).sum() == pytest.approx(15000.0)    # frontal couple, about y
-    # variant A's loads are unchanged by the new keywords' defaults
+    # variant A has no trochanter: abductor loads are refused
     a = Global3DModel()
     ga = a.build("coarse", M["titanium"])
     with pytest.raises(ValueError, match="variant 'B'"):

@@ -32,7 +32,7 @@ def test_uncompiled_states_are_the_compiled_ones(path):
     args = (a.geometry, a.result.f_eff, a.result.interference,
             resolved.global_model.loads(a.geometry, **resolved.loads))
     fast = two_state_analysis(*args, max_slip=a.case.interface.max_slip_mm, compiled=True)
-    plain = two_state_analysis(*args, max_slip=a.case.interface.max_slip_mm, compiled=False)
+    plain = a.result                                  # analyze_case's own, uncompiled
     assert fast.equilibrium and plain.equilibrium
     for name in ("rest", "peak"):
         f, p = getattr(fast, name), getattr(plain, name)
