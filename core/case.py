@@ -30,6 +30,7 @@ SIDES = ("medial", "lateral", "anterior", "posterior", "both")
 WALLS = ("roller", "fixed", "free")
 MESHES = ("coarse", "default", "fine")
 LOCAL_MODES = ("database", "direct")
+INTERFACE_ENDS = ("follow", "slide")
 INTERFERENCE_RULES = ("constant", "resorption", "until_resorbed")
 NO_CAP = "none"
 SMOOTH = "smooth"
@@ -277,6 +278,12 @@ class RemodelingSection:
                               "its angle, and the node where two moving surfaces meet moves to "
                               "where both faces' offsets meet; false: every node by its normal "
                               "move (such corners then sharpen into spikes)")
+    interface_ends: str = _f("follow", "", "follow: a free surface's end node on the interface "
+                             "moves with that surface like its other nodes, the interface's other "
+                             "nodes stay | slide: it moves only along the interface (the bone front "
+                             "slides along the stem), and the interface nodes of the side's end "
+                             "fifth are re-spaced with it (docs/remeshing.md)",
+                             _one_of(INTERFACE_ENDS))
 
     @s0_plus.validator
     def _above(self, attribute, value):

@@ -187,6 +187,9 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
             gmodel.remeshed, "surface_size_mm"):
         raise InputError(f"global model {g.model!r} has no surface size control in remeshing",
                          file=file, field="run.remesh_surface_size_mm")
+    if case.remodeling.interface_ends == "slide" and not _takes(gmodel.moved, "node_displacements"):
+        raise InputError(f"global model {g.model!r} cannot slide interface nodes (its 'moved' "
+                         "takes no node_displacements)", file=file, field="remodeling.interface_ends")
     for name, count in g.mesh_counts.items():
         if name not in gcls.mesh_count_names:
             raise InputError(f"unknown mesh count {name!r} (known: {', '.join(gcls.mesh_count_names)})",

@@ -13,6 +13,7 @@ import attrs
 import numpy as np
 
 from hipstab.core.fem.quality import check_quality
+from hipstab.core.globalmodel import interface_ends
 from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
@@ -51,6 +52,7 @@ class Context:
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
+    slide_ends: bool = False  # [remodeling] interface_ends = "slide" (globalmodel.interface_ends)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -278,6 +280,17 @@ def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     return disp
 
 
+def moved(ctx: Context, geometry, disp: dict[str, np.ndarray]):
+    """``geometry`` with the surfaces moved by ``disp`` (with ``ctx.slide_ends``, the
+    interface's end zones re-spaced for their end nodes' moves and the pair areas updated);
+    the loop's and a resume's replay's one way to move."""
+    if not ctx.slide_ends:
+        return ctx.model.moved(geometry, disp)
+    new = ctx.model.moved(geometry, disp,
+                          node_displacements=interface_ends.zone_moves(geometry, disp))
+    return interface_ends.slid_areas(geometry, new)
+
+
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
     """Run one iteration; returns its record, the next state and the next geometry.
 
@@ -331,7 +344,9 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
 
     # free surfaces: move along the outward normal, smoothly
     disp = _free_moves(ctx, geometry, u_free, dt)
-    new_geometry = ctx.model.moved(geometry, disp)
+    if ctx.slide_ends:
+        disp = interface_ends.slide_ends(geometry, disp)
+    new_geometry = moved(ctx, geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
     if ctx.remesh is not None and (not ok or ctx.remesh.due(k, worst, state.remesh_quality)):

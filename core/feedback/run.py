@@ -21,7 +21,7 @@ from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 from .databases import database_records
 from .ends import end_zone_map
 from .history import History, RunLock
-from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, remeshed
+from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed
 from .observers import RunObservers
 from .progress import FeedbackProgress
 from .sites import build_sites
@@ -66,7 +66,8 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
                   end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
                                        case.interface.end_zone_mm),
-                  remesh=plan, offset_corners=r.offset_corners, load_kwargs=dict(resolved.loads))
+                  remesh=plan, offset_corners=r.offset_corners,
+                  slide_ends=r.interface_ends == "slide", load_kwargs=dict(resolved.loads))
     return ctx, geometry
 
 
@@ -89,7 +90,7 @@ def _replay(ctx: Context, geometry, history: History, n: int):
         if statuses[i] != "running":
             break
         disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in names}
-        geometry = ctx.model.moved(geometry, disp)
+        geometry = moved(ctx, geometry, disp)
         if again[i]:
             if ctx.remesh is None:
                 raise InputError(f"row {i} of the history was remeshed but the case has remeshing "

@@ -67,13 +67,17 @@ def interface_from_sides(sides: Mapping[str, tuple]) -> Interface:
 
 
 def move_surfaces(geometry: GlobalGeometry, displacements: Mapping[str, np.ndarray],
-                  held: np.ndarray | None = None) -> GlobalGeometry:
-    """Move surface nodes by (k, 2) mm per named surface; interior bone nodes follow smoothly.
+                  held: np.ndarray | None = None,
+                  node_displacements: Mapping[int, np.ndarray] | None = None) -> GlobalGeometry:
+    """Move surface nodes by (k, 2) mm per named surface, and the nodes of
+    ``node_displacements`` (node → (2,) mm: interface bone nodes that slide with an end,
+    :mod:`~hipstab.core.globalmodel.interface_ends`); interior bone nodes follow smoothly.
 
-    Bone nodes on the interface and ``held`` nodes stay unless a surface moves them. Surface
-    normals are recomputed; side plates keep their geometry (own_geometry elements).
+    Bone nodes on the interface and ``held`` nodes stay unless moved so. Surface normals
+    are recomputed; side plates keep their geometry (own_geometry elements).
     """
-    prescribed: dict[int, np.ndarray] = {}
+    prescribed: dict[int, np.ndarray] = {int(i): np.asarray(d, float)
+                                         for i, d in (node_displacements or {}).items()}
     for name, d in displacements.items():
         surf = geometry.surfaces[name]
         d = np.asarray(d, float).reshape(len(surf.nodes), 2)

@@ -37,6 +37,8 @@ def main(argv=None):
                          "rows under the bone top), repeatable")
     ap.add_argument("--offset-corners", action="store_true",
                     help="[remodeling] offset_corners = true (kinks keep their angle)")
+    ap.add_argument("--slide-ends", action="store_true",
+                    help='[remodeling] interface_ends = "slide" (interface ends slide along the stem)')
     ap.add_argument("--capacity-every", type=int, default=0)
     a = ap.parse_args(argv)
 
@@ -49,6 +51,8 @@ def main(argv=None):
                     "run.remesh_every": a.every, "run.remesh_surface_size_mm": a.surface_size}
     if a.offset_corners:
         changes["remodeling.offset_corners"] = True
+    if a.slide_ends:
+        changes["remodeling.interface_ends"] = "slide"
     if a.max_time is not None:
         changes["run.max_time"] = a.max_time
     if a.mesh:

@@ -215,8 +215,12 @@ class SideplateModel:
         return f
 
     def moved(self, geometry: GlobalGeometry,
-              surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
-        return move_surfaces(geometry, surface_node_displacements, held=geometry.load_sets["bottom"])
+              surface_node_displacements: Mapping[str, np.ndarray],
+              node_displacements: Mapping[int, np.ndarray] | None = None) -> GlobalGeometry:
+        """Surfaces moved (interior by mesh motion, the bottom held); ``node_displacements``
+        moves interface bone nodes too (``[remodeling] interface_ends = "slide"``)."""
+        return move_surfaces(geometry, surface_node_displacements,
+                             held=geometry.load_sets["bottom"], node_displacements=node_displacements)
 
     def remeshed(self, geometry: GlobalGeometry, size_mm: float, refine: bool = False,
                  surface_size_mm: float | None = None) -> GlobalGeometry:

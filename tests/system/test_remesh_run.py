@@ -30,6 +30,7 @@ initial_ingrowth_mm = 0.25
 [remodeling]
 max_step_free_mm = 0.5
 offset_corners = {offset}
+interface_ends = "{ends}"
 [run]
 max_iterations = {n}
 capacity_every = -1
@@ -42,11 +43,12 @@ remesh_surface_size_mm = {surface}
 {counts}"""
 
 
-def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false"):
+def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false",
+              ends="follow"):
     """``surface`` > 0: that size on calcar and corner, the interface's top 5 mm in 1 mm rows."""
     counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
     return loads(CASE.format(n=n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
-                             counts=counts, offset=offset))
+                             counts=counts, offset=offset, ends=ends))
 
 
 def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
@@ -65,9 +67,10 @@ def _arrays(h: History) -> dict:
     return out
 
 
-@pytest.mark.parametrize("surface, offset", [(0.0, "false"), (1.0, "true")])  # 1 mm on calcar, corner
-def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset):
-    case = make_case(n=4, every=2, surface=surface, offset=offset)
+@pytest.mark.parametrize("surface, offset, ends", [(0.0, "false", "follow"), (1.0, "true", "follow"),
+                                                   (0.0, "true", "slide")])  # 1 mm on calcar, corner
+def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset, ends):
+    case = make_case(n=4, every=2, surface=surface, offset=offset, ends=ends)
     calls = {"n": 0, "limit": 10**9}
 
     def counted(*args):
@@ -92,6 +95,10 @@ def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset):
         assert a[name].tobytes() == b[name].tobytes(), name
     full = History.open(tmp_path / "full" / "history.zarr")
     assert full.remeshed_rows().tolist() == [False, True, False, True]
+    if ends == "slide":  # the run slid interface nodes (the unit tests check where to)
+        xy = np.stack([a["sites/x"], a["sites/y"]], axis=-1)
+        slid = np.linalg.norm(xy[-1] - xy[0], axis=1)
+        assert slid.max() > 1e-6
     calcar_edges = (full.surface("calcar", "position").shape[1] - 1) // 2  # a 5 mm calcar
     assert calcar_edges >= (5.0 / surface if surface else 2)
 

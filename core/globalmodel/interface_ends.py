@@ -1,0 +1,150 @@
+"""Interface ends that slide along the stem (``[remodeling] interface_ends = "slide"``).
+
+Where a free bone surface ends on the interface (the bone top at the interface's proximal
+end, the endosteal surface at the stem tip), its end node is also the interface's end node.
+Moved as a surface node, it leaves the stem surface (into the stem, or away from it) while
+the interface's other nodes are kept, so the interface's first edge turns lopsided and no
+remesh, which keeps interface nodes, can repair it (docs/remeshing.md). With the slide rule:
+
+- the end node moves only **along the interface** (its surface move projected on the
+  interface's end direction): the bone front slides down the stem as the bone top resorbs,
+  or up it as bone grows, and stays on the stem surface;
+- the interface's bone nodes of the **end zone** (the proximal or distal
+  :data:`ZONE_FRACTION` of the side, at corner nodes) are re-spaced along the interface in
+  proportion to their initial spacing (``Interface.s``), between the moved end node and
+  the zone's fixed inner node, so the zone's elements shrink or stretch evenly;
+- the zone's length stays within [:data:`MIN_STRETCH`, :data:`MAX_STRETCH`] × its initial
+  length (beyond it the end node holds along the interface);
+- the pairs' tributary areas follow their bone nodes' new spacing (:func:`slid_areas`).
+
+Pairs keep their stem nodes and their normals, so a slid bone node is paired with a stem
+node up to the slide away (node-to-node contact under small sliding; where the bone top has
+resorbed, the sites there are usually detached and carry no force). A pure function of the
+geometry and the surface moves, so a resume replays it bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import attrs
+import numpy as np
+
+from .geometry import chain_areas
+
+ZONE_FRACTION = 0.2
+"""Share of an interface side (by initial arc length) re-spaced at each end."""
+MIN_STRETCH = 0.25
+"""Shortest end zone, as a share of its initial length."""
+MAX_STRETCH = 1.5
+"""Longest end zone, as a share of its initial length."""
+
+
+@attrs.frozen
+class _End:
+    surface: str       # the free surface that ends here
+    index: int         # the end node's index in that surface's nodes
+    chain: np.ndarray  # the side's bone nodes from the end node inward to the zone's inner node
+    rel: np.ndarray    # each chain node's initial distance from the inner node / the zone's
+    initial: float     # the zone's length (mm) when the interface was built
+
+
+def _ends(geometry) -> list[_End]:
+    """The interface end nodes that are also a free surface's end node (sides of at least
+    four edges, so that the two ends' zones and the edges just inside them stay apart)."""
+    itf = geometry.interface
+    xy = geometry.mesh.nodes
+    owner: dict[int, tuple[str, int]] = {}
+    for name, surf in geometry.surfaces.items():
+        owner[int(surf.nodes[0])] = (name, 0)
+        owner[int(surf.nodes[-1])] = (name, len(surf.nodes) - 1)
+    out = []
+    for side in dict.fromkeys(itf.side.tolist()):
+        idx = np.flatnonzero(itf.side == side)
+        idx = idx[np.argsort(itf.s[idx], kind="stable")]
+        n = len(idx)
+        if n < 9:
+            continue
+        for order in (idx, idx[::-1]):
+            end_node = int(itf.pairs.bone[order[0]])
+            if end_node not in owner:
+                continue
+            dist = np.abs(itf.s[order] - itf.s[order[0]])  # initial, as a share of the side
+            corners = np.arange(2, n, 2)
+            inner = int(corners[np.argmax(dist[corners] >= ZONE_FRACTION * dist[-1])])
+            inner = min(inner, 2 * ((n - 1) // 8))
+            b = itf.pairs.bone[order[: inner + 3]]
+            # the edge just inside the zone is never moved: it scales s to millimetres
+            edge = float(np.linalg.norm(np.diff(xy[b[inner:]], axis=0), axis=1).sum())
+            initial = edge * dist[inner] / (dist[inner + 2] - dist[inner])
+            rel = (dist[inner] - dist[: inner + 1]) / dist[inner]
+            out.append(_End(*owner[end_node], b[: inner + 1], rel, initial))
+    return out
+
+
+def _along(points: np.ndarray, distance: float) -> np.ndarray:
+    """The point ``distance`` (mm) along the polyline ``points`` (from its first point),
+    extended straight beyond its last point."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    if distance >= cum[-1]:
+        u = (points[-1] - points[-2]) / seg[-1]
+        return points[-1] + (distance - cum[-1]) * u
+    j = int(np.clip(np.searchsorted(cum, distance, side="right") - 1, 0, len(seg) - 1))
+    return points[j] + (distance - cum[j]) / seg[j] * (points[j + 1] - points[j])
+
+
+def _zone(xy, end: _End):
+    """The zone's nodes inner → end (mm), their polyline's length and outward direction."""
+    line = xy[end.chain[::-1]]
+    seg = np.linalg.norm(np.diff(line, axis=0), axis=1)
+    return line, float(seg.sum()), (line[-1] - line[-2]) / seg[-1]
+
+
+def slide_ends(geometry, disp: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The surface moves ``disp`` (name → (k, 2) mm) with each interface end node's move
+    replaced by its slide along the interface (the zone kept within its stretch bounds)."""
+    xy = geometry.mesh.nodes
+    out = {k: np.array(v, float, copy=True) for k, v in disp.items()}
+    for end in _ends(geometry):
+        if end.surface in out:
+            line, now, u = _zone(xy, end)
+            target = np.clip(now + float(out[end.surface][end.index] @ u),
+                             MIN_STRETCH * end.initial, MAX_STRETCH * end.initial)
+            out[end.surface][end.index] = _along(line, float(target)) - line[-1]
+    return out
+
+
+def zone_moves(geometry, disp: Mapping[str, np.ndarray]) -> dict[int, np.ndarray]:
+    """The moves (node → (2,) mm) of the end zones' inner bone nodes that re-space each
+    zone along the interface for its end node's move in ``disp`` (from :func:`slide_ends`;
+    the loop and a resume's replay both derive them from the stored moves this way)."""
+    xy = geometry.mesh.nodes
+    out: dict[int, np.ndarray] = {}
+    for end in _ends(geometry):
+        m = np.asarray(disp[end.surface])[end.index] if end.surface in disp else None
+        if m is not None and np.any(m != 0.0):  # an end that does not move moves no node
+            line, now, u = _zone(xy, end)
+            target = now + float(m @ u)
+            for node, r, p in zip(end.chain[1:-1], end.rel[1:-1], line[::-1][1:-1]):
+                out[int(node)] = _along(line, r * target) - p
+    return out
+
+
+def slid_areas(before, after):
+    """``after`` with the pair areas of the bone nodes that moved along the interface since
+    ``before`` scaled by their tributary length's change (r-weighted when axisymmetric)."""
+    itf = after.interface
+    moved = np.any(after.mesh.nodes[itf.pairs.bone] != before.mesh.nodes[itf.pairs.bone], axis=1)
+    if not moved.any():
+        return after
+    area = itf.pairs.area.copy()
+    for side in dict.fromkeys(itf.side[moved].tolist()):
+        idx = np.flatnonzero(itf.side == side)
+        idx = idx[np.argsort(itf.s[idx], kind="stable")]
+        b = itf.pairs.bone[idx]
+        w0 = chain_areas(before.mesh.nodes[b], before.axisymmetric, 1.0)
+        w1 = chain_areas(after.mesh.nodes[b], after.axisymmetric, 1.0)
+        area[idx] = area[idx] * (w1 / np.maximum(w0, 1e-300))
+    pairs = attrs.evolve(itf.pairs, area=area)
+    return attrs.evolve(after, interface=attrs.evolve(itf, pairs=pairs))
