@@ -11,7 +11,8 @@ Surfaces are found by the role the global model gives them
 - ``lateral_corner_resorption_mm2``: the same on the surfaces of role ``lateral_corner``
   (0 if the model has none).
 - ``interface_resorbed_length_mm``: per side, the interface length whose sites are
-  resorbed (h < h_min) or detached.
+  resorbed (h < h_min) or detached; with ``[remodeling] interface_ends = "slide"`` plus
+  the length the side has shortened by (the bone front slid along the stem).
 - ``periosteal_hump_mm``: per side (the surface's ``side``; "both" counts for medial and
   lateral), the largest outward movement d·n of a surface of role ``periosteal`` among the
   nodes within ``TIP_WINDOW_MM`` of the stem tip level (axisymmetric: one value, reported
@@ -72,7 +73,10 @@ def surface_change(position0, position1, normals) -> tuple[float, float]:
     return float(np.sum(np.maximum(-d, 0.0) * ds)), float(np.sum(np.maximum(d, 0.0) * ds))
 
 
-def interface_length(side, s, x, y, mask) -> dict[str, float]:
+def interface_length(side, s, x, y, mask, x0=None, y0=None) -> dict[str, float]:
+    """Per side, the interface length (mm) of the ``mask`` sites at positions ``x``, ``y``;
+    with the initial positions ``x0``, ``y0`` (interface ends that slide), plus the length
+    by which the side has shortened since (the stem surface the bone front slid off)."""
     out = {}
     for name in ("medial", "lateral"):
         sel = np.flatnonzero(side == name)
@@ -81,6 +85,9 @@ def interface_length(side, s, x, y, mask) -> dict[str, float]:
         order = sel[np.argsort(s[sel])]
         ds = _ds(np.column_stack([x[order], y[order]]))
         out[name] = float(np.sum(ds[mask[order]]))
+        if x0 is not None:
+            ds0 = _ds(np.column_stack([x0[order], y0[order]]))
+            out[name] += max(0.0, float(ds0.sum() - ds.sum()))
     return out
 
 
@@ -152,7 +159,7 @@ def resorbed_mask(group, h, h_min, detached) -> np.ndarray:
 
 
 def iteration_metrics(geometry0, nodes0: np.ndarray, surfaces_now, sites: dict,
-                      group, h_min, side, s) -> dict[str, float]:
+                      group, h_min, side, s, slide_ends: bool = False) -> dict[str, float]:
     """The :data:`SERIES` metrics of one iteration.
 
     ``nodes0`` are the initial mesh node positions (mm), ``surfaces_now`` maps each surface
@@ -167,7 +174,8 @@ def iteration_metrics(geometry0, nodes0: np.ndarray, surfaces_now, sites: dict,
 
     calcar = lost("calcar")
     mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])
-    lengths = interface_length(np.asarray(side), np.asarray(s), sites["x"], sites["y"], mask)
+    xy0 = nodes0[geometry0.interface.pairs.bone].T if slide_ends else (None, None)
+    lengths = interface_length(np.asarray(side), np.asarray(s), sites["x"], sites["y"], mask, *xy0)
     if geometry0.axisymmetric:
         one = sum(lengths.values())
         lengths = {"medial": one, "lateral": one}

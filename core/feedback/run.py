@@ -180,7 +180,8 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
     a = geometry0.interface
     now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
     out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
-                              ctx.sites.group, ctx.sites.h_min, a.side, a.s)
+                              ctx.sites.group, ctx.sites.h_min, a.side, a.s,
+                              slide_ends=ctx.slide_ends)
     k = rec.iteration
     due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
     out["load_factor"] = capacity_of(ctx, rec, hint) if due else float("nan")
@@ -234,6 +235,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
                  "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
                  "geometry_info": _jsonable(dict(geometry.info)),
+                 "slide_ends": ctx.slide_ends,
                  "databases": database_records(resolved, mode)}
         history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
                                  n_sites=len(ctx.sites),

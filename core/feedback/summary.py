@@ -50,7 +50,9 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         detached = history.site("detached")[last].astype(bool)
         x, y = history.site("x")[last], history.site("y")[last]
         resorbed = ((group >= 0) & (h < h_min)) | detached
-        lengths = M.interface_length(side, s, x, y, resorbed)
+        xy0 = ((history.site("x")[0], history.site("y")[0]) if a.get("slide_ends", False)
+               else (None, None))
+        lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
         if geometry0.axisymmetric:  # one interface: report it for both sides
             one = sum(lengths.values())
             lengths = {"medial": one, "lateral": one}

@@ -140,7 +140,11 @@ class GlobalModel(Protocol):
 
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
-        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name."""
+        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name.
+
+        Optional keyword ``node_displacements`` (node → (2,) mm): interface bone nodes moved
+        as well (needed for ``[remodeling] interface_ends = "slide"``, which a model whose
+        ``moved`` lacks it is refused)."""
         ...
 
     def metadata(self) -> dict[str, Any]:

@@ -140,7 +140,7 @@ def test_remeshing_off_keeps_the_fixed_mesh_history(tmp_path):
 def test_a_model_that_cannot_remesh_is_refused_before_running(tmp_path):
     # the 3-D model has no ``remeshed`` (global_axisym and global_sideplate have)
     case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="",
-                             offset="false").replace("global_sideplate", "global_3d"))
+                             offset="false", ends="follow").replace("global_sideplate", "global_3d"))
     with pytest.raises(InputError, match="cannot remesh"):
         run(case, tmp_path / "r", increment=grow_or_resorb, quiet=True)
     assert not (tmp_path / "r" / "history.zarr").exists()

@@ -103,3 +103,21 @@ def test_sideplate_ends_are_the_bone_tops_and_the_endosteal_surfaces():
     roles = {name: s.role for name, s in g.surfaces.items()}
     assert {roles[name] for name, _ in ends} == {"calcar", "lateral_corner", "endosteal"}
     assert len(ends) == 4
+
+
+def test_the_resorbed_interface_length_counts_the_stem_the_front_slid_off(tube):
+    from hipstab.core.feedback.metrics import interface_length
+
+    disp = _zero(tube)
+    disp["bone_top"][:, 1] = -0.8
+    _, g2 = _slid(AXISYM, tube, disp)
+    itf = tube.interface
+    side = np.full(len(itf), "medial")
+    x0, y0 = tube.mesh.nodes[itf.pairs.bone].T
+    x, y = g2.mesh.nodes[itf.pairs.bone].T
+    none = np.zeros(len(itf), bool)
+    assert interface_length(side, itf.s, x, y, none, x0, y0)["medial"] == pytest.approx(0.8)
+    assert interface_length(side, itf.s, x, y, none)["medial"] == 0.0
+    top = itf.s < 0.1  # the top 6.5 mm resorbed: measured on the slid positions, plus the slide
+    assert interface_length(side, itf.s, x, y, top, x0, y0)["medial"] == pytest.approx(
+        interface_length(side, itf.s, x, y, top)["medial"] + 0.8)
