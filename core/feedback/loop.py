@@ -12,7 +12,7 @@ from typing import Any, Callable
 import attrs
 import numpy as np
 
-from hipstab.core.fem.quality import check_quality
+from hipstab.core.fem.quality import check_quality, remesh_quality
 from hipstab.core.globalmodel import interface_ends
 from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
@@ -65,8 +65,9 @@ attempt gave (scaled Jacobian)."""
 class RemeshPlan:
     """When and how the bone is remeshed (``[run] remesh*``; docs/remeshing.md).
 
-    After an iteration's move, the bone is meshed anew from its outline when its worst
-    scaled Jacobian is below ``below`` or the iteration is a multiple of ``every`` (> 0);
+    After an iteration's move, the bone is meshed anew from its outline when its quality
+    (:func:`~hipstab.core.fem.quality.remesh_quality`: the worst scaled Jacobian or edge
+    ratio) is below ``below`` or the iteration is a multiple of ``every`` (> 0);
     the new mesh is taken if :meth:`accept` says so, else the moved mesh is kept (the run
     stops, status unmeshable, only when that one is below the distortion threshold too).
     ``size_mm`` is the model's interior element size, ``surface_size_mm`` (None: none) the
@@ -349,16 +350,19 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     new_geometry = moved(ctx, geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
-    if ctx.remesh is not None and (not ok or ctx.remesh.due(k, worst, state.remesh_quality)):
+    # remeshing decides by the scaled Jacobian and the edge ratio (a surface edge's mid node
+    # creeping toward a corner, which the scaled Jacobian only sees once it folds)
+    q = remesh_quality(new_geometry.mesh) if ctx.remesh is not None else worst
+    if ctx.remesh is not None and (not ok or ctx.remesh.due(k, q, state.remesh_quality)):
         candidate, why = remeshed(ctx, new_geometry)
         attempt = -1.0  # no mesh: try again next time
         if candidate is not None:
             ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
-            attempt = worst_new
-            if ctx.remesh.accept(worst, worst_new):
+            attempt = q_new = remesh_quality(candidate.mesh)
+            if ctx.remesh.accept(q, q_new):
                 new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
             else:
-                why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f}"
+                why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f} (with the edge ratio {q_new:.3f})"
         if not ok:  # neither the moved nor a new mesh can be used
             remesh_reason = (f"the bone outline can no longer be meshed: worst scaled Jacobian "
                              f"{worst:.3f} < {ctx.quality_threshold}" + (f"; {why}" if why else ""))

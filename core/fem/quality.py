@@ -1,4 +1,5 @@
-"""Mesh-quality measure: scaled Jacobian of quad8 elements."""
+"""Mesh-quality measures of quad8 elements: the scaled Jacobian, and the edge ratio that sees
+a mid node sliding along its edge (which the scaled Jacobian does not, until it folds)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,44 @@ def scaled_jacobian_of(geom: np.ndarray) -> np.ndarray:
     det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
     scale = np.linalg.norm(J[..., :, 0], axis=-1) * np.linalg.norm(J[..., :, 1], axis=-1)
     return (det / scale).min(axis=1)
+
+
+EDGES = ((0, 1, 4), (1, 2, 5), (2, 3, 6), (3, 0, 7))
+"""Each quad8 edge as (corner, corner, mid node)."""
+
+
+def edge_ratio_of(geom: np.ndarray) -> np.ndarray:
+    """Per element (E, 8, 2), the smallest over its edges of min(4a − 1, 3 − 4a), a the mid
+    node's place along the chord (projected; 0 and 1 at the corners): 1 with the mid node
+    halfway, 0 at a quarter (the edge's tangent vanishes at the nearer corner: one step
+    further and the element folds there), < 0 beyond.
+
+    The scaled Jacobian normalises each point's Jacobian by its own column lengths, so a
+    mid node creeping toward a corner leaves it near its old value until the fold;
+    this ratio falls steadily instead.
+
+    >>> sq = np.array([[[0, 0], [2, 0], [2, 2], [0, 2], [1, 0], [2, 1], [1, 2], [0, 1]]], float)
+    >>> edge_ratio_of(sq).tolist()
+    [1.0]
+    >>> sq[0, 4] = [0.5, 0]  # the bottom edge's mid node at a quarter
+    >>> edge_ratio_of(sq).round(12).tolist()
+    [0.0]
+    """
+    out = np.full(len(geom), np.inf)
+    for i, j, m in EDGES:
+        chord = geom[:, j] - geom[:, i]
+        a = np.einsum("ek,ek->e", geom[:, m] - geom[:, i], chord) / np.einsum("ek,ek->e", chord, chord)
+        out = np.minimum(out, np.minimum(4.0 * a - 1.0, 3.0 - 4.0 * a))
+    return out
+
+
+def remesh_quality(mesh: Mesh, region: str = "bone") -> float:
+    """The worst of the scaled Jacobian and the edge ratio over ``region``'s elements: what
+    decides when a remeshing run remeshes (docs/remeshing.md)."""
+    geom = mesh.geom[mesh.region_mask(region)]
+    if not len(geom):
+        return 1.0
+    return float(min(scaled_jacobian_of(geom).min(), edge_ratio_of(geom).min()))
 
 
 def check_quality(mesh: Mesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
