@@ -346,7 +346,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     # free surfaces: move along the outward normal, smoothly
     disp = _free_moves(ctx, geometry, u_free, dt)
     if ctx.slide_ends:
-        disp = interface_ends.slide_ends(geometry, disp)
+        disp = interface_ends.slide_ends(geometry, disp, detached)
     new_geometry = moved(ctx, geometry, disp)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality

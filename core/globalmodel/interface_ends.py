@@ -2,25 +2,28 @@
 
 Where a free bone surface ends on the interface (the bone top at the interface's proximal
 end, the endosteal surface at the stem tip), its end node is also the interface's end node.
-Moved as a surface node, it leaves the stem surface (into the stem, or away from it) while
-the interface's other nodes are kept, so the interface's first edge turns lopsided and no
-remesh, which keeps interface nodes, can repair it (docs/remeshing.md). With the slide rule:
+Moved as a surface node (``"follow"``), it leaves the stem surface (into the stem, or away
+from it) while the interface's other nodes are kept, so the interface's first edge turns
+lopsided and no remesh, which keeps interface nodes, can repair it (docs/remeshing.md).
+With the slide rule:
 
-- the end node moves only **along the interface** (its surface move projected on the
-  interface's end direction): the bone front slides down the stem as the bone top resorbs,
-  or up it as bone grows, and stays on the stem surface;
-- the interface's bone nodes of the **end zone** (the proximal or distal
-  :data:`ZONE_FRACTION` of the side, at corner nodes) are re-spaced along the interface in
-  proportion to their initial spacing (``Interface.s``), between the moved end node and
-  the zone's fixed inner node, so the zone's elements shrink or stretch evenly;
-- the zone's length stays within [:data:`MIN_STRETCH`, :data:`MAX_STRETCH`] × its initial
-  length (beyond it the end node holds along the interface);
+- while any site of the **end zone** (the proximal or distal :data:`ZONE_FRACTION` of the
+  side, to a corner node) is attached, the end node **holds**: bone in contact with, or
+  grown into, the stem stays where it is on it, whatever its free surface does;
+- once every site of the zone is detached (its bone resorbed, a gap open), the end node
+  moves only **along the interface** (its surface move projected on the interface's end
+  direction): the bone front slides down the stem as the bone top resorbs, and back as it
+  grows, never past the interface's built end;
+- the zone's bone nodes are then re-spaced along the interface in proportion to their
+  initial spacing (``Interface.s``), between the end node and the zone's fixed inner node,
+  and the zone stays at least :data:`MIN_STRETCH` of its built length (the end node holds
+  there);
 - the pairs' tributary areas follow their bone nodes' new spacing (:func:`slid_areas`).
 
-Pairs keep their stem nodes and their normals, so a slid bone node is paired with a stem
-node up to the slide away (node-to-node contact under small sliding; where the bone top has
-resorbed, the sites there are usually detached and carry no force). A pure function of the
-geometry and the surface moves, so a resume replays it bit for bit.
+Pairs keep their stem nodes and normals, so a slid bone node is paired with a stem node up
+to the slide away; that is why only detached zones slide: their pairs carry no force (they
+would again on re-contact, with the offset). :func:`zone_moves` derives the zone's moves
+from the stored surface moves alone, so a resume replays them bit for bit.
 """
 
 from __future__ import annotations
@@ -36,8 +39,9 @@ ZONE_FRACTION = 0.2
 """Share of an interface side (by initial arc length) re-spaced at each end."""
 MIN_STRETCH = 0.25
 """Shortest end zone, as a share of its initial length."""
-MAX_STRETCH = 1.5
-"""Longest end zone, as a share of its initial length."""
+MAX_STRETCH = 1.0
+"""Longest end zone, as a share of its initial length: the interface never grows past its
+built ends (bone apposing there makes no new contact)."""
 
 
 @attrs.frozen
@@ -45,6 +49,7 @@ class _End:
     surface: str       # the free surface that ends here
     index: int         # the end node's index in that surface's nodes
     chain: np.ndarray  # the side's bone nodes from the end node inward to the zone's inner node
+    sites: np.ndarray  # the zone's sites (pair indices), end first
     rel: np.ndarray    # each chain node's initial distance from the inner node / the zone's
     initial: float     # the zone's length (mm) when the interface was built
 
@@ -78,7 +83,7 @@ def _ends(geometry) -> list[_End]:
             edge = float(np.linalg.norm(np.diff(xy[b[inner:]], axis=0), axis=1).sum())
             initial = edge * dist[inner] / (dist[inner + 2] - dist[inner])
             rel = (dist[inner] - dist[: inner + 1]) / dist[inner]
-            out.append(_End(*owner[end_node], b[: inner + 1], rel, initial))
+            out.append(_End(*owner[end_node], b[: inner + 1], order[: inner + 1], rel, initial))
     return out
 
 
@@ -101,13 +106,19 @@ def _zone(xy, end: _End):
     return line, float(seg.sum()), (line[-1] - line[-2]) / seg[-1]
 
 
-def slide_ends(geometry, disp: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[str, np.ndarray]:
     """The surface moves ``disp`` (name → (k, 2) mm) with each interface end node's move
-    replaced by its slide along the interface (the zone kept within its stretch bounds)."""
+    replaced by its slide along the interface (the zone kept within its stretch bounds), or
+    by none while a site of its zone is not ``detached`` (per site, bool)."""
     xy = geometry.mesh.nodes
     out = {k: np.array(v, float, copy=True) for k, v in disp.items()}
+    detached = np.asarray(detached, bool)
     for end in _ends(geometry):
-        if end.surface in out:
+        if end.surface not in out or not np.any(out[end.surface][end.index]):
+            continue  # an end that does not move moves no node
+        if not detached[end.sites].all():
+            out[end.surface][end.index] = 0.0
+        else:
             line, now, u = _zone(xy, end)
             target = np.clip(now + float(out[end.surface][end.index] @ u),
                              MIN_STRETCH * end.initial, MAX_STRETCH * end.initial)

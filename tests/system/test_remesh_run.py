@@ -43,16 +43,38 @@ remesh_surface_size_mm = {surface}
 {counts}"""
 
 
+def _case_text(case_n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false",
+               ends="follow") -> str:
+    counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
+    return CASE.format(n=case_n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
+                       counts=counts, offset=offset, ends=ends)
+
+
 def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false",
               ends="follow"):
     """``surface`` > 0: that size on calcar and corner, the interface's top 5 mm in 1 mm rows."""
-    counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
-    return loads(CASE.format(n=n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
-                             counts=counts, offset=offset, ends=ends))
+    return loads(_case_text(n, remesh, every, jac, below, surface, offset, ends))
 
 
 def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
     return np.clip(h + np.where(sy < 0, 2e-4, -2e-4) * dt, 0.02, 0.48), 0
+
+
+TOP_SEGMENT = """[[interface.segments]]
+model = "screw"
+to = 0.3
+initial_ingrowth_mm = 0.1
+[[interface.segments]]
+model = "screw"
+from = 0.3
+initial_ingrowth_mm = 0.25"""
+
+
+def resorb_top(g, h, sx, sy, m, dt, dt_max=None):
+    """grow_or_resorb, with the sites of :data:`TOP_SEGMENT`'s top 30 % (h < 0.2 mm) resorbed
+    at once: they detach, so the interface ends there may slide."""
+    h_new, _ = grow_or_resorb(g, h, sx, sy, m, dt, dt_max)
+    return np.where(h < 0.2, 0.0, h_new), 0
 
 
 class Killed(Exception):
@@ -71,13 +93,19 @@ def _arrays(h: History) -> dict:
                                                    (0.0, "true", "slide")])  # 1 mm on calcar, corner
 def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset, ends):
     case = make_case(n=4, every=2, surface=surface, offset=offset, ends=ends)
+    law = grow_or_resorb
+    if ends == "slide":  # sliding ends move only once their zone is detached
+        case = loads(_case_text(case_n=4, every=2, surface=surface, offset=offset, ends=ends)
+                     .replace('[[interface.segments]]\nmodel = "screw"\ninitial_ingrowth_mm = 0.25',
+                              TOP_SEGMENT))
+        law = resorb_top
     calls = {"n": 0, "limit": 10**9}
 
     def counted(*args):
         calls["n"] += 1
         if calls["n"] > calls["limit"]:
             raise Killed()
-        return grow_or_resorb(*args)
+        return law(*args)
 
     run(case, tmp_path / "full", increment=counted, quiet=True)
     calls.update(limit=int(0.85 * calls["n"]), n=0)  # dies in iteration 4, after row 2's remesh
@@ -87,7 +115,7 @@ def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset, ends
         run(case, tmp_path / "part", increment=killer, quiet=True)
     part = History.open(tmp_path / "part" / "history.zarr")
     assert part.remeshed_rows()[:2].tolist() == [False, True] and 2 <= part.n_committed < 4
-    resume(tmp_path / "part", increment=grow_or_resorb, quiet=True)
+    resume(tmp_path / "part", increment=law, quiet=True)
     a = _arrays(History.open(tmp_path / "full" / "history.zarr"))
     b = _arrays(History.open(tmp_path / "part" / "history.zarr"))
     assert a.keys() == b.keys()
