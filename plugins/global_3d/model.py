@@ -40,6 +40,7 @@ from hipstab.core.fem import solid3d as S
 from hipstab.core.fem.gmsh3d import gmsh_model, read_tet10
 from hipstab.core.fem.material import BONE, Material
 from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
+from hipstab.core.globalmodel.surface3d import Surface3D, make_surface3d
 from hipstab.core.params import param
 
 from .geometry import femur_volumes, trochanter_box
@@ -191,6 +192,45 @@ class Global3DModel:
                              abductor_axial_N, abductor_force_N)
         return f
 
+    def remodeling_surfaces(self, geometry: GlobalGeometry) -> dict[str, Surface3D]:
+        """The bone's free surfaces that remodel, as 3-D surfaces (library only: not in
+        ``geometry.surfaces``, which the 2-D code paths read, and not yet moved by the loop).
+
+        Classified from the bone's boundary facets that are not on the interface, by their
+        outward normal n and centroid: the bottom face z = 0 (the support) is none of them;
+        ``calcar`` (role calcar, side both) the calcar cut, the top facets with n_z > 0.7;
+        ``lateral_corner`` (role lateral_corner, side lateral) the part of the top left flat
+        at z = L where the cut plane runs above the bone (lateral of x = R when the proximal
+        region is tapered; in variant B with the trochanter block's top), only when the cut
+        exists and that face does; ``endosteal`` (role endosteal) the canal wall below the
+        stem tip, facets facing the axis (n · e_r < −0.5) with centroid below the tip;
+        ``periosteal`` (role periosteal) all the rest (the outer tube and taper, in variant B
+        the block's outer faces).
+        """
+        solid = geometry.mesh
+        bone = solid.region_mask("bone")
+        bf = solid.mesh.boundary_facets()
+        bf = bf[bone[solid.mesh.f2t[0, bf]]]
+        bf = bf[~np.isin(bf, np.asarray(geometry.info["interface_facets"]))]
+        n = _facet_normals(solid, bf, outward=True)
+        c = solid.points[S.facet_points(solid, bf)].mean(axis=1)
+        vz = solid.points[solid.mesh.facets[:, bf], 2]                      # (3, F)
+        L, tol = self.bone_length, 1e-6 * self.bone_length
+        bottom = vz.max(axis=0) < tol
+        top = ~bottom & (n[:, 2] > 0.7)
+        flat = top & (n[:, 2] > 0.999) & (np.abs(vz - L).max(axis=0) < tol)
+        if self.calcar_drop == 0:
+            flat[:] = False                                                 # one flat top: the calcar
+        er = c[:, :2] / np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-12)[:, None]
+        tip = self.bone_length - self.embedded_length
+        canal = ~bottom & ~top & (np.einsum("ij,ij->i", n[:, :2], er) < -0.5) & (c[:, 2] < tip)
+        parts = {"periosteal": (~bottom & ~top & ~canal, "periosteal", "both"),
+                 "endosteal": (canal, "endosteal", "both"),
+                 "calcar": (top & ~flat, "calcar", "both"),
+                 "lateral_corner": (flat, "lateral_corner", "lateral")}
+        return {name: make_surface3d(solid, name, bf[sel], role=role, side=side)
+                for name, (sel, role, side) in parts.items() if sel.any()}
+
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
         """Surface remodeling is not implemented in 3-D: the model has no remodeling surfaces,
@@ -223,8 +263,16 @@ def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: 
     return f
 
 
-def _facet_normals(solid: S.Solid, facets: np.ndarray) -> np.ndarray:
+def _facet_normals(solid: S.Solid, facets: np.ndarray, outward: bool = False) -> np.ndarray:
+    """Unit normals (F, 3) of the facets' vertex triangles; with ``outward``, pointing away
+    from the facets' (first) elements. The flat triangle is oriented against the element's
+    fourth vertex, which a straight-sided positive tetrahedron puts strictly on its inner
+    side; the curved facet's own points are no safe reference (on a coarse canal a curved
+    facet can bulge past its element's vertex centroid)."""
     v = solid.mesh.facets[:, facets].T
     P = solid.points
     n = np.cross(P[v[:, 1]] - P[v[:, 0]], P[v[:, 2]] - P[v[:, 0]])
+    if outward:
+        centre = P[solid.tets[solid.mesh.f2t[0, facets], :4]].mean(axis=1)
+        n[np.einsum("ij,ij->i", n, P[v[:, 0]] - centre) < 0] *= -1
     return n / np.linalg.norm(n, axis=1, keepdims=True)
