@@ -76,7 +76,13 @@ _DN = shape_derivatives(SAMPLES)
 
 def scaled_jacobian_of(geom: np.ndarray) -> np.ndarray:
     """Scaled Jacobian (E,) of element geometries (E, 10, 3) (nodes in scikit-fem order):
-    the minimum over :data:`SAMPLES` and the four corner frames (module docstring)."""
+    the minimum over :data:`SAMPLES` and the four corner frames (module docstring).
+
+    >>> v = np.array([[1, 1, 1], [-1, 1, -1], [1, -1, -1], [-1, -1, 1]], float)   # regular
+    >>> tet10 = np.vstack([v, [(v[i] + v[j]) / 2 for i, j in _EDGES]])
+    >>> scaled_jacobian_of(tet10[None]).round(12).tolist()
+    [1.0]
+    """
     geom = np.asarray(geom, float)
     J = np.einsum("eai,qak->eqik", geom, _DN)                        # (E, Q, 3, 3)
     Jc = np.einsum("eqik,ckl->eqcil", J, _FRAMES)                    # (E, Q, 4, 3, 3)

@@ -102,6 +102,11 @@ def smooth_on_surface(surface: Surface3D, graph: sp.csr_matrix, values: np.ndarr
     points only), unlike the 2-D chain, whose two end nodes are kept: a boundary curve has no
     ends to keep. Each new value is a convex combination of old ones, so a constant field is
     unchanged and the range never widens. A point without neighbours keeps its value.
+
+    >>> chain = sp.csr_matrix(np.diag(np.ones(3), 1) + np.diag(np.ones(3), -1))   # 0-1-2-3
+    >>> s = Surface3D(name="s", facets=[], points=np.arange(4), normals=np.tile([0, 0, 1.0], (4, 1)))
+    >>> smooth_on_surface(s, chain, np.array([0.0, 0.0, 4.0, 0.0])).tolist()
+    [0.0, 1.0, 2.0, 2.0]
     """
     v = np.asarray(values, float)
     if v.shape[0] != len(surface.points) or graph.shape != (len(surface.points),) * 2:

@@ -66,6 +66,11 @@ def test_prescribed_moves_are_honoured_and_other_regions_stay(tube):
     assert np.array_equal(new.points[rod_pts], solid.points[rod_pts])
     free = np.setdiff1d(solid.region_nodes("tube"), bnd)
     assert np.abs(new.points[free] - solid.points[free]).max() > 1e-4   # the interior followed
+    # a prescribed move wins over holding the point
+    p = int(outer[0])
+    both = move_points(solid, {p: np.array([0.0, 0.0, 0.05])}, mask, held=outer)
+    assert np.allclose(both.points[p] - solid.points[p], [0.0, 0.0, 0.05], rtol=0, atol=1e-15)
+    assert np.array_equal(both.points[outer[1:]], solid.points[outer[1:]])
     with pytest.raises(ValueError, match="cannot be moved"):
         move_points(solid, {int(rod_pts[0]): np.ones(3)}, mask)
 
