@@ -280,8 +280,8 @@ class RemodelingSection:
                               "move (such corners then sharpen into spikes)")
     interface_ends: str = _f("follow", "", "follow: a free surface's end node on the interface "
                              "moves with that surface like its other nodes, the interface's other "
-                             "nodes stay | slide: it holds while a site of the side's end fifth is "
-                             "attached, and once all are detached moves only along the interface "
+                             "nodes stay | slide: as follow while a site of the side's end fifth is "
+                             "attached; once all are detached it moves only along the interface "
                              "(the bone front slides down the stem, never past the built end), the "
                              "end fifth's interface nodes re-spaced with it (docs/remeshing.md)",
                              _one_of(INTERFACE_ENDS))

@@ -281,14 +281,15 @@ def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     return disp
 
 
-def moved(ctx: Context, geometry, disp: dict[str, np.ndarray]):
+def moved(ctx: Context, geometry, disp: dict[str, np.ndarray], detached: np.ndarray):
     """``geometry`` with the surfaces moved by ``disp`` (with ``ctx.slide_ends``, the
-    interface's end zones re-spaced for their end nodes' moves and the pair areas updated);
-    the loop's and a resume's replay's one way to move."""
+    interface's detached end zones re-spaced for their end nodes' moves and the pair areas
+    updated; ``detached`` per site after the iteration); the loop's and a resume's replay's
+    one way to move."""
     if not ctx.slide_ends:
         return ctx.model.moved(geometry, disp)
     new = ctx.model.moved(geometry, disp,
-                          node_displacements=interface_ends.zone_moves(geometry, disp))
+                          node_displacements=interface_ends.zone_moves(geometry, disp, detached))
     return interface_ends.slid_areas(geometry, new)
 
 
@@ -347,7 +348,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     disp = _free_moves(ctx, geometry, u_free, dt)
     if ctx.slide_ends:
         disp = interface_ends.slide_ends(geometry, disp, detached)
-    new_geometry = moved(ctx, geometry, disp)
+    new_geometry = moved(ctx, geometry, disp, detached)
     ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
     # remeshing decides by the scaled Jacobian and the edge ratio (a surface edge's mid node

@@ -86,11 +86,12 @@ def _replay(ctx: Context, geometry, history: History, n: int):
     statuses = history.statuses(n)
     again = history.remeshed_rows(n)
     names = list(geometry.surfaces)
+    detached = history.site("detached", n).astype(bool)  # per row, after its iteration
     for i in range(n):
         if statuses[i] != "running":
             break
         disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in names}
-        geometry = moved(ctx, geometry, disp)
+        geometry = moved(ctx, geometry, disp, detached[i])
         if again[i]:
             if ctx.remesh is None:
                 raise InputError(f"row {i} of the history was remeshed but the case has remeshing "

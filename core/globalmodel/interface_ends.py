@@ -8,8 +8,8 @@ lopsided and no remesh, which keeps interface nodes, can repair it (docs/remeshi
 With the slide rule:
 
 - while any site of the **end zone** (the proximal or distal :data:`ZONE_FRACTION` of the
-  side, to a corner node) is attached, the end node **holds**: bone in contact with, or
-  grown into, the stem stays where it is on it, whatever its free surface does;
+  side, to a corner node) is attached, the end node moves as with ``"follow"`` (a run is
+  the same as with ``"follow"`` until a zone detaches);
 - once every site of the zone is detached (its bone resorbed, a gap open), the end node
   moves only **along the interface** (its surface move projected on the interface's end
   direction): the bone front slides down the stem as the bone top resorbs, and back as it
@@ -107,18 +107,16 @@ def _zone(xy, end: _End):
 
 
 def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[str, np.ndarray]:
-    """The surface moves ``disp`` (name → (k, 2) mm) with each interface end node's move
-    replaced by its slide along the interface (the zone kept within its stretch bounds), or
-    by none while a site of its zone is not ``detached`` (per site, bool)."""
+    """The surface moves ``disp`` (name → (k, 2) mm) with the move of each interface end
+    node whose zone is all ``detached`` (per site, bool) replaced by its slide along the
+    interface (the zone kept within its stretch bounds); other ends move as given."""
     xy = geometry.mesh.nodes
     out = {k: np.array(v, float, copy=True) for k, v in disp.items()}
     detached = np.asarray(detached, bool)
     for end in _ends(geometry):
         if end.surface not in out or not np.any(out[end.surface][end.index]):
             continue  # an end that does not move moves no node
-        if not detached[end.sites].all():
-            out[end.surface][end.index] = 0.0
-        else:
+        if detached[end.sites].all():
             line, now, u = _zone(xy, end)
             target = np.clip(now + float(out[end.surface][end.index] @ u),
                              MIN_STRETCH * end.initial, MAX_STRETCH * end.initial)
@@ -126,15 +124,17 @@ def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -
     return out
 
 
-def zone_moves(geometry, disp: Mapping[str, np.ndarray]) -> dict[int, np.ndarray]:
-    """The moves (node → (2,) mm) of the end zones' inner bone nodes that re-space each
-    zone along the interface for its end node's move in ``disp`` (from :func:`slide_ends`;
-    the loop and a resume's replay both derive them from the stored moves this way)."""
+def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[int, np.ndarray]:
+    """The moves (node → (2,) mm) of the inner bone nodes of the all-``detached`` end zones
+    that re-space each along the interface for its end node's move in ``disp`` (from
+    :func:`slide_ends`; the loop and a resume's replay both derive them from the stored
+    moves and detachment this way)."""
     xy = geometry.mesh.nodes
     out: dict[int, np.ndarray] = {}
+    detached = np.asarray(detached, bool)
     for end in _ends(geometry):
         m = np.asarray(disp[end.surface])[end.index] if end.surface in disp else None
-        if m is not None and np.any(m != 0.0):  # an end that does not move moves no node
+        if m is not None and np.any(m != 0.0) and detached[end.sites].all():
             line, now, u = _zone(xy, end)
             target = now + float(m @ u)
             for node, r, p in zip(end.chain[1:-1], end.rel[1:-1], line[::-1][1:-1]):

@@ -26,8 +26,9 @@ def _zero(g):
 
 
 def _slid(model, g, disp, detached=True):
-    d = ie.slide_ends(g, disp, np.broadcast_to(detached, len(g.interface)))
-    new = model.moved(g, d, node_displacements=ie.zone_moves(g, d))
+    detached = np.broadcast_to(detached, len(g.interface))
+    d = ie.slide_ends(g, disp, detached)
+    new = model.moved(g, d, node_displacements=ie.zone_moves(g, d, detached))
     return d, ie.slid_areas(g, new)
 
 
@@ -64,14 +65,16 @@ def test_the_zone_stops_at_its_shortest(tube):
     assert d["bone_top"][-1, 1] == pytest.approx(-(1 - ie.MIN_STRETCH) * 13.0, rel=1e-12)
 
 
-def test_a_zone_with_an_attached_site_holds_its_end_and_outward_slides_stop_at_the_built_end(tube):
+def test_a_zone_with_an_attached_site_follows_its_surface_and_outward_slides_stop_at_the_built_end(tube):
     disp = _zero(tube)
     disp["bone_top"][:] = [-0.13, -0.8]
     detached = np.ones(len(tube.interface), bool)
     detached[np.argsort(tube.interface.s)[3]] = False  # one site of the proximal zone bonded
     d, g2 = _slid(AXISYM, tube, disp, detached)
-    assert (d["bone_top"][-1] == 0.0).all()
-    np.testing.assert_array_equal(g2.mesh.nodes[_proximal(tube)], tube.mesh.nodes[_proximal(tube)])
+    np.testing.assert_array_equal(d["bone_top"], disp["bone_top"])  # as "follow"
+    b = _proximal(tube)
+    np.testing.assert_array_equal(g2.mesh.nodes[b[1:]], tube.mesh.nodes[b[1:]])
+    np.testing.assert_allclose(g2.mesh.nodes[b[0]], tube.mesh.nodes[b[0]] + [-0.13, -0.8], atol=1e-12)
     disp["bone_top"][:] = [0.0, 0.5]  # apposing: the interface does not grow past its end
     d, g2 = _slid(AXISYM, tube, disp)
     assert (d["bone_top"][-1] == 0.0).all()
