@@ -360,7 +360,9 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
         if candidate is not None:
             ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
             attempt = q_new = remesh_quality(candidate.mesh)
-            if ctx.remesh.accept(q, q_new):
+            # an analysable mesh (scaled Jacobian above the distortion threshold) before an
+            # unusable one; of two usable ones, the better remesh quality (RemeshPlan.accept)
+            if ok_new and (not ok or ctx.remesh.accept(q, q_new)):
                 new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
             else:
                 why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f} (with the edge ratio {q_new:.3f})"
