@@ -356,7 +356,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     q = remesh_quality(new_geometry.mesh) if ctx.remesh is not None else worst
     if ctx.remesh is not None and (not ok or ctx.remesh.due(k, q, state.remesh_quality)):
         candidate, why = remeshed(ctx, new_geometry)
-        attempt = -1.0  # no mesh: try again next time
+        attempt = q  # no mesh: try again once the mesh is RETRY_MARGIN worse than now
         if candidate is not None:
             ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
             attempt = q_new = remesh_quality(candidate.mesh)
