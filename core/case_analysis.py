@@ -113,6 +113,14 @@ def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> Ca
     model = resolved.global_model
     geometry = build_geometry(resolved, file)
     t_build = time.perf_counter() - t0
+    if getattr(geometry.mesh, "dim", 2) == 3:  # a stimulus written for 2-D components: refused now
+        from hipstab.core.errors import InputError
+        from hipstab.core.globalmodel.stimulus3d import stimulus_3d
+
+        try:
+            stimulus_3d(resolved.stimulus)
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     f_eff = sites.initial_f_eff(case.interface.initial_f_eff)

@@ -262,10 +262,13 @@ def surface_mass(solid: Solid, facets: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((Me.ravel(), (rows, cols)), shape=(solid.n_points, solid.n_points))
 
 
-def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
-                 mask: np.ndarray | None = None) -> np.ndarray:
-    """Stress (P, 3, 3) in MPa at the points, averaged over the elements in ``mask`` that
-    share a point (NaN at points of no such element)."""
+def nodal_strain_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
+                        mask: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Strain (P, 3, 3; tensor components, ε_ij = ½(∂_j u_i + ∂_i u_j)) and stress (P, 3, 3; MPa)
+    at the points: each element's values at its own 10 nodes, averaged over the elements in
+    ``mask`` that share a point (NaN at points of no such element). The strain is recovered
+    exactly like the stress (the same average of the same element gradients), so at a point
+    where all averaged elements share one material σ = λ tr ε I + 2 μ ε holds between them."""
     E = np.broadcast_to(np.asarray(E, float), (solid.mesh.nelements,))
     nu = np.broadcast_to(np.asarray(nu, float), (solid.mesh.nelements,))
     sel = np.ones(solid.mesh.nelements, bool) if mask is None else np.asarray(mask, bool)
@@ -278,12 +281,22 @@ def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
     tr = np.trace(eps, axis1=0, axis2=1)
     sig = 2 * mu[None, None, :, None] * eps + (lam[:, None] * tr)[None, None] * np.eye(3)[:, :, None, None]
     pts = solid.tets[sel]                                        # (E_sel, 10), local order = reference nodes
-    acc = np.zeros((solid.n_points, 3, 3))
     cnt = np.zeros(solid.n_points)
-    np.add.at(acc, pts.ravel(), sig.transpose(2, 3, 0, 1).reshape(-1, 3, 3))
     np.add.at(cnt, pts.ravel(), 1.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return acc / cnt[:, None, None]
+    out = []
+    for f in (eps, sig):
+        acc = np.zeros((solid.n_points, 3, 3))
+        np.add.at(acc, pts.ravel(), f.transpose(2, 3, 0, 1).reshape(-1, 3, 3))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out.append(acc / cnt[:, None, None])
+    return out[0], out[1]
+
+
+def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
+                 mask: np.ndarray | None = None) -> np.ndarray:
+    """Stress (P, 3, 3) in MPa at the points, averaged over the elements in ``mask`` that
+    share a point (NaN at points of no such element); :func:`nodal_strain_stress`'s stress."""
+    return nodal_strain_stress(solid, u, E, nu, mask)[1]
 
 
 def facet_points(solid: Solid, facets: np.ndarray) -> np.ndarray:

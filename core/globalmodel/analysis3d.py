@@ -34,6 +34,7 @@ from ..contact.condensed import Condensation
 from ..contact.cone import ConeState, solve_cone
 from ..fem import solid3d as S
 from .protocol import GlobalGeometry
+from .stimulus3d import stimulus_3d, surface_stimulus
 
 
 @attrs.frozen(eq=False)
@@ -46,6 +47,7 @@ class StateResult3D:
     sigma_t: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_tt (along the stem axis in the tangent plane)"})
     sigma_n: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "σ_nn in the bone at the pair"})
     stress: np.ndarray = attrs.field(metadata={"unit": "MPa", "doc": "(P, 3, 3) nodal bone stress"})
+    strain: np.ndarray = attrs.field(metadata={"unit": "1", "doc": "(P, 3, 3) nodal bone strain (tensor components)"})
 
     u = property(lambda self: self.contact.u)
     status = property(lambda self: self.contact.status)
@@ -68,7 +70,7 @@ def _state(geometry: GlobalGeometry, c: ConeState, E, nu, facets) -> StateResult
     for name in geometry.materials:
         if name != "stem":
             bone |= solid.region_mask(name)
-    sig = S.nodal_stress(solid, c.u, E, nu, mask=bone)
+    eps, sig = S.nodal_strain_stress(solid, c.u, E, nu, mask=bone)
     sb = sig[pairs.bone]
     n, t1 = pairs.normal, pairs.t1
     F = np.zeros((solid.n_points, 3))
@@ -76,7 +78,7 @@ def _state(geometry: GlobalGeometry, c: ConeState, E, nu, facets) -> StateResult
     tr = S.patch_traction(solid, facets, F)[pairs.bone]
     return StateResult3D(contact=c, pressure=tr[:, 0], shear_vec=tr[:, 1:],
                          sigma_t=np.einsum("mi,mij,mj->m", t1, sb, t1),
-                         sigma_n=np.einsum("mi,mij,mj->m", n, sb, n), stress=sig)
+                         sigma_n=np.einsum("mi,mij,mj->m", n, sb, n), stress=sig, strain=eps)
 
 
 def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
@@ -86,11 +88,20 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     """Rest and peak states of a 3-D geometry; returns a :class:`~.analysis.GlobalResult`.
 
     ``loads`` are (P, 3) nodal forces (N). The geometry's ``info["interface_facets"]`` are the
-    bone-side facets of the interface (for the tractions). Surface stimuli are not computed
-    (3-D surface remodeling is not implemented): ``stimulus`` is empty.
+    bone-side facets of the interface (for the tractions).
+
+    ``stimulus`` is a registered stimulus function; its 3-D form
+    (:func:`~.stimulus3d.stimulus_3d`: core's own stimuli, or a function with
+    ``accepts_3d = True``) gets the nodal amplitudes peak − rest of the bone's strain and
+    stress at every point of each of ``geometry.surfaces`` (:class:`~.surface3d.Surface3D`) as
+    (k, 6) components (:data:`~.stimulus3d.VOIGT_3D`, tensor shear), the 3-D counterpart of
+    the 2-D analysis' :func:`~.analysis.stimulus_components`; ``result.stimulus`` maps each
+    surface name to S (k,) in the order of its ``points`` (NaN when a state failed). A
+    stimulus that cannot take 3-D components raises ``ValueError`` before anything is solved.
     """
     from .analysis import GlobalResult
 
+    stim3 = stimulus_3d(stimulus)
     t0 = time.perf_counter()
     solid = geometry.mesh
     m = len(geometry.interface)
@@ -108,11 +119,14 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
         if rest is not None and peak is not None:
             mm = np.linalg.norm(peak.contact.slip, axis=1)
             sx, sy = peak.sigma_t - rest.sigma_t, peak.sigma_n - rest.sigma_n
+            stim = surface_stimulus(peak.strain - rest.strain, peak.stress - rest.stress,
+                                    geometry.surfaces, stim3, stimulus_factor)
         else:
             mm, sx, sy = nan, nan, nan
+            stim = {k: np.full(len(s.points), np.nan) for k, s in geometry.surfaces.items()}
         timings["total_s"] = time.perf_counter() - t0
         return GlobalResult(equilibrium=ok, reason=reason, rest=rest, peak=peak, micromotion=mm,
-                            sigma_x=sx, sigma_y=sy, stimulus={}, f_eff=f_eff, interference=delta,
+                            sigma_x=sx, sigma_y=sy, stimulus=stim, f_eff=f_eff, interference=delta,
                             timings=dict(timings))
 
     t1 = time.perf_counter()

@@ -102,7 +102,7 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
 
 def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
     """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
-    ``extra`` point data)."""
+    ``extra`` point data; 3-D also ``stimulus``, S at the remodeling surfaces' points)."""
     import meshio
 
     mesh = geometry.mesh
@@ -112,6 +112,11 @@ def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | 
             if st is not None:
                 data[f"u_{name}"] = st.u.reshape(-1, 3)
                 data[f"stress_{name}"] = np.nan_to_num(st.stress).reshape(-1, 9)
+        if result.stimulus:  # S at the remodeling surfaces' points, NaN elsewhere
+            stim = np.full(mesh.n_points, np.nan)
+            for name, s in geometry.surfaces.items():
+                stim[s.points] = result.stimulus[name]
+            data["stimulus"] = stim
         data.update(extra or {})
         return meshio.Mesh(mesh.points, [("tetra10", mesh.tets)], point_data=data,
                            cell_data={"region": [mesh.region.astype(np.int32)]})

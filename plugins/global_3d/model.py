@@ -40,7 +40,8 @@ from hipstab.core.fem import solid3d as S
 from hipstab.core.fem.gmsh3d import gmsh_model, read_tet10
 from hipstab.core.fem.material import BONE, Material
 from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
-from hipstab.core.globalmodel.surface3d import Surface3D, make_surface3d
+from hipstab.core.fem.motion3d import move_points
+from hipstab.core.globalmodel.surface3d import Surface3D, make_surface3d, renormalised
 from hipstab.core.params import param
 
 from .geometry import femur_volumes, trochanter_box
@@ -170,9 +171,10 @@ class Global3DModel:
                              "stem": int(solid.region_mask("stem").sum()), "interface": len(pairs)},
                 "dofs": solid.n_dofs, "mesh_level": mesh_level, "element_size_mm": size,
                 "interface_size_mm": size_i, "interface_facets": bf, **self.metadata()}
-        return GlobalGeometry(mesh=solid, axisymmetric=False, materials={"bone": BONE, "stem": implant},
-                              interface=itf, surfaces={}, fixed_dofs=np.unique(fixed),
-                              load_sets=sets, info=info)
+        g = GlobalGeometry(mesh=solid, axisymmetric=False, materials={"bone": BONE, "stem": implant},
+                           interface=itf, surfaces={}, fixed_dofs=np.unique(fixed),
+                           load_sets=sets, info=info)
+        return attrs.evolve(g, surfaces=self.remodeling_surfaces(g))
 
     def loads(self, geometry: GlobalGeometry, moment_Nmm: float = 80000.0, axial_N: float = 0.0,
               head_force_N=None, abductor_axial_N: float = 0.0, abductor_moment_Nmm: float = 0.0,
@@ -193,8 +195,8 @@ class Global3DModel:
         return f
 
     def remodeling_surfaces(self, geometry: GlobalGeometry) -> dict[str, Surface3D]:
-        """The bone's free surfaces that remodel, as 3-D surfaces (library only: not in
-        ``geometry.surfaces``, which the 2-D code paths read, and not yet moved by the loop).
+        """The bone's free surfaces that remodel, as 3-D surfaces: what :meth:`build` puts in
+        ``geometry.surfaces`` (computed from the mesh and ``info["interface_facets"]`` alone).
 
         Classified from the bone's boundary facets that are not on the interface, by their
         outward normal n and centroid: the bottom face z = 0 (the support) is none of them;
@@ -232,12 +234,41 @@ class Global3DModel:
                 for name, (sel, role, side) in parts.items() if sel.any()}
 
     def moved(self, geometry: GlobalGeometry,
-              surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
-        """Surface remodeling is not implemented in 3-D: the model has no remodeling surfaces,
-        so only an empty move is accepted (it returns the geometry unchanged)."""
-        if any(np.any(np.asarray(v) != 0) for v in surface_node_displacements.values()):
-            raise NotImplementedError("global_3d: surface remodeling in 3-D is not implemented")
-        return geometry
+              surface_node_displacements: Mapping[str, np.ndarray],
+              node_displacements: Mapping[int, np.ndarray] | None = None) -> GlobalGeometry:
+        """The geometry with its remodeling surfaces' points moved by (k, 3) mm arrays per
+        surface name (rows in the order of the surface's ``points``) and, with
+        ``node_displacements`` (point → (3,) mm), other bone points too (interface bone points
+        that slide with an end, ``[remodeling] interface_ends = "slide"``).
+
+        The 3-D :func:`~hipstab.core.globalmodel.geometry.move_surfaces`: a point shared by
+        two moved surfaces moves as the later surface in the mapping gives it (the caller
+        computes joints, e.g. :func:`~hipstab.core.globalmodel.surface3d.joint_moves`, and
+        gives both surfaces the same row), ``node_displacements`` win over surface rows; the
+        interface bone points, the ``bottom`` load set (the support) and the points of
+        surfaces not in the mapping stay unless prescribed; every other bone point follows
+        by :func:`~hipstab.core.fem.motion3d.move_points` (the stem is not moved). Connectivity
+        and numbering are kept, so the facets of the surfaces, ``info["interface_facets"]``,
+        the load sets and the fixed DOFs stay valid; the surfaces' normals are recomputed
+        (:func:`~hipstab.core.globalmodel.surface3d.renormalised`); the interface pairs
+        (normals, frames, areas) are kept as built, as in 2-D. The loads are the caller's:
+        nodal forces computed once (on the stem top and the unmoved trochanter top they are
+        unchanged). No move (empty, or all zero) returns an equal geometry."""
+        prescribed: dict[int, np.ndarray] = {}
+        for name, d in surface_node_displacements.items():
+            surf = geometry.surfaces[name]
+            d = np.asarray(d, float).reshape(len(surf.points), 3)
+            prescribed.update(zip(surf.points.tolist(), d))
+        for p, d in (node_displacements or {}).items():
+            prescribed[int(p)] = np.asarray(d, float).reshape(3)
+        if not any(np.any(d != 0) for d in prescribed.values()):
+            return geometry
+        keep = [geometry.interface.pairs.bone, geometry.load_sets["bottom"]]
+        keep += [s.points for k, s in geometry.surfaces.items() if k not in surface_node_displacements]
+        held = np.setdiff1d(np.concatenate(keep), np.fromiter(prescribed, np.int64, len(prescribed)))
+        solid = move_points(geometry.mesh, prescribed, geometry.mesh.region_mask("bone"), held=held)
+        surfaces = {k: renormalised(solid, s) for k, s in geometry.surfaces.items()}
+        return attrs.evolve(geometry, mesh=solid, surfaces=surfaces)
 
 
 def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: float,

@@ -64,7 +64,7 @@ def test_surfaces_match_the_idealised_geometry(femur):
     exact = idealised_areas(m)
     assert set(surf) == set(exact)
     assert {k: s.role for k, s in surf.items()} == {k: k for k in exact}
-    assert not g.surfaces                            # the 2-D code paths' surfaces stay empty
+    assert list(g.surfaces) == list(surf)            # build puts them into the geometry
     for k, s in surf.items():
         area = point_areas(g.mesh, s).sum()
         print(f"{k}: mesh {area:.1f} mm², idealised {exact[k]:.1f} mm²")
