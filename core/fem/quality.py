@@ -67,7 +67,15 @@ def remesh_quality(mesh: Mesh, region: str = "bone") -> float:
 
 
 def check_quality(mesh: Mesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
-    """(ok, worst scaled Jacobian) of the elements of ``region``."""
+    """(ok, worst scaled Jacobian) of the elements of ``region``; ok when worst ≥ ``threshold``.
+
+    A 3-D mesh (``mesh.dim == 3``, a :class:`~.solid3d.Solid` of tet10) is measured by
+    :func:`~.quality3d.check_quality3d` (the tet10 scaled Jacobian, 1 for a regular
+    tetrahedron); a quad8 mesh as before."""
+    if getattr(mesh, "dim", 2) == 3:
+        from .quality3d import check_quality3d
+
+        return check_quality3d(mesh, region, threshold)
     sj = scaled_jacobian(mesh, mesh.region_mask(region))
     worst = float(sj.min()) if len(sj) else 1.0
     return worst >= threshold, worst

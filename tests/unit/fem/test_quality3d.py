@@ -101,3 +101,21 @@ def test_check_quality3d_on_a_gmsh_mesh():
     assert all_sj.max() <= 1.0 + 1e-12
     ok, _ = Q.check_quality3d(solid, "tube", 0.99)
     assert not ok
+
+
+def test_check_quality_dispatches_a_3d_mesh_and_leaves_2d_as_it_was():
+    """The loop's ``check_quality`` measures a :class:`Solid` by the tet10 scaled Jacobian; a
+    quad8 mesh gets the 2-D measure, the same bits as ``scaled_jacobian``'s minimum."""
+    from hipstab.core.fem import MeshBuilder, move_nodes, scaled_jacobian
+    from hipstab.core.fem.quality import check_quality
+
+    solid, names, _ = rod_in_tube(5.0, 8.0, (0.0, 6.0), (0.0, 6.0), size=2.5)
+    for threshold in (0.2, 0.99):
+        assert check_quality(solid, "tube", threshold) == Q.check_quality3d(solid, "tube", threshold)
+    b = MeshBuilder()
+    b.add_block("bone", np.linspace(0, 4, 5), np.linspace(0, 4, 5))
+    m = b.build()
+    top = np.flatnonzero(np.isclose(m.nodes[:, 1], 4.0))
+    m = move_nodes(m, {int(i): (0.3 * m.nodes[i, 0] ** 2 / 16, -1.0) for i in top}, m.region_mask("bone"))
+    ok, worst = check_quality(m, "bone", 0.2)
+    assert worst == float(scaled_jacobian(m, m.region_mask("bone")).min()) < 1.0 and ok
