@@ -14,6 +14,7 @@ Variant B adds a greater-trochanter block fused to the lateral wall (:func:`troc
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -40,12 +41,17 @@ def trochanter_box(d: dict) -> tuple[float, float, float, float, float, float]:
             d["R"] + d["trochanter_width"] - x0, d["trochanter_depth"], d["trochanter_height"])
 
 
-def femur_volumes(d: dict, size: float, size_interface: float | None = None) -> dict:
+def femur_volumes(d: dict, size: float, size_interface: float | None = None,
+                  options: Mapping[str, float] | None = None, optimize: Sequence[str] = ()) -> dict:
     """Build and mesh the model in the current gmsh session; returns the volume tags by role.
 
     ``d`` holds the dimensions (mm): R, r, L, tip, top, taper, taper_length, calcar_drop,
     section ("circular" | "rounded_rectangle"), depth (canal half-depth in y), corner, and
     for variant B (``d["variant"] == "B"``) trochanter_width, _depth and _height.
+    ``options``: further gmsh options set before meshing (e.g. ``{"Mesh.OptimizeNetgen": 1}``);
+    ``optimize``: gmsh optimisers run on the quadratic mesh, in order (e.g.
+    ``("HighOrderElastic", "HighOrder")``). None by default: the meshes every 3-D result was
+    checked on.
     """
     import gmsh
 
@@ -121,6 +127,10 @@ def femur_volumes(d: dict, size: float, size_interface: float | None = None) -> 
         f.setNumber(th, "DistMax", 2 * size)
         f.setAsBackgroundMesh(th)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    for key, value in (options or {}).items():
+        gmsh.option.setNumber(key, value)
     gmsh.model.mesh.generate(3)
     gmsh.model.mesh.setOrder(2)
+    for method in optimize:
+        gmsh.model.mesh.optimize(method)
     return {"bone": bone_vols, "stem": stem_vols}

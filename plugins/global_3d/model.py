@@ -54,6 +54,19 @@ MESH_PLANS = {
     "fine": dict(around=28, along=28),
 }
 SECTIONS = ("circular", "rounded_rectangle")
+HIGH_ORDER = {
+    "none": ({}, ()),
+    "elastic": ({"Mesh.HighOrderOptimize": 2, "Mesh.HighOrderThresholdMin": 0.3,
+                 "Mesh.HighOrderNumLayers": 6, "Mesh.HighOrderPassMax": 50}, ("HighOrderElastic",)),
+}
+"""``high_order`` → (gmsh options, optimisers run after setOrder(2)). "elastic": gmsh's elastic
+analogy on the elements of gmsh's quality below 0.3 and six layers around them; the elements
+and their numbering are kept, and so are the interface and the bone's remodeling surfaces
+point for point (on the coarse mesh it moves interior points and some of the stem's free
+boundary, by up to 0.9 mm). The bone's worst tet10 scaled Jacobian goes from 0.014 to 0.121 on
+the coarse mesh (straight-sided, the same tetrahedra reach 0.151), and stays 0.139 on the
+default one (its straight-sided worst); docs/global3d.md has the numbers and the alternatives
+tried."""
 QUADRANTS = ("lateral", "anterior", "medial", "posterior")
 
 
@@ -86,6 +99,11 @@ class Global3DModel:
     trochanter_width: float = param(15.0, "mm", "variant B: lateral extent of the trochanter block beyond R", gt=0)
     trochanter_depth: float = param(20.0, "mm", "variant B: anterior-posterior width of the block", gt=0)
     trochanter_height: float = param(40.0, "mm", "variant B: block height below the lateral top", gt=0)
+    high_order: str = attrs.field(
+        default="none", validator=lambda inst, att, v: _one_of(att.name, v, tuple(HIGH_ORDER)),
+        metadata={"unit": "", "doc": "quadratic elements: none (where gmsh's setOrder puts the edge "
+                  "points, default) | elastic (gmsh's elastic high-order optimisation, better tet10 "
+                  "quality on the curved canal; docs/global3d.md)"})
 
     def __attrs_post_init__(self):
         if not self.outer_radius > self.canal_radius:
@@ -128,7 +146,9 @@ class Global3DModel:
         size_i = 2 * np.pi * self.canal_radius / p["around"]
         size = max(self.embedded_length / p["along"], size_i)
         with gmsh_model("global_3d"):
-            solid, names, pp = read_tet10(femur_volumes(d, size, size_i), detach=["bone"])
+            options, optimize = HIGH_ORDER[self.high_order]
+            solid, names, pp = read_tet10(femur_volumes(d, size, size_i, options=options, optimize=optimize),
+                                          detach=["bone"])
         P = solid.points
         bone_p, stem_p = pp[:, 0], pp[:, 1]
         # the lateral (canal) surface only: facets whose normal is not along the axis
@@ -269,6 +289,11 @@ class Global3DModel:
         solid = move_points(geometry.mesh, prescribed, geometry.mesh.region_mask("bone"), held=held)
         surfaces = {k: renormalised(solid, s) for k, s in geometry.surfaces.items()}
         return attrs.evolve(geometry, mesh=solid, surfaces=surfaces)
+
+
+def _one_of(name: str, value, allowed: tuple) -> None:
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
 
 
 def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: float,

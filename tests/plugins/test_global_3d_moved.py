@@ -114,3 +114,23 @@ def test_two_state_analysis_runs_on_the_moved_geometry(femur, moved):
         v = res.stimulus[k]
         assert v.shape == (len(s.points),) and np.isfinite(v).all() and (v >= 0).all()
     print({k: float(np.median(v)) for k, v in res.stimulus.items()}, res.timings["total_s"])
+
+
+def test_elastic_high_order_option_raises_the_worst_quality_and_keeps_the_mesh(femur):
+    """``high_order = "elastic"`` keeps the elements, the interface and the bone's remodeling
+    surfaces point for point (it moves interior points and some of the stem's free boundary);
+    the bone's worst tet10 from 0.014 to ≈ 0.12 on the coarse mesh (the straight-sided
+    tetrahedra's own worst, 0.151, bounds what curving can reach)."""
+    m, g = femur
+    g2 = Global3DModel(high_order="elastic").build("coarse", M["titanium"])
+    assert np.array_equal(g2.mesh.tets, g.mesh.tets) and list(g2.surfaces) == list(g.surfaces)
+    assert np.array_equal(g2.interface.pairs.bone, g.interface.pairs.bone)
+    kept = np.concatenate([g.interface.pairs.bone, g.interface.pairs.stem] + [s.points for s in g.surfaces.values()])
+    assert np.array_equal(g2.mesh.points[kept], g.mesh.points[kept])
+    assert np.any(g2.mesh.points != g.mesh.points)
+    _, w0 = check_quality(g.mesh, "bone", 0.2)
+    _, w1 = check_quality(g2.mesh, "bone", 0.2)
+    print(f"bone worst {w0:.3f} -> {w1:.3f}")
+    assert w0 < 0.05 < 0.1 < w1 < 0.2
+    with pytest.raises(ValueError):
+        Global3DModel(high_order="magic")
