@@ -15,6 +15,11 @@ direction is the hoop direction, so a hoop stress has no place in it. The microm
 both tangential directions (a sliding distance is a magnitude; a local model only needs how
 far the bone moves over the surface).
 
+The remodeling stimulus at the points of each of ``geometry.surfaces`` (``Surface3D``) is the
+registered stimulus' 3-D form (:mod:`.stimulus3d`) of the nodal strain and stress amplitudes
+peak − rest, recovered like the 2-D ones (element values at the nodes, averaged over the bone
+elements at a point).
+
 Contact pressure and shear are patch-recovered tractions (force per area from the quadratic
 facets, :func:`hipstab.core.fem.solid3d.patch_traction`): the consistent force at a quadratic
 triangle's vertex is ≈ 0, so a node's force over its tributary area is no pressure.

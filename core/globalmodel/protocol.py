@@ -95,7 +95,8 @@ class GlobalGeometry:
     axisymmetric: bool
     materials: Mapping[str, Material] = attrs.field(metadata={"doc": "region name → material"})
     interface: Interface
-    surfaces: Mapping[str, Surface] = attrs.field(metadata={"doc": "free remodeling surfaces by name"})
+    surfaces: Mapping[str, Surface] = attrs.field(metadata={"doc": "free remodeling surfaces by name "
+                                                                "(a 3-D mesh: Surface3D facet sets)"})
     fixed_dofs: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "DOFs with u = 0"})
     load_sets: Mapping[str, np.ndarray] = attrs.field(factory=dict, metadata={"doc": "named ordered node sets (loads, supports)"})
     info: Mapping[str, Any] = attrs.field(factory=dict, metadata={"doc": "dimensions, element counts"})
@@ -140,7 +141,8 @@ class GlobalModel(Protocol):
 
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
-        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name.
+        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name ((k, 3) for a
+        3-D geometry, rows in the order of the ``Surface3D``'s points).
 
         Optional keyword ``node_displacements`` (node → (2,) mm): interface bone nodes moved
         as well (needed for ``[remodeling] interface_ends = "slide"``, which a model whose
