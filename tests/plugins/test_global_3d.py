@@ -128,3 +128,28 @@ def test_feedback_run_refuses_a_3d_case_before_any_work():
     resolved = resolve(load_case(path), str(path))
     with pytest.raises(InputError, match="feedback loop runs 2-D global models only"):
         setup(resolved, "direct", build=False)
+
+
+def test_analyze_refuses_a_stimulus_of_2d_components_before_solving(monkeypatch):
+    """``hipstab analyze`` of a 3-D case whose stimulus takes only 2-D components: an
+    InputError naming ``remodeling.stimulus``, raised after the build, before any solve."""
+    from pathlib import Path
+
+    import attrs
+
+    import hipstab.core.resolve as R
+    from hipstab.core import case_analysis
+    from hipstab.core.case import load_case
+    from hipstab.core.errors import InputError
+
+    def plane_only(e, s, factor=1.0):
+        return factor * np.abs(e[..., 0] + e[..., 1])
+
+    real = R.resolve
+    monkeypatch.setattr(R, "resolve", lambda case, file: attrs.evolve(real(case, file), stimulus=plane_only))
+    solved = []
+    monkeypatch.setattr("hipstab.core.globalmodel.analysis.two_state_analysis", lambda *a, **k: solved.append(1))
+    path = Path(__file__).resolve().parents[2] / "cases" / "examples" / "global_3d_quadrants.toml"
+    with pytest.raises(InputError, match=r"remodeling\.stimulus: stimulus .*plane_only takes 2-D strain"):
+        case_analysis.analyze_case(load_case(path), str(path))
+    assert not solved
