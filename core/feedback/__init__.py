@@ -6,6 +6,9 @@ iteration), :mod:`.state`, :mod:`.history` (zarr store, lock), :mod:`.lookups`
 :mod:`.summary`, :mod:`.plots`, :mod:`.vtu`.
 """
 
+import sys as _sys
+import types as _types
+
 __all__ = ["run", "resume"]
 
 
@@ -18,3 +21,17 @@ def __getattr__(name):
         globals().update(run=driver.run, resume=driver.resume)  # the functions, not the module
         return globals()[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class _Package(_types.ModuleType):
+    """Importing the submodule :mod:`.run` sets the package's attribute ``run`` to that
+    module (the import system does so once it has loaded it); the package's public ``run``
+    is the function, whatever was imported first."""
+
+    def __setattr__(self, name, value):
+        if name == "run" and isinstance(value, _types.ModuleType):
+            value = value.run
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
