@@ -19,17 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..fem import solid3d as S
-from .protocol import SURFACE_ROLES, SURFACE_SIDES
-
-
-def _arr(dtype):
-    return lambda a: np.asarray(a, dtype=dtype)
-
-
-def _role_ok(instance, attribute, value):
-    if value not in SURFACE_ROLES:
-        raise ValueError(f"surface {instance.name!r}: role must be one of "
-                         f"{', '.join(SURFACE_ROLES)}, got {value!r}")
+from .protocol import SURFACE_ROLES, SURFACE_SIDES, _arr, _role_ok
 
 
 @attrs.frozen(eq=False)
