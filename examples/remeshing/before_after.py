@@ -4,7 +4,7 @@
 
 Re-creates the geometry by replaying the run's history (as ``resume`` does) up to the K-th
 remesh event (default the last), then draws the moved mesh the remesh replaced and the new
-mesh: whole bone, calcar and lateral upper corner; bone elements black, side plates
+mesh: whole bone, calcar and lateral upper corner (axisymmetric: bone top, wall middle); bone elements black, side plates
 (their own geometry) grey, stem light.
 """
 
@@ -36,7 +36,7 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hipstab.core.feedback.loop import remeshed
+    from hipstab.core.feedback.loop import moved, remeshed
     from hipstab.core.feedback.run import _replay, load_run_case, setup
     from hipstab.core.fem.quality import check_quality
     from hipstab.core.resolve import resolve
@@ -53,22 +53,28 @@ def main(argv=None):
     i = int(rows[a.event])
     g = _replay(ctx, g0, history, i)
     disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in g.surfaces}
-    before = ctx.model.moved(g, disp)
+    before = moved(ctx, g, disp, history.site("detached", i + 1)[i].astype(bool))
     after, why = remeshed(ctx, before)
     t = float(history.scalar("time")[i])
     fig, axes = plt.subplots(2, 3, figsize=(12, 9), layout="constrained")
     xy = before.mesh.nodes[before.mesh.region_nodes("bone")]
     stem = before.mesh.nodes[before.mesh.region_nodes("stem"), 0]
     top = float(xy[:, 1].max())
+    corner = (float(stem.max()) - 1, float(xy[:, 0].max()) + 1, top - 8, top + 1)
     wins = [("whole bone", None),
             ("calcar", (float(xy[:, 0].min()) - 1, float(stem.min()) + 1, top - 8, top + 1)),
-            ("lateral upper corner", (float(stem.max()) - 1, float(xy[:, 0].max()) + 1, top - 8, top + 1))]
+            ("lateral upper corner", corner)]
+    if before.axisymmetric:  # one wall (r_i..r_o): its bone top, and the wall's middle
+        mid = 0.5 * (top + float(xy[:, 1].min()))
+        wins = [("whole bone", None), ("bone top", corner),
+                ("wall, middle", (corner[0], corner[1], mid - 10, mid + 10))]
     for row, (geo, label) in enumerate(((before, "moved (before remeshing)"), (after, "remeshed"))):
         q = check_quality(geo.mesh, "bone")[1]
         for col, (title, win) in enumerate(wins):
             ax = axes[row, col]
             _edges(ax, geo.mesh, "stem", colors="0.8", linewidths=0.4)
-            _edges(ax, geo.mesh, "plate", colors="0.6", linewidths=0.3, linestyles=":")
+            if "plate" in geo.mesh.region_names:
+                _edges(ax, geo.mesh, "plate", colors="0.6", linewidths=0.3, linestyles=":")
             _edges(ax, geo.mesh, "bone", colors="k", linewidths=0.5)
             ax.autoscale()
             if win:
