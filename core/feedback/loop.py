@@ -286,11 +286,12 @@ def moved(ctx: Context, geometry, disp: dict[str, np.ndarray], detached: np.ndar
     interface's detached end zones re-spaced for their end nodes' moves and the pair areas
     updated; ``detached`` per site after the iteration); the loop's and a resume's replay's
     one way to move."""
-    if not ctx.slide_ends:
+    pairs = interface_ends.sliding_pairs(geometry, disp, detached) if ctx.slide_ends else ()
+    if not len(pairs):  # as with follow
         return ctx.model.moved(geometry, disp)
     new = ctx.model.moved(geometry, disp,
                           node_displacements=interface_ends.zone_moves(geometry, disp, detached))
-    return interface_ends.slid_areas(geometry, new)
+    return interface_ends.slid_areas(geometry, new, pairs)
 
 
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:

@@ -124,6 +124,15 @@ def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -
     return out
 
 
+def _sliding(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray):
+    """The ends that slide under ``disp``: moved, with their zone all ``detached``."""
+    detached = np.asarray(detached, bool)
+    for end in _ends(geometry):
+        m = np.asarray(disp[end.surface])[end.index] if end.surface in disp else None
+        if m is not None and np.any(m != 0.0) and detached[end.sites].all():
+            yield end, m
+
+
 def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[int, np.ndarray]:
     """The moves (node → (2,) mm) of the inner bone nodes of the all-``detached`` end zones
     that re-space each along the interface for its end node's move in ``disp`` (from
@@ -131,31 +140,36 @@ def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -
     moves and detachment this way)."""
     xy = geometry.mesh.nodes
     out: dict[int, np.ndarray] = {}
-    detached = np.asarray(detached, bool)
-    for end in _ends(geometry):
-        m = np.asarray(disp[end.surface])[end.index] if end.surface in disp else None
-        if m is not None and np.any(m != 0.0) and detached[end.sites].all():
-            line, now, u = _zone(xy, end)
-            target = now + float(m @ u)
-            for node, r, p in zip(end.chain[1:-1], end.rel[1:-1], line[::-1][1:-1]):
-                out[int(node)] = _along(line, r * target) - p
+    for end, m in _sliding(geometry, disp, detached):
+        line, now, u = _zone(xy, end)
+        target = now + float(m @ u)
+        for node, r, p in zip(end.chain[1:-1], end.rel[1:-1], line[::-1][1:-1]):
+            out[int(node)] = _along(line, r * target) - p
     return out
 
 
-def slid_areas(before, after):
-    """``after`` with the pair areas of the bone nodes that moved along the interface since
-    ``before`` scaled by their tributary length's change (r-weighted when axisymmetric)."""
-    itf = after.interface
-    moved = np.any(after.mesh.nodes[itf.pairs.bone] != before.mesh.nodes[itf.pairs.bone], axis=1)
-    if not moved.any():
+def sliding_pairs(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> np.ndarray:
+    """The pairs (indices) of the zones that slide under ``disp``: the ones whose areas
+    :func:`slid_areas` updates."""
+    out = [end.sites for end, _ in _sliding(geometry, disp, detached)]
+    return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
+
+
+def slid_areas(before, after, pairs: np.ndarray):
+    """``after`` with the areas of ``pairs`` (indices, :func:`sliding_pairs`) scaled by their
+    tributary length's change since ``before`` (r-weighted when axisymmetric)."""
+    pairs = np.asarray(pairs, np.int64)
+    if not pairs.size:
         return after
+    itf = after.interface
     area = itf.pairs.area.copy()
-    for side in dict.fromkeys(itf.side[moved].tolist()):
+    for side in dict.fromkeys(itf.side[pairs].tolist()):
         idx = np.flatnonzero(itf.side == side)
         idx = idx[np.argsort(itf.s[idx], kind="stable")]
         b = itf.pairs.bone[idx]
         w0 = chain_areas(before.mesh.nodes[b], before.axisymmetric, 1.0)
         w1 = chain_areas(after.mesh.nodes[b], after.axisymmetric, 1.0)
-        area[idx] = area[idx] * (w1 / np.maximum(w0, 1e-300))
-    pairs = attrs.evolve(itf.pairs, area=area)
-    return attrs.evolve(after, interface=attrs.evolve(itf, pairs=pairs))
+        take = np.isin(idx, pairs)
+        area[idx[take]] = area[idx[take]] * (w1[take] / np.maximum(w0[take], 1e-300))
+    pairs_new = attrs.evolve(itf.pairs, area=area)
+    return attrs.evolve(after, interface=attrs.evolve(itf, pairs=pairs_new))

@@ -218,3 +218,18 @@ def test_remeshing_replaces_the_distortion_stop():
     # one) and, being below the threshold too, is reported as unmeshable, not distortion
     rec, _, _ = _one_iteration(make_case(n=1, every=0, jac=1.0, below=1.0), failing=False)
     assert rec.status == "unmeshable" and "worst scaled Jacobian" in rec.reason
+
+
+def test_sliding_ends_change_nothing_until_an_end_zone_detaches(tmp_path):
+    # grow_or_resorb detaches no site in these 3 iterations: slide must be follow, bit for bit
+    for ends in ("follow", "slide"):
+        run(make_case(n=3, every=2, offset="true", ends=ends), tmp_path / ends,
+            increment=grow_or_resorb, quiet=True)
+    a = _arrays(History.open(tmp_path / "follow" / "history.zarr"))
+    b = _arrays(History.open(tmp_path / "slide" / "history.zarr"))
+    assert not a["sites/detached"].any()
+    for name in a:  # the resorbed-length series also counts, with slide, the stem surface an
+        # end left by following its surface (metrics.interface_length): a metric, not a state
+        if name.startswith("scalars/interface_resorbed_"):
+            continue
+        assert a[name].tobytes() == b[name].tobytes(), name

@@ -29,7 +29,7 @@ def _slid(model, g, disp, detached=True):
     detached = np.broadcast_to(detached, len(g.interface))
     d = ie.slide_ends(g, disp, detached)
     new = model.moved(g, d, node_displacements=ie.zone_moves(g, d, detached))
-    return d, ie.slid_areas(g, new)
+    return d, ie.slid_areas(g, new, ie.sliding_pairs(g, d, detached))
 
 
 def _proximal(g):
@@ -72,6 +72,7 @@ def test_a_zone_with_an_attached_site_follows_its_surface_and_outward_slides_sto
     detached[np.argsort(tube.interface.s)[3]] = False  # one site of the proximal zone bonded
     d, g2 = _slid(AXISYM, tube, disp, detached)
     np.testing.assert_array_equal(d["bone_top"], disp["bone_top"])  # as "follow"
+    np.testing.assert_array_equal(g2.interface.pairs.area, tube.interface.pairs.area)
     b = _proximal(tube)
     np.testing.assert_array_equal(g2.mesh.nodes[b[1:]], tube.mesh.nodes[b[1:]])
     np.testing.assert_allclose(g2.mesh.nodes[b[0]], tube.mesh.nodes[b[0]] + [-0.13, -0.8], atol=1e-12)
