@@ -106,24 +106,6 @@ def _zone(xy, end: _End):
     return line, float(seg.sum()), (line[-1] - line[-2]) / seg[-1]
 
 
-def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[str, np.ndarray]:
-    """The surface moves ``disp`` (name → (k, 2) mm) with the move of each interface end
-    node whose zone is all ``detached`` (per site, bool) replaced by its slide along the
-    interface (the zone kept within its stretch bounds); other ends move as given."""
-    xy = geometry.mesh.nodes
-    out = {k: np.array(v, float, copy=True) for k, v in disp.items()}
-    detached = np.asarray(detached, bool)
-    for end in _ends(geometry):
-        if end.surface not in out or not np.any(out[end.surface][end.index]):
-            continue  # an end that does not move moves no node
-        if detached[end.sites].all():
-            line, now, u = _zone(xy, end)
-            target = np.clip(now + float(out[end.surface][end.index] @ u),
-                             MIN_STRETCH * end.initial, MAX_STRETCH * end.initial)
-            out[end.surface][end.index] = _along(line, float(target)) - line[-1]
-    return out
-
-
 def _sliding(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray):
     """The ends that slide under ``disp``: moved, with their zone all ``detached``."""
     detached = np.asarray(detached, bool)
@@ -131,6 +113,19 @@ def _sliding(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray):
         m = np.asarray(disp[end.surface])[end.index] if end.surface in disp else None
         if m is not None and np.any(m != 0.0) and detached[end.sites].all():
             yield end, m
+
+
+def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[str, np.ndarray]:
+    """The surface moves ``disp`` (name → (k, 2) mm) with the move of each interface end
+    node whose zone is all ``detached`` (per site, bool) replaced by its slide along the
+    interface (the zone kept within its stretch bounds); other ends move as given."""
+    xy = geometry.mesh.nodes
+    out = {k: np.array(v, float, copy=True) for k, v in disp.items()}
+    for end, m in list(_sliding(geometry, out, detached)):
+        line, now, u = _zone(xy, end)
+        target = np.clip(now + float(m @ u), MIN_STRETCH * end.initial, MAX_STRETCH * end.initial)
+        out[end.surface][end.index] = _along(line, float(target)) - line[-1]
+    return out
 
 
 def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[int, np.ndarray]:
