@@ -210,9 +210,14 @@ def facet_quadrature(solid: Solid, facets: np.ndarray):
     nrm = np.cross(J[..., 0], J[..., 1])
     jac = np.linalg.norm(nrm, axis=-1)
     nrm = nrm / jac[..., None]
-    elem = solid.mesh.f2t[0, facets]
-    centre = solid.points[solid.tets[elem, :4]].mean(axis=1)        # (F, 3)
-    out = np.einsum("fqi,fqi->fq", nrm, x - centre[:, None, :]).mean(axis=1) < 0
+    # outward: away from the element's vertex off the facet. The curved normals share the
+    # flat triangle's orientation (the P2 map's vertex order), and a valid tetrahedron's
+    # fourth vertex always lies on the inner side of its facet's plane — unlike the vertex
+    # centroid, which a strongly bulging facet can pass.
+    tet = solid.tets[solid.mesh.f2t[0, facets], :4]                 # (F, 4)
+    opposite = solid.points[tet[~(tet[:, :, None] == fp[:, None, :3]).any(axis=2)]]   # (F, 3)
+    flat = np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0])
+    out = np.einsum("fi,fi->f", flat, X[:, 0] - opposite) < 0
     nrm[out] *= -1
     return fp, N, x, nrm, jac * _TRI_W[None, :]
 

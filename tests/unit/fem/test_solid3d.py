@@ -78,3 +78,20 @@ def test_pressurised_thick_cylinder_matches_lame(tube):
     assert err < 0.01, err
     # and the total load is p × inner area (consistent facet integration on curved facets)
     assert np.isclose(np.linalg.norm(f.reshape(-1, 3).sum(axis=0)[:2]), p * A_IN * L * np.sqrt(2), rtol=1e-3)
+
+
+def test_facet_normals_point_out_of_the_body_divergence_theorem():
+    """(1/3) ∮ x·n dA over the bone's closed boundary equals its volume: every curved facet's
+    normal points outward (the vertex-centroid rule turned 5 of the coarse femur's 1296 inward,
+    2.2 % off)."""
+    from hipstab.core.fem.motion3d import element_volumes
+    from hipstab.core.materials import BUILTIN_MATERIALS
+    from hipstab.plugins.global_3d.model import Global3DModel
+
+    solid = Global3DModel().build("coarse", BUILTIN_MATERIALS["titanium"]).mesh
+    bone = solid.region_mask("bone")
+    f2t = solid.mesh.f2t
+    facets = np.flatnonzero((f2t[1] == -1) & bone[f2t[0]])
+    _, _, x, n, w = S.facet_quadrature(solid, facets)
+    flux = np.einsum("fqi,fqi,fq->", x, n, w) / 3.0
+    assert flux == pytest.approx(element_volumes(solid)[bone].sum(), rel=1e-9)
