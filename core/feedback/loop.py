@@ -58,7 +58,7 @@ class Context:
 
 RETRY_MARGIN = 0.02
 """A quality-triggered remesh is tried again once the mesh is this much worse than the last
-attempt gave (scaled Jacobian)."""
+attempt gave (remesh quality: scaled Jacobian or edge ratio)."""
 
 
 @attrs.frozen
@@ -286,12 +286,11 @@ def moved(ctx: Context, geometry, disp: dict[str, np.ndarray], detached: np.ndar
     interface's detached end zones re-spaced for their end nodes' moves and the pair areas
     updated; ``detached`` per site after the iteration); the loop's and a resume's replay's
     one way to move."""
-    pairs = interface_ends.sliding_pairs(geometry, disp, detached) if ctx.slide_ends else ()
+    zone, pairs = interface_ends.zone_moves(geometry, disp, detached) if ctx.slide_ends else ({}, ())
     if not len(pairs):  # as with follow
         return ctx.model.moved(geometry, disp)
-    new = ctx.model.moved(geometry, disp,
-                          node_displacements=interface_ends.zone_moves(geometry, disp, detached))
-    return interface_ends.slid_areas(geometry, new, pairs)
+    return interface_ends.slid_areas(geometry, ctx.model.moved(geometry, disp, node_displacements=zone),
+                                     pairs)
 
 
 def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, LoopState, Any]:
@@ -354,13 +353,13 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
     # remeshing decides by the scaled Jacobian and the edge ratio (a surface edge's mid node
     # creeping toward a corner, which the scaled Jacobian only sees once it folds)
-    q = remesh_quality(new_geometry.mesh) if ctx.remesh is not None else worst
+    q = remesh_quality(new_geometry.mesh, worst_scaled=worst) if ctx.remesh is not None else worst
     if ctx.remesh is not None and (not ok or ctx.remesh.due(k, q, state.remesh_quality)):
         candidate, why = remeshed(ctx, new_geometry)
         attempt = q  # no mesh: try again once the mesh is RETRY_MARGIN worse than now
         if candidate is not None:
             ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
-            attempt = q_new = remesh_quality(candidate.mesh)
+            attempt = q_new = remesh_quality(candidate.mesh, worst_scaled=worst_new)
             # an analysable mesh (scaled Jacobian above the distortion threshold) before an
             # unusable one; of two usable ones, the better remesh quality (RemeshPlan.accept)
             if ok_new and (not ok or ctx.remesh.accept(q, q_new)):

@@ -57,13 +57,16 @@ def edge_ratio_of(geom: np.ndarray) -> np.ndarray:
     return out
 
 
-def remesh_quality(mesh: Mesh, region: str = "bone") -> float:
+def remesh_quality(mesh: Mesh, region: str = "bone", worst_scaled: float | None = None) -> float:
     """The worst of the scaled Jacobian and the edge ratio over ``region``'s elements: what
-    decides when a remeshing run remeshes (docs/remeshing.md)."""
+    decides when a remeshing run remeshes (docs/remeshing.md). ``worst_scaled``: the worst
+    scaled Jacobian when the caller has it (:func:`check_quality`'s), not computed again."""
     geom = mesh.geom[mesh.region_mask(region)]
     if not len(geom):
         return 1.0
-    return float(min(scaled_jacobian_of(geom).min(), edge_ratio_of(geom).min()))
+    if worst_scaled is None:
+        worst_scaled = scaled_jacobian_of(geom).min()
+    return float(min(worst_scaled, edge_ratio_of(geom).min()))
 
 
 def check_quality(mesh: Mesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:

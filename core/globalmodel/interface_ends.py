@@ -128,30 +128,27 @@ def slide_ends(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -
     return out
 
 
-def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> dict[int, np.ndarray]:
+def zone_moves(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray
+               ) -> tuple[dict[int, np.ndarray], np.ndarray]:
     """The moves (node → (2,) mm) of the inner bone nodes of the all-``detached`` end zones
     that re-space each along the interface for its end node's move in ``disp`` (from
-    :func:`slide_ends`; the loop and a resume's replay both derive them from the stored
-    moves and detachment this way)."""
+    :func:`slide_ends`), and those zones' pairs (indices, end nodes included: the ones
+    :func:`slid_areas` updates). The loop and a resume's replay both derive them from the
+    stored moves and detachment this way."""
     xy = geometry.mesh.nodes
     out: dict[int, np.ndarray] = {}
+    pairs = []
     for end, m in _sliding(geometry, disp, detached):
         line, now, u = _zone(xy, end)
         target = now + float(m @ u)
         for node, r, p in zip(end.chain[1:-1], end.rel[1:-1], line[::-1][1:-1]):
             out[int(node)] = _along(line, r * target) - p
-    return out
-
-
-def sliding_pairs(geometry, disp: Mapping[str, np.ndarray], detached: np.ndarray) -> np.ndarray:
-    """The pairs (indices) of the zones that slide under ``disp``: the ones whose areas
-    :func:`slid_areas` updates."""
-    out = [end.sites for end, _ in _sliding(geometry, disp, detached)]
-    return np.unique(np.concatenate(out)) if out else np.zeros(0, np.int64)
+        pairs.append(end.sites)
+    return out, (np.unique(np.concatenate(pairs)) if pairs else np.zeros(0, np.int64))
 
 
 def slid_areas(before, after, pairs: np.ndarray):
-    """``after`` with the areas of ``pairs`` (indices, :func:`sliding_pairs`) scaled by their
+    """``after`` with the areas of ``pairs`` (indices, from :func:`zone_moves`) scaled by their
     tributary length's change since ``before`` (r-weighted when axisymmetric)."""
     pairs = np.asarray(pairs, np.int64)
     if not pairs.size:

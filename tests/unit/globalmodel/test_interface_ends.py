@@ -28,8 +28,8 @@ def _zero(g):
 def _slid(model, g, disp, detached=True):
     detached = np.broadcast_to(detached, len(g.interface))
     d = ie.slide_ends(g, disp, detached)
-    new = model.moved(g, d, node_displacements=ie.zone_moves(g, d, detached))
-    return d, ie.slid_areas(g, new, ie.sliding_pairs(g, d, detached))
+    zone, pairs = ie.zone_moves(g, d, detached)
+    return d, ie.slid_areas(g, model.moved(g, d, node_displacements=zone), pairs)
 
 
 def _proximal(g):
