@@ -8,8 +8,14 @@ then set to the ring's. Interior nodes are gmsh's (all-quadrilateral, recombined
 second order). The inside size follows the boundary spacing, capped at a maximum, or a
 :class:`Grading` (a size growing with the distance from flagged boundary edges).
 
+Curved boundary edges (a ring's mid node off its chord) bend the interior edges of their
+elements by a pseudo-elastic extension (:func:`curve_interior`), as gmsh's elastic high-order
+optimisation does, but computed here: gmsh's own moves interior nodes by up to 1e-9 mm
+differently from one process to the next.
+
 Deterministic: gmsh runs single-threaded with fixed options and is initialised afresh on
-every call, so the same rings give bit-identical meshes.
+every call, and the curving is a sparse direct solve, so the same rings give bit-identical
+meshes in every process.
 """
 
 from __future__ import annotations
@@ -35,9 +41,6 @@ SIZE_FACTORS = (1.0, 0.5, 0.8, 1.25)
 """Factors on the inside element size tried in turn while no attempt at the previous ones
 gave quadrilaterals only with a worst scaled Jacobian of at least :data:`ACCEPTABLE`."""
 ACCEPTABLE = 0.3
-HIGH_ORDER_OPTIMIZE = True
-"""Run gmsh's elastic high-order optimisation (it moves interior nodes away from curved
-boundary edges)."""
 GOOD_ENOUGH = 0.5
 """An attempt whose worst scaled Jacobian reaches this is taken without trying the rest."""
 
@@ -131,7 +134,7 @@ def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=No
             sizes = _ring_sizes(corners, size_max)
             pts = [geo.addPoint(float(x), float(y), 0.0, float(h)) for (x, y), h in zip(corners, sizes)]
             # each element edge as a curve through its corner, mid and corner node, so that
-            # second order puts the mid node on it and the high-order optimisation sees it
+            # second order puts a boundary line's one mid node on it
             lines = []
             for i in range(len(pts)):
                 x, y = ring[2 * i + 1]
@@ -153,8 +156,6 @@ def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=No
         gmsh.model.mesh.generate(2)
         gmsh.model.mesh.optimize("Laplace2D", niter=5)
         gmsh.model.mesh.setOrder(2)
-        if HIGH_ORDER_OPTIMIZE:
-            gmsh.model.mesh.optimize("HighOrderElastic")
         tags, xyz, _ = gmsh.model.mesh.getNodes()
         index = {int(t): i for i, t in enumerate(tags)}
         xy = np.asarray(xyz, float).reshape(-1, 3)[:, :2].copy()
@@ -232,6 +233,11 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float, grading: Grading | 
         x, y = corners[..., 0], corners[..., 1]
         area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
         el = np.where((area2 < 0)[:, None], el[:, FLIP], el)
+        try:
+            xy = curve_interior(xy, el, np.concatenate([nodes[1::2] for nodes in ring_nodes]))
+        except ValueError as exc:  # a straight-sided element folded: gmsh's quads are convex
+            why.append(f"size x{factor:g}, algorithm {algorithm}: {exc}")
+            continue
         q = float(scaled_jacobian_of(xy[el]).min(initial=1.0))
         if q > best_q:
             best, best_q = (xy, el, ring_nodes), q
@@ -245,6 +251,39 @@ def mesh_rings(rings: Sequence[np.ndarray], size_max: float, grading: Grading | 
     if any((r < 0).any() for r in ring_nodes):
         raise MeshingError("a boundary node is in no element")
     return xy, el, ring_nodes
+
+
+def curve_interior(xy: np.ndarray, elements: np.ndarray, boundary_mids: np.ndarray) -> np.ndarray:
+    """Node coordinates with every element edge straight except where a boundary mid node
+    (``boundary_mids``, kept where ``xy`` has them) lies off its chord; those offsets spread
+    into the interior mid nodes by the pseudo-elastic extension of
+    :func:`hipstab.core.fem.motion.move_nodes` on the straight-sided mesh, all corner nodes
+    held (the elastic analogy of high-order meshing; quad8 ``elements`` counter-clockwise).
+
+    Nodes of no element keep their coordinates. Raises ``ValueError`` if a straight-sided
+    element is inverted.
+    """
+    from .mesh import Mesh
+    from .motion import move_nodes
+
+    xy = np.asarray(xy, float)
+    el = np.asarray(elements, np.int64)
+    boundary_mids = np.asarray(boundary_mids, np.int64)
+    straight = xy.copy()
+    for j in range(4):
+        straight[el[:, 4 + j]] = 0.5 * (xy[el[:, j]] + xy[el[:, (j + 1) % 4]])
+    offset = xy[boundary_mids] - straight[boundary_mids]
+    bent = np.flatnonzero(np.any(offset != 0.0, axis=1))
+    out = straight
+    if len(bent):
+        mesh = Mesh(nodes=straight, elements=el, region=np.zeros(len(el), np.int64),
+                    region_names=("region",), thickness=np.ones(len(el)), geom=straight[el],
+                    own_geometry=np.zeros(len(el), bool))
+        held = np.unique(np.concatenate([el[:, :4].ravel(), boundary_mids]))
+        out = move_nodes(mesh, {int(boundary_mids[i]): offset[i] for i in bent},
+                         np.ones(len(el), bool), held=held).nodes
+    out[boundary_mids] = xy[boundary_mids]  # exactly the ring's, not straight + offset
+    return out
 
 
 def _self_intersects(poly: np.ndarray) -> bool:

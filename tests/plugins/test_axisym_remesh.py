@@ -1,6 +1,10 @@
 """Remeshing the axisymmetric model's bone (issue 17): what is kept, determinism, quality, and
 the two-state analysis on the new mesh."""
 
+import hashlib
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -83,6 +87,26 @@ def test_remeshing_is_deterministic(built):
     a, b = MODEL.remeshed(built, 3.0), MODEL.remeshed(built, 3.0)
     assert np.array_equal(a.mesh.nodes, b.mesh.nodes) and np.array_equal(a.mesh.elements, b.mesh.elements)
     assert np.array_equal(a.fixed_dofs, b.fixed_dofs)
+
+
+_HASH = """
+import hashlib
+from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.plugins.global_axisym.model import AxisymModel
+m = AxisymModel()
+g = m.remeshed(m.build("default", M["steel"]), 3.0, refine=True)
+print(hashlib.sha256(g.mesh.nodes.tobytes() + g.mesh.elements.tobytes()).hexdigest())
+"""
+
+
+def test_remeshing_is_bit_identical_across_processes(built):
+    # with gmsh's HighOrderElastic optimisation this remesh moved 93 of its 509 nodes by up
+    # to 1.3e-9 mm from one process to the next (three processes, three hashes)
+    g = MODEL.remeshed(built, 3.0, refine=True)
+    here = hashlib.sha256(g.mesh.nodes.tobytes() + g.mesh.elements.tobytes()).hexdigest()
+    others = {subprocess.run([sys.executable, "-c", _HASH], capture_output=True, text=True,
+                             check=True).stdout.strip() for _ in range(2)}
+    assert others == {here}
 
 
 def test_remeshing_an_unmoved_outline_again_keeps_its_size(remeshed):

@@ -131,6 +131,57 @@ def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset, ends
     assert calcar_edges >= (5.0 / surface if surface else 2)
 
 
+_KILLED_RUN = """
+import os, sys
+sys.path.insert(0, {here!r})
+from test_remesh_run import grow_or_resorb, make_case
+import hipstab.core.feedback.history as history
+from hipstab.core.feedback import run
+history.ROWS_PER_CHUNK = 1  # each row committed as it is written: a kill keeps them all
+calls = [0]
+def dies(*args):
+    calls[0] += 1
+    if calls[0] > {limit}:
+        os._exit(9)  # killed: no clean-up, no flush
+    return grow_or_resorb(*args)
+run(make_case(n=4, every=2), {out!r}, increment=dies, quiet=True)
+"""
+
+_RESUME = """
+import sys
+sys.path.insert(0, {here!r})
+from test_remesh_run import grow_or_resorb
+from hipstab.core.feedback import resume
+resume({out!r}, increment=grow_or_resorb, quiet=True)
+"""
+
+
+def test_a_run_killed_after_a_remesh_resumes_bit_identically_in_a_new_process(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    calls = {"n": 0}
+
+    def counted(*args):
+        calls["n"] += 1
+        return grow_or_resorb(*args)
+
+    run(make_case(n=4, every=2), tmp_path / "full", increment=counted, quiet=True)
+    here, part = os.path.dirname(os.path.abspath(__file__)), str(tmp_path / "part")
+    killed = subprocess.run([sys.executable, "-c", _KILLED_RUN.format(
+        here=here, limit=int(0.85 * calls["n"]), out=part)], capture_output=True, text=True)
+    assert killed.returncode == 9, killed.stderr
+    assert History.open(tmp_path / "part" / "history.zarr").remeshed_rows()[:2].tolist() == [False, True]
+    subprocess.run([sys.executable, "-c", _RESUME.format(here=here, out=part)], check=True,
+                   capture_output=True)
+    a = _arrays(History.open(tmp_path / "full" / "history.zarr"))
+    b = _arrays(History.open(tmp_path / "part" / "history.zarr"))
+    assert a.keys() == b.keys()
+    for name in a:
+        assert a[name].tobytes() == b[name].tobytes(), name
+
+
 def test_history_rows_hold_each_iterations_mesh(tmp_path):
     s = run(make_case(n=3, every=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
     h = History.open(tmp_path / "r" / "history.zarr")

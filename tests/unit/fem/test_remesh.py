@@ -5,7 +5,8 @@ import pytest
 
 from hipstab.core.fem.element import shape
 from hipstab.core.fem.quality import scaled_jacobian_of
-from hipstab.core.fem.remesh import MeshingError, interpolate, locate, mesh_rings, serendipity
+from hipstab.core.fem.remesh import (MeshingError, curve_interior, interpolate, locate, mesh_rings,
+                                     serendipity)
 
 
 def _ring(corners):
@@ -54,6 +55,40 @@ def test_ring_mesh_is_deterministic():
     a = mesh_rings([ring], 1.5)
     b = mesh_rings([ring], 1.5)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def _unit_quads(n):
+    """n × n unit-square quad8 mesh (nodes, elements) and its boundary mid nodes."""
+    from hipstab.core.fem.mesh import block
+
+    nodes, el = block(np.arange(n + 1.0), np.arange(n + 1.0))
+    mids = np.unique(el[:, 4:].ravel())
+    x, y = nodes[mids].T
+    return nodes, el, mids[(x == 0) | (x == n) | (y == 0) | (y == n)]
+
+
+def test_curving_leaves_straight_meshes_straight():
+    nodes, el, bmids = _unit_quads(3)
+    assert np.array_equal(curve_interior(nodes, el, bmids), nodes)
+
+
+def test_curving_spreads_a_bent_boundary_edge_into_the_interior():
+    nodes, el, bmids = _unit_quads(3)
+    bent = nodes.copy()
+    k = bmids[np.argmin(np.hypot(nodes[bmids, 0] - 1.5, nodes[bmids, 1]))]  # bottom, middle
+    bent[k, 1] += 0.45  # into the element: nearly folds it with straight inner edges
+    out = curve_interior(bent, el, bmids)
+    corners = np.unique(el[:, :4])
+    assert np.array_equal(out[corners], nodes[corners]) and np.array_equal(out[bmids], bent[bmids])
+    inner = np.setdiff1d(np.unique(el[:, 4:]), bmids)
+    assert np.abs(out[inner] - nodes[inner]).max() > 0.05  # the interior followed
+    assert scaled_jacobian_of(out[el]).min() > scaled_jacobian_of(bent[el]).min() + 0.1
+    # symmetric about x = 1.5: the interior's moves are mirror images
+    mirror = {tuple(np.round(p, 9)): i for i, p in enumerate(nodes)}
+    for i in inner:
+        j = mirror[(round(3.0 - nodes[i, 0], 9), round(nodes[i, 1], 9))]
+        assert out[j, 0] - nodes[j, 0] == pytest.approx(-(out[i, 0] - nodes[i, 0]), abs=1e-12)
+        assert out[j, 1] - nodes[j, 1] == pytest.approx(out[i, 1] - nodes[i, 1], abs=1e-12)
 
 
 def test_self_intersecting_outline_is_refused():
