@@ -285,6 +285,12 @@ class RemodelingSection:
                              "(the bone front slides down the stem, never past the built end), the "
                              "end fifth's interface nodes re-spaced with it (docs/remeshing.md)",
                              _one_of(INTERFACE_ENDS))
+    stimulus_length_mm: float = _f(0.0, "mm", "free surfaces sense their stimulus averaged over "
+                                   "this length of surface on either side of each node (a hat "
+                                   "window, docs/remeshing.md): the rates at outline corners, "
+                                   "where the nodal stresses are singular, then converge with "
+                                   "the mesh; 0: each node's own stimulus",
+                                   _within(0.0, 50.0))
 
     @s0_plus.validator
     def _above(self, attribute, value):

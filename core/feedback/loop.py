@@ -19,6 +19,7 @@ from hipstab.core.globalmodel.analysis import stimulus_components, two_state_ana
 from hipstab.core.remodeling import RemodelingLaw, rate
 
 from .ends import apply_end_zone
+from .sensing import sensed
 from .sites import Sites, interference_now, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState
 
@@ -53,6 +54,7 @@ class Context:
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
     slide_ends: bool = False  # [remodeling] interface_ends = "slide" (globalmodel.interface_ends)
+    stimulus_length: float = 0.0  # [remodeling] stimulus_length_mm (sensing.sensed; 0: nodal)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
 
 
@@ -130,7 +132,10 @@ def initial_state(ctx: Context, f_eff0: float) -> LoopState:
 def _surface_rates(ctx: Context, geometry, result) -> dict[str, np.ndarray]:
     out = {}
     for name, surface in geometry.surfaces.items():
-        u = rate(result.stimulus[name], ctx.law)
+        stimulus = result.stimulus[name]
+        if ctx.stimulus_length > 0:
+            stimulus = sensed(stimulus, geometry.mesh.nodes[surface.nodes], ctx.stimulus_length)
+        u = rate(stimulus, ctx.law)
         if not ctx.periosteal and surface.role == "periosteal":
             u = np.zeros_like(u)
         out[name] = u

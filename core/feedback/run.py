@@ -67,7 +67,8 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
                                        case.interface.end_zone_mm),
                   remesh=plan, offset_corners=r.offset_corners,
-                  slide_ends=r.interface_ends == "slide", load_kwargs=dict(resolved.loads))
+                  slide_ends=r.interface_ends == "slide", stimulus_length=r.stimulus_length_mm,
+                  load_kwargs=dict(resolved.loads))
     return ctx, geometry
 
 

@@ -2,7 +2,8 @@
 
     python examples/remeshing/long_runs.py CASE.toml --out DIR [--remesh] [--size MM]
         [--surface-size MM] [--below J] [--every N] [--max-iterations N] [--max-time T] [--db-step 5]
-        [--mesh default] [--count NAME=N ...] [--offset-corners] [--capacity-every -1|0|N]
+        [--mesh default] [--count NAME=N ...] [--offset-corners] [--slide-ends] [--stimulus-length MM]
+        [--capacity-every -1|0|N]
 
 The overrides are dotted case keys (``hipstab.override``) and are printed with the result:
 status, reason, iterations, remodeling time, remeshes, calcar and lateral-corner resorption
@@ -37,6 +38,9 @@ def main(argv=None):
                          "rows under the bone top), repeatable")
     ap.add_argument("--offset-corners", action="store_true",
                     help="[remodeling] offset_corners = true (kinks keep their angle)")
+    ap.add_argument("--stimulus-length", type=float, default=0.0,
+                    help="[remodeling] stimulus_length_mm (free surfaces sense the stimulus "
+                         "averaged over this length; 0: nodal)")
     ap.add_argument("--slide-ends", action="store_true",
                     help='[remodeling] interface_ends = "slide" (interface ends slide along the stem)')
     ap.add_argument("--capacity-every", type=int, default=0)
@@ -53,6 +57,8 @@ def main(argv=None):
         changes["remodeling.offset_corners"] = True
     if a.slide_ends:
         changes["remodeling.interface_ends"] = "slide"
+    if a.stimulus_length:
+        changes["remodeling.stimulus_length_mm"] = a.stimulus_length
     if a.max_time is not None:
         changes["run.max_time"] = a.max_time
     if a.mesh:
