@@ -74,3 +74,45 @@ def test_a_singular_corner_value_is_sensed_mesh_independently():
         sens.append(sensed(v, xy, L)[0])
     assert nodal[-1] > 2.5 * nodal[0]
     assert abs(sens[-1] - exact) < 0.5 * abs(sens[0] - exact) and abs(sens[-1] - exact) / exact < 0.05
+
+
+CASE = """
+[global]
+model = "global_sideplate"
+mesh = "coarse"
+implant_material = "titanium"
+[interface]
+interference_mm = 0.01
+[[interface.segments]]
+model = "screw"
+initial_ingrowth_mm = 0.25
+[remodeling]
+stimulus_length_mm = {length}
+[run]
+max_iterations = 1
+capacity_every = -1
+"""
+
+
+def _fixed_ingrowth(g, h, sx, sy, m, dt, dt_max=None):
+    return h, 0
+
+
+def test_a_run_moves_its_surfaces_by_the_sensed_stimulus(tmp_path):
+    from hipstab.core.case import loads
+    from hipstab.core.feedback import run
+    from hipstab.core.feedback.history import History
+
+    moves = {}
+    for length in (0.0, 3.0):
+        case = loads(CASE.format(length=length))
+        run(case, tmp_path / str(length), increment=_fixed_ingrowth, quiet=True)
+        h = History.open(tmp_path / str(length) / "history.zarr")
+        moves[length] = {s: h.surface(s, "displacement")[0] for s in h.attrs["surfaces"]}
+    differ = [s for s in moves[0.0] if not np.allclose(moves[0.0][s], moves[3.0][s])]
+    assert differ  # the first iteration's moves: same analysis, other rates
+    # each surface's move is smoother: its largest node-to-node change is not larger
+    for s in moves[0.0]:
+        d0 = np.abs(np.diff(np.linalg.norm(moves[0.0][s], axis=1))).max(initial=0.0)
+        d3 = np.abs(np.diff(np.linalg.norm(moves[3.0][s], axis=1))).max(initial=0.0)
+        assert d3 <= d0 + 1e-12, s
