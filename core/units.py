@@ -22,7 +22,7 @@ SITE_UNITS = {
     "h": "mm", "f_eff": "1", "s_max": "MPa", "pressure_rest": "MPa", "pressure_peak": "MPa",
     "shear_peak": "MPa", "micromotion": "mm", "sigma_x": "MPa", "sigma_y": "MPa",
     "status": "code: 0 open, 1 stick, 2 slip, -1 none (no peak state)", "detached": "bool (0/1)", "gap": "mm",
-    "x": "mm", "y": "mm", "dh": "mm",
+    "x": "mm", "y": "mm", "z": "mm", "dh": "mm",
 }
 """Unit of every per-site history array (``history.zarr/sites/<name>``)."""
 
@@ -35,6 +35,9 @@ SCALAR_UNITS = {
     "newton_rest": "count", "newton_peak": "count",
     "calcar_resorption_mm2": "mm^2", "lateral_corner_resorption_mm2": "mm^2",
     "interface_resorbed_medial_mm": "mm", "interface_resorbed_lateral_mm": "mm",
+    "calcar_resorption_mm3": "mm^3", "lateral_corner_resorption_mm3": "mm^3",
+    "interface_resorbed_medial_mm2": "mm^2", "interface_resorbed_lateral_mm2": "mm^2",
+    "interface_resorbed_anterior_mm2": "mm^2", "interface_resorbed_posterior_mm2": "mm^2",
     "interface_shear_capacity_N": "N", "load_factor": "1 (multiple of the case's peak load)",
     "remeshed": "bool (1: the bone was remeshed after this iteration's move)",
     "n_nodes": "count (nodes of the mesh analysed in this iteration)",

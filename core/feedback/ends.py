@@ -65,3 +65,38 @@ def apply_end_zone(zone_map, values: np.ndarray) -> np.ndarray:
     out = values.copy()
     out[sites] = (1.0 - w) * values[i0] + w * values[i1]
     return out
+
+
+END_SET_TOL = 1e-6
+"""Sites within this of a side's smallest (largest) s form its proximal (distal) end (3-D)."""
+
+
+def end_zone_map_3d(side, s, xyz, zone_mm: float):
+    """The 3-D form of :func:`end_zone_map` (same return value), for an interface surface
+    whose sites are not a chain. Per side, the length ℓ is the median over the sites at its
+    largest s (the distal end) of the straight distance to the nearest site at its smallest s
+    (the proximal end); a site is d = s·ℓ from the proximal and (1 − s)·ℓ from the distal end
+    (s the model's fraction along the interface). A site with d < ``zone_mm`` to either end
+    takes the value of the nearest site of its side (straight distance) at least ``zone_mm``
+    from both (w = 0). A side without such a site is left alone.
+    """
+    if zone_mm <= 0:
+        return None
+    side, s, xyz = np.asarray(side), np.asarray(s, float), np.asarray(xyz, float)
+    sites, src = [], []
+    for name in np.unique(side):
+        sel = np.flatnonzero(side == name)
+        p, ss = xyz[sel], s[sel]
+        top, tip = p[ss <= ss.min() + END_SET_TOL], p[ss >= ss.max() - END_SET_TOL]
+        length = float(np.median(np.linalg.norm(tip[:, None, :] - top[None, :, :], axis=2).min(axis=1)))
+        d = np.minimum(ss, 1.0 - ss) * length
+        near, regular = d < zone_mm, d >= zone_mm
+        if not regular.any() or not near.any():
+            continue
+        gap = np.linalg.norm(p[near][:, None, :] - p[regular][None, :, :], axis=2)
+        sites.extend(sel[near].tolist())
+        src.extend(sel[regular][np.argmin(gap, axis=1)].tolist())
+    if not sites:
+        return None
+    src = np.asarray(src)
+    return np.asarray(sites), src, src, np.zeros(len(src))

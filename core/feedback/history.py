@@ -2,7 +2,10 @@
 
 Layout: ``sites/<field>`` (R, m), ``surfaces/<name>/<field>`` (R, k[, 2]),
 ``mesh_nodes`` (R, N, 2), ``scalars/<name>`` (R,), ``status`` (R,) int8 and ``committed``
-(R,) bool, with R = max_iterations and row i = iteration i + 1. Every array is chunked
+(R,) bool, with R = max_iterations and row i = iteration i + 1. A 3-D run's store (attribute
+``dim`` = 3; a store without it is 2-D) has ``mesh_nodes`` (R, N, 3), surface ``position`` and
+``displacement`` (R, k, 3) in the order of the surface's ``points``, the sites' ``z`` beside
+``x``, ``y``, and the 3-D outcome series (:data:`SCALARS_3D`). Every array is chunked
 :data:`ROWS_PER_CHUNK` rows per chunk (stores written before 2026-12-15: one row per chunk;
 both are read and resumed). Rows are kept in memory until their chunk is complete or the
 run ends (:meth:`History.flush`), then each array's block is written in one chunk write — a
@@ -48,6 +51,26 @@ SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "wors
 """Per-iteration scalars; ``calcar_resorption_mm2`` … ``load_factor`` are the outcome
 series (``metrics.SERIES``, λ*); the last four the remeshing record (a row's mesh size,
 ``LoopState.remesh_quality`` after the row)."""
+SCALARS_3D = tuple(n for n in SCALARS if n not in (
+    "calcar_resorption_mm2", "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+    "interface_resorbed_lateral_mm")) + (
+    "calcar_resorption_mm3", "lateral_corner_resorption_mm3", "interface_resorbed_medial_mm2",
+    "interface_resorbed_lateral_mm2", "interface_resorbed_anterior_mm2",
+    "interface_resorbed_posterior_mm2")
+"""Per-iteration scalars of a 3-D store: resorbed volumes (mm³) instead of areas and
+resorbed interface areas (mm², per quadrant) instead of lengths (``metrics3d.SERIES_3D``)."""
+
+
+def site_fields(dim: int = 2) -> dict[str, str]:
+    """The per-site arrays of a store of dimension ``dim`` (3-D: ``z`` too)."""
+    return {**SITE_FIELDS, "z": "f8"} if dim == 3 else SITE_FIELDS
+
+
+def scalar_names(dim: int = 2) -> tuple[str, ...]:
+    """The per-iteration scalars of a store of dimension ``dim``."""
+    return SCALARS_3D if dim == 3 else SCALARS
+
+
 ROWS_PER_CHUNK = 10
 """Rows per chunk of a new store: also how many iterations a kill can cost at most."""
 
@@ -59,6 +82,11 @@ class History:
         self.group, self.path = group, path
         self._arrays: dict[str, zarr.Array] = {}
         self._pending: list[tuple[int, list[tuple[str, Any]], str]] = []
+
+    @property
+    def dim(self) -> int:
+        """2, or 3 for a 3-D run (attribute ``dim``)."""
+        return int(self.group.attrs.get("dim", 2))
 
     @property
     def rows_per_chunk(self) -> int:
@@ -73,13 +101,15 @@ class History:
 
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
-               surfaces: dict[str, int], n_nodes: int, mesh_capacity: int | None = None) -> History:
+               surfaces: dict[str, int], n_nodes: int, mesh_capacity: int | None = None,
+               dim: int = 2) -> History:
         """Create the store; every chunk of a written row is stored, even one equal to the
         fill value, so a missing chunk file always means damage (:meth:`verify`).
 
         ``mesh_capacity`` (remeshing runs): rows hold meshes of up to this many nodes and
         elements; ``mesh_nodes`` rows are padded with NaN and ``mesh_elements`` (R, C, 8),
         ``mesh_region`` (R, C) with -1, the row's sizes in ``scalars/n_nodes``, ``n_elements``.
+        ``dim`` = 3: the 3-D layout (module docstring); 2 writes exactly the 2-D store.
         """
         # built under a temporary name and renamed into place: a kill while the arrays are
         # being created leaves no half-made history (the caller holds the run lock)
@@ -89,18 +119,21 @@ class History:
         g = zarr.open_group(str(tmp), mode="w-")
         g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
                         "all_chunks_written": True})
+        if dim == 3:
+            g.attrs["dim"] = 3
         c = max(1, min(ROWS_PER_CHUNK, rows))
-        for name, dt in SITE_FIELDS.items():
+        for name, dt in site_fields(dim).items():
             fill = -1 if dt == "i1" else np.nan
             g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(c, n_sites), dtype=dt,
                            fill_value=fill, config=ALL_CHUNKS)
         for sname, k in surfaces.items():
             for field, width in SURFACE_FIELDS.items():
+                width = dim if width else 0
                 shape = (rows, k, width) if width else (rows, k)
                 g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(c,) + shape[1:],
                                dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
         width = n_nodes if mesh_capacity is None else int(mesh_capacity)
-        g.create_array("mesh_nodes", shape=(rows, width, 2), chunks=(c, width, 2), dtype="f8",
+        g.create_array("mesh_nodes", shape=(rows, width, dim), chunks=(c, width, dim), dtype="f8",
                        fill_value=np.nan, config=ALL_CHUNKS)
         if mesh_capacity is not None:
             g.attrs["mesh_capacity"] = width
@@ -108,7 +141,7 @@ class History:
                            dtype="i4", fill_value=-1, config=ALL_CHUNKS)
             g.create_array("mesh_region", shape=(rows, width), chunks=(c, width), dtype="i1",
                            fill_value=-1, config=ALL_CHUNKS)
-        for name in SCALARS:
+        for name in scalar_names(dim):
             g.create_array(f"scalars/{name}", shape=(rows,), chunks=(c,), dtype="f8", fill_value=np.nan,
                            config=ALL_CHUNKS)
         g.create_array("status", shape=(rows,), chunks=(c,), dtype="i1", fill_value=-1,
@@ -116,7 +149,7 @@ class History:
         g.create_array("committed", shape=(rows,), chunks=(c,), dtype="bool", fill_value=False,
                        config=ALL_CHUNKS)
         rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
-        _write_units(g, surfaces, rate_K)
+        _write_units(g, surfaces, rate_K, dim)
         os.rename(tmp, path)
         return cls(zarr.open_group(str(path), mode="r+"), path)
 
@@ -152,7 +185,8 @@ class History:
         attrs = self.group.attrs
         stored = set()  # the arrays this module creates with every chunk stored
         if attrs.get("all_chunks_written"):
-            stored = {f"sites/{k}" for k in SITE_FIELDS} | {f"scalars/{k}" for k in SCALARS}
+            stored = {f"sites/{k}" for k in site_fields(self.dim)}
+            stored |= {f"scalars/{k}" for k in scalar_names(self.dim)}
             stored |= {"mesh_nodes", "status", "committed"}
             if "mesh_capacity" in attrs:
                 stored |= {"mesh_elements", "mesh_region"}
@@ -195,7 +229,7 @@ class History:
         (or by :meth:`flush`)."""
         i = rec.iteration - 1
         row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
-               for name in SITE_FIELDS]
+               for name in site_fields(self.dim)]
         row += [(f"surfaces/{sname}/{field}", np.asarray(val))
                 for sname, fields in rec.surfaces.items() for field, val in fields.items()]
         row += [("mesh_nodes", self._padded(rec.mesh_nodes, np.nan)),
@@ -205,7 +239,7 @@ class History:
             row += [("mesh_elements", self._padded(mesh.elements.astype(np.int32), -1)),
                     ("mesh_region", self._padded(mesh.region.astype(np.int8), -1))]
         # a series the record does not carry (an iteration run outside run()) is stored as NaN
-        row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in SCALARS]
+        row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in scalar_names(self.dim)]
         if self._pending and self._pending[-1][0] != i - 1:
             raise ValueError(f"history rows must be written in order: row {i} after "
                              f"{self._pending[-1][0]}")
@@ -266,7 +300,7 @@ class History:
         return [STATUSES[int(c)] for c in self.group["status"][:n]]
 
     def mesh_nodes(self, row: int) -> np.ndarray:
-        """The nodes (N, 2) of the mesh analysed in row ``row`` (its own size)."""
+        """The nodes (N, 2) of the mesh analysed in row ``row`` (its own size; 3-D: (N, 3))."""
         nodes = np.asarray(self.group["mesh_nodes"][row])
         if "mesh_capacity" in self.group.attrs:
             nodes = nodes[:int(self.group["scalars/n_nodes"][row])]
@@ -292,16 +326,16 @@ class History:
         return np.asarray(self.group["scalars/remeshed"][:n]) == 1.0
 
 
-def _write_units(g: zarr.Group, surfaces, rate_K: float) -> None:
+def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
     """A ``unit`` attribute on every array (:mod:`hipstab.core.units`)."""
     from hipstab.core.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, time_unit_note
 
-    for name in SITE_FIELDS:
+    for name in site_fields(dim):
         g[f"sites/{name}"].attrs["unit"] = SITE_UNITS[name]
     for sname in surfaces:
         for field in SURFACE_FIELDS:
             g[f"surfaces/{sname}/{field}"].attrs["unit"] = SURFACE_UNITS[field]
-    for name in SCALARS:
+    for name in scalar_names(dim):
         g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
     g["mesh_nodes"].attrs["unit"] = "mm"
     if "mesh_elements" in g:

@@ -18,6 +18,7 @@ from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
 from hipstab.core.remodeling import RemodelingLaw, rate
 
+from . import loop3d
 from .ends import apply_end_zone
 from .sites import Sites, interference_now, site_f_eff, site_s_max
 from .state import IterationRecord, LoopState
@@ -54,6 +55,7 @@ class Context:
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
     slide_ends: bool = False  # [remodeling] interface_ends = "slide" (globalmodel.interface_ends)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
+    quality_reference: Any = None  # 3-D: initial bone scaled Jacobians (loop3d.relative_quality)
 
 
 RETRY_MARGIN = 0.02
@@ -138,6 +140,8 @@ def _surface_rates(ctx: Context, geometry, result) -> dict[str, np.ndarray]:
 
 
 def _interface_stimulus(ctx: Context, geometry, result) -> np.ndarray:
+    if loop3d.is_3d(geometry):
+        return loop3d.interface_stimulus(ctx.stimulus, ctx.law.stimulus_factor, geometry, result)
     bone = geometry.interface.pairs.bone
     de = result.peak.strain[bone] - result.rest.strain[bone]
     ds = result.peak.stress[bone] - result.rest.stress[bone]
@@ -268,7 +272,10 @@ def _offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.nd
 def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
     """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
     (with ``ctx.offset_corners`` kinks by :func:`corner_factors` and the joints of two
-    surfaces by :func:`_offset_joints`)."""
+    surfaces by :func:`_offset_joints`); a 3-D geometry's (k, 3) moves by
+    :func:`.loop3d.free_moves`."""
+    if loop3d.is_3d(geometry):
+        return loop3d.free_moves(geometry, u_free, dt)
     disp, moves = {}, {}
     for name, surf in geometry.surfaces.items():
         m = _smooth(u_free[name] * dt)
@@ -349,7 +356,12 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     if ctx.slide_ends:
         disp = interface_ends.slide_ends(geometry, disp, detached)
     new_geometry = moved(ctx, geometry, disp, detached)
-    ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
+    why_distorted = ""
+    if ctx.quality_reference is not None:  # 3-D: relative to each element's initial quality
+        ok, worst, why_distorted = loop3d.relative_quality(new_geometry.mesh, ctx.quality_reference,
+                                                           ctx.quality_threshold)
+    else:
+        ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
     remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
     # remeshing decides by the scaled Jacobian and the edge ratio (a surface edge's mid node
     # creeping toward a corner, which the scaled Jacobian only sees once it folds)
@@ -383,7 +395,8 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     if remesh_reason:
         status, reason = "unmeshable", remesh_reason
     elif not ok:
-        status, reason = "distortion", f"worst scaled Jacobian of the bone mesh {worst:.3f} < {ctx.quality_threshold}"
+        status, reason = "distortion", (why_distorted or f"worst scaled Jacobian of the bone mesh "
+                                                         f"{worst:.3f} < {ctx.quality_threshold}")
     rec = _record(k, new_state, status, reason, result, geometry, s, h_new, f_new, smax, u_free,
                   disp, dt, clamped, t_global, t_local, pairs_xy, nodes_now, worst=worst)
     rec.scalars["remeshed"] = float(did_remesh and status == "running")
@@ -410,13 +423,17 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
         "detached": np.asarray(state.detached, np.int8), "gap": np.asarray(state.gap, float),
         "x": pairs_xy[:, 0].copy(), "y": pairs_xy[:, 1].copy(),
     }
+    dim = pairs_xy.shape[1]
+    if dim == 3:
+        site["z"] = pairs_xy[:, 2].copy()
     surf = {}
     for name, sf in geometry.surfaces.items():
+        idx = surface_points(sf)
         surf[name] = {
-            "position": nodes[sf.nodes].copy(),
+            "position": nodes[idx].copy(),
             "stimulus": np.asarray(result.stimulus[name], float),
-            "U": np.asarray(u_free.get(name, np.zeros(len(sf.nodes))), float),
-            "displacement": np.asarray(disp.get(name, np.zeros((len(sf.nodes), 2))), float),
+            "U": np.asarray(u_free.get(name, np.zeros(len(idx))), float),
+            "displacement": np.asarray(disp.get(name, np.zeros((len(idx), dim))), float),
         }
     scalars = {"time": float(state.time), "dt": float(dt), "dt_scale": float(state.dt_scale),
                "clamped": float(clamped), "t_global_s": t_global, "t_local_s": t_local,
@@ -429,3 +446,10 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
     return IterationRecord(iteration=k, time=float(state.time), dt=float(dt), status=status,
                            reason=reason, state=state, sites=site, surfaces=surf,
                            mesh_nodes=nodes.copy(), scalars=scalars, result=result, geometry=geometry)
+
+
+def surface_points(surface) -> np.ndarray:
+    """The mesh point numbers of a remodeling surface: a 2-D chain's ``nodes``, a 3-D
+    ``Surface3D``'s ``points``."""
+    nodes = getattr(surface, "nodes", None)
+    return np.asarray(surface.points if nodes is None else nodes)

@@ -219,7 +219,7 @@ def at_times(times, series: dict[str, np.ndarray], report_times) -> list[dict]:
                      "iteration": int(np.searchsorted(times, t, side="left")) + 1}
         for name, vals in series.items():
             vals = np.asarray(vals, float)
-            if name.endswith("_mm2"):
+            if name.endswith(("_mm2", "_mm3")) and "resorption" in name:
                 row[name] = float(np.interp(t, np.concatenate([[0.0], times]), np.concatenate([[0.0], vals])))
             else:
                 row[name] = float(np.interp(t, times, vals))

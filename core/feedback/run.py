@@ -13,15 +13,17 @@ from hipstab.core import __version__
 from hipstab.core.case import Case, structure, unstructure
 from hipstab.core.case_analysis import build_geometry
 from hipstab.core.errors import InputError
+from hipstab.core.globalmodel.stimulus3d import stimulus_3d
 from hipstab.core.outdir import check_writable
 from hipstab.core.hookspecs import hookimpl
 from hipstab.core.registry import get_registry
 from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 
 from .databases import database_records
-from .ends import end_zone_map
+from . import loop3d
+from .ends import end_zone_map, end_zone_map_3d
 from .history import History, RunLock
-from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed
+from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed, surface_points
 from .observers import RunObservers
 from .progress import FeedbackProgress
 from .sites import build_sites
@@ -34,16 +36,20 @@ MESH_CAPACITY_FACTOR = 4
 
 
 def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
-          increment: Callable | None = None):
+          increment: Callable | None = None, file: str = "<case>"):
     """(context, initial geometry) of a case; ``increment(g, h, sx, sy, M, dt, dt_max)`` overrides
-    the lookups (tests)."""
+    the lookups (tests). A 3-D geometry's options are checked first (``loop3d.refuse_2d_options``,
+    a stimulus without a 3-D form), naming ``file``."""
     case = resolved.case
     model = resolved.global_model
     geometry = build_geometry(resolved)
-    if getattr(geometry.mesh, "dim", 2) != 2:  # before any database is built or file written
-        raise InputError(f"global model {model.name!r} is 3-D: the feedback loop runs 2-D global "
-                         "models only (no 3-D surface remodeling yet); 'hipstab analyze' runs "
-                         "this case", field="global.model")
+    three_d = loop3d.is_3d(geometry)
+    if three_d:  # before any database is built or file written
+        loop3d.refuse_2d_options(case, file)
+        try:
+            stimulus_3d(resolved.stimulus)
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     if increment is None:
@@ -64,10 +70,11 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
-                  end_map=end_zone_map(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
-                                       case.interface.end_zone_mm),
+                  end_map=(end_zone_map_3d if three_d else end_zone_map)(
+                      itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone], case.interface.end_zone_mm),
                   remesh=plan, offset_corners=r.offset_corners,
-                  slide_ends=r.interface_ends == "slide", load_kwargs=dict(resolved.loads))
+                  slide_ends=r.interface_ends == "slide", load_kwargs=dict(resolved.loads),
+                  quality_reference=loop3d.initial_quality(geometry) if three_d else None)
     return ctx, geometry
 
 
@@ -179,14 +186,25 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
     from . import metrics as M
 
     a = geometry0.interface
+    if loop3d.is_3d(geometry0):
+        from .metrics3d import iteration_metrics_3d
+
+        out = iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
+                                   ctx.sites.h_min, a.side)
+        return {**out, "load_factor": float("nan")}  # λ* has no 3-D solver yet (capacity.py is 2-D)
     now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
     out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
                               ctx.sites.group, ctx.sites.h_min, a.side, a.s,
                               slide_ends=ctx.slide_ends)
+    out["load_factor"] = _load_factor(ctx, rec, every, last, hint)
+    return out
+
+
+def _load_factor(ctx: Context, rec, every: int, last: bool, hint: float | None) -> float:
+    """λ* of iteration ``rec`` when due (see :func:`outcome_scalars`), NaN otherwise."""
     k = rec.iteration
     due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
-    out["load_factor"] = capacity_of(ctx, rec, hint) if due else float("nan")
-    return out
+    return capacity_of(ctx, rec, hint) if due else float("nan")
 
 
 def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
@@ -226,7 +244,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     check_writable(out, "--out")
     # the models and lookups (databases are built into the cache) before the run directory
     # is made: a refusal here leaves no output behind
-    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment)
+    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment, file=file)
     with RunLock(out):
         if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
             raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
@@ -240,9 +258,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                  "databases": database_records(resolved, mode)}
         history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
                                  n_sites=len(ctx.sites),
-                                 surfaces={k: len(s.nodes) for k, s in geometry.surfaces.items()},
+                                 surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
                                  n_nodes=geometry.mesh.n_nodes,
-                                 mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes)
+                                 mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
+                                 dim=3 if loop3d.is_3d(geometry) else 2)
         if ctx.remesh is not None:
             history.group.attrs["region_names"] = list(geometry.mesh.region_names)
         state = initial_state(ctx, case.interface.initial_f_eff)
@@ -273,8 +292,10 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
     obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
         case, history = load_run_case(out)
-        resolved = resolve(case, history.attrs.get("case_file", str(out)))
-        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment)
+        case_file = history.attrs.get("case_file", str(out))
+        resolved = resolve(case, case_file)
+        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment,
+                               file=case_file)
         n = history.n_committed
         if n == 0:
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0

@@ -36,49 +36,52 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     surfs = geometry0.surfaces
     if n:
         last = n - 1
-        pos = {k: history.surface(k, "position") for k in surfs}
-        final = {k: pos[k][last] + history.surface(k, "displacement")[last] for k in surfs}
-
-        def lost(name):
-            if name not in surfs:
-                return 0.0
-            return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
-
-        met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
-        met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
-        h = history.site("h")[last]
-        detached = history.site("detached")[last].astype(bool)
-        x, y = history.site("x")[last], history.site("y")[last]
-        resorbed = ((group >= 0) & (h < h_min)) | detached
-        xy0 = ((history.site("x")[0], history.site("y")[0]) if a.get("slide_ends", False)
-               else (None, None))
-        lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
-        if geometry0.axisymmetric:  # one interface: report it for both sides
-            one = sum(lengths.values())
-            lengths = {"medial": one, "lateral": one}
-        met["interface_resorbed_length_mm"] = lengths
-        stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
-        y_tip = float(stem_y.min())
-        hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
-        met["periosteal_hump_mm"] = hump
-        mesh = geometry0.mesh
-        bone = mesh.region_mask("bone")
-        el = mesh.elements[bone]
-        n0 = history.mesh_nodes(0)
-        a0 = M.element_areas(n0, el)
-        y_top = float(n0[mesh.region_nodes("bone"), 1].max())
-        zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
-        if history.remeshing:  # other elements at the end: both areas clipped to the zones
-            n1, el1 = final_bone_mesh(history, geometry0, last)
-            z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, geometry0.axisymmetric)
-            z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, geometry0.axisymmetric)
-            change = {z: float(z1[z] - z0[z]) for z in range(1, 8)}
+        if history.dim == 3:
+            met.update(_metrics_3d(history, geometry0, last, side, h_min, group))
         else:
-            a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
-            change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
-        met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
-        if history.remeshing:
-            met["remeshes"] = int(history.remeshed_rows().sum())
+            pos = {k: history.surface(k, "position") for k in surfs}
+            final = {k: pos[k][last] + history.surface(k, "displacement")[last] for k in surfs}
+
+            def lost(name):
+                if name not in surfs:
+                    return 0.0
+                return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
+
+            met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
+            met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
+            h = history.site("h")[last]
+            detached = history.site("detached")[last].astype(bool)
+            x, y = history.site("x")[last], history.site("y")[last]
+            resorbed = ((group >= 0) & (h < h_min)) | detached
+            xy0 = ((history.site("x")[0], history.site("y")[0]) if a.get("slide_ends", False)
+                   else (None, None))
+            lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
+            if geometry0.axisymmetric:  # one interface: report it for both sides
+                one = sum(lengths.values())
+                lengths = {"medial": one, "lateral": one}
+            met["interface_resorbed_length_mm"] = lengths
+            stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
+            y_tip = float(stem_y.min())
+            hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
+            met["periosteal_hump_mm"] = hump
+            mesh = geometry0.mesh
+            bone = mesh.region_mask("bone")
+            el = mesh.elements[bone]
+            n0 = history.mesh_nodes(0)
+            a0 = M.element_areas(n0, el)
+            y_top = float(n0[mesh.region_nodes("bone"), 1].max())
+            zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
+            if history.remeshing:  # other elements at the end: both areas clipped to the zones
+                n1, el1 = final_bone_mesh(history, geometry0, last)
+                z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, geometry0.axisymmetric)
+                z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, geometry0.axisymmetric)
+                change = {z: float(z1[z] - z0[z]) for z in range(1, 8)}
+            else:
+                a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
+                change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+            met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
+            if history.remeshing:
+                met["remeshes"] = int(history.remeshed_rows().sum())
         area = geometry0.interface.pairs.area
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
@@ -94,6 +97,16 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     out["databases"] = list(a.get("databases", []))
     out["timings"] = {k: float(v) for k, v in timings.items()}
     return out
+
+
+def _metrics_3d(history: History, geometry0, last: int, side, h_min, group) -> dict[str, Any]:
+    """The 3-D metrics (:func:`metrics3d.summary_metrics`) after the last accepted move."""
+    from . import metrics3d
+
+    h = history.site("h")[last]
+    resorbed = ((group >= 0) & (h < h_min)) | history.site("detached")[last].astype(bool)
+    return metrics3d.summary_metrics(geometry0, history.mesh_nodes(0), _final_nodes(history, geometry0, last),
+                                     side, geometry0.interface.pairs.area, resorbed)
 
 
 def _load_factors(history: History) -> dict[str, Any]:
@@ -122,8 +135,12 @@ def _at_times(history: History) -> dict[str, Any]:
 
 
 def _series(history: History) -> dict[str, np.ndarray]:
-    """The stored series metrics (:data:`metrics.SERIES`) of a history, by name."""
-    return {k: history.scalar(k) for k in M.SERIES if f"scalars/{k}" in history.group}
+    """The stored series metrics (:data:`metrics.SERIES`; 3-D: ``metrics3d.SERIES_3D``) of a
+    history, by name."""
+    from .metrics3d import SERIES_3D
+
+    names = SERIES_3D if history.dim == 3 else M.SERIES
+    return {k: history.scalar(k) for k in names if f"scalars/{k}" in history.group}
 
 
 def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
@@ -211,7 +228,11 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
                 nodes[surf.nodes] += history.surface(name, "displacement")[last]
         return nodes
     nodes = history.mesh_nodes(last).copy()
-    if moved:
+    if moved and history.dim == 3:
+        base = nodes.copy()  # a point two surfaces share has the same row in both: set, not added twice
+        for name, surf in geometry0.surfaces.items():
+            nodes[surf.points] = base[surf.points] + history.surface(name, "displacement")[last]
+    elif moved:
         for name, surf in geometry0.surfaces.items():
             nodes[surf.nodes] += history.surface(name, "displacement")[last]
     return nodes
