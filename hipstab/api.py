@@ -130,7 +130,7 @@ def open_run(out: str | Path) -> RunData:
 
     from hipstab.core.case import structure
     from hipstab.core.errors import InputError
-    from hipstab.core.feedback.history import SCALARS, SITE_FIELDS, SURFACE_FIELDS, History
+    from hipstab.core.feedback.history import SURFACE_FIELDS, History, scalar_names, site_fields
     from hipstab.core.feedback.run import HISTORY
     from hipstab.core.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, TIME
 
@@ -142,8 +142,9 @@ def open_run(out: str | Path) -> RunData:
     n = history.n_committed
     summary_path = out / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
-    units = {f"sites.{k}": SITE_UNITS[k] for k in SITE_FIELDS}
-    units.update({f"scalars.{k}": SCALAR_UNITS[k] for k in SCALARS})
+    site_names, scalars = site_fields(history.dim), scalar_names(history.dim)   # 3-D: z, volumes
+    units = {f"sites.{k}": SITE_UNITS[k] for k in site_names}
+    units.update({f"scalars.{k}": SCALAR_UNITS[k] for k in scalars})
     units.update({f"surfaces.{k}": SURFACE_UNITS[k] for k in SURFACE_FIELDS})
     units.update(time=TIME, dt=TIME, s="1")
     return RunData(
@@ -152,7 +153,7 @@ def open_run(out: str | Path) -> RunData:
         time_unit=a.get("time_unit", summary.get("time_unit", TIME)), iterations=n,
         time=_frozen(history.scalar("time")), dt=_frozen(history.scalar("dt")),
         side=_frozen(np.asarray(a["site_side"])), s=_frozen(np.asarray(a["site_s"], float)),
-        sites={k: _frozen(history.site(k)) for k in SITE_FIELDS},
+        sites={k: _frozen(history.site(k)) for k in site_names},
         surfaces={name: {f: _frozen(history.surface(name, f)) for f in SURFACE_FIELDS}
                   for name in a.get("surfaces", {})},
-        scalars={k: _frozen(history.scalar(k)) for k in SCALARS}, units=units)
+        scalars={k: _frozen(history.scalar(k)) for k in scalars}, units=units)

@@ -27,7 +27,19 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
     lines = [f"status      {summary['status']}: {summary.get('reason', '')}",
              f"iterations  {summary['iterations']}, remodeling time {summary.get('time', 0.0):.4g} "
              f"{TIME}  ({summary.get('time_unit', '')})"]
-    if m:
+    if m and "resorbed_volume_mm3" in m:  # a 3-D run
+        lines += [
+            f"resorption  calcar {m.get('calcar_resorption_mm3', 0.0):.3g} mm³, lateral upper corner "
+            f"{m.get('lateral_corner_resorption_mm3', 0.0):.3g} mm³; resorbed by surface: "
+            f"{_pair(m['resorbed_volume_mm3'], 'mm³')}; deposited: {_pair(m['deposited_volume_mm3'], 'mm³')}",
+            f"interface   resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}",
+            f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}",
+        ]
+        zones = m.get("bone_volume_change_mm3_by_gruen_zone", {})
+        if zones:
+            lines.append("Gruen zones bone volume change [mm³]: "
+                         + "  ".join(f"{z}: {v:+.3g}" for z, v in zones.items()))
+    elif m:
         lines += [
             f"resorption  calcar {m.get('calcar_resorption_mm2', 0.0):.3g} mm², lateral upper corner "
             f"{m.get('lateral_corner_resorption_mm2', 0.0):.3g} mm²",

@@ -112,6 +112,22 @@ def gruen_zones_3d(centroids: np.ndarray, z_tip: float, z_top: float) -> np.ndar
     return np.where(centroids[:, 2] < z_tip, 4, zone)
 
 
+def periosteal_humps_3d(geometry0, position0: dict, final: dict) -> dict[str, float]:
+    """Per quadrant, the largest outward move (mm, ≥ 0) of a ``periosteal`` surface point
+    within ``TIP_WINDOW_MM`` of the stem tip's height, from ``position0`` to ``final``
+    (surface name → (k, 3) positions); the 3-D ``metrics.periosteal_humps``."""
+    z_tip = float(geometry0.mesh.points[geometry0.mesh.region_nodes("stem"), 2].min())
+    hump = {q: 0.0 for q in QUADRANTS}
+    for name, sf in geometry0.surfaces_with_role("periosteal").items():
+        p0 = np.asarray(position0[name])
+        m = np.einsum("ij,ij->i", np.asarray(final[name]) - p0, sf.normals)
+        near = np.abs(p0[:, 2] - z_tip) <= TIP_WINDOW_MM
+        quad = quadrant(p0)
+        for q in QUADRANTS:
+            hump[q] = max(hump[q], float(np.max(m[near & (quad == q)], initial=0.0)))
+    return hump
+
+
 def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, area, resorbed) -> dict:
     """The 3-D metrics of summary.json between the initial mesh points ``points0`` and the
     final ones ``points1`` (P, 3); ``resorbed`` per site at the end."""
@@ -126,18 +142,10 @@ def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, a
     met["resorbed_volume_mm3"] = {k: v[0] for k, v in vol.items()}
     met["deposited_volume_mm3"] = {k: v[1] for k, v in vol.items()}
     met["interface_resorbed_area_mm2"] = interface_areas(side, area, resorbed)
-    stem = solid0.region_nodes("stem")
-    z_tip = float(points0[stem, 2].min())
-    hump = {q: 0.0 for q in QUADRANTS}
-    for sf in geometry0.surfaces_with_role("periosteal").values():
-        p0 = points0[sf.points]
-        m = np.einsum("ij,ij->i", points1[sf.points] - p0, sf.normals)
-        near = np.abs(p0[:, 2] - z_tip) <= TIP_WINDOW_MM
-        quad = quadrant(p0)
-        for q in QUADRANTS:
-            sel = near & (quad == q)
-            hump[q] = max(hump[q], float(np.max(m[sel], initial=0.0)))
-    met["periosteal_hump_mm"] = hump
+    surfs = geometry0.surfaces
+    met["periosteal_hump_mm"] = periosteal_humps_3d(geometry0, {k: points0[s.points] for k, s in surfs.items()},
+                                                    {k: points1[s.points] for k, s in surfs.items()})
+    z_tip = float(points0[solid0.region_nodes("stem"), 2].min())
     bone = solid0.region_mask("bone")
     tets = solid0.tets[bone]
     z_top = float(points0[solid0.region_nodes("bone"), 2].max())

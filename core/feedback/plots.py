@@ -399,7 +399,12 @@ def draw_history(path: Path, history: History) -> None:
 def draw_all(out: Path, history: History, geometry0) -> None:
     if history.n_committed == 0:
         return
-    draw_outline(out / "outline.png", history, geometry0)
+    if history.dim == 3:  # a frontal section (y = 0) instead of the 2-D outline
+        from .plots3d import draw_outline_3d
+
+        draw_outline_3d(out / "outline.png", history, geometry0, _short(run_title(history)))
+    else:
+        draw_outline(out / "outline.png", history, geometry0)
     draw_smax(out / "smax.png", history)
     draw_ingrowth(out / "ingrowth.png", history)
     draw_history(out / "history.png", history)

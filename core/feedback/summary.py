@@ -194,7 +194,10 @@ class Outcomes:
             if not row.get("reached"):
                 continue
             i, _ = self._step(row["time"])
-            row["periosteal_hump_mm"] = M.periosteal_humps(self.geometry0, self.pos0, self.surfaces_at(row["time"]))
+            humps = M.periosteal_humps
+            if self.history.dim == 3:
+                from .metrics3d import periosteal_humps_3d as humps
+            row["periosteal_hump_mm"] = humps(self.geometry0, self.pos0, self.surfaces_at(row["time"]))
             f, attached = self.f_eff[i], self.detached[i] == 0
             row["f_eff_mean"], row["sites_detached"] = {}, {}
             for sd in dict.fromkeys(side.tolist()):

@@ -9,9 +9,12 @@ import numpy as np
 
 from hipstab.core.hookspecs import hookimpl
 
+from .loop import surface_points
+
 
 def iteration_mesh(rec):
-    """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields."""
+    """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields (3-D:
+    ``tetra10`` cells, also the iteration's ``surface_move`` and the cells' ``scaled_jacobian``)."""
     from hipstab.core.globalmodel.report import analysis_mesh
 
     g = rec.geometry
@@ -19,16 +22,28 @@ def iteration_mesh(rec):
     data = {}
     stim = np.full(n, np.nan)
     vel = np.full(n, np.nan)
+    three_d = getattr(g.mesh, "dim", 2) == 3
+    move = np.full((n, 3), np.nan)
     for name, sf in g.surfaces.items():
-        stim[sf.nodes] = rec.surfaces[name]["stimulus"]
-        vel[sf.nodes] = rec.surfaces[name]["U"]
+        idx = surface_points(sf)
+        stim[idx] = rec.surfaces[name]["stimulus"]
+        vel[idx] = rec.surfaces[name]["U"]
+        if three_d:
+            move[idx] = rec.surfaces[name]["displacement"]
     data["stimulus"], data["U"] = stim, vel
+    if three_d:  # this iteration's surface move (mm; the next mesh's points minus these)
+        data["surface_move"] = move
     bone = g.interface.pairs.bone
     for key in ("h", "f_eff", "s_max", "pressure_rest", "micromotion"):
         arr = np.full(n, np.nan)
         arr[bone] = rec.sites[key]
         data[f"interface_{key}"] = arr
-    return analysis_mesh(rec.result, g, data)
+    mesh = analysis_mesh(rec.result, g, data)
+    if three_d:  # per element: the tet10 scaled Jacobian the distortion stop decides by
+        from hipstab.core.fem.quality3d import scaled_jacobian3d
+
+        mesh.cell_data["scaled_jacobian"] = [scaled_jacobian3d(g.mesh)]
+    return mesh
 
 
 class VtuObserver:

@@ -1,0 +1,113 @@
+"""The feedback loop on the 3-D femur (coarse mesh), with the analytic stand-in increments of
+``test_feedback_mechanics.py``: the run's 3-D history layout and outputs, and a run killed after
+its first committed row and resumed equals the uninterrupted one bit for bit (slow: ≈ 15 s per
+3-D two-state analysis on this machine)."""
+
+import json
+
+import meshio
+import numpy as np
+import pytest
+
+from hipstab.core.case import loads
+from hipstab.core.feedback import resume, run
+from hipstab.core.feedback.history import History
+from hipstab.core.hookspecs import hookimpl
+
+CASE = """
+title = "3-D femur, stand-in increments"
+[global]
+model = "global_3d"
+implant_material = "titanium"
+mesh = "coarse"
+[loads]
+moment_Nmm = 80000.0
+[interface]
+interference_mm = 0.01
+tau_cap_MPa = 3.0
+[[interface.segments]]
+side = "both"
+from = 0.0
+to = 0.5
+model = "screw"
+initial_ingrowth_mm = 0.25
+[[interface.segments]]
+side = "both"
+from = 0.5
+to = 1.0
+model = "smooth"
+[run]
+max_iterations = {n}
+"""
+
+
+def grow_or_resorb(g, h, sx, sy, m, dt, dt_max=None):
+    rate = np.where(sy < 0, 2e-4, -2e-4)
+    return np.clip(h + rate * dt, 0.02, 0.48), 0
+
+
+class Killed(Exception):
+    pass
+
+
+def killing_after(n_calls, counter):
+    def inc(*args):
+        counter["n"] += 1
+        if counter["n"] > n_calls:
+            raise Killed()
+        return grow_or_resorb(*args)
+
+    return inc
+
+
+@pytest.mark.slow
+def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
+    import hipstab.core.feedback.history as history_module
+
+    monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 1)
+    case = loads(CASE.format(n=2))
+    calls, after = {"n": 0}, []
+
+    class Count:  # the increment calls made up to each iteration's end
+        @hookimpl
+        def hipstab_iteration(self, state):
+            after.append(calls["n"])
+
+    s = run(case, tmp_path / "full", increment=killing_after(10**9, calls), quiet=True, observers=[Count()])
+    assert s["status"] == "max_iterations" and s["iterations"] == 2, s["reason"]
+    a = History.open(tmp_path / "full" / "history.zarr")
+    g = a.group
+    n_points = g["mesh_nodes"].shape[1]
+    assert a.dim == 3 and g["mesh_nodes"].shape == (2, n_points, 3)
+    for name, k in a.attrs["surfaces"].items():
+        assert g[f"surfaces/{name}/position"].shape == (2, k, 3)
+        assert g[f"surfaces/{name}/displacement"].shape == (2, k, 3)
+    z = a.site("z")
+    assert np.isfinite(z).all() and z.min() >= 0 and "calcar_resorption_mm3" in g["scalars"]
+    # the stored moves are the next row's mesh: mesh_nodes[i + 1] at the surface points
+    pos, disp = a.surface("calcar", "position"), a.surface("calcar", "displacement")
+    assert np.array_equal(pos[1], pos[0] + disp[0])
+    summary = json.loads((tmp_path / "full" / "summary.json").read_text())
+    met = summary["metrics"]
+    assert set(met["resorbed_volume_mm3"]) == set(a.attrs["surfaces"])
+    total = sum(met["resorbed_volume_mm3"].values()) - sum(met["deposited_volume_mm3"].values())
+    change = sum(met["bone_volume_change_mm3_by_gruen_zone"].values())
+    assert total > 0 and change == pytest.approx(-total, rel=0.05)   # the moves lose bone
+    vtu = meshio.read(tmp_path / "full" / "vtu" / "iter_0002.vtu")
+    assert vtu.cells[0].type == "tetra10" and vtu.points.shape == (n_points, 3)
+    assert {"surface_move", "stimulus", "interface_h", "u_peak"} <= set(vtu.point_data)
+    assert "scaled_jacobian" in vtu.cell_data
+    assert (tmp_path / "full" / "outline.png").stat().st_size > 10_000
+
+    # killed after the first row, resumed: the same history bit for bit
+    with pytest.raises(Killed):   # in iteration 2's first increment
+        run(case, tmp_path / "killed", increment=killing_after(after[0], {"n": 0}), quiet=True)
+    part = History.open(tmp_path / "killed" / "history.zarr")
+    assert part.n_committed == 1
+    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+    b = History.open(tmp_path / "killed" / "history.zarr")
+    assert b.n_committed == 2
+    for name in a.array_names():
+        if name in ("scalars/t_global_s", "scalars/t_local_s"):
+            continue
+        assert np.asarray(g[name][:]).tobytes() == np.asarray(b.group[name][:]).tobytes(), name

@@ -1,0 +1,63 @@
+"""3-D run metrics: the resorbed (deposited) volume of a surface against the exact volume change
+of a cylinder moved uniformly along its normals, and against the tet10 element volumes; element
+volumes exact; Gruen zones and quadrants."""
+
+import numpy as np
+import pytest
+
+from hipstab.core.feedback import metrics3d as M3
+from hipstab.core.fem import solid3d as S
+from hipstab.core.fem.gmsh3d import rod_in_tube
+from hipstab.core.globalmodel.surface3d import make_surface3d
+
+A_IN, B_OUT, L = 5.0, 8.0, 6.0
+
+
+@pytest.fixture(scope="module")
+def tube():
+    solid, _, _ = rod_in_tube(A_IN, B_OUT, (0.0, L), (0.0, L), size=2.0)
+    mask = solid.region_mask("tube")
+    bf = solid.mesh.boundary_facets()
+    bf = bf[mask[solid.mesh.f2t[0, bf]]]
+    c = solid.points[S.facet_points(solid, bf)].mean(axis=1)
+    v = solid.points[solid.mesh.facets[:, bf].T]
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    side = np.abs(n[:, 2]) < 0.5 * np.linalg.norm(n, axis=1)
+    outer = bf[side & (np.hypot(c[:, 0], c[:, 1]) > 0.5 * (A_IN + B_OUT))]
+    return solid, mask, make_surface3d(solid, "outer", outer, role="periosteal")
+
+
+def test_element_volumes_add_up_to_the_solid_volume(tube):
+    solid, mask, _ = tube
+    vol = M3.element_volumes(solid.points, solid.tets[mask])
+    assert vol.sum() == pytest.approx(solid.volume(mask), rel=1e-12)
+    assert (vol > 0).all()
+
+
+@pytest.mark.parametrize("m", [-0.3, -0.05, 0.2])
+def test_uniform_normal_move_of_a_cylinder_gives_the_exact_volume(tube, m):
+    solid, mask, surf = tube
+    p1 = solid.points.copy()
+    p1[surf.points] += m * surf.normals
+    resorbed, deposited = M3.surface_volumes(solid, surf, p1[surf.points], p1)
+    exact = np.pi * abs((B_OUT + m) ** 2 - B_OUT ** 2) * L
+    elements = abs(M3.element_volumes(p1, solid.tets[mask]).sum() - M3.element_volumes(solid.points, solid.tets[mask]).sum())
+    got = resorbed if m < 0 else deposited
+    print(f"m {m}: metric {got:.4f}, element volumes {elements:.4f}, exact {exact:.4f} mm³")
+    assert (deposited if m < 0 else resorbed) == 0.0
+    assert got == pytest.approx(exact, rel=2e-3)
+    assert got == pytest.approx(elements, rel=5e-3)
+    first_order = abs(m) * 2 * np.pi * B_OUT * L            # Σ m·A⁰ alone is off by m/2R
+    assert abs(got - exact) < 0.2 * abs(first_order - exact)
+
+
+def test_no_move_gives_no_volume(tube):
+    solid, _, surf = tube
+    assert M3.surface_volumes(solid, surf, solid.points[surf.points]) == (0.0, 0.0)
+
+
+def test_gruen_zones_and_quadrants():
+    c = np.array([[5.0, 0, 95], [5.0, 0, 60], [5.0, 0, 45], [-5.0, 0, 95], [-5.0, 0, 45], [0.0, 0, 10]])
+    assert M3.gruen_zones_3d(c, 30.0, 100.0).tolist() == [1, 2, 3, 7, 5, 4]
+    xy = np.array([[1.0, 0.1], [-1.0, 0.2], [0.1, 1.0], [0.1, -1.0]])
+    assert M3.quadrant(xy).tolist() == ["lateral", "medial", "anterior", "posterior"]
