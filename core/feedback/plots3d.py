@@ -64,8 +64,8 @@ def draw_outline_3d(path: Path, history, geometry0, title: str = "") -> None:
     p0 = history.mesh_nodes(0) if n else solid.points
     p1 = _final_nodes(history, geometry0, n - 1) if n else p0
     moved = float(np.linalg.norm(p1 - p0, axis=1).max(initial=0.0))
-    mag = float(10 ** np.floor(np.log10(1.0 / moved))) if moved > 0 else 1.0
-    mag = max(1.0, min(mag, 1000.0))
+    size = float(np.ptp(p0[solid.region_nodes("bone")], axis=0).max())
+    mag = float(max(1.0, np.floor(0.03 * size / moved))) if moved > 0 else 1.0   # as in 2-D: ~3 % of the model
     bone = region_triangles(solid, "bone")
     stem = region_triangles(solid, "stem")
     start = section_segments(p0, bone)
