@@ -1,6 +1,7 @@
 """The feedback loop on the 3-D femur (coarse mesh), with the analytic stand-in increments of
 ``test_feedback_mechanics.py``: the run's 3-D history layout and outputs, and a run killed after
-its first committed row and resumed equals the uninterrupted one bit for bit (slow: ≈ 15 s per
+its first committed row and resumed equals the uninterrupted one bit for bit; the shipped case
+cases/global_3d/coarse.toml runs two iterations with its database (slow: ≈ 15 s per
 3-D two-state analysis on this machine)."""
 
 import json
@@ -111,3 +112,30 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
         if name in ("scalars/t_global_s", "scalars/t_local_s"):
             continue
         assert np.asarray(g[name][:]).tobytes() == np.asarray(b.group[name][:]).tobytes(), name
+
+
+@pytest.mark.slow
+def test_shipped_3d_case_runs_with_its_database(tmp_path):
+    """cases/global_3d/coarse.toml, two iterations, increments from the screw database (built
+    into the cache on first use): the interface and the surfaces really move."""
+    from pathlib import Path
+
+    import attrs
+
+    from hipstab.core.case import load_case
+
+    path = Path(__file__).resolve().parents[2] / "cases" / "global_3d" / "coarse.toml"
+    case = load_case(path)
+    case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2))
+    s = run(case, tmp_path / "r", quiet=True, file=str(path))
+    assert s["status"] == "max_iterations" and s["iterations"] == 2, s["reason"]
+    assert [d["plugin"] for d in s["databases"]] == ["screw"]
+    h = History.open(tmp_path / "r" / "history.zarr")
+    coated = np.asarray(h.attrs["site_group"]) >= 0
+    dh = h.site("h")[-1] - h.site("h")[0]
+    assert np.abs(dh[coated]).max() > 1e-4 and not np.any(dh[~coated])
+    f = h.site("f_eff")[-1]
+    assert np.all(np.isfinite(f)) and f[coated].max() <= 3.0 + 1e-12      # tau_cap 3 MPa / 1 MPa
+    met = s["metrics"]
+    assert met["calcar_resorption_mm3"] > 0 and met["resorbed_volume_mm3"]["periosteal"] > 0
+    assert s["clamped_lookups"] == 0
