@@ -5,7 +5,7 @@
   peak − rest at the pairs' bone points, (m, 6) components as ``analysis3d`` gives the
   surfaces.
 - Free-surface moves: each surface's rate × Δt (mm, outward > 0) at its points, 0 at points on
-  the interface (bone side) and on the ``bottom`` support set, smoothed once on the surface
+  the interface (bone side) and at supported points (a fixed DOF), smoothed once on the surface
   (:func:`~hipstab.core.globalmodel.surface3d.smooth_on_surface` over
   :func:`~hipstab.core.globalmodel.surface3d.surface_neighbours`) and the held points reset to
   0; the (k, 3) displacements by :func:`~hipstab.core.globalmodel.surface3d.joint_moves` over
@@ -64,8 +64,9 @@ def interface_stimulus(stimulus, factor: float, geometry, result) -> np.ndarray:
 
 
 def held_points(geometry) -> np.ndarray:
-    """Bone points no free-surface move reaches: the interface's and the ``bottom`` set's."""
-    return np.union1d(geometry.interface.pairs.bone, geometry.load_sets["bottom"])
+    """Points no free-surface move reaches: the interface's bone points and every point with a
+    fixed DOF (the supports, e.g. a supported bottom face)."""
+    return np.union1d(geometry.interface.pairs.bone, np.asarray(geometry.fixed_dofs, np.int64) // 3)
 
 
 def normal_moves(geometry, u_free: dict[str, np.ndarray], dt: float) -> dict[str, np.ndarray]:
