@@ -35,6 +35,10 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
             f"interface   resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}",
             f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}",
         ]
+        cap = m.get("load_capacity_N", {})
+        if cap:
+            lines.append(f"capacity    interface load capacity ∫S_max dA: {cap['initial']:.4g} N "
+                         f"initial → {cap['last']:.4g} N last")
         zones = m.get("bone_volume_change_mm3_by_gruen_zone", {})
         if zones:
             lines.append("Gruen zones bone volume change [mm³]: "
