@@ -27,7 +27,9 @@ from .summary import _final_nodes
 
 EDGES = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
 SIDE_STYLE = {"medial": {"color": "tab:blue", "marker": "o"},
-              "lateral": {"color": "tab:orange", "marker": "s"}}
+              "lateral": {"color": "tab:orange", "marker": "s"},
+              "anterior": {"color": "tab:green", "marker": "^"},    # 3-D quadrants
+              "posterior": {"color": "tab:purple", "marker": "v"}}
 RESORPTION, DEPOSITION = "#d62728", "#1f77b4"
 MAX_CURVES = 12
 """ingrowth.png draws at most this many iterations (evenly spaced, first and last included)."""
@@ -262,7 +264,7 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
 def _by_side(history: History):
     a = history.attrs
     side, s = np.asarray(a["site_side"]), np.asarray(a["site_s"])
-    for name in ("medial", "lateral"):
+    for name in SIDE_STYLE:  # a 2-D model has medial and lateral sites only
         sel = np.flatnonzero(side == name)
         if sel.size:
             yield name, sel[np.argsort(s[sel])], s
