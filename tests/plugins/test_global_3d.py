@@ -116,8 +116,13 @@ def test_two_state_analysis_bends_and_matches_the_axisymmetric_rest_pressure():
     assert abs(p3 / p2 - 1) < 0.03, (p3, p2)
 
 
-def test_feedback_run_refuses_a_3d_case_before_any_work():
+def test_feedback_setup_takes_a_3d_case_and_refuses_a_2d_only_stimulus_before_any_database():
+    """The feedback loop runs 3-D cases (docs/global3d.md); its set-up refuses a stimulus that
+    takes 2-D components only with an InputError naming ``remodeling.stimulus``, before a
+    database is built or a lookup made."""
     from pathlib import Path
+
+    import attrs
 
     from hipstab.core.case import load_case
     from hipstab.core.errors import InputError
@@ -126,8 +131,15 @@ def test_feedback_run_refuses_a_3d_case_before_any_work():
 
     path = Path(__file__).resolve().parents[2] / "cases" / "examples" / "global_3d_quadrants.toml"
     resolved = resolve(load_case(path), str(path))
-    with pytest.raises(InputError, match="feedback loop runs 2-D global models only"):
-        setup(resolved, "direct", build=False)
+    ctx, geometry = setup(resolved, "direct", build=False, increment=lambda *a: None)
+    assert geometry.mesh.dim == 3 and ctx.quality_reference is not None
+    assert len(ctx.quality_reference) == int(geometry.mesh.region_mask("bone").sum())
+
+    def plane_only(e, s, factor=1.0):
+        return factor * np.abs(e[..., 0] + e[..., 1])
+
+    with pytest.raises(InputError, match=r"c\.toml: remodeling\.stimulus: stimulus .*plane_only"):
+        setup(attrs.evolve(resolved, stimulus=plane_only), "database", file="c.toml")
 
 
 def test_analyze_refuses_a_stimulus_of_2d_components_before_solving(monkeypatch):
