@@ -306,7 +306,8 @@ class RunSection:
                                   _grid_step)
     max_time: float = _f(math.inf, "time", "stop at this remodeling time", _positive)
     min_scaled_jacobian: float = _f(0.2, "1", "stop (distortion) when a bone element's scaled "
-                                    "Jacobian falls below this", _fraction)
+                                    "Jacobian falls below this (3-D: below 0.9 × min(its initial "
+                                    "value, this))", _fraction)
     vtu_every: int = _f(1, "", "write the vtu/ series every N iterations (and at the last)", _positive)
     report_times: tuple[float, ...] = _f((), "time", "remodeling times at which summary.json "
                                          "reports the metrics (metrics.at_times)", _times)
