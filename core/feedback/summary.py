@@ -231,13 +231,13 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
                 nodes[surf.nodes] += history.surface(name, "displacement")[last]
         return nodes
     nodes = history.mesh_nodes(last).copy()
-    if moved and history.dim == 3:
-        base = nodes.copy()  # a point two surfaces share has the same row in both: set, not added twice
+    if moved:
+        # a node two surfaces share (a joint) is set, not moved twice: by the last surface
+        # that has it, as the models' move_surfaces does
+        base = nodes.copy()
         for name, surf in geometry0.surfaces.items():
-            nodes[surf.points] = base[surf.points] + history.surface(name, "displacement")[last]
-    elif moved:
-        for name, surf in geometry0.surfaces.items():
-            nodes[surf.nodes] += history.surface(name, "displacement")[last]
+            at = surf.points if history.dim == 3 else surf.nodes
+            nodes[at] = base[at] + history.surface(name, "displacement")[last]
     return nodes
 
 
