@@ -27,39 +27,31 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
     lines = [f"status      {summary['status']}: {summary.get('reason', '')}",
              f"iterations  {summary['iterations']}, remodeling time {summary.get('time', 0.0):.4g} "
              f"{TIME}  ({summary.get('time_unit', '')})"]
-    if m and "resorbed_volume_mm3" in m:  # a 3-D run
-        lines += [
-            f"resorption  calcar {m.get('calcar_resorption_mm3', 0.0):.3g} mm³, lateral upper corner "
-            f"{m.get('lateral_corner_resorption_mm3', 0.0):.3g} mm³; resorbed by surface: "
-            f"{_pair(m['resorbed_volume_mm3'], 'mm³')}; deposited: {_pair(m['deposited_volume_mm3'], 'mm³')}",
-            f"interface   resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}",
-            f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}",
-        ]
-        cap = m.get("load_capacity_N", {})
-        if cap:
-            lines.append(f"capacity    interface load capacity ∫S_max dA: {cap['initial']:.4g} N "
-                         f"initial → {cap['last']:.4g} N last")
-        zones = m.get("bone_volume_change_mm3_by_gruen_zone", {})
-        if zones:
-            lines.append("Gruen zones bone volume change [mm³]: "
-                         + "  ".join(f"{z}: {v:+.3g}" for z, v in zones.items()))
-    elif m:
-        lines += [
-            f"resorption  calcar {m.get('calcar_resorption_mm2', 0.0):.3g} mm², lateral upper corner "
-            f"{m.get('lateral_corner_resorption_mm2', 0.0):.3g} mm²",
-            f"interface   resorbed length: {_pair(m.get('interface_resorbed_length_mm', {}), 'mm')}",
-            f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}",
-        ]
+    if m:
+        three_d = "resorbed_volume_mm3" in m
+        u = "mm³" if three_d else "mm²"
+        k = "mm3" if three_d else "mm2"
+        resorption = (f"resorption  calcar {m.get(f'calcar_resorption_{k}', 0.0):.3g} {u}, lateral upper "
+                      f"corner {m.get(f'lateral_corner_resorption_{k}', 0.0):.3g} {u}")
+        if three_d:
+            resorption += (f"; resorbed by surface: {_pair(m['resorbed_volume_mm3'], 'mm³')}; "
+                           f"deposited: {_pair(m['deposited_volume_mm3'], 'mm³')}")
+            interface = f"interface   resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}"
+        else:
+            interface = f"interface   resorbed length: {_pair(m.get('interface_resorbed_length_mm', {}), 'mm')}"
+        lines += [resorption, interface,
+                  f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}"]
         cap = m.get("load_capacity_N", {})
         if cap:
             lines.append(f"capacity    interface load capacity ∫S_max dA: {cap['initial']:.4g} N "
                          f"initial → {cap['last']:.4g} N last")
         if "remeshes" in m:
             lines.append(f"remeshing   the bone was remeshed {m['remeshes']} times")
-        zones = m.get("bone_area_change_mm2_by_gruen_zone", {})
+        zones = m.get(f"bone_{'volume' if three_d else 'area'}_change_{k}_by_gruen_zone", {})
         if zones:
-            lines.append("Gruen zones bone area change [mm²]: "
-                         + "  ".join(f"{z}: {v:+.2g}" for z, v in zones.items()))
+            lines.append(f"Gruen zones bone {'volume' if three_d else 'area'} change [{u}]: "
+                         + "  ".join(f"{z}: {v:+.3g}" if three_d else f"{z}: {v:+.2g}"
+                                     for z, v in zones.items()))
     c = summary.get("clamped_lookups_detail")
     if c and c.get("lookups"):
         lo, hi = c["grid_MPa"]
