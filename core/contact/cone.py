@@ -42,6 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .condensed import Condensation
+from .mixed import STATS_KEYS, mixed_step
 from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, coulomb_bound, staged_newton
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "OPEN", "STICK", "SLIP"]
@@ -145,11 +146,13 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200,
-               _probe: dict | None = None) -> ConeState:
+               mixed: bool = True, _probe: dict | None = None) -> ConeState:
     """Solve the 3-D frictional contact problem for loads f (3P,) on a condensed geometry.
 
     Parameters as :func:`hipstab.core.contact.solver.solve_contact`; ``z0`` is (m, 2), the
-    friction forces z (the negative of a state's ``force_t``).
+    friction forces z (the negative of a state's ``force_t``). ``mixed``: Newton steps by
+    :func:`~.mixed.mixed_step` (a single-precision LU refined to a double solve's backward
+    error); off: a double LU per step (:func:`~.solver._reduced_step`), the reference.
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
@@ -267,7 +270,8 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         slip = np.column_stack([d[m:2 * m], d[2 * m:]]) - sref.reshape(2, m).T
         sm = np.linalg.norm(slip, axis=1)
         code = np.where(lam <= 0.0, OPEN, np.where(sm <= 10 * tol_gap, STICK, SLIP))
-        timings = {"factorisation_s": 0.0, "contact_s": time.perf_counter() - t0, "newton_steps": it}
+        timings = {"factorisation_s": 0.0, "contact_s": time.perf_counter() - t0, "newton_steps": it,
+                   **({f"steps_{k}": v for k, v in stats.items()} if mixed else {})}
         state = ConeState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
                           area=np.broadcast_to(np.asarray(area, float), (m,)).copy(), converged=ok,
                           reason=reason, iterations=it, timings=timings, rigid=al)
@@ -277,6 +281,11 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         return state
 
     it = 0
+    stats = {k: 0 for k in STATS_KEYS}
+
+    def step(J, C, aux, m=m, blocks=3):
+        return mixed_step(J, C, aux, m, blocks, stats) if mixed else _reduced_step(J, C, aux[1], m, blocks)
+
     rho = (1.0 / diag[:m], 1.0 / dt_pair)
     # elastic predictor: a load applied to a warm start makes every pair slip at first (the
     # pinned solve of an unbalanced load); a Newton step on the slip rows' curved cone then
@@ -284,10 +293,10 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     C, aux = residual(x, *rho)
     if aux[3].any() and not converged(C, *rho):
         Cp, auxp = residual(x, *rho, predictor=True)
-        dx, _ = _reduced_step(jacobian(auxp, *rho), Cp, auxp[1], m, 3)
+        dx, _ = step(jacobian(auxp, *rho), Cp, auxp)
         x = x + dx
         it += 1
     return staged_newton(x, it, residual, jacobian, converged, result, lambda state: state,
                          lambda factor: (factor / diag[:m], factor / dt_pair),
                          lambda s: np.linalg.norm(s, axis=1).max(initial=0.0), m, 3,
-                         max_newton, max_slip)
+                         max_newton, max_slip, step=step)

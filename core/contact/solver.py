@@ -289,7 +289,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
 
 
 def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, slip_size,
-                  m: int, blocks: int, max_newton: int, max_slip: float):
+                  m: int, blocks: int, max_newton: int, max_slip: float, step=None):
     """The globalised semismooth Newton of the 2-D and 3-D solvers, by stages of ρ.
 
     The solution does not depend on ρ, the active-set path does: a stage that stops
@@ -298,7 +298,9 @@ def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, sl
     aux = (slip, closed, stick, slipping, …); ``jacobian(aux, ρn, ρt)``; ``converged(C, ρn,
     ρt)``; ``result(x, reason, ok, it, ρ)`` builds the state; ``fail(state)`` takes a failed
     one (the 2-D solver hands it to the reference solver); ``rho_of(factor)`` → (ρn, ρt);
-    ``slip_size(slip)`` the largest slip (mm); ``it`` Newton steps already taken.
+    ``slip_size(slip)`` the largest slip (mm); ``it`` Newton steps already taken;
+    ``step(J, C, aux, m, blocks)`` → (dx, singular) solves a step (default, and always in
+    2-D: :func:`_reduced_step`; the 3-D solver may pass :class:`.reuse.ReusedStep`).
     """
     capacity = False
     rho = rho_of(1.0)
@@ -311,7 +313,10 @@ def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, sl
             if converged(C, *rho):
                 return result(x, "converged", True, it, rho)
             it += 1
-            dx, singular = _reduced_step(jacobian(aux, *rho), C, aux[1], m, blocks)
+            J = jacobian(aux, *rho)
+            dx, singular = (_reduced_step(J, C, aux[1], m, blocks) if step is None
+                            else step(J, C, aux, m, blocks))
+            del J
             t = 1.0
             while True:
                 xt = x + t * dx

@@ -247,3 +247,38 @@ def test_jacobian_matches_finite_differences_of_the_residual(plug):
         a2 = res(x + sign * h * v, *rho)[1]
         assert all(np.array_equal(a2[i], aux[i]) for i in (1, 2, 3))
     assert np.abs(fd - J @ v).max() < 1e-5 * np.abs(J @ v).max()
+
+
+def _same_state(a, b, scale):
+    assert a.converged and b.converged, (a.reason, b.reason)
+    assert np.array_equal(a.status_code, b.status_code)
+    assert np.abs(a.force_n - b.force_n).max() <= 1e-8 * scale
+    assert np.abs(a.force_t - b.force_t).max() <= 1e-8 * scale
+    assert np.abs(a.pressure - b.pressure).max() <= 1e-8 * a.pressure.max()
+    assert np.abs(a.shear - b.shear).max() <= 1e-8 * a.pressure.max()
+    assert np.abs(a.u - b.u).max() <= 1e-10                  # mm; the tolerance is 1e-7 mm
+    assert a.iterations == b.iterations
+
+
+def test_mixed_and_double_paths_give_the_same_states(plug):
+    system, pairs = plug["system"], plug["pairs"]
+    mu, delta = 0.4, 0.01
+    states = {}
+    for mixed in (True, False):
+        rest = solve_cone(system, np.zeros(plug["solid"].n_dofs), -delta, mu, pairs.area, mixed=mixed)
+        cap = mu * rest.force_n.sum()
+        f = _top_load(plug, 0.5 * cap, 0.2 * cap, 0.2 * cap * plug["R"])
+        peak = solve_cone(system, f, -delta, mu, pairs.area, u_ref=rest.u, lam0=rest.force_n,
+                          z0=-rest.force_t, alpha0=rest.rigid, mixed=mixed)
+        over = solve_cone(system, _top_load(plug, 1.5 * cap, 0.0, 0.0), -delta, mu, pairs.area,
+                          u_ref=rest.u, lam0=rest.force_n, z0=-rest.force_t, alpha0=rest.rigid,
+                          mixed=mixed)
+        states[mixed] = (rest, peak, over)
+    (rest, peak, over), (rest0, peak0, over0) = states[True], states[False]
+    assert rest.timings["steps_single"] > 0 and "steps_single" not in rest0.timings
+    scale = rest0.force_n.max()
+    _same_state(rest, rest0, scale)
+    _same_state(peak, peak0, scale)
+    assert (peak.status == "slip").any() and (peak.status == "stick").any()
+    assert not over.converged and over.reason == over0.reason
+    assert "friction capacity exceeded" in over.reason
