@@ -35,6 +35,24 @@ DENSE_LEAF = 1500
 """Largest leaf interior (DOFs) eliminated densely; larger ones (3-D slabs) by sparse LU."""
 
 
+MIRROR_BLOCK = 256
+"""Rows per block of :func:`_mirror_lower` (a block's transpose stays in cache)."""
+
+
+def _mirror_lower(S: np.ndarray) -> np.ndarray:
+    """S with its strict upper triangle overwritten by the lower one's transpose, in place, by
+    blocks of rows: the values of ``np.tril(S) + np.tril(S, -1).T`` without its three q × q
+    temporaries (≈ 10 % of a 3-D condensation at 54 702 unknowns went to those)."""
+    n = S.shape[0]
+    for a in range(0, n, MIRROR_BLOCK):
+        b = min(a + MIRROR_BLOCK, n)
+        D = S[a:b, a:b]
+        iu = np.triu_indices(b - a, 1)
+        D[iu] = D.T[iu]
+        S[a:b, b:] = S[b:, a:b].T
+    return S
+
+
 def _eliminate(M: np.ndarray, keep: np.ndarray, elim: np.ndarray) -> np.ndarray:
     """M_kk − M_ke M_ee⁻¹ M_ek (dense, M SPD)."""
     if not elim.size:
@@ -47,7 +65,7 @@ def _eliminate(M: np.ndarray, keep: np.ndarray, elim: np.ndarray) -> np.ndarray:
     S = M[np.ix_(keep, keep)]
     # S − Yᵀ Y (= M_ke M_ee⁻¹ M_ek): one rank-e update of the lower triangle, mirrored
     S = sla.blas.dsyrk(-1.0, Y, beta=1.0, c=S, trans=1, lower=1, overwrite_c=1)
-    return np.tril(S) + np.tril(S, -1).T
+    return _mirror_lower(S)
 
 
 def schur_complement(K: sp.csr_matrix, iface: np.ndarray, coord: np.ndarray,
@@ -164,6 +182,6 @@ class SubstructuredBody:
         inv, info = sla.lapack.dpotri(L, lower=1)
         if info:
             raise np.linalg.LinAlgError("interface Schur complement is not positive definite")
-        inv = np.tril(inv) + np.tril(inv, -1).T
+        inv = _mirror_lower(inv)
         Bi = sp.csr_matrix(Bi)
         return np.asarray(Bi @ np.asarray(Bi @ inv).T)          # Bi S⁻¹ Biᵀ, S⁻¹ symmetric

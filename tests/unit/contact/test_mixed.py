@@ -1,7 +1,8 @@
 """The mixed-precision Newton step of the 3-D cone solver (:mod:`hipstab.core.contact.mixed`)
 against the double step it replaces (:func:`~hipstab.core.contact.solver._reduced_step`): the
 same dx to round-off on dense systems with open pairs, and the double path's verdict on
-singular and all-slipping steps (the same contact states by both paths: ``test_cone.py``)."""
+singular and all-slipping steps (the same contact states by both paths: ``test_cone.py``);
+the in-place mirror of :mod:`~hipstab.core.contact.schur` against ``np.tril``."""
 
 import numpy as np
 import pytest
@@ -58,3 +59,11 @@ def test_singular_and_all_slipping_steps_take_the_double_path():
     dx, _ = mixed_step(J, C, all_slip, m, 3, stats)
     assert stats == {"single": 0, "double": 1, "refinements": 0}
     assert np.array_equal(dx, _reduced_step(J, C, aux[1], m, 3)[0])
+
+
+@pytest.mark.parametrize("n", [1, 7, 255, 256, 257, 700])
+def test_mirror_lower_is_the_tril_sum_bit_for_bit(n):
+    from hipstab.core.contact.schur import _mirror_lower
+
+    S = np.random.default_rng(n).standard_normal((n, n))
+    assert np.array_equal(_mirror_lower(S.copy()), np.tril(S) + np.tril(S, -1).T)
