@@ -34,9 +34,25 @@ double LU decides (its own test: 1e-12)."""
 STATS_KEYS = ("single", "double", "refinements")
 
 
-def _solve32(Jaa: np.ndarray, rhs: np.ndarray, stats: dict) -> np.ndarray | None:
-    """J⁻¹ rhs by sgetrf + refinement in double; None when single precision cannot vouch."""
-    J32 = Jaa.astype(np.float32)
+GATHER_ROWS = 512
+"""Rows per block when the reduced J is gathered into single precision (no double copy)."""
+
+
+def _gather32(J: np.ndarray, act: np.ndarray) -> np.ndarray:
+    """J[act][:, act] in single precision, gathered by blocks of rows."""
+    if len(act) == len(J):
+        return J.astype(np.float32)
+    out = np.empty((len(act), len(act)), np.float32)
+    for a in range(0, len(act), GATHER_ROWS):
+        out[a:a + GATHER_ROWS] = J[act[a:a + GATHER_ROWS]][:, act]
+    return out
+
+
+def _solve32(J: np.ndarray, act: np.ndarray, rhs: np.ndarray, stats: dict) -> np.ndarray | None:
+    """x solving J[act][:, act] x = rhs by sgetrf and refinement in double (residuals from
+    the whole J, whose other columns meet zeros); None when single precision cannot vouch."""
+    J32 = _gather32(J, act)
+    scale = float(np.abs(J32).sum(axis=1, dtype=float).max(initial=0.0))
     getrf, getrs = sla.get_lapack_funcs(("getrf", "getrs"), (J32,))
     lu, piv, info = getrf(J32, overwrite_a=True)
     del J32
@@ -45,8 +61,8 @@ def _solve32(Jaa: np.ndarray, rhs: np.ndarray, stats: dict) -> np.ndarray | None
     d = np.abs(np.diag(lu))
     if not d.min(initial=1.0) > PIVOT_RATIO_32 * d.max(initial=1.0):
         return None
-    scale = float(np.abs(Jaa).sum(axis=1).max(initial=0.0))
     bnorm = float(np.abs(rhs).max(initial=0.0))
+    full = np.zeros(len(J))
     x = np.zeros_like(rhs)
     r = rhs
     for _ in range(MAX_REFINE + 1):
@@ -54,7 +70,8 @@ def _solve32(Jaa: np.ndarray, rhs: np.ndarray, stats: dict) -> np.ndarray | None
         if info != 0 or not np.all(np.isfinite(dx32)):
             return None
         x = x + dx32.astype(float)
-        r = rhs - Jaa @ x
+        full[act] = x
+        r = rhs - (J @ full)[act]
         stats["refinements"] += 1
         if np.abs(r).max(initial=0.0) <= BACKWARD_ERROR * (scale * np.abs(x).max(initial=0.0) + bnorm):
             return x
@@ -75,14 +92,13 @@ def mixed_step(J: np.ndarray, C: np.ndarray, aux: tuple, m: int, blocks: int,
     dx[opened] = -C[opened]
     if not act.size:
         return dx, False
-    Jaa = J[np.ix_(act, act)] if o.size else J
     rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened] if o.size else C
     if not (closed.any() and slipping[closed].all()):
-        x = _solve32(Jaa, -rhs, stats)
+        x = _solve32(J, act, -rhs, stats)
         if x is not None:
             stats["single"] += 1
             dx[act] = x
             return dx, False
     stats["double"] += 1
-    dx[act], singular = _newton_step(Jaa, rhs)
+    dx[act], singular = _newton_step(J[np.ix_(act, act)] if o.size else J, rhs)
     return dx, singular
