@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementTetP0
 
-from .solid3d import Solid, facet_points, stiffness
+from .solid3d import Solid, element_boundary_facets, facet_points, stiffness
 
 MOTION_NU = 0.3
 """Poisson ratio of the pseudo-elastic mesh-motion problem."""
@@ -39,10 +39,7 @@ def with_points(solid: Solid, points: np.ndarray) -> Solid:
 def boundary_edge_points(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
     """(n, 3) (end, end, edge point) of the edges of the boundary facets of the elements in
     ``mask`` (all by default), each edge once."""
-    bf = solid.mesh.boundary_facets()
-    if mask is not None:
-        bf = bf[np.asarray(mask, bool)[solid.mesh.f2t[0, bf]]]
-    fp = facet_points(solid, bf)
+    fp = facet_points(solid, element_boundary_facets(solid, mask))
     e = np.vstack([fp[:, [0, 1, 3]], fp[:, [1, 2, 4]], fp[:, [0, 2, 5]]])
     _, first = np.unique(e[:, 2], return_index=True)     # an edge point names its edge
     return e[first]

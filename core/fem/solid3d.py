@@ -229,6 +229,13 @@ def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
     return bf[inset[solid.mesh.facets[:, bf]].all(axis=0)]
 
 
+def element_boundary_facets(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
+    """Boundary facets (indices into ``mesh.facets``) of the elements in ``mask`` (E,) bool,
+    all elements by default (e.g. a region's outer surface: ``solid.region_mask("bone")``)."""
+    bf = solid.mesh.boundary_facets()
+    return bf if mask is None else bf[np.asarray(mask, bool)[solid.mesh.f2t[0, bf]]]
+
+
 def traction_load(solid: Solid, facets: np.ndarray, traction) -> np.ndarray:
     """Consistent nodal forces (3P,) of a traction on boundary facets.
 

@@ -230,9 +230,7 @@ class Global3DModel:
         the block's outer faces).
         """
         solid = geometry.mesh
-        bone = solid.region_mask("bone")
-        bf = solid.mesh.boundary_facets()
-        bf = bf[bone[solid.mesh.f2t[0, bf]]]
+        bf = S.element_boundary_facets(solid, solid.region_mask("bone"))
         bf = bf[~np.isin(bf, np.asarray(geometry.info["interface_facets"]))]
         n = _facet_normals(solid, bf, outward=True)
         c = solid.points[S.facet_points(solid, bf)].mean(axis=1)

@@ -17,8 +17,7 @@ A_IN, B_OUT, L = 5.0, 8.0, 6.0
 def tube():
     solid, _, _ = rod_in_tube(A_IN, B_OUT, (0.0, L), (0.0, L), size=2.0)
     mask = solid.region_mask("tube")
-    bf = solid.mesh.boundary_facets()
-    bf = bf[mask[solid.mesh.f2t[0, bf]]]
+    bf = S.element_boundary_facets(solid, mask)
     c = solid.points[S.facet_points(solid, bf)].mean(axis=1)
     v = solid.points[solid.mesh.facets[:, bf].T]
     n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])

@@ -17,8 +17,7 @@ A_IN, B_OUT, L = 5.0, 8.0, 6.0
 def tube():
     solid, names, _ = rod_in_tube(A_IN, B_OUT, (0.0, L), (0.0, L), size=2.0)
     mask = solid.region_mask("tube")
-    bf = solid.mesh.boundary_facets()
-    bf = bf[mask[solid.mesh.f2t[0, bf]]]
+    bf = S.element_boundary_facets(solid, mask)
     fp = S.facet_points(solid, bf)
     r = np.hypot(*solid.points[fp].mean(axis=1)[:, :2].T)
     outer_f = bf[r > 0.5 * (A_IN + B_OUT)]

@@ -19,9 +19,7 @@ A_IN, B_OUT, L = 5.0, 8.0, 6.0
 
 def _tube_surfaces():
     solid, names, _ = rod_in_tube(A_IN, B_OUT, (0.0, L), (0.0, L), size=2.0)
-    mask = solid.region_mask("tube")
-    bf = solid.mesh.boundary_facets()
-    bf = bf[mask[solid.mesh.f2t[0, bf]]]
+    bf = S.element_boundary_facets(solid, solid.region_mask("tube"))
     c = solid.points[S.facet_points(solid, bf)].mean(axis=1)
     r = np.hypot(c[:, 0], c[:, 1])
     top = c[:, 2] > L - 1e-6
