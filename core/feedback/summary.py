@@ -13,6 +13,7 @@ from hipstab.core.units import time_unit_note
 
 from .clamping import clamped_detail
 from .history import History
+from .loop import surface_points
 
 
 def _rate_K(attrs: dict) -> float:
@@ -33,55 +34,16 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     out: dict[str, Any] = {"status": status, "reason": reason, "iterations": n,
                            "time": float(history.scalar("time")[-1]) if n else 0.0}
     met: dict[str, Any] = {}
-    surfs = geometry0.surfaces
     if n:
         last = n - 1
+        # interface sites resorbed at the end: coated below h_min, or detached
+        resorbed = (((group >= 0) & (history.site("h")[last] < h_min))
+                    | history.site("detached")[last].astype(bool))
         if history.dim == 3:
-            met.update(_metrics_3d(history, geometry0, last, side, h_min, group))
+            met.update(_metrics_3d(history, geometry0, last, side, resorbed))
         else:
-            pos = {k: history.surface(k, "position") for k in surfs}
-            final = {k: pos[k][last] + history.surface(k, "displacement")[last] for k in surfs}
-
-            def lost(name):
-                if name not in surfs:
-                    return 0.0
-                return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
-
-            met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
-            met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
-            h = history.site("h")[last]
-            detached = history.site("detached")[last].astype(bool)
-            x, y = history.site("x")[last], history.site("y")[last]
-            resorbed = ((group >= 0) & (h < h_min)) | detached
-            xy0 = ((history.site("x")[0], history.site("y")[0]) if a.get("slide_ends", False)
-                   else (None, None))
-            lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
-            if geometry0.axisymmetric:  # one interface: report it for both sides
-                one = sum(lengths.values())
-                lengths = {"medial": one, "lateral": one}
-            met["interface_resorbed_length_mm"] = lengths
-            stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
-            y_tip = float(stem_y.min())
-            hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
-            met["periosteal_hump_mm"] = hump
-            mesh = geometry0.mesh
-            bone = mesh.region_mask("bone")
-            el = mesh.elements[bone]
-            n0 = history.mesh_nodes(0)
-            a0 = M.element_areas(n0, el)
-            y_top = float(n0[mesh.region_nodes("bone"), 1].max())
-            zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
-            if history.remeshing:  # other elements at the end: both areas clipped to the zones
-                n1, el1 = final_bone_mesh(history, geometry0, last)
-                z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, geometry0.axisymmetric)
-                z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, geometry0.axisymmetric)
-                change = {z: float(z1[z] - z0[z]) for z in range(1, 8)}
-            else:
-                a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
-                change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
-            met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
-            if history.remeshing:
-                met["remeshes"] = int(history.remeshed_rows().sum())
+            met.update(_metrics_2d(history, geometry0, last, side, s, resorbed,
+                                   a.get("slide_ends", False)))
         area = geometry0.interface.pairs.area
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
@@ -99,12 +61,58 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     return out
 
 
-def _metrics_3d(history: History, geometry0, last: int, side, h_min, group) -> dict[str, Any]:
+def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
+                slide_ends: bool) -> dict[str, Any]:
+    """The 2-D metrics after the last accepted move: calcar and lateral-corner resorption
+    (mm²), resorbed interface length, humps, bone area change by Gruen zone, remeshes."""
+    met: dict[str, Any] = {}
+    surfs = geometry0.surfaces
+    pos = {k: history.surface(k, "position") for k in surfs}
+    final = {k: pos[k][last] + history.surface(k, "displacement")[last] for k in surfs}
+
+    def lost(name):
+        if name not in surfs:
+            return 0.0
+        return M.resorbed_area(pos[name][0], final[name], surfs[name].normals)
+
+    met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
+    met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
+    x, y = history.site("x")[last], history.site("y")[last]
+    xy0 = (history.site("x")[0], history.site("y")[0]) if slide_ends else (None, None)
+    lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
+    if geometry0.axisymmetric:  # one interface: report it for both sides
+        one = sum(lengths.values())
+        lengths = {"medial": one, "lateral": one}
+    met["interface_resorbed_length_mm"] = lengths
+    stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
+    y_tip = float(stem_y.min())
+    hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
+    met["periosteal_hump_mm"] = hump
+    mesh = geometry0.mesh
+    bone = mesh.region_mask("bone")
+    el = mesh.elements[bone]
+    n0 = history.mesh_nodes(0)
+    a0 = M.element_areas(n0, el)
+    y_top = float(n0[mesh.region_nodes("bone"), 1].max())
+    zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, geometry0.axisymmetric)
+    if history.remeshing:  # other elements at the end: both areas clipped to the zones
+        n1, el1 = final_bone_mesh(history, geometry0, last)
+        z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, geometry0.axisymmetric)
+        z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, geometry0.axisymmetric)
+        change = {z: float(z1[z] - z0[z]) for z in range(1, 8)}
+    else:
+        a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
+        change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+    met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
+    if history.remeshing:
+        met["remeshes"] = int(history.remeshed_rows().sum())
+    return met
+
+
+def _metrics_3d(history: History, geometry0, last: int, side, resorbed) -> dict[str, Any]:
     """The 3-D metrics (:func:`metrics3d.summary_metrics`) after the last accepted move."""
     from . import metrics3d
 
-    h = history.site("h")[last]
-    resorbed = ((group >= 0) & (h < h_min)) | history.site("detached")[last].astype(bool)
     return metrics3d.summary_metrics(geometry0, history.mesh_nodes(0), _final_nodes(history, geometry0, last),
                                      side, geometry0.interface.pairs.area, resorbed)
 
@@ -236,7 +244,7 @@ def _final_nodes(history: History, geometry0, last: int) -> np.ndarray:
         # that has it, as the models' move_surfaces does
         base = nodes.copy()
         for name, surf in geometry0.surfaces.items():
-            at = surf.points if history.dim == 3 else surf.nodes
+            at = surface_points(surf)
             nodes[at] = base[at] + history.surface(name, "displacement")[last]
     return nodes
 
