@@ -9,6 +9,7 @@ import numpy as np
 
 from hipstab.core.hookspecs import hookimpl
 
+from . import loop3d
 from .loop import surface_points
 
 
@@ -22,7 +23,7 @@ def iteration_mesh(rec):
     data = {}
     stim = np.full(n, np.nan)
     vel = np.full(n, np.nan)
-    three_d = getattr(g.mesh, "dim", 2) == 3
+    three_d = loop3d.is_3d(g)
     move = np.full((n, 3), np.nan)
     for name, sf in g.surfaces.items():
         idx = surface_points(sf)
