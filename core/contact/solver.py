@@ -300,7 +300,7 @@ def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, sl
     one (the 2-D solver hands it to the reference solver); ``rho_of(factor)`` → (ρn, ρt);
     ``slip_size(slip)`` the largest slip (mm); ``it`` Newton steps already taken;
     ``step(J, C, aux, m, blocks)`` → (dx, singular) solves a step (default, and always in
-    2-D: :func:`_reduced_step`; the 3-D solver may pass :class:`.reuse.ReusedStep`).
+    2-D: :func:`_reduced_step`; the 3-D solver passes :func:`.mixed.mixed_step`).
     """
     capacity = False
     rho = rho_of(1.0)
