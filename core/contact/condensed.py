@@ -32,6 +32,8 @@ from scipy.sparse.csgraph import connected_components
 from ..fem.solve import free_dofs
 from .frontal import Fronts, submatrix
 from .pairs import ContactPairs
+from . import pardiso
+from .pardiso import PardisoBody
 from .schur import SubstructuredBody
 
 LU_MAX_DOFS = 20000
@@ -48,6 +50,8 @@ DISSECTION_LEAF = 50
 side-plate bones grow by 2–10 % from 25 to 200; 50 was the fastest measured for SuperLU; for
 the fronts, 32–50 within the noise on the CalculiX mesh and side-plate A default, 16 and
 above 80 slower)."""
+
+METHODS = ("auto", "frontal", "lu", "substructure", "pardiso")
 
 RIGID_TOL = 1e-9
 """A candidate rigid mode r of a body counts when |K r|∞ ≤ RIGID_TOL · |K|∞ · |r|∞."""
@@ -234,15 +238,21 @@ class Condensation:
         trailing block is S (the reference; no compiled code: ``two_state_analysis(...,
         compiled=False)``); ``"substructure"``: S by nested dissection along
         the body's longest extent in dense blocks (:mod:`.schur`, cost ≈ q² s), for 3-D
-        bodies; ``"auto"`` (default): ``"frontal"`` for a body of at most
-        :data:`LU_MAX_DOFS` DOFs (2-D) or :data:`LU_MAX_DOFS_3D` (3-D), ``"substructure"``
-        above.
+        bodies; ``"pardiso"``: S and the pinned solves by MKL PARDISO (:mod:`.pardiso`; the
+        fastest for 3-D bodies by 10–30×, needs ``pypardiso``); ``"auto"`` (default):
+        ``"frontal"`` for a body of at most :data:`LU_MAX_DOFS` DOFs (2-D) or
+        :data:`LU_MAX_DOFS_3D` (3-D), above ``"pardiso"`` in 3-D where it is available and
+        ``"substructure"`` otherwise.
     """
 
     def __init__(self, K: sp.spmatrix, fixed: np.ndarray, pairs: ContactPairs, nodes: np.ndarray,
                  method: str = "auto"):
-        if method not in ("auto", "frontal", "lu", "substructure"):
-            raise ValueError(f"method must be 'auto', 'frontal', 'lu' or 'substructure', got {method!r}")
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, METHODS))}, got {method!r}")
+        if method == "pardiso" and not pardiso.available():
+            raise ImportError("Condensation(method='pardiso') needs MKL PARDISO (pip install pypardiso)")
+        use_pardiso = method == "pardiso" or (method == "auto" and nodes is not None
+                                              and np.shape(nodes)[1] == 3 and pardiso.available())
         t0 = time.perf_counter()
         K = sp.csr_matrix(K)
         n = K.shape[0]
@@ -273,10 +283,10 @@ class Condensation:
                 return _FrontalBody(Kc, dofs, modes, iface, xyz)
             if method == "lu":
                 return _Body(K, dofs, modes, iface, xyz)
-            # sorted along the body's longest extent
-            return SubstructuredBody(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
-                                     np.flatnonzero(np.isin(dofs, iface)),
-                                     xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))])
+            # sorted along the body's longest extent (the dissection; PARDISO orders its own)
+            body = PardisoBody if use_pardiso else SubstructuredBody
+            return body(Kc, dofs, modes, _pins(modes, ~np.isin(dofs, iface)),
+                        np.flatnonzero(np.isin(dofs, iface)), xyz[:, int(np.argmax(np.ptp(xyz, axis=0)))])
 
         # (two threads, one body each, were measured slower: 1.10× on the CalculiX mesh)
         self.bodies = [body_of(c) for c in range(ncomp)]

@@ -145,6 +145,8 @@ class SubstructuredBody:
 
     Same members as :class:`.condensed._Body` that :class:`.condensed.Condensation` uses:
     ``dofs``, ``modes``, ``pins``, ``n_iface``, ``iface_dofs``, ``solve`` and ``flexibility``.
+    Subclasses change how the pinned stiffness is factorised (:meth:`_factorise`, an object
+    with ``solve``) and condensed (:meth:`_schur`): :class:`.pardiso.PardisoBody`.
     """
 
     def __init__(self, Kb: sp.csr_matrix, dofs: np.ndarray, modes: np.ndarray, pins: np.ndarray,
@@ -160,15 +162,24 @@ class SubstructuredBody:
         il = il[il >= 0]
         self.n_iface = len(il)
         self.iface_dofs = dofs[self.keep[il]]
-        self.lu = _splu_spd(Kp)
-        d = np.abs(self.lu.U.diagonal())
-        if d.size and d.min() <= 1e-12 * d.max():
-            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
+        self.lu = self._factorise(Kp)
         if self.n_iface:
-            S = schur_complement(Kp, il, coord[self.keep])
+            S = self._schur(Kp, il, coord[self.keep])
             self._chol = sla.cho_factor(S, lower=True, check_finite=False)
         else:
             self._chol = None
+
+    @staticmethod
+    def _factorise(Kp: sp.csr_matrix):
+        lu = _splu_spd(Kp)
+        d = np.abs(lu.U.diagonal())
+        if d.size and d.min() <= 1e-12 * d.max():
+            raise ValueError("singular body stiffness: a body is under-supported beyond its rigid modes")
+        return lu
+
+    @staticmethod
+    def _schur(Kp: sp.csr_matrix, il: np.ndarray, coord: np.ndarray) -> np.ndarray:
+        return schur_complement(Kp, il, coord)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K_p⁻¹ rhs on the body (rhs and result over the body's DOFs; pins give 0)."""

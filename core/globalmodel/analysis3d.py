@@ -35,6 +35,7 @@ import numpy as np
 
 from hipstab.core.stimuli import volumetric
 
+from ..contact import pardiso
 from ..contact.condensed import Condensation
 from ..contact.cone import ConeState, solve_cone
 from ..fem import solid3d as S
@@ -135,7 +136,9 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
                             timings=dict(timings))
 
     t1 = time.perf_counter()
-    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points, method="substructure")
+    # MKL PARDISO where it loads, the numpy nested dissection otherwise (same W to round-off)
+    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points,
+                          method="pardiso" if pardiso.available() else "substructure")
     timings["factorisation_s"] = time.perf_counter() - t1
     n = solid.n_dofs
     rest_c = solve_cone(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
+from hipstab.core.contact import pardiso
 from hipstab.core.contact.condensed import Condensation
 from hipstab.core.contact.cone import ConePairs, solve_cone
 from hipstab.core.fem import solid3d as S
@@ -202,12 +203,16 @@ def test_agrees_with_the_axisymmetric_model_of_the_same_cylinder():
     assert abs(w3 / w2 - 1) < 0.05, (w3, w2)
 
 
-def test_substructured_condensation_equals_the_natural_order_lu(plug):
-    """The slab Schur complement (:mod:`hipstab.core.contact.schur`) is the same W, and the
-    same pinned solves, as the trailing block of the natural-order LU."""
+@pytest.mark.parametrize("method", ["substructure", "pardiso"])
+def test_substructured_condensation_equals_the_natural_order_lu(plug, method):
+    """The slab Schur complement (:mod:`hipstab.core.contact.schur`) and PARDISO's
+    (:mod:`hipstab.core.contact.pardiso`) are the same W, and the same pinned solves, as the
+    trailing block of the natural-order LU."""
+    if method == "pardiso" and not pardiso.available():
+        pytest.skip("MKL PARDISO is not installed here")
     lu = plug["system"]
     solid = plug["solid"]
-    sub = Condensation(lu.K, lu.fixed, lu.pairs, solid.points, method="substructure")
+    sub = Condensation(lu.K, lu.fixed, lu.pairs, solid.points, method=method)
     assert sub.k == lu.k == 6
     assert np.allclose(sub.W, lu.W, rtol=0, atol=1e-9 * np.abs(lu.W).max())
     f = _top_load(plug, 100.0, 30.0, 50.0)
