@@ -45,7 +45,7 @@ from .condensed import Condensation
 from .mixed import STATS_KEYS, mixed_step
 from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, coulomb_bound, staged_newton
 
-__all__ = ["ConePairs", "ConeState", "solve_cone", "cone_law", "law_blocks", "OPEN", "STICK", "SLIP"]
+__all__ = ["ConePairs", "ConeState", "solve_cone", "cone_law", "OPEN", "STICK", "SLIP"]
 
 
 def _arr(dtype):
@@ -148,8 +148,8 @@ def cone_law(mu, locked, g, s, y, rho_n, rho_t, predictor=False):
     ``g`` (m,) gaps, ``s`` (m, 2) slips since the reference (mm), ``y`` = [λ; z₁; z₂] (3m,),
     ``locked`` (m, 2) tangential directions without flexibility (their rows are z_i = 0).
     ``predictor``: every closed pair sticks (the elastic predictor). Returns C_n (m,),
-    C_t (m, 2) and aux = (s, closed, stick, slip, ŵ, |w|, b) for :func:`law_blocks` and the
-    Newton driver. Shared by the condensed solver and :mod:`.cone_sparse`.
+    C_t (m, 2) and aux = (s, closed, stick, slip, ŵ, |w|, b) for the Jacobian and the Newton
+    driver.
     """
     m = len(g)
     s = np.where(locked, 0.0, s)
@@ -168,34 +168,6 @@ def cone_law(mu, locked, g, s, y, rho_n, rho_t, predictor=False):
                   z - np.multiply(b[:, None], what, out=np.zeros_like(what), where=slip[:, None]))
     Ct = np.where(locked, np.column_stack([y[m:2 * m], y[2 * m:3 * m]]), Ct)
     return Cn, Ct, (s, closed, stick, slip, what, wn, b)
-
-
-def law_blocks(mu, locked, aux, rho_n, rho_t) -> tuple[np.ndarray, np.ndarray]:
-    """The generalised Jacobian of :func:`cone_law` per pair: (m, 3, 3) blocks ∂C/∂d and
-    ∂C/∂y, rows (C_n, C_t1, C_t2), columns (d_n, d_t1, d_t2) and (λ, z₁, z₂). The condensed
-    Jacobian is ∂C/∂d · ∂d/∂x + ∂C/∂y; the sparse one :mod:`.cone_sparse` assembles."""
-    s, closed, stick, slip, what, wn, b = aux
-    m = len(closed)
-    Gd, Gy = np.zeros((m, 3, 3)), np.zeros((m, 3, 3))
-    Gd[:, 0, 0] = np.where(closed, rho_n, 0.0)
-    Gy[:, 0, 0] = np.where(closed, 0.0, 1.0)
-    ratio = np.where(slip, b / np.where(wn > 0, wn, 1.0), 0.0)
-    for i in range(2):
-        Gd[:, i + 1, i + 1] = np.where(stick, -rho_t, 0.0)
-        Gy[:, i + 1, i + 1] = np.where(stick, 0.0, 1.0)
-        cw = np.multiply(mu, what[:, i], out=np.zeros(m), where=slip)
-        Gy[:, i + 1, 0] -= cw
-        Gd[:, i + 1, 0] += cw * rho_n
-        for j in range(2):
-            c = ratio * ((1.0 if i == j else 0.0) - what[:, i] * what[:, j])
-            Gd[:, i + 1, j + 1] -= c * rho_t
-            Gy[:, i + 1, j + 1] -= c
-    for i in range(2):
-        lk = locked[:, i]
-        Gd[lk, i + 1, :] = 0.0
-        Gy[lk, i + 1, :] = 0.0
-        Gy[lk, i + 1, i + 1] = 1.0
-    return Gd, Gy
 
 
 def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndarray | None = None,
