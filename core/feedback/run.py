@@ -192,7 +192,7 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
 
         out = iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
                                    ctx.sites.h_min, a.side)
-        return {**out, "load_factor": float("nan")}  # λ* has no 3-D solver yet (capacity.py is 2-D)
+        return {**out, "load_factor": _load_factor(ctx, rec, every, last, hint)}
     now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
     out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
                               ctx.sites.group, ctx.sites.h_min, a.side, a.s,

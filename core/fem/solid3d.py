@@ -201,10 +201,17 @@ def facet_quadrature(solid: Solid, facets: np.ndarray):
     Returns (points (F, 6), N (Q, 6), x (F, Q, 3), outward unit normal (F, Q, 3), weights
     w·|J| (F, Q) in mm²).
     """
+    fp, N, x, nrm, jac = _curved_facets(solid, facets, _TRI_X)
+    return fp, N, x, nrm, jac * _TRI_W[None, :]
+
+
+def _curved_facets(solid: Solid, facets: np.ndarray, xi: np.ndarray):
+    """The quadratic facets' map at reference points ``xi`` (Q, 2): (points (F, 6), N (Q, 6),
+    x (F, Q, 3), outward unit normal (F, Q, 3), |J| (F, Q))."""
     facets = np.asarray(facets)
     fp = facet_points(solid, facets)
     X = solid.points[fp]                                           # (F, 6, 3)
-    N, dN = _t6(_TRI_X)
+    N, dN = _t6(xi)
     x = np.einsum("qa,fai->fqi", N, X)
     J = np.einsum("qak,fai->fqik", dN, X)                           # (F, Q, 3, 2)
     nrm = np.cross(J[..., 0], J[..., 1])
@@ -219,7 +226,12 @@ def facet_quadrature(solid: Solid, facets: np.ndarray):
     flat = np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0])
     out = np.einsum("fi,fi->f", flat, X[:, 0] - opposite) < 0
     nrm[out] *= -1
-    return fp, N, x, nrm, jac * _TRI_W[None, :]
+    return fp, N, x, nrm, jac
+
+
+_T6_NODES = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
+"""Reference coordinates of the quadratic triangle's nodes, in :func:`facet_points` order."""
+
 
 def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
     """Boundary facets (indices into ``mesh.facets``) whose three vertices are all in ``points``."""
@@ -357,19 +369,31 @@ def patch_traction(solid: Solid, facets: np.ndarray, force: np.ndarray) -> np.nd
         return acc / wsum.reshape((-1,) + (1,) * len(tail))
 
 
-def point_normals(solid: Solid, facets: np.ndarray) -> np.ndarray:
-    """(P, 3) outward unit normals at the points of boundary ``facets`` (area-weighted mean of
-    the flat facets' normals; zero rows at other points)."""
+def point_normals(solid: Solid, facets: np.ndarray, curved: bool = False) -> np.ndarray:
+    """(P, 3) outward unit normals at the points of boundary ``facets``: the area-weighted mean
+    of the facets' normals at each point; zero rows at other points.
+
+    ``curved=False``: the flat vertex triangles' normals (robust on a moved surface, whose
+    edge points follow a smoothed field). ``curved=True``: at each of a quadratic facet's six
+    points the curved facet's normal there, weighted by the facets' areas — for a surface as
+    meshed, whose P2 points lie on it: the surface's normal to O(h²). A flat triangle on a
+    cylinder of radius r whose vertices differ in height tilts out of the cross-section by
+    about its chord's sagitta over its height (axial components up to 0.16 on the coarse 3-D
+    canal, which an axial slide of node-to-node pairs reads as a normal gap: a wedge)."""
     facets = np.asarray(facets)
-    v = solid.mesh.facets[:, facets].T
-    P = solid.points
-    nrm = np.cross(P[v[:, 1]] - P[v[:, 0]], P[v[:, 2]] - P[v[:, 0]])      # length = 2 × area
-    elem = solid.mesh.f2t[0, facets]
-    centre = P[solid.tets[elem, :4]].mean(axis=1)
-    flip = np.einsum("ij,ij->i", nrm, P[v[:, 0]] - centre) < 0           # point away from the element
-    nrm[flip] *= -1
-    fp = facet_points(solid, facets)
     acc = np.zeros((solid.n_points, 3))
-    np.add.at(acc, fp.ravel(), np.repeat(nrm, 6, axis=0))
+    if curved:
+        fp, _, _, nrm, _ = _curved_facets(solid, facets, _T6_NODES)    # (F, 6, 3)
+        area = _curved_facets(solid, facets, _TRI_X)[4] @ _TRI_W       # (F,)
+        np.add.at(acc, fp.ravel(), (nrm * area[:, None, None]).reshape(-1, 3))
+    else:
+        v = solid.mesh.facets[:, facets].T
+        P = solid.points
+        nrm = np.cross(P[v[:, 1]] - P[v[:, 0]], P[v[:, 2]] - P[v[:, 0]])      # length = 2 × area
+        elem = solid.mesh.f2t[0, facets]
+        centre = P[solid.tets[elem, :4]].mean(axis=1)
+        flip = np.einsum("ij,ij->i", nrm, P[v[:, 0]] - centre) < 0           # point away from the element
+        nrm[flip] *= -1
+        np.add.at(acc, facet_points(solid, facets).ravel(), np.repeat(nrm, 6, axis=0))
     ln = np.linalg.norm(acc, axis=1)
     return np.where(ln[:, None] > 0, acc / np.where(ln > 0, ln, 1.0)[:, None], 0.0)

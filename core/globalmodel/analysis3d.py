@@ -87,6 +87,13 @@ def _state(geometry: GlobalGeometry, c: ConeState, E, nu, facets) -> StateResult
                          sigma_n=np.einsum("mi,mij,mj->m", n, sb, n), stress=sig, strain=eps)
 
 
+def condense_3d(geometry: GlobalGeometry, K) -> Condensation:
+    """The stiffness ``K`` of a 3-D geometry condensed onto its interface pairs: by MKL PARDISO
+    where it loads, by the numpy nested dissection otherwise (the same W to round-off)."""
+    return Condensation(K, geometry.fixed_dofs, geometry.interface.pairs, geometry.mesh.points,
+                        method="pardiso" if pardiso.available() else "substructure")
+
+
 def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                           max_slip: float = 1.0, stimulus_factor: float = 1.0,
                           stimulus: Callable[..., np.ndarray] = volumetric,
@@ -136,9 +143,7 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
                             timings=dict(timings))
 
     t1 = time.perf_counter()
-    # MKL PARDISO where it loads, the numpy nested dissection otherwise (same W to round-off)
-    system = Condensation(K, geometry.fixed_dofs, pairs, solid.points,
-                          method="pardiso" if pardiso.available() else "substructure")
+    system = condense_3d(geometry, K)
     timings["factorisation_s"] = time.perf_counter() - t1
     n = solid.n_dofs
     rest_c = solve_cone(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)

@@ -129,6 +129,10 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     state's: the same problem, a closer starting point. Returns ``{"factor": λ*,
     "analyses": n, "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
     """
+    if getattr(geometry.mesh, "dim", 2) == 3:
+        return _load_capacity_factor_3d(geometry, f_eff, interference, loads, max_slip=max_slip,
+                                        known_one=known_one, lam_max=lam_max, rtol=rtol, warm=warm,
+                                        hint=hint)
     from ..contact.condensed import Condensation
     from ..contact.solver import solve_contact
     from ..fem.assembly import stiffness
@@ -181,6 +185,45 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
             if not cur.converged:
                 cur = solve_contact(system, lam * f, g0, mu, pairs.area, **kw)
         return bool(carry(lam, cur))
+
+    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
+    return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
+
+
+def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, known_one,
+                             lam_max, rtol, warm, hint) -> dict:
+    """λ* of a 3-D geometry: the same bracketing, each trial the peak state of the isotropic-cone
+    solver (:func:`~hipstab.core.contact.cone.solve_cone`) from the rest state on one
+    condensation (:func:`~.analysis3d.condense_3d`); the slip is the tangent-plane magnitude.
+    ``warm`` starts a trial from the forces of the largest λ carried so far. A trial the solver
+    does not solve counts as not carried (there is no load continuation in 3-D)."""
+    from ..contact.cone import solve_cone
+    from ..fem import solid3d as S
+    from .analysis3d import condense_3d
+
+    m = len(geometry.interface)
+    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    f = np.asarray(loads, float).ravel()
+    E, nu = geometry.element_materials()
+    pairs = geometry.interface.pairs
+    system = condense_3d(geometry, S.stiffness(geometry.mesh, E, nu))
+    rest = solve_cone(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
+    if not rest.converged:
+        return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
+    _, T1, T2 = pairs.operators(len(f))
+    best = {"lam": 0.0, "state": rest}
+
+    def ok(lam: float) -> bool:
+        start = best["state"] if warm else rest
+        cur = solve_cone(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
+                         z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
+        du = cur.u - rest.u
+        slip = float(np.hypot(T1 @ du, T2 @ du).max(initial=0.0))
+        carried = bool(cur.converged and slip <= max_slip)
+        if carried and lam > best["lam"]:
+            best.update(lam=lam, state=cur)
+        return carried
 
     lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
     return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}

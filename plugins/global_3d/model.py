@@ -160,7 +160,7 @@ class Global3DModel:
         on[np.unique(S.facet_points(solid, sf))] = True
         keep = on[stem_p]
         bone_p, stem_p = bone_p[keep], stem_p[keep]
-        normal = S.point_normals(solid, sf)[stem_p]              # stem outward = stem → bone
+        normal = S.point_normals(solid, sf, curved=True)[stem_p]  # stem outward = stem → bone
         _, lumped = S.facet_area_weights(solid, bf)
         pairs = ConePairs.from_normals(bone_p, stem_p, normal, lumped[bone_p], axis=(0.0, 0.0, 1.0))
         xyz = P[bone_p]

@@ -95,3 +95,21 @@ def test_facet_normals_point_out_of_the_body_divergence_theorem():
     _, _, x, n, w = S.facet_quadrature(solid, facets)
     flux = np.einsum("fqi,fqi,fq->", x, n, w) / 3.0
     assert flux == pytest.approx(element_volumes(solid)[bone].sum(), rel=1e-9)
+
+
+def test_curved_point_normals_are_the_cylinders_where_flat_ones_tilt(tube):
+    """On the tube's outer cylinder r = B_OUT the curved (P2) point normals are radial to
+    O(h²) (measured 7e-5), while the flat vertex triangles' tilt by their chords' sagitta over
+    their height (measured 0.064)."""
+    solid = tube[0]
+    P = solid.points
+    on = np.flatnonzero(np.abs(np.hypot(P[:, 0], P[:, 1]) - B_OUT) < 1e-6)
+    fac = S.boundary_facets(solid, on)
+    fp = np.unique(S.facet_points(solid, fac))
+    radial = np.column_stack([P[fp, 0], P[fp, 1], 0 * fp]) / B_OUT
+    err = {}
+    for curved in (True, False):
+        n = S.point_normals(solid, fac, curved=curved)[fp]
+        assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+        err[curved] = np.linalg.norm(n - radial, axis=1).max()
+    assert err[True] < 1e-3 and err[False] > 20 * err[True], err

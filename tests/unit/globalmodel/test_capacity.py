@@ -101,3 +101,28 @@ def test_warm_trials_that_newton_fails_go_along_the_load_path_first(monkeypatch)
     forced, seen_forced = run(True)
     assert seen_forced["forced"] == 1 and seen_forced["fallback"] == seen_plain["fallback"]
     assert forced == pytest.approx(plain, rel=0.002)
+
+
+def test_3d_pushout_capacity_is_the_coulomb_limit():
+    """3-D femur without taper or calcar cut, ν = 0, pushed axially: at λ* the carried load is
+    μ Σ λ of the loaded state (the closed pairs slip, on the cone's edge), within 2 % of the rest state's
+    μ Σ λ_rest (the axial push hardly changes the normal forces), and λ* · 1.05 finds no
+    equilibrium. (The bracket starts at 0.9 of the rest state's limit: fewer trials; any start
+    gives a λ* within the same tolerance.)"""
+    from hipstab.plugins.global_3d.model import Global3DModel
+
+    model = Global3DModel(taper=0.0, calcar_drop=0.0)
+    geo = model.build("coarse", Material(200000.0, 0.0), {"around": 8, "along": 6})
+    geo = attrs.evolve(geo, materials={"bone": Material(18000.0, 0.0), "stem": Material(200000.0, 0.0)})
+    loads = model.loads(geo, moment_Nmm=0.0, axial_N=1000.0)
+    rest = two_state_analysis(geo, MU, DELTA, loads).rest
+    discrete = MU * float(rest.contact.force_n.sum())
+    cap = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.01, known_one=True, hint=0.9 * discrete / 1000.0)
+    F = cap["factor"] * 1000.0
+    at = two_state_analysis(geo, MU, DELTA, cap["factor"] * loads)
+    assert at.equilibrium, at.reason
+    assert abs(MU * at.peak.contact.force_n.sum() / F - 1.0) < 0.01
+    closed = at.peak.contact.status != "open"
+    assert np.mean(at.peak.contact.status[closed] == "slip") > 0.95
+    assert abs(F / discrete - 1.0) < 0.02, (F, discrete)
+    assert not two_state_analysis(geo, MU, DELTA, cap["factor"] * 1.05 * loads).equilibrium
