@@ -29,6 +29,7 @@ that side (the calcar cut) to the stem tip.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -39,6 +40,7 @@ from hipstab.core.contact.cone import ConePairs
 from hipstab.core.fem import solid3d as S
 from hipstab.core.fem.gmsh3d import gmsh_model, read_tet10
 from hipstab.core.fem.material import BONE, Material
+from hipstab.core.fem.quality3d import scaled_jacobian3d
 from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
 from hipstab.core.fem.motion3d import move_points
 from hipstab.core.globalmodel.surface3d import Surface3D, make_surface3d, renormalised
@@ -68,6 +70,12 @@ the coarse mesh (straight-sided, the same tetrahedra reach 0.151), and stays 0.1
 default one (its straight-sided worst); docs/global3d.md has the numbers and the alternatives
 tried."""
 QUADRANTS = ("lateral", "anterior", "medial", "posterior")
+
+
+class MeshWarning(UserWarning):
+    """A built 3-D mesh with inverted quadratic tetrahedra (gmsh's curved edge points fold
+    thin elements at the curved canal on coarse counts; the build warns, names the counts
+    and records ``info["inverted_elements"]``; docs/global3d.md)."""
 
 
 @attrs.frozen
@@ -149,6 +157,13 @@ class Global3DModel:
             options, optimize = HIGH_ORDER[self.high_order]
             solid, names, pp = read_tet10(femur_volumes(d, size, size_i, options=options, optimize=optimize),
                                           detach=["bone"])
+        q = scaled_jacobian3d(solid)
+        inverted = int((q <= 0).sum())
+        if inverted:
+            warnings.warn(f"global_3d: {inverted} of the {len(q)} quadratic tetrahedra are inverted "
+                          f"(worst scaled Jacobian {q.min():.3f}) with around={p['around']}, "
+                          f"along={p['along']}, high_order={self.high_order!r}: use more elements "
+                          "or [global.params] high_order = \"elastic\"", MeshWarning, stacklevel=2)
         P = solid.points
         bone_p, stem_p = pp[:, 0], pp[:, 1]
         # the lateral (canal) surface only: facets whose normal is not along the axis
@@ -190,7 +205,8 @@ class Global3DModel:
         info = {"elements": {"bone": int(solid.region_mask("bone").sum()),
                              "stem": int(solid.region_mask("stem").sum()), "interface": len(pairs)},
                 "dofs": solid.n_dofs, "mesh_level": mesh_level, "element_size_mm": size,
-                "interface_size_mm": size_i, "interface_facets": bf, **self.metadata()}
+                "interface_size_mm": size_i, "interface_facets": bf, "inverted_elements": inverted,
+                "worst_scaled_jacobian": float(q.min(initial=1.0)), **self.metadata()}
         g = GlobalGeometry(mesh=solid, axisymmetric=False, materials={"bone": BONE, "stem": implant},
                            interface=itf, surfaces={}, fixed_dofs=np.unique(fixed),
                            load_sets=sets, info=info)

@@ -165,3 +165,15 @@ def test_analyze_refuses_a_stimulus_of_2d_components_before_solving(monkeypatch)
     with pytest.raises(InputError, match=r"remodeling\.stimulus: stimulus .*plane_only takes 2-D strain"):
         case_analysis.analyze_case(load_case(path), str(path))
     assert not solved
+
+
+def test_a_mesh_with_inverted_quadratic_elements_warns_with_its_counts(femur):
+    """8 around, 6 along: gmsh's curved edge points invert 37 tetrahedra (worst scaled Jacobian
+    −1.1); the build names the counts and the remedy, and records them in its info. The
+    shipped coarse and default meshes have none."""
+    from hipstab.plugins.global_3d.model import MeshWarning
+
+    with pytest.warns(MeshWarning, match=r"37 of .* inverted .* around=8, along=6, high_order='none'.*elastic"):
+        g = Global3DModel().build("coarse", M["titanium"], {"around": 8, "along": 6})
+    assert g.info["inverted_elements"] == 37 and g.info["worst_scaled_jacobian"] < -1.0
+    assert femur[1].info["inverted_elements"] == 0

@@ -1,8 +1,10 @@
 """The feedback loop on the 3-D femur (coarse mesh), with the analytic stand-in increments of
 ``test_feedback_mechanics.py``: the run's 3-D history layout and outputs, and a run killed after
-its first committed row and resumed equals the uninterrupted one bit for bit; the shipped case
-cases/global_3d/coarse.toml runs two iterations with its database (slow: ≈ 15 s per
-3-D two-state analysis on this machine)."""
+its first committed row and resumed equals the uninterrupted one bit for bit (killed as
+iteration 2's global analysis starts: fewer 3-D analyses than a kill in its increments); the shipped case cases/global_3d/coarse.toml
+runs two iterations with its database (slow: ≈ 10 s per 3-D two-state analysis here). λ* is
+off in both (``capacity_every = -1``): its 3-D bisection is tested in
+tests/unit/globalmodel/test_capacity.py."""
 
 import json
 
@@ -13,7 +15,6 @@ import pytest
 from hipstab.core.case import loads
 from hipstab.core.feedback import resume, run
 from hipstab.core.feedback.history import History
-from hipstab.core.hookspecs import hookimpl
 
 CASE = """
 title = "3-D femur, stand-in increments"
@@ -39,6 +40,7 @@ to = 1.0
 model = "smooth"
 [run]
 max_iterations = {n}
+capacity_every = -1
 """
 
 
@@ -51,30 +53,13 @@ class Killed(Exception):
     pass
 
 
-def killing_after(n_calls, counter):
-    def inc(*args):
-        counter["n"] += 1
-        if counter["n"] > n_calls:
-            raise Killed()
-        return grow_or_resorb(*args)
-
-    return inc
-
-
 @pytest.mark.slow
 def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
     import hipstab.core.feedback.history as history_module
 
     monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 1)
     case = loads(CASE.format(n=2))
-    calls, after = {"n": 0}, []
-
-    class Count:  # the increment calls made up to each iteration's end
-        @hookimpl
-        def hipstab_iteration(self, state):
-            after.append(calls["n"])
-
-    s = run(case, tmp_path / "full", increment=killing_after(10**9, calls), quiet=True, observers=[Count()])
+    s = run(case, tmp_path / "full", increment=grow_or_resorb, quiet=True)
     assert s["status"] == "max_iterations" and s["iterations"] == 2, s["reason"]
     a = History.open(tmp_path / "full" / "history.zarr")
     g = a.group
@@ -100,9 +85,22 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
     assert "scaled_jacobian" in vtu.cell_data
     assert (tmp_path / "full" / "outline.png").stat().st_size > 10_000
 
-    # killed after the first row, resumed: the same history bit for bit
-    with pytest.raises(Killed):   # in iteration 2's first increment
-        run(case, tmp_path / "killed", increment=killing_after(after[0], {"n": 0}), quiet=True)
+    # killed after the first row, as iteration 2's global analysis starts; resumed: the same
+    # history bit for bit
+    import hipstab.core.globalmodel.analysis3d as analysis3d
+
+    real, analyses = analysis3d.two_state_analysis_3d, []
+
+    def killed_second(*args, **kw):
+        analyses.append(1)
+        if len(analyses) > 1:
+            raise Killed()
+        return real(*args, **kw)
+
+    monkeypatch.setattr(analysis3d, "two_state_analysis_3d", killed_second)
+    with pytest.raises(Killed):
+        run(case, tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+    monkeypatch.setattr(analysis3d, "two_state_analysis_3d", real)
     part = History.open(tmp_path / "killed" / "history.zarr")
     assert part.n_committed == 1
     resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)
@@ -126,7 +124,8 @@ def test_shipped_3d_case_runs_with_its_database(tmp_path):
 
     path = Path(__file__).resolve().parents[2] / "cases" / "global_3d" / "coarse.toml"
     case = load_case(path)
-    case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2))
+    # λ* off: its bisection (≈ 13 two-state peaks) is tested in test_capacity.py
+    case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2, capacity_every=-1))
     s = run(case, tmp_path / "r", quiet=True, file=str(path))
     assert s["status"] == "max_iterations" and s["iterations"] == 2, s["reason"]
     assert [d["plugin"] for d in s["databases"]] == ["screw"]

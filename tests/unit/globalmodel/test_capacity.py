@@ -111,8 +111,8 @@ def test_3d_pushout_capacity_is_the_coulomb_limit():
     gives a λ* within the same tolerance.)"""
     from hipstab.plugins.global_3d.model import Global3DModel
 
-    model = Global3DModel(taper=0.0, calcar_drop=0.0)
-    geo = model.build("coarse", Material(200000.0, 0.0), {"around": 8, "along": 6})
+    model = Global3DModel(taper=0.0, calcar_drop=0.0, high_order="elastic")   # none: inverted
+    geo = model.build("coarse", Material(200000.0, 0.0), {"around": 8, "along": 8})
     geo = attrs.evolve(geo, materials={"bone": Material(18000.0, 0.0), "stem": Material(200000.0, 0.0)})
     loads = model.loads(geo, moment_Nmm=0.0, axial_N=1000.0)
     rest = two_state_analysis(geo, MU, DELTA, loads).rest
