@@ -57,10 +57,12 @@ LOCAL_TRAJECTORY_UNITS = {"t": TIME, "h_b": "mm", "h_m": "mm"}
 """Units of the columns of ``hipstab local run``'s trajectory.csv."""
 
 INTERFACE_COLUMNS = {
-    "side": ("", "medial (x < 0) or lateral (x > 0); axisymmetric: both"),
+    "side": ("", "medial (x < 0) or lateral (x > 0); axisymmetric: both; 3-D: the quadrant "
+             "(medial, lateral, anterior, posterior)"),
     "s": ("1", "arc-length fraction of the interface from its proximal end"),
     "x": ("mm", "bone node x (axisymmetric: r)"),
-    "y": ("mm", "bone node y (axisymmetric: z), proximal up"),
+    "y": ("mm", "bone node y (axisymmetric: z), proximal up; 3-D: y, anterior +"),
+    "z": ("mm", "3-D only: bone node z along the bone axis, proximal up"),
     "status": ("", "peak-state contact status: stick | slip | open"),
     "pressure_rest": ("MPa", "contact pressure, rest state (interference only), > 0 = compression"),
     "pressure_peak": ("MPa", "contact pressure, peak state (interference + load)"),

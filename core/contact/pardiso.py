@@ -13,9 +13,10 @@ the 3-D femur (2 threads, unloaded, 2026-12-22): at 54 702 unknowns the two bodi
 interface DOFs each) in 2.8 s each against 89.5 s for the whole substructured condensation;
 the same S to 4e-15 (relative, max norm); at 17 436 unknowns 0.23 and 0.29 s against 4.3 s.
 
-:func:`available` says whether the library loads; :class:`.condensed.Condensation`'s
-``method="auto"`` takes this path for 3-D bodies when it does and the nested dissection
-otherwise, so a machine without MKL (not x86-64) still runs, more slowly.
+:func:`available` says whether the library loads (and ``HIPSTAB_PARDISO=0`` is not set);
+:class:`.condensed.Condensation`'s ``method="auto"`` and the 3-D analysis take this path for 3-D
+bodies when it does and the nested dissection otherwise, so a machine without MKL (not
+x86-64) still runs, more slowly.
 
 Reproducibility: MKL's conditional numerical reproducibility mode is asked for
 (``MKL_CBWR=COMPATIBLE`` unless set) before the library loads, so the same input gives the same
@@ -63,8 +64,9 @@ def _library():
 
 
 def available() -> bool:
-    """Whether MKL PARDISO can be called here."""
-    return _library() is not None
+    """Whether MKL PARDISO can be called here (``HIPSTAB_PARDISO=0`` in the environment says
+    no: the numpy path, e.g. to compare the two)."""
+    return os.environ.get("HIPSTAB_PARDISO", "1") != "0" and _library() is not None
 
 
 class _Pardiso:

@@ -35,21 +35,20 @@ def _jsonable(v):
 
 def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
                       s_max: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """The columns of interface.csv (:data:`COLUMNS`) as arrays, one entry per node pair.
+    """The columns of interface.csv (:data:`COLUMNS`, and ``z`` after ``y`` for a 3-D
+    geometry, whose x, y, z are the bone point's coordinates) as arrays, one per node pair.
 
     Units and meanings: :data:`hipstab.core.units.INTERFACE_COLUMNS`.
     """
     itf = geometry.interface
     m = len(itf)
-    xy = geometry.mesh.nodes[itf.pairs.bone]
-    if xy.shape[1] == 3:  # 3-D: x and the axial coordinate z (the 2-D models' y)
-        xy = xy[:, [0, 2]]
+    xy = geometry.mesh.nodes[itf.pairs.bone]      # 3-D: x, y, z (a ``z`` column after ``y``)
     s_max = np.full(m, np.nan) if s_max is None else np.asarray(s_max, float)
     peak, rest = result.peak, result.rest
     status = peak.status if peak is not None else (rest.status if rest is not None else np.full(m, "none"))
     return {
         "side": np.asarray(itf.side), "s": np.asarray(itf.s), "x": xy[:, 0], "y": xy[:, 1],
-        "status": np.asarray(status),
+        **({"z": xy[:, 2]} if xy.shape[1] == 3 else {}), "status": np.asarray(status),
         "pressure_rest": _col(rest, "pressure", m), "pressure_peak": _col(peak, "pressure", m),
         "shear_peak": _col(peak, "shear", m), "slip": _col(peak, "slip", m),
         "micromotion": np.asarray(result.micromotion), "sigma_t": _col(peak, "sigma_t", m),
@@ -78,13 +77,14 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
         else:
             draw(png, data)
     cols = interface_columns(result, geometry, s_max)
+    names = [c for c in (*COLUMNS[:4], "z", *COLUMNS[4:]) if c in cols]
     m = len(geometry.interface)
     paths = {"csv": out / "interface.csv", "json": out / "analysis.json"}
     with open(paths["csv"], "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(COLUMNS)
+        w.writerow(names)
         for i in range(m):
-            w.writerow([cols[c][i] if isinstance(cols[c][i], str) else f"{float(cols[c][i]):.10g}" for c in COLUMNS])
+            w.writerow([cols[c][i] if isinstance(cols[c][i], str) else f"{float(cols[c][i]):.10g}" for c in names])
     summary = {"equilibrium": bool(result.equilibrium), "reason": result.reason,
                "interface_csv_columns": {k: {"unit": u, "meaning": d}
                                          for k, (u, d) in INTERFACE_COLUMNS.items()},

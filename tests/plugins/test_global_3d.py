@@ -177,3 +177,25 @@ def test_a_mesh_with_inverted_quadratic_elements_warns_with_its_counts(femur):
         g = Global3DModel().build("coarse", M["titanium"], {"around": 8, "along": 6})
     assert g.info["inverted_elements"] == 37 and g.info["worst_scaled_jacobian"] < -1.0
     assert femur[1].info["inverted_elements"] == 0
+
+
+def test_interface_csv_of_a_3d_geometry_has_x_y_z(femur, tmp_path):
+    """interface.csv of a 3-D analysis: the bone points' x, y and z (a ``z`` column after
+    ``y``), the quadrant as side; a failed state writes NaN columns, not nothing."""
+    import csv
+
+    from hipstab.core.globalmodel.analysis import GlobalResult
+    from hipstab.core.globalmodel.report import write_analysis
+
+    m, g = femur
+    k = len(g.interface)
+    nan = np.full(k, np.nan)
+    res = GlobalResult(equilibrium=False, reason="rest state: test", rest=None, peak=None,
+                       micromotion=nan, sigma_x=nan, sigma_y=nan, stimulus={}, f_eff=np.ones(k),
+                       interference=np.full(k, 0.01), timings={})
+    paths = write_analysis(res, g, tmp_path, plot=False, vtu=False)
+    rows = list(csv.DictReader(open(paths["csv"])))
+    assert list(rows[0])[:6] == ["side", "s", "x", "y", "z", "status"] and len(rows) == k
+    xyz = np.array([[float(r[c]) for c in "xyz"] for r in rows])
+    assert np.allclose(xyz, g.mesh.points[g.interface.pairs.bone], atol=1e-8)
+    assert {r["side"] for r in rows} == {"medial", "lateral", "anterior", "posterior"}
