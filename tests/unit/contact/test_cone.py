@@ -102,6 +102,7 @@ def _top_load(plug, Fz, Fx, Mz):
 
 def check_cone_law(state, mu, tol_gap=1e-6):
     p, tau, gap = state.force_n, state.force_t, state.gap
+    mu = np.broadcast_to(np.asarray(mu, float), p.shape)      # a scalar or one per pair
     tmag = np.linalg.norm(tau, axis=1)
     smag = state.slip_magnitude
     assert np.all(gap >= -tol_gap)                                # no penetration
@@ -112,7 +113,7 @@ def check_cone_law(state, mu, tol_gap=1e-6):
     assert np.all(smag[stick] <= 1e-5)
     # slipping pairs: on the cone (to the solver tolerance) and opposing the slip
     big = slip & (smag > 1e-5)
-    assert np.allclose(tmag[big], mu * p[big], rtol=2e-3, atol=1e-3 * p.max())
+    assert np.allclose(tmag[big], mu[big] * p[big], rtol=2e-3, atol=1e-3 * p.max())
     cos = np.einsum("ij,ij->i", tau[big], state.slip[big]) / np.maximum(tmag[big] * smag[big], 1e-300)
     assert np.all(cos[tmag[big] > 1e-3 * p.max()] < -0.99)
 
