@@ -296,7 +296,12 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         dx, _ = step(jacobian(auxp, *rho), Cp, auxp)
         x = x + dx
         it += 1
-    return staged_newton(x, it, residual, jacobian, converged, result, lambda state: state,
+    def fail(state):  # a state the Newton does not solve: the augmented Lagrangian decides
+        from .cone_al import fallback
+        return fallback(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, max_slip, tol_gap,
+                        tol_force, state)
+
+    return staged_newton(x, it, residual, jacobian, converged, result, fail,
                          lambda factor: (factor / diag[:m], factor / dt_pair),
                          lambda s: np.linalg.norm(s, axis=1).max(initial=0.0), m, 3,
                          max_newton, max_slip, step=step)
