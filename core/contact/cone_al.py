@@ -60,12 +60,23 @@ import numpy as np
 
 from .condensed import Condensation
 from .cone import OPEN, SLIP, STICK, ConeState
-from .solver import _newton_step
+from .mixed import STATS_KEYS, mixed_step
 from .uzawa import STALL_TOL
 
 __all__ = ["solve_cone_al", "fallback", "POLYGON"]
 
 POLYGON = 16
+FALLBACK_RHO_FACTORS = (1.0, 0.1)
+"""ρ of :func:`fallback`'s stages, as multiples of the mean bone-point stiffness diagonal (1.0:
+the 2-D choice, ≈ 4/W_nn on the plug): the next stage when one neither converges nor gives a
+verdict (the smaller ρ regularises the inner problem more, whose Newton stalls less, and needs
+more outer steps)."""
+FALLBACK_RESTART = False
+"""Whether :func:`fallback` restarts the multipliers from the predictor (``restart``)."""
+FALLBACK_MAX_OUTER = 300
+"""Outer steps :func:`fallback` allows (the 2-D reference: 600). On the plug scan every state
+the fallback solved took ≤ 190; an undecided state costs ≈ 25 s per 600 outer steps there
+(m = 222) and ≈ (m / 222)³ times that on a larger interface."""
 """Sides of the circumscribed polygon that bounds |T_i R β| in :func:`_unrestrained_cone`."""
 
 CAPACITY_CONE = ("no equilibrium: friction capacity exceeded — a rigid-body motion of the stem "
@@ -79,7 +90,8 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
                   lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                   alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                   tol_gap: float = 1e-7, tol_force: float = 1e-9, rho_factor: float = 1.0,
-                  max_outer: int = 600, max_newton: int = 50) -> ConeState:
+                  max_outer: int = 600, max_newton: int = 50, restart: bool = False,
+                  _probe: dict | None = None) -> ConeState:
     """Solve the 3-D frictional contact problem (isotropic cone) by the augmented Lagrangian.
 
     Parameters as :func:`.cone.solve_cone`: ``g0`` initial gap per pair (mm; an interference δ
@@ -125,7 +137,7 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
                         np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
     timings = {"factorisation_s": 0.0, "newton_steps": 0}
 
-    def inner(x, b):
+    def inner(x, b, tied=None):
         d = d0 + Dd @ x
         g = g0 + d[:m]
         s = np.where(locked, 0.0, np.column_stack([d[m:2 * m], d[2 * m:]]) - sref)
@@ -133,6 +145,8 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
         w = np.where(locked, 0.0, z_bar + rho * s)
         wn = np.linalg.norm(w, axis=1)
         S = wn <= b                                           # inside the disc (b fixed)
+        if tied is not None:
+            S = S | tied                                      # the predictor: z = w there
         scale = np.where(S, 1.0, b / np.where(wn > 0, wn, 1.0))
         z = np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
         Ft = z - scale[:, None] * w
@@ -165,6 +179,9 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
         J[3 * m:] = E_rows
         return J
 
+    if _probe is not None:  # the inner equations themselves, for the finite-difference check
+        _probe.update(inner=inner, jacobian=jacobian, x=x, rho=rho)
+
     def result(reason, ok, it, x):
         lam, z, al = lam_bar.copy(), np.where(locked, 0.0, z_bar), x[3 * m:].copy()
         u = system.displacement(f, np.concatenate([lam, -z[:, 0], -z[:, 1]]), al)   # the forces reported
@@ -174,6 +191,7 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
         sm = np.linalg.norm(slip, axis=1)
         code = np.where(lam <= 0.0, OPEN, np.where(sm <= 10 * tol_gap, STICK, SLIP))
         timings["contact_s"] = time.perf_counter() - t0
+        timings.update({f"steps_{key}": v for key, v in stats.items()})
         return ConeState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
                          area=np.broadcast_to(np.asarray(area, float), (m,)).copy(), converged=ok,
                          reason=reason, iterations=it, timings=dict(timings), rigid=al)
@@ -181,6 +199,10 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
     def slip_size(s):
         return np.linalg.norm(s, axis=1).max(initial=0.0)
 
+    # the step: a single-precision LU refined to a double solve's backward error (.mixed), no
+    # pairs eliminated (the inner rows of open pairs are not identities: λ = max(0, λ̄ − ρg))
+    stats = {k: 0 for k in STATS_KEYS}
+    step_aux = (None, np.ones(m, bool), None, np.zeros(m, bool))
     b = mu * lam_bar
     slide = 10 * max_slip
     for outer in range(1, max_outer + 1):
@@ -191,19 +213,21 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
         # a step may not slide the stem beyond 10 max_slip (or further, if the warm start
         # already does: the pinned solve of an unbalanced load)
         limit = max(slide, slip_size(aux[1]))
-        predictor = outer == 1
+        predictor = outer == 1 and lam0 is not None
+        restart_now = predictor and restart
         for _ in range(max_newton):
             if np.abs(F).max(initial=0.0) <= tol_force * fscale:   # forces, N
                 break
             if predictor:
                 # elastic predictor (as in .cone): a load applied to a warm start puts every
                 # pair outside its disc (the pinned solve of an unbalanced load), where the
-                # disc rows barely restrain the stem; the first step holds them all inside
-                aux_j = aux[:3] + (np.ones(m, bool),) + aux[4:]
+                # disc rows barely restrain the stem; the first step holds every pair with a
+                # disc (b > 0) inside it
+                Fj, aux_j = inner(x, b, tied=b > 0)
                 predictor = False
             else:
-                aux_j = aux
-            dx, _ = _newton_step(jacobian(aux_j, b), F)
+                Fj, aux_j = F, aux
+            dx, _ = mixed_step(jacobian(aux_j, b), Fj, step_aux, m, 3, stats)
             timings["newton_steps"] += 1
             step = 1.0
             while True:
@@ -235,6 +259,22 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
                     Ft, auxt = inner(xt, b)
                     phit = 0.5 * Ft @ Ft
             x, F, aux, phi = xt, Ft, auxt, phit
+            if restart_now:
+                # the multipliers and bound from the tied solution, returned onto the cone
+                # (the elastic predictor's return map): the rest state's bound μλ̄ cannot
+                # carry a peak load that redistributes the pressure, and that first Tresca
+                # problem's solution would slide far although the Coulomb one does not
+                restart_now = False
+                lam_bar = np.maximum(x[:m], 0.0)
+                z_bar = np.where(locked, 0.0, np.column_stack([x[m:2 * m], x[2 * m:3 * m]]))
+                bound = mu * lam_bar
+                zn = np.linalg.norm(z_bar, axis=1)
+                over = zn > bound
+                z_bar[over] *= (bound[over] / zn[over])[:, None]
+                b = bound
+                x = np.concatenate([lam_bar, z_bar[:, 0], z_bar[:, 1], x[3 * m:]])
+                F, aux = inner(x, b)
+                phi = 0.5 * F @ F
             limit = max(slide, slip_size(aux[1]))
         else:
             if _unrestrained_cone(BR, Rf, np.where(locked, 0.0, b[:, None]), m):
@@ -307,14 +347,23 @@ def fallback(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, max_slip, tol_gap
     exceeded, slip beyond ``max_slip``), else the Newton's ``failed`` state with its reason.
     Timings carry ``"fallback": 1``, the fallback's outer and inner steps and its time."""
     t0 = time.perf_counter()
-    state = solve_cone_al(system, f, g0, mu, area, u_ref=u_ref, lam0=lam0, z0=z0, alpha0=alpha0,
-                          max_slip=max_slip, tol_gap=tol_gap, tol_force=tol_force)
+    outer = inner = 0
+    for factor in FALLBACK_RHO_FACTORS:
+        state = solve_cone_al(system, f, g0, mu, area, u_ref=u_ref, lam0=lam0, z0=z0, alpha0=alpha0,
+                              max_slip=max_slip, tol_gap=tol_gap, tol_force=tol_force,
+                              rho_factor=factor, max_outer=FALLBACK_MAX_OUTER,
+                              restart=FALLBACK_RESTART)
+        outer, inner = outer + state.iterations, inner + state.timings["newton_steps"]
+        verdict = (state.converged or "friction capacity exceeded" in state.reason
+                   or "max_slip" in state.reason)
+        if verdict:
+            break
     dt = time.perf_counter() - t0
     timings = {**failed.timings, "contact_s": failed.timings.get("contact_s", 0.0) + dt,
-               "fallback": 1, "fallback_s": dt, "fallback_iterations": state.iterations,
-               "fallback_newton_steps": state.timings["newton_steps"]}
-    if not state.converged and "converge" in state.reason:
+               "fallback": 1, "fallback_s": dt, "fallback_iterations": outer,
+               "fallback_newton_steps": inner, "fallback_rho_factor": factor}
+    if not verdict:
         return attrs.evolve(failed, timings=timings)
-    return attrs.evolve(state, iterations=failed.iterations + state.iterations, timings=timings,
-                        reason=state.reason if not state.converged else "converged (fallback: "
-                        "augmented Lagrangian after the semismooth stages cycled)")
+    reason = (f"{state.reason} (fallback: augmented Lagrangian)" if not state.converged else
+              "converged (fallback: augmented Lagrangian after the semismooth stages cycled)")
+    return attrs.evolve(state, iterations=failed.iterations + outer, timings=timings, reason=reason)
