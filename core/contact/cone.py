@@ -174,13 +174,17 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200,
-               mixed: bool = True, _probe: dict | None = None) -> ConeState:
+               mixed: bool = True, fallback: bool = True,
+               _probe: dict | None = None) -> ConeState:
     """Solve the 3-D frictional contact problem for loads f (3P,) on a condensed geometry.
 
     Parameters as :func:`hipstab.core.contact.solver.solve_contact`; ``z0`` is (m, 2), the
     friction forces z (the negative of a state's ``force_t``). ``mixed``: Newton steps by
     :func:`~.mixed.mixed_step` (a single-precision LU refined to a double solve's backward
     error); off: a double LU per step (:func:`~.solver._reduced_step`), the reference.
+    ``fallback``: a state the Newton does not solve goes to the augmented Lagrangian
+    (:func:`.cone_al.fallback`), which decides it; off: the Newton's failed state is returned
+    (seconds instead of up to minutes per state, where only a verdict is wanted).
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
@@ -310,9 +314,11 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         x = x + dx
         it += 1
     def fail(state):  # a state the Newton does not solve: the augmented Lagrangian decides
-        from .cone_al import fallback
-        return fallback(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, max_slip, tol_gap,
-                        tol_force, state)
+        if not fallback:
+            return state
+        from .cone_al import fallback as al_fallback
+        return al_fallback(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, max_slip,
+                           tol_gap, tol_force, state)
 
     return staged_newton(x, it, residual, jacobian, converged, result, fail,
                          lambda factor: (factor / diag[:m], factor / dt_pair),

@@ -195,8 +195,11 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
     """λ* of a 3-D geometry: the same bracketing, each trial the peak state of the isotropic-cone
     solver (:func:`~hipstab.core.contact.cone.solve_cone`) from the rest state on one
     condensation (:func:`~.analysis3d.condense_3d`); the slip is the tangent-plane magnitude.
-    ``warm`` starts a trial from the forces of the largest λ carried so far. A trial the solver
-    does not solve counts as not carried (there is no load continuation in 3-D)."""
+    ``warm`` starts a trial from the forces of the largest λ carried so far. A trial the Newton
+    does not solve counts as not carried, without the augmented-Lagrangian fallback (a trial
+    above the capacity would run it to exhaustion: > 20 min for one λ* of the coarse femur at
+    f_eff up to 24), and there is no load continuation in 3-D; so at high friction λ* is a
+    lower bound."""
     from ..contact.cone import solve_cone
     from ..fem import solid3d as S
     from .analysis3d import condense_3d
@@ -217,7 +220,8 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
     def ok(lam: float) -> bool:
         start = best["state"] if warm else rest
         cur = solve_cone(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
-                         z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
+                         z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip,
+                         fallback=False)
         du = cur.u - rest.u
         slip = float(np.hypot(T1 @ du, T2 @ du).max(initial=0.0))
         carried = bool(cur.converged and slip <= max_slip)

@@ -58,6 +58,8 @@ def test_fallback_solves_what_the_newton_does_not(plug, trial):
     assert (peak.status == "slip").any()
     check_cone_law(peak, mu)
     _rod_equilibrium(plug, peak, f, cap)
+    alone = solve_cone(plug["system"], f, -delta, mu, plug["pairs"].area, fallback=False, **warm)
+    assert not alone.converged and "fallback" not in alone.timings   # the Newton's own failure
 
 
 def test_agrees_with_the_newton_where_both_converge(plug):
