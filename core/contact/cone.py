@@ -174,7 +174,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                tol_gap: float = 1e-7, tol_force: float = 1e-9, max_newton: int = 200,
-               mixed: bool = True, fallback: bool = True,
+               mixed: bool = True, fallback: bool = True, predictor: bool = True,
                _probe: dict | None = None) -> ConeState:
     """Solve the 3-D frictional contact problem for loads f (3P,) on a condensed geometry.
 
@@ -185,6 +185,9 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     ``fallback``: a state the Newton does not solve goes to the augmented Lagrangian
     (:func:`.cone_al.fallback`), which decides it; off: the Newton's failed state is returned
     (seconds instead of up to minutes per state, where only a verdict is wanted).
+    ``predictor``: a warm start's first step is the elastic predictor (every closed pair held);
+    off for a start from the converged state of a nearby problem (the feedback loop's previous
+    iteration), which the predictor would throw away (coarse femur: 3 peak steps instead of 22).
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
@@ -308,7 +311,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     # pinned solve of an unbalanced load); a Newton step on the slip rows' curved cone then
     # overshoots, so the first step holds every closed pair stuck (the tied solution)
     C, aux = residual(x, *rho)
-    if aux[3].any() and not converged(C, *rho):
+    if predictor and aux[3].any() and not converged(C, *rho):
         Cp, auxp = residual(x, *rho, predictor=True)
         dx, _ = step(jacobian(auxp, *rho), Cp, auxp)
         x = x + dx

@@ -5,7 +5,9 @@ Layout: ``sites/<field>`` (R, m), ``surfaces/<name>/<field>`` (R, k[, 2]),
 (R,) bool, with R = max_iterations and row i = iteration i + 1. A 3-D run's store (attribute
 ``dim`` = 3; a store without it is 2-D) has ``mesh_nodes`` (R, N, 3), surface ``position`` and
 ``displacement`` (R, k, 3) in the order of the surface's ``points``, the sites' ``z`` beside
-``x``, ``y``, and the 3-D outcome series (:data:`SCALARS_3D`). Every array is chunked
+``x``, ``y``, the 3-D outcome series (:data:`SCALARS_3D`) and ``warm/<state>_<field>``, the
+contact forces the next iteration's Newtons start from (:data:`WARM_FIELDS`; a resume reads
+them, so it starts where the uninterrupted run did). Every array is chunked
 :data:`ROWS_PER_CHUNK` rows per chunk (stores written before 2026-12-15: one row per chunk;
 both are read and resumed). Rows are kept in memory until their chunk is complete or the
 run ends (:meth:`History.flush`), then each array's block is written in one chunk write — a
@@ -59,6 +61,46 @@ SCALARS_3D = tuple(n for n in SCALARS if n not in (
     "interface_resorbed_posterior_mm2")
 """Per-iteration scalars of a 3-D store: resorbed volumes (mm³) instead of areas and
 resorbed interface areas (mm², per quadrant) instead of lengths (``metrics3d.SERIES_3D``)."""
+
+
+WARM_FIELDS = {"force_n": (), "force_t": (2,), "rigid": None}
+"""3-D stores: per row and state (rest, peak) the :class:`~hipstab.core.globalmodel.analysis3d.WarmStart`
+arrays, per site (R, m[, 2]) or, ``rigid``, (R, :data:`WARM_RIGID`) NaN-padded; NaN after a
+failed analysis."""
+WARM_RIGID = 12
+"""Room for the rigid amplitudes of two floating 3-D bodies."""
+WARM_STATES = ("rest", "peak")
+
+
+def warm_arrays(warm, m: int) -> dict[str, np.ndarray]:
+    """A :class:`~hipstab.core.globalmodel.analysis3d.WarmStart` (or None) as the rows of the
+    ``warm/`` arrays."""
+    out = {}
+    for st in WARM_STATES:
+        for field, width in WARM_FIELDS.items():
+            shape = (WARM_RIGID,) if width is None else (m, *width)
+            row = np.full(shape, np.nan)
+            if warm is not None:
+                v = np.asarray(getattr(warm, f"{st}_{field}"), float)
+                if width is None and len(v) > WARM_RIGID:
+                    raise ValueError(f"{len(v)} rigid amplitudes exceed the history's {WARM_RIGID}")
+                row[:len(v)] = v
+            out[f"warm/{st}_{field}"] = row
+    return out
+
+
+def warm_start(rows: dict[str, np.ndarray]):
+    """The WarmStart of one row of the ``warm/`` arrays (None where the row is NaN)."""
+    from hipstab.core.globalmodel.analysis3d import WarmStart
+
+    if np.isnan(rows["warm/rest_force_n"]).any():
+        return None
+    kw = {}
+    for st in WARM_STATES:
+        for field in WARM_FIELDS:
+            v = rows[f"warm/{st}_{field}"]
+            kw[f"{st}_{field}"] = v[~np.isnan(v)] if field == "rigid" else v
+    return WarmStart(**kw)
 
 
 def site_fields(dim: int = 2) -> dict[str, str]:
@@ -132,6 +174,10 @@ class History:
                 shape = (rows, k, width) if width else (rows, k)
                 g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(c,) + shape[1:],
                                dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
+        if dim == 3:
+            for name, row in warm_arrays(None, n_sites).items():
+                g.create_array(name, shape=(rows, *row.shape), chunks=(c, *row.shape), dtype="f8",
+                               fill_value=np.nan, config=ALL_CHUNKS)
         width = n_nodes if mesh_capacity is None else int(mesh_capacity)
         g.create_array("mesh_nodes", shape=(rows, width, dim), chunks=(c, width, dim), dtype="f8",
                        fill_value=np.nan, config=ALL_CHUNKS)
@@ -188,6 +234,7 @@ class History:
             stored = {f"sites/{k}" for k in site_fields(self.dim)}
             stored |= {f"scalars/{k}" for k in scalar_names(self.dim)}
             stored |= {"mesh_nodes", "status", "committed"}
+            stored |= {n for n in self.array_names() if n.startswith("warm/")}
             if "mesh_capacity" in attrs:
                 stored |= {"mesh_elements", "mesh_region"}
             stored |= {f"surfaces/{s}/{f}" for s in attrs.get("surfaces", {}) for f in SURFACE_FIELDS}
@@ -232,6 +279,8 @@ class History:
                for name in site_fields(self.dim)]
         row += [(f"surfaces/{sname}/{field}", np.asarray(val))
                 for sname, fields in rec.surfaces.items() for field, val in fields.items()]
+        if self.dim == 3 and "warm/rest_force_n" in self.group:   # stores before 2026-12-22 lack them
+            row += list(warm_arrays(rec.state.warm, len(rec.sites["h"])).items())
         row += [("mesh_nodes", self._padded(rec.mesh_nodes, np.nan)),
                 ("status", STATUSES.index(rec.status))]
         if "mesh_capacity" in self.group.attrs:
@@ -341,6 +390,8 @@ def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
     if "mesh_elements" in g:
         g["mesh_elements"].attrs["unit"] = "node index (-1: padding)"
         g["mesh_region"].attrs["unit"] = "index into region_names (-1: padding)"
+    for name in (g["warm"].array_keys() if "warm" in g else ()):
+        g[f"warm/{name}"].attrs["unit"] = "mm (rigid-mode amplitudes)" if name.endswith("rigid") else "N"
     g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
     g["committed"].attrs["unit"] = "bool"
     g.attrs["time_unit"] = time_unit_note(rate_K)

@@ -16,6 +16,7 @@ from hipstab.core.fem.quality import check_quality, remesh_quality
 from hipstab.core.globalmodel import interface_ends
 from hipstab.core.globalmodel.remesh import RemeshError
 from hipstab.core.globalmodel.analysis import stimulus_components, two_state_analysis
+from hipstab.core.globalmodel.analysis3d import WarmStart
 from hipstab.core.remodeling import RemodelingLaw, rate
 
 from . import loop3d
@@ -317,8 +318,10 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     k = state.iteration + 1
     delta = np.where(state.detached, -state.gap, interference_now(ctx.interference_rule, s, state.h))
     f_now = np.where(state.detached, 0.0, state.f_eff)
+    warm = {"warm": state.warm} if state.warm is not None else {}   # 3-D: from the last analysis
     result = two_state_analysis(geometry, f_now, delta, loads_for(ctx, geometry), max_slip=ctx.max_slip,
-                                stimulus_factor=ctx.law.stimulus_factor, stimulus=ctx.stimulus)
+                                stimulus_factor=ctx.law.stimulus_factor, stimulus=ctx.stimulus,
+                                **warm)
     t_global = _time.perf_counter() - t0
     pairs_xy = geometry.mesh.nodes[geometry.interface.pairs.bone]
     nodes_now = geometry.mesh.nodes
@@ -395,7 +398,8 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     scale = state.dt_scale * 0.5 if flips > 0.2 * n_active else min(1.0, state.dt_scale * 1.25)
     new_state = LoopState(iteration=k, time=state.time + dt, h=h_new, f_eff=f_new,
                           detached=detached, gap=gap, dt_scale=max(scale, 1.0 / 64), last_dh=dh,
-                          dt=dt, remesh_quality=attempt)
+                          dt=dt, remesh_quality=attempt,
+                          warm=WarmStart.of(result) if loop3d.is_3d(geometry) else None)
     status, reason = "running", ""
     if remesh_reason:
         status, reason = "unmeshable", remesh_reason

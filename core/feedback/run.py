@@ -22,7 +22,7 @@ from hipstab.core.resolve import ResolvedCase, remodeling_law, resolve
 from .databases import database_records
 from . import loop3d
 from .ends import end_zone_map, end_zone_map_3d
-from .history import History, RunLock
+from .history import History, RunLock, warm_start
 from .loop import Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed, surface_points
 from .observers import RunObservers
 from .progress import FeedbackProgress
@@ -117,9 +117,13 @@ def _state_from_row(history: History, n: int) -> LoopState:
     row = {k: np.asarray(history.group[f"sites/{k}"][i]) for k in ("h", "f_eff", "detached", "gap", "dh")}
     q = (float(history.group["scalars/remesh_quality"][i])
          if "scalars/remesh_quality" in history.group else 1.0)
+    warm = None
+    if "warm" in history.group:  # 3-D: where the next analysis' Newtons start
+        warm = warm_start({f"warm/{k}": np.asarray(a[i]) for k, a in history.group["warm"].arrays()})
     return LoopState(iteration=n, time=sc["time"], h=row["h"], f_eff=row["f_eff"],
                      detached=row["detached"].astype(bool), gap=row["gap"], dt_scale=sc["dt_scale"],
-                     last_dh=row["dh"], dt=sc["dt"], remesh_quality=1.0 if np.isnan(q) else q)
+                     last_dh=row["dh"], dt=sc["dt"], remesh_quality=1.0 if np.isnan(q) else q,
+                     warm=warm)
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,

@@ -35,6 +35,10 @@ class LoopState:
     remesh_quality: float = 1.0
     """Remeshing runs: the worst scaled Jacobian the last remesh attempt gave (1 before
     any): a quality-triggered remesh is tried again only once the mesh is worse than that."""
+    warm: Any = None
+    """3-D runs: the last analysis' contact forces
+    (:class:`~hipstab.core.globalmodel.analysis3d.WarmStart`), where the next analysis'
+    Newtons start; None: from scratch (2-D, the first iteration)."""
 
 
 @attrs.frozen(eq=False)

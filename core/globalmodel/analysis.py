@@ -120,7 +120,7 @@ def _continued(system, f, g0, f_eff, area, rest, max_slip, failed, account, timi
 def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                        max_slip: float = 1.0, stimulus_factor: float = 1.0,
                        stimulus: Callable[..., np.ndarray] = volumetric,
-                       n_increments: int = 1, compiled: bool = True) -> GlobalResult:
+                       n_increments: int = 1, compiled: bool = True, warm=None) -> GlobalResult:
     """Rest and peak states of one geometry.
 
     Parameters
@@ -146,13 +146,18 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         per process) outweighs the ≈ 30 ms they save in one analysis: a process that solves
         once (``hipstab analyze``) passes False; the same states to the solver's tolerance.
         2-D only.
+    warm
+        3-D only: a :class:`.analysis3d.WarmStart` the contact Newtons start from (the
+        feedback loop's previous iteration); a 2-D geometry refuses one (``ValueError``).
     """
     if getattr(geometry.mesh, "dim", 2) == 3:  # a 3-D geometry (quadratic tetrahedra)
         from .analysis3d import two_state_analysis_3d
 
         return two_state_analysis_3d(geometry, f_eff, interference, loads, max_slip=max_slip,
                                      stimulus_factor=stimulus_factor, stimulus=stimulus,
-                                     n_increments=n_increments)
+                                     n_increments=n_increments, warm=warm)
+    if warm is not None:
+        raise ValueError("two_state_analysis: a warm start is for 3-D geometries only")
     t0 = time.perf_counter()
     m = len(geometry.interface)
     f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()

@@ -43,6 +43,38 @@ from .protocol import GlobalGeometry
 from .stimulus3d import stimulus_3d, surface_stimulus
 
 
+WARM_MAX_NEWTON = 40
+"""Newton steps a warm-started state may take before the analysis solves it from scratch."""
+
+
+@attrs.frozen(eq=False)
+class WarmStart:
+    """Where a two-state analysis' Newtons start: the contact forces of a converged analysis of
+    a nearby problem (the feedback loop's previous iteration). Per state the normal forces
+    λ (m,) (N), the friction forces on the bone along t₁, t₂ (m, 2) (N, a state's
+    ``force_t``) and the floating bodies' rigid amplitudes α (k,)."""
+
+    rest_force_n: np.ndarray
+    rest_force_t: np.ndarray
+    rest_rigid: np.ndarray
+    peak_force_n: np.ndarray
+    peak_force_t: np.ndarray
+    peak_rigid: np.ndarray
+
+    @classmethod
+    def of(cls, result) -> WarmStart | None:
+        """The start a converged 3-D analysis gives the next one; None for a failed one."""
+        if not result.equilibrium:
+            return None
+        r, p = result.rest.contact, result.peak.contact
+        return cls(r.force_n, r.force_t, r.rigid, p.force_n, p.force_t, p.rigid)
+
+    def state(self, which: str) -> dict:
+        """``solve_cone``'s start arguments for the ``"rest"`` or ``"peak"`` state."""
+        return {"lam0": getattr(self, f"{which}_force_n"), "z0": -getattr(self, f"{which}_force_t"),
+                "alpha0": getattr(self, f"{which}_rigid")}
+
+
 @attrs.frozen(eq=False)
 class StateResult3D:
     """One solved 3-D state: per interface pair (m,) values and the nodal bone stress."""
@@ -97,7 +129,7 @@ def condense_3d(geometry: GlobalGeometry, K) -> Condensation:
 def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                           max_slip: float = 1.0, stimulus_factor: float = 1.0,
                           stimulus: Callable[..., np.ndarray] = volumetric,
-                          n_increments: int = 1):
+                          n_increments: int = 1, warm: WarmStart | None = None):
     """Rest and peak states of a 3-D geometry; returns a :class:`~.analysis.GlobalResult`.
 
     ``loads`` are (P, 3) nodal forces (N). The geometry's ``info["interface_facets"]`` are the
@@ -111,6 +143,12 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     the 2-D analysis' :func:`~.analysis.stimulus_components`; ``result.stimulus`` maps each
     surface name to S (k,) in the order of its ``points`` (NaN when a state failed). A
     stimulus that cannot take 3-D components raises ``ValueError`` before anything is solved.
+
+    ``warm`` (:class:`WarmStart`): the rest state's Newton, and the peak state's with one load
+    increment, start from these forces without the elastic predictor; a warm solve that does
+    not converge within :data:`WARM_MAX_NEWTON` steps is redone from scratch (so ``warm``
+    changes the path, never the verdict). Timings ``warm_rest`` / ``warm_peak`` say which
+    warm solves were kept.
     """
     from .analysis import GlobalResult
 
@@ -146,21 +184,37 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     system = condense_3d(geometry, K)
     timings["factorisation_s"] = time.perf_counter() - t1
     n = solid.n_dofs
-    rest_c = solve_cone(system, np.zeros(n), -delta, f_eff, pairs.area, max_slip=max_slip)
-    timings["contact_s"] += rest_c.timings["contact_s"]
-    timings["contact_iterations"] += rest_c.iterations
-    timings["newton_rest"] = rest_c.iterations
+
+    def solve(which, f, **kw):
+        """solve_cone, from ``warm`` first where it applies; the Newton steps of both tries
+        are counted."""
+        steps, secs = 0, 0.0
+        if warm is not None and (which == "rest" or n_increments == 1):
+            state = solve_cone(system, f, -delta, f_eff, pairs.area, max_slip=max_slip,
+                               predictor=False, fallback=False, max_newton=WARM_MAX_NEWTON,
+                               **{**kw, **warm.state(which)})
+            timings[f"warm_{which}"] = int(state.converged)
+            if state.converged:
+                return state, state.iterations, state.timings["contact_s"]
+            steps, secs = state.iterations, state.timings["contact_s"]
+        state = solve_cone(system, f, -delta, f_eff, pairs.area, max_slip=max_slip, **kw)
+        return state, steps + state.iterations, secs + state.timings["contact_s"]
+
+    rest_c, steps, secs = solve("rest", np.zeros(n))
+    timings["contact_s"] += secs
+    timings["contact_iterations"] += steps
+    timings["newton_rest"] = steps
     if not rest_c.converged:
         return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu, facets), None)
     rest = _state(geometry, rest_c, E, nu, facets)
     f = np.asarray(loads, float).ravel()
     cur = rest_c
     for k in range(1, n_increments + 1):
-        cur = solve_cone(system, f * k / n_increments, -delta, f_eff, pairs.area, u_ref=cur.u,
-                         lam0=cur.force_n, z0=-cur.force_t, alpha0=cur.rigid, max_slip=max_slip)
-        timings["contact_s"] += cur.timings["contact_s"]
-        timings["contact_iterations"] += cur.iterations
-        timings["newton_peak"] = timings.get("newton_peak", 0) + cur.iterations
+        cur, steps, secs = solve("peak", f * k / n_increments, u_ref=cur.u, lam0=cur.force_n,
+                                 z0=-cur.force_t, alpha0=cur.rigid)
+        timings["contact_s"] += secs
+        timings["contact_iterations"] += steps
+        timings["newton_peak"] = timings.get("newton_peak", 0) + steps
         if not cur.converged:
             return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu, facets))
     G, T1, T2 = pairs.operators(n)

@@ -288,3 +288,32 @@ def test_mixed_and_double_paths_give_the_same_states(plug):
     assert (peak.status == "slip").any() and (peak.status == "stick").any()
     assert not over.converged and over.reason == over0.reason
     assert "friction capacity exceeded" in over.reason
+
+
+@pytest.mark.parametrize("mu0, load", [(0.6, (0.7, 0.3, 0.2)), (3.0, (0.4, 0.2, 0.2))])
+def test_a_start_from_a_nearby_solution_skips_the_predictor(plug, mu0, load):
+    """The feedback loop's warm start: the peak state of friction μ (×(1 ± 3 %) per pair) from
+    the converged peak forces of μ, without the elastic predictor, converges in ≤ 3 Newton
+    steps (from rest: 7–9) to the same state (statuses equal; forces within 1e-4 of the
+    largest normal force, both solves' tolerances), and obeys the cone law."""
+    system, pairs = plug["system"], plug["pairs"]
+    n, m = plug["solid"].n_dofs, len(pairs.area)
+    mu = np.full(m, mu0)
+    rest = solve_cone(system, np.zeros(n), -0.01, mu, pairs.area)
+    cap = (mu * rest.force_n).sum()
+    f = _top_load(plug, load[0] * cap, load[1] * cap, load[2] * cap * plug["R"])
+    p1 = solve_cone(system, f, -0.01, mu, pairs.area, u_ref=rest.u, lam0=rest.force_n,
+                    z0=-rest.force_t, alpha0=rest.rigid)
+    mu2 = mu * (1 + 0.03 * np.random.default_rng(1).uniform(-1, 1, m))
+    r2 = solve_cone(system, np.zeros(n), -0.01, mu2, pairs.area)
+    cold = solve_cone(system, f, -0.01, mu2, pairs.area, u_ref=r2.u, lam0=r2.force_n,
+                      z0=-r2.force_t, alpha0=r2.rigid)
+    warm = solve_cone(system, f, -0.01, mu2, pairs.area, u_ref=r2.u, lam0=p1.force_n,
+                      z0=-p1.force_t, alpha0=p1.rigid, predictor=False)
+    assert cold.converged and warm.converged, (cold.reason, warm.reason)
+    assert warm.iterations <= 3 < cold.iterations
+    assert (warm.status == cold.status).all() and (warm.status == "slip").any()
+    scale = cold.force_n.max()
+    assert np.abs(warm.force_n - cold.force_n).max() < 1e-4 * scale
+    assert np.abs(warm.force_t - cold.force_t).max() < 1e-4 * scale
+    check_cone_law(warm, mu2)

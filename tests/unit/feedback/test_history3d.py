@@ -1,6 +1,7 @@
 """The history store's 3-D layout: (k, 3) surface rows, (N, 3) mesh nodes, the sites' z and the
 3-D series, written, verified and read back; a 2-D store keeps its layout (no ``dim``, no z)."""
 
+import attrs
 import numpy as np
 import pytest
 
@@ -49,3 +50,31 @@ def test_layout_round_trip(tmp_path, dim):
     names = SCALARS_3D if dim == 3 else SCALARS
     assert {k.split("/")[-1] for k in h.array_names() if k.startswith("scalars/")} == set(names)
     assert set(SERIES_3D) <= set(SCALARS_3D) and "load_factor" in SCALARS_3D
+
+
+def test_a_3d_store_keeps_the_warm_start_bit_for_bit(tmp_path):
+    """The contact forces a 3-D row leaves for the next analysis (``warm/``) come back as
+    the same WarmStart (rigid amplitudes unpadded); a row without one (a failed analysis)
+    reads as None, and a resumed state carries what the row stored."""
+    from hipstab.core.feedback.history import warm_start
+    from hipstab.core.feedback.run import _state_from_row
+    from hipstab.core.globalmodel.analysis3d import WarmStart
+
+    m, surfaces, n = 7, {"calcar": 5}, 30
+    rng = np.random.default_rng(3)
+    warm = WarmStart(rng.random(m), rng.standard_normal((m, 2)), rng.standard_normal(6),
+                     rng.random(m), rng.standard_normal((m, 2)), rng.standard_normal(6))
+    h = History.create(tmp_path / "h.zarr", attrs={}, rows=4, n_sites=m, surfaces=surfaces, n_nodes=n, dim=3)
+    r1, r2 = _record(1, m, surfaces, n, 3), _record(2, m, surfaces, n, 3)
+    h.write(attrs.evolve(r1, state=attrs.evolve(r1.state, warm=warm)))
+    h.write(r2)
+    h.flush()
+    h = History.open(tmp_path / "h.zarr")
+    assert h.verify() == 2
+    back = _state_from_row(h, 1).warm
+    for f in attrs.fields(WarmStart):
+        assert np.array_equal(getattr(back, f.name), getattr(warm, f.name)), f.name
+    assert _state_from_row(h, 2).warm is None
+    assert warm_start({k: np.full(1, np.nan) for k in ("warm/rest_force_n",)}) is None
+    two_d = History.create(tmp_path / "h2.zarr", attrs={}, rows=2, n_sites=m, surfaces=surfaces, n_nodes=n)
+    assert "warm" not in two_d.group

@@ -135,11 +135,11 @@ def compound():
                        interface=Interface(pairs=pairs, side=["medial"] * len(bp), s=P[bp, 2] / L),
                        surfaces=surfaces, fixed_dofs=np.unique(fixed), info={"interface_facets": itf_fac})
     loads = S.traction_load(solid, outer, lambda x, nn: -Q * nn).reshape(-1, 3)
-    return g, two_state_analysis(g, 0.4, DELTA, loads, stimulus_factor=3.0)
+    return g, two_state_analysis(g, 0.4, DELTA, loads, stimulus_factor=3.0), loads
 
 
 def test_surface_stimulus_of_the_compound_cylinder_matches_lame(compound):
-    g, res = compound
+    g, res, _ = compound
     assert res.equilibrium, res.reason
     exact = 3.0 * abs(compound_cylinder_trace(Q))
     assert set(res.stimulus) == {"outer", "top"}
@@ -162,7 +162,22 @@ def test_surface_stimulus_of_the_compound_cylinder_matches_lame(compound):
 
 
 def test_a_2d_only_stimulus_stops_the_3d_analysis_before_it_solves(compound):
-    g, _ = compound
+    g, _, _ = compound
     with pytest.raises(ValueError, match="2-D strain components only"):
         two_state_analysis(g, 0.4, DELTA, np.zeros((g.mesh.n_points, 3)),
                            stimulus=lambda e, s, f=1.0: np.abs(e[..., 0] + e[..., 1]))
+
+
+def test_a_warm_started_analysis_is_the_same_analysis(compound):
+    """two_state_analysis(warm=WarmStart.of(result)) keeps both warm solves (timings
+    warm_rest, warm_peak = 1), in fewer Newton steps, and gives the same states (pressure
+    and stimulus to 1e-6 relative)."""
+    from hipstab.core.globalmodel.analysis3d import WarmStart
+
+    g, r, loads = compound
+    w = two_state_analysis(g, 0.4, DELTA, loads, stimulus_factor=3.0, warm=WarmStart.of(r))
+    assert w.equilibrium and w.timings["warm_rest"] == 1 and w.timings["warm_peak"] == 1
+    assert w.timings["contact_iterations"] < r.timings["contact_iterations"]
+    for a, b in ((w.rest.pressure, r.rest.pressure), (w.peak.pressure, r.peak.pressure),
+                 (w.stimulus["outer"], r.stimulus["outer"])):
+        assert np.abs(a - b).max() <= 1e-6 * np.abs(b).max()
