@@ -66,6 +66,7 @@ from .uzawa import STALL_TOL
 __all__ = ["solve_cone_al", "fallback", "POLYGON"]
 
 POLYGON = 16
+"""Sides of the circumscribed polygon that bounds |T_i R β| in :func:`_unrestrained_cone`."""
 FALLBACK_RHO_FACTORS = (1.0, 0.1)
 """ρ of :func:`fallback`'s stages, as multiples of the mean bone-point stiffness diagonal (1.0:
 the 2-D choice, ≈ 4/W_nn on the plug): the next stage when one neither converges nor gives a
@@ -77,7 +78,6 @@ FALLBACK_MAX_OUTER = 300
 """Outer steps :func:`fallback` allows (the 2-D reference: 600). On the plug scan every state
 the fallback solved took ≤ 190; an undecided state costs ≈ 25 s per 600 outer steps there
 (m = 222) and ≈ (m / 222)³ times that on a larger interface."""
-"""Sides of the circumscribed polygon that bounds |T_i R β| in :func:`_unrestrained_cone`."""
 
 CAPACITY_CONE = ("no equilibrium: friction capacity exceeded — a rigid-body motion of the stem "
                  "that closes no pair releases more work of the load than the friction "

@@ -9,9 +9,10 @@ K_p⁻¹ f, and one with ``iparm[35] = 1``, which returns the dense Schur comple
     S = K_qq − K_qI K_II⁻¹ K_Iq
 
 of the interface DOFs q (the rows flagged in ``perm``) without forming K_II⁻¹ K_Iq. Measured on
-the 3-D femur (2 threads, unloaded, 2026-12-22): at 54 702 unknowns the two bodies' S (6 207
-interface DOFs each) in 2.8 s each against 89.5 s for the whole substructured condensation;
-the same S to 4e-15 (relative, max norm); at 17 436 unknowns 0.23 and 0.29 s against 4.3 s.
+the 3-D femur (``bench/global_3d.py``, 2 threads, unloaded, 2026-12-22): at 54 702 unknowns
+each body's S (6 207 interface DOFs) in 2.8 s and the whole condensation (S, then the dense
+flexibility W) in 20.0 s against 35.7 s by the nested dissection; at 17 436 unknowns 3.1
+against 3.9 s; the same S to 4e-15 (relative, max norm), the same W to 3e-12.
 
 :func:`available` says whether the library loads (and ``HIPSTAB_PARDISO=0`` is not set);
 :class:`.condensed.Condensation`'s ``method="auto"`` and the 3-D analysis take this path for 3-D

@@ -134,11 +134,14 @@ def test_cone_law_holds_at_every_pair(plug, mu, delta, fz, fx, mz):
                       z0=-rest.force_t, alpha0=rest.rigid)
     assert peak.converged, peak.reason
     check_cone_law(peak, mu)
-    # equilibrium of the rod: the pair forces balance the applied load
-    P = plug["solid"].points
+    # equilibrium of the rod: the pair forces balance the applied load, to what the solver's
+    # final projection onto the cone (open pairs to 0, |τ| to μp) may move them: at most the
+    # gap tolerance 1e-7 mm times each pair row's stiffness 1/W_ii (a hypothesis example,
+    # μ 0.12, δ 0.002, fz 0.2, was off by 1.35e-6 of its capacity, 5.4e-4 N, against this
+    # bound's 0.9 N; a lost force component would be off by O(cap))
     fb = -(peak.force_n[:, None] * pairs.normal + peak.force_t[:, :1] * pairs.t1 + peak.force_t[:, 1:] * pairs.t2)
-    assert np.allclose(fb.sum(axis=0) + f.reshape(-1, 3).sum(axis=0), 0.0, atol=1e-6 * cap)
-    del P
+    projection = 1e-7 * (1.0 / np.diag(system.W)).sum()
+    assert np.allclose(fb.sum(axis=0) + f.reshape(-1, 3).sum(axis=0), 0.0, atol=1e-6 * cap + projection)
 
 
 def test_push_out_beyond_capacity_is_reported(plug):
