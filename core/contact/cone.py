@@ -170,6 +170,35 @@ def cone_law(mu, locked, g, s, y, rho_n, rho_t, predictor=False):
     return Cn, Ct, (s, closed, stick, slip, what, wn, b)
 
 
+def checked_problem(system: Condensation, f, g0, mu, solver: str):
+    """(f (3P,), g0 (m,), mu (m,)) of a 3-D contact problem on ``system``, broadcast and
+    copied; ``ValueError`` (naming ``solver``) for a 2-D condensation or a negative μ."""
+    m = system.m
+    if system.W.shape[0] != 3 * m:
+        raise ValueError(f"{solver} needs a condensation of 3-D pairs (ConePairs)")
+    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
+    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
+    if np.any(mu < 0):
+        raise ValueError("friction coefficients must be >= 0")
+    return np.asarray(f, float).ravel(), g0, mu
+
+
+def displacement_jacobian(system: Condensation):
+    """(sgn, Dd, E_rows, locked) of the unknowns x = [λ, z₁, z₂, α]: r = sgn · [λ, z₁, z₂],
+    Dd = ∂d/∂x (3m, 3m + k), E_rows = ∂(Rᵀ Bᵀ r)/∂x (k, 3m + k) and ``locked`` (m, 2), the
+    tangential directions without flexibility (both points held by supports along them: they
+    never slip and their friction force goes into the supports, so that z component is 0).
+    ``ValueError`` for a pair without normal flexibility."""
+    m, k, diag, BR = system.m, system.k, np.diag(system.W), system.BR
+    sgn = np.concatenate([np.ones(m), -np.ones(2 * m)])
+    dmax = max(float(diag.max(initial=0.0)), 1e-300)
+    if (diag[:m] <= 1e-12 * dmax).any():
+        raise ValueError("a contact pair has no normal flexibility (both points held along n)")
+    locked = np.column_stack([diag[m:2 * m], diag[2 * m:]]) <= 1e-12 * dmax
+    return (sgn, np.hstack([system.W * sgn[None, :], BR]),
+            np.hstack([BR.T * sgn[None, :], np.zeros((k, k))]), locked)
+
+
 def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndarray | None = None,
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
@@ -191,32 +220,17 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
-    if system.W.shape[0] != 3 * m:
-        raise ValueError("solve_cone needs a condensation of 3-D pairs (ConePairs)")
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    f = np.asarray(f, float).ravel()
-    W, BR = system.W, system.BR
-    diag = np.diag(W)
+    f, g0, mu = checked_problem(system, f, g0, mu, "solve_cone")
+    diag = np.diag(system.W)
     d0 = system.B @ system.particular(f)
     sref = np.zeros(2 * m) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:]
     Rf = system.R.T @ f
     fscale = max(np.abs(f).max(initial=0.0),
                  float(np.mean(1.0 / diag[:m])) * max(np.abs(g0).max(initial=0.0), 1e-6))
-    sgn = np.concatenate([np.ones(m), -np.ones(2 * m)])        # r = sgn · [λ, z₁, z₂]
-    Dd = np.hstack([W * sgn[None, :], BR])                     # ∂d/∂x, x = [λ, z₁, z₂, α]
+    sgn, Dd, E_rows, locked = displacement_jacobian(system)   # locked: z = 0 there
     Dg, D1, D2 = Dd[:m], Dd[m:2 * m], Dd[2 * m:]
-    E_rows = np.hstack([BR.T * sgn[None, :], np.zeros((k, k))])
     eye = np.arange(m)
     N = 3 * m + k
-    # a tangential direction without flexibility (both points held by supports along it) slips
-    # never and its friction force goes into the supports: that z component is set to 0
-    dmax = max(float(diag.max(initial=0.0)), 1e-300)
-    locked = np.column_stack([diag[m:2 * m], diag[2 * m:]]) <= 1e-12 * dmax     # (m, 2)
-    if (diag[:m] <= 1e-12 * dmax).any():
-        raise ValueError("a contact pair has no normal flexibility (both points held along n)")
     dt = np.where(locked, np.nan, np.column_stack([diag[m:2 * m], diag[2 * m:]]))
     dt_pair = _pair_mean(dt, diag[:m])
 

@@ -59,7 +59,7 @@ import attrs
 import numpy as np
 
 from .condensed import Condensation
-from .cone import OPEN, SLIP, STICK, ConeState
+from .cone import OPEN, SLIP, STICK, ConeState, checked_problem, displacement_jacobian
 from .mixed import STATS_KEYS, mixed_step
 from .uzawa import STALL_TOL
 
@@ -102,16 +102,9 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
     """
     t0 = time.perf_counter()
     m, k = system.m, system.k
-    if system.W.shape[0] != 3 * m:
-        raise ValueError("solve_cone_al needs a condensation of 3-D pairs (ConePairs)")
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    f = np.asarray(f, float).ravel()
+    f, g0, mu = checked_problem(system, f, g0, mu, "solve_cone_al")
     pairs = system.pairs
-    W, BR = system.W, system.BR
-    diag = np.diag(W)
+    BR = system.BR
     Kd = system.K.diagonal()
     c = float(np.mean(np.abs(Kd[np.concatenate([3 * pairs.bone + j for j in range(3)])])))
     rho = rho_factor * c
@@ -120,16 +113,10 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
     d0 = system.B @ system.particular(f)
     sref = np.zeros((m, 2)) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:].reshape(2, m).T
     Rf = system.R.T @ f
-    sgn = np.concatenate([np.ones(m), -np.ones(2 * m)])
-    Dd = np.hstack([W * sgn[None, :], BR])                     # ∂d/∂x, x = [λ, z₁, z₂, α]
+    sgn, Dd, E_rows, locked = displacement_jacobian(system)   # ∂d/∂x, x = [λ, z₁, z₂, α]
     Dg, D1, D2 = Dd[:m], Dd[m:2 * m], Dd[2 * m:]
-    E_rows = np.hstack([BR.T * sgn[None, :], np.zeros((k, k))])
     eye = np.arange(m)
     N = 3 * m + k
-    dmax = max(float(diag.max(initial=0.0)), 1e-300)
-    locked = np.column_stack([diag[m:2 * m], diag[2 * m:]]) <= 1e-12 * dmax     # (m, 2)
-    if (diag[:m] <= 1e-12 * dmax).any():
-        raise ValueError("a contact pair has no normal flexibility (both points held along n)")
     lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
     z_bar = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2).copy()
     z_bar = np.where(locked, 0.0, z_bar)

@@ -138,12 +138,7 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     from ..fem.assembly import stiffness
     from .analysis import continue_load
 
-    m = len(geometry.interface)
-    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
-    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
-    f = np.asarray(loads, float).ravel()
-    E, nu = geometry.element_materials()
-    pairs = geometry.interface.pairs
+    mu, g0, f, (E, nu), pairs = _problem(geometry, f_eff, interference, loads)
     system = Condensation(stiffness(geometry.mesh, E, nu, geometry.axisymmetric),
                           geometry.fixed_dofs, pairs, geometry.mesh.nodes)
     rest = solve_contact(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
@@ -190,6 +185,15 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
 
 
+def _problem(geometry, f_eff, interference, loads):
+    """(μ (m,), g0 (m,) = −δ, loads flat, (E, ν) per element, pairs) of a geometry's trials."""
+    m = len(geometry.interface)
+    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
+    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
+    return (mu, g0, np.asarray(loads, float).ravel(), geometry.element_materials(),
+            geometry.interface.pairs)
+
+
 def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, known_one,
                              lam_max, rtol, warm, hint) -> dict:
     """λ* of a 3-D geometry: the same bracketing, each trial the peak state of the isotropic-cone
@@ -204,12 +208,7 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
     from ..fem import solid3d as S
     from .analysis3d import condense_3d
 
-    m = len(geometry.interface)
-    mu = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
-    g0 = -np.broadcast_to(np.asarray(interference, float), (m,)).copy()
-    f = np.asarray(loads, float).ravel()
-    E, nu = geometry.element_materials()
-    pairs = geometry.interface.pairs
+    mu, g0, f, (E, nu), pairs = _problem(geometry, f_eff, interference, loads)
     system = condense_3d(geometry, S.stiffness(geometry.mesh, E, nu))
     rest = solve_cone(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
     if not rest.converged:
