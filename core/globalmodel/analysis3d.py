@@ -189,7 +189,8 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
         """solve_cone, from ``warm`` first where it applies; the Newton steps of both tries
         are counted."""
         steps, secs = 0, 0.0
-        if warm is not None and (which == "rest" or n_increments == 1):
+        if (warm is not None and len(warm.rest_force_n) == m
+                and (which == "rest" or n_increments == 1)):   # (a remeshed interface: cold)
             state = solve_cone(system, f, -delta, f_eff, pairs.area, max_slip=max_slip,
                                predictor=False, fallback=False, max_newton=WARM_MAX_NEWTON,
                                **{**kw, **warm.state(which)})

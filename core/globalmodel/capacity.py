@@ -199,7 +199,9 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
     """λ* of a 3-D geometry: the same bracketing, each trial the peak state of the isotropic-cone
     solver (:func:`~hipstab.core.contact.cone.solve_cone`) from the rest state on one
     condensation (:func:`~.analysis3d.condense_3d`); the slip is the tangent-plane magnitude.
-    ``warm`` starts a trial from the forces of the largest λ carried so far. A trial the Newton
+    ``warm`` starts a trial from the forces of the largest λ carried so far, without the elastic
+    predictor (a converged loaded state: the push-out test's λ* in 8.7 s instead of 16.4 s,
+    the same λ*). A trial the Newton
     does not solve counts as not carried, without the augmented-Lagrangian fallback (a trial
     above the capacity would run it to exhaustion: > 20 min for one λ* of the coarse femur at
     f_eff up to 24), and there is no load continuation in 3-D; so at high friction λ* is a
@@ -220,7 +222,7 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
         start = best["state"] if warm else rest
         cur = solve_cone(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
                          z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip,
-                         fallback=False)
+                         fallback=False, predictor=start is rest)
         du = cur.u - rest.u
         slip = float(np.hypot(T1 @ du, T2 @ du).max(initial=0.0))
         carried = bool(cur.converged and slip <= max_slip)

@@ -31,8 +31,9 @@ def cache(tmp_path_factory):
 
 def _coarse(path, **run):
     case = load_case(ROOT / path)
+    run = {"capacity_every": 0, **run}
     return attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse", mesh_counts={}),
-                        run=attrs.evolve(case.run, database_step_MPa=10.0, capacity_every=0, **run))
+                        run=attrs.evolve(case.run, database_step_MPa=10.0, **run))
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +113,8 @@ def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
     end stresses, by contrast, differ by 2× between these meshes."""
     times = {}
     for mesh in ("coarse", "fine"):
-        case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200)
+        case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200,
+                       capacity_every=-1)                    # λ*: not what this test is about
         case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh, mesh_counts={}))
         run(case, tmp_path / mesh, quiet=True)
         times[mesh] = _half_detached_time(tmp_path / mesh)
@@ -122,7 +124,8 @@ def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
 
 
 def _bone_top(counts, out):
-    case = _coarse("cases/table7/case1.toml", max_time=260.0, max_iterations=40)
+    case = _coarse("cases/table7/case1.toml", max_time=260.0, max_iterations=40,
+                   capacity_every=-1)                        # λ*: not what this test is about
     case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="default", mesh_counts=counts))
     run(case, out, quiet=True)
     return metrics_at(out, [250.0])[0]

@@ -117,7 +117,8 @@ def test_3d_pushout_capacity_is_the_coulomb_limit():
     loads = model.loads(geo, moment_Nmm=0.0, axial_N=1000.0)
     rest = two_state_analysis(geo, MU, DELTA, loads).rest
     discrete = MU * float(rest.contact.force_n.sum())
-    cap = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.01, known_one=True, hint=0.9 * discrete / 1000.0)
+    cap = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.01, known_one=True,
+                               hint=0.9 * discrete / 1000.0, warm=True)       # as the loop calls it
     F = cap["factor"] * 1000.0
     at = two_state_analysis(geo, MU, DELTA, cap["factor"] * loads)
     assert at.equilibrium, at.reason
