@@ -46,21 +46,19 @@ condensed solver, whose verdicts (friction capacity exceeded, non-convergence) s
 
 from __future__ import annotations
 
+import argparse
+import os
+import sys
 import time
 
 import numpy as np
 import scipy.sparse as sp
 
-import argparse
-import os
-import sys
-
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from hipstab.core.contact import pardiso  # noqa: E402
-from hipstab.core.contact.cone import ConePairs, ConeState  # noqa: E402
-from hipstab.core.contact.solver import OPEN, SLIP, STICK, coulomb_bound  # noqa: E402
-
+from hipstab.core.contact import pardiso
+from hipstab.core.contact.cone import ConePairs, ConeState
+from hipstab.core.contact.solver import OPEN, SLIP, STICK, coulomb_bound
 
 PENALTY = 100.0
 """ρ of a pair over its nodal stiffness (the smaller of the bone and stem points' mean diagonal
@@ -84,12 +82,12 @@ class Pattern(pardiso._Pardiso):
         n = len(indptr) - 1
         super().__init__(sp.csr_matrix((np.ones(len(indices)), indices, indptr), shape=(n, n)))
 
-    def analyse(self) -> "Pattern":
+    def analyse(self) -> Pattern:
         self._alive = True
         self._call(11, np.zeros(1), np.zeros(1))
         return self
 
-    def factor(self, data: np.ndarray) -> "Pattern":
+    def factor(self, data: np.ndarray) -> Pattern:
         self._data[:] = data
         self._call(22, np.zeros(1), np.zeros(1))
         return self
@@ -172,7 +170,7 @@ class SparseContact:
     def blocks(self, aux, mu, symmetric: bool) -> np.ndarray:
         """D (m, 3, 3) per pair in its (n, t₁, t₂) frame; ``symmetric``: without the slip
         rows' coupling to the normal (the preconditioner's D_s)."""
-        g, s, closed, stick, slip, what, wn, b = aux
+        _, _, closed, stick, slip, what, wn, b = aux
         rho = self.rho
         D = np.zeros((self.m, 3, 3))
         D[:, 0, 0] = np.where(closed, rho, 0.0)
@@ -332,7 +330,7 @@ def solve_cone_sparse(system: SparseContact, f: np.ndarray, g0, mu, area,
                 sysm.factorise(sysm.blocks(paux, mu, symmetric=True))
             except RuntimeError as exc:
                 return state(u, lam, z, False, f"sparse contact: {exc}")
-        du, its, res = _gmres(lambda v: sysm.apply(D, v), sysm.precondition, -R, GMRES_RTOL, GMRES_MAX)
+        du, its, res = _gmres(lambda v, D=D: sysm.apply(D, v), sysm.precondition, -R, GMRES_RTOL, GMRES_MAX)
         counts["gmres"] += its
         refactor = its > REFACTOR_AFTER
         pred = False
