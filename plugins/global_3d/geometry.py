@@ -19,6 +19,14 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 
+CORNER_ELEMENTS = 12
+"""Elements per full turn of a curve (gmsh's ``Mesh.MeshSizeFromCurvature``) for a rounded
+rectangular section: 3 per quarter arc of its corners. With the interface size alone one
+quadratic edge spanned a whole 3 mm corner arc and its mid point on the arc folded the element
+(the coarse mesh: 53 of 4 565 tetrahedra inverted; with this, none, at 63 468 instead of
+27 294 unknowns). Not set for circular sections, whose meshes stay as they were."""
+
+
 def _section(occ, z: float, half_x: float, half_y: float, corner: float, circular: bool) -> int:
     """A closed wire in the plane z: a circle of radius half_x, or a rounded rectangle."""
     if circular:
@@ -127,6 +135,8 @@ def femur_volumes(d: dict, size: float, size_interface: float | None = None,
         f.setNumber(th, "DistMax", 2 * size)
         f.setAsBackgroundMesh(th)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    if not circ:   # the rounded corners: CORNER_ELEMENTS per full turn of each curved edge
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", CORNER_ELEMENTS)
     for key, value in (options or {}).items():
         gmsh.option.setNumber(key, value)
     gmsh.model.mesh.generate(3)

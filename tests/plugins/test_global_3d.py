@@ -72,6 +72,7 @@ def test_loads_resultant_and_moment(femur):
 def test_rounded_rectangular_stem_builds():
     m = Global3DModel(section="rounded_rectangle", canal_radius=9.0, canal_depth=7.0, corner_radius=3.0)
     g = m.build("coarse", M["titanium"])
+    assert g.info["inverted_elements"] == 0      # the corner arcs resolved (geometry.CORNER_ELEMENTS)
     P = g.mesh.points[g.interface.pairs.bone]
     assert set(g.interface.side) == {"medial", "lateral", "anterior", "posterior"}
     assert np.abs(P[:, 1]).max() < 7.0 + m.taper + 1e-6 and np.abs(P[:, 0]).max() > 9.0 - 1e-6
@@ -96,7 +97,8 @@ def test_two_state_analysis_bends_and_matches_the_axisymmetric_rest_pressure():
     from hipstab.plugins.global_axisym.model import AxisymModel
 
     m = Global3DModel(taper=0.0, calcar_drop=0.0)
-    g = m.build("coarse", M["titanium"])
+    g = m.build("coarse", M["titanium"], {"around": 10, "along": 14})   # along 10 folds 6 tet10s
+    assert g.info["inverted_elements"] == 0
     r = two_state_analysis(g, 1.0, 0.01, m.loads(g, moment_Nmm=80000.0))
     assert r.equilibrium, r.reason
     itf = g.interface

@@ -118,7 +118,9 @@ def test_variant_b_and_no_cut():
     assert np.allclose(P[:, 2], mb.bone_length)
     # no taper: the cut plane meets z = L at x = R only, and there is no flat lateral top
     m0 = Global3DModel(taper=0.0)
-    s0 = m0.remodeling_surfaces(m0.build("coarse", M["titanium"]))
+    g0 = m0.build("coarse", M["titanium"], {"around": 10, "along": 14})   # along 10 folds a tet10
+    assert g0.info["inverted_elements"] == 0
+    s0 = m0.remodeling_surfaces(g0)
     assert set(s0) == {"periosteal", "endosteal", "calcar"}
 
 
