@@ -1,7 +1,8 @@
 """Experiment (issue 18): 3-D frictional contact on the sparse system, a primal augmented-Lagrangian
 semismooth Newton, against the condensed solver of the 3-D analysis.
 
-Run ``python bench/sparse_contact_3d.py [--mesh coarse|default] [--penalty P] [--f-eff F]``:
+Run ``python bench/sparse_contact_3d.py [--mesh coarse|default] [--around N --along N]
+[--penalty P] [--f-eff F] [--no-dual]``:
 solves the rest and peak states of the 3-D femur (M = 80 N·m, δ = 0.01 mm) with this solver,
 then the two-state analysis with the condensed one, and prints times, Newton steps,
 factorisations and the differences of the two solutions.
@@ -364,12 +365,16 @@ def main(argv=None):
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mesh", default="coarse", choices=("coarse", "default"))
+    ap.add_argument("--around", type=int, help="interface elements around the canal (16 with --along 24: "
+                    "54 702 unknowns, bench/global_3d.py's)")
+    ap.add_argument("--along", type=int, help="elements along the embedded stem")
     ap.add_argument("--penalty", type=float, default=1.0, help="ρ over the nodal stiffness")
     ap.add_argument("--f-eff", type=float, default=1.0, help="friction coefficient of every pair")
     ap.add_argument("--no-dual", action="store_true", help="skip the condensed solver")
     a = ap.parse_args(argv)
     mdl = Global3DModel()
-    g = mdl.build(a.mesh, M["titanium"], {})
+    g = mdl.build(a.mesh, M["titanium"], {k: v for k, v in (("around", a.around), ("along", a.along))
+                                          if v is not None})
     loads = np.asarray(mdl.loads(g, moment_Nmm=80000.0, axial_N=0.0), float)
     pairs, delta = g.interface.pairs, 0.01
     print(f"3-D femur, mesh {a.mesh}: {g.mesh.n_dofs} unknowns, {len(pairs)} pairs, "
