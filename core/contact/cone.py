@@ -44,8 +44,14 @@ import scipy.sparse as sp
 from .condensed import Condensation
 from .mixed import STATS_KEYS, mixed_step
 from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, coulomb_bound, staged_newton
+from .woodbury import StickBase
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "cone_law", "OPEN", "STICK", "SLIP"]
+
+WOODBURY = True
+"""Whether the mixed Newton steps try :class:`.woodbury.StickBase` (a low-rank update of the
+all-stuck Jacobian's inverse, J never formed) before forming J for an LU; off: an LU every
+step (:func:`~.mixed.mixed_step`, to compare)."""
 
 
 def _arr(dtype):
@@ -199,6 +205,15 @@ def displacement_jacobian(system: Condensation):
             np.hstack([BR.T * sgn[None, :], np.zeros((k, k))]), locked)
 
 
+@attrs.frozen
+class _LazyJacobian:
+    """A Newton step's Jacobian, not yet formed: the driver's (aux, ρ_n, ρ_t)."""
+
+    aux: tuple
+    rho_n: np.ndarray
+    rho_t: np.ndarray
+
+
 def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndarray | None = None,
                lam0: np.ndarray | None = None, z0: np.ndarray | None = None,
                alpha0: np.ndarray | None = None, max_slip: float = 1.0,
@@ -242,7 +257,34 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         C = np.concatenate([Cn, Ct[:, 0], Ct[:, 1], E])
         return C, aux
 
+    def blocks(aux, rho_n, rho_t):
+        """J = Coef J₀ + L per pair (:mod:`.woodbury`): (coef, loc), (m, 3, 3) each."""
+        s, closed, stick, slip, what, wn, b = aux
+        coef, loc = np.zeros((m, 3, 3)), np.zeros((m, 3, 3))
+        loc[~closed] = np.eye(3)
+        coef[closed, 0, 0] = rho_n[closed]
+        coef[stick, 1, 1] = coef[stick, 2, 2] = rho_t[stick]
+        if slip.any():
+            wh, mus = what[slip], mu[slip]
+            ratio = b[slip] / np.where(wn[slip] > 0, wn[slip], 1.0)
+            Pi = np.eye(2)[None] - wh[:, :, None] * wh[:, None, :]
+            coef[slip, 1:, 0] = (mus * rho_n[slip])[:, None] * wh
+            coef[slip, 1:, 1:] = (ratio * rho_t[slip])[:, None, None] * Pi
+            loc[slip, 1:, 0] = -mus[:, None] * wh
+            loc[slip, 1:, 1:] = np.eye(2)[None] - ratio[:, None, None] * Pi
+        for i in range(2):
+            lk = locked[:, i]
+            coef[lk, 1 + i] = 0.0
+            coef[lk, 1 + i, 1 + i] = 1.0
+            loc[lk, 1 + i] = 0.0
+        return coef, loc
+
     def jacobian(aux, rho_n, rho_t):
+        if mixed and WOODBURY:   # formed only when the Woodbury step declines
+            return _LazyJacobian(aux, rho_n, rho_t)
+        return dense_jacobian(aux, rho_n, rho_t)
+
+    def dense_jacobian(aux, rho_n, rho_t):
         # row blocks filled only where they apply: no (m × N) temporaries beyond those rows
         s, closed, stick, slip, what, wn, b = aux
         J = np.zeros((N, N))
@@ -279,7 +321,8 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
                 and np.abs(C[3 * m:]).max(initial=0.0) <= tol_force * fscale)
 
     if _probe is not None:  # the equations themselves, for the finite-difference check
-        _probe.update(residual=residual, jacobian=jacobian, rho=(1.0 / diag[:m], 1.0 / dt_pair))
+        _probe.update(residual=residual, jacobian=dense_jacobian, blocks=blocks,
+                      rho=(1.0 / diag[:m], 1.0 / dt_pair))
     z_init = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2)
     x = np.concatenate([np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0),
                         z_init[:, 0], z_init[:, 1],
@@ -316,9 +359,21 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
 
     it = 0
     stats = {k: 0 for k in STATS_KEYS}
+    stats["woodbury"] = 0
 
-    def step(J, C, aux, m=m, blocks=3):
-        return mixed_step(J, C, aux, m, blocks, stats) if mixed else _reduced_step(J, C, aux[1], m, blocks)
+    def step(J, C, aux, m=m, nb=3):
+        if not mixed:
+            return _reduced_step(J, C, aux[1], m, nb)
+        if isinstance(J, _LazyJacobian):
+            closed, slipping = aux[1], aux[3]
+            if not (closed.any() and slipping[closed].all()):   # (that verdict: the double LU's)
+                base = StickBase.of(system, Dd, E_rows, locked)  # once per condensation
+                dx = base.step(*blocks(J.aux, J.rho_n, J.rho_t), C, Dd, E_rows, stats)
+                if dx is not None:
+                    stats["woodbury"] += 1
+                    return dx, False
+            J = dense_jacobian(J.aux, J.rho_n, J.rho_t)
+        return mixed_step(J, C, aux, m, nb, stats)
 
     rho = (1.0 / diag[:m], 1.0 / dt_pair)
     # elastic predictor: a load applied to a warm start makes every pair slip at first (the

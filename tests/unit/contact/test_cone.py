@@ -284,7 +284,7 @@ def test_mixed_and_double_paths_give_the_same_states(plug):
                           mixed=mixed)
         states[mixed] = (rest, peak, over)
     (rest, peak, over), (rest0, peak0, over0) = states[True], states[False]
-    assert rest.timings["steps_single"] > 0 and "steps_single" not in rest0.timings
+    assert rest.timings["steps_woodbury"] > 0 and "steps_woodbury" not in rest0.timings
     scale = rest0.force_n.max()
     _same_state(rest, rest0, scale)
     _same_state(peak, peak0, scale)
