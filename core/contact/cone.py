@@ -43,7 +43,15 @@ import scipy.sparse as sp
 
 from .condensed import Condensation
 from .mixed import STATS_KEYS, mixed_step
-from .solver import OPEN, SLIP, STATUS_NAMES, STICK, _reduced_step, coulomb_bound, staged_newton
+from .solver import (
+    OPEN,
+    SLIP,
+    STATUS_NAMES,
+    STICK,
+    _reduced_step,
+    coulomb_bound,
+    staged_newton,
+)
 from .woodbury import StickBase
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "cone_law", "OPEN", "STICK", "SLIP"]
@@ -259,7 +267,7 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
 
     def blocks(aux, rho_n, rho_t):
         """J = Coef J₀ + L per pair (:mod:`.woodbury`): (coef, loc), (m, 3, 3) each."""
-        s, closed, stick, slip, what, wn, b = aux
+        _, closed, stick, slip, what, wn, b = aux
         coef, loc = np.zeros((m, 3, 3)), np.zeros((m, 3, 3))
         loc[~closed] = np.eye(3)
         coef[closed, 0, 0] = rho_n[closed]

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
 from hipstab.core.contact import cone
 from hipstab.core.contact.cone import displacement_jacobian, solve_cone
 from hipstab.core.contact.woodbury import WOODBURY_MAX, StickBase
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from .test_cone import _top_load, build_plug
 
