@@ -29,8 +29,12 @@ right. Globalised as in 2-D (backtracking on ½|C|², stages of ρ).
 Failure (never a silent state): "friction capacity exceeded" (the same message as 2-D) when the
 stem slides beyond 10 × ``max_slip`` or no step can reduce the residual with every closed pair
 slipping; non-converged otherwise; a converged state slipping more than ``max_slip`` fails.
-Unlike 2-D there is no reference fallback (the augmented-Lagrangian solver is 2-D only): a
-state the Newton does not solve is reported as not converged.
+A state the Newton does not solve goes to the augmented-Lagrangian fallback
+(:func:`.cone_al.fallback`), unless ``fallback=False``.
+
+Linear algebra: a step is solved by :mod:`.woodbury` (J = Coef J₀ + L with the all-stuck
+Jacobian J₀'s inverse computed once per condensation; J is not formed), and where that
+declines by an LU of the formed J (:func:`.mixed.mixed_step`); both to the same backward error.
 """
 
 from __future__ import annotations
@@ -232,8 +236,10 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
 
     Parameters as :func:`hipstab.core.contact.solver.solve_contact`; ``z0`` is (m, 2), the
     friction forces z (the negative of a state's ``force_t``). ``mixed``: Newton steps by
-    :func:`~.mixed.mixed_step` (a single-precision LU refined to a double solve's backward
-    error); off: a double LU per step (:func:`~.solver._reduced_step`), the reference.
+    :mod:`.woodbury` (while :data:`WOODBURY`) or :func:`~.mixed.mixed_step` (a
+    single-precision LU), each refined to a double solve's backward error; off: a double LU
+    per step (:func:`~.solver._reduced_step`), the reference. ``timings`` count the steps of
+    each kind (``steps_woodbury``, ``steps_single``, ``steps_double``).
     ``fallback``: a state the Newton does not solve goes to the augmented Lagrangian
     (:func:`.cone_al.fallback`), which decides it; off: the Newton's failed state is returned
     (seconds instead of up to minutes per state, where only a verdict is wanted).
