@@ -34,9 +34,11 @@ import scipy.linalg as sla
 
 from .mixed import BACKWARD_ERROR, MAX_REFINE
 
-WOODBURY_MAX = 0.35
-"""Largest share of rows that may differ from J₀ for a Woodbury step (r²N + r³ against the
-LU's ⅔N³: ≈ 4× cheaper at 0.35)."""
+WOODBURY_MAX = 0.7
+"""Largest share of rows that may differ from J₀ for a Woodbury step: its r × r LU in double
+costs (r/N)³ ≈ 0.34 of the formed J's LU at 0.7, ≈ 0.6 of the single-precision one the LU
+path takes (the coarse femur at f = 0.3 has r ≈ 0.4–0.6 N: 98–111 open, 328–553 slipping of
+852 pairs)."""
 
 
 class StickBase:
