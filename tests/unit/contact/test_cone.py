@@ -231,9 +231,10 @@ def test_substructured_condensation_equals_the_natural_order_lu(plug, method):
     assert np.abs(diff - lu.BR @ coef).max() < 1e-8 * np.abs(a).max()
 
 
-def test_jacobian_matches_finite_differences_of_the_residual(plug):
-    """The generalised Jacobian of the cone equations (slip rows with the turning direction)
-    against central differences, at a state where pairs slip (FEBio's element self-check)."""
+def probe_peak(plug):
+    """(probe, x) of the plug's loaded peak problem (μ 0.4, δ 0.006 mm, 0.3 / 0.1 of the
+    capacity axially / laterally, a torque): solve_cone's equations (``_probe``: residual,
+    dense jacobian, blocks, ρ) and the rest state's unknowns x."""
     system, pairs = plug["system"], plug["pairs"]
     mu, delta = 0.4, 0.006
     rest = solve_cone(system, np.zeros(plug["solid"].n_dofs), -delta, mu, pairs.area)
@@ -241,9 +242,15 @@ def test_jacobian_matches_finite_differences_of_the_residual(plug):
     f = _top_load(plug, 0.3 * cap, 0.1 * cap, 0.2 * cap * plug["R"])
     probe = {}
     solve_cone(system, f, -delta, mu, pairs.area, u_ref=rest.u, max_newton=0, _probe=probe)
+    return probe, np.concatenate([rest.force_n, -rest.force_t[:, 0], -rest.force_t[:, 1], rest.rigid])
+
+
+def test_jacobian_matches_finite_differences_of_the_residual(plug):
+    """The generalised Jacobian of the cone equations (slip rows with the turning direction)
+    against central differences, at a state where pairs slip (FEBio's element self-check)."""
+    probe, x = probe_peak(plug)
     res, jac, rho = probe["residual"], probe["jacobian"], probe["rho"]
     rng = np.random.default_rng(0)
-    x = np.concatenate([rest.force_n, -rest.force_t[:, 0], -rest.force_t[:, 1], rest.rigid])
     x = x + rng.standard_normal(len(x)) * 0.05 * np.abs(x).max()
     C, aux = res(x, *rho)
     assert aux[3].sum() > 20                      # many slipping pairs: the curved rows are tested

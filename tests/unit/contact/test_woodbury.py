@@ -12,7 +12,7 @@ from hipstab.core.contact.woodbury import WOODBURY_MAX, StickBase
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from .test_cone import _top_load, build_plug
+from .test_cone import _top_load, build_plug, probe_peak
 
 
 @pytest.fixture(scope="module")
@@ -23,15 +23,8 @@ def plug():
 @pytest.fixture(scope="module")
 def probed(plug):
     """The peak problem's equations (solve_cone's probe) at a loaded, slipping state."""
-    system, pairs = plug["system"], plug["pairs"]
-    mu, delta = 0.4, 0.006
-    rest = solve_cone(system, np.zeros(plug["solid"].n_dofs), -delta, mu, pairs.area)
-    cap = mu * rest.force_n.sum()
-    f = _top_load(plug, 0.3 * cap, 0.1 * cap, 0.2 * cap * plug["R"])
-    probe = {}
-    solve_cone(system, f, -delta, mu, pairs.area, u_ref=rest.u, max_newton=0, _probe=probe)
-    x0 = np.concatenate([rest.force_n, -rest.force_t[:, 0], -rest.force_t[:, 1], rest.rigid])
-    return system, probe, x0
+    probe, x0 = probe_peak(plug)
+    return plug["system"], probe, x0
 
 
 def _state(probed, seed, spread):
