@@ -257,7 +257,6 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     fscale = max(np.abs(f).max(initial=0.0),
                  float(np.mean(1.0 / diag[:m])) * max(np.abs(g0).max(initial=0.0), 1e-6))
     sgn, Dd, E_rows, locked = displacement_jacobian(system)   # locked: z = 0 there
-    Dg, D1, D2 = Dd[:m], Dd[m:2 * m], Dd[2 * m:]
     eye = np.arange(m)
     N = 3 * m + k
     dt = np.where(locked, np.nan, np.column_stack([diag[m:2 * m], diag[2 * m:]]))
@@ -299,29 +298,17 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
         return dense_jacobian(aux, rho_n, rho_t)
 
     def dense_jacobian(aux, rho_n, rho_t):
-        # row blocks filled only where they apply: no (m × N) temporaries beyond those rows
-        s, closed, stick, slip, what, wn, b = aux
+        """J = Coef J₀ + L formed (N × N; the LU path and the probe), J₀'s rows being those of
+        Dd with the tangential ones negated; locked rows and the rigid rows as J₀'s."""
+        coef, loc = blocks(aux, rho_n, rho_t)
         J = np.zeros((N, N))
-        cl, op = eye[closed], eye[~closed]
-        J[cl] = rho_n[cl, None] * Dg[cl]
-        J[op, op] = 1.0
-        Ds = (D1, D2)
-        st, ns, sl = eye[stick], eye[~stick], eye[slip]
-        ratio = b[sl] / np.where(wn[sl] > 0, wn[sl], 1.0)
-        for i in range(2):
-            rows = (i + 1) * m
-            J[rows + st] = -rho_t[st, None] * Ds[i][st]
-            J[rows + ns, rows + ns] += 1.0                       # e_z for open and slipping pairs
-            if sl.size:
-                # slip: − μ ŵ_i (e_λ − ρ_n ∂g) − (b/|w|) Σ_j Π_ij (e_zj + ρ_t ∂s_j)
-                cw = mu[sl] * what[sl, i]
-                blk = (cw * rho_n[sl])[:, None] * Dg[sl]
-                blk[np.arange(sl.size), sl] -= cw
-                for j in range(2):
-                    c = ratio * ((1.0 if i == j else 0.0) - what[sl, i] * what[sl, j])
-                    blk -= (c * rho_t[sl])[:, None] * Ds[j][sl]
-                    blk[np.arange(sl.size), (j + 1) * m + sl] -= c
-                J[rows + sl] += blk
+        for c in range(3):
+            for j in range(3):
+                w = coef[:, c, j] * (1.0 if j == 0 else -1.0)
+                nz = np.flatnonzero(w)
+                if nz.size:
+                    J[c * m + nz] += w[nz, None] * Dd[j * m + nz]
+                J[c * m + eye, j * m + eye] += loc[:, c, j]
         for i in range(2):
             rows = (i + 1) * m + eye[locked[:, i]]
             J[rows] = 0.0

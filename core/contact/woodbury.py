@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .mixed import BACKWARD_ERROR, MAX_REFINE
+from .schur import _mirror_lower
 
 WOODBURY_MAX = 0.7
 """Largest share of rows that may differ from J₀ for a Woodbury step: its r × r LU in double
@@ -81,8 +82,7 @@ class StickBase:
         if info != 0:
             return None
         H = np.empty((n + k, n + k))
-        H[:n, :n] = np.tril(Ai)
-        H[:n, :n] += np.tril(Ai, -1).T
+        H[:n, :n] = _mirror_lower(Ai)
         del Ai
         if k:
             AiB = H[:n, :n] @ B
