@@ -4,7 +4,7 @@ Run ``python bench/bem.py [--reference]``.  Prints the median time of repeated r
 (timeit) for the 20-, 26- and 52-element meshes of SPEC §3.3 (five segments: front, flank
 roller, side normal stress, top normal stress, symmetry roller) and the time of
 ``stress_at`` on 20 points along the front at 1 % of an element length; then the fast
-assembly against the naive entry-by-entry reference (:mod:`hipstab.core.bem.reference`) on a
+assembly against the naive entry-by-entry reference (:mod:`hipstab.engines.bem.reference`) on a
 3-element half disk (``--reference``: also on the 20-element cell, minutes).
 
 BLAS threads only add overhead at these matrix sizes (and hurt badly on a busy machine),
@@ -26,10 +26,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from hipstab.core.bem import Arc, Line, Mesh, NormalStress, Roller, Segment, solve  # noqa: E402
-from hipstab.core.bem.assembly import assemble  # noqa: E402
-from hipstab.core.bem.benchmarks import thread_cell  # noqa: E402
-from hipstab.core.bem.reference import assemble_reference  # noqa: E402
+from hipstab.engines.bem import Arc, Line, Mesh, NormalStress, Roller, Segment, solve  # noqa: E402
+from hipstab.engines.bem.assembly import assemble  # noqa: E402
+from hipstab.engines.bem.benchmarks import thread_cell  # noqa: E402
+from hipstab.engines.bem.reference import assemble_reference  # noqa: E402
 
 PLANS = {
     "20 elements (4, 2, 6, 2, 6)": (4, 2, 6, 2, 6),

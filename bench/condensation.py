@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hipstab.core.case import load_case
-from hipstab.core.case_analysis import build_geometry
-from hipstab.core.contact.condensed import Condensation
-from hipstab.core.fem.assembly import stiffness
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.resolve import resolve
+from hipstab.config.case import load_case
+from hipstab.feedback.case_analysis import build_geometry
+from hipstab.engines.contact.condensed import Condensation
+from hipstab.engines.fem.assembly import stiffness
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.config.resolve import resolve
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.global_sideplate.model import SideplateModel
 

@@ -32,10 +32,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hipstab.core.database.build import build_database  # noqa: E402
-from hipstab.core.database.grid import StressGrid  # noqa: E402
-from hipstab.core.database.lookup import DatabaseLookup, DirectLookup  # noqa: E402
-from hipstab.core.registry import get_registry  # noqa: E402
+from hipstab.database.build import build_database  # noqa: E402
+from hipstab.database.grid import StressGrid  # noqa: E402
+from hipstab.database.lookup import DatabaseLookup, DirectLookup  # noqa: E402
+from hipstab.registry import get_registry  # noqa: E402
 
 FULL_TRAJECTORIES = 61 * 61 * 2
 
@@ -45,7 +45,7 @@ def emit(**data):
 
 
 def bench_lookup(args):
-    from hipstab.core.database.synthetic import SyntheticSettings, simulate
+    from hipstab.database.synthetic import SyntheticSettings, simulate
 
     model = get_registry().local_model("screw")()
     with tempfile.TemporaryDirectory() as tmp:
@@ -68,7 +68,7 @@ def bench_lookup(args):
 
 
 def bench_sample(args):
-    from hipstab.core.local import LocalSettings, simulate
+    from hipstab.local import LocalSettings, simulate
 
     model = get_registry().local_model(args.plugin)()
     rng = np.random.default_rng(args.seed)
@@ -105,7 +105,7 @@ OLD_FULL_S = {"screw": 658.0, "bead": 795.0}
 
 
 def bench_full(args):
-    from hipstab.core.local import LocalSettings
+    from hipstab.local import LocalSettings
 
     for name in args.plugin or ["screw", "bead"]:
         model = get_registry().local_model(name)()
@@ -136,7 +136,7 @@ def bench_full(args):
 
 
 def bench_efficiency(args):
-    from hipstab.core.local import LocalSettings
+    from hipstab.local import LocalSettings
 
     model = get_registry().local_model(args.plugin)()
     grid = StressGrid(step=5.0, sigma_min=-30.0, sigma_max=0.0)
@@ -155,7 +155,7 @@ def bench_efficiency(args):
 
 
 def bench_error(args):
-    from hipstab.core.local import LocalSettings
+    from hipstab.local import LocalSettings
 
     rng = np.random.default_rng(args.seed)
     n = args.sites

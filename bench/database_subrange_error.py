@@ -4,8 +4,8 @@ off-grid sites. Usage: python bench/database_subrange_error.py  (prints JSON lin
 import json, time, tempfile
 from pathlib import Path
 import numpy as np
-from hipstab.core.database import StressGrid, build_database, DatabaseLookup, DirectLookup
-from hipstab.core.local import LocalSettings
+from hipstab.database import StressGrid, build_database, DatabaseLookup, DirectLookup
+from hipstab.local import LocalSettings
 from hipstab.plugins.screw.model import ScrewModel
 if __name__ == "__main__":
     m = ScrewModel(); out = {}

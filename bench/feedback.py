@@ -18,9 +18,9 @@ from pathlib import Path
 import attrs
 import numpy as np
 
-from hipstab.core.case import load_case
-from hipstab.core.feedback import run
-from hipstab.core.feedback.history import History
+from hipstab.config.case import load_case
+from hipstab.feedback import run
+from hipstab.feedback.history import History
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -26,8 +26,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import attrs  # noqa: E402
 
-from hipstab.core.case import load_case  # noqa: E402
-from hipstab.core.hookspecs import hookimpl  # noqa: E402
+from hipstab.config.case import load_case  # noqa: E402
+from hipstab.hookspecs import hookimpl  # noqa: E402
 
 
 class _Clock:
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
     p.add_argument("--local", default=None, help="database | direct (default: the case's)")
     args = p.parse_args(argv)
 
-    from hipstab.core.feedback import run
+    from hipstab.feedback import run
 
     case = load_case(args.case)
     case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=args.iterations, vtu_every=10**6))

@@ -23,8 +23,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from hipstab.core.globalmodel.analysis import analyze, two_state_analysis  # noqa: E402
-from hipstab.core.materials import BUILTIN_MATERIALS as M  # noqa: E402
+from hipstab.globalmodel.analysis import analyze, two_state_analysis  # noqa: E402
+from hipstab.config.materials import BUILTIN_MATERIALS as M  # noqa: E402
 from hipstab.plugins.global_3d.model import Global3DModel  # noqa: E402
 
 MOMENT, AXIAL, DELTA, F_EFF = 80000.0, 0.0, 0.01, 1.0

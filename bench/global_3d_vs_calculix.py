@@ -40,8 +40,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from hipstab.core.globalmodel.analysis3d import two_state_analysis_3d  # noqa: E402
-from hipstab.core.materials import BUILTIN_MATERIALS as M  # noqa: E402
+from hipstab.globalmodel.analysis3d import two_state_analysis_3d  # noqa: E402
+from hipstab.config.materials import BUILTIN_MATERIALS as M  # noqa: E402
 from hipstab.plugins.global_3d.model import Global3DModel  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

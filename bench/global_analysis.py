@@ -4,7 +4,7 @@ For every model (axisymmetric; side-plate A and B at their case loads) and mesh 
 ``two_state_analysis`` (assembly, one condensation per geometry, rest and peak contact
 states, stress recovery; no process start, no output writing) as the median of N runs, wall
 and CPU (process) time, with the split and the Newton steps of both states; then the
-reference Uzawa solver of ``hipstab.core.contact.uzawa`` (refactorising at every Newton step,
+reference Uzawa solver of ``hipstab.engines.contact.uzawa`` (refactorising at every Newton step,
 the solver used until 2026-12) on the same stiffness, and the ratio.
 
 Targets (issue "global contact at the physical limit"): axisymmetric default ≤ 50 ms,
@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from hipstab.core.contact.uzawa import solve_contact_uzawa
-from hipstab.core.fem.assembly import stiffness
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.contact.uzawa import solve_contact_uzawa
+from hipstab.engines.fem.assembly import stiffness
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.global_sideplate.model import SideplateModel
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import os
 
 # BLAS threads only add overhead at these sizes: one thread before numpy loads, as the CLI
-# does (hipstab.core.cli); ccx gets its two threads in its own environment (run_ccx)
+# does (hipstab.cli.main); ccx gets its two threads in its own environment (run_ccx)
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,7 +88,7 @@ def run_analyze_process(case: Path, out: Path) -> tuple[float, float]:
     """Wall time of a whole ``hipstab analyze`` process, and its own analysis time (the
     uncompiled one-shot path: numpy assembly, SuperLU condensation) from analysis.json."""
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "hipstab.core.cli", "analyze", str(case), "--out", str(out)],
+    subprocess.run([sys.executable, "-m", "hipstab.cli.main", "analyze", str(case), "--out", str(out)],
                    check=True, capture_output=True)
     wall = time.perf_counter() - t0
     return wall, json.loads((out / "analysis.json").read_text())["timings"]["total_s"]

@@ -20,7 +20,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from hipstab.core.local import simulate  # noqa: E402
+from hipstab.local import simulate  # noqa: E402
 from hipstab.plugins.screw.model import ScrewModel  # noqa: E402
 
 
@@ -35,13 +35,13 @@ def _best_ms(fn, n=30):
 
 def step_split(model, result):
     """Milliseconds of the parts of one step at the middle front of ``result``."""
-    from hipstab.core.bem import solve
-    from hipstab.core.local.cell import build_mesh, surface_runs, surface_state
-    from hipstab.core.local.front import resample
-    from hipstab.core.local.loop import _outline
-    from hipstab.core.local.sampling import sample_points
-    from hipstab.core.materials import BONE
-    from hipstab.core.protocols import plan_for
+    from hipstab.engines.bem import solve
+    from hipstab.local.cell import build_mesh, surface_runs, surface_state
+    from hipstab.local.front import resample
+    from hipstab.local.simulation import _outline
+    from hipstab.local.sampling import sample_points
+    from hipstab.config.materials import BONE
+    from hipstab.protocols import plan_for
 
     k = len(result.fronts) // 2
     front = result.fronts[k]

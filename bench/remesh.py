@@ -26,8 +26,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from hipstab.core.fem.material import TITANIUM  # noqa: E402
-from hipstab.core.fem.quality import check_quality  # noqa: E402
+from hipstab.engines.fem.material import TITANIUM  # noqa: E402
+from hipstab.engines.fem.quality import check_quality  # noqa: E402
 from hipstab.plugins.global_sideplate.model import SideplateModel  # noqa: E402
 
 

@@ -6,8 +6,8 @@ Run from the repository root: OMP_NUM_THREADS=1 python bench/scan_cone_fallback.
 import sys, time, collections, numpy as np
 sys.path.insert(0, "tests/unit/contact")
 from test_cone import build_plug, _top_load, check_cone_law
-from hipstab.core.contact.cone import solve_cone
-from hipstab.core.contact import cone_al
+from hipstab.engines.contact.cone import solve_cone
+from hipstab.engines.contact import cone_al
 if len(sys.argv) > 1:
     cone_al.FALLBACK_RHO_FACTORS = tuple(float(a) for a in sys.argv[1].split(","))
 if len(sys.argv) > 2:

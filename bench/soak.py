@@ -70,7 +70,7 @@ def hipstab_command() -> list[str]:
     script = Path(sys.executable).with_name("hipstab")
     if script.exists():
         return [str(script)]
-    return [sys.executable, "-c", "import sys; from hipstab.core.cli import main; sys.exit(main())"]
+    return [sys.executable, "-c", "import sys; from hipstab.cli.main import main; sys.exit(main())"]
 
 
 class Soak:
@@ -211,10 +211,10 @@ def kill_soak(soak: Soak, kills: int, iterations: int, step: float, sweep_worker
     results = []
 
     # build: reference straight into the cache path the run will use
-    from hipstab.core.database.cache import database_path
-    from hipstab.core.feedback.lookups import local_settings
-    from hipstab.core.case import load_case
-    from hipstab.core.registry import get_registry
+    from hipstab.database.cache import database_path
+    from hipstab.feedback.lookups import local_settings
+    from hipstab.config.case import load_case
+    from hipstab.registry import get_registry
 
     case = load_case(work / "case.toml")
     screw = get_registry().local_model("screw")()

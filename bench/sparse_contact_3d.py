@@ -15,7 +15,7 @@ GMRES iterations per step, and the multiplier updates move the contact set again
 13 updates). It is kept, runnable, as the measured record of that route.
 
 The solver: the same isotropic Coulomb cone and the same solution as
-:func:`hipstab.core.contact.cone.solve_cone`, without condensing the bodies onto the interface. Unknowns are the
+:func:`hipstab.engines.contact.cone.solve_cone`, without condensing the bodies onto the interface. Unknowns are the
 displacements u of the free DOFs. For fixed multipliers (λ̄, z̄) the pair forces are explicit
 functions of u, the augmented forces of Alart and Curnier with a penalty ρ per pair:
 
@@ -57,9 +57,9 @@ import scipy.sparse as sp
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from hipstab.core.contact import pardiso
-from hipstab.core.contact.cone import ConePairs, ConeState
-from hipstab.core.contact.solver import OPEN, SLIP, STICK, coulomb_bound
+from hipstab.engines.contact import pardiso
+from hipstab.engines.contact.cone import ConePairs, ConeState
+from hipstab.engines.contact.solver import OPEN, SLIP, STICK, coulomb_bound
 
 PENALTY = 100.0
 """ρ of a pair over its nodal stiffness (the smaller of the bone and stem points' mean diagonal
@@ -358,9 +358,9 @@ def solve_cone_sparse(system: SparseContact, f: np.ndarray, g0, mu, area,
 def main(argv=None):
     import time as _t
 
-    from hipstab.core.fem import solid3d as S
-    from hipstab.core.globalmodel.analysis3d import two_state_analysis_3d
-    from hipstab.core.materials import BUILTIN_MATERIALS as M
+    from hipstab.engines.fem import solid3d as S
+    from hipstab.globalmodel.analysis3d import two_state_analysis_3d
+    from hipstab.config.materials import BUILTIN_MATERIALS as M
     from hipstab.plugins.global_3d.model import Global3DModel
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -51,8 +51,8 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
             max_time: float | None, sets: tuple[tuple[str, float], ...]) -> dict:
     import attrs
 
-    from hipstab.core.case import load_case
-    from hipstab.core.feedback import run
+    from hipstab.config.case import load_case
+    from hipstab.feedback import run
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     case = load_case(str(ROOT / path))
@@ -76,10 +76,10 @@ def run_one(path: str, out: str, mesh: str, step: float, half: bool, iters: int,
 def start_capacity(path: str, mesh: str, out: str) -> dict:
     """λ* of the case's first-iteration configuration on ``mesh`` (independent of the
     database step and the movement limits), cached in ``out``."""
-    from hipstab.core.case import load_case
-    from hipstab.core.feedback.sites import build_sites
-    from hipstab.core.globalmodel.capacity import load_capacity_factor
-    from hipstab.core.resolve import resolve
+    from hipstab.config.case import load_case
+    from hipstab.feedback.sites import build_sites
+    from hipstab.globalmodel.capacity import load_capacity_factor
+    from hipstab.config.resolve import resolve
 
     f = Path(out) / "capacity_start.json"
     if f.exists():
@@ -117,7 +117,7 @@ def _row(label: str, s: dict, at: dict, d: Path) -> str:
 
 def _at_times(runs, times) -> list[str]:
     """Calcar / lateral-corner resorption (mm²) of every run at each of ``times``."""
-    from hipstab.core.feedback.summary import metrics_at
+    from hipstab.feedback.outputs.summary import metrics_at
 
     head = " | ".join(f"t {t:g}" for t in times)
     lines = ["", f"Calcar / lateral corner mm² at equal remodeling time (– : the run stopped before):", "",
@@ -130,7 +130,7 @@ def _at_times(runs, times) -> list[str]:
 
 
 def table(out: Path, plan: list[tuple[str, str, float, bool]], times=()) -> str:
-    from hipstab.core.feedback.summary import metrics_at
+    from hipstab.feedback.outputs.summary import metrics_at
 
     lines = []
     by_case: dict[str, list] = {}

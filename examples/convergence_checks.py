@@ -10,7 +10,7 @@
 
 ``recheck`` rebuilds the configuration of a run's last (failed) iteration from its history
 and solves it with the current solver and with the reference Uzawa solver
-(``core/contact/uzawa.py``), checking the Uzawa state's equilibrium and contact laws.
+(``src/hipstab/engines/contact/uzawa.py``), checking the Uzawa state's equilibrium and contact laws.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import numpy as np
 
 
 def _initial(path, mesh, counts=None):
-    from hipstab.core.case import load_case
-    from hipstab.core.feedback.sites import build_sites
-    from hipstab.core.resolve import resolve
+    from hipstab.config.case import load_case
+    from hipstab.feedback.sites import build_sites
+    from hipstab.config.resolve import resolve
 
     case = load_case(path)
     r = resolve(case, path)
@@ -37,7 +37,7 @@ def _initial(path, mesh, counts=None):
 
 
 def ends(paths):
-    from hipstab.core.globalmodel.analysis import two_state_analysis
+    from hipstab.globalmodel.analysis import two_state_analysis
 
     for path in paths:
         for mesh in ("coarse", "default", "fine"):
@@ -59,8 +59,8 @@ def ends(paths):
 
 
 def tolerance(paths):
-    import hipstab.core.globalmodel.analysis as A
-    from hipstab.core.contact.solver import solve_contact
+    import hipstab.globalmodel.analysis as A
+    from hipstab.engines.contact.solver import solve_contact
 
     for path in paths:
         _, _, g, mu, delta, loads = _initial(path, "coarse")
@@ -78,9 +78,9 @@ def tolerance(paths):
 
 
 def calcar(paths):
-    from hipstab.core.globalmodel.analysis import two_state_analysis
-    from hipstab.core.remodeling import rate
-    from hipstab.core.resolve import remodeling_law
+    from hipstab.globalmodel.analysis import two_state_analysis
+    from hipstab.science.remodeling import rate
+    from hipstab.config.resolve import remodeling_law
 
     for path in paths:
         for counts in ({"wall": 1, "iface": 10, "below": 6}, {"wall": 1}, {"wall": 2}, {"wall": 4},
@@ -134,12 +134,12 @@ def detach(dirs):
 
 
 def recheck(dirs):
-    from hipstab.core.contact.uzawa import solve_contact_uzawa
-    from hipstab.core.fem.assembly import stiffness
-    from hipstab.core.fem.solve import free_dofs
-    from hipstab.core.feedback.run import _replay, load_run_case, setup
-    from hipstab.core.globalmodel.analysis import two_state_analysis
-    from hipstab.core.resolve import resolve
+    from hipstab.engines.contact.uzawa import solve_contact_uzawa
+    from hipstab.engines.fem.assembly import stiffness
+    from hipstab.engines.fem.solve import free_dofs
+    from hipstab.feedback.run import _replay, load_run_case, setup
+    from hipstab.globalmodel.analysis import two_state_analysis
+    from hipstab.config.resolve import resolve
 
     for d in dirs:
         case, hist = load_run_case(Path(d))
@@ -172,9 +172,9 @@ def recheck(dirs):
 
 def capacity(dirs):
     """λ* of the first and of the last analysed configuration of each run."""
-    from hipstab.core.feedback.run import _replay, load_run_case, setup
-    from hipstab.core.globalmodel.capacity import load_capacity_factor
-    from hipstab.core.resolve import resolve
+    from hipstab.feedback.run import _replay, load_run_case, setup
+    from hipstab.globalmodel.capacity import load_capacity_factor
+    from hipstab.config.resolve import resolve
 
     for d in dirs:
         case, hist = load_run_case(Path(d))

@@ -9,13 +9,13 @@ front; (2) final h_b, h_m of full trajectories for plan default/fine and d_s = 2
 
 import numpy as np
 
-from hipstab.core.bem import solve
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.local.cell import build_mesh, surface_runs, surface_state
-from hipstab.core.local.sampling import surface_stimulus
-from hipstab.core.materials import BONE
-from hipstab.core.protocols import plan_for
-from hipstab.core.remodeling import RemodelingLaw
+from hipstab.engines.bem import solve
+from hipstab.local import LocalSettings, simulate
+from hipstab.local.cell import build_mesh, surface_runs, surface_state
+from hipstab.local.sampling import surface_stimulus
+from hipstab.config.materials import BONE
+from hipstab.protocols import plan_for
+from hipstab.science.remodeling import RemodelingLaw
 from hipstab.plugins.screw.model import ScrewModel
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hipstab.core.local import LocalSettings, simulate
+from hipstab.local import LocalSettings, simulate
 from hipstab.plugins.screw.model import ScrewModel
 
 SIGMAS = (0.0, 5.0, 10.0, 12.5, 15.0, 17.5, 20.0, 23.0, 25.0, 27.5, 30.0)

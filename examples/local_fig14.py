@@ -7,7 +7,7 @@ Run: ``python examples/local_fig14.py [OUT_DIR]``; writes ``fig14.png`` and prin
 import sys
 from pathlib import Path
 
-from hipstab.core.local import simulate
+from hipstab.local import simulate
 from hipstab.plugins.screw.model import ScrewModel
 
 

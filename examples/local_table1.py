@@ -9,8 +9,8 @@ corner rows). Run: ``python examples/local_table1.py [OUT_DIR]``.
 import sys
 from pathlib import Path
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.local.plot import plot_shapes
+from hipstab.local import LocalSettings, simulate
+from hipstab.local.plot import plot_shapes
 from hipstab.plugins.slot.model import SlotModel
 
 ROWS = (  # X_i, wall, corner, dissertation X_m, X_b

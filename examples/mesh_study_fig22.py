@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from hipstab.core.fem.assembly import stiffness
-from hipstab.core.fem.recovery import nodal_fields
-from hipstab.core.fem.solve import solve_linear
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.fem.assembly import stiffness
+from hipstab.engines.fem.recovery import nodal_fields
+from hipstab.engines.fem.solve import solve_linear
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -51,7 +51,7 @@ FIG13_QUICK = (5.0, 10.0, 20.0, 23.0, 27.5)
 def _task(job):
     """One local simulation; returns a JSON-able dict (plus the shapes when asked)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from hipstab.core.local import LocalSettings, simulate
+    from hipstab.local import LocalSettings, simulate
     from hipstab.plugins.screw.model import ScrewModel
     from hipstab.plugins.slot.model import SlotModel
 
@@ -78,7 +78,7 @@ def _task(job):
 
 def jobs(quick: bool):
     """Every simulation of the report: (kind, σx, σy, h0, wall, d_s, plan, max_step, keep)."""
-    from hipstab.core.local import SAMPLING_DEPTH_MM as D0
+    from hipstab.local import SAMPLING_DEPTH_MM as D0
 
     t1_step = 0.004 if quick else 0.002
     ds_set = (0.0025, 0.005) if quick else DS
@@ -147,9 +147,9 @@ def trochanter():
     f_eff 1): stimulus on the trochanter block's periosteal nodes (x > R) per option."""
     import numpy as np
 
-    from hipstab.core.globalmodel import two_state_analysis
-    from hipstab.core.materials import BUILTIN_MATERIALS
-    from hipstab.core.remodeling import RemodelingLaw
+    from hipstab.globalmodel import two_state_analysis
+    from hipstab.config.materials import BUILTIN_MATERIALS
+    from hipstab.science.remodeling import RemodelingLaw
     from hipstab.plugins.global_sideplate.model import SideplateModel
 
     law = RemodelingLaw()

@@ -35,8 +35,8 @@ VARIANTS = {  # name: (case file, interface changes, segment changes)
 
 
 def run_variant(name: str, iters: int, base: str) -> dict:
-    from hipstab.core.case import load_case
-    from hipstab.core.feedback import run
+    from hipstab.config.case import load_case
+    from hipstab.feedback import run
 
     path, itf, seg = VARIANTS[name]
     case = load_case(ROOT / "cases" / path)

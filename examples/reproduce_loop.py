@@ -8,7 +8,7 @@ Runs each case of cases/table6..8 that has no finished run in ``--runs`` (as
 ``examples/run_dissertation_cases.py --out RUNS`` does: shipped mesh, databases and iteration
 limit), then compares the cases each observation names. A comparison is made at the earliest
 stop time of the cases it compares (runs stop at different times: the movement limits set
-Δt), with :func:`hipstab.core.feedback.summary.outcomes_at`. The JSON is what
+Δt), with :func:`hipstab.feedback.outputs.summary.outcomes_at`. The JSON is what
 ``examples/reproduce.py`` renders into docs/reproduction.md. Each comparison that does not
 hold is re-run with each option of issue 12 (:data:`OPTIONS`: τ_cap "none", the "resorption"
 interference rule, sampling depths d_s 1.25 and 5 µm beside the shipped 2.5) applied to all its
@@ -107,7 +107,7 @@ def _run(args):
     import shutil
 
     import hipstab
-    from hipstab.core.feedback.run import run
+    from hipstab.feedback.run import run
 
     out = run_dir(Path(runs) / _slug(option) if option else Path(runs), name)
     if out.exists():  # a killed run: start it again
@@ -145,7 +145,7 @@ def _values(row: dict) -> dict:
 
 @functools.lru_cache(maxsize=None)
 def _loaded(out: Path):
-    from hipstab.core.feedback.summary import Outcomes
+    from hipstab.feedback.outputs.summary import Outcomes
 
     return Outcomes(out)
 
@@ -218,7 +218,7 @@ def trochanter(runs: Path, name: str, t: float) -> tuple[float, float]:
     """(resorbed, deposited) area in mm² of the trochanter block's periosteal surface of run
     ``name`` at remodeling time t (linear in time between committed rows): the lateral
     periosteal nodes lateral of the cortex (x > R), its lower edge and lateral side."""
-    from hipstab.core.feedback.metrics import surface_change
+    from hipstab.feedback.metrics import surface_change
 
     run = _loaded(run_dir(runs, name))
     p0, now = run.pos0["periosteal_lateral"], run.surfaces_at(t)["periosteal_lateral"]

@@ -13,7 +13,7 @@ CORNER = (0.1, 0.0)  # slot mouth corner (sharp cavity centre), mm
 
 
 def _default_ds():
-    from hipstab.core.local import LocalSettings
+    from hipstab.local import LocalSettings
 
     return LocalSettings().sampling_depth_mm
 

@@ -30,8 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_one(path: str, out: str, mesh: str | None, iters: int | None, step: float | None) -> dict:
-    from hipstab.core.case import load_case
-    from hipstab.core.feedback import run
+    from hipstab.config.case import load_case
+    from hipstab.feedback import run
 
     case = load_case(path)
     g, r = case.global_, case.run
@@ -107,7 +107,7 @@ def print_solver_statistics(out: Path, paths) -> None:
     """Contact Newton steps per state over every iteration of every case, and the time split."""
     import numpy as np
 
-    from hipstab.core.feedback.history import History
+    from hipstab.feedback.history import History
 
     steps = {"rest": [], "peak": []}
     split = {"global": 0.0, "local": 0.0, "outputs": 0.0, "total": 0.0}
@@ -139,7 +139,7 @@ def print_solver_statistics(out: Path, paths) -> None:
 
 def equal_time_table(out: Path, paths, at_time: float | None) -> None:
     """Print the metrics of every finished case at one common remodeling time."""
-    from hipstab.core.feedback.summary import metrics_at
+    from hipstab.feedback.outputs.summary import metrics_at
 
     done = [(p, out / p.parent.name / p.stem) for p in paths
             if (out / p.parent.name / p.stem / "summary_with_wall.json").exists()]

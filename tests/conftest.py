@@ -1,6 +1,6 @@
-"""The tests run as the command line runs: one BLAS thread (``hipstab.core.cli`` sets it before
+"""The tests run as the command line runs: one BLAS thread (``hipstab.cli.main`` sets it before
 numpy loads, and dask's workers are started with it). The compiled fronts of
-``core/contact/frontal.py`` call BLAS's trsm and syrk, whose rounding depends on the number
+``src/hipstab/engines/contact/frontal.py`` call BLAS's trsm and syrk, whose rounding depends on the number
 of threads, so a run in this process and the same run in a worker agree bit for bit only
 when both have one (``tests/system/test_sweep.py::test_dask_sweep_equals_serial``)."""
 

@@ -36,10 +36,10 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from hipstab.core.feedback.loop import moved, remeshed
-    from hipstab.core.feedback.run import _replay, load_run_case, setup
-    from hipstab.core.fem.quality import check_quality
-    from hipstab.core.resolve import resolve
+    from hipstab.feedback.iteration import moved, remeshed
+    from hipstab.feedback.run import _replay, load_run_case, setup
+    from hipstab.engines.fem.quality import check_quality
+    from hipstab.config.resolve import resolve
 
     out = Path(a.run)
     case, history = load_run_case(out)

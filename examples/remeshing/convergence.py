@@ -5,7 +5,7 @@
 For each run: status, stop time, remeshes, and at the common remodeling time T (default:
 the earliest stop time) the calcar and lateral-corner resorption (mm²) and the resorbed
 interface length (mm, medial / lateral), interpolated between committed rows
-(``hipstab.core.feedback.summary.metrics_at``); then, for the outlines at T (interpolated
+(``hipstab.feedback.outputs.summary.metrics_at``); then, for the outlines at T (interpolated
 within the row that spans T), the largest distance (mm) of any node of a run's remodeling
 surface from the same surface of the reference run (the polyline through its nodes), and
 the surface where it is. Prints a Markdown table.
@@ -24,7 +24,7 @@ def _outline_at(out: Path, t: float) -> dict[str, np.ndarray]:
     """Every remodeling surface's node positions at remodeling time ``t``: row r starts at
     the time of row r − 1 with ``position[r]`` and moves by ``displacement[r]`` over its Δt
     (linear in between)."""
-    from hipstab.core.feedback.history import History
+    from hipstab.feedback.history import History
 
     h = History.open(out / "history.zarr")
     n = h.n_committed
@@ -50,7 +50,7 @@ def main(argv=None):
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--at-time", type=float, default=None)
     a = ap.parse_args(argv)
-    from hipstab.core.feedback.summary import metrics_at
+    from hipstab.feedback.outputs.summary import metrics_at
 
     runs = [Path(r) for r in a.runs]
     summaries = [json.loads((r / "summary.json").read_text()) for r in runs]

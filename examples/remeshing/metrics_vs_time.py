@@ -3,7 +3,7 @@
     python examples/remeshing/metrics_vs_time.py RUN_DIR[=LABEL] [...] --png OUT.png [--step 250]
 
 Plots, at remodeling times 0, step, 2·step, … up to each run's stop
-(``hipstab.core.feedback.summary.metrics_at``, interpolated between committed rows): the
+(``hipstab.feedback.outputs.summary.metrics_at``, interpolated between committed rows): the
 calcar and lateral-corner resorption (mm²), the resorbed interface length (mm, medial and
 lateral) and the interface shear capacity (kN); a cross marks where each run stopped and
 the legend says how. Prints the same series as a Markdown table every 1000 time units.
@@ -25,7 +25,7 @@ PANELS = [("calcar_resorption_mm2", "calcar resorption (mm²)"),
 
 
 def _series(out: Path, step: float):
-    from hipstab.core.feedback.summary import metrics_at
+    from hipstab.feedback.outputs.summary import metrics_at
 
     summary = json.loads((out / "summary.json").read_text())
     stop = float(summary["time"])

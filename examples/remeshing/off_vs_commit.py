@@ -38,10 +38,10 @@ if root != "HEAD":
             return None
     sys.meta_path.insert(0, Finder())
 import numpy as np
-import hipstab.core
-print(hipstab.core.__file__)
-from hipstab.core.case import loads
-from hipstab.core.feedback import run
+import hipstab
+print(hipstab.__file__)
+from hipstab.config.case import loads
+from hipstab.feedback import run
 CASE = """
 [global]
 model = "global_sideplate"

@@ -8,13 +8,13 @@ import sys
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.fem.quality import check_quality, scaled_jacobian_of
-from hipstab.core.feedback.metrics import element_areas
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.resolve import resolve
-from hipstab.core.testing import check_remeshed
+from hipstab.config.case import loads
+from hipstab.engines.fem.quality import check_quality, scaled_jacobian_of
+from hipstab.feedback.metrics import element_areas
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.config.resolve import resolve
+from hipstab.testing.kit import check_remeshed
 from hipstab.plugins.global_axisym.model import FOCUS_SURFACES, AxisymModel
 
 MODEL = AxisymModel()
@@ -91,7 +91,7 @@ def test_remeshing_is_deterministic(built):
 
 _HASH = """
 import hashlib
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 m = AxisymModel()
 g = m.remeshed(m.build("default", M["steel"]), 3.0, refine=True)

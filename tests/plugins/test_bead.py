@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.testing import check_local_model
+from hipstab.local import LocalSettings, simulate
+from hipstab.testing.kit import check_local_model
 from hipstab.plugins.bead.model import BeadModel
 
 

@@ -6,10 +6,10 @@ path (segments by quadrant)."""
 import numpy as np
 import pytest
 
-from hipstab.core.fem import solid3d as S
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.registry import get_registry
+from hipstab.engines.fem import solid3d as S
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.registry import get_registry
 from hipstab.plugins.global_3d.model import Global3DModel
 
 
@@ -79,7 +79,7 @@ def test_rounded_rectangular_stem_builds():
 
 
 def test_the_stem_floats_with_six_rigid_modes(femur):
-    from hipstab.core.contact.condensed import _candidate_modes
+    from hipstab.engines.contact.condensed import _candidate_modes
 
     m, g = femur
     E, nu = g.element_materials()
@@ -126,10 +126,10 @@ def test_feedback_setup_takes_a_3d_case_and_refuses_a_2d_only_stimulus_before_an
 
     import attrs
 
-    from hipstab.core.case import load_case
-    from hipstab.core.errors import InputError
-    from hipstab.core.feedback.run import setup
-    from hipstab.core.resolve import resolve
+    from hipstab.config.case import load_case
+    from hipstab.support.errors import InputError
+    from hipstab.feedback.run import setup
+    from hipstab.config.resolve import resolve
 
     path = Path(__file__).resolve().parents[2] / "cases" / "examples" / "global_3d_quadrants.toml"
     resolved = resolve(load_case(path), str(path))
@@ -151,10 +151,10 @@ def test_analyze_refuses_a_stimulus_of_2d_components_before_solving(monkeypatch)
 
     import attrs
 
-    import hipstab.core.resolve as R
-    from hipstab.core import case_analysis
-    from hipstab.core.case import load_case
-    from hipstab.core.errors import InputError
+    import hipstab.config.resolve as R
+    from hipstab.feedback import case_analysis
+    from hipstab.config.case import load_case
+    from hipstab.support.errors import InputError
 
     def plane_only(e, s, factor=1.0):
         return factor * np.abs(e[..., 0] + e[..., 1])
@@ -162,7 +162,7 @@ def test_analyze_refuses_a_stimulus_of_2d_components_before_solving(monkeypatch)
     real = R.resolve
     monkeypatch.setattr(R, "resolve", lambda case, file: attrs.evolve(real(case, file), stimulus=plane_only))
     solved = []
-    monkeypatch.setattr("hipstab.core.globalmodel.analysis.two_state_analysis", lambda *a, **k: solved.append(1))
+    monkeypatch.setattr("hipstab.globalmodel.analysis.two_state_analysis", lambda *a, **k: solved.append(1))
     path = Path(__file__).resolve().parents[2] / "cases" / "examples" / "global_3d_quadrants.toml"
     with pytest.raises(InputError, match=r"remodeling\.stimulus: stimulus .*plane_only takes 2-D strain"):
         case_analysis.analyze_case(load_case(path), str(path))
@@ -186,8 +186,8 @@ def test_interface_csv_of_a_3d_geometry_has_x_y_z(femur, tmp_path):
     ``y``), the quadrant as side; a failed state writes NaN columns, not nothing."""
     import csv
 
-    from hipstab.core.globalmodel.analysis import GlobalResult
-    from hipstab.core.globalmodel.report import write_analysis
+    from hipstab.globalmodel.analysis import GlobalResult
+    from hipstab.globalmodel.outputs import write_analysis
 
     m, g = femur
     k = len(g.interface)

@@ -7,12 +7,11 @@ loads, loses Σ move·area of bone volume; an interface point slides by ``node_d
 import numpy as np
 import pytest
 
-from hipstab.core.fem.quality import check_quality
-from hipstab.core.fem.quality3d import scaled_jacobian3d
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.globalmodel.surface3d import (joint_moves, point_areas, renormalised,
-                                                smooth_on_surface, surface_neighbours)
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.fem.quality import check_quality
+from hipstab.engines.fem.quality3d import scaled_jacobian3d
+from hipstab.globalmodel import two_state_analysis
+from hipstab.globalmodel.surface3d import (joint_moves, point_areas, renormalised, smooth_on_surface, surface_neighbours)
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_3d.model import Global3DModel
 
 MOVED = ("calcar", "periosteal")

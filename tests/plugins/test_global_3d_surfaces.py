@@ -6,12 +6,11 @@ surface moved in by a smoothed 0.2 mm field, the bone's points following."""
 import numpy as np
 import pytest
 
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.motion3d import move_points
-from hipstab.core.fem.quality3d import check_quality3d, scaled_jacobian3d
-from hipstab.core.globalmodel.surface3d import (joint_moves, point_areas, smooth_on_surface,
-                                                surface_neighbours)
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.motion3d import move_points
+from hipstab.engines.fem.quality3d import check_quality3d, scaled_jacobian3d
+from hipstab.globalmodel.surface3d import joint_moves, point_areas, smooth_on_surface, surface_neighbours
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_3d.model import Global3DModel
 
 

@@ -5,12 +5,12 @@ a two-state analysis under Table 4's loads, and the case-file path of the force 
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads as load_case_text
-from hipstab.core.errors import InputError
-from hipstab.core.fem import solid3d as S
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.resolve import resolve
+from hipstab.config.case import loads as load_case_text
+from hipstab.support.errors import InputError
+from hipstab.engines.fem import solid3d as S
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.config.resolve import resolve
 from hipstab.plugins.global_3d.geometry import trochanter_box
 from hipstab.plugins.global_3d.model import Global3DModel
 

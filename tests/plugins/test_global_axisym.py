@@ -1,8 +1,8 @@
 import numpy as np
 
-from hipstab.core.globalmodel import GlobalModel, two_state_analysis
-from hipstab.core.globalmodel.report import write_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.globalmodel import GlobalModel, two_state_analysis
+from hipstab.globalmodel.outputs import write_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 
@@ -23,7 +23,7 @@ def test_axisym_protocol_analysis_report_and_motion(tmp_path):
 
 
 def test_global_conformance():
-    from hipstab.core.testing import check_global_model
+    from hipstab.testing.kit import check_global_model
 
     check_global_model(AxisymModel())
     assert {s.role for s in AxisymModel().build("coarse", M["steel"]).surfaces.values()} == {

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
 
@@ -58,8 +58,8 @@ def test_coarse_vs_fine_interface_stress():
 
 @pytest.mark.parametrize("variant", ["A", "B"])
 def test_global_conformance(variant):
-    from hipstab.core.materials import BUILTIN_MATERIALS
-    from hipstab.core.testing import check_global_model
+    from hipstab.config.materials import BUILTIN_MATERIALS
+    from hipstab.testing.kit import check_global_model
 
     check_global_model(SideplateModel(variant=variant))
     g = SideplateModel(variant=variant).build("coarse", BUILTIN_MATERIALS["titanium"])

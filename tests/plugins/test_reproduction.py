@@ -9,7 +9,7 @@ at the 400-step limit still creeping, so it is not pinned here). Fig. 13 (screw,
 
 import pytest
 
-from hipstab.core.local import LocalSettings, simulate
+from hipstab.local import LocalSettings, simulate
 from hipstab.plugins.screw.model import ScrewModel
 from hipstab.plugins.slot.model import SlotModel
 

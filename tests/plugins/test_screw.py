@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.testing import check_local_model
+from hipstab.local import LocalSettings, simulate
+from hipstab.testing.kit import check_local_model
 from hipstab.plugins.screw.model import ScrewModel
 
 
@@ -45,8 +45,8 @@ def test_s_max_rejects_self_locking_f():
 
 def test_range_and_plans_follow_the_tooth_height():
     """The issue's case: H = 0.3 mm gave h_max 0.48 (> H) and a meaningless run."""
-    from hipstab.core.commands.local import run_local
-    from hipstab.core.errors import InputError
+    from hipstab.cli.cmd_local import run_local
+    from hipstab.support.errors import InputError
 
     m = ScrewModel(tooth_height_mm=0.3)
     assert (m.h_min, m.h_max) == pytest.approx((0.012, 0.288))

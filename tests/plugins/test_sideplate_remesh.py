@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from hipstab.core.fem.material import BONE, TITANIUM
-from hipstab.core.fem.quality import check_quality, scaled_jacobian_of
-from hipstab.core.feedback.metrics import element_areas
-from hipstab.core.testing import check_remeshed
+from hipstab.engines.fem.material import BONE, TITANIUM
+from hipstab.engines.fem.quality import check_quality, scaled_jacobian_of
+from hipstab.feedback.metrics import element_areas
+from hipstab.testing.kit import check_remeshed
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
 

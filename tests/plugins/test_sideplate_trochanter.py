@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
 

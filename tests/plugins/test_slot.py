@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.testing import check_local_model
+from hipstab.local import LocalSettings, simulate
+from hipstab.testing.kit import check_local_model
 from hipstab.plugins.slot.model import END_MARGIN, SlotModel
 
 

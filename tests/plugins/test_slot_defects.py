@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hipstab.core.local import LocalSettings, simulate
+from hipstab.local import LocalSettings, simulate
 from hipstab.plugins.slot.model import END_MARGIN, SlotModel
 
 DS_25 = LocalSettings(max_step_mm=0.002, sampling_depth_mm=0.0025)

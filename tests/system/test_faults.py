@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import zarr.storage._local as zarr_local
 
-from hipstab.core.cli import main
-from hipstab.core.feedback import lookups
-from hipstab.core.feedback.history import SCALARS, SITE_FIELDS, History
+from hipstab.cli.main import main
+from hipstab.feedback import lookups
+from hipstab.feedback.history import SCALARS, SITE_FIELDS, History
 
 CASE = """
 [global]
@@ -54,7 +54,7 @@ def _history(path):
 
 
 def test_disk_full_mid_run_is_one_line_and_the_run_resumes(case, tmp_path, monkeypatch, capsys):
-    import hipstab.core.feedback.history as history_module
+    import hipstab.feedback.history as history_module
 
     assert main(["run", str(case), "--out", str(tmp_path / "ref"), "--quiet"]) == 0
     real_put, calls = zarr_local._put, {"n": 0}
@@ -87,7 +87,7 @@ def test_disk_full_mid_run_is_one_line_and_the_run_resumes(case, tmp_path, monke
 
 
 def test_read_only_output_directory_is_refused_before_any_work(case, tmp_path, monkeypatch, capsys):
-    import hipstab.core.outdir as outdir
+    import hipstab.support.outdir as outdir
 
     ro = tmp_path / "ro"
     ro.mkdir()
@@ -115,7 +115,7 @@ def test_read_only_output_directory_is_refused_before_any_work(case, tmp_path, m
 
 
 def test_damaged_history_chunks_are_reported_by_name(case, tmp_path, capsys, monkeypatch):
-    import hipstab.core.feedback.history as history_module
+    import hipstab.feedback.history as history_module
 
     monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 1)  # the layout before 2026-12-15
     out = tmp_path / "r"

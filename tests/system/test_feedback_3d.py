@@ -12,9 +12,9 @@ import meshio
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.feedback import resume, run
-from hipstab.core.feedback.history import History
+from hipstab.config.case import loads
+from hipstab.feedback import resume, run
+from hipstab.feedback.history import History
 
 CASE = """
 title = "3-D femur, stand-in increments"
@@ -55,7 +55,7 @@ class Killed(Exception):
 
 @pytest.mark.slow
 def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
-    import hipstab.core.feedback.history as history_module
+    import hipstab.feedback.history as history_module
 
     monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", 1)
     case = loads(CASE.format(n=2))
@@ -87,7 +87,7 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
 
     # killed after the first row, as iteration 2's global analysis starts; resumed: the same
     # history bit for bit
-    import hipstab.core.globalmodel.analysis3d as analysis3d
+    import hipstab.globalmodel.analysis3d as analysis3d
 
     real, analyses = analysis3d.two_state_analysis_3d, []
 
@@ -120,7 +120,7 @@ def test_shipped_3d_case_runs_with_its_database(tmp_path):
 
     import attrs
 
-    from hipstab.core.case import load_case
+    from hipstab.config.case import load_case
 
     path = Path(__file__).resolve().parents[2] / "cases" / "global_3d" / "coarse.toml"
     case = load_case(path)

@@ -12,10 +12,10 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.errors import InputError
-from hipstab.core.feedback import resume, run
-from hipstab.core.feedback.history import History
+from hipstab.config.case import loads
+from hipstab.support.errors import InputError
+from hipstab.feedback import resume, run
+from hipstab.feedback.history import History
 
 BASE = """
 [global]
@@ -77,7 +77,7 @@ def test_small_case_runs_to_a_stop(tmp_path):
 def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_chunk):
     """Also when the kill leaves a chunk half written (3 rows a chunk: the resumed run
     completes that chunk's file, replacing it with the committed rows kept)."""
-    import hipstab.core.feedback.history as history_module
+    import hipstab.feedback.history as history_module
 
     monkeypatch.setattr(history_module, "ROWS_PER_CHUNK", rows_per_chunk)
     case = make_case(n=4)
@@ -104,7 +104,7 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_
 
 
 def test_second_run_into_same_directory_is_refused(tmp_path):
-    from hipstab.core.feedback.history import RunLock
+    from hipstab.feedback.history import RunLock
 
     out = tmp_path / "r"
     with RunLock(out):  # a live run holds the directory
@@ -142,7 +142,7 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
     """A per-side segment table: each site gets its segment's model; smooth sites keep f."""
     from pathlib import Path
 
-    from hipstab.core.case import load_case
+    from hipstab.config.case import load_case
 
     case = load_case(Path(__file__).resolve().parents[2] / "cases" / "examples" / "mixed_coating.toml")
     import attrs
@@ -170,8 +170,8 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
 
 
 def test_a_plugin_observer_sees_every_iteration(tmp_path):
-    from hipstab.core.hookspecs import hookimpl
-    from hipstab.core.registry import get_registry
+    from hipstab.hookspecs import hookimpl
+    from hipstab.registry import get_registry
 
     seen = []
 

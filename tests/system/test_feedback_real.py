@@ -11,10 +11,10 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.case import load_case
-from hipstab.core.feedback import run
-from hipstab.core.feedback.history import History
-from hipstab.core.feedback.lookups import local_settings
+from hipstab.config.case import load_case
+from hipstab.feedback import run
+from hipstab.feedback.history import History
+from hipstab.feedback.lookups import local_settings
 
 CASE = Path(__file__).resolve().parents[2] / "cases" / "table6" / "case1.toml"
 pytestmark = pytest.mark.slow
@@ -29,8 +29,8 @@ def case():
 
 @pytest.fixture(scope="module")
 def database(case, tmp_path_factory):
-    from hipstab.core.database import StressGrid, build_database
-    from hipstab.core.resolve import resolve
+    from hipstab.database import StressGrid, build_database
+    from hipstab.config.resolve import resolve
 
     model = resolve(case).segments[0].model
     path = tmp_path_factory.mktemp("db") / "screw.zarr"
@@ -41,7 +41,7 @@ def database(case, tmp_path_factory):
 
 
 def test_database_and_direct_modes_agree(case, database, tmp_path):
-    from hipstab.core.database import DatabaseLookup
+    from hipstab.database import DatabaseLookup
 
     lookup = DatabaseLookup.open(database)
 

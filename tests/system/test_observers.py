@@ -7,10 +7,10 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.feedback import run
-from hipstab.core.feedback.history import SCALARS, SITE_FIELDS, History
-from hipstab.core.hookspecs import hookimpl
+from hipstab.config.case import loads
+from hipstab.feedback import run
+from hipstab.feedback.history import SCALARS, SITE_FIELDS, History
+from hipstab.hookspecs import hookimpl
 
 CASE = """
 [global]

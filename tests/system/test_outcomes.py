@@ -11,9 +11,9 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.case import load_case
-from hipstab.core.feedback import run
-from hipstab.core.feedback.summary import Outcomes, metrics_at, outcomes_at
+from hipstab.config.case import load_case
+from hipstab.feedback import run
+from hipstab.feedback.outputs.summary import Outcomes, metrics_at, outcomes_at
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
@@ -80,7 +80,7 @@ def test_summary_reports_equal_time_metrics_and_capacity(stiffness_runs):
 def test_outcomes_at_adds_humps_and_friction_to_the_series(stiffness_runs):
     """outcomes_at: the series of metrics_at, plus humps that meet the summary's at the
     stop and a developed friction within the sites' range."""
-    from hipstab.core.feedback.history import History
+    from hipstab.feedback.history import History
 
     for summary, at, out in stiffness_runs.values():
         stop = summary["time"]
@@ -97,7 +97,7 @@ def test_outcomes_at_adds_humps_and_friction_to_the_series(stiffness_runs):
 
 
 def _half_detached_time(out):
-    from hipstab.core.feedback.history import History
+    from hipstab.feedback.history import History
 
     h = History.open(out / "history.zarr")
     frac = h.site("detached").astype(bool).mean(axis=1)

@@ -8,14 +8,14 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.errors import InputError
-from hipstab.core.feedback import resume, run
-from hipstab.core.feedback.history import History
-from hipstab.core.feedback.loop import initial_state, iterate
-from hipstab.core.feedback.run import setup
-from hipstab.core.globalmodel.remesh import RemeshError
-from hipstab.core.resolve import resolve
+from hipstab.config.case import loads
+from hipstab.support.errors import InputError
+from hipstab.feedback import resume, run
+from hipstab.feedback.history import History
+from hipstab.feedback.iteration import initial_state, iterate
+from hipstab.feedback.run import setup
+from hipstab.globalmodel.bone_remesh import RemeshError
+from hipstab.config.resolve import resolve
 
 CASE = """
 [global]
@@ -135,8 +135,8 @@ _KILLED_RUN = """
 import os, sys
 sys.path.insert(0, {here!r})
 from test_remesh_run import grow_or_resorb, make_case
-import hipstab.core.feedback.history as history
-from hipstab.core.feedback import run
+import hipstab.feedback.history as history
+from hipstab.feedback import run
 history.ROWS_PER_CHUNK = 1  # each row committed as it is written: a kill keeps them all
 calls = [0]
 def dies(*args):
@@ -151,7 +151,7 @@ _RESUME = """
 import sys
 sys.path.insert(0, {here!r})
 from test_remesh_run import grow_or_resorb
-from hipstab.core.feedback import resume
+from hipstab.feedback import resume
 resume({out!r}, increment=grow_or_resorb, quiet=True)
 """
 

@@ -10,8 +10,8 @@ import os
 
 import pytest
 
-from hipstab.core.errors import InputError
-from hipstab.core.sweep import load_sweep, run_sweep
+from hipstab.support.errors import InputError
+from hipstab.runs.sweep import load_sweep, run_sweep
 
 BASE = """
 title = "sweep test base"

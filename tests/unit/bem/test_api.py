@@ -1,11 +1,11 @@
-"""The public surface of hipstab.core.bem used by the local-remodeling code."""
+"""The public surface of hipstab.engines.bem used by the local-remodeling code."""
 
 import numpy as np
 import pytest
 
-import hipstab.core.bem as bem
-from hipstab.core.bem import solve
-from hipstab.core.bem.benchmarks import E, NU, thread_cell
+import hipstab.engines.bem as bem
+from hipstab.engines.bem import solve
+from hipstab.engines.bem.benchmarks import E, NU, thread_cell
 
 
 def test_public_names():

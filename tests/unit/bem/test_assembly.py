@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from hipstab.core.bem import solve
-from hipstab.core.bem.assembly import assemble
-from hipstab.core.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell
+from hipstab.engines.bem import solve
+from hipstab.engines.bem.assembly import assemble
+from hipstab.engines.bem.benchmarks import E, NU, kirsch_quarter, lame_quarter, rectangle, thread_cell
 
 
 @pytest.mark.parametrize("mesh", [
@@ -37,7 +37,7 @@ def test_bie_satisfied_by_exact_uniform_field():
 
 def test_lame_rows_consistent_with_exact_solution():
     """On curved boundaries H u − G t is a discretisation residual that shrinks like h³."""
-    from hipstab.core.bem.benchmarks import lame_exact
+    from hipstab.engines.bem.benchmarks import lame_exact
 
     res = []
     for n in (2, 4):
@@ -55,8 +55,8 @@ def test_lame_rows_consistent_with_exact_solution():
 
 
 def _resultants(sol):
-    from hipstab.core.bem.discretisation import shape
-    from hipstab.core.bem.quadrature import gauss
+    from hipstab.engines.bem.discretisation import shape
+    from hipstab.engines.bem.quadrature import gauss
 
     d = sol.disc
     xg, wg = gauss(6)
@@ -87,7 +87,7 @@ def test_thread_cell_equilibrium(bonded):
 
 
 def test_unsupported_problem_rejected():
-    from hipstab.core.bem import Free, Line, Mesh, NormalStress, Segment
+    from hipstab.engines.bem import Free, Line, Mesh, NormalStress, Segment
 
     c = [(0, 0), (1, 0), (1, 1), (0, 1)]
     mesh = Mesh([Segment(Line(c[k], c[(k + 1) % 4]), 1, NormalStress(1.0) if k % 2 else Free()) for k in range(4)])
@@ -97,7 +97,7 @@ def test_unsupported_problem_rejected():
 
 def test_rigid_body_check_fast_path_agrees_with_the_singular_value():
     """The Cholesky test that settles clear margins agrees with the SVD margin it skips."""
-    from hipstab.core.bem.solution import CLEARLY_SUPPORTED, _positive_definite_3, _rigid_body_supported
+    from hipstab.engines.bem.solution import CLEARLY_SUPPORTED, _positive_definite_3, _rigid_body_supported
 
     rng = np.random.default_rng(0)
     for _ in range(200):
@@ -126,8 +126,8 @@ def test_material_validated():
 
 
 def test_compiled_somigliana_integrand_matches_kernels():
-    from hipstab.core.bem.integration import somigliana_point
-    from hipstab.core.bem.kernels import kelvin_D, kelvin_S
+    from hipstab.engines.bem.integration import somigliana_point
+    from hipstab.engines.bem.kernels import kelvin_D, kelvin_S
 
     rng = np.random.default_rng(0)
     r = rng.normal(size=(50, 2))
@@ -141,8 +141,8 @@ def test_compiled_somigliana_integrand_matches_kernels():
 
 
 def test_compiled_ut_kernel_matches_kernels():
-    from hipstab.core.bem.integration import kelvin_ut_point
-    from hipstab.core.bem.kernels import kelvin_T, kelvin_U
+    from hipstab.engines.bem.integration import kelvin_ut_point
+    from hipstab.engines.bem.kernels import kelvin_T, kelvin_U
 
     rng = np.random.default_rng(1)
     r = rng.normal(size=(50, 2))

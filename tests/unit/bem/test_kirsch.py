@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from hipstab.core.bem import solve
-from hipstab.core.bem.benchmarks import E, NU, heywood_gross_scf, kirsch_quarter
+from hipstab.engines.bem import solve
+from hipstab.engines.bem.benchmarks import E, NU, heywood_gross_scf, kirsch_quarter
 
 
 def test_stress_concentration_is_three_within_finite_width_correction():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hipstab.core.bem import solve
-from hipstab.core.bem.benchmarks import E, NU, lame_exact, lame_hoop_bore, lame_quarter
+from hipstab.engines.bem import solve
+from hipstab.engines.bem.benchmarks import E, NU, lame_exact, lame_hoop_bore, lame_quarter
 
 
 def _hoop(sol, rows):

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from hipstab.core.bem import Arc, Fixed, Free, Line, Mesh, Roller, Segment
-from hipstab.core.bem.discretisation import discretise
+from hipstab.engines.bem import Arc, Fixed, Free, Line, Mesh, Roller, Segment
+from hipstab.engines.bem.discretisation import discretise
 
-from hipstab.core.bem.benchmarks import lame_quarter, rectangle
+from hipstab.engines.bem.benchmarks import lame_quarter, rectangle
 
 
 def test_open_chain_rejected():
@@ -75,8 +75,8 @@ def test_nodes_lie_on_curves_and_normals_point_out():
 
 
 def test_corner_copies_share_displacement_where_possible():
-    from hipstab.core.bem import Fixed
-    from hipstab.core.bem.benchmarks import kirsch_quarter
+    from hipstab.engines.bem import Fixed
+    from hipstab.engines.bem.benchmarks import kirsch_quarter
 
     d = discretise(lame_quarter(2))  # roller/free/roller/pressure: every corner shared
     assert d.corner_pairs == ((4, 5), (13, 14), (18, 19), (27, 0))
@@ -108,7 +108,7 @@ def test_row_layout_double_nodes():
 
 
 def test_element_geometry_matches_reference_map_and_is_exact():
-    from hipstab.core.bem.geometry import element_map
+    from hipstab.engines.bem.geometry import element_map
 
     d = discretise(lame_quarter(2))
     e = np.repeat(np.arange(len(d.jac)), 5)

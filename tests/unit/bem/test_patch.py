@@ -3,8 +3,8 @@
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from hipstab.core.bem import Displacement, Fixed, Line, Mesh, Segment, Traction, solve
-from hipstab.core.bem.benchmarks import E, NU, rectangle, uniform_displacement
+from hipstab.engines.bem import Displacement, Fixed, Line, Mesh, Segment, Traction, solve
+from hipstab.engines.bem.benchmarks import E, NU, rectangle, uniform_displacement
 
 
 def _interior_points(w, h, elem_len):

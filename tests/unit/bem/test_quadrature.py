@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from hipstab.core.bem.quadrature import gauss01, graded_breakpoints, log_gauss
+from hipstab.engines.bem.quadrature import gauss01, graded_breakpoints, log_gauss
 
 
 @pytest.mark.parametrize("n", [4, 8, 12])

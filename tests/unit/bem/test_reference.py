@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from hipstab.core.bem import Arc, Line, Mesh, NormalStress, Roller, Segment
-from hipstab.core.bem.assembly import assemble
-from hipstab.core.bem.benchmarks import E, NU
-from hipstab.core.bem.reference import assemble_reference
+from hipstab.engines.bem import Arc, Line, Mesh, NormalStress, Roller, Segment
+from hipstab.engines.bem.assembly import assemble
+from hipstab.engines.bem.benchmarks import E, NU
+from hipstab.engines.bem.reference import assemble_reference
 
 
 def test_fast_assembly_matches_reference_on_half_disk():

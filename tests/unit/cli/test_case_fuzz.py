@@ -28,7 +28,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from hipstab.core.cli import main
+from hipstab.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[3]
 AXISYM = """
@@ -235,9 +235,9 @@ def _check_refusal(err: str, file: Path) -> None:
 
 @pytest.fixture
 def stop_at_first_iteration(monkeypatch):
-    import hipstab.core.feedback  # noqa: F401  (loads the module; the package exports run())
+    import hipstab.feedback  # noqa: F401  (loads the module; the package exports run())
 
-    run_module = sys.modules["hipstab.core.feedback.run"]
+    run_module = sys.modules["hipstab.feedback.run"]
 
     def iterate(*args, **kwargs):
         raise Started()

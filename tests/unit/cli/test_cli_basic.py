@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from hipstab.core.cli import main
+from hipstab.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[3]
 GOOD = ROOT / "cases" / "examples" / "mixed_coating.toml"
@@ -59,6 +59,6 @@ def test_validate_bad_exit_2_one_line(what, tmp_path, capsys):
 
 
 def test_console_script_help_is_quick_and_explains():
-    out = subprocess.run([sys.executable, "-m", "hipstab.core.cli", "--help"], capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "hipstab.cli.main", "--help"], capture_output=True,
                          text=True, check=True).stdout
     assert "validate" in out and "plugins" in out and "loop" in out

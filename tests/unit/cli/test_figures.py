@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.cli import main
-from hipstab.core.errors import InputError
-from hipstab.core.feedback import run
-from hipstab.core.feedback.compare import compare
+from hipstab.config.case import loads
+from hipstab.cli.main import main
+from hipstab.support.errors import InputError
+from hipstab.feedback import run
+from hipstab.feedback.outputs.compare import compare
 
 CASE = """title = "{title}"
 [global]

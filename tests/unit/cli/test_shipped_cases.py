@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from hipstab.core.case import load_case
-from hipstab.core.resolve import resolve
+from hipstab.config.case import load_case
+from hipstab.config.resolve import resolve
 
 CASES = Path(__file__).resolve().parents[3] / "cases"
 EXPECTED = {"table6": 3, "table7": 13, "table8": 5}
@@ -31,7 +31,7 @@ def test_case_is_valid_and_names_its_figure(path):
 
 @pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.name)
 def test_shipped_sweep_is_valid(path):
-    from hipstab.core.sweep import load_sweep
+    from hipstab.runs.sweep import load_sweep
 
     _, cases = load_sweep(path)
     assert cases

@@ -6,11 +6,11 @@ import types
 
 import numpy as np
 
-from hipstab.core.cli import main
-from hipstab.core.feedback.clamping import CLAMPED_WARN_SHARE, clamped_detail
-from hipstab.core.feedback.describe import describe_summary
-from hipstab.core.feedback.progress import FeedbackProgress
-from hipstab.core.progress import LineProgress, format_duration, is_terminal
+from hipstab.cli.main import main
+from hipstab.feedback.clamping import CLAMPED_WARN_SHARE, clamped_detail
+from hipstab.feedback.outputs.describe import describe_summary
+from hipstab.feedback.live import FeedbackProgress
+from hipstab.support.progress import LineProgress, format_duration, is_terminal
 
 
 def _rec(k, status="running", moving=(0.01, 0.0, 0.0)):
@@ -135,9 +135,9 @@ def test_db_list_and_db_path(tmp_path, monkeypatch, capsys):
 def test_database_arrays_carry_units(tmp_path):
     import zarr
 
-    from hipstab.core.database.grid import StressGrid, TimeGrid
-    from hipstab.core.database.store import create_store
-    from hipstab.core.units import DATABASE_UNITS
+    from hipstab.database.grid import StressGrid, TimeGrid
+    from hipstab.database.store import create_store
+    from hipstab.config.units import DATABASE_UNITS
 
     create_store(tmp_path / "db.zarr", {"plugin": "x"}, StressGrid(step=30.0), TimeGrid(),
                  (0.02, 0.48), 8)
@@ -147,7 +147,7 @@ def test_database_arrays_carry_units(tmp_path):
 
 
 def test_db_list_shows_what_differs_from_the_defaults():
-    from hipstab.core.database.listing import _changed_parameters, _changed_settings
+    from hipstab.database.listing import _changed_parameters, _changed_settings
 
     a = {"law": {"s0_minus": 0.0005, "rate_K": 1.0}, "material": {"E_MPa": 18000.0},
          "settings": {"plan": "fine", "max_steps": 400, "law": {}}}

@@ -9,11 +9,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.contact import Condensation, solve_contact
-from hipstab.core.contact.uzawa import solve_contact_uzawa
-from hipstab.core.fem.assembly import stiffness
-from hipstab.core.fem.solve import free_dofs
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.contact import Condensation, solve_contact
+from hipstab.engines.contact.uzawa import solve_contact_uzawa
+from hipstab.engines.fem.assembly import stiffness
+from hipstab.engines.fem.solve import free_dofs
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
@@ -139,7 +139,7 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     """With every semismooth stage exhausted the state comes from the augmented-Lagrangian
     solver on the full system: the same state as the condensed Newton's (reference
     tolerance), flagged in the timings, with its rigid-mode amplitudes recovered."""
-    import hipstab.core.contact.solver as solver
+    import hipstab.engines.contact.solver as solver
 
     _, g, K, system, f = setup
     mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
@@ -155,7 +155,7 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     # the reference's own equilibrium tolerance is in forces (its inner Newton may stop on a
     # stalled line search at uzawa.STALL_TOL × its load scale), and the recovered state differs
     # from the reference's u by exactly K⁺ of that residual: nothing is added by the recovery
-    from hipstab.core.contact import uzawa
+    from hipstab.engines.contact import uzawa
 
     fr = free_dofs(K.shape[0], g.fixed_dofs)
     res = (K @ fb.u - f - system.B.T @ r)[fr]
@@ -172,7 +172,7 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
 def test_condensed_reference_solver_is_the_full_one(setup, mu_kind):
     """The augmented-Lagrangian reference on the interface (the fallback's first try) runs
     the full solver's algorithm: the same outer iterations and the same states."""
-    from hipstab.core.contact.uzawa import solve_contact_uzawa_condensed
+    from hipstab.engines.contact.uzawa import solve_contact_uzawa_condensed
 
     _, g, K, system, f = setup
     m, pr = system.m, g.interface.pairs
@@ -209,7 +209,7 @@ def test_no_equilibrium_is_never_reported_as_converged(setup, monkeypatch):
     """A load far beyond what μ = 0.05 carries: the full reference slides away (capacity
     exceeded); the interface reference finds the same by the work balance of a rigid slide
     (no full-system solve); solve_contact reports the failure, never a state."""
-    from hipstab.core.contact.uzawa import solve_contact_uzawa_condensed
+    from hipstab.engines.contact.uzawa import solve_contact_uzawa_condensed
 
     _, g, K, system, f = setup
     mu, pr = np.full(system.m, 0.05), g.interface.pairs
@@ -222,7 +222,7 @@ def test_no_equilibrium_is_never_reported_as_converged(setup, monkeypatch):
     assert not iface.converged and "friction capacity exceeded" in iface.reason, iface.reason
     c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
     assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
-    import hipstab.core.contact.solver as solver
+    import hipstab.engines.contact.solver as solver
 
     monkeypatch.setattr(solver, "INTERFACE_REFERENCE_FIRST", True)
     c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
@@ -233,7 +233,7 @@ def test_no_equilibrium_is_never_reported_as_converged(setup, monkeypatch):
 def test_unrestrained_is_the_work_balance_of_a_rigid_slide():
     """One floating body with one rigid mode (axial slide), two pairs along it: no pair
     opens or closes when it slides, so it is unbounded iff the load exceeds Σ b."""
-    from hipstab.core.contact.uzawa import _unrestrained
+    from hipstab.engines.contact.uzawa import _unrestrained
 
     BR = np.array([[0.0], [0.0], [1.0], [1.0]])     # gaps unchanged, both slips = β
     for load, bounds, expected in ((10.0, [4.0, 5.0], True), (10.0, [6.0, 5.0], False),
@@ -245,8 +245,8 @@ def test_unrestrained_is_the_work_balance_of_a_rigid_slide():
 
 
 def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(setup, monkeypatch):
-    import hipstab.core.contact.solver as solver
-    import hipstab.core.contact.uzawa as uzawa
+    import hipstab.engines.contact.solver as solver
+    import hipstab.engines.contact.uzawa as uzawa
 
     monkeypatch.setattr(solver, "INTERFACE_REFERENCE_FIRST", True)
     _, g, _, system, f = setup
@@ -283,7 +283,7 @@ def test_without_confirm_a_failed_newton_is_returned_as_it_is(setup):
 def test_dissection_order_and_the_lu_give_the_substructured_flexibility(name):
     """The LU's interior order (bisection along the body, separators after the halves) is a
     permutation of the interior, and the LU's W equals the nested dissection's."""
-    from hipstab.core.contact.condensed import _dissection_order
+    from hipstab.engines.contact.condensed import _dissection_order
 
     _, g, K, system, _ = _setup(name, "default")
     body = max(system.bodies, key=lambda b: len(b.dofs))
@@ -300,7 +300,7 @@ def test_dissection_order_cuts_a_square_along_both_axes():
     """On a square grid (5-point Laplacian, 40 × 40) the order bisects across whichever extent
     is longer, so its LU fill is half the banded (natural) order's; one axis only (the x
     coordinates squashed) would be worse than the band."""
-    from hipstab.core.contact.condensed import _dissection_order
+    from hipstab.engines.contact.condensed import _dissection_order
 
     n = 40
     T = sp.diags([-1.0, 2.1, -1.0], [-1, 0, 1], (n, n))
@@ -326,7 +326,7 @@ def test_an_uncapped_interlock_mu_infinite_sticks_and_stays_finite(setup):
     floating-point warning (∞·0 at open pairs), and no closed pair with μ = ∞ slips."""
     import warnings
 
-    from hipstab.core.contact.solver import SLIP
+    from hipstab.engines.contact.solver import SLIP
 
     _, g, _, system, f = setup
     pairs = g.interface.pairs
@@ -350,7 +350,7 @@ def test_the_stick_predictor_changes_the_path_not_the_state(setup, mu_kind, monk
     the one the Newton finds from the rest forces alone (same forces to the solver's
     tolerance), in no more Newton steps than from the rest forces (its own solve counted as
     one more), and the predictor's start lies in the Coulomb cone."""
-    import hipstab.core.contact.solver as solver
+    import hipstab.engines.contact.solver as solver
 
     _, g, _, system, f = setup
     m, pr = system.m, g.interface.pairs

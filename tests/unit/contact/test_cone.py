@@ -8,13 +8,13 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.contact import pardiso
-from hipstab.core.contact.condensed import Condensation
-from hipstab.core.contact.cone import ConePairs, solve_cone
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.contact import pardiso
+from hipstab.engines.contact.condensed import Condensation
+from hipstab.engines.contact.cone import ConePairs, solve_cone
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 E_TUBE, E_ROD, NU = 17000.0, 110000.0, 0.3
@@ -209,8 +209,8 @@ def test_agrees_with_the_axisymmetric_model_of_the_same_cylinder():
 
 @pytest.mark.parametrize("method", ["substructure", "pardiso"])
 def test_substructured_condensation_equals_the_natural_order_lu(plug, method):
-    """The slab Schur complement (:mod:`hipstab.core.contact.schur`) and PARDISO's
-    (:mod:`hipstab.core.contact.pardiso`) are the same W, and the same pinned solves, as the
+    """The slab Schur complement (:mod:`hipstab.engines.contact.schur`) and PARDISO's
+    (:mod:`hipstab.engines.contact.pardiso`) are the same W, and the same pinned solves, as the
     trailing block of the natural-order LU."""
     if method == "pardiso" and not pardiso.available():
         pytest.skip("MKL PARDISO is not installed here")

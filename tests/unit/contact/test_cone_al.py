@@ -1,4 +1,4 @@
-"""The augmented-Lagrangian fallback of the 3-D cone solver (:mod:`hipstab.core.contact.cone_al`):
+"""The augmented-Lagrangian fallback of the 3-D cone solver (:mod:`hipstab.engines.contact.cone_al`):
 high-friction peak states of the plug (test_cone.py's rod in a tube) that the Alart–Curnier
 Newton does not solve and the fallback does (cone law, rod equilibrium), agreement of the two
 solvers where both converge, and the friction-capacity verdict of the augmented Lagrangian."""
@@ -6,8 +6,8 @@ solvers where both converge, and the friction-capacity verdict of the augmented 
 import numpy as np
 import pytest
 
-from hipstab.core.contact.cone import solve_cone
-from hipstab.core.contact.cone_al import solve_cone_al
+from hipstab.engines.contact.cone import solve_cone
+from hipstab.engines.contact.cone_al import solve_cone_al
 from .test_cone import _top_load, build_plug, check_cone_law
 
 

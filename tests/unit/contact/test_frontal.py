@@ -1,4 +1,4 @@
-"""The multifrontal Schur complement (core/contact/frontal.py) against dense linear algebra: S is
+"""The multifrontal Schur complement (src/hipstab/engines/contact/frontal.py) against dense linear algebra: S is
 K_qq − K_qI K_II⁻¹ K_Iq, the solve inverts the matrix, the tree's order is the Python
 dissection order's, and a singular body is refused."""
 
@@ -8,8 +8,8 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.contact.condensed import _dissection_order
-from hipstab.core.contact.frontal import Fronts, dissection_tree
+from hipstab.engines.contact.condensed import _dissection_order
+from hipstab.engines.contact.frontal import Fronts, dissection_tree
 
 
 def _grid(nx, ny, rng, shift=0.0):

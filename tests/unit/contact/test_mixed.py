@@ -1,14 +1,14 @@
-"""The mixed-precision Newton step of the 3-D cone solver (:mod:`hipstab.core.contact.mixed`)
-against the double step it replaces (:func:`~hipstab.core.contact.solver._reduced_step`): the
+"""The mixed-precision Newton step of the 3-D cone solver (:mod:`hipstab.engines.contact.mixed`)
+against the double step it replaces (:func:`~hipstab.engines.contact.solver._reduced_step`): the
 same dx to round-off on dense systems with open pairs, and the double path's verdict on
 singular and all-slipping steps (the same contact states by both paths: ``test_cone.py``);
-the in-place mirror of :mod:`~hipstab.core.contact.schur` against ``np.tril``."""
+the in-place mirror of :mod:`~hipstab.engines.contact.schur` against ``np.tril``."""
 
 import numpy as np
 import pytest
 
-from hipstab.core.contact.mixed import STATS_KEYS, mixed_step
-from hipstab.core.contact.solver import _reduced_step
+from hipstab.engines.contact.mixed import STATS_KEYS, mixed_step
+from hipstab.engines.contact.solver import _reduced_step
 
 
 def _system(m, k, seed, cond=1e3):
@@ -63,7 +63,7 @@ def test_singular_and_all_slipping_steps_take_the_double_path():
 
 @pytest.mark.parametrize("n", [1, 7, 255, 256, 257, 700])
 def test_mirror_lower_is_the_tril_sum_bit_for_bit(n):
-    from hipstab.core.contact.schur import _mirror_lower
+    from hipstab.engines.contact.schur import _mirror_lower
 
     S = np.random.default_rng(n).standard_normal((n, n))
     assert np.array_equal(_mirror_lower(S.copy()), np.tril(S) + np.tril(S, -1).T)

@@ -1,4 +1,4 @@
-"""MKL PARDISO's Schur complement and solves (:mod:`hipstab.core.contact.pardiso`) against
+"""MKL PARDISO's Schur complement and solves (:mod:`hipstab.engines.contact.pardiso`) against
 dense linear algebra."""
 
 import numpy as np
@@ -7,7 +7,7 @@ import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.contact import pardiso
+from hipstab.engines.contact import pardiso
 
 pytestmark = pytest.mark.skipif(not pardiso.available(), reason="MKL PARDISO is not installed here")
 

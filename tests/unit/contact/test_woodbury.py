@@ -1,4 +1,4 @@
-"""The cone Newton's Woodbury steps (core/contact/woodbury.py) on the plug of test_cone.py:
+"""The cone Newton's Woodbury steps (src/hipstab/engines/contact/woodbury.py) on the plug of test_cone.py:
 J = Coef J₀ + L exactly, the step equal to a dense solve of J, the declines, and whole states
 equal to the LU path's."""
 
@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hipstab.core.contact import cone
-from hipstab.core.contact.cone import displacement_jacobian, solve_cone
-from hipstab.core.contact.woodbury import WOODBURY_MAX, StickBase
+from hipstab.engines.contact import cone
+from hipstab.engines.contact.cone import displacement_jacobian, solve_cone
+from hipstab.engines.contact.woodbury import WOODBURY_MAX, StickBase
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 

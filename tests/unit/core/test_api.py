@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import hipstab
-from hipstab.core.cli import main
-from hipstab.core.errors import InputError
-from hipstab.core.globalmodel.report import COLUMNS
+from hipstab.cli.main import main
+from hipstab.support.errors import InputError
+from hipstab.globalmodel.outputs import COLUMNS
 
 ROOT = Path(__file__).resolve().parents[3]
 MIXED = ROOT / "cases" / "examples" / "mixed_coating.toml"
@@ -62,8 +62,8 @@ def test_override_uses_dotted_case_keys_and_names_a_bad_one():
 
 
 def test_open_run_gives_read_only_arrays_with_units(tmp_path):
-    from hipstab.core.feedback import run
-    from hipstab.core.case import loads
+    from hipstab.feedback import run
+    from hipstab.config.case import loads
 
     case = loads('[global]\nmodel = "global_axisym"\nmesh = "coarse"\n'
                  '[[interface.segments]]\nmodel = "screw"\ninitial_ingrowth_mm = 0.25\n'

@@ -1,5 +1,6 @@
-"""Architecture invariants: core imports no plugin module, plugins do not import each other, and
-nothing imports the folders by their old top-level names (AST scan of every source file)."""
+"""Architecture invariants: core (``src/hipstab`` outside ``plugins/``) imports no plugin module,
+plugins do not import each other, and every source file imports by the name its folder has
+(AST scan of every source file)."""
 
 import ast
 import re
@@ -7,7 +8,21 @@ from pathlib import Path
 
 import attrs
 
-CORE = Path(__file__).resolve().parents[3] / "core"
+ROOT = Path(__file__).resolve().parents[3]
+PACKAGE = ROOT / "src" / "hipstab"
+
+
+class _Core:
+    """The framework's files: ``src/hipstab`` without its built-in plugins."""
+
+    parent = ROOT
+
+    @staticmethod
+    def rglob(pattern):
+        return (p for p in PACKAGE.rglob(pattern) if (PACKAGE / "plugins") not in p.parents)
+
+
+CORE = _Core()
 
 
 def _imports(path: Path):
@@ -28,7 +43,7 @@ def test_core_imports_no_plugin():
 
 
 def test_plugins_do_not_import_each_other():
-    root = CORE.parent / "plugins"
+    root = PACKAGE / "plugins"
     for pkg in sorted(p for p in root.iterdir() if p.is_dir() and (p / "__init__.py").exists()):
         for path in pkg.rglob("*.py"):
             for m in _imports(path):
@@ -36,19 +51,30 @@ def test_plugins_do_not_import_each_other():
                     assert m.split(".")[2] == pkg.name, f"{path}: imports {m}"
 
 
-def test_no_top_level_core_or_plugins_imports():
-    """The installed packages are hipstab.core and hipstab.plugins; `import core` would load a
-    second copy of a module from the working directory."""
-    root = CORE.parent
-    files = [p for d in ("core", "plugins", "tests", "bench", "examples", "hipstab") for p in (root / d).rglob("*.py")]
-    bad = [f"{p.relative_to(root)}: {m}" for p in files for m in _imports(p)
-           if m.split(".")[0] in ("core", "plugins")]
+def test_every_import_names_a_module_of_the_tree():
+    """Folders are named as they import: every ``hipstab.…`` import of a source, test, bench or
+    example file names a module or package of ``src/hipstab`` (or a name one defines), and no
+    file imports the old top-level folders ``core`` / ``plugins``."""
+    files = [p for d in ("src", "tests", "bench", "examples") for p in (ROOT / d).rglob("*.py")]
+    modules = {".".join(p.relative_to(ROOT / "src").with_suffix("").parts[:-1] if p.name == "__init__.py"
+                        else p.relative_to(ROOT / "src").with_suffix("").parts) for p in PACKAGE.rglob("*.py")}
+    bad = []
+    for p in files:
+        for m in _imports(p):
+            top = m.split(".")[0]
+            if top in ("core", "plugins"):
+                bad.append(f"{p.relative_to(ROOT)}: {m}")
+            elif top == "hipstab" and m not in modules and m.rsplit(".", 1)[0] not in modules:
+                bad.append(f"{p.relative_to(ROOT)}: {m}")
+    assert len(modules) > 100
     assert not bad, bad
 
 
 # --- string coupling: core names no plugin and no plugin-specific surface ------------------
 
-ALLOWED = {("core/case.py", "screw"): "SPEC §9.1: a segment's default model is \"screw\""}
+ALLOWED = {("src/hipstab/config/case.py", "screw"): "SPEC §9.1: a segment's default model is \"screw\"",
+           **{("src/hipstab/testing/strategies.py", name): "the cases() strategy's defaults draw built-in models"
+              for name in ("screw", "bead", "global_axisym")}}
 """(file, string) pairs core may contain, each with the reason."""
 
 
@@ -74,9 +100,9 @@ def string_coupling(source: str, names: set[str], file: str = "<source>") -> lis
 
 def _plugin_names() -> set[str]:
     """Names core must not know: built-in models and their surfaces that are not core roles."""
-    from hipstab.core.globalmodel.protocol import SURFACE_ROLES
-    from hipstab.core.materials import BUILTIN_MATERIALS
-    from hipstab.core.registry import Registry, create_plugin_manager
+    from hipstab.globalmodel.protocol import SURFACE_ROLES
+    from hipstab.config.materials import BUILTIN_MATERIALS
+    from hipstab.registry import Registry, create_plugin_manager
 
     reg = Registry.from_plugin_manager(create_plugin_manager(entry_points=False))
     names = set(reg.local_models) | set(reg.global_models)
@@ -109,11 +135,11 @@ def test_string_coupling_is_caught():
 def test_optional_members_are_read_through_the_protocol():
     """core reads optional model members only through protocols.local_member (no getattr with
     a member's name elsewhere)."""
-    from hipstab.core.protocols import OPTIONAL_LOCAL_MEMBERS
+    from hipstab.protocols import OPTIONAL_LOCAL_MEMBERS
 
     bad = []
     for p in sorted(CORE.rglob("*.py")):
-        if p.name == "protocols.py" and p.parent == CORE:
+        if p.name == "protocols.py" and p.parent == PACKAGE:
             continue
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
             if (isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in
@@ -149,4 +175,4 @@ def test_doctest_plugin_import_is_caught():
     src = ('def f():\n    """Example.\n\n    >>> from hipstab.plugins.screw.model import ScrewModel'
            '  # doctest: +SKIP\n    >>> 1\n    1\n    """\n')
     assert len(doctest_plugin_imports(src)) == 1
-    assert not doctest_plugin_imports('def f():\n    """>>> from hipstab.core import bem"""\n')
+    assert not doctest_plugin_imports('def f():\n    """>>> from hipstab import bem"""\n')

@@ -6,9 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core import case as C
-from hipstab.core.errors import InputError
-from hipstab.core.materials import Material
+from hipstab.config import case as C
+from hipstab.support.errors import InputError
+from hipstab.config.materials import Material
 
 MINIMAL = '[global]\nmodel = "global_sideplate"\n[[interface.segments]]\nmodel = "screw"\n'
 

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from hipstab.core import case as C
-from hipstab.core.errors import InputError
-from hipstab.core.feedback.sites import Sites, interference_now
+from hipstab.config import case as C
+from hipstab.support.errors import InputError
+from hipstab.feedback.sites import Sites, interference_now
 
 HEAD = '[global]\nmodel = "global_axisym"\n'
 SEG = '[[interface.segments]]\nmodel = "screw"\n'
@@ -62,7 +62,7 @@ def test_until_resorbed_rule_drops_only_resorbed_coated_sites():
 
 
 def test_free_wall_on_a_screw_segment_is_bad_input():
-    from hipstab.core.resolve import resolve
+    from hipstab.config.resolve import resolve
 
     case = C.loads(HEAD + SEG + 'wall = "free"\n', "bad.toml")
     with pytest.raises(InputError) as err:

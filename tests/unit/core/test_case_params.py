@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from hipstab.core.case import loads
-from hipstab.core.errors import InputError
-from hipstab.core.resolve import resolve
+from hipstab.config.case import loads
+from hipstab.support.errors import InputError
+from hipstab.config.resolve import resolve
 
 BASE = '''
 [global]
@@ -87,9 +87,9 @@ def test_smooth_segment_takes_no_params():
 
 
 def test_case_stimulus_reaches_the_local_settings_and_the_database_identity():
-    from hipstab.core.database.grid import StressGrid, TimeGrid
-    from hipstab.core.database.identity import digest, identity
-    from hipstab.core.feedback.lookups import local_settings
+    from hipstab.database.grid import StressGrid, TimeGrid
+    from hipstab.database.identity import digest, identity
+    from hipstab.feedback.lookups import local_settings
 
     text = BASE.format(h=0.25, params="", glob="", iface="")
     default = local_settings(loads(text))
@@ -102,7 +102,7 @@ def test_case_stimulus_reaches_the_local_settings_and_the_database_identity():
 
 
 def test_local_simulation_uses_the_stimulus():
-    from hipstab.core.local import LocalSettings, simulate
+    from hipstab.local import LocalSettings, simulate
 
     model = _resolve().segments[0].model
     a = simulate(model, 0.0, -10.0, 0.2, settings=LocalSettings(max_steps=1))

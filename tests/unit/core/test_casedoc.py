@@ -1,18 +1,18 @@
-"""docs/case-file.md is what hipstab.core.casedoc generates from the case classes."""
+"""docs/case-file.md is what hipstab.config.casedoc generates from the case classes."""
 
 from pathlib import Path
 
 import attrs
 
-from hipstab.core import case as C
-from hipstab.core.casedoc import TABLES, describe_range, render
+from hipstab.config import case as C
+from hipstab.config.casedoc import TABLES, describe_range, render
 
 DOC = Path(__file__).resolve().parents[3] / "docs" / "case-file.md"
 
 
 def test_the_case_file_reference_is_current():
     assert DOC.read_text(encoding="utf-8") == render(), (
-        "docs/case-file.md is stale: python -m hipstab.core.casedoc > docs/case-file.md")
+        "docs/case-file.md is stale: python -m hipstab.config.casedoc > docs/case-file.md")
 
 
 def test_every_case_key_is_in_the_reference():
@@ -33,7 +33,7 @@ def test_ranges_are_read_from_the_validators():
     assert describe_range(fields["coulomb_f"].validator) == "[0, 2], or absent"
     run = {f.name: f for f in attrs.fields(C.RunSection)}
     assert describe_range(run["max_iterations"].validator) == "[1, 1e+06]"
-    from hipstab.core.materials import Material
+    from hipstab.config.materials import Material
 
     nu = {f.name: f for f in attrs.fields(Material)}["nu"]
     assert describe_range(nu.validator) == "> -1 and < 0.5"

@@ -2,7 +2,7 @@
 
 Every broken model below changes one thing of a correct model (the screw, or a global
 model) the way a plugin author could get it wrong, and the test names the check of
-:mod:`hipstab.core.testing` that must report it.
+:mod:`hipstab.testing.kit` that must report it.
 """
 
 from __future__ import annotations
@@ -13,12 +13,12 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.bem import Fixed, Free, Line, NormalStress, Roller
-from hipstab.core.local.front import resample
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.local.model import front_segments
-from hipstab.core.protocols import CellSegment, MeshPlan
-from hipstab.core.testing import check_global_model, check_local_model, check_remeshed
+from hipstab.engines.bem import Fixed, Free, Line, NormalStress, Roller
+from hipstab.local.front import resample
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.local.model import front_segments
+from hipstab.protocols import CellSegment, MeshPlan
+from hipstab.testing.kit import check_global_model, check_local_model, check_remeshed
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.screw.model import ScrewModel
 
@@ -371,7 +371,7 @@ def test_remesh_reverses_a_surface():
 
 def test_fixed_is_a_wall_condition():
     """The wall helper maps the case's wall names to BEM conditions, and refuses others."""
-    from hipstab.core.local.model import wall_condition
+    from hipstab.local.model import wall_condition
 
     assert isinstance(wall_condition("fixed"), Fixed) and isinstance(wall_condition("free"), Free)
     with pytest.raises(ValueError, match="roller, fixed, free"):

@@ -1,4 +1,4 @@
-"""Every docstring example in hipstab.core and hipstab.plugins runs (imported by package name,
+"""Every docstring example in hipstab and hipstab.plugins runs (imported by package name,
 so the examples see the installed modules, not a second copy loaded from a file path)."""
 
 import doctest
@@ -7,22 +7,22 @@ import pkgutil
 
 import pytest
 
-import hipstab.core
+import hipstab
 import hipstab.plugins
 
 
 def _modules():
-    for pkg in (hipstab.core, hipstab.plugins):
+    for pkg in (hipstab, hipstab.plugins):
         yield pkg.__name__
         for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
             yield info.name
 
 
-MODULES = sorted(_modules())
+MODULES = sorted(set(_modules()))
 
 
 def test_modules_found():
-    assert "hipstab.core.bem.solution" in MODULES and "hipstab.plugins.screw.model" in MODULES
+    assert "hipstab.engines.bem.solution" in MODULES and "hipstab.plugins.screw.model" in MODULES
 
 
 @pytest.mark.parametrize("name", MODULES)

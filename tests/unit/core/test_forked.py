@@ -1,4 +1,4 @@
-"""The forked call of ``hipstab analyze``'s figure (core/forked.py): runs in a child process,
+"""The forked call of ``hipstab analyze``'s figure (src/hipstab/support/forked.py): runs in a child process,
 reports the child's failure with its traceback, ends the child on the parent's error, and runs
 in the caller where there is no fork."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from hipstab.core.forked import Forked, ForkedError
+from hipstab.support.forked import Forked, ForkedError
 
 
 def _write_pid(path):
@@ -56,7 +56,7 @@ def test_an_ended_child_does_not_kill_a_parent_without_sigpipe_handling():
     code = """
 import signal, time
 signal.signal(signal.SIGPIPE, signal.SIG_DFL)
-from hipstab.core.forked import Forked, ForkedError
+from hipstab.support.forked import Forked, ForkedError
 def prepare():
     raise ImportError("gone")
 try:

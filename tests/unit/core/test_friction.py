@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hipstab.core.friction import capped_s_max, effective_friction, wedge_s_max
+from hipstab.science.friction import capped_s_max, effective_friction, wedge_s_max
 
 TH = math.pi / 6
 h_ = st.floats(0.0, 0.5)

@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from hipstab.core.case import load_case, loads
-from hipstab.core.errors import InputError
-from hipstab.core.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager
-from hipstab.core.resolve import resolve
+from hipstab.config.case import load_case, loads
+from hipstab.support.errors import InputError
+from hipstab.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager
+from hipstab.config.resolve import resolve
 
 ROOT = Path(__file__).resolve().parents[3]
 DOC = (ROOT / "docs" / "plugins.md").read_text(encoding="utf-8")

@@ -6,9 +6,9 @@ import types
 import attrs
 import pytest
 
-from hipstab.core.errors import PluginAPIError, UnknownPluginError
-from hipstab.core.hookspecs import API_VERSION, hookimpl
-from hipstab.core.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager, get_registry
+from hipstab.support.errors import PluginAPIError, UnknownPluginError
+from hipstab.hookspecs import API_VERSION, hookimpl
+from hipstab.registry import BUILTIN_PLUGINS, Registry, create_plugin_manager, get_registry
 
 
 def _fake_plugin(monkeypatch, name, version=API_VERSION, **hooks):

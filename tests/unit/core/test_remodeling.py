@@ -4,8 +4,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hipstab.core.remodeling import RemodelingLaw, effective_rate, micromotion_factor, rate
-from hipstab.core.stimuli import plane_strain_from_stress, strain_trace, volumetric
+from hipstab.science.remodeling import RemodelingLaw, effective_rate, micromotion_factor, rate
+from hipstab.science.stimuli import plane_strain_from_stress, strain_trace, volumetric
 
 LAW = RemodelingLaw()
 stim = st.floats(0.0, 0.01, allow_nan=False)

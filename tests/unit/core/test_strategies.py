@@ -2,9 +2,9 @@
 
 from hypothesis import HealthCheck, given, settings
 
-from hipstab.core.case import structure, unstructure
-from hipstab.core.resolve import resolve
-from hipstab.core.testing import check_local_model
+from hipstab.config.case import structure, unstructure
+from hipstab.config.resolve import resolve
+from hipstab.testing.kit import check_local_model
 from hipstab.plugins.bead.model import BeadModel
 from hipstab.plugins.screw.model import ScrewModel
 from hipstab.testing.strategies import cases, cells, ingrowth_states, loads, st

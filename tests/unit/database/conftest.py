@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from hipstab.core.database.build import build_database
-from hipstab.core.database.lookup import DatabaseLookup
-from hipstab.core.database.synthetic import SyntheticSettings, simulate
-from hipstab.core.registry import get_registry
+from hipstab.database.build import build_database
+from hipstab.database.lookup import DatabaseLookup
+from hipstab.database.synthetic import SyntheticSettings, simulate
+from hipstab.registry import get_registry
 
 
 @pytest.fixture(scope="session")

@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 import zarr
 
-from hipstab.core.database.build import build_database
-from hipstab.core.database.cache import database_path, ensure_database
-from hipstab.core.database.identity import identity
-from hipstab.core.database.info import database_info
-from hipstab.core.database.lookup import DatabaseLookup
-from hipstab.core.database.grid import StressGrid, TimeGrid
-from hipstab.core.database.synthetic import simulate
-from hipstab.core.errors import InputError
+from hipstab.database.build import build_database
+from hipstab.database.cache import database_path, ensure_database
+from hipstab.database.identity import identity
+from hipstab.database.info import database_info
+from hipstab.database.lookup import DatabaseLookup
+from hipstab.database.grid import StressGrid, TimeGrid
+from hipstab.database.synthetic import simulate
+from hipstab.support.errors import InputError
 
 from .conftest import store_bytes
 
@@ -84,9 +84,9 @@ def test_resume_after_a_kill_is_byte_identical(tmp_path, screw, settings, built)
 def test_resume_after_sigkill_of_a_build_process(tmp_path, built):
     path = tmp_path / "sigkill.zarr"
     script = textwrap.dedent(f"""
-        from hipstab.core.database.build import build_database
-        from hipstab.core.database.synthetic import SyntheticSettings, simulate
-        from hipstab.core.registry import get_registry
+        from hipstab.database.build import build_database
+        from hipstab.database.synthetic import SyntheticSettings, simulate
+        from hipstab.registry import get_registry
         m = get_registry().local_model("screw")()
         build_database(m, {str(path)!r}, settings=SyntheticSettings(delay_s=0.02), step=10,
                        workers=0, simulate=simulate, progress=False)
@@ -133,7 +133,7 @@ def test_mismatching_store_is_refused(tmp_path, screw, settings, built):
 
 
 def test_resume_refuses_a_store_started_by_other_code(tmp_path, screw, settings, monkeypatch):
-    identity_module = sys.modules["hipstab.core.database.identity"]  # (the package exports a function of that name)
+    identity_module = sys.modules["hipstab.database.identity"]  # (the package exports a function of that name)
 
     path = tmp_path / "edited.zarr"
     with pytest.raises(KeyboardInterrupt):
@@ -192,7 +192,7 @@ def test_two_worker_local_build(tmp_path, screw, settings, built):
 
 
 def test_finish_a_killed_build_on_a_running_scheduler(tmp_path, screw, settings, built):
-    from hipstab.core.scaleout import local_cluster
+    from hipstab.support.scaleout import local_cluster
 
     path = tmp_path / "remote.zarr"
     with pytest.raises(KeyboardInterrupt):

@@ -11,17 +11,17 @@ import sys
 
 import pytest
 
-from hipstab.core.cli import main
-from hipstab.core.database import synthetic
-from hipstab.core.database.cache import database_path, ensure_database
-from hipstab.core.database.store import open_store
-from hipstab.core.database.synthetic import SyntheticSettings, simulate
-from hipstab.core.database.verify import verify_database
-from hipstab.core.errors import InputError
+from hipstab.cli.main import main
+from hipstab.database import synthetic
+from hipstab.database.cache import database_path, ensure_database
+from hipstab.database.store import open_store
+from hipstab.database.synthetic import SyntheticSettings, simulate
+from hipstab.database.verify import verify_database
+from hipstab.support.errors import InputError
 
 MODEL_SOURCE = '''
 import attrs
-from hipstab.core.registry import get_registry
+from hipstab.registry import get_registry
 
 Screw = get_registry().local_model("screw")
 

@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from hipstab.core.commands import db
-from hipstab.core.errors import InputError
+from hipstab.cli import cmd_db as db
+from hipstab.support.errors import InputError
 
 
 def parser():
@@ -50,7 +50,7 @@ def test_plot(built, tmp_path, capsys):
 
 
 def test_build_refuses_a_store_built_for_something_else(built, capsys):
-    pytest.importorskip("hipstab.core.local")
+    pytest.importorskip("hipstab.local")
     argv = ["--quiet", "db", "build", "screw", "--step", "10", "--out", str(built),
             "--workers", "0"]
     args = parser().parse_args(argv)

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from hipstab.core.database import DirectLookup
-from hipstab.core.database.synthetic import SyntheticSettings, simulate
+from hipstab.database import DirectLookup
+from hipstab.database.synthetic import SyntheticSettings, simulate
 
 
 class Cell:

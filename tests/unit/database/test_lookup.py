@@ -7,9 +7,9 @@ import pytest
 import zarr
 from hypothesis import given, settings as hsettings, strategies as st
 
-from hipstab.core.database.build import build_database
-from hipstab.core.database.lookup import DatabaseLookup, DirectLookup, IngrowthLookup
-from hipstab.core.database.synthetic import simulate
+from hipstab.database.build import build_database
+from hipstab.database.lookup import DatabaseLookup, DirectLookup, IngrowthLookup
+from hipstab.database.synthetic import simulate
 
 
 def test_both_lookups_follow_the_protocol(lookup, screw, settings):

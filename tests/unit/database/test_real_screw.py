@@ -1,4 +1,4 @@
-"""The real screw cell (hipstab.core.local.simulate) through the database, on a 2 × 2 stress grid.
+"""The real screw cell (hipstab.local.simulate) through the database, on a 2 × 2 stress grid.
 
 Slow (tens of seconds of BEM; marked ``slow``, which CI runs). The database error over the
 full stress range is measured by ``bench/database.py error``.
@@ -9,15 +9,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipstab.core.database.build import build_database
-from hipstab.core.database.grid import StressGrid
-from hipstab.core.database.lookup import DatabaseLookup, DirectLookup
+from hipstab.database.build import build_database
+from hipstab.database.grid import StressGrid
+from hipstab.database.lookup import DatabaseLookup, DirectLookup
 
 pytestmark = pytest.mark.slow
 
 
 def test_real_screw_database_against_direct_simulation(tmp_path, screw):
-    import hipstab.core.local as local
+    import hipstab.local as local
 
     path = tmp_path / "screw.zarr"
     grid = StressGrid(step=10.0, sigma_min=-20.0, sigma_max=-10.0)

@@ -1,10 +1,10 @@
-"""Kinks of a moving free surface with [remodeling] offset_corners (core/feedback/loop.py)."""
+"""Kinks of a moving free surface with [remodeling] offset_corners (src/hipstab/feedback/iteration.py)."""
 
 import numpy as np
 import pytest
 
-from hipstab.core.feedback.loop import corner_factors
-from hipstab.core.globalmodel.geometry import chain_normals
+from hipstab.feedback.iteration import corner_factors
+from hipstab.globalmodel.geometry import chain_normals
 
 
 def _corner_angle(xy, i):
@@ -47,7 +47,7 @@ def test_factors_only_at_kinks_whose_front_stays_sharp():
 
 
 def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_point():
-    from hipstab.core.feedback.loop import _joint_move
+    from hipstab.feedback.iteration import _joint_move
 
     # a surface along -x (bone below) ends at the outer top corner, the next runs down (bone
     # to its right, +x): a convex corner; both faces resorb 0.1 mm

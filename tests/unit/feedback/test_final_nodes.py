@@ -4,7 +4,7 @@ import types
 
 import numpy as np
 
-from hipstab.core.feedback.summary import _final_nodes
+from hipstab.feedback.outputs.summary import _final_nodes
 
 
 class _History:

@@ -5,9 +5,9 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.feedback.history import SCALARS, SCALARS_3D, History, site_fields
-from hipstab.core.feedback.metrics3d import SERIES_3D
-from hipstab.core.feedback.state import IterationRecord, LoopState
+from hipstab.feedback.history import SCALARS, SCALARS_3D, History, site_fields
+from hipstab.feedback.metrics3d import SERIES_3D
+from hipstab.feedback.state import IterationRecord, LoopState
 
 
 def _record(k, m, surfaces, n, dim):
@@ -56,9 +56,9 @@ def test_a_3d_store_keeps_the_warm_start_bit_for_bit(tmp_path):
     """The contact forces a 3-D row leaves for the next analysis (``warm/``) come back as
     the same WarmStart (rigid amplitudes unpadded); a row without one (a failed analysis)
     reads as None, and a resumed state carries what the row stored."""
-    from hipstab.core.feedback.history import warm_start
-    from hipstab.core.feedback.run import _state_from_row
-    from hipstab.core.globalmodel.analysis3d import WarmStart
+    from hipstab.feedback.history import warm_start
+    from hipstab.feedback.run import _state_from_row
+    from hipstab.globalmodel.analysis3d import WarmStart
 
     m, surfaces, n = 7, {"calcar": 5}, 30
     rng = np.random.default_rng(3)

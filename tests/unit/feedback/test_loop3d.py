@@ -1,4 +1,4 @@
-"""The feedback loop's 3-D branches (``core/feedback/loop3d.py``) on the coarse femur, without
+"""The feedback loop's 3-D branches (``src/hipstab/feedback/iteration3d.py``) on the coarse femur, without
 an analysis: free-surface moves (zero rate ⇒ zero move, held points unmoved, one row per
 shared point, moves along the normals and linear in Δt), the interface stimulus of a known
 strain amplitude, the relative quality criterion, the 3-D end zones and the refused options."""
@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from hipstab.core.case import loads
-from hipstab.core.errors import InputError
-from hipstab.core.feedback import loop3d
-from hipstab.core.feedback.ends import apply_end_zone, end_zone_map_3d
-from hipstab.core.feedback.loop import _free_moves, _interface_stimulus
-from hipstab.core.globalmodel.surface3d import surface_neighbours
-from hipstab.core.materials import BUILTIN_MATERIALS as M
-from hipstab.core.stimuli import volumetric
+from hipstab.config.case import loads
+from hipstab.support.errors import InputError
+from hipstab.feedback import iteration3d as loop3d
+from hipstab.feedback.ends import apply_end_zone, end_zone_map_3d
+from hipstab.feedback.iteration import _free_moves, _interface_stimulus
+from hipstab.globalmodel.surface3d import surface_neighbours
+from hipstab.config.materials import BUILTIN_MATERIALS as M
+from hipstab.science.stimuli import volumetric
 from hipstab.plugins.global_3d.model import Global3DModel
 
 
@@ -146,7 +146,7 @@ model = "smooth"
                                           ("offset_corners = true", "remodeling.offset_corners"),
                                           ("stimulus_length_mm = 2.0", "remodeling.stimulus_length_mm")])
 def test_2d_only_options_are_refused_before_any_output(tmp_path, extra, field):
-    from hipstab.core.feedback import run
+    from hipstab.feedback import run
 
     with pytest.raises(InputError) as err:
         run(loads(CASE.format(extra=extra)), tmp_path / "r", quiet=True, file="c.toml")

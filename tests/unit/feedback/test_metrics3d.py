@@ -5,10 +5,10 @@ volumes exact; Gruen zones and quadrants."""
 import numpy as np
 import pytest
 
-from hipstab.core.feedback import metrics3d as M3
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.globalmodel.surface3d import make_surface3d
+from hipstab.feedback import metrics3d as M3
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.globalmodel.surface3d import make_surface3d
 
 A_IN, B_OUT, L = 5.0, 8.0, 6.0
 

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.feedback.ends import apply_end_zone, end_zone_map
-from hipstab.core.feedback.metrics import SERIES, at_times, resorbed_area, surface_change
+from hipstab.feedback.ends import apply_end_zone, end_zone_map
+from hipstab.feedback.metrics import SERIES, at_times, resorbed_area, surface_change
 
 
 def test_at_times_interpolates_in_time_not_rows():
@@ -25,7 +25,7 @@ def test_at_times_interpolates_in_time_not_rows():
 
 
 def test_series_names_are_history_scalars():
-    from hipstab.core.feedback.history import SCALARS
+    from hipstab.feedback.history import SCALARS
 
     assert set(SERIES) | {"load_factor"} <= set(SCALARS)
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hipstab.core.fem.mesh import block
-from hipstab.core.feedback.metrics import gruen_zone_areas
+from hipstab.engines.fem.mesh import block
+from hipstab.feedback.metrics import gruen_zone_areas
 
 
 def test_zone_areas_of_a_block_are_its_clipped_pieces():
@@ -25,7 +25,7 @@ def test_zone_areas_axisymmetric_count_every_element_as_lateral():
 
 
 def test_remesh_plan_triggers():
-    from hipstab.core.feedback.loop import RETRY_MARGIN, RemeshPlan
+    from hipstab.feedback.iteration import RETRY_MARGIN, RemeshPlan
 
     plan = RemeshPlan(below=0.3, every=0, size_mm=4.0, max_nodes=10)
     assert plan.due(5, 0.25) and not plan.due(5, 0.35)

@@ -10,12 +10,12 @@ import time
 
 import pytest
 
-from hipstab.core.errors import InputError
-from hipstab.core.feedback.history import LOCK_FILE, RunLock, process_identity
+from hipstab.support.errors import InputError
+from hipstab.feedback.history import LOCK_FILE, RunLock, process_identity
 
 HOLD = """
 import sys, time
-from hipstab.core.feedback.history import RunLock
+from hipstab.feedback.history import RunLock
 with RunLock(sys.argv[1]):
     print("held", flush=True)
     time.sleep(120)

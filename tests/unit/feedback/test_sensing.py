@@ -1,11 +1,11 @@
-"""The sensed surface stimulus (core/feedback/sensing.py): an arc-length window average."""
+"""The sensed surface stimulus (src/hipstab/feedback/sensing.py): an arc-length window average."""
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.feedback.sensing import node_lengths, sensed
+from hipstab.feedback.sensing import node_lengths, sensed
 
 
 def _chain(k_edges: int, length: float = 10.0, bend: float = 0.0) -> np.ndarray:
@@ -99,9 +99,9 @@ def _fixed_ingrowth(g, h, sx, sy, m, dt, dt_max=None):
 
 
 def test_a_run_moves_its_surfaces_by_the_sensed_stimulus(tmp_path):
-    from hipstab.core.case import loads
-    from hipstab.core.feedback import run
-    from hipstab.core.feedback.history import History
+    from hipstab.config.case import loads
+    from hipstab.feedback import run
+    from hipstab.feedback.history import History
 
     moves = {}
     for length in (0.0, 3.0):

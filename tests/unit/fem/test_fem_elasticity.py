@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from hipstab.core.fem import MeshBuilder, boundary_edges, nodal_fields, pressure_load, solve_linear, stiffness
+from hipstab.engines.fem import (MeshBuilder, boundary_edges, nodal_fields, pressure_load, solve_linear, stiffness)
 
 
 def _rect(nx, ny, Lx, Ly, x0=0.0):
@@ -85,7 +85,7 @@ def test_compiled_stiffness_is_the_batched_numpy_one():
     masked region), on a distorted mesh; an inverted element is refused by both."""
     import pytest
 
-    from hipstab.core.fem.assembly import stiffness_reference
+    from hipstab.engines.fem.assembly import stiffness_reference
 
     b = MeshBuilder()
     b.add_block("bone", np.linspace(1.0, 5.0, 5), np.linspace(0, 3, 4), thickness=2.0)

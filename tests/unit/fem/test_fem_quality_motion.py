@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hipstab.core.fem import MeshBuilder, check_quality, move_nodes, scaled_jacobian
+from hipstab.engines.fem import MeshBuilder, check_quality, move_nodes, scaled_jacobian
 
 
 def test_scaled_jacobian_and_motion():
@@ -27,7 +27,7 @@ def _square_with_mid(a):
 
 
 def test_the_edge_ratio_sees_a_mid_node_creeping_to_a_corner_where_the_scaled_jacobian_does_not():
-    from hipstab.core.fem.quality import edge_ratio_of, scaled_jacobian_of
+    from hipstab.engines.fem.quality import edge_ratio_of, scaled_jacobian_of
 
     near = _square_with_mid(0.26)  # one step from folding at the left corner
     assert edge_ratio_of(near)[0] == pytest.approx(0.04)
@@ -37,7 +37,7 @@ def test_the_edge_ratio_sees_a_mid_node_creeping_to_a_corner_where_the_scaled_ja
 
 @given(st.floats(0.05, 0.95), st.floats(0, 2 * np.pi), st.floats(0.1, 10), st.floats(-5, 5))
 def test_the_edge_ratio_is_its_formula_and_invariant_under_similarity(a, angle, scale, shift):
-    from hipstab.core.fem.quality import edge_ratio_of
+    from hipstab.engines.fem.quality import edge_ratio_of
 
     g = _square_with_mid(a)
     c, s = np.cos(angle), np.sin(angle)

@@ -5,10 +5,10 @@ inward move of a tube's outer surface keeps the elements good, other regions sta
 import numpy as np
 import pytest
 
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.fem.motion3d import boundary_edge_points, move_points
-from hipstab.core.fem.quality3d import scaled_jacobian3d
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.engines.fem.motion3d import boundary_edge_points, move_points
+from hipstab.engines.fem.quality3d import scaled_jacobian3d
 
 A_IN, B_OUT, L = 5.0, 8.0, 6.0
 

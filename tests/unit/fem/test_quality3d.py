@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from skfem import ElementTetP2
 
-from hipstab.core.fem import quality3d as Q
-from hipstab.core.fem.gmsh3d import rod_in_tube
+from hipstab.engines.fem import quality3d as Q
+from hipstab.engines.fem.gmsh3d import rod_in_tube
 
 EDGES = Q._EDGES
 
@@ -106,8 +106,8 @@ def test_check_quality3d_on_a_gmsh_mesh():
 def test_check_quality_dispatches_a_3d_mesh_and_leaves_2d_as_it_was():
     """The loop's ``check_quality`` measures a :class:`Solid` by the tet10 scaled Jacobian; a
     quad8 mesh gets the 2-D measure, the same bits as ``scaled_jacobian``'s minimum."""
-    from hipstab.core.fem import MeshBuilder, move_nodes, scaled_jacobian
-    from hipstab.core.fem.quality import check_quality
+    from hipstab.engines.fem import MeshBuilder, move_nodes, scaled_jacobian
+    from hipstab.engines.fem.quality import check_quality
 
     solid, names, _ = rod_in_tube(5.0, 8.0, (0.0, 6.0), (0.0, 6.0), size=2.5)
     for threshold in (0.2, 0.99):

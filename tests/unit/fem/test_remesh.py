@@ -1,12 +1,11 @@
-"""The gmsh quad8 ring mesher and point location (core/fem/remesh.py)."""
+"""The gmsh quad8 ring mesher and point location (src/hipstab/engines/fem/remesh.py)."""
 
 import numpy as np
 import pytest
 
-from hipstab.core.fem.element import shape
-from hipstab.core.fem.quality import scaled_jacobian_of
-from hipstab.core.fem.remesh import (MeshingError, curve_interior, interpolate, locate, mesh_rings,
-                                     serendipity)
+from hipstab.engines.fem.element import shape
+from hipstab.engines.fem.quality import scaled_jacobian_of
+from hipstab.engines.fem.remesh import (MeshingError, curve_interior, interpolate, locate, mesh_rings, serendipity)
 
 
 def _ring(corners):
@@ -59,7 +58,7 @@ def test_ring_mesh_is_deterministic():
 
 def _unit_quads(n):
     """n × n unit-square quad8 mesh (nodes, elements) and its boundary mid nodes."""
-    from hipstab.core.fem.mesh import block
+    from hipstab.engines.fem.mesh import block
 
     nodes, el = block(np.arange(n + 1.0), np.arange(n + 1.0))
     mids = np.unique(el[:, 4:].ravel())

@@ -5,9 +5,9 @@ against Lamé's closed form (plane strain) within 1 %."""
 import numpy as np
 import pytest
 
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.fem.solve import solve_linear
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.engines.fem.solve import solve_linear
 
 A_IN, B_OUT, L = 10.0, 20.0, 5.0
 E, NU = 1000.0, 0.3
@@ -84,8 +84,8 @@ def test_facet_normals_point_out_of_the_body_divergence_theorem():
     """(1/3) ∮ x·n dA over the bone's closed boundary equals its volume: every curved facet's
     normal points outward (the vertex-centroid rule turned 5 of the coarse femur's 1296 inward,
     2.2 % off)."""
-    from hipstab.core.fem.motion3d import element_volumes
-    from hipstab.core.materials import BUILTIN_MATERIALS
+    from hipstab.engines.fem.motion3d import element_volumes
+    from hipstab.config.materials import BUILTIN_MATERIALS
     from hipstab.plugins.global_3d.model import Global3DModel
 
     solid = Global3DModel().build("coarse", BUILTIN_MATERIALS["titanium"]).mesh

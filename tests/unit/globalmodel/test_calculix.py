@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.materials import BUILTIN_MATERIALS
+from hipstab.globalmodel import two_state_analysis
+from hipstab.config.materials import BUILTIN_MATERIALS
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 CCX = shutil.which("ccx")

@@ -4,9 +4,9 @@ import attrs
 import numpy as np
 import pytest
 
-from hipstab.core.globalmodel.analysis import two_state_analysis
-from hipstab.core.globalmodel.capacity import bracket_and_bisect, load_capacity_factor
-from hipstab.core.materials import Material
+from hipstab.globalmodel.analysis import two_state_analysis
+from hipstab.globalmodel.capacity import bracket_and_bisect, load_capacity_factor
+from hipstab.config.materials import Material
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 
@@ -77,7 +77,7 @@ def test_warm_trials_that_newton_fails_go_along_the_load_path_first(monkeypatch)
     largest carried load (analysis.continue_load) before the reference solver decides: a
     trial forced to fail once gives the same λ* as without, and no extra fallback (the
     reference still confirms the trials beyond the limit)."""
-    import hipstab.core.contact.solver as solver
+    import hipstab.engines.contact.solver as solver
 
     model, geo, loads = _pushout("coarse", 0.28)
     real = solver.solve_contact

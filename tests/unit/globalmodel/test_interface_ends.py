@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.fem.quality import check_quality
-from hipstab.core.globalmodel import interface_ends as ie
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+from hipstab.engines.fem.quality import check_quality
+from hipstab.globalmodel import interface_ends as ie
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 from hipstab.plugins.global_sideplate.model import SideplateModel
 
@@ -123,7 +123,7 @@ def test_sideplate_ends_are_the_bone_tops_and_the_endosteal_surfaces():
 
 
 def test_the_resorbed_interface_length_counts_the_stem_the_front_slid_off(tube):
-    from hipstab.core.feedback.metrics import interface_length
+    from hipstab.feedback.metrics import interface_length
 
     disp = _zero(tube)
     disp["bone_top"][:, 1] = -0.8

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hipstab.core import analysis_figure
-from hipstab.core.case import load_case
-from hipstab.core.case_analysis import analyze_case
-from hipstab.core.cli import main
-from hipstab.core.fem.element import EDGES
-from hipstab.core.globalmodel.analysis import two_state_analysis
-from hipstab.core.resolve import resolve
+from hipstab.globalmodel import figure as analysis_figure
+from hipstab.config.case import load_case
+from hipstab.feedback.case_analysis import analyze_case
+from hipstab.cli.main import main
+from hipstab.engines.fem.element import EDGES
+from hipstab.globalmodel.analysis import two_state_analysis
+from hipstab.config.resolve import resolve
 
 ROOT = Path(__file__).resolve().parents[3]
 CASES = [ROOT / "cases" / "table6" / "case1.toml", ROOT / "cases" / "table7" / "case1.toml"]
@@ -46,8 +46,8 @@ def test_uncompiled_states_are_the_compiled_ones(path):
 def test_one_analysis_loads_no_compiled_kernel():
     code = f"""
 import sys
-from hipstab.core.case import load_case
-from hipstab.core.case_analysis import analyze_case
+from hipstab.config.case import load_case
+from hipstab.feedback.case_analysis import analyze_case
 analyze_case(load_case({str(CASES[0])!r}))
 from numba.core.registry import CPUDispatcher
 loaded = [f"{{m}}.{{k}}" for m, mod in list(sys.modules.items()) if m.startswith("hipstab.")

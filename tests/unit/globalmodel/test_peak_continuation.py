@@ -4,8 +4,8 @@ import attrs
 import numpy as np
 import pytest
 
-import hipstab.core.globalmodel.analysis as A
-from hipstab.core.materials import BUILTIN_MATERIALS as M
+import hipstab.globalmodel.analysis as A
+from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
 

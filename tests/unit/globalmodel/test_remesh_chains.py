@@ -1,11 +1,11 @@
-"""Outline resampling for remeshing (core/globalmodel/remesh.py)."""
+"""Outline resampling for remeshing (src/hipstab/globalmodel/bone_remesh.py)."""
 
 import numpy as np
 
 import pytest
 
-from hipstab.core.fem.remesh import Grading
-from hipstab.core.globalmodel.remesh import refine_chain, resample_chain
+from hipstab.engines.fem.remesh import Grading
+from hipstab.globalmodel.bone_remesh import refine_chain, resample_chain
 
 
 def test_resampling_a_straight_chain_spaces_it_evenly_and_keeps_its_ends():

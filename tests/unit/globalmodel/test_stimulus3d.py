@@ -11,16 +11,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hipstab.core import stimuli
-from hipstab.core.contact.cone import ConePairs
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.fem.material import Material
-from hipstab.core.globalmodel import two_state_analysis
-from hipstab.core.globalmodel.protocol import GlobalGeometry, Interface
-from hipstab.core.globalmodel.stimulus3d import (components_3d, stimulus_3d,
-                                                 strain_energy_density_3d, volumetric_3d)
-from hipstab.core.globalmodel.surface3d import make_surface3d
+from hipstab.science import stimuli
+from hipstab.engines.contact.cone import ConePairs
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.engines.fem.material import Material
+from hipstab.globalmodel import two_state_analysis
+from hipstab.globalmodel.protocol import GlobalGeometry, Interface
+from hipstab.globalmodel.stimulus3d import components_3d, stimulus_3d, strain_energy_density_3d, volumetric_3d
+from hipstab.globalmodel.surface3d import make_surface3d
 
 finite = st.floats(-1e-2, 1e-2, allow_nan=False)
 
@@ -172,7 +171,7 @@ def test_a_warm_started_analysis_is_the_same_analysis(compound):
     """two_state_analysis(warm=WarmStart.of(result)) keeps both warm solves (timings
     warm_rest, warm_peak = 1), in fewer Newton steps, and gives the same states (pressure
     and stimulus to 1e-6 relative)."""
-    from hipstab.core.globalmodel.analysis3d import WarmStart
+    from hipstab.globalmodel.analysis3d import WarmStart
 
     g, r, loads = compound
     w = two_state_analysis(g, 0.4, DELTA, loads, stimulus_factor=3.0, warm=WarmStart.of(r))

@@ -9,10 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from hipstab.core.fem import solid3d as S
-from hipstab.core.fem.gmsh3d import rod_in_tube
-from hipstab.core.globalmodel.surface3d import (Surface3D, joint_moves, make_surface3d, normal_moves,
-                                                point_areas, smooth_on_surface, surface_neighbours)
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.gmsh3d import rod_in_tube
+from hipstab.globalmodel.surface3d import (Surface3D, joint_moves, make_surface3d, normal_moves, point_areas, smooth_on_surface, surface_neighbours)
 
 A_IN, B_OUT, L = 5.0, 8.0, 6.0
 

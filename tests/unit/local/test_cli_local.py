@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from hipstab.core.commands.local import register, run_local
-from hipstab.core.errors import InputError
+from hipstab.cli.cmd_local import register, run_local
+from hipstab.support.errors import InputError
 
 
 def _parser():

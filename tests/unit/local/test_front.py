@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hipstab.core.bem import Arc, Line
-from hipstab.core.local.front import arc_through, element_curves, resample, smooth_increments
+from hipstab.engines.bem import Arc, Line
+from hipstab.local.front import arc_through, element_curves, resample, smooth_increments
 
 
 def test_arc_through_three_points_passes_through_them_in_order():
@@ -47,7 +47,7 @@ def test_compiled_natural_spline_equals_scipy(k, seed):
     """The re-seeding spline is scipy's natural CubicSpline (a straight line for 2 points)."""
     from scipy.interpolate import CubicSpline
 
-    from hipstab.core.local.front import _natural_spline_dense
+    from hipstab.local.front import _natural_spline_dense
 
     rng = np.random.default_rng(seed)
     s = np.r_[0.0, np.cumsum(rng.uniform(0.05, 1.0, k - 1))]

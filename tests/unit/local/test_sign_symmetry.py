@@ -1,14 +1,14 @@
 """The local cell is linear in the applied stresses and S = λ|tr Δε| is sign-invariant, so
 (−σx, −σy) gives the same trajectory bit for bit; the database build copies such points
-(hipstab.core.database.build.mirror_symmetric) and must give the same bytes as computing them."""
+(hipstab.database.build.mirror_symmetric) and must give the same bytes as computing them."""
 
 import numpy as np
 import pytest
 import zarr
 
-from hipstab.core.database.build import build_database, mirror_symmetric
-from hipstab.core.database.grid import StressGrid
-from hipstab.core.local import LocalSettings, simulate
+from hipstab.database.build import build_database, mirror_symmetric
+from hipstab.database.grid import StressGrid
+from hipstab.local import LocalSettings, simulate
 from hipstab.plugins.bead.model import BeadModel
 from hipstab.plugins.screw.model import ScrewModel
 
@@ -27,7 +27,7 @@ def test_negated_stresses_give_the_same_trajectory(model, sx, sy, h0, wall):
         assert np.array_equal(x, y)
 
 
-def _real_simulate(*args, **kwargs):  # not hipstab.core.local.simulate itself: no mirror copies
+def _real_simulate(*args, **kwargs):  # not hipstab.local.simulate itself: no mirror copies
     return simulate(*args, **kwargs)
 
 
@@ -41,7 +41,7 @@ def test_mirror_copies_give_the_same_database(tmp_path, monkeypatch):
     ref = tmp_path / "ref.zarr"
     build_database(model, ref, settings=settings, grid=grid, workers=0,
                    simulate=_real_simulate, progress=False, chunk_y=2)
-    import hipstab.core.local
+    import hipstab.local
 
     calls = []
 
@@ -49,7 +49,7 @@ def test_mirror_copies_give_the_same_database(tmp_path, monkeypatch):
         calls.append(args[1:4])
         return simulate(*args, **kwargs)
 
-    monkeypatch.setattr(hipstab.core.local, "simulate", counted)  # the default, counted
+    monkeypatch.setattr(hipstab.local, "simulate", counted)  # the default, counted
     for chunk_y in (1, 3):  # mirror in another chunk / in the same chunk (centre row)
         out = tmp_path / f"mirror{chunk_y}.zarr"
         calls.clear()

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.local.sampling import sample_points
+from hipstab.local import LocalSettings, simulate
+from hipstab.local.sampling import sample_points
 from hipstab.plugins.bead.model import BeadModel
 from hipstab.plugins.screw.model import ScrewModel
 

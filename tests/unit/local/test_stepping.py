@@ -1,6 +1,6 @@
-"""Step control (core/local/stepping.py): oscillation detection ignores round-off (issue 12)."""
+"""Step control (src/hipstab/local/stepping.py): oscillation detection ignores round-off (issue 12)."""
 
-from hipstab.core.local.stepping import MIN_SCALE, StepControl
+from hipstab.local.stepping import MIN_SCALE, StepControl
 
 
 def test_round_off_at_rest_is_not_an_oscillation():
@@ -34,8 +34,8 @@ def test_a_front_that_folds_ends_the_trajectory_as_unmeshable():
     to raise and stop the database build), and h_b is still a valid ingrowth."""
     import numpy as np
 
-    from hipstab.core.local import LocalSettings, simulate
-    from hipstab.core.registry import get_registry
+    from hipstab.local import LocalSettings, simulate
+    from hipstab.registry import get_registry
 
     bead = get_registry().local_model("bead")()
     res = simulate(bead, -5.0, 2.0, 0.25, "roller", LocalSettings(), t_end=1e6)

@@ -2,8 +2,8 @@
 
 import pytest
 
-from hipstab.core.bem import Fixed, Free, Roller
-from hipstab.core.local import WALLS, LocalSettings, simulate, wall_condition
+from hipstab.engines.bem import Fixed, Free, Roller
+from hipstab.local import WALLS, LocalSettings, simulate, wall_condition
 from hipstab.plugins.bead.model import BeadModel
 from hipstab.plugins.screw.model import ScrewModel
 from hipstab.plugins.slot.model import SlotModel

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from hipstab.core.local import LocalSettings, simulate
-from hipstab.core.registry import get_registry
+from hipstab.local import LocalSettings, simulate
+from hipstab.registry import get_registry
 from hipstab.testing import check_local_model
 from hipstab.testing.strategies import cells, ingrowth_states, st
 from hipstab_trapezoid.model import TrapezoidModel

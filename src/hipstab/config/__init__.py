@@ -1,0 +1,1 @@
+"""Case files and what they name: the case model, its resolution through the registry, parameters, materials, units."""

@@ -1,0 +1,559 @@
+"""The run's history store ``history.zarr`` (SPEC §6) and the run-directory lock.
+
+Layout: ``sites/<field>`` (R, m), ``surfaces/<name>/<field>`` (R, k[, 2]),
+``mesh_nodes`` (R, N, 2), ``scalars/<name>`` (R,), ``status`` (R,) int8 and ``committed``
+(R,) bool, with R = max_iterations and row i = iteration i + 1. A 3-D run's store (attribute
+``dim`` = 3; a store without it is 2-D) has ``mesh_nodes`` (R, N, 3), surface ``position`` and
+``displacement`` (R, k, 3) in the order of the surface's ``points``, the sites' ``z`` beside
+``x``, ``y``, the 3-D outcome series (:data:`SCALARS_3D`) and ``warm/<state>_<field>``, the
+contact forces the next iteration's Newtons start from (:data:`WARM_FIELDS`; a resume reads
+them, so it starts where the uninterrupted run did). Every array is chunked
+:data:`ROWS_PER_CHUNK` rows per chunk (stores written before 2026-12-15: one row per chunk;
+both are read and resumed). Rows are kept in memory until their chunk is complete or the
+run ends (:meth:`History.flush`), then each array's block is written in one chunk write — a
+row of ~50 small arrays cost ~50 ms as one file per array and row. A row counts as written
+only once ``committed[i]`` is set, which is done last; chunk files are replaced atomically,
+so a killed run loses at most the rows not yet flushed and resumes after its last committed
+row (recomputing the rest bit for bit). Attributes hold the case (``case_json``), versions,
+the site layout and the stop reasons.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import os
+import shutil
+import socket
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import zarr
+from zarr.core.sync import sync
+
+from hipstab.support.errors import InputError
+
+from .state import STATUSES, IterationRecord
+
+SITE_FIELDS = {
+    "h": "f8", "f_eff": "f8", "s_max": "f8", "pressure_rest": "f8", "pressure_peak": "f8",
+    "shear_peak": "f8", "micromotion": "f8", "sigma_x": "f8", "sigma_y": "f8", "status": "i1",
+    "detached": "i1", "gap": "f8", "x": "f8", "y": "f8", "dh": "f8",
+}
+SURFACE_FIELDS = {"position": 2, "stimulus": 0, "U": 0, "displacement": 2}
+ALL_CHUNKS = {"write_empty_chunks": True}
+SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "worst_jacobian",
+           "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
+           "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+           "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor",
+           "remeshed", "n_nodes", "n_elements", "remesh_quality")
+"""Per-iteration scalars; ``calcar_resorption_mm2`` … ``load_factor`` are the outcome
+series (``metrics.SERIES``, λ*); the last four the remeshing record (a row's mesh size,
+``LoopState.remesh_quality`` after the row)."""
+SCALARS_3D = tuple(n for n in SCALARS if n not in (
+    "calcar_resorption_mm2", "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
+    "interface_resorbed_lateral_mm")) + (
+    "calcar_resorption_mm3", "lateral_corner_resorption_mm3", "interface_resorbed_medial_mm2",
+    "interface_resorbed_lateral_mm2", "interface_resorbed_anterior_mm2",
+    "interface_resorbed_posterior_mm2")
+"""Per-iteration scalars of a 3-D store: resorbed volumes (mm³) instead of areas and
+resorbed interface areas (mm², per quadrant) instead of lengths (``metrics3d.SERIES_3D``)."""
+
+
+WARM_FIELDS = {"force_n": (), "force_t": (2,), "rigid": None}
+"""3-D stores: per row and state (rest, peak) the :class:`~hipstab.globalmodel.analysis3d.WarmStart`
+arrays, per site (R, m[, 2]) or, ``rigid``, (R, :data:`WARM_RIGID`) NaN-padded; NaN after a
+failed analysis."""
+WARM_RIGID = 12
+"""Room for the rigid amplitudes of two floating 3-D bodies."""
+WARM_STATES = ("rest", "peak")
+
+
+def warm_arrays(warm, m: int) -> dict[str, np.ndarray]:
+    """A :class:`~hipstab.globalmodel.analysis3d.WarmStart` (or None) as the rows of the
+    ``warm/`` arrays."""
+    out = {}
+    for st in WARM_STATES:
+        for field, width in WARM_FIELDS.items():
+            shape = (WARM_RIGID,) if width is None else (m, *width)
+            row = np.full(shape, np.nan)
+            if warm is not None:
+                v = np.asarray(getattr(warm, f"{st}_{field}"), float)
+                if width is None and len(v) > WARM_RIGID:
+                    raise ValueError(f"{len(v)} rigid amplitudes exceed the history's {WARM_RIGID}")
+                row[:len(v)] = v
+            out[f"warm/{st}_{field}"] = row
+    return out
+
+
+def warm_start(rows: dict[str, np.ndarray]):
+    """The WarmStart of one row of the ``warm/`` arrays (None where the row is NaN)."""
+    from hipstab.globalmodel.analysis3d import WarmStart
+
+    if np.isnan(rows["warm/rest_force_n"]).any():
+        return None
+    kw = {}
+    for st in WARM_STATES:
+        for field in WARM_FIELDS:
+            v = rows[f"warm/{st}_{field}"]
+            kw[f"{st}_{field}"] = v[~np.isnan(v)] if field == "rigid" else v
+    return WarmStart(**kw)
+
+
+def site_fields(dim: int = 2) -> dict[str, str]:
+    """The per-site arrays of a store of dimension ``dim`` (3-D: ``z`` too)."""
+    return {**SITE_FIELDS, "z": "f8"} if dim == 3 else SITE_FIELDS
+
+
+def scalar_names(dim: int = 2) -> tuple[str, ...]:
+    """The per-iteration scalars of a store of dimension ``dim``."""
+    return SCALARS_3D if dim == 3 else SCALARS
+
+
+ROWS_PER_CHUNK = 10
+"""Rows per chunk of a new store: also how many iterations a kill can cost at most."""
+
+
+class History:
+    """Append-only, row-committed zarr history of one run."""
+
+    def __init__(self, group: zarr.Group, path: Path):
+        self.group, self.path = group, path
+        self._arrays: dict[str, zarr.Array] = {}
+        self._pending: list[tuple[int, list[tuple[str, Any]], str]] = []
+
+    @property
+    def dim(self) -> int:
+        """2, or 3 for a 3-D run (attribute ``dim``)."""
+        return int(self.group.attrs.get("dim", 2))
+
+    @property
+    def rows_per_chunk(self) -> int:
+        return int(self.group["committed"].chunks[0])
+
+    def _array(self, name: str) -> zarr.Array:
+        """The array ``name``, opened once (opening reads its metadata from disk)."""
+        a = self._arrays.get(name)
+        if a is None:  # every chunk stored, also one equal to the fill value (see create)
+            a = self._arrays[name] = self.group[name].with_config({"write_empty_chunks": True})
+        return a
+
+    @classmethod
+    def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
+               surfaces: dict[str, int], n_nodes: int, mesh_capacity: int | None = None,
+               dim: int = 2) -> History:
+        """Create the store; every chunk of a written row is stored, even one equal to the
+        fill value, so a missing chunk file always means damage (:meth:`verify`).
+
+        ``mesh_capacity`` (remeshing runs): rows hold meshes of up to this many nodes and
+        elements; ``mesh_nodes`` rows are padded with NaN and ``mesh_elements`` (R, C, 8),
+        ``mesh_region`` (R, C) with -1, the row's sizes in ``scalars/n_nodes``, ``n_elements``.
+        ``dim`` = 3: the 3-D layout (module docstring); 2 writes exactly the 2-D store.
+        """
+        # built under a temporary name and renamed into place: a kill while the arrays are
+        # being created leaves no half-made history (the caller holds the run lock)
+        tmp = path.with_name(path.name + ".partial")
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        g = zarr.open_group(str(tmp), mode="w-")
+        g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
+                        "all_chunks_written": True})
+        if dim == 3:
+            g.attrs["dim"] = 3
+        c = max(1, min(ROWS_PER_CHUNK, rows))
+        for name, dt in site_fields(dim).items():
+            fill = -1 if dt == "i1" else np.nan
+            g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(c, n_sites), dtype=dt,
+                           fill_value=fill, config=ALL_CHUNKS)
+        for sname, k in surfaces.items():
+            for field, width in SURFACE_FIELDS.items():
+                width = dim if width else 0
+                shape = (rows, k, width) if width else (rows, k)
+                g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(c,) + shape[1:],
+                               dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
+        if dim == 3:
+            for name, row in warm_arrays(None, n_sites).items():
+                g.create_array(name, shape=(rows, *row.shape), chunks=(c, *row.shape), dtype="f8",
+                               fill_value=np.nan, config=ALL_CHUNKS)
+        width = n_nodes if mesh_capacity is None else int(mesh_capacity)
+        g.create_array("mesh_nodes", shape=(rows, width, dim), chunks=(c, width, dim), dtype="f8",
+                       fill_value=np.nan, config=ALL_CHUNKS)
+        if mesh_capacity is not None:
+            g.attrs["mesh_capacity"] = width
+            g.create_array("mesh_elements", shape=(rows, width, 8), chunks=(c, width, 8),
+                           dtype="i4", fill_value=-1, config=ALL_CHUNKS)
+            g.create_array("mesh_region", shape=(rows, width), chunks=(c, width), dtype="i1",
+                           fill_value=-1, config=ALL_CHUNKS)
+        for name in scalar_names(dim):
+            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(c,), dtype="f8", fill_value=np.nan,
+                           config=ALL_CHUNKS)
+        g.create_array("status", shape=(rows,), chunks=(c,), dtype="i1", fill_value=-1,
+                       config=ALL_CHUNKS)
+        g.create_array("committed", shape=(rows,), chunks=(c,), dtype="bool", fill_value=False,
+                       config=ALL_CHUNKS)
+        rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
+        _write_units(g, surfaces, rate_K, dim)
+        os.rename(tmp, path)
+        return cls(zarr.open_group(str(path), mode="r+"), path)
+
+    @classmethod
+    def open(cls, path: Path, mode: str = "r") -> History:
+        try:
+            g = zarr.open_group(str(path), mode=mode)
+            g["committed"]
+        except Exception as exc:  # corrupt, truncated or not a history store
+            raise InputError(f"not a readable history store ({type(exc).__name__}: {exc})",
+                             file=str(path)) from None
+        return cls(g, path)
+
+    def array_names(self) -> list[str]:
+        """Every array of the store, by its path inside the group (``sites/h``, ...)."""
+        names = []
+        for name, node in self.group.members(max_depth=None):
+            if isinstance(node, zarr.Array):
+                names.append(name)
+        return sorted(names)
+
+    def verify(self) -> int:
+        """Decode every committed row of every array; the number of committed rows.
+
+        Raises
+        ------
+        InputError
+            Naming the array and the row of a chunk that is missing (stores written with
+            every chunk stored, see ``all_chunks_written``) or cannot be decoded: a damaged
+            history is reported, never read as numbers.
+        """
+        n = self.n_committed
+        attrs = self.group.attrs
+        stored = set()  # the arrays this module creates with every chunk stored
+        if attrs.get("all_chunks_written"):
+            stored = {f"sites/{k}" for k in site_fields(self.dim)}
+            stored |= {f"scalars/{k}" for k in scalar_names(self.dim)}
+            stored |= {"mesh_nodes", "status", "committed"}
+            stored |= {n for n in self.array_names() if n.startswith("warm/")}
+            if "mesh_capacity" in attrs:
+                stored |= {"mesh_elements", "mesh_region"}
+            stored |= {f"surfaces/{s}/{f}" for s in attrs.get("surfaces", {}) for f in SURFACE_FIELDS}
+        for name in self.array_names():
+            arr = self.group[name]
+            for i in range(min(n, arr.shape[0])):
+                key = "/".join(["c", str(i // arr.chunks[0])] + ["0"] * (arr.ndim - 1))
+                if name in stored and not (self.path / name / key).is_file():
+                    raise InputError(f"truncated history: the chunk of row {i} (iteration "
+                                     f"{i + 1}) is missing", file=str(self.path / name), field=name)
+                try:
+                    arr[i]
+                except Exception as exc:
+                    raise InputError(f"corrupt history chunk: row {i} (iteration {i + 1}) does "
+                                     f"not decode ({type(exc).__name__})",
+                                     file=str(self.path / name), field=name) from None
+        return n
+
+    @property
+    def attrs(self) -> dict[str, Any]:
+        return dict(self.group.attrs)
+
+    @property
+    def n_committed(self) -> int:
+        try:
+            c = np.asarray(self.group["committed"][:])
+        except Exception as exc:
+            raise InputError(f"corrupt history chunk: the commit markers do not decode "
+                             f"({type(exc).__name__})", file=str(self.path / "committed"),
+                             field="committed") from None
+        bad = np.flatnonzero(~c)
+        n = int(bad[0]) if bad.size else len(c)
+        if c[n:].any():
+            raise InputError("committed rows are not contiguous (store damaged)", file=str(self.path))
+        return n
+
+    def write(self, rec: IterationRecord) -> None:
+        """Take one iteration's row; it is written and committed with its chunk's last row
+        (or by :meth:`flush`)."""
+        i = rec.iteration - 1
+        row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
+               for name in site_fields(self.dim)]
+        row += [(f"surfaces/{sname}/{field}", np.asarray(val))
+                for sname, fields in rec.surfaces.items() for field, val in fields.items()]
+        if self.dim == 3 and "warm/rest_force_n" in self.group:   # stores before 2026-12-22 lack them
+            row += list(warm_arrays(rec.state.warm, len(rec.sites["h"])).items())
+        row += [("mesh_nodes", self._padded(rec.mesh_nodes, np.nan)),
+                ("status", STATUSES.index(rec.status))]
+        if "mesh_capacity" in self.group.attrs:
+            mesh = rec.geometry.mesh
+            row += [("mesh_elements", self._padded(mesh.elements.astype(np.int32), -1)),
+                    ("mesh_region", self._padded(mesh.region.astype(np.int8), -1))]
+        # a series the record does not carry (an iteration run outside run()) is stored as NaN
+        row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in scalar_names(self.dim)]
+        if self._pending and self._pending[-1][0] != i - 1:
+            raise ValueError(f"history rows must be written in order: row {i} after "
+                             f"{self._pending[-1][0]}")
+        self._pending.append((i, [(name, np.array(value, copy=True)) for name, value in row],
+                              rec.reason))
+        if (i + 1) % self.rows_per_chunk == 0 or i + 1 == self.group["committed"].shape[0]:
+            self.flush()
+
+    def _padded(self, a: np.ndarray, fill) -> np.ndarray:
+        """A mesh array filled up to the store's row capacity (remeshing runs)."""
+        cap = self.group.attrs.get("mesh_capacity")
+        if cap is None or len(a) == cap:
+            return a
+        if len(a) > cap:
+            raise ValueError(f"a mesh of {len(a)} nodes or elements exceeds the history's "
+                             f"row capacity {cap}")
+        out = np.full((cap,) + a.shape[1:], fill, dtype=a.dtype)
+        out[:len(a)] = a
+        return out
+
+    def flush(self) -> None:
+        """Write the rows taken so far, then mark them committed (a no-op with none).
+
+        Each array's rows go in one write (a chunk, or the rest of one), all arrays' writes
+        issued together on zarr's event loop; the commit markers are written after them."""
+        if not self._pending:
+            return
+        i0, i1 = self._pending[0][0], self._pending[-1][0] + 1
+        names = [name for name, _ in self._pending[0][1]]
+        blocks = [(self._array(name), np.stack([row[k][1] for _, row, _ in self._pending]))
+                  for k, name in enumerate(names)]
+
+        async def write_all():
+            await asyncio.gather(*(arr._async_array.setitem(slice(i0, i1), value)
+                                   for arr, value in blocks))
+
+        sync(write_all())
+        new = {str(i + 1): reason for i, _, reason in self._pending if reason}
+        if new:
+            self.group.attrs["reasons"] = {**dict(self.group.attrs.get("reasons", {})), **new}
+        self._array("committed")[i0:i1] = True
+        self._pending.clear()
+
+    def site(self, name: str, n: int | None = None) -> np.ndarray:
+        n = self.n_committed if n is None else n
+        return np.asarray(self.group[f"sites/{name}"][:n])
+
+    def surface(self, sname: str, field: str, n: int | None = None) -> np.ndarray:
+        n = self.n_committed if n is None else n
+        return np.asarray(self.group[f"surfaces/{sname}/{field}"][:n])
+
+    def scalar(self, name: str, n: int | None = None) -> np.ndarray:
+        n = self.n_committed if n is None else n
+        return np.asarray(self.group[f"scalars/{name}"][:n])
+
+    def statuses(self, n: int | None = None) -> list[str]:
+        n = self.n_committed if n is None else n
+        return [STATUSES[int(c)] for c in self.group["status"][:n]]
+
+    def mesh_nodes(self, row: int) -> np.ndarray:
+        """The nodes (N, 2) of the mesh analysed in row ``row`` (its own size; 3-D: (N, 3))."""
+        nodes = np.asarray(self.group["mesh_nodes"][row])
+        if "mesh_capacity" in self.group.attrs:
+            nodes = nodes[:int(self.group["scalars/n_nodes"][row])]
+        return nodes
+
+    @property
+    def remeshing(self) -> bool:
+        """Whether this run stores a mesh per row (its bone may be remeshed)."""
+        return "mesh_capacity" in self.group.attrs
+
+    def mesh(self, row: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(nodes, elements, region index) of the mesh analysed in row ``row`` of a
+        remeshing run (:attr:`remeshing`)."""
+        n_el = int(self.group["scalars/n_elements"][row])
+        return (self.mesh_nodes(row), np.asarray(self.group["mesh_elements"][row][:n_el], np.int64),
+                np.asarray(self.group["mesh_region"][row][:n_el], np.int64))
+
+    def remeshed_rows(self, n: int | None = None) -> np.ndarray:
+        """Flags (n,) of the rows after whose move the bone was remeshed."""
+        n = self.n_committed if n is None else n
+        if "scalars/remeshed" not in self.group:
+            return np.zeros(n, bool)
+        return np.asarray(self.group["scalars/remeshed"][:n]) == 1.0
+
+
+def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
+    """A ``unit`` attribute on every array (:mod:`hipstab.config.units`)."""
+    from hipstab.config.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, time_unit_note
+
+    for name in site_fields(dim):
+        g[f"sites/{name}"].attrs["unit"] = SITE_UNITS[name]
+    for sname in surfaces:
+        for field in SURFACE_FIELDS:
+            g[f"surfaces/{sname}/{field}"].attrs["unit"] = SURFACE_UNITS[field]
+    for name in scalar_names(dim):
+        g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
+    g["mesh_nodes"].attrs["unit"] = "mm"
+    if "mesh_elements" in g:
+        g["mesh_elements"].attrs["unit"] = "node index (-1: padding)"
+        g["mesh_region"].attrs["unit"] = "index into region_names (-1: padding)"
+    for name in (g["warm"].array_keys() if "warm" in g else ()):
+        g[f"warm/{name}"].attrs["unit"] = "mm (rigid-mode amplitudes)" if name.endswith("rigid") else "N"
+    g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
+    g["committed"].attrs["unit"] = "bool"
+    g.attrs["time_unit"] = time_unit_note(rate_K)
+
+
+LOCK_FILE = "run.lock"
+"""The owner record of a run directory (JSON: host, pid, process start, heartbeat)."""
+OS_LOCK_FILE = ".run.lock.flock"
+"""The file the operating-system lock (``filelock``) is taken on."""
+
+
+class RunLock:
+    """The exclusive lock of a run directory, and the rule that takes over a stale one.
+
+    Two layers. The operating-system lock (:class:`filelock.FileLock` on
+    :data:`OS_LOCK_FILE`) is held for the run's lifetime and released by the kernel when
+    the process dies, however it dies. The owner record :data:`LOCK_FILE` names the
+    holder (host name, pid, the process's start time and boot id) and carries a
+    heartbeat, rewritten every :attr:`HEARTBEAT_S` seconds, for file systems shared by
+    several hosts where the OS lock of one host may not be seen by another.
+
+    Taking the lock: if the OS lock is held, refuse (naming the holder). Otherwise an
+    owner record left behind is stale, and taken over, when
+
+    * it was written on this host and its process is gone: no such pid, a pid reused by
+      a later process (other start time), or another boot;
+    * it was written on another host and its heartbeat is older than :attr:`STALE_S`;
+    * it cannot be read (a kill while it was being written).
+
+    A record of a live process on this host, or of another host with a fresh heartbeat,
+    is refused: the message names host, pid and heartbeat age, and says when the lock
+    counts as stale. The lock is re-entrant for nobody: a second run in the same process
+    is refused too.
+    """
+
+    HEARTBEAT_S = 10.0
+    STALE_S = 60.0
+
+    def __init__(self, directory: Path):
+        self.dir = Path(directory)
+        self.path = self.dir / LOCK_FILE
+        self._os_lock = None
+        self._stop = None
+        self._thread = None
+        self._record: dict[str, Any] = {}
+
+    def __enter__(self) -> RunLock:
+        from filelock import FileLock, Timeout
+
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._os_lock = FileLock(str(self.dir / OS_LOCK_FILE), thread_local=False)
+        try:
+            self._os_lock.acquire(timeout=0)
+        except Timeout:
+            raise InputError(f"another run is using this directory ({_describe(_read(self.path))})",
+                             file=str(self.dir)) from None
+        try:
+            owner = _read(self.path)
+            if owner is not None:
+                stale, why = stale_owner(owner, self.STALE_S)
+                if not stale:
+                    raise InputError(f"another run is using this directory ({why}; {LOCK_FILE} "
+                                     f"counts as stale once its heartbeat is older than "
+                                     f"{self.STALE_S:g} s)", file=str(self.dir))
+            self._record = {**process_identity(), "started": time.time()}
+            self._beat()
+            self._start_heartbeat()
+        except BaseException:
+            self._os_lock.release()
+            raise
+        return self
+
+    def _beat(self) -> None:
+        self._record["heartbeat"] = time.time()
+        tmp = self.path.with_name(f"{LOCK_FILE}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(self._record))
+        os.replace(tmp, self.path)
+
+    def _start_heartbeat(self) -> None:
+        import threading
+
+        self._stop = threading.Event()
+
+        def beat():
+            while not self._stop.wait(self.HEARTBEAT_S):
+                try:
+                    self._beat()
+                except OSError:  # a full disk: the run itself reports it
+                    pass
+
+        self._thread = threading.Thread(target=beat, name="hipstab-run-lock", daemon=True)
+        self._thread.start()
+
+    def __exit__(self, *exc) -> None:
+        if self._stop is not None:
+            self._stop.set()
+            self._thread.join()
+        try:
+            self.path.unlink(missing_ok=True)
+        finally:
+            self._os_lock.release()
+
+
+def _proc_start(pid: int) -> str | None:
+    """Start time of process ``pid`` in clock ticks since boot (Linux), else None."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    return stat.rsplit(")", 1)[1].split()[19]
+
+
+def _boot_id() -> str | None:
+    try:
+        return Path("/proc/sys/kernel/random/boot_id").read_text().strip()
+    except OSError:
+        return None
+
+
+def process_identity(pid: int | None = None) -> dict[str, Any]:
+    """Host name, pid, process start time and boot id of ``pid`` (default: this process)."""
+    pid = os.getpid() if pid is None else pid
+    return {"host": socket.gethostname(), "pid": pid, "pid_start": _proc_start(pid),
+            "boot_id": _boot_id()}
+
+
+def stale_owner(owner: dict[str, Any], stale_s: float) -> tuple[bool, str]:
+    """(stale?, description) of an owner record, by the rule of :class:`RunLock`."""
+    try:
+        host, pid = str(owner["host"]), int(owner["pid"])
+        age = time.time() - float(owner["heartbeat"])
+    except (KeyError, TypeError, ValueError):
+        return True, "unreadable owner record"
+    who = f"pid {pid} on host {host}, heartbeat {age:.0f} s ago"
+    if host != socket.gethostname():
+        return age > stale_s, who
+    if owner.get("boot_id") and _boot_id() and owner["boot_id"] != _boot_id():
+        return True, who + ", before a reboot"
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True, who + ", process gone"
+    except PermissionError:
+        pass
+    start = _proc_start(pid)
+    if owner.get("pid_start") and start and owner["pid_start"] != start:
+        return True, who + ", pid reused by another process"
+    return False, who + ", process alive"
+
+
+def _read(path: Path) -> dict[str, Any] | None:
+    """The owner record at ``path``: None if there is none, {} if it cannot be read."""
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _describe(owner: dict[str, Any] | None) -> str:
+    if not owner:
+        return f"its OS lock is held; {LOCK_FILE} not written yet"
+    return f"{LOCK_FILE} held by {stale_owner(owner, math.inf)[1]}"

@@ -1,0 +1,54 @@
+"""Interface ingrowth increments per site group, from a database or by direct simulation.
+
+Each group is one (local model, wall) pair; its lookup object answers
+``increment(h, sigma_x, sigma_y, micromotion, dt) -> (h_new, info)`` vectorised over sites,
+``info["clamped"]`` counting stresses clamped to the grid.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from hipstab.config.case import Case
+
+
+def local_settings(case: Case):
+    """Local-simulation settings implied by a case's remodeling section."""
+    from hipstab.local import LocalSettings
+    from hipstab.config.resolve import remodeling_law
+
+    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm,
+                         stimulus=case.remodeling.stimulus)
+
+
+def make_increment(case: Case, groups, mode: str, *, build: bool = True,
+                   quiet: bool = False) -> Callable:
+    """The ``increment(group, h, sx, sy, M, dt, dt_max) -> (h_new, n_clamped)`` function of a run.
+
+    ``dt_max`` is the largest Δt the loop may still ask for in this iteration (direct mode
+    simulates each site once, to it).
+    """
+    from hipstab import database
+
+    settings = local_settings(case)
+    lookups = []
+    for model, wall in groups:
+        if mode == "direct":
+            lookups.append(database.DirectLookup(model, wall, settings))
+        else:
+            step = case.run.database_step_MPa
+            path = database.ensure_database(model, wall, settings, step, build=build,
+                                            progress=not quiet)
+            # the cache path is keyed by a digest of the identity attributes; open() still
+            # refuses an incomplete or damaged store
+            lookups.append(database.DatabaseLookup.open(path))
+
+    def increment(g, h, sx, sy, m, dt, dt_max=None):
+        lk = lookups[g]
+        if isinstance(lk, database.DirectLookup):
+            h_new, info = lk.increment(h, sx, sy, m, dt, dt_max=dt_max)
+        else:
+            h_new, info = lk.increment(h, sx, sy, m, dt)
+        return h_new, int(info.clamped)
+
+    return increment

@@ -1,0 +1,316 @@
+"""Driving a feedback run: set-up, the iteration loop, resume, observers (SPEC §6, §8)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from hipstab import __version__
+from hipstab.config.case import Case, structure, unstructure
+from hipstab.feedback.case_analysis import build_geometry
+from hipstab.support.errors import InputError
+from hipstab.globalmodel.stimulus3d import stimulus_3d
+from hipstab.support.outdir import check_writable
+from hipstab.hookspecs import hookimpl
+from hipstab.registry import get_registry
+from hipstab.config.resolve import ResolvedCase, remodeling_law, resolve
+
+from .databases import database_records
+from hipstab.feedback import iteration3d as loop3d
+from .ends import end_zone_map, end_zone_map_3d
+from .history import History, RunLock, warm_start
+from hipstab.feedback.iteration import (Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed, surface_points)
+from .observers import RunObservers
+from hipstab.feedback.live import FeedbackProgress
+from .sites import build_sites
+from .state import LoopState
+from hipstab.feedback.outputs.vtu import VtuObserver
+
+HISTORY = "history.zarr"
+MESH_CAPACITY_FACTOR = 4
+"""A remeshing run's history rows hold meshes of up to this many times the initial node count."""
+
+
+def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
+          increment: Callable | None = None, file: str = "<case>"):
+    """(context, initial geometry) of a case; ``increment(g, h, sx, sy, M, dt, dt_max)`` overrides
+    the lookups (tests). A 3-D geometry's options are checked first (``loop3d.refuse_2d_options``,
+    a stimulus without a 3-D form), naming ``file``."""
+    case = resolved.case
+    model = resolved.global_model
+    geometry = build_geometry(resolved)
+    three_d = loop3d.is_3d(geometry)
+    if three_d:  # before any database is built or file written
+        loop3d.refuse_2d_options(case, file)
+        try:
+            stimulus_3d(resolved.stimulus)
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
+    itf = geometry.interface
+    sites = build_sites(resolved, itf.side, itf.s)
+    if increment is None:
+        from .lookups import make_increment
+
+        increment = make_increment(case, sites.groups, mode, build=build, quiet=quiet)
+    loads = model.loads(geometry, **resolved.loads)
+    r = case.remodeling
+    plan = None
+    if case.run.remesh:  # resolve checked that the model can remesh
+        plan = RemeshPlan(below=case.run.remesh_below_scaled_jacobian, every=case.run.remesh_every,
+                          size_mm=case.run.remesh_size_mm,
+                          surface_size_mm=case.run.remesh_surface_size,
+                          max_nodes=MESH_CAPACITY_FACTOR * geometry.mesh.n_nodes)
+    ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
+                  increment=increment, tau_cap=case.interface.tau_cap,
+                  interference_rule=case.interface.interference_rule,
+                  max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
+                  max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
+                  max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
+                  end_map=(end_zone_map_3d if three_d else end_zone_map)(
+                      itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone], case.interface.end_zone_mm),
+                  remesh=plan, offset_corners=r.offset_corners,
+                  slide_ends=r.interface_ends == "slide", stimulus_length=r.stimulus_length_mm,
+                  load_kwargs=dict(resolved.loads),
+                  quality_reference=loop3d.initial_quality(geometry) if three_d else None)
+    return ctx, geometry
+
+
+class _HistoryObserver:
+    def __init__(self, history: History):
+        self.history = history
+
+    @hookimpl
+    def hipstab_iteration(self, state):
+        self.history.write(state)
+
+
+def _replay(ctx: Context, geometry, history: History, n: int):
+    """Geometry after the accepted moves and remesh events of the first n committed rows
+    (bit-identical: remeshing is deterministic)."""
+    statuses = history.statuses(n)
+    again = history.remeshed_rows(n)
+    names = list(geometry.surfaces)
+    detached = history.site("detached", n).astype(bool)  # per row, after its iteration
+    for i in range(n):
+        if statuses[i] != "running":
+            break
+        disp = {s: np.asarray(history.group[f"surfaces/{s}/displacement"][i]) for s in names}
+        geometry = moved(ctx, geometry, disp, detached[i])
+        if again[i]:
+            if ctx.remesh is None:
+                raise InputError(f"row {i} of the history was remeshed but the case has remeshing "
+                                 f"off", file=str(history.path), field="run.remesh")
+            geometry, why = remeshed(ctx, geometry)
+            if geometry is None:
+                raise InputError(f"replaying the remesh of row {i} failed: {why}",
+                                 file=str(history.path))
+    return geometry
+
+
+def _state_from_row(history: History, n: int) -> LoopState:
+    i = n - 1
+    sc = {k: float(history.group[f"scalars/{k}"][i]) for k in ("time", "dt", "dt_scale")}
+    row = {k: np.asarray(history.group[f"sites/{k}"][i]) for k in ("h", "f_eff", "detached", "gap", "dh")}
+    q = (float(history.group["scalars/remesh_quality"][i])
+         if "scalars/remesh_quality" in history.group else 1.0)
+    warm = None
+    if "warm" in history.group:  # 3-D: where the next analysis' Newtons start
+        warm = warm_start({f"warm/{k}": np.asarray(a[i]) for k, a in history.group["warm"].arrays()})
+    return LoopState(iteration=n, time=sc["time"], h=row["h"], f_eff=row["f_eff"],
+                     detached=row["detached"].astype(bool), gap=row["gap"], dt_scale=sc["dt_scale"],
+                     last_dh=row["dh"], dt=sc["dt"], remesh_quality=1.0 if np.isnan(q) else q,
+                     warm=warm)
+
+
+def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
+          observers: RunObservers, t_start: float) -> dict[str, Any]:
+    status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
+    timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
+    hint = _last_load_factor(history)
+    try:
+        prior = history.statuses()
+        if prior and prior[-1] != "running":  # a finished run: nothing to iterate
+            status = prior[-1]
+            reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
+        else:
+            while state.iteration < case.run.max_iterations:
+                rec, state, geometry = iterate(ctx, state, geometry)
+                last = (rec.status != "running" or state.iteration >= case.run.max_iterations
+                        or state.time >= ctx.max_time)
+                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last,
+                                                   hint=hint))
+                if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
+                    hint = rec.scalars["load_factor"]
+                timings["global"] += rec.scalars["t_global_s"]
+                timings["local"] += rec.scalars["t_local_s"]
+                t_obs = time.perf_counter()
+                observers.iteration(rec)
+                timings["outputs"] += time.perf_counter() - t_obs
+                if rec.status != "running":
+                    status, reason = rec.status, rec.reason
+                    break
+                if state.time >= ctx.max_time:
+                    status, reason = "max_iterations", f"reached max_time = {ctx.max_time}"
+                    break
+    finally:
+        history.flush()    # rows held for their chunk: written, also when the run ends by an error
+        observers.close()  # a live display stops even when the run ends by an error
+    history.group.attrs.update({"final_status": status, "final_reason": reason})
+    from hipstab.feedback.outputs.summary import write_outputs
+
+    summary = write_outputs(out, history, geometry0, status=status, reason=reason,
+                            timings={**timings, "total": time.perf_counter() - t_start})
+    observers.run_end(summary)
+    return summary
+
+
+def _last_load_factor(history: History) -> float | None:
+    """The last positive λ* of the committed rows (the bracket hint of the next one), None if
+    there is none. Read from the store, so a resumed run starts its bisections where the
+    uninterrupted one did."""
+    if "scalars/load_factor" not in history.group or not history.n_committed:
+        return None
+    lf = history.scalar("load_factor")
+    lf = lf[np.isfinite(lf) & (lf > 0)]
+    return float(lf[-1]) if lf.size else None
+
+
+def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, last: bool,
+                    hint: float | None = None) -> dict:
+    """The metrics series of one committed iteration (``metrics.SERIES``) and its load factor.
+
+    ``load_factor`` (λ*, see :mod:`hipstab.globalmodel.capacity`) is computed for the
+    configuration analysed in this iteration when it is the first or the last one, or a
+    multiple of ``every``; NaN otherwise (always with ``every = -1``). ``hint``: the run's
+    previous λ*, where the bisection's bracket starts.
+    """
+    from . import metrics as M
+
+    a = geometry0.interface
+    if loop3d.is_3d(geometry0):
+        from .metrics3d import iteration_metrics_3d
+
+        out = iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
+                                   ctx.sites.h_min, a.side)
+        return {**out, "load_factor": _load_factor(ctx, rec, every, last, hint)}
+    now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
+    out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
+                              ctx.sites.group, ctx.sites.h_min, a.side, a.s,
+                              slide_ends=ctx.slide_ends)
+    out["load_factor"] = _load_factor(ctx, rec, every, last, hint)
+    return out
+
+
+def _load_factor(ctx: Context, rec, every: int, last: bool, hint: float | None) -> float:
+    """λ* of iteration ``rec`` when due (see :func:`outcome_scalars`), NaN otherwise."""
+    k = rec.iteration
+    due = every >= 0 and (k == 1 or last or (every > 0 and k % every == 0))
+    return capacity_of(ctx, rec, hint) if due else float("nan")
+
+
+def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
+    """λ* of the configuration analysed in iteration ``rec`` (0 if even its rest state fails);
+    ``hint``: where the bracket starts (the run's previous λ*)."""
+    from hipstab.globalmodel.capacity import load_capacity_factor
+
+    res = rec.result
+    if not res.equilibrium and res.reason.startswith("rest state"):
+        return 0.0
+    # warm: each trial starts from the largest load carried so far (the same one-step
+    # problem from rest; on Table 7 case 1's shipped mesh 26 s instead of 80 s, λ* 29.00 vs
+    # 29.25, within the 1 % bracket: fewer trials need the full-system fallback)
+    return load_capacity_factor(rec.geometry, res.f_eff, res.interference, loads_for(ctx, rec.geometry),
+                                max_slip=ctx.max_slip, known_one=bool(res.equilibrium), warm=True,
+                                hint=hint)["factor"]
+
+
+def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
+        quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
+        observers: Sequence[Any] = ()) -> dict:
+    """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
+
+    ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
+    holds a history is refused (use :func:`resume`); a directory in use by a live run is
+    refused (lock). ``observers``: objects with ``hipstab_iteration`` (and/or
+    ``hipstab_run_start``, ``hipstab_run_end``) hook implementations for this run only;
+    they get read-only records.
+    """
+    t0 = time.perf_counter()
+    out = Path(out)
+    resolved = resolve(case, file)
+    obs = RunObservers(observers, get_registry().pm)  # a bad observer: refused before writing
+    mode = local or case.run.local
+    if (out / HISTORY).exists():
+        raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
+    check_writable(out, "--out")
+    # the models and lookups (databases are built into the cache) before the run directory
+    # is made: a refusal here leaves no output behind
+    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment, file=file)
+    with RunLock(out):
+        if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
+            raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
+                             file=str(out))
+        attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
+                 "local_mode": mode, "case_file": file,
+                 "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
+                 "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
+                 "geometry_info": _jsonable(dict(geometry.info)),
+                 "slide_ends": ctx.slide_ends,
+                 "databases": database_records(resolved, mode)}
+        history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
+                                 n_sites=len(ctx.sites),
+                                 surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
+                                 n_nodes=geometry.mesh.n_nodes,
+                                 mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
+                                 dim=3 if loop3d.is_3d(geometry) else 2)
+        if ctx.remesh is not None:
+            history.group.attrs["region_names"] = list(geometry.mesh.region_names)
+        state = initial_state(ctx, case.interface.initial_f_eff)
+        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
+                         FeedbackProgress(case.run.max_iterations, quiet=quiet)):
+            obs.add(observer)
+        obs.run_start(case, out)
+        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+
+
+def load_run_case(out: Path) -> tuple[Case, History]:
+    history = History.open(Path(out) / HISTORY, mode="r+")
+    history.verify()
+    a = history.attrs
+    return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
+
+
+def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
+           observers: Sequence[Any] = ()) -> dict:
+    """Continue a killed run from its last committed iteration; same result as uninterrupted.
+
+    ``observers`` as for :func:`run`."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    if not (out / HISTORY).exists():
+        raise InputError(f"no {HISTORY} to resume", file=str(out))
+    check_writable(out)
+    obs = RunObservers(observers, get_registry().pm)
+    with RunLock(out):
+        case, history = load_run_case(out)
+        case_file = history.attrs.get("case_file", str(out))
+        resolved = resolve(case, case_file)
+        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment,
+                               file=case_file)
+        n = history.n_committed
+        if n == 0:
+            state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
+        else:
+            state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
+        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
+                         FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)):
+            obs.add(observer)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
+
+
+def _jsonable(x):
+    return json.loads(json.dumps(x, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))

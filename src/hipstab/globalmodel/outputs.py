@@ -1,0 +1,137 @@
+"""Write one global analysis: interface.csv, analysis.json, analysis.png and analysis.vtu."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hipstab.config.units import INTERFACE_COLUMNS
+
+from .analysis import GlobalResult
+from .protocol import GlobalGeometry
+
+COLUMNS = ("side", "s", "x", "y", "status", "pressure_rest", "pressure_peak", "shear_peak", "slip",
+           "micromotion", "sigma_t", "sigma_n", "f_eff", "s_max")
+
+
+def _col(state, name, m):
+    return getattr(state, name) if state is not None else np.full(m, np.nan)
+
+
+def _jsonable(v):
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    return v
+
+
+def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
+                      s_max: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The columns of interface.csv (:data:`COLUMNS`, and ``z`` after ``y`` for a 3-D
+    geometry, whose x, y, z are the bone point's coordinates) as arrays, one per node pair.
+
+    Units and meanings: :data:`hipstab.config.units.INTERFACE_COLUMNS`.
+    """
+    itf = geometry.interface
+    m = len(itf)
+    xy = geometry.mesh.nodes[itf.pairs.bone]      # 3-D: x, y, z (a ``z`` column after ``y``)
+    s_max = np.full(m, np.nan) if s_max is None else np.asarray(s_max, float)
+    peak, rest = result.peak, result.rest
+    status = peak.status if peak is not None else (rest.status if rest is not None else np.full(m, "none"))
+    return {
+        "side": np.asarray(itf.side), "s": np.asarray(itf.s), "x": xy[:, 0], "y": xy[:, 1],
+        **({"z": xy[:, 2]} if xy.shape[1] == 3 else {}), "status": np.asarray(status),
+        "pressure_rest": _col(rest, "pressure", m), "pressure_peak": _col(peak, "pressure", m),
+        "shear_peak": _col(peak, "shear", m), "slip": _col(peak, "slip", m),
+        "micromotion": np.asarray(result.micromotion), "sigma_t": _col(peak, "sigma_t", m),
+        "sigma_n": _col(peak, "sigma_n", m), "f_eff": np.asarray(result.f_eff), "s_max": s_max,
+    }
+
+
+def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extra: dict | None = None,
+                   s_max: np.ndarray | None = None, plot: bool = True, vtu: bool = True,
+                   figure_process=None) -> dict[str, Path]:
+    """Write the analysis files into ``out_dir``; returns their paths by kind.
+
+    ``s_max`` (MPa, per interface pair) is supplied by the caller; NaN when absent. With
+    ``figure_process`` (a :class:`~hipstab.support.forked.Forked`) the figure is drawn there,
+    beside the other files, and is complete once the caller has joined it.
+    """
+    from hipstab.globalmodel.figure import draw, figure_data
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if plot:
+        png = out / "analysis.png"
+        data = figure_data(result, geometry, title=str((extra or {}).get("title", "")))
+        if figure_process is not None:
+            figure_process.submit(draw, png, data)
+        else:
+            draw(png, data)
+    cols = interface_columns(result, geometry, s_max)
+    names = [c for c in (*COLUMNS[:4], "z", *COLUMNS[4:]) if c in cols]
+    m = len(geometry.interface)
+    paths = {"csv": out / "interface.csv", "json": out / "analysis.json"}
+    with open(paths["csv"], "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for i in range(m):
+            w.writerow([cols[c][i] if isinstance(cols[c][i], str) else f"{float(cols[c][i]):.10g}" for c in names])
+    summary = {"equilibrium": bool(result.equilibrium), "reason": result.reason,
+               "interface_csv_columns": {k: {"unit": u, "meaning": d}
+                                         for k, (u, d) in INTERFACE_COLUMNS.items()},
+               "geometry": _jsonable(dict(geometry.info)), "timings": _jsonable(dict(result.timings)),
+               "sigma_x_amplitude": _jsonable(result.sigma_x), "sigma_y_amplitude": _jsonable(result.sigma_y),
+               "stimulus": _jsonable(dict(result.stimulus)), **_jsonable(extra or {})}
+    paths["json"].write_text(json.dumps(summary, indent=2, allow_nan=True))
+    if vtu:
+        paths["vtu"] = out / "analysis.vtu"
+        write_vtu(paths["vtu"], result, geometry)
+    if plot:
+        paths["png"] = png
+    return paths
+
+
+def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
+    """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
+    ``extra`` point data; 3-D also ``stimulus``, S at the remodeling surfaces' points)."""
+    import meshio
+
+    mesh = geometry.mesh
+    if getattr(mesh, "dim", 2) == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
+        data = {}
+        for name, st in (("rest", result.rest), ("peak", result.peak)):
+            if st is not None:
+                data[f"u_{name}"] = st.u.reshape(-1, 3)
+                data[f"stress_{name}"] = np.nan_to_num(st.stress).reshape(-1, 9)
+        if result.stimulus:  # S at the remodeling surfaces' points, NaN elsewhere
+            stim = np.full(mesh.n_points, np.nan)
+            for name, s in geometry.surfaces.items():
+                stim[s.points] = result.stimulus[name]
+            data["stimulus"] = stim
+        data.update(extra or {})
+        return meshio.Mesh(mesh.points, [("tetra10", mesh.tets)], point_data=data,
+                           cell_data={"region": [mesh.region.astype(np.int32)]})
+    pts = np.column_stack([mesh.nodes, np.zeros(mesh.n_nodes)])
+    data = {}
+    for name, st in (("rest", result.rest), ("peak", result.peak)):
+        if st is not None:
+            data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(mesh.n_nodes)])
+            data[f"stress_{name}"] = np.nan_to_num(st.stress)
+    data.update(extra or {})
+    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
+                       cell_data={"region": [mesh.region.astype(np.int32)]})
+
+
+def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:
+    """ParaView file: quad8 cells, peak/rest displacement and bone stress as point data."""
+    analysis_mesh(result, geometry).write(str(path))
+

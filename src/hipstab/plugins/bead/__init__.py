@@ -1,0 +1,12 @@
+"""Plugin ``bead``: bone ingrowth into the cavity between two sintered beads (SPEC §3.4)."""
+
+from hipstab.hookspecs import hookimpl
+
+HIPSTAB_API_VERSION = 1
+
+
+@hookimpl
+def hipstab_local_models():
+    from .model import BeadModel
+
+    return [BeadModel]

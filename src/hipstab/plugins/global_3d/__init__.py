@@ -1,0 +1,12 @@
+"""Global plugin ``global_3d``: an idealised proximal femur and stem as 3-D solids (issue 18)."""
+
+from hipstab.hookspecs import hookimpl
+
+HIPSTAB_API_VERSION = 1
+
+
+@hookimpl
+def hipstab_global_models():
+    from .model import Global3DModel
+
+    return [Global3DModel]

@@ -1,0 +1,12 @@
+"""Plugin ``screw``: bone ingrowth into one screw-thread half cell (SPEC §3.3)."""
+
+from hipstab.hookspecs import hookimpl
+
+HIPSTAB_API_VERSION = 1
+
+
+@hookimpl
+def hipstab_local_models():
+    from .model import ScrewModel
+
+    return [ScrewModel]

@@ -1,0 +1,12 @@
+"""Plugin ``slot``: bone ingrowth into a rectangular slot (SPEC §3.5)."""
+
+from hipstab.hookspecs import hookimpl
+
+HIPSTAB_API_VERSION = 1
+
+
+@hookimpl
+def hipstab_local_models():
+    from .model import SlotModel
+
+    return [SlotModel]
