@@ -32,6 +32,7 @@ MESHES = ("coarse", "default", "fine")
 LOCAL_MODES = ("database", "direct")
 INTERFACE_ENDS = ("follow", "slide")
 INTERFERENCE_RULES = ("constant", "resorption", "until_resorbed")
+DETACHMENT_RULES = ("none", "gap")
 NO_CAP = "none"
 SMOOTH = "smooth"
 
@@ -238,6 +239,13 @@ class InterfaceSection:
                                 "δ0 less the ingrowth lost below the initial ingrowth, ≥ 0 | "
                                 "until_resorbed: δ0, 0 once the site's ingrowth is below h_min",
                                 _one_of(INTERFERENCE_RULES))
+    detachment: str = _f("none", "", "none: a resorbed site stays in no-tension Coulomb contact "
+                         "with S_max = f·P (the dissertation) | gap: a site resorbing at h_min "
+                         "detaches, opens a gap and carries nothing (an extension beyond the "
+                         "dissertation; docs/feedback.md)", _one_of(DETACHMENT_RULES))
+    interlock_band_mm: float = _f(0.01, "mm", "S_max fades from eq. 7 at h_min + band to f·P at "
+                                  "h_min, smoothly (0: the hard switch at h_min)",
+                                  _within(0.0, 1.0))
 
     end_zone_mm: float = _f(5.0, "mm", "sites this close to an interface end take the stresses "
                             "at this distance from it (singular end points, docs/convergence.md); "

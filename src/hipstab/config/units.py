@@ -43,6 +43,12 @@ SCALAR_UNITS = {
     "n_nodes": "count (nodes of the mesh analysed in this iteration)",
     "n_elements": "count (elements of the mesh analysed in this iteration)",
     "remesh_quality": "1 (worst scaled Jacobian of the last remesh attempt; 1: none yet)",
+    "interface_resorption_area_medial_mm2": "mm^2 (ingrowth lost x interface length)",
+    "interface_resorption_area_lateral_mm2": "mm^2 (ingrowth lost x interface length)",
+    "interface_detached_medial_mm": "mm", "interface_detached_lateral_mm": "mm",
+    **{f"interface_resorption_volume_{q}_mm3": "mm^3 (ingrowth lost x contact area)"
+       for q in ("medial", "lateral", "anterior", "posterior")},
+    **{f"interface_detached_{q}_mm2": "mm^2" for q in ("medial", "lateral", "anterior", "posterior")},
 }
 """Unit of every per-iteration scalar (``history.zarr/scalars/<name>``)."""
 

@@ -49,16 +49,22 @@ SCALARS = ("time", "dt", "dt_scale", "clamped", "t_global_s", "t_local_s", "wors
            "contact_iterations", "newton_rest", "newton_peak", "calcar_resorption_mm2",
            "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
            "interface_resorbed_lateral_mm", "interface_shear_capacity_N", "load_factor",
-           "remeshed", "n_nodes", "n_elements", "remesh_quality")
+           "remeshed", "n_nodes", "n_elements", "remesh_quality",
+           "interface_resorption_area_medial_mm2", "interface_resorption_area_lateral_mm2",
+           "interface_detached_medial_mm", "interface_detached_lateral_mm")
 """Per-iteration scalars; ``calcar_resorption_mm2`` … ``load_factor`` are the outcome
 series (``metrics.SERIES``, λ*); the last four the remeshing record (a row's mesh size,
 ``LoopState.remesh_quality`` after the row)."""
 SCALARS_3D = tuple(n for n in SCALARS if n not in (
     "calcar_resorption_mm2", "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
-    "interface_resorbed_lateral_mm")) + (
+    "interface_resorbed_lateral_mm", "interface_resorption_area_medial_mm2",
+    "interface_resorption_area_lateral_mm2", "interface_detached_medial_mm",
+    "interface_detached_lateral_mm")) + (
     "calcar_resorption_mm3", "lateral_corner_resorption_mm3", "interface_resorbed_medial_mm2",
     "interface_resorbed_lateral_mm2", "interface_resorbed_anterior_mm2",
-    "interface_resorbed_posterior_mm2")
+    "interface_resorbed_posterior_mm2") + tuple(
+    f"interface_{kind}_{q}_{unit}" for kind, unit in (("resorption_volume", "mm3"), ("detached", "mm2"))
+    for q in ("medial", "lateral", "anterior", "posterior"))
 """Per-iteration scalars of a 3-D store: resorbed volumes (mm³) instead of areas and
 resorbed interface areas (mm², per quadrant) instead of lengths (``metrics3d.SERIES_3D``)."""
 

@@ -29,6 +29,10 @@ ACTIVE_MM = 1e-9
 """A site or node moving less than this in one step counts as at rest (mm)."""
 GAP_MIN_MM = 1e-4
 """Gap (mm) a site opens when it detaches: contact is lost, not left touching at zero gap."""
+FLIP_FRACTION = 0.1
+"""A sign flip of a site's ingrowth increment counts for the step control only where both
+increments exceed this fraction of ``[remodeling] max_step_interface_mm``: µm-level
+oscillations of sites near rest must not pin the step scale."""
 DT_START = 1.0
 DT_MAX = 1e7
 ADJUST_ROUNDS = 6
@@ -52,6 +56,7 @@ class Context:
     max_time: float
     quality_threshold: float = 0.2
     interference_rule: str = "constant"   # [interface] interference_rule (sites.interference_now)
+    detachment: str = "none"  # [interface] detachment: "none" (the dissertation) | "gap"
     end_map: Any = None  # ends.end_zone_map of the interface sites (None: nodal stresses)
     remesh: "RemeshPlan | None" = None  # [run] remesh (None: off, a distorted mesh stops the run)
     offset_corners: bool = False  # [remodeling] offset_corners (corner_factors)
@@ -347,9 +352,10 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
                       t_global, t_local, pairs_xy, nodes_now)
         return rec, state, geometry
 
-    # interface: new ingrowth, detachment of sites that keep resorbing, re-contact
+    # interface: new ingrowth; with detachment "gap", detachment of sites that keep resorbing
+    # and re-contact (detachment "none": no site ever detaches, S_max falls to f·P instead)
     h_new = np.clip(state.h + dh, 0.0, np.where(s.coated, s.h_max, 0.0))
-    detach = s.coated & ~state.detached & (h_new <= s.h_min) & (dh < 0)
+    detach = s.coated & ~state.detached & (h_new <= s.h_min) & (dh < 0) & (ctx.detachment == "gap")
     # a detaching site opens by what its bone resorbed past h_min (at least GAP_MIN_MM, so
     # contact there is really lost); a detached site's gap follows its free-surface rate
     gap = np.where(state.detached, state.gap - u_det * dt,
@@ -392,7 +398,8 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
 
     smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
     f_new = site_f_eff(s, smax, p_rest)
-    active = (np.abs(dh) > ACTIVE_MM) & (np.abs(state.last_dh) > ACTIVE_MM)
+    significant = FLIP_FRACTION * ctx.max_step_interface
+    active = (np.abs(dh) > significant) & (np.abs(state.last_dh) > significant)
     flips = np.count_nonzero(active & (np.sign(dh) != np.sign(state.last_dh)))
     n_active = max(np.count_nonzero(active), 1)
     scale = state.dt_scale * 0.5 if flips > 0.2 * n_active else min(1.0, state.dt_scale * 1.25)

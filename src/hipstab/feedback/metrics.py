@@ -10,9 +10,16 @@ Surfaces are found by the role the global model gives them
   displacement since the start, n the outward normal, ds its tributary length.
 - ``lateral_corner_resorption_mm2``: the same on the surfaces of role ``lateral_corner``
   (0 if the model has none).
-- ``interface_resorbed_length_mm``: per side, the interface length whose sites are
-  resorbed (h < h_min) or detached; with ``[remodeling] interface_ends = "slide"`` plus
-  the length the side has shortened by (the bone front slid along the stem).
+- ``interface_resorption_area_mm2``: per side, the dissertation's interface resorption
+  (§7.2 b, d; Fig. 14b): the ingrowth lost, ∫ max(0, h_init − h) ds over the coated sites
+  (mm of ingrowth × mm of interface), ds a site's tributary length along its side.
+- ``interface_resorbed_length_mm``: per side, the coated interface length whose ingrowth has
+  fallen below its initial value (h < h_init − :data:`RESORBED_TOL_MM`); with
+  ``[remodeling] interface_ends = "slide"`` plus the length the side has shortened by (the
+  bone front slid along the stem).
+- ``interface_detached_length_mm``: per side, the interface length whose sites have lost
+  their interlock (h < h_min) or detached (``[interface] detachment = "gap"``), plus the
+  slid-off length as above (before 2026-12-25 this was called ``interface_resorbed_length_mm``).
 - ``periosteal_hump_mm``: per side (the surface's ``side``; "both" counts for medial and
   lateral), the largest outward movement d·n of a surface of role ``periosteal`` among the
   nodes within ``TIP_WINDOW_MM`` of the stem tip level (axisymmetric: one value, reported
@@ -45,8 +52,13 @@ import numpy as np
 
 TIP_WINDOW_MM = 20.0
 SERIES = ("calcar_resorption_mm2", "lateral_corner_resorption_mm2", "interface_resorbed_medial_mm",
-          "interface_resorbed_lateral_mm", "interface_shear_capacity_N")
+          "interface_resorbed_lateral_mm", "interface_shear_capacity_N",
+          "interface_resorption_area_medial_mm2", "interface_resorption_area_lateral_mm2",
+          "interface_detached_medial_mm", "interface_detached_lateral_mm")
 """Metrics stored per committed iteration (history ``scalars/<name>``)."""
+RESORBED_TOL_MM = 1e-6
+"""A site counts as resorbed once its ingrowth is this far below its initial value (mm):
+round-off of a site at rest is not resorption."""
 
 
 def _ds(xy: np.ndarray) -> np.ndarray:
@@ -73,22 +85,68 @@ def surface_change(position0, position1, normals) -> tuple[float, float]:
     return float(np.sum(np.maximum(-d, 0.0) * ds)), float(np.sum(np.maximum(d, 0.0) * ds))
 
 
-def interface_length(side, s, x, y, mask, x0=None, y0=None) -> dict[str, float]:
-    """Per side, the interface length (mm) of the ``mask`` sites at positions ``x``, ``y``;
-    with the initial positions ``x0``, ``y0`` (interface ends that slide), plus the length
-    by which the side has shortened since (the stem surface the bone front slid off)."""
+def interface_integral(side, s, x, y, values) -> dict[str, float]:
+    """Per side, Σ values·ds over the sites (mm × the unit of ``values``), ds each site's
+    tributary length along its side at positions ``x``, ``y`` (sites ordered by ``s``)."""
     out = {}
+    values = np.asarray(values, float)
     for name in ("medial", "lateral"):
         sel = np.flatnonzero(side == name)
         if sel.size == 0:
             continue
         order = sel[np.argsort(s[sel])]
-        ds = _ds(np.column_stack([x[order], y[order]]))
-        out[name] = float(np.sum(ds[mask[order]]))
-        if x0 is not None:
-            ds0 = _ds(np.column_stack([x0[order], y0[order]]))
-            out[name] += max(0.0, float(ds0.sum() - ds.sum()))
+        out[name] = float(np.sum(_ds(np.column_stack([x[order], y[order]])) * values[order]))
     return out
+
+
+def interface_length(side, s, x, y, mask, x0=None, y0=None) -> dict[str, float]:
+    """Per side, the interface length (mm) of the ``mask`` sites at positions ``x``, ``y``;
+    with the initial positions ``x0``, ``y0`` (interface ends that slide), plus the length
+    by which the side has shortened since (the stem surface the bone front slid off)."""
+    out = interface_integral(side, s, x, y, np.asarray(mask, float))
+    if x0 is not None:
+        now = interface_integral(side, s, x, y, np.ones(len(side)))
+        then = interface_integral(side, s, x0, y0, np.ones(len(side)))
+        out = {k: v + max(0.0, then[k] - now[k]) for k, v in out.items()}
+    return out
+
+
+def lost_ingrowth(group, h, h_init) -> np.ndarray:
+    """Ingrowth lost per site (mm): max(0, h_init − h) on coated sites (group ≥ 0), 0 on
+    smooth ones."""
+    coated = np.asarray(group) >= 0
+    return np.where(coated, np.maximum(0.0, np.asarray(h_init, float) - np.asarray(h, float)), 0.0)
+
+
+def resorbed_mask(group, h, h_init) -> np.ndarray:
+    """Coated sites whose ingrowth has fallen below its initial value (the dissertation's
+    resorption, :data:`RESORBED_TOL_MM`)."""
+    return lost_ingrowth(group, h, h_init) > RESORBED_TOL_MM
+
+
+def both_sides(values: dict[str, float], axisymmetric: bool) -> dict[str, float]:
+    """Per-side values; an axisymmetric model's one interface is reported for both sides."""
+    if not axisymmetric:
+        return values
+    one = sum(values.values())
+    return {"medial": one, "lateral": one}
+
+
+def interface_metrics(side, s, x, y, group, h, h_init, h_min, detached, axisymmetric: bool,
+                      x0=None, y0=None) -> dict[str, dict[str, float]]:
+    """The per-side interface metrics of one configuration (module docstring):
+    ``interface_resorption_area_mm2``, ``interface_resorbed_length_mm`` and
+    ``interface_detached_length_mm``; ``x0``, ``y0`` the initial positions when ends slide."""
+    side, s = np.asarray(side), np.asarray(s)
+    lost = lost_ingrowth(group, h, h_init)
+    return {
+        "interface_resorption_area_mm2": both_sides(interface_integral(side, s, x, y, lost), axisymmetric),
+        "interface_resorbed_length_mm": both_sides(
+            interface_length(side, s, x, y, lost > RESORBED_TOL_MM, x0, y0), axisymmetric),
+        "interface_detached_length_mm": both_sides(
+            interface_length(side, s, x, y, detached_mask(group, h, h_min, detached), x0, y0),
+            axisymmetric),
+    }
 
 
 def element_areas(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
@@ -153,37 +211,36 @@ def gruen_zone_areas(nodes: np.ndarray, elements: np.ndarray, y_tip: float, y_to
     return out
 
 
-def resorbed_mask(group, h, h_min, detached) -> np.ndarray:
-    """Sites that count as resorbed: coated with h < h_min, or detached."""
+def detached_mask(group, h, h_min, detached) -> np.ndarray:
+    """Sites without interlock: coated with h < h_min, or detached."""
     return ((np.asarray(group) >= 0) & (np.asarray(h) < np.asarray(h_min))) | np.asarray(detached, bool)
 
 
 def iteration_metrics(geometry0, nodes0: np.ndarray, surfaces_now, sites: dict,
-                      group, h_min, side, s, slide_ends: bool = False) -> dict[str, float]:
+                      group, h_min, side, s, h_init, slide_ends: bool = False) -> dict[str, float]:
     """The :data:`SERIES` metrics of one iteration.
 
     ``nodes0`` are the initial mesh node positions (mm), ``surfaces_now`` maps each surface
     name to its node positions (k, 2) after the iteration's accepted move (a surface keeps
     its node count when the bone is remeshed, so node i of a surface is compared with its
     initial node i); ``sites`` the iteration's site fields (``h``, ``detached``, ``s_max``
-    in MPa, ``x``, ``y``).
+    in MPa, ``x``, ``y``); ``h_init`` (m,) the sites' initial ingrowths (mm).
     """
     def lost(role):  # by the role the global model gives its surfaces (core names none)
         return float(sum(resorbed_area(nodes0[sf.nodes], surfaces_now[name], sf.normals)
                          for name, sf in geometry0.surfaces_with_role(role).items()))
 
-    calcar = lost("calcar")
-    mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])
     xy0 = nodes0[geometry0.interface.pairs.bone].T if slide_ends else (None, None)
-    lengths = interface_length(np.asarray(side), np.asarray(s), sites["x"], sites["y"], mask, *xy0)
-    if geometry0.axisymmetric:
-        one = sum(lengths.values())
-        lengths = {"medial": one, "lateral": one}
+    itf = interface_metrics(side, s, sites["x"], sites["y"], group, sites["h"], h_init, h_min,
+                            sites["detached"], geometry0.axisymmetric, *xy0)
     cap = float(np.nansum(np.asarray(sites["s_max"], float) * geometry0.interface.pairs.area))
-    return {"calcar_resorption_mm2": calcar, "lateral_corner_resorption_mm2": lost("lateral_corner"),
-            "interface_resorbed_medial_mm": lengths.get("medial", 0.0),
-            "interface_resorbed_lateral_mm": lengths.get("lateral", 0.0),
-            "interface_shear_capacity_N": cap}
+    out = {"calcar_resorption_mm2": lost("calcar"), "lateral_corner_resorption_mm2": lost("lateral_corner"),
+           "interface_shear_capacity_N": cap}
+    for sd in ("medial", "lateral"):
+        out[f"interface_resorbed_{sd}_mm"] = itf["interface_resorbed_length_mm"].get(sd, 0.0)
+        out[f"interface_detached_{sd}_mm"] = itf["interface_detached_length_mm"].get(sd, 0.0)
+        out[f"interface_resorption_area_{sd}_mm2"] = itf["interface_resorption_area_mm2"].get(sd, 0.0)
+    return out
 
 
 def periosteal_humps(geometry0, position0: dict, final: dict) -> dict[str, float]:

@@ -10,8 +10,12 @@ Definitions (x medial − → lateral +, y posterior − → anterior +, z dista
   move of a cylinder or a plane (tested), second-order in the move otherwise.
 - ``calcar_resorption_mm3`` / ``lateral_corner_resorption_mm3``: the resorbed volumes of the
   surfaces of role ``calcar`` / ``lateral_corner``.
-- ``interface_resorbed_<side>_mm2``: per quadrant, Σ contact area of the resorbed (h < h_min)
-  or detached sites.
+- ``interface_resorbed_<side>_mm2``: per quadrant, Σ contact area of the coated sites whose
+  ingrowth has fallen below its initial value (the 2-D ``interface_resorbed_length_mm``).
+- ``interface_resorption_volume_<side>_mm3``: per quadrant, the ingrowth lost,
+  Σ max(0, h_init − h)·A (the 2-D ``interface_resorption_area_mm2``).
+- ``interface_detached_<side>_mm2``: per quadrant, Σ contact area of the sites without
+  interlock (h < h_min) or detached.
 - ``bone_volume_change_mm3_by_gruen_zone``: change of tet10 element volume (exact Gauss
   integration of det J) per Gruen zone of the element's initial centroid: lateral (x > 0) 1–3,
   medial (x < 0) 7–5 from proximal to distal in thirds of the bone's height above the stem
@@ -29,13 +33,15 @@ import numpy as np
 from hipstab.engines.fem.quality3d import shape_derivatives
 from hipstab.globalmodel.surface3d import point_areas
 
-from .metrics import TIP_WINDOW_MM, resorbed_mask
+from .metrics import TIP_WINDOW_MM, detached_mask, lost_ingrowth, resorbed_mask
 
 QUADRANTS = ("medial", "lateral", "anterior", "posterior")
 SERIES_3D = ("calcar_resorption_mm3", "lateral_corner_resorption_mm3",
              "interface_resorbed_medial_mm2", "interface_resorbed_lateral_mm2",
              "interface_resorbed_anterior_mm2", "interface_resorbed_posterior_mm2",
-             "interface_shear_capacity_N")
+             "interface_shear_capacity_N") + tuple(
+    f"interface_{kind}_{q}_{unit}" for kind, unit in (("resorption_volume", "mm3"), ("detached", "mm2"))
+    for q in ("medial", "lateral", "anterior", "posterior"))
 """Metrics stored per committed iteration of a 3-D run (history ``scalars/<name>``)."""
 
 
@@ -79,20 +85,34 @@ def interface_areas(side, area, mask) -> dict[str, float]:
     return {q: float(area[(side == q) & mask].sum()) for q in QUADRANTS}
 
 
+def interface_metrics_3d(side, area, group, h, h_init, h_min, detached) -> dict[str, dict[str, float]]:
+    """Per quadrant: ``interface_resorbed_area_mm2``, ``interface_resorption_volume_mm3`` and
+    ``interface_detached_area_mm2`` (module docstring) of one configuration."""
+    lost = lost_ingrowth(group, h, h_init)
+    side, area = np.asarray(side), np.asarray(area, float)
+    return {"interface_resorbed_area_mm2": interface_areas(side, area, resorbed_mask(group, h, h_init)),
+            "interface_resorption_volume_mm3": {q: float((lost * area)[side == q].sum()) for q in QUADRANTS},
+            "interface_detached_area_mm2": interface_areas(side, area, detached_mask(group, h, h_min, detached))}
+
+
 def iteration_metrics_3d(geometry0, points_now: np.ndarray, sites: dict, group, h_min,
-                         side) -> dict[str, float]:
+                         side, h_init) -> dict[str, float]:
     """The :data:`SERIES_3D` metrics of one iteration: ``points_now`` (P, 3) are the mesh points
-    after its accepted move; ``sites`` its site fields (``h``, ``detached``, ``s_max``)."""
+    after its accepted move; ``sites`` its site fields (``h``, ``detached``, ``s_max``);
+    ``h_init`` the sites' initial ingrowths (mm)."""
     solid0 = geometry0.mesh
 
     def lost(role):
         return float(sum(surface_volumes(solid0, sf, points_now[sf.points], points_now)[0]
                          for sf in geometry0.surfaces_with_role(role).values()))
 
-    mask = resorbed_mask(group, sites["h"], h_min, sites["detached"])
     area = geometry0.interface.pairs.area
+    itf = interface_metrics_3d(side, area, group, sites["h"], h_init, h_min, sites["detached"])
     out = {"calcar_resorption_mm3": lost("calcar"), "lateral_corner_resorption_mm3": lost("lateral_corner")}
-    out.update({f"interface_resorbed_{q}_mm2": v for q, v in interface_areas(side, area, mask).items()})
+    for q in QUADRANTS:
+        out[f"interface_resorbed_{q}_mm2"] = itf["interface_resorbed_area_mm2"][q]
+        out[f"interface_resorption_volume_{q}_mm3"] = itf["interface_resorption_volume_mm3"][q]
+        out[f"interface_detached_{q}_mm2"] = itf["interface_detached_area_mm2"][q]
     out["interface_shear_capacity_N"] = float(np.nansum(np.asarray(sites["s_max"], float) * area))
     return out
 
@@ -128,9 +148,9 @@ def periosteal_humps_3d(geometry0, position0: dict, final: dict) -> dict[str, fl
     return hump
 
 
-def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, area, resorbed) -> dict:
+def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, area, interface) -> dict:
     """The 3-D metrics of summary.json between the initial mesh points ``points0`` and the
-    final ones ``points1`` (P, 3); ``resorbed`` per site at the end."""
+    final ones ``points1`` (P, 3); ``interface`` the :func:`interface_metrics_3d` at the end."""
     solid0 = geometry0.mesh
     if not np.array_equal(points0, solid0.points):
         solid0 = attrs.evolve(solid0, points=points0)
@@ -141,7 +161,7 @@ def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, a
         met[f"{role}_resorption_mm3"] = float(sum(vol[k][0] for k in geometry0.surfaces_with_role(role)))
     met["resorbed_volume_mm3"] = {k: v[0] for k, v in vol.items()}
     met["deposited_volume_mm3"] = {k: v[1] for k, v in vol.items()}
-    met["interface_resorbed_area_mm2"] = interface_areas(side, area, resorbed)
+    met.update(interface)
     surfs = geometry0.surfaces
     met["periosteal_hump_mm"] = periosteal_humps_3d(geometry0, {k: points0[s.points] for k, s in surfs.items()},
                                                     {k: points1[s.points] for k, s in surfs.items()})

@@ -67,6 +67,7 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap,
                   interference_rule=case.interface.interference_rule,
+                  detachment=case.interface.detachment,
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
@@ -195,11 +196,11 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
         from .metrics3d import iteration_metrics_3d
 
         out = iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
-                                   ctx.sites.h_min, a.side)
+                                   ctx.sites.h_min, a.side, ctx.sites.h_init)
         return {**out, "load_factor": _load_factor(ctx, rec, every, last, hint)}
     now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
     out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
-                              ctx.sites.group, ctx.sites.h_min, a.side, a.s,
+                              ctx.sites.group, ctx.sites.h_min, a.side, a.s, ctx.sites.h_init,
                               slide_ends=ctx.slide_ends)
     out["load_factor"] = _load_factor(ctx, rec, every, last, hint)
     return out
@@ -258,6 +259,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                  "local_mode": mode, "case_file": file,
                  "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
                  "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
+                 "h_init": ctx.sites.h_init.tolist(),
                  "geometry_info": _jsonable(dict(geometry.info)),
                  "slide_ends": ctx.slide_ends,
                  "databases": database_records(resolved, mode)}

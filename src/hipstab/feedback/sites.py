@@ -38,6 +38,7 @@ class Sites:
     h_min: np.ndarray
     h_max: np.ndarray
     h_init: np.ndarray
+    interlock_band: float = 0.0  # [interface] interlock_band_mm (friction.interlock_weight)
 
     def __len__(self) -> int:
         return len(self.side)
@@ -101,19 +102,21 @@ def build_sites(resolved: ResolvedCase, side: np.ndarray, s: np.ndarray) -> Site
         h0[mask] = seg.spec.initial_ingrowth_mm
     return Sites(side=np.asarray(side), s=np.asarray(s, float), segment=seg_idx, group=group,
                  groups=tuple(groups), coulomb_f=f, interference=delta, h_min=h_min,
-                 h_max=h_max, h_init=h0)
+                 h_max=h_max, h_init=h0, interlock_band=resolved.case.interface.interlock_band_mm)
 
 
 def site_s_max(sites: Sites, h: np.ndarray, pressure: np.ndarray, tau_cap: float) -> np.ndarray:
-    """S_max per site (MPa): the plugin's interlock capped at τ_cap; f·P where smooth or
-    resorbed (h < h_min); 0 where open."""
+    """S_max per site (MPa): the plugin's interlock, blended to f·P over the interlock band
+    above h_min (:func:`~hipstab.science.friction.capped_s_max`), capped at τ_cap; f·P where
+    smooth or resorbed (h ≤ h_min); 0 where open."""
     p = np.asarray(pressure, float)
     out = np.clip(sites.coulomb_f * p, 0.0, tau_cap)
     for g, (model, _wall) in enumerate(sites.groups):
         idx = np.flatnonzero(sites.group == g)
         if idx.size:
             raw = np.asarray(model.s_max(h[idx], p[idx], sites.coulomb_f[idx]), float)
-            out[idx] = capped_s_max(raw, h[idx], sites.h_min[idx], p[idx], sites.coulomb_f[idx], tau_cap)
+            out[idx] = capped_s_max(raw, h[idx], sites.h_min[idx], p[idx], sites.coulomb_f[idx], tau_cap,
+                                    sites.interlock_band)
     return np.where(p > 0.0, out, 0.0)
 
 
@@ -126,7 +129,8 @@ def site_f_eff(sites: Sites, s_max: np.ndarray, pressure: np.ndarray) -> np.ndar
 def interference_now(rule: str, sites: Sites, h: np.ndarray) -> np.ndarray:
     """Radial interference δ per site (mm) under ``[interface] interference_rule``.
 
-    ``constant``: δ0 (the loop replaces it by the gap once a site detaches). ``resorption``:
+    ``constant``: δ0 (with ``[interface] detachment = "gap"`` the loop replaces it by the
+    gap once a site detaches). ``resorption``:
     bone lost below the initial ingrowth takes the overclosure with it,
     δ = max(0, δ0 − max(0, h_init − h)); ingrowth beyond h_init leaves δ0 (smooth sites,
     h ≡ 0 = h_init, keep δ0). ``until_resorbed``: δ0 while the site keeps bone (h ≥ h_min),

@@ -29,14 +29,33 @@ def wedge_s_max(h, pressure, f, theta, k):
     return num * (np.cos(theta) + f * np.sin(theta)) / denom
 
 
-def capped_s_max(s_max_plugin, h, h_min, pressure, f, tau_cap):
-    """S_max seen by the interface: the plugin's value limited to τ_cap, f·P if resorbed.
+def interlock_weight(h, h_min, band):
+    """Share w ∈ [0, 1] of the interlock in S_max at ingrowth ``h`` (mm): 0 for h ≤ h_min,
+    1 for h ≥ h_min + ``band``, the C¹ smoothstep 3x² − 2x³ of x = (h − h_min)/band between.
+    ``band`` = 0 is the step at h_min (1 for h ≥ h_min).
 
-    A site with h < h_min has no interlock (S_max = f·P). Never negative: an open site
-    (P ≤ 0) carries nothing.
+    >>> interlock_weight(np.array([0.02, 0.025, 0.03, 0.4]), 0.02, 0.01).tolist()
+    [0.0, 0.5, 1.0, 1.0]
+    """
+    h = np.asarray(h, dtype=float)
+    if band <= 0.0:
+        return (h >= h_min).astype(float)
+    x = np.clip((h - h_min) / band, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def capped_s_max(s_max_plugin, h, h_min, pressure, f, tau_cap, band=0.0):
+    """S_max seen by the interface: w·S_plugin + (1 − w)·f·P limited to τ_cap, with the
+    interlock share w = :func:`interlock_weight` (h, h_min, band).
+
+    The plugin's eq. 7 holds down to h_min + band and fades continuously to plain friction
+    f·P at h_min (no interlock left); ``band`` = 0 is the hard switch at h_min. Never
+    negative: an open site (P ≤ 0) carries nothing.
     """
     p = np.asarray(pressure, dtype=float)
-    s = np.where(np.asarray(h) < h_min, np.asarray(f) * p, np.asarray(s_max_plugin, dtype=float))
+    fp = np.asarray(f) * p
+    w = interlock_weight(h, h_min, band)
+    s = np.where(w > 0.0, w * np.asarray(s_max_plugin, dtype=float) + (1.0 - w) * fp, fp)
     return np.clip(s, 0.0, tau_cap)
 
 

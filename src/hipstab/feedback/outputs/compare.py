@@ -90,8 +90,8 @@ def draw_compare_outline(path: Path, runs) -> None:
 METRICS = (
     ("calcar_resorption_mm2", None, "calcar resorption [mm²]"),
     ("lateral_corner_resorption_mm2", None, "lateral corner resorption [mm²]"),
-    ("interface_resorbed_length_mm", "medial", "resorbed interface, medial [mm]"),
-    ("interface_resorbed_length_mm", "lateral", "resorbed interface, lateral [mm]"),
+    ("interface_resorption_area_mm2", "medial", "interface resorption, medial [mm²]"),
+    ("interface_resorption_area_mm2", "lateral", "interface resorption, lateral [mm²]"),
     ("load_capacity_N", "initial", "load capacity, initial [kN]"),
     ("load_capacity_N", "last", "load capacity, last [kN]"),
 )

@@ -36,9 +36,14 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
         if three_d:
             resorption += (f"; resorbed by surface: {_pair(m['resorbed_volume_mm3'], 'mm³')}; "
                            f"deposited: {_pair(m['deposited_volume_mm3'], 'mm³')}")
-            interface = f"interface   resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}"
+            interface = (f"interface   ingrowth lost: {_pair(m.get('interface_resorption_volume_mm3', {}), 'mm³')}; "
+                         f"resorbed area: {_pair(m.get('interface_resorbed_area_mm2', {}), 'mm²')}; "
+                         f"detached: {_pair(m.get('interface_detached_area_mm2', {}), 'mm²')}")
         else:
-            interface = f"interface   resorbed length: {_pair(m.get('interface_resorbed_length_mm', {}), 'mm')}"
+            interface = (f"interface   resorption (ingrowth lost): "
+                         f"{_pair(m.get('interface_resorption_area_mm2', {}), 'mm²')}; resorbed length: "
+                         f"{_pair(m.get('interface_resorbed_length_mm', {}), 'mm')}; without interlock: "
+                         f"{_pair(m.get('interface_detached_length_mm', {}), 'mm')}")
         lines += [resorption, interface,
                   f"periosteal  hump near the stem tip: {_pair(m.get('periosteal_hump_mm', {}), 'mm')}"]
         cap = m.get("load_capacity_N", {})

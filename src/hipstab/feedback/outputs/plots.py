@@ -372,14 +372,16 @@ def _row_means(a: np.ndarray) -> np.ndarray:
 def draw_history(path: Path, history: History) -> None:
     plt = _pyplot()
     it = np.arange(1, history.n_committed + 1)
-    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5), layout="constrained")
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), layout="constrained")
     time = history.scalar("time")
     h = history.site("h")
     group = np.asarray(history.attrs["site_group"])
     coated = group >= 0
     smax = history.site("s_max")
     panels = ((axes[0, 0], it, time, "iteration", time_label()),
-              (axes[0, 1], it, history.scalar("dt"), "iteration", time_label("Δt")),
+              (axes[0, 1], time, history.scalar("dt"), time_label(), time_label("step Δt")),
+              (axes[0, 2], time, history.scalar("dt_scale"), time_label(),
+               "step scale (× the movement limits)"),
               (axes[1, 0], time, _row_means(h[:, coated]) if coated.any() else np.full(len(it), np.nan),
                time_label(), "mean ingrowth of coated sites [mm]"),
               (axes[1, 1], time, _row_means(smax), time_label(), "mean S_max [MPa]"))
@@ -388,10 +390,23 @@ def draw_history(path: Path, history: History) -> None:
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
-    dt = history.scalar("dt")
-    ok = dt[np.isfinite(dt)]
-    if ok.size and ok.min() > 0 and ok.max() > 20 * ok.min():
-        axes[0, 1].set_yscale("log")
+    for ax in (axes[0, 1], axes[0, 2]):
+        ok = ax.lines[0].get_ydata()
+        ok = ok[np.isfinite(ok)]
+        if ok.size and ok.min() > 0 and ok.max() > 20 * ok.min():
+            ax.set_yscale("log")
+    ax = axes[1, 2]  # the dissertation's interface resorption: ingrowth lost, per side
+    three_d = history.dim == 3
+    series = [(k, k.split("_")[-2]) for k in history.group["scalars"].array_keys()
+              if k.startswith("interface_resorption_volume_" if three_d else "interface_resorption_area_")]
+    for key, side in sorted(series):
+        ax.plot(time, history.scalar(key), ".-", ms=3, label=side, **({"color": SIDE_STYLE[side]["color"]}
+                                                                        if side in SIDE_STYLE else {}))
+    ax.set_xlabel(time_label())
+    ax.set_ylabel("interface resorption: ingrowth lost " + ("[mm³]" if three_d else "[mm²]"))
+    ax.grid(alpha=0.3)
+    if series:
+        ax.legend(fontsize=7)
     fig.suptitle(f"{_short(run_title(history))}\nrun history ({TIME}: remodeling time unit, "
                  "K = rate constant)", fontsize=10)
     fig.savefig(path, dpi=120)

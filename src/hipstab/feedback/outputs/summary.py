@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from hipstab.feedback import metrics as M
+from hipstab.feedback import metrics3d
 from hipstab.config.units import time_unit_note
 
 from hipstab.feedback.clamping import clamped_detail
@@ -36,14 +37,17 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     met: dict[str, Any] = {}
     if n:
         last = n - 1
-        # interface sites resorbed at the end: coated below h_min, or detached
-        resorbed = (((group >= 0) & (history.site("h")[last] < h_min))
-                    | history.site("detached")[last].astype(bool))
+        h_init = site_h_init(history)
+        h, detached = history.site("h")[last], history.site("detached")[last]
         if history.dim == 3:
-            met.update(_metrics_3d(history, geometry0, last, side, resorbed))
+            itf = metrics3d.interface_metrics_3d(side, geometry0.interface.pairs.area, group, h, h_init,
+                                                 h_min, detached)
+            met.update(_metrics_3d(history, geometry0, last, side, itf))
         else:
-            met.update(_metrics_2d(history, geometry0, last, side, s, resorbed,
-                                   a.get("slide_ends", False)))
+            xy0 = (history.site("x")[0], history.site("y")[0]) if a.get("slide_ends", False) else (None, None)
+            itf = M.interface_metrics(side, s, history.site("x")[last], history.site("y")[last], group,
+                                      h, h_init, h_min, detached, geometry0.axisymmetric, *xy0)
+            met.update(_metrics_2d(history, geometry0, last, itf))
         area = geometry0.interface.pairs.area
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
@@ -61,10 +65,24 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     return out
 
 
-def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
-                slide_ends: bool) -> dict[str, Any]:
+def site_h_init(history: History) -> np.ndarray:
+    """The sites' initial ingrowths (mm): stored with the run (``h_init``), or, for a history
+    written before they were, the case's segments assigned to the stored sites again."""
+    a = history.attrs
+    if "h_init" in a:
+        return np.asarray(a["h_init"], float)
+    from hipstab.config.case import structure
+    from hipstab.config.resolve import resolve
+    from hipstab.feedback.sites import build_sites
+
+    case = structure(json.loads(a["case_json"]), str(history.path))
+    return build_sites(resolve(case), np.asarray(a["site_side"]), np.asarray(a["site_s"], float)).h_init
+
+
+def _metrics_2d(history: History, geometry0, last: int, interface: dict) -> dict[str, Any]:
     """The 2-D metrics after the last accepted move: calcar and lateral-corner resorption
-    (mm²), resorbed interface length, humps, bone area change by Gruen zone, remeshes."""
+    (mm²), the interface metrics ``interface`` (:func:`metrics.interface_metrics`), humps,
+    bone area change by Gruen zone, remeshes."""
     met: dict[str, Any] = {}
     surfs = geometry0.surfaces
     pos = {k: history.surface(k, "position") for k in surfs}
@@ -77,13 +95,7 @@ def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
 
     met["calcar_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("calcar")), 0.0)
     met["lateral_corner_resorption_mm2"] = sum(map(lost, geometry0.surfaces_with_role("lateral_corner")), 0.0)
-    x, y = history.site("x")[last], history.site("y")[last]
-    xy0 = (history.site("x")[0], history.site("y")[0]) if slide_ends else (None, None)
-    lengths = M.interface_length(side, s, x, y, resorbed, *xy0)
-    if geometry0.axisymmetric:  # one interface: report it for both sides
-        one = sum(lengths.values())
-        lengths = {"medial": one, "lateral": one}
-    met["interface_resorbed_length_mm"] = lengths
+    met.update(interface)
     stem_y = geometry0.mesh.nodes[geometry0.mesh.region_nodes("stem"), 1]
     y_tip = float(stem_y.min())
     hump = M.periosteal_humps(geometry0, {k: pos[k][0] for k in surfs}, final)
@@ -109,12 +121,10 @@ def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
     return met
 
 
-def _metrics_3d(history: History, geometry0, last: int, side, resorbed) -> dict[str, Any]:
+def _metrics_3d(history: History, geometry0, last: int, side, interface: dict) -> dict[str, Any]:
     """The 3-D metrics (:func:`metrics3d.summary_metrics`) after the last accepted move."""
-    from hipstab.feedback import metrics3d
-
     return metrics3d.summary_metrics(geometry0, history.mesh_nodes(0), _final_nodes(history, geometry0, last),
-                                     side, geometry0.interface.pairs.area, resorbed)
+                                     side, geometry0.interface.pairs.area, interface)
 
 
 def _load_factors(history: History) -> dict[str, Any]:
