@@ -26,7 +26,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from hipstab.engines.fem.material import TITANIUM  # noqa: E402
+from hipstab.config.materials import BUILTIN_MATERIALS  # noqa: E402
+
+TITANIUM = BUILTIN_MATERIALS["titanium"]
 from hipstab.engines.fem.quality import check_quality  # noqa: E402
 from hipstab.plugins.global_sideplate.model import SideplateModel  # noqa: E402
 

@@ -12,7 +12,7 @@ The package is the folder ``src/hipstab/``, its subpackages named as they import
 (``ARCHITECTURE.md``); :mod:`hipstab.plugins` holds the built-in local and global models.
 """
 
-__version__ = "0.1.0"
+from hipstab.version import __version__
 
 _API = ("RunData", "analyze", "load_case", "open_run", "override", "resume", "run")
 

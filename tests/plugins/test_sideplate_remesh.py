@@ -3,11 +3,13 @@
 import numpy as np
 import pytest
 
-from hipstab.engines.fem.material import BONE, TITANIUM
+from hipstab.config.materials import BONE, BUILTIN_MATERIALS
 from hipstab.engines.fem.quality import check_quality, scaled_jacobian_of
 from hipstab.feedback.metrics import element_areas
 from hipstab.testing.kit import check_remeshed
 from hipstab.plugins.global_sideplate.model import SideplateModel
+
+TITANIUM = BUILTIN_MATERIALS["titanium"]
 
 
 def _area(mesh, region, own=True):

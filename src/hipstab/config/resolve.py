@@ -132,6 +132,14 @@ def _with_legacy(cls, params: dict, legacy: dict[str, tuple[str, object]], file:
     return out
 
 
+def local_settings(case: Case):
+    """Local-simulation settings implied by a case's remodeling section."""
+    from hipstab.local import LocalSettings
+
+    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm,
+                         stimulus=case.remodeling.stimulus)
+
+
 def remodeling_law(case: Case) -> RemodelingLaw:
     """The rate-law parameters of a case's [remodeling] section."""
     r = case.remodeling

@@ -23,7 +23,7 @@ from typing import Any
 
 import attrs
 
-import hipstab
+from hipstab.version import __version__
 from hipstab.database.grid import StressGrid, TimeGrid
 from hipstab.support.errors import InputError
 
@@ -75,7 +75,7 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
         "mesh_plan": settings.plan,
         "sampling_depth_mm": settings.sampling_depth_mm,
         "settings": settings,
-        "code_version": hipstab.__version__,
+        "code_version": __version__,
         "grid": {
             "sigma_min_MPa": grid.sigma_min, "sigma_max_MPa": grid.sigma_max,
             "step_MPa": grid.step, "n_sigma": grid.n,

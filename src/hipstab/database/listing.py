@@ -109,7 +109,7 @@ def case_database_paths(case_path: Path, local: str | None = None) -> list[dict[
     """The databases the case at ``case_path`` uses, with their state in the cache and,
     when not complete, the command that builds them."""
     from hipstab.config.case import load_case
-    from hipstab.feedback.databases import case_databases
+    from hipstab.database.for_case import case_databases
     from hipstab.config.resolve import resolve
 
     from .cache import build_command

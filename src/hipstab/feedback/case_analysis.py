@@ -68,30 +68,43 @@ class CaseAnalysis:
         return json.loads(paths["json"].read_text())
 
 
+REMESH_HALVINGS = 2
+"""How often build_geometry halves ``remesh_size_mm`` for an initial bone it cannot remesh."""
+
+
 def build_geometry(resolved, file: str = "<case>"):
     """The case's initial global geometry (mesh level and ``[global.mesh_counts]``).
 
     With ``[run] remesh`` the built bone is meshed once more by the model's remesher, its
     outline refined to ``remesh_size_mm`` (and ``remesh_surface_size_mm`` on the surfaces at the
     bone top; docs/remeshing.md): the run, ``analyze`` and the
-    reports all start from that mesh.
+    reports all start from that mesh. Where gmsh cannot mesh the outline at that size (an
+    outline much finer than the size, e.g. ``[global.mesh_counts]`` at the bone top), half
+    and a quarter of it are tried (:data:`REMESH_HALVINGS`); the size taken is
+    ``info["remesh_size_mm"]``, which the run's later remeshes use too.
     """
     from hipstab.support.errors import InputError
     from hipstab.globalmodel.bone_remesh import RemeshError
 
     case = resolved.case
     geometry = resolved.global_model.build(case.global_.mesh, resolved.implant, case.global_.mesh_counts)
-    if case.run.remesh:
+    if not case.run.remesh:
+        return geometry
+    first = None
+    for k in range(REMESH_HALVINGS + 1):
+        size = case.run.remesh_size_mm / 2 ** k
+        surface = case.run.remesh_surface_size
+        sizes = {} if surface is None or surface >= size else {"surface_size_mm": surface}
         try:
-            sizes = {} if case.run.remesh_surface_size is None else {
-                "surface_size_mm": case.run.remesh_surface_size}
-            geometry = resolved.global_model.remeshed(geometry, case.run.remesh_size_mm, refine=True,
-                                                      **sizes)
+            new = resolved.global_model.remeshed(geometry, size, refine=True, **sizes)
         except RemeshError as exc:
-            raise InputError(f"the initial bone cannot be remeshed at this size ({exc}); try "
-                             f"another remesh_size_mm or remesh_surface_size_mm", file=file,
-                             field="run.remesh_size_mm") from None
-    return geometry
+            first = first or exc
+            continue
+        return attrs.evolve(new, info={**new.info, "remesh_size_mm": size})
+    tried = ", ".join(f"{case.run.remesh_size_mm / 2 ** k:g}" for k in range(REMESH_HALVINGS + 1))
+    why = str(first).split(";")[0].split(" (")[0]
+    raise InputError(f"the initial bone cannot be remeshed at {tried} mm ({why}); try another "
+                     "remesh_size_mm or remesh_surface_size_mm", file=file, field="run.remesh_size_mm")
 
 
 def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> CaseAnalysis:

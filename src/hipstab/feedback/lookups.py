@@ -10,15 +10,7 @@ from __future__ import annotations
 from typing import Callable
 
 from hipstab.config.case import Case
-
-
-def local_settings(case: Case):
-    """Local-simulation settings implied by a case's remodeling section."""
-    from hipstab.local import LocalSettings
-    from hipstab.config.resolve import remodeling_law
-
-    return LocalSettings(law=remodeling_law(case), sampling_depth_mm=case.remodeling.sampling_depth_mm,
-                         stimulus=case.remodeling.stimulus)
+from hipstab.config.resolve import local_settings
 
 
 def make_increment(case: Case, groups, mode: str, *, build: bool = True,

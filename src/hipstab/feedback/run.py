@@ -9,9 +9,10 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from hipstab import __version__
-from hipstab.config.case import Case, structure, unstructure
+from hipstab.version import __version__
+from hipstab.config.case import Case, unstructure
 from hipstab.feedback.case_analysis import build_geometry
+from hipstab.feedback.rundir import HISTORY, load_run_case
 from hipstab.support.errors import InputError
 from hipstab.globalmodel.stimulus3d import stimulus_3d
 from hipstab.support.outdir import check_writable
@@ -19,7 +20,7 @@ from hipstab.hookspecs import hookimpl
 from hipstab.registry import get_registry
 from hipstab.config.resolve import ResolvedCase, remodeling_law, resolve
 
-from .databases import database_records
+from hipstab.database.for_case import database_records
 from hipstab.feedback import iteration3d as loop3d
 from .ends import end_zone_map, end_zone_map_3d
 from .history import History, RunLock, warm_start
@@ -30,7 +31,6 @@ from .sites import build_sites
 from .state import LoopState
 from hipstab.feedback.outputs.vtu import VtuObserver
 
-HISTORY = "history.zarr"
 MESH_CAPACITY_FACTOR = 4
 """A remeshing run's history rows hold meshes of up to this many times the initial node count."""
 
@@ -60,9 +60,10 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
     r = case.remodeling
     plan = None
     if case.run.remesh:  # resolve checked that the model can remesh
+        size = geometry.info.get("remesh_size_mm", case.run.remesh_size_mm)  # build_geometry's
+        surface = case.run.remesh_surface_size
         plan = RemeshPlan(below=case.run.remesh_below_scaled_jacobian, every=case.run.remesh_every,
-                          size_mm=case.run.remesh_size_mm,
-                          surface_size_mm=case.run.remesh_surface_size,
+                          size_mm=size, surface_size_mm=surface if surface is not None and surface < size else None,
                           max_nodes=MESH_CAPACITY_FACTOR * geometry.mesh.n_nodes)
     ctx = Context(model=model, sites=sites, loads=loads, law=remodeling_law(case), stimulus=resolved.stimulus,
                   increment=increment, tau_cap=case.interface.tau_cap,
@@ -277,13 +278,6 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
             obs.add(observer)
         obs.run_start(case, out)
         return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
-
-
-def load_run_case(out: Path) -> tuple[Case, History]:
-    history = History.open(Path(out) / HISTORY, mode="r+")
-    history.verify()
-    a = history.attrs
-    return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
 
 
 def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,

@@ -40,6 +40,7 @@ from hipstab.engines.contact.condensed import Condensation
 from hipstab.engines.contact.cone import ConeState, solve_cone
 from hipstab.engines.fem import solid3d as S
 from .protocol import GlobalGeometry
+from .result import GlobalResult
 from .stimulus3d import stimulus_3d, surface_stimulus
 
 
@@ -150,8 +151,6 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     changes the path, never the verdict). Timings ``warm_rest`` / ``warm_peak`` say which
     warm solves were kept.
     """
-    from .analysis import GlobalResult
-
     stim3 = stimulus_3d(stimulus)
     t0 = time.perf_counter()
     solid = geometry.mesh

@@ -185,7 +185,7 @@ def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bo
     """Build (into the cache) every ingrowth database the database-mode cases need; with
     ``build=False`` a missing one is an InputError naming its build command."""
     from hipstab.database import ensure_database
-    from hipstab.feedback.databases import case_databases
+    from hipstab.database.for_case import case_databases
 
     seen = set()
     for sc in cases:

@@ -34,7 +34,7 @@ def interlock_weight(h, h_min, band):
     1 for h ≥ h_min + ``band``, the C¹ smoothstep 3x² − 2x³ of x = (h − h_min)/band between.
     ``band`` = 0 is the step at h_min (1 for h ≥ h_min).
 
-    >>> interlock_weight(np.array([0.02, 0.025, 0.03, 0.4]), 0.02, 0.01).tolist()
+    >>> interlock_weight(np.array([0.02, 0.025, 0.03, 0.4]), 0.02, 0.01).round(12).tolist()
     [0.0, 0.5, 1.0, 1.0]
     """
     h = np.asarray(h, dtype=float)

@@ -254,7 +254,7 @@ def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(se
     rest, peak = _states(system, g, f, mu)
     monkeypatch.setattr(solver, "RHO_STAGES", ())
     real = uzawa.solve_contact_uzawa_condensed
-    monkeypatch.setattr(uzawa, "solve_contact_uzawa_condensed",
+    monkeypatch.setattr(solver, "solve_contact_uzawa_condensed",  # the fallback solver calls
                         lambda *a, **k: real(*a, **{**k, "max_newton": 0}))
     pr = g.interface.pairs
     fb = solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,

@@ -15,7 +15,7 @@ from hipstab.science import stimuli
 from hipstab.engines.contact.cone import ConePairs
 from hipstab.engines.fem import solid3d as S
 from hipstab.engines.fem.gmsh3d import rod_in_tube
-from hipstab.engines.fem.material import Material
+from hipstab.config.materials import Material
 from hipstab.globalmodel import two_state_analysis
 from hipstab.globalmodel.protocol import GlobalGeometry, Interface
 from hipstab.globalmodel.stimulus3d import components_3d, stimulus_3d, strain_energy_density_3d, volumetric_3d

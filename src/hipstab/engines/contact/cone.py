@@ -47,15 +47,10 @@ import scipy.sparse as sp
 
 from .condensed import Condensation
 from .mixed import STATS_KEYS, mixed_step
-from .solver import (
-    OPEN,
-    SLIP,
-    STATUS_NAMES,
-    STICK,
-    _reduced_step,
-    coulomb_bound,
-    staged_newton,
-)
+from .cone_al import fallback as al_fallback
+from .cone_problem import checked_problem, displacement_jacobian
+from .solver import _reduced_step, staged_newton
+from .state import OPEN, SLIP, STICK, ConeState, coulomb_bound
 from .woodbury import StickBase
 
 __all__ = ["ConePairs", "ConeState", "solve_cone", "cone_law", "OPEN", "STICK", "SLIP"]
@@ -114,43 +109,6 @@ class ConePairs:
         return op(self.normal), op(self.t1), op(self.t2)
 
 
-@attrs.frozen(eq=False)
-class ConeState:
-    """A solved (or failed) 3-D contact state. Forces in N, lengths in mm, tractions in MPa."""
-
-    u: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(3P,) displacements"})
-    force_n: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m,) normal contact force ≥ 0"})
-    force_t: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m, 2) friction force on the bone along t₁, t₂"})
-    gap: np.ndarray = attrs.field(metadata={"unit": "mm"})
-    slip: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(m, 2) tangential relative displacement since u_ref"})
-    status_code: np.ndarray
-    area: np.ndarray = attrs.field(metadata={"unit": "mm^2"})
-    converged: bool
-    reason: str
-    iterations: int
-    timings: dict
-    rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0), metadata={"unit": "mm"})
-
-    @property
-    def status(self) -> np.ndarray:
-        """'open' | 'stick' | 'slip' per pair."""
-        return STATUS_NAMES[self.status_code]
-
-    @property
-    def pressure(self) -> np.ndarray:
-        """Contact pressure (MPa, ≥ 0): normal force over the tributary area."""
-        return self.force_n / self.area
-
-    @property
-    def shear(self) -> np.ndarray:
-        """(m, 2) friction traction on the bone along t₁, t₂ (MPa)."""
-        return self.force_t / self.area[:, None]
-
-    @property
-    def slip_magnitude(self) -> np.ndarray:
-        return np.linalg.norm(self.slip, axis=1)
-
-
 def _pair_mean(dt: np.ndarray, dn: np.ndarray) -> np.ndarray:
     """Per pair the mean tangential flexibility of its unlocked directions (the normal one if
     both are locked): 1/ρ_t, one scalar per pair so the projection stays isotropic."""
@@ -186,35 +144,6 @@ def cone_law(mu, locked, g, s, y, rho_n, rho_t, predictor=False):
                   z - np.multiply(b[:, None], what, out=np.zeros_like(what), where=slip[:, None]))
     Ct = np.where(locked, np.column_stack([y[m:2 * m], y[2 * m:3 * m]]), Ct)
     return Cn, Ct, (s, closed, stick, slip, what, wn, b)
-
-
-def checked_problem(system: Condensation, f, g0, mu, solver: str):
-    """(f (3P,), g0 (m,), mu (m,)) of a 3-D contact problem on ``system``, broadcast and
-    copied; ``ValueError`` (naming ``solver``) for a 2-D condensation or a negative μ."""
-    m = system.m
-    if system.W.shape[0] != 3 * m:
-        raise ValueError(f"{solver} needs a condensation of 3-D pairs (ConePairs)")
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    return np.asarray(f, float).ravel(), g0, mu
-
-
-def displacement_jacobian(system: Condensation):
-    """(sgn, Dd, E_rows, locked) of the unknowns x = [λ, z₁, z₂, α]: r = sgn · [λ, z₁, z₂],
-    Dd = ∂d/∂x (3m, 3m + k), E_rows = ∂(Rᵀ Bᵀ r)/∂x (k, 3m + k) and ``locked`` (m, 2), the
-    tangential directions without flexibility (both points held by supports along them: they
-    never slip and their friction force goes into the supports, so that z component is 0).
-    ``ValueError`` for a pair without normal flexibility."""
-    m, k, diag, BR = system.m, system.k, np.diag(system.W), system.BR
-    sgn = np.concatenate([np.ones(m), -np.ones(2 * m)])
-    dmax = max(float(diag.max(initial=0.0)), 1e-300)
-    if (diag[:m] <= 1e-12 * dmax).any():
-        raise ValueError("a contact pair has no normal flexibility (both points held along n)")
-    locked = np.column_stack([diag[m:2 * m], diag[2 * m:]]) <= 1e-12 * dmax
-    return (sgn, np.hstack([system.W * sgn[None, :], BR]),
-            np.hstack([BR.T * sgn[None, :], np.zeros((k, k))]), locked)
 
 
 @attrs.frozen
@@ -389,7 +318,6 @@ def solve_cone(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.ndar
     def fail(state):  # a state the Newton does not solve: the augmented Lagrangian decides
         if not fallback:
             return state
-        from .cone_al import fallback as al_fallback
         return al_fallback(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, max_slip,
                            tol_gap, tol_force, state)
 

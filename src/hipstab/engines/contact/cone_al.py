@@ -59,8 +59,9 @@ import attrs
 import numpy as np
 
 from .condensed import Condensation
-from .cone import OPEN, SLIP, STICK, ConeState, checked_problem, displacement_jacobian
+from .cone_problem import checked_problem, displacement_jacobian
 from .mixed import STATS_KEYS, mixed_step
+from .state import OPEN, SLIP, STICK, ConeState
 from .uzawa import STALL_TOL
 
 __all__ = ["solve_cone_al", "fallback", "POLYGON"]

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .solver import _newton_step
+from .state import newton_step
 
 BACKWARD_ERROR = 1e-12
 """Normwise backward error a refined step must reach."""
@@ -100,5 +100,5 @@ def mixed_step(J: np.ndarray, C: np.ndarray, aux: tuple, m: int, blocks: int,
             dx[act] = x
             return dx, False
     stats["double"] += 1
-    dx[act], singular = _newton_step(J[np.ix_(act, act)] if o.size else J, rhs)
+    dx[act], singular = newton_step(J[np.ix_(act, act)] if o.size else J, rhs)
     return dx, singular

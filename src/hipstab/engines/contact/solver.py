@@ -45,13 +45,12 @@ import time
 
 import attrs
 import numpy as np
-import scipy.linalg as sla
 
 from ..fem.solve import free_dofs
 from .condensed import Condensation
+from .state import CAPACITY, OPEN, SLIP, STICK, ContactState, coulomb_bound, newton_step, pair_arrays
+from .uzawa import solve_contact_uzawa, solve_contact_uzawa_condensed
 
-OPEN, STICK, SLIP = 0, 1, 2
-STATUS_NAMES = np.array(["open", "stick", "slip"])
 RHO_STAGES = (1.0, 3.0, 0.3, 10.0, 0.1, 30.0, 0.03)
 """Augmentation factors tried in turn (× 1/W_ii per pair) when a Newton stage stops improving."""
 STAGE_PATIENCE = 8
@@ -61,77 +60,6 @@ INTERFACE_REFERENCE_FIRST = False
 system (see ``_fallback``). Off: on Table 7 case 4's first load-capacity bisection its inner
 Newton stalled in 3 of 7 fallbacks and the bisection took 23–29 s against 14 s with the
 full system alone (which reuses its factorisation while the active sets do not change)."""
-CAPACITY = ("no equilibrium: friction capacity exceeded — the stem slides beyond {:g} mm "
-            "(all pairs slip or open, the stem's rigid-body motion is unrestrained)")
-
-
-@attrs.frozen(eq=False)
-class ContactState:
-    """A solved (or failed) contact state. Forces in N, lengths in mm, tractions in MPa."""
-
-    u: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(2N,) displacements"})
-    force_n: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "normal contact force ≥ 0"})
-    force_t: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "friction force on the bone along t"})
-    gap: np.ndarray = attrs.field(metadata={"unit": "mm"})
-    slip: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "tangential relative displacement since u_ref"})
-    status_code: np.ndarray
-    area: np.ndarray = attrs.field(metadata={"unit": "mm^2"})
-    converged: bool
-    reason: str
-    iterations: int
-    timings: dict
-    rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0),
-                                    metadata={"unit": "mm", "doc": "amplitudes of the unsupported bodies' rigid modes"})
-    slipped: bool = attrs.field(default=False, metadata={
-        "doc": "an equilibrium was found, but its slip exceeds max_slip (so converged is False)"})
-
-    @property
-    def status(self) -> np.ndarray:
-        """'open' | 'stick' | 'slip' per pair."""
-        return STATUS_NAMES[self.status_code]
-
-    @property
-    def pressure(self) -> np.ndarray:
-        """Contact pressure (MPa, ≥ 0)."""
-        return self.force_n / self.area
-
-    @property
-    def shear(self) -> np.ndarray:
-        """Friction traction on the bone along the pair tangent (MPa)."""
-        return self.force_t / self.area
-
-
-def coulomb_bound(mu: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """μ·p where p > 0, else 0: the Coulomb bound, without ∞·0 where μ = ∞ (seen with
-    ``tau_cap_MPa = "none"``, the uncapped interlock): such a pair sticks while closed."""
-    return np.multiply(mu, p, out=np.zeros(np.shape(p)), where=np.asarray(p) > 0)
-
-
-def pair_arrays(m: int, g0, mu, f):
-    """Initial gaps and Coulomb coefficients as (m,) arrays (scalars broadcast), loads flat."""
-    g0 = np.broadcast_to(np.asarray(g0, float), (m,)).copy()
-    mu = np.broadcast_to(np.asarray(mu, float), (m,)).copy()
-    if np.any(mu < 0):
-        raise ValueError("friction coefficients must be >= 0")
-    return g0, mu, np.asarray(f, float).ravel()
-
-
-def _newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Solve J d = −C; least squares where J is singular (returns d, singular?).
-
-    LAPACK's getrf/getrs directly (what ``lu_factor``/``lu_solve`` call): a zero pivot is
-    read from the factors, not caught as a warning — ``warnings.catch_warnings`` is not
-    thread-safe, and two runs in one process's threads saw its filter leak."""
-    getrf, getrs = sla.get_lapack_funcs(("getrf", "getrs"), (J,))
-    lu, piv, info = getrf(J)
-    if info < 0:
-        raise ValueError(f"getrf: illegal argument {-info}")
-    d = np.abs(np.diag(lu))
-    if d.min(initial=1.0) > 1e-12 * d.max(initial=1.0):
-        x, info = getrs(lu, piv, -C)
-        if info == 0:
-            return x, False
-    return sla.lstsq(J, -C, cond=1e-12, check_finite=False, lapack_driver="gelsy")[0], True
 
 
 def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int, blocks: int = 2):
@@ -140,14 +68,14 @@ def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int, bloc
     ``blocks``: pair unknowns per pair ahead of the rigid amplitudes (2-D: λ, z; 3-D: 3)."""
     o = np.flatnonzero(~closed)
     if o.size == 0:
-        return _newton_step(J, C)
+        return newton_step(J, C)
     opened = np.concatenate([o + b * m for b in range(blocks)])
     act = np.setdiff1d(np.arange(len(C)), opened)
     dx = np.empty_like(C)
     dx[opened] = -C[opened]
     if act.size:
         rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened]
-        dx[act], singular = _newton_step(J[np.ix_(act, act)], rhs)
+        dx[act], singular = newton_step(J[np.ix_(act, act)], rhs)
         return dx, singular
     return dx, False
 
@@ -361,7 +289,6 @@ def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, 
     as it does where no equilibrium exists, since the stem cannot slide away in the pair
     forces — on the full system. Its result is reported as it is; a
     state it cannot solve keeps the Newton iteration's reason."""
-    from .uzawa import solve_contact_uzawa, solve_contact_uzawa_condensed
 
     t0 = time.perf_counter()
     kw = dict(u_ref=u_ref, lam0=lam0, z0=z0, max_slip=max_slip, tol_gap=tol_gap, tol_force=tol_force)

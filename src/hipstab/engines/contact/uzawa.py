@@ -47,7 +47,7 @@ import scipy.sparse.linalg as spla
 from ..fem.solve import free_dofs
 from .pairs import ContactPairs
 
-from .solver import OPEN, SLIP, STICK, ContactState, _newton_step, pair_arrays
+from .state import OPEN, SLIP, STICK, ContactState, newton_step, pair_arrays
 
 STALL_TOL = 1e-5
 """Inner Newton may stop on a stalled line search once |residual| <= STALL_TOL x load scale."""
@@ -273,7 +273,7 @@ def solve_contact_uzawa_condensed(system, f: np.ndarray, g0: np.ndarray, mu: np.
         for _ in range(max_newton):
             if np.abs(F).max(initial=0.0) <= tol_force * fscale:  # forces, N
                 break
-            dx, _ = _newton_step(jacobian(aux[2], aux[3]), F)
+            dx, _ = newton_step(jacobian(aux[2], aux[3]), F)
             timings["newton_steps"] += 1
             step = 1.0
             while True:

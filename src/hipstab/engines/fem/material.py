@@ -1,15 +1,10 @@
-"""Elasticity matrices of isotropic linear-elastic materials (hipstab.config.materials.Material, MPa)."""
+"""Elasticity matrices of isotropic linear-elastic materials (E in MPa, ν; the material values
+themselves are the project's, :mod:`hipstab.config.materials`: the engines know no bone)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from hipstab.config.materials import BONE, BUILTIN_MATERIALS, Material  # noqa: F401
-
-
-# The material value type is the project's (hipstab.config.materials); re-exported for FEM users.
-STEEL = BUILTIN_MATERIALS["steel"]
-TITANIUM = BUILTIN_MATERIALS["titanium"]
 
 
 def elasticity(E: np.ndarray, nu: np.ndarray) -> np.ndarray:

@@ -29,7 +29,7 @@ def _load(out: Path):
     from hipstab.feedback.case_analysis import build_geometry
     from hipstab.config.resolve import resolve
 
-    from hipstab.feedback.run import load_run_case
+    from hipstab.feedback.rundir import load_run_case
     from .summary import compute_summary
 
     case, history = load_run_case(out)

@@ -23,7 +23,9 @@ import numpy as np
 from hipstab.config.units import TIME, time_label
 
 from hipstab.feedback.history import History
-from .summary import _final_nodes
+from .final import final_nodes as _final_nodes
+from .mpl import pyplot as _pyplot
+from .plots3d import draw_outline_3d
 
 EDGES = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
 SIDE_STYLE = {"medial": {"color": "tab:blue", "marker": "o"},
@@ -41,15 +43,6 @@ def boundary_edges(elements: np.ndarray) -> np.ndarray:
     key = np.sort(e[:, [0, 2]], axis=1)
     _, inv, count = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     return e[count[inv.ravel()] == 1]
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _draw_edges(ax, nodes, edges, **kw):
@@ -417,8 +410,6 @@ def draw_all(out: Path, history: History, geometry0) -> None:
     if history.n_committed == 0:
         return
     if history.dim == 3:  # a frontal section (y = 0) instead of the 2-D outline
-        from .plots3d import draw_outline_3d
-
         draw_outline_3d(out / "outline.png", history, geometry0, _short(run_title(history)))
     else:
         draw_outline(out / "outline.png", history, geometry0)

@@ -14,6 +14,9 @@ import numpy as np
 from hipstab.engines.fem import solid3d as S
 from hipstab.config.units import TIME
 
+from .final import final_nodes as _final_nodes
+from .mpl import pyplot as _pyplot
+
 _SUB = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]])
 """tri6 sub-triangles (corners 0-2, edge points 3 = 0-1, 4 = 1-2, 5 = 0-2)."""
 
@@ -53,8 +56,6 @@ def region_triangles(solid, region: str) -> np.ndarray:
 def draw_outline_3d(path: Path, history, geometry0, title: str = "") -> None:
     """The frontal section y = 0 at the start (grey) and at the end (red, the change drawn
     ×mag), the stem in black; a close-up of the bone top."""
-    from .plots import _pyplot
-    from .summary import _final_nodes
 
     plt = _pyplot()
     from matplotlib.collections import LineCollection

@@ -8,7 +8,7 @@ from pathlib import Path
 from hipstab.feedback.case_analysis import build_geometry
 from hipstab.config.resolve import resolve
 
-from hipstab.feedback.run import load_run_case
+from hipstab.feedback.rundir import load_run_case
 from .summary import write_outputs
 
 

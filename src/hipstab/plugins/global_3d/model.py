@@ -39,7 +39,7 @@ import numpy as np
 from hipstab.engines.contact.cone import ConePairs
 from hipstab.engines.fem import solid3d as S
 from hipstab.engines.fem.gmsh3d import gmsh_model, read_tet10
-from hipstab.engines.fem.material import BONE, Material
+from hipstab.config.materials import BONE, Material
 from hipstab.engines.fem.quality3d import scaled_jacobian3d
 from hipstab.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
 from hipstab.engines.fem.motion3d import move_points

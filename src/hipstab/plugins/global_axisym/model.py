@@ -17,7 +17,7 @@ import attrs
 import numpy as np
 
 from hipstab.engines.fem.assembly import traction_load
-from hipstab.engines.fem.material import BONE, Material
+from hipstab.config.materials import BONE, Material
 from hipstab.engines.fem.mesh import MeshBuilder, graded
 from hipstab.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
 from hipstab.globalmodel.protocol import GlobalGeometry, mesh_plan

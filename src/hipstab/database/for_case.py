@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hipstab.config.resolve import ResolvedCase
+from hipstab.config.resolve import ResolvedCase, local_settings
+from hipstab.database.cache import database_path
 
 
 def case_databases(resolved: ResolvedCase, local: str | None = None) -> list[dict]:
@@ -17,10 +18,6 @@ def case_databases(resolved: ResolvedCase, local: str | None = None) -> list[dic
 
     Empty when the case runs in direct mode (``local`` overrides ``case.run.local``).
     """
-    from hipstab.database.cache import database_path
-
-    from .lookups import local_settings
-
     case = resolved.case
     if (local or case.run.local) != "database":
         return []

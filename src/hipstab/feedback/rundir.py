@@ -1,0 +1,19 @@
+"""A run directory read back: its case (from the history's attributes) and its history."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hipstab.config.case import Case, structure
+from hipstab.feedback.history import History
+
+HISTORY = "history.zarr"
+"""The history store's name inside a run directory."""
+
+
+def load_run_case(out: Path) -> tuple[Case, History]:
+    history = History.open(Path(out) / HISTORY, mode="r+")
+    history.verify()
+    a = history.attrs
+    return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
