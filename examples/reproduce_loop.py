@@ -37,11 +37,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SIMILAR_REL = 0.25
 """Largest relative difference (of the larger value) of a metric called similar."""
-FLOOR = {"calcar": 0.1, "corner": 0.1, "iface_med": 2.0, "iface_lat": 2.0}
-"""Absolute differences (mm², mm) below which two values count as similar whatever their ratio."""
+FLOOR = {"calcar": 0.1, "corner": 0.1, "iface_med": 0.2, "iface_lat": 0.2}
+"""Absolute differences (mm²) below which two values count as similar whatever their ratio."""
 RESORPTION = tuple(FLOOR)
-LABEL = {"calcar": "calcar", "corner": "lateral corner", "iface_med": "interface resorbed medial",
-         "iface_lat": "interface resorbed lateral"}
+LABEL = {"calcar": "calcar", "corner": "lateral corner", "iface_med": "interface resorption medial",
+         "iface_lat": "interface resorption lateral"}
+"""The interface's resorption is the dissertation's (§7.2 b, d; Fig. 14b): the ingrowth lost,
+``interface_resorption_area_<side>_mm2`` (mm²), not the detached length."""
 
 # (ref, kind, groups, note): the cases each observation compares, as table/case names.
 COMPARISONS = (
@@ -136,7 +138,8 @@ def ensure_runs(runs: Path, names, jobs: int, option: str = "") -> None:
 
 def _values(row: dict) -> dict:
     return {"calcar": row["calcar_resorption_mm2"], "corner": row["lateral_corner_resorption_mm2"],
-            "iface_med": row["interface_resorbed_medial_mm"], "iface_lat": row["interface_resorbed_lateral_mm"],
+            "iface_med": row["interface_resorption_area_medial_mm2"],
+            "iface_lat": row["interface_resorption_area_lateral_mm2"],
             "hump_med": row["periosteal_hump_mm"].get("medial", 0.0),
             "hump_lat": row["periosteal_hump_mm"].get("lateral", 0.0),
             "f_eff": sum(row["f_eff_mean"].values()) / max(1, len(row["f_eff_mean"])),
@@ -176,8 +179,10 @@ def cause(kind: str, vals: dict, group) -> str:
     det = ", ".join(f"{n} {x['detached']}" for n, x in zip(group, v))
     if kind in ("similar", "coating"):
         off = [k for k in RESORPTION if not similar(v[0][k], v[-1][k], k)]
-        if kind == "coating" or set(off) <= {"iface_med", "iface_lat"}:
-            return f"the resorbed interface is the detached sites: {det} detached"
+        if set(off) <= {"iface_med", "iface_lat"}:
+            return ("interface resorption (ingrowth lost, mm²): " + ", ".join(
+                f"{n} {x['iface_med']:.2f}/{x['iface_lat']:.2f}" for n, x in zip(group, v))
+                + f"; detached sites: {det}")
         return "differ in " + ", ".join(LABEL[k] for k in off)
     if kind == "humps":
         return (f"hump sizes (medial/lateral, mm): " + ", ".join(
@@ -397,11 +402,12 @@ def study(runs: Path, jobs: int = 1, options=()) -> dict:
                                 "interface resorption medial and lateral, Model A")
     ok_ib, text_ib = every_case(runs, MODEL_B, stops, ("iface_med", "iface_lat"), "Model B")
     coat = [verdicts[r]["verdict"] for r in ("§6.2 f", "§6.3 c")]
-    missing = [n for n in MODEL_A + MODEL_B if outcome(runs, n, stops[n])["detached"] == 0]
+    missing = [n for n in MODEL_A + MODEL_B
+               if min(outcome(runs, n, stops[n])[k] for k in ("iface_med", "iface_lat")) <= FLOOR["iface_med"]]
     verdicts["§7.2 b"] = dict(number=f"{text_ia}; {text_ib}; more with more coating: §6.2 f {coat[0]}, §6.3 c {coat[1]}",
                               verdict="agrees" if ok_ia and ok_ib and coat == ["agrees"] * 2 else "disagrees",
-                              cause=(f"no site has detached by the stop in {', '.join(missing)} (interface "
-                                    "resorption is detachment: h below h_min)") if missing else "",
+                              cause=(f"no interface resorption (ingrowth lost ≤ {FLOOR['iface_med']} mm² on a "
+                                     f"side) by the stop in {', '.join(missing)}") if missing else "",
                               flip="; ".join(f"{r}: {verdicts[r]['flip']}" for r in ("§6.2 f", "§6.3 c")
                                              if verdicts[r].get("flip")))
     verdicts["§6.4 c"] = trochanter_verdict(runs, stops, jobs, bool(options))
@@ -416,11 +422,11 @@ def study(runs: Path, jobs: int = 1, options=()) -> dict:
 
 FIGURE_CASES = (("t7c1", "screws 0.48 mm, 100 %"), ("t7c3", "screws 0.24 mm, 38 %"),
                  ("t7c1n", "screws 0.36 / 0.48 mm"), ("t7c6", "beads 0.25 mm, 100 %"))
-"""The cases of the interface figure: detachment decides most loop disagreements."""
+"""The cases of the interface figure: the interface resorption (ingrowth lost) over time."""
 
 
 def figures(runs: Path, outdir: Path, options=()) -> dict:
-    """``loop_interface.png`` (resorbed interface length against remodeling time for
+    """``loop_interface.png`` (interface resorption, the ingrowth lost, against remodeling time for
     :data:`FIGURE_CASES`, shipped and with each option that has a run) and
     ``loop_trochanter.png`` (the normal move of Table 8 case 1's trochanter block surface at
     the stop, shipped and with each trochanter option). Returns {name: file} of those written."""
@@ -437,12 +443,13 @@ def figures(runs: Path, outdir: Path, options=()) -> dict:
             if not (d / "summary_with_wall.json").exists():
                 continue
             run = _loaded(d)
-            length = run.series["interface_resorbed_medial_mm"] + run.series["interface_resorbed_lateral_mm"]
+            length = (run.series["interface_resorption_area_medial_mm2"]
+                      + run.series["interface_resorption_area_lateral_mm2"])
             ax.plot(run.t, length, "-" if not option else "--", color=f"C{k}", lw=1.2,
                     label=option or "shipped")
         ax.set_title(f"{name}: {label}", fontsize=8)
         ax.set_xlabel("remodeling time")
-    axes[0].set_ylabel("interface resorbed, medial + lateral (mm)")
+    axes[0].set_ylabel("interface resorption (ingrowth lost),\nmedial + lateral (mm²)")
     axes[0].legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(outdir / "loop_interface.png", dpi=110)

@@ -391,7 +391,8 @@ def _loop(lines, loop) -> dict:
               "`cases/examples/nonuniform_screws.toml`, `nonuniform_beads.toml`), each comparison at "
               "the earliest stop time of the cases it compares (tNcK: Table N case K). *Similar*: every resorption metric within "
               f"{c['similar_rel']:.0%} of the larger value or within {c['floor']['calcar']} mm² / "
-              f"{c['floor']['iface_med']} mm. Claims about all cases judge each case at its own stop. "
+              f"{c['floor']['iface_med']} mm² (interface resorption: the ingrowth lost, "
+              "∫ max(0, h_init − h) ds, the dissertation's quantity). Claims about all cases judge each case at its own stop. "
               "A disagreement is re-run with each option of issue 12 (τ_cap none, the resorption "
               "interference rule, sampling depth d_s 1.25 and 5 µm with their own databases) on all its "
               "cases, the trochanter (§6.4 c) with the trochanter options on Table 8 case 1; its last "
@@ -400,22 +401,21 @@ def _loop(lines, loop) -> dict:
               "| case | status | iterations | stop t |", "|---|---|---|---|"]
     for name, r in loop["runs"].items():
         lines.append(f"| {name} | {r['status']} | {r['iterations']} | {r['time']:.0f} |")
-    lines += ["", "| where | cases | t | calcar mm² | lateral corner mm² | interface resorbed mm (med / lat) "
+    lines += ["", "| where | cases | t | calcar mm² | lateral corner mm² | interface resorption mm² (med / lat) "
               "| hump mm (med / lat) | mean f_eff | holds |", "|---|---|---|---|---|---|---|---|---|"]
     for row in loop["comparisons"]:
         vals = [row["values"][n] for n in row["cases"]]
         one = lambda fmt, *keys: " ; ".join(" / ".join(fmt.format(v[k]) for k in keys) for v in vals)  # noqa: E731
         cells = [row["ref"], " vs ".join(row["cases"]), f"{row['time']:.0f}", one("{:.3f}", "calcar"),
-                 one("{:.3f}", "corner"), one("{:.1f}", "iface_med", "iface_lat"),
+                 one("{:.3f}", "corner"), one("{:.2f}", "iface_med", "iface_lat"),
                  one("{:.4f}", "hump_med", "hump_lat"), one("{:.2f}", "f_eff"), "yes" if row["holds"] else "no"]
         lines.append("| " + " | ".join(cells) + " |")
     lines.append("")
     figs = loop.get("figures", {})
     if "loop_interface" in figs:
-        lines += ["Most disagreements of the loop come down to interface detachment (a site whose "
-                  "ingrowth falls below h_min); how much of the interface has resorbed over time, shipped "
+        lines += ["The interface resorption (the ingrowth lost, medial + lateral) over time, shipped "
                   "and with each option that has a run (an option's line ends where its run stops):", "",
-                  f"![interface resorbed against remodeling time](reproduction/{figs['loop_interface']})", ""]
+                  f"![interface resorption against remodeling time](reproduction/{figs['loop_interface']})", ""]
     if "loop_trochanter" in figs:
         lines += ["§6.4 c: the normal move of Table 8 case 1's trochanter block surface at the stop, shipped and "
                   "with each trochanter option:", "",
