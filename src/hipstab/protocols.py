@@ -143,6 +143,12 @@ class LocalInterfaceModel(Protocol):
         """
 
 
+LOCAL_MEMBERS = ("name", "version", "h_min", "h_max", "initial_ingrowths", "mesh_plans", "initial_front",
+                 "slide_to_wall", "depth_at_wall", "outline", "s_max")
+"""The required members of :class:`LocalInterfaceModel`, by name (what the registry and the kit
+check a class for)."""
+
+
 def _no_clip(points):
     return np.array(points, dtype=float, copy=True).reshape(-1, 2)
 

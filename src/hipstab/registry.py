@@ -22,6 +22,7 @@ import attrs
 import pluggy
 
 from hipstab import hookspecs
+from hipstab.contract import model_problems
 from hipstab.support.errors import PluginAPIError, UnknownPluginError
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
@@ -96,7 +97,10 @@ def create_plugin_manager(
     return pm
 
 
-def _collect(results: list, what: str) -> dict[str, Any]:
+def _collect(results: list, what: str, problems: dict[str, str] | None) -> dict[str, Any]:
+    """Name → class of the model classes in ``results``; a class that breaks the checks of
+    :func:`hipstab.contract.model_problems` raises :class:`PluginAPIError`, or with a
+    ``problems`` dict is left out and recorded there under its name."""
     found: dict[str, Any] = {}
     for result in results:
         for cls in result or ():
@@ -105,6 +109,13 @@ def _collect(results: list, what: str) -> dict[str, Any]:
                 raise PluginAPIError(f"{what} {cls!r} has no 'name'")
             if name in found and found[name] is not cls:
                 raise PluginAPIError(f"two plugins provide the {what} {name!r}")
+            wrong = model_problems(cls, what.split()[0])
+            if wrong:
+                reason = f"{what} {name!r}: " + "; ".join(wrong)
+                if problems is None:
+                    raise PluginAPIError(reason)
+                problems[name] = reason
+                continue
             found[name] = cls
     return found
 
@@ -122,16 +133,17 @@ class Registry:
 
     @classmethod
     def from_plugin_manager(cls, pm: pluggy.PluginManager, problems: dict[str, str] | None = None) -> Registry:
+        """The lookups of ``pm``'s plugins. A model class that breaks the registration checks
+        (:func:`hipstab.contract.model_problems`) raises :class:`PluginAPIError`; with a
+        ``problems`` dict it is left out and reported there (model name → one line)."""
         stimuli: dict[str, Any] = {}
         for d in pm.hook.hipstab_stimulus_functions():
             stimuli.update(d or {})
-        return cls(
-            pm=pm,
-            local_models=_collect(pm.hook.hipstab_local_models(), "local model"),
-            global_models=_collect(pm.hook.hipstab_global_models(), "global model"),
-            stimuli=stimuli,
-            problems=dict(problems or {}),
-        )
+        found = None if problems is None else dict(problems)
+        local_models = _collect(pm.hook.hipstab_local_models(), "local model", found)
+        global_models = _collect(pm.hook.hipstab_global_models(), "global model", found)
+        return cls(pm=pm, local_models=local_models, global_models=global_models, stimuli=stimuli,
+                   problems=found or {})
 
     def local_model(self, name: str) -> type:
         """The local interface model class called ``name``."""
@@ -164,7 +176,7 @@ def get_registry() -> Registry:
     """
     problems: dict[str, str] = {}
     registry = Registry.from_plugin_manager(create_plugin_manager(problems=problems), problems)
-    for name, why in problems.items():
+    for name, why in registry.problems.items():
         print(f"hipstab: warning: plugin {name!r} not loaded: {why}", file=sys.stderr)
     return registry
 

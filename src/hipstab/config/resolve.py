@@ -13,6 +13,7 @@ import inspect
 import attrs
 
 from hipstab.config.case import SMOOTH, Case, Loads
+from hipstab.contract import capabilities
 from hipstab.support.errors import InputError, UnknownPluginError
 from hipstab.config.materials import BUILTIN_MATERIALS, Material
 from hipstab.registry import Registry, get_registry
@@ -180,16 +181,17 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
     except UnknownPluginError as exc:
         raise InputError(exc.reason, file=file, field="global.model") from None
     gmodel = global_model_for(gcls, case, file)
-    if case.run.remesh and not callable(getattr(gmodel, "remeshed", None)):
-        raise InputError(f"global model {g.model!r} cannot remesh its bone (it has no 'remeshed')",
-                         file=file, field="run.remesh")
-    if case.run.remesh and case.run.remesh_surface_size is not None and not _takes(
-            gmodel.remeshed, "surface_size_mm"):
-        raise InputError(f"global model {g.model!r} has no surface size control in remeshing",
-                         file=file, field="run.remesh_surface_size_mm")
-    if case.remodeling.interface_ends == "slide" and not _takes(gmodel.moved, "node_displacements"):
-        raise InputError(f"global model {g.model!r} cannot slide interface nodes (its 'moved' "
-                         "takes no node_displacements)", file=file, field="remodeling.interface_ends")
+    caps = capabilities(gcls)
+    if case.run.remesh and "remesh" not in caps:
+        raise InputError(f"global model {g.model!r} cannot remesh its bone (it does not declare the "
+                         "capability 'remesh')", file=file, field="run.remesh")
+    if case.run.remesh and case.run.remesh_surface_size is not None and "remesh_surface_size" not in caps:
+        raise InputError(f"global model {g.model!r} has no surface size control in remeshing (it does not "
+                         "declare the capability 'remesh_surface_size')", file=file,
+                         field="run.remesh_surface_size_mm")
+    if case.remodeling.interface_ends == "slide" and "slide_ends" not in caps:
+        raise InputError(f"global model {g.model!r} cannot slide interface nodes (it does not declare the "
+                         "capability 'slide_ends')", file=file, field="remodeling.interface_ends")
     for name, count in g.mesh_counts.items():
         if name not in gcls.mesh_count_names:
             raise InputError(f"unknown mesh count {name!r} (known: {', '.join(gcls.mesh_count_names)})",
@@ -235,10 +237,3 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
     return ResolvedCase(case, gmodel, mats[g.implant_material], mats["bone"], tuple(segs), stim,
                         _model_loads(gmodel, case, file))
 
-
-def _takes(function, keyword: str) -> bool:
-    """Whether ``function`` accepts the keyword argument ``keyword``."""
-    import inspect
-
-    params = inspect.signature(function).parameters
-    return keyword in params or any(p.kind is p.VAR_KEYWORD for p in params.values())

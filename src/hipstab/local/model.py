@@ -9,7 +9,9 @@ contract allows) and :func:`wall_condition`. :func:`scaled_plans` turns a table 
 plans given in fractions of a geometry length into plans that follow the parameters.
 
 A subclass (a frozen attrs class) defines ``name``, ``version``, ``h_min``, ``h_max``,
-``mesh_plans``, ``wall_point``, ``slide_to_wall``, ``outline`` and ``s_max``.
+``mesh_plans``, ``wall_point`` (which the base class's ``initial_front`` draws to; a subclass
+that has neither its own ``initial_front`` nor ``wall_point`` is refused when it is defined),
+``slide_to_wall``, ``outline`` and ``s_max``.
 
 >>> [round(p.h_hi, 3) for p in scaled_plans(((0.04, 0.5, (("AB", 2),)), (0.5, 0.96, (("AB", 1),))), 0.3)]
 [0.15, 0.288]
@@ -24,7 +26,7 @@ import numpy as np
 
 from hipstab.engines.bem import Fixed, Free, Roller
 from hipstab.local.front import element_curves
-from hipstab.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.protocols import CellSegment, MeshPlan, local_member, select_plans
 
 WALL_CONDITIONS = {"roller": Roller, "fixed": Fixed, "free": Free}
 """Bone on the implant wall: frictionless contact, bonded, or traction-free."""
@@ -55,6 +57,13 @@ class LocalModelBase:
 
     sign_symmetric: ClassVar[bool] = False
     max_coulomb_f: ClassVar[float] = math.inf
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if cls.initial_front is LocalModelBase.initial_front and local_member(cls, "wall_point") is None:
+            raise TypeError(f"{cls.__name__}: LocalModelBase's initial_front draws the front from "
+                            "A = (0, -h) to wall_point(h); define wall_point(h) -> (2,) (the wall point "
+                            "at depth h, mm) or an own initial_front")
 
     @property
     def initial_ingrowths(self) -> tuple[float, float]:

@@ -19,13 +19,14 @@ import math
 import attrs
 import numpy as np
 
+from hipstab.config.params import undeclared_ranges
 from hipstab.engines.bem import Free, NormalStress, solve
 from hipstab.engines.bem.discretisation import discretise, shape
 from hipstab.engines.bem.quadrature import gauss
 from hipstab.globalmodel.conformance import check_global_model, check_remeshed
 from hipstab.local.cell import MAIN, build_mesh, project_curve, surface_runs
 from hipstab.local.front import resample
-from hipstab.protocols import LocalInterfaceModel, local_member, plan_for
+from hipstab.protocols import LOCAL_MEMBERS, CellSegment, LocalInterfaceModel, MeshPlan, local_member, plan_for
 
 __all__ = ["check_local_model", "check_global_model", "check_remeshed", "declared_corners", "traction_resultant"]
 
@@ -64,6 +65,8 @@ def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: boo
     :func:`hipstab.config.params.param`; the solve is not repeated there).
     """
     _check_protocol(model)
+    _check_params(model)
+    _check_types(model)
     _check_range(model)
     _check_plans(model)
     hs = np.linspace(model.h_min, model.h_max, n_h)
@@ -79,10 +82,61 @@ def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: boo
 
 def _check_protocol(model):
     if not isinstance(model, LocalInterfaceModel):
-        missing = [m for m in ("name", "version", "h_min", "h_max", "initial_ingrowths", "mesh_plans",
-                               "initial_front", "slide_to_wall", "depth_at_wall", "outline", "s_max")
-                   if not hasattr(model, m)]
+        missing = [m for m in LOCAL_MEMBERS if not hasattr(model, m)]
         _fail(model, "protocol", f"does not implement LocalInterfaceModel (missing: {', '.join(missing)})")
+
+
+def _check_params(model):
+    if not attrs.has(type(model)):
+        _fail(model, "params", f"{type(model).__name__} is not an attrs class (its parameters must be "
+              "attrs fields declared with hipstab.plugin.param)")
+    bare = undeclared_ranges(type(model))
+    if bare:
+        found = ", ".join(f"{n} = {getattr(model, n)!r}" for n in bare)
+        _fail(model, "params", f"parameter(s) {found} declare no range: give param(..., gt=/ge=/lt=/le=) "
+              "or param(..., unbounded=True)")
+
+
+def _described(value) -> str:
+    """What a member returned, for a message: type and shape."""
+    if isinstance(value, np.ndarray):
+        return f"an array of shape {value.shape} ({value.dtype})"
+    if isinstance(value, (bool, int, float, np.number)):
+        return f"a {type(value).__name__} ({value!r})"
+    try:
+        return f"a {type(value).__name__} of shape {np.shape(value)}"
+    except ValueError:
+        return f"a {type(value).__name__}"
+
+
+def _shaped(model, check, call, value, shape) -> np.ndarray:
+    """``value`` as a float array of ``shape``, or a failure naming ``call``, what it returned
+    and the expected shape; ``shape`` () means a number."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != tuple(shape):
+        want = "a number (shape ())" if shape == () else f"shape {tuple(shape)}"
+        _fail(model, check, f"{call} returned {_described(value)}, expected {want}")
+    return a
+
+
+def _check_types(model):
+    """The members' return types: h_min, h_max numbers, initial_ingrowths two numbers, mesh
+    plans non-empty tuples of MeshPlan, wall_point (when defined) a (2,) point."""
+    for member in ("h_min", "h_max"):
+        _shaped(model, "protocol", member, getattr(model, member), ())
+    _shaped(model, "protocol", "initial_ingrowths", model.initial_ingrowths, (2,))
+    for plan in ("default", "fine"):
+        plans = model.mesh_plans(plan)
+        if not isinstance(plans, tuple) or not plans or not all(isinstance(p, MeshPlan) for p in plans):
+            kinds = sorted({type(p).__name__ for p in plans}) if isinstance(plans, (tuple, list)) else []
+            _fail(model, "protocol", f"mesh_plans({plan!r}) returned a {type(plans).__name__}"
+                  f"{' of ' + ', '.join(kinds) if kinds else ''}, expected a non-empty tuple of MeshPlan")
+    wall_point = local_member(model, "wall_point")
+    if wall_point is not None:
+        _shaped(model, "protocol", f"wall_point({model.h_max:.4g})", wall_point(model.h_max), (2,))
 
 
 def _check_range(model):
@@ -125,14 +179,19 @@ def _check_cell(model, h, wall):
     where = f"h={h:.4g} mm, wall={wall}"
     plan, front, extras = _initial(model, h)
     n_front = 2 * plan.count(MAIN) + 1
-    if front.shape != (n_front, 2):
-        _fail(model, "front-ends", f"initial_front(h, {n_front}) has shape {front.shape} at {where}")
+    _shaped(model, "front-ends", f"initial_front({h:.4g}, {n_front})", front, (n_front, 2))
     b = front[-1]
-    if not np.isclose(front[0, 0], 0.0, atol=1e-12) or not np.allclose(model.slide_to_wall(b), b):
-        _fail(model, "front-ends", f"A not on x = 0 or B not on the wall at {where}")
-    if not np.isclose(model.depth_at_wall(b), h):
-        _fail(model, "front-ends", f"depth_at_wall(B) = {model.depth_at_wall(b):.6g} != h at {where}")
+    on_wall = _shaped(model, "front-ends", "slide_to_wall(B)", model.slide_to_wall(b), (2,))
+    depth = float(_shaped(model, "front-ends", "depth_at_wall(B)", model.depth_at_wall(b), ()))
+    if not np.isclose(front[0, 0], 0.0, atol=1e-12):
+        _fail(model, "front-ends", f"A = {front[0].round(6).tolist()} is not on x = 0 at {where}")
+    if not np.allclose(on_wall, b):
+        _fail(model, "front-ends", f"B = {b.round(6).tolist()} is not on the wall (slide_to_wall moves it "
+              f"to {on_wall.round(6).tolist()}) at {where}")
+    if not np.isclose(depth, h):
+        _fail(model, "front-ends", f"depth_at_wall(B) = {depth:.6g} != h at {where}")
     cell = _outline(model, front, wall, SIGMA_X, SIGMA_Y, extras)
+    _check_chain(model, cell, where)
     for c in cell:
         if c.role not in ROLES:
             _fail(model, "outline", f"segment {c.name} has unknown role {c.role!r}")
@@ -150,9 +209,7 @@ def _check_cell(model, h, wall):
     try:
         mesh = build_mesh(cell, plan)
     except ValueError as exc:
-        _fail(model, "outline", f"not a closed chain at {where}: {exc}")
-    if not mesh.area > 0:
-        _fail(model, "outline", f"not counter-clockwise at {where}")
+        _fail(model, "outline", f"the BEM mesh of the outline cannot be built at {where}: {exc}")
     _check_front_nodes(model, cell, mesh, runs, front, extras, plan, where)
     _check_inside(model, cell, front, where)
     # a curved front (a bump into the bone): a front drawn from chords or one line shows here
@@ -161,6 +218,29 @@ def _check_cell(model, h, wall):
     mesh = build_mesh(cell, plan)
     _check_front_nodes(model, cell, mesh, surface_runs(cell), bumped, extras, plan, where + " (curved front)")
     _check_inside(model, cell, bumped, where + " (curved front)")
+
+
+def _check_chain(model, cell, where):
+    """``outline``'s return: a sequence of CellSegments, each ending where the next starts (the
+    last where the first starts), enclosing a positive (counter-clockwise) area."""
+    if not isinstance(cell, (tuple, list)) or not cell or not all(isinstance(c, CellSegment) for c in cell):
+        kinds = sorted({type(c).__name__ for c in cell}) if isinstance(cell, (tuple, list)) else []
+        _fail(model, "outline", f"outline returned a {type(cell).__name__}"
+              f"{' of ' + ', '.join(kinds) if kinds else ''}, expected a tuple of CellSegment at {where}")
+    ends = [(np.asarray(c.curve.start, float), np.asarray(c.curve.end, float)) for c in cell]
+    size = float(np.ptp(np.vstack([p for e in ends for p in e]), axis=0).max())
+    for k, c in enumerate(cell):
+        nxt = cell[(k + 1) % len(cell)]
+        end, start = ends[k][1], ends[(k + 1) % len(cell)][0]
+        gap = float(np.linalg.norm(end - start))
+        if gap > 1e-9 * size:
+            _fail(model, "outline", f"not a closed chain at {where}: segment {c.name} ends at "
+                  f"{end.round(6).tolist()}, the next, {nxt.name}, starts at {start.round(6).tolist()} "
+                  f"(gap {gap:.3g} mm)")
+    area = sum(c.curve.area_term() for c in cell)
+    if not area > 0:
+        _fail(model, "outline", f"a closed chain, but clockwise (signed area {area:.4g} mm²) at {where}: "
+              "list the segments counter-clockwise, the bone on their left, starting with the front A→B")
 
 
 def _bumped(front, amplitude: float = 0.05):
@@ -254,12 +334,15 @@ def _check_s_max(model, hs):
     P = np.array([0.0, 1.0, 5.0, 20.0])
     for h in hs:
         try:
-            s = np.asarray(model.s_max(h, P, f), float)
+            value = model.s_max(h, P, f)
         except ValueError as exc:
             _fail(model, "s-max", f"raises for f = {f:.3g} < max_coulomb_f = {f_max:.4g}: {exc}")
+        s = _shaped(model, "s-max", f"s_max(h={h:.4g}, pressure of shape (4,), f={f:.3g})", value, P.shape)
         if np.any(s < 0) or np.any(np.isnan(s)) or not np.all(s[1:] >= s[:-1] - 1e-12):
             _fail(model, "s-max", f"S_max at h={h:.4g} negative or decreasing in P: {s}")
-    s_h = np.asarray(model.s_max(hs, 5.0, f), float)
+    _shaped(model, "s-max", f"s_max(h={hs[0]:.4g}, pressure=5.0, f={f:.3g})", model.s_max(hs[0], 5.0, f), ())
+    s_h = _shaped(model, "s-max", f"s_max(h of shape {hs.shape}, pressure=5.0, f={f:.3g})",
+                  model.s_max(hs, 5.0, f), hs.shape)
     if not np.all(s_h[1:] >= s_h[:-1] - 1e-9):
         _fail(model, "s-max", f"S_max decreasing in h: {s_h}")
     if math.isfinite(f_max):

@@ -4,6 +4,8 @@ plugins do not import each other, and every source file imports by the name its 
 
 import ast
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import attrs
@@ -49,6 +51,54 @@ def test_plugins_do_not_import_each_other():
             for m in _imports(path):
                 if m.startswith("hipstab.plugins."):
                     assert m.split(".")[2] == pkg.name, f"{path}: imports {m}"
+
+
+PLUGIN_PACKAGES = [p for p in sorted((PACKAGE / "plugins").iterdir()) if (p / "__init__.py").exists()] + [
+    ROOT / "examples" / "plugins" / "hipstab-trapezoid" / "src" / "hipstab_trapezoid",
+    ROOT / "tests" / "plugins" / "hipstab_groove"]
+"""Every plugin package of the repository: the built-ins, the example, the test plugin."""
+
+
+def foreign_imports(source: str, own: str, file: str = "<source>") -> list[str]:
+    """Imports of hipstab modules in ``source`` other than ``hipstab.plugin`` (relative imports
+    and imports of the plugin's own package ``own`` are its own business)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                 [node.module] if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module else [])
+        found += [f"{file}:{node.lineno}: {m}" for m in names
+                  if m.split(".")[0] == "hipstab" and m != "hipstab.plugin" and m != own
+                  and not m.startswith(own + ".")]
+    return found
+
+
+def test_plugins_import_only_hipstab_plugin():
+    """A plugin's modules import hipstab only through ``hipstab.plugin`` (SPEC §9.1)."""
+    assert len(PLUGIN_PACKAGES) >= 8 and all(p.is_dir() for p in PLUGIN_PACKAGES)
+    hits = []
+    for pkg in PLUGIN_PACKAGES:
+        own = ".".join(pkg.relative_to(ROOT / "src").parts) if (ROOT / "src") in pkg.parents else pkg.name
+        hits += [h for path in sorted(pkg.rglob("*.py"))
+                 for h in foreign_imports(path.read_text(encoding="utf-8"), own, str(path.relative_to(ROOT)))]
+    assert not hits, hits
+
+
+def test_a_foreign_import_is_caught():
+    src = ("from hipstab.plugin import param\nfrom .geometry import box\n"
+           "def f():\n    from hipstab.engines.fem import solid3d\n    import hipstab.local.model\n")
+    assert [h.split(": ")[1] for h in foreign_imports(src, "hipstab.plugins.x")] == [
+        "hipstab.engines.fem", "hipstab.local.model"]
+
+
+def test_hipstab_plugin_is_imported_first_without_the_feedback_loop():
+    """A plugin module imports ``hipstab.plugin`` first (a fresh interpreter): no cycle, and none
+    of the feedback loop, runs, databases, CLI or registry comes with it."""
+    code = ("import sys, hipstab.plugin as p; print(sorted({m.split('.')[1] for m in sys.modules "
+            "if m.startswith('hipstab.')}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    loaded = set(ast.literal_eval(out))
+    assert {"engines", "local", "globalmodel"} <= loaded
+    assert not loaded & {"feedback", "runs", "cli", "database", "registry", "testing"}, loaded
 
 
 def test_every_import_names_a_module_of_the_tree():

@@ -46,7 +46,7 @@ def test_other_api_version_is_refused(monkeypatch):
 
 def test_third_party_model_is_found(monkeypatch):
     @attrs.frozen
-    class Groove:
+    class Groove(get_registry().local_model("screw")):
         name = "groove"
         version = "0"
 
@@ -58,7 +58,7 @@ def test_third_party_model_is_found(monkeypatch):
 
 def test_duplicate_names_are_refused(monkeypatch):
     @attrs.frozen
-    class Screw2:
+    class Screw2(get_registry().local_model("screw")):
         name = "screw"
         version = "0"
 
@@ -92,3 +92,57 @@ def test_a_plugin_that_fails_to_import_is_reported(monkeypatch):
     assert problems["no_such_plugin_module"].startswith("ModuleNotFoundError")
     with pytest.raises(PluginAPIError, match="no_such_plugin_module"):
         create_plugin_manager(builtins=("no_such_plugin_module",), entry_points=False)
+
+
+def _groove(**fields):
+    """A local model class that passes registration, with ``fields`` (name → attrs field) added."""
+    return attrs.make_class("Groove", fields, bases=(get_registry().local_model("screw"),), frozen=True)
+
+
+def test_a_model_class_that_breaks_the_contract_is_refused_in_one_line(monkeypatch):
+    """Registration checks the class (protocol members, declared ranges, capabilities) once:
+    strict mode raises naming the model and what it breaks; with a problems dict the model is
+    left out, the others load and a lookup repeats the reason."""
+    bare = _groove(depth_mm=attrs.field(default=0.1, metadata={"unit": "mm", "doc": "groove depth"}))
+    bare.name = "groove"
+
+    @attrs.frozen
+    class Half:
+        name = "half"
+        version = "0"
+
+        def s_max(self, h, pressure, f):
+            return 0.0
+
+    name = _fake_plugin(monkeypatch, "fake_half", hipstab_local_models=lambda: [bare, Half])
+    pm = create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False)
+    with pytest.raises(PluginAPIError, match=r"local model '(groove|half)'"):
+        Registry.from_plugin_manager(pm)
+    problems = {}
+    reg = Registry.from_plugin_manager(pm, problems)
+    assert problems == {} and set(reg.problems) == {"groove", "half"}
+    assert reg.problems["groove"] == ("local model 'groove': parameter(s) depth_mm declare no range: give "
+                                      "param(..., gt=/ge=/lt=/le=) or param(..., unbounded=True)")
+    assert reg.problems["half"].startswith("local model 'half': lacks the protocol member(s) h_min, h_max,")
+    assert reg.local_model("screw").name == "screw"
+    with pytest.raises(UnknownPluginError, match=r"'groove'.*declare no range"):
+        reg.local_model("groove")
+
+
+def test_global_capabilities_are_checked_against_the_members(monkeypatch):
+    Sideplate = get_registry().global_model("global_sideplate")
+    assert {"remesh", "remesh_surface_size", "slide_ends"} <= Sideplate.capabilities
+    undeclared = attrs.make_class("Undeclared", {}, bases=(Sideplate,), frozen=True)
+    undeclared.name, undeclared.capabilities = "undeclared", frozenset({"slide_ends"})
+    misspelt = attrs.make_class("Misspelt", {}, bases=(Sideplate,), frozen=True)
+    misspelt.name, misspelt.capabilities = "misspelt", Sideplate.capabilities | {"remsh"}
+    name = _fake_plugin(monkeypatch, "fake_caps", hipstab_global_models=lambda: [undeclared, misspelt])
+    reg = Registry.from_plugin_manager(create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,),
+                                                             entry_points=False), {})
+    assert reg.problems["undeclared"] == (
+        "global model 'undeclared': has remeshed(geometry, size_mm, refine=False) but does not declare "
+        "the capability 'remesh' (capabilities = frozenset({'remesh', ...})); has remeshed(..., "
+        "surface_size_mm=None) but does not declare the capability 'remesh_surface_size' "
+        "(capabilities = frozenset({'remesh_surface_size', ...}))")
+    assert reg.problems["misspelt"] == ("global model 'misspelt': unknown capability 'remsh' (known: remesh, "
+                                        "remesh_surface_size, slide_ends, 3d)")

@@ -1,6 +1,6 @@
 """Plugin ``bead``: bone ingrowth into the cavity between two sintered beads (SPEC §3.4)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

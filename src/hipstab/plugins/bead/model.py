@@ -26,11 +26,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.bem import Arc, Line, NormalStress, Roller
-from hipstab.science.friction import wedge_s_max
-from hipstab.local.model import LocalModelBase, front_segments, scaled_plans, wall_condition
-from hipstab.config.params import param
-from hipstab.protocols import CellSegment, MeshPlan
+from hipstab.plugin import (Arc, CellSegment, Line, LocalModelBase, MeshPlan, NormalStress, Roller, front_segments,
+                            param, scaled_plans, wall_condition, wedge_s_max)
 
 TABLE_3 = (  # dissertation Table 3 (r = 0.25 mm: 0.005–0.02–0.1–0.25 mm) in fractions of r
     (0.02, 0.08, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),

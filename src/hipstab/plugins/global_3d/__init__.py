@@ -1,6 +1,6 @@
 """Global plugin ``global_3d``: an idealised proximal femur and stem as 3-D solids (issue 18)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

@@ -36,15 +36,10 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.contact.cone import ConePairs
-from hipstab.engines.fem import solid3d as S
-from hipstab.engines.fem.gmsh3d import gmsh_model, read_tet10
-from hipstab.engines.fem.material import BONE, Material
-from hipstab.engines.fem.quality3d import scaled_jacobian3d
-from hipstab.globalmodel.protocol import GlobalGeometry, Interface, mesh_plan
-from hipstab.engines.fem.motion3d import move_points
-from hipstab.globalmodel.surface3d import Surface3D, make_surface3d, renormalised
-from hipstab.config.params import param
+from hipstab.plugin import (BONE, ConePairs, GlobalGeometry, Interface, Material, Solid, Surface3D, boundary_facets,
+                            element_boundary_facets, facet_area_weights, facet_points, gmsh_model, make_surface3d,
+                            mesh_plan, move_points, param, point_normals, read_tet10, renormalised,
+                            scaled_jacobian3d, traction_load3d)
 
 from .geometry import femur_volumes, trochanter_box
 
@@ -89,6 +84,7 @@ class Global3DModel:
     name: ClassVar[str] = "global_3d"
     version: ClassVar[str] = "1"
     mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
+    capabilities: ClassVar[frozenset[str]] = frozenset({"3d", "slide_ends"})
 
     section: str = attrs.field(default="circular", validator=attrs.validators.in_(SECTIONS),
                                metadata={"unit": "", "doc": "stem and canal section: circular | rounded_rectangle"})
@@ -167,16 +163,16 @@ class Global3DModel:
         P = solid.points
         bone_p, stem_p = pp[:, 0], pp[:, 1]
         # the lateral (canal) surface only: facets whose normal is not along the axis
-        sf = S.boundary_facets(solid, stem_p)
-        bf = S.boundary_facets(solid, bone_p)
+        sf = boundary_facets(solid, stem_p)
+        bf = boundary_facets(solid, bone_p)
         sf = sf[np.abs(_facet_normals(solid, sf)[:, 2]) < 0.7]
         bf = bf[np.abs(_facet_normals(solid, bf)[:, 2]) < 0.7]
         on = np.zeros(solid.n_points, bool)
-        on[np.unique(S.facet_points(solid, sf))] = True
+        on[np.unique(facet_points(solid, sf))] = True
         keep = on[stem_p]
         bone_p, stem_p = bone_p[keep], stem_p[keep]
-        normal = S.point_normals(solid, sf, curved=True)[stem_p]  # stem outward = stem → bone
-        _, lumped = S.facet_area_weights(solid, bf)
+        normal = point_normals(solid, sf, curved=True)[stem_p]  # stem outward = stem → bone
+        _, lumped = facet_area_weights(solid, bf)
         pairs = ConePairs.from_normals(bone_p, stem_p, normal, lumped[bone_p], axis=(0.0, 0.0, 1.0))
         xyz = P[bone_p]
         phi = np.degrees(np.arctan2(xyz[:, 1], xyz[:, 0]))
@@ -246,10 +242,10 @@ class Global3DModel:
         the block's outer faces).
         """
         solid = geometry.mesh
-        bf = S.element_boundary_facets(solid, solid.region_mask("bone"))
+        bf = element_boundary_facets(solid, solid.region_mask("bone"))
         bf = bf[~np.isin(bf, np.asarray(geometry.info["interface_facets"]))]
         n = _facet_normals(solid, bf, outward=True)
-        c = solid.points[S.facet_points(solid, bf)].mean(axis=1)
+        c = solid.points[facet_points(solid, bf)].mean(axis=1)
         vz = solid.points[solid.mesh.facets[:, bf], 2]                      # (3, F)
         L, tol = self.bone_length, 1e-6 * self.bone_length
         bottom = vz.max(axis=0) < tol
@@ -310,17 +306,17 @@ def _one_of(name: str, value, allowed: tuple) -> None:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
 
 
-def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: float,
+def _face_loads(solid: Solid, points: np.ndarray, moment_Nmm: float, axial_N: float,
                 force_N=None) -> np.ndarray:
     """(P, 3) nodal forces (N) on the plane face z = const through ``points``: the frontal
     couple as the linear traction t_z = M (x − x̄) / I (resultant zero, moment M about y, so
     x > x̄ is pulled up), ``axial_N`` along +z and the vector ``force_N`` as uniform tractions.
     A, x̄ and I come from the same facet integration, so the resultants are exact."""
-    fac = S.boundary_facets(solid, points)
+    fac = boundary_facets(solid, points)
     x = solid.points[:, 0]
 
     def consistent(fn):
-        return S.traction_load(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], fn(X)])).reshape(-1, 3)[:, 2]
+        return traction_load3d(solid, fac, lambda X, n: np.stack([0 * X[0], 0 * X[0], fn(X)])).reshape(-1, 3)[:, 2]
 
     one = consistent(lambda X: 1 + 0 * X[0])
     A = one.sum()
@@ -333,7 +329,7 @@ def _face_loads(solid: S.Solid, points: np.ndarray, moment_Nmm: float, axial_N: 
     return f
 
 
-def _facet_normals(solid: S.Solid, facets: np.ndarray, outward: bool = False) -> np.ndarray:
+def _facet_normals(solid: Solid, facets: np.ndarray, outward: bool = False) -> np.ndarray:
     """Unit normals (F, 3) of the facets' vertex triangles; with ``outward``, pointing away
     from the facets' (first) elements. The flat triangle is oriented against the element's
     fourth vertex, which a straight-sided positive tetrahedron puts strictly on its inner

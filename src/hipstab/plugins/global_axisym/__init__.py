@@ -1,6 +1,6 @@
 """Global plugin ``global_axisym``: axisymmetric bone tube with a press-fitted stem (spec §5.3)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

@@ -16,15 +16,9 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.fem.assembly import traction_load
-from hipstab.engines.fem.material import BONE, Material
-from hipstab.engines.fem.mesh import MeshBuilder, graded
-from hipstab.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from hipstab.globalmodel.protocol import GlobalGeometry, mesh_plan
-from hipstab.globalmodel.bone_remesh import Chain, edge_chain, remesh_bone
+from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded, interface_from_sides,
+                            make_surface, mesh_plan, move_surfaces, param, remesh_bone, side_pairs, traction_load)
 
-_pos = attrs.validators.gt(0.0)
-_nonneg = attrs.validators.ge(0.0)
 
 #: elements per level: bone radial, bone below stem, interface, stem radial, stem above bone
 MESH_PLANS = {
@@ -37,9 +31,8 @@ FOCUS_SURFACES = ("bone_top",)
 beside the interface's proximal end)."""
 
 
-def _field(default, doc, validator=_pos):
-    return attrs.field(default=default, converter=float, validator=validator,
-                       metadata={"unit": "mm", "doc": doc})
+def _field(default, doc, **bounds):
+    return param(default, "mm", doc, converter=float, **(bounds or {"gt": 0.0}))
 
 
 @attrs.frozen
@@ -53,11 +46,12 @@ class AxisymModel:
     name: ClassVar[str] = "global_axisym"
     version: ClassVar[str] = "1"
     mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
+    capabilities: ClassVar[frozenset[str]] = frozenset({"remesh", "remesh_surface_size", "slide_ends"})
 
     bone_inner_radius: float = _field(10.0, "endosteal radius r_i = stem radius")
     bone_outer_radius: float = _field(15.0, "periosteal radius r_o")
     bone_length: float = _field(80.0, "bone tube length L (z from 0 to L)")
-    stem_tip_z: float = _field(15.0, "z of the stem tip (distal end of the interface)", _nonneg)
+    stem_tip_z: float = _field(15.0, "z of the stem tip (distal end of the interface)", ge=0.0)
     stem_top_z: float = _field(95.0, "z of the stem top (load plane)")
 
     def __attrs_post_init__(self):

@@ -1,6 +1,6 @@
 """Global plugin ``global_sideplate``: pseudo 3-D frontal section with side plates (spec §5.4)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

@@ -27,12 +27,8 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.fem.material import BONE, Material
-from hipstab.engines.fem.mesh import MeshBuilder, graded
-from hipstab.globalmodel.geometry import interface_from_sides, make_surface, move_surfaces, side_pairs
-from hipstab.globalmodel.protocol import GlobalGeometry, mesh_plan
-from hipstab.globalmodel.bone_remesh import Chain, edge_chain, remesh_bone
-from hipstab.config.params import param
+from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded, interface_from_sides,
+                            make_surface, mesh_plan, move_surfaces, param, remesh_bone, side_pairs)
 
 from .dimensions import sideplate_dimensions
 
@@ -71,6 +67,7 @@ class SideplateModel:
     name: ClassVar[str] = "global_sideplate"
     version: ClassVar[str] = "1"
     mesh_count_names: ClassVar[tuple[str, ...]] = tuple(MESH_PLANS["default"])
+    capabilities: ClassVar[frozenset[str]] = frozenset({"remesh", "remesh_surface_size", "slide_ends"})
 
     variant: str = attrs.field(default="A", validator=attrs.validators.in_(("A", "B")),
                                metadata={"unit": "", "doc": "A: no abductor, B: abductor + trochanter"})

@@ -1,6 +1,6 @@
 """Plugin ``screw``: bone ingrowth into one screw-thread half cell (SPEC §3.3)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

@@ -24,11 +24,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.bem import Line, NormalStress, Roller
-from hipstab.science.friction import wedge_s_max
-from hipstab.local.model import LocalModelBase, front_segments, scaled_plans, wall_condition
-from hipstab.config.params import param
-from hipstab.protocols import CellSegment, MeshPlan
+from hipstab.plugin import (CellSegment, Line, LocalModelBase, MeshPlan, NormalStress, Roller, front_segments, param,
+                            scaled_plans, wall_condition, wedge_s_max)
 
 TABLE_2 = (  # dissertation Table 2 (H = 0.5 mm: 0.02–0.15–0.35–0.48 mm) in fractions of H
     (0.04, 0.30, (("AB", 4), ("BC", 2), ("CD", 6), ("DE", 2), ("EA", 6))),

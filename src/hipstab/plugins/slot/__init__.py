@@ -1,6 +1,6 @@
 """Plugin ``slot``: bone ingrowth into a rectangular slot (SPEC §3.5)."""
 
-from hipstab.hookspecs import hookimpl
+from hipstab.plugin import hookimpl
 
 HIPSTAB_API_VERSION = 1
 

@@ -27,12 +27,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.bem import Arc, Free, Line, NormalStress, Roller
-from hipstab.local import WALLS
-from hipstab.local.front import element_curves
-from hipstab.local.model import LocalModelBase, wall_condition
-from hipstab.config.params import param
-from hipstab.protocols import CellSegment, MeshPlan, select_plans
+from hipstab.plugin import (WALLS, Arc, CellSegment, Free, Line, LocalModelBase, MeshPlan, NormalStress, Roller,
+                            element_curves, param, select_plans, wall_condition)
 
 CORNERS = ("none", "sharp", "rounded")
 END_MARGIN = 0.25

@@ -1,6 +1,6 @@
 """hipstab plugin ``trapezoid``: bone ingrowth into a trapezoidal thread (docs/plugins.md)."""
 
-from hipstab.hookspecs import API_VERSION, hookimpl
+from hipstab.plugin import API_VERSION, hookimpl
 
 HIPSTAB_API_VERSION = API_VERSION
 

@@ -25,11 +25,8 @@ from typing import ClassVar
 import attrs
 import numpy as np
 
-from hipstab.engines.bem import Line, NormalStress, Roller
-from hipstab.science.friction import wedge_s_max
-from hipstab.local.model import LocalModelBase, front_segments, scaled_plans, wall_condition
-from hipstab.config.params import param
-from hipstab.protocols import CellSegment
+from hipstab.plugin import (CellSegment, Line, LocalModelBase, NormalStress, Roller, front_segments, param,
+                            scaled_plans, wall_condition, wedge_s_max)
 
 PLANS = (  # fractions of H → element counts per named segment
     (0.04, 0.50, (("AB", 4), ("BC", 3), ("CF", 2), ("FD", 6), ("DE", 3), ("EA", 6))),
