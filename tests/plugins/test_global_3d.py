@@ -11,6 +11,7 @@ from hipstab.globalmodel import two_state_analysis
 from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.registry import get_registry
 from hipstab.plugins.global_3d.model import Global3DModel
+from hipstab.testing import check_global_model
 
 
 @pytest.fixture(scope="module")
@@ -21,6 +22,13 @@ def femur():
 
 def test_registered_as_a_global_model():
     assert get_registry().global_model("global_3d") is Global3DModel
+
+
+def test_the_kit_takes_its_declared_capabilities():
+    """The kit's global checks that apply in 3-D: declared ranges, capabilities ("3d" for the
+    Solid it builds, "slide_ends" for moved's node_displacements) and loads of shape (N, 3)."""
+    assert Global3DModel.capabilities == {"3d", "slide_ends"}
+    check_global_model(Global3DModel())
 
 
 def test_interface_pairs_are_matched_with_orthonormal_frames(femur):

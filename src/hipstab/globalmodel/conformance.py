@@ -7,7 +7,15 @@ from __future__ import annotations
 
 import inspect
 
+import attrs
 import numpy as np
+
+from hipstab.config.materials import BUILTIN_MATERIALS
+from hipstab.config.params import undeclared_ranges
+from hipstab.contract import capabilities, capability_problems
+from hipstab.engines.fem.quality import check_quality, scaled_jacobian
+from hipstab.engines.fem.solid3d import Solid
+from hipstab.globalmodel.protocol import SURFACE_ROLES, GlobalModel
 
 
 def _fail(model, check, what):
@@ -20,7 +28,11 @@ def check_global_model(model, mesh_level: str = "coarse", implant=None, loads: d
                        move_mm: float = 0.05) -> None:
     """Raise AssertionError naming the first part of the global-model contract ``model`` breaks.
 
-    Checks on ``model.build(mesh_level, implant)``: ``protocol``; ``mesh`` (bone and stem
+    Checks: ``protocol``; ``params`` (every numeric parameter declares a range or
+    ``unbounded=True``); ``capabilities`` (the declared ``capabilities`` agree with the members,
+    and ``"3d"`` is declared exactly when ``build`` gives a 3-D ``Solid``). A 3-D geometry is
+    then checked for ``loads`` of shape (N_nodes, 3) only (its mesh, interface and surfaces
+    are its plugin's tests' business). On a 2-D ``model.build(mesh_level, implant)``: ``mesh`` (bone and stem
     regions with materials, bone elements counter-clockwise with positive Jacobian, no two
     bone nodes at one place, and a closed bone boundary: every boundary node ends an even
     number of boundary edges); ``interface`` (pairs of coincident bone and
@@ -32,14 +44,28 @@ def check_global_model(model, mesh_level: str = "coarse", implant=None, loads: d
     (moving every surface by ``move_mm`` along its normal keeps the bone mesh quality above
     0.2, moves the surface nodes by exactly that and leaves the interface nodes alone).
     """
-    from hipstab.engines.fem.quality import check_quality
-    from hipstab.globalmodel.protocol import GlobalModel
-    from hipstab.config.materials import BUILTIN_MATERIALS
-
     if not isinstance(model, GlobalModel):
         _fail(model, "protocol", "does not implement GlobalModel (name, version, build, loads, moved, metadata)")
+    if not attrs.has(type(model)):
+        _fail(model, "params", f"{type(model).__name__} is not an attrs class")
+    bare = undeclared_ranges(type(model))
+    if bare:
+        _fail(model, "params", f"parameter(s) {', '.join(f'{n} = {getattr(model, n)!r}' for n in bare)} declare "
+              "no range: give param(..., gt=/ge=/lt=/le=) or param(..., unbounded=True)")
+    wrong = capability_problems(type(model))
+    if wrong:
+        _fail(model, "capabilities", "; ".join(wrong))
     implant = implant or BUILTIN_MATERIALS["titanium"]
     g = model.build(mesh_level, implant)
+    solid = isinstance(g.mesh, Solid)
+    if solid != ("3d" in capabilities(model)):
+        _fail(model, "capabilities", f"build() gives a {type(g.mesh).__name__} ({3 if solid else 2}-D) but the "
+              f"model {'does not declare' if solid else 'declares'} the capability '3d'")
+    if solid:
+        f = np.asarray(model.loads(g, **(loads or {})), float)
+        if f.shape != (g.mesh.n_points, 3) or not np.all(np.isfinite(f)):
+            _fail(model, "loads", f"loads() must return finite (N_nodes, 3) forces, got shape {f.shape}")
+        return
     _check_global_mesh(model, g)
     _check_global_interface(model, g)
     _check_global_surfaces(model, g)
@@ -126,8 +152,6 @@ def _boundary_edges(mesh, mask):
 
 
 def _check_global_mesh(model, g):
-    from hipstab.engines.fem.quality import scaled_jacobian
-
     bone = g.mesh.region_mask("bone")
     if not bone.any():
         _fail(model, "mesh", "no elements in region 'bone'")
@@ -184,8 +208,6 @@ def _check_global_interface(model, g):
 
 
 def _check_global_surfaces(model, g):
-    from hipstab.globalmodel.protocol import SURFACE_ROLES
-
     bone = g.mesh.region_mask("bone")
     boundary = set(_boundary_edges(g.mesh, bone).ravel().tolist())
     centre = g.mesh.nodes[g.mesh.region_nodes("bone")]

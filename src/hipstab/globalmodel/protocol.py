@@ -1,6 +1,11 @@
-"""The GlobalModel protocol and the value types a global model builds.
+"""The GlobalModel protocol and the value types a global model builds, for both dimensions.
 
 Conventions: mm, N, MPa; x (or r) medial→lateral, y (or z) distal→proximal; compression < 0.
+A 2-D geometry has a quad8 :class:`~hipstab.engines.fem.mesh.Mesh` (plane or axisymmetric),
+node-to-node :class:`~hipstab.engines.contact.pairs.ContactPairs` and :class:`Surface` chains;
+a 3-D one (capability ``"3d"``) a tet10 :class:`~hipstab.engines.fem.solid3d.Solid`,
+:class:`~hipstab.engines.contact.cone.ConePairs` and
+:class:`~hipstab.globalmodel.surface3d.Surface3D` facet sets. ``dim`` below is 2 or 3.
 Regions: ``bone`` (remodels), ``stem`` (implant), ``plate`` (side plates: bone material, own
 geometry, DOFs shared with the bone, never connected to the stem).
 """
@@ -8,7 +13,7 @@ geometry, DOFs shared with the bone, never connected to the stem).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Union, runtime_checkable
 
 import attrs
 import numpy as np
@@ -16,6 +21,14 @@ import numpy as np
 from hipstab.engines.contact.pairs import ContactPairs
 from hipstab.config.materials import Material
 from hipstab.engines.fem.mesh import Mesh
+from hipstab.engines.fem.solid3d import Solid
+
+if TYPE_CHECKING:   # both import this module's value types (a cycle at run time)
+    from hipstab.engines.contact.cone import ConePairs
+    from hipstab.globalmodel.surface3d import Surface3D
+
+AnyMesh = Union[Mesh, Solid]
+"""A global model's mesh: the 2-D quad8 Mesh or the 3-D tet10 Solid."""
 
 MESH_LEVELS = ("coarse", "default", "fine")
 
@@ -48,8 +61,9 @@ def _arr(dtype):
 class Interface:
     """Bone–stem interface: node pairs plus where each pair sits."""
 
-    pairs: ContactPairs
-    side: np.ndarray = attrs.field(converter=_arr(str), metadata={"doc": "'medial' | 'lateral' per pair"})
+    pairs: ContactPairs | ConePairs = attrs.field(metadata={"doc": "2-D ContactPairs, 3-D ConePairs"})
+    side: np.ndarray = attrs.field(converter=_arr(str), metadata={
+        "doc": "'medial' | 'lateral' per pair (3-D: also 'anterior' | 'posterior')"})
     s: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "1", "doc": "arc-length fraction from the proximal end"})
 
     def __len__(self) -> int:
@@ -89,15 +103,16 @@ class Surface:
 
 @attrs.frozen(eq=False)
 class GlobalGeometry:
-    """Everything a two-state analysis needs about one global model geometry."""
+    """Everything a two-state analysis needs about one global model geometry (2-D or 3-D)."""
 
-    mesh: Mesh
+    mesh: AnyMesh = attrs.field(metadata={"doc": "2-D quad8 Mesh or 3-D tet10 Solid"})
     axisymmetric: bool
     materials: Mapping[str, Material] = attrs.field(metadata={"doc": "region name → material"})
     interface: Interface
-    surfaces: Mapping[str, Surface] = attrs.field(metadata={"doc": "free remodeling surfaces by name "
+    surfaces: Mapping[str, Surface | Surface3D] = attrs.field(metadata={"doc": "free remodeling surfaces by name "
                                                                 "(a 3-D mesh: Surface3D facet sets)"})
-    fixed_dofs: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "DOFs with u = 0"})
+    fixed_dofs: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={
+        "doc": "DOFs with u = 0 (node × dim + component)"})
     load_sets: Mapping[str, np.ndarray] = attrs.field(factory=dict, metadata={"doc": "named ordered node sets (loads, supports)"})
     info: Mapping[str, Any] = attrs.field(factory=dict, metadata={"doc": "dimensions, element counts"})
 
@@ -120,7 +135,12 @@ class GlobalGeometry:
 class GlobalModel(Protocol):
     """A global (cm-scale) FEM model of bone, stem and interface.
 
-    Instances are frozen attrs classes whose fields are the geometry parameters (mm).
+    Instances are frozen attrs classes whose fields are the geometry parameters (mm), each
+    declared with :func:`hipstab.config.params.param` and its range. Optional abilities are
+    declared in the class attribute ``capabilities``, a frozenset of names of
+    :data:`hipstab.contract.GLOBAL_CAPABILITIES` (``"remesh"``, ``"remesh_surface_size"``,
+    ``"slide_ends"``, ``"3d"``; none declared: an empty set), which the registry checks against
+    the members when the plugin registers; core asks for the declaration, never the members.
     """
 
     name: ClassVar[str]
@@ -136,26 +156,26 @@ class GlobalModel(Protocol):
         ...
 
     def loads(self, geometry: GlobalGeometry, **load_kwargs: float) -> np.ndarray:
-        """Nodal forces (N_nodes, 2) in N of the peak-state external load."""
+        """Nodal forces (N_nodes, dim) in N of the peak-state external load."""
         ...
 
     def moved(self, geometry: GlobalGeometry,
               surface_node_displacements: Mapping[str, np.ndarray]) -> GlobalGeometry:
-        """Geometry with surface nodes moved by (k, 2) mm arrays per surface name ((k, 3) for a
-        3-D geometry, rows in the order of the ``Surface3D``'s points).
+        """Geometry with surface nodes moved by (k, dim) mm arrays per surface name (3-D: rows
+        in the order of the ``Surface3D``'s points).
 
-        Optional keyword ``node_displacements`` (node → (2,) mm): interface bone nodes moved
-        as well (needed for ``[remodeling] interface_ends = "slide"``, which a model whose
-        ``moved`` lacks it is refused)."""
+        Optional keyword ``node_displacements`` (node → (dim,) mm): interface bone nodes moved
+        as well; a model whose ``moved`` takes it declares the capability ``"slide_ends"``
+        (``[remodeling] interface_ends = "slide"`` needs it)."""
         ...
 
     def metadata(self) -> dict[str, Any]:
         """Derived dimensions and other plain-JSON facts about the model."""
         ...
 
-    # Optional (not part of the runtime check): ``remeshed(geometry, size_mm, refine=False)
-    # -> GlobalGeometry``, the geometry with its bone meshed anew from its current outline
-    # (raising ``hipstab.globalmodel.bone_remesh.RemeshError`` when it cannot be); a model
-    # that has it can run with ``[run] remesh`` (docs/remeshing.md), and one whose
-    # ``remeshed`` also takes ``surface_size_mm`` (mm, the size on its remodeling surfaces
-    # at the bone top) with ``[run] remesh_surface_size_mm``.
+    # Optional, with its capability (not part of the runtime check): ``remeshed(geometry,
+    # size_mm, refine=False) -> GlobalGeometry`` ("remesh"), the geometry with its bone meshed
+    # anew from its current outline (raising ``hipstab.globalmodel.bone_remesh.RemeshError``
+    # when it cannot be), for ``[run] remesh`` (docs/remeshing.md); its keyword
+    # ``surface_size_mm`` (mm, the size on the remodeling surfaces at the bone top;
+    # "remesh_surface_size") for ``[run] remesh_surface_size_mm``.

@@ -49,20 +49,28 @@ def _fail(model, check, what):
 def check_local_model(model, n_h: int = 7, solve_once: bool = True, corners: bool = True) -> None:
     """Raise AssertionError naming the first part of the local-model contract ``model`` breaks.
 
-    Checks: ``protocol`` members; ``range`` 0 < h_min < h_max = initial ingrowths;
-    ``plans`` contiguous over [h_min, h_max], fine = 2 × default, naming every non-front
-    segment; per wall condition and ``n_h`` ingrowths: ``front-ends`` (A on x = 0, B on the
-    wall at depth h), ``outline`` (roles, Free front named "AB" first, σx/σy as normal
-    stresses on side/top, a closed counter-clockwise chain), ``front-nodes`` (the BEM
-    nodes of the front are the front points given, one element per plan count),
-    ``inside`` (the front lies inside the cell: no self-intersecting outline, and
-    ``clip_to_cell`` leaves it where it is); ``s-max`` (non-negative, non-decreasing in P
-    and h, ValueError exactly for f ≥ ``max_coulomb_f``); with ``solve_once`` a solve at
-    each ingrowth in ``balance`` (resultant force of the boundary tractions below
-    :data:`BALANCE_TOL` of the load); with
-    ``corners`` all of the geometric checks again at every corner of the declared parameter
-    ranges (``corners``; parameters declared with both bounds by
-    :func:`hipstab.config.params.param`; the solve is not repeated there).
+    Every message names the member, what it returned (type and shape) and what was expected.
+    Checks: ``protocol`` (required members; h_min, h_max numbers, initial_ingrowths two,
+    mesh_plans a non-empty tuple of MeshPlan, wall_point (2,) when defined); ``params``
+    (every numeric parameter declares a range or ``unbounded=True``); ``range`` 0 < h_min <
+    h_max = initial ingrowths; ``plans`` contiguous over [h_min, h_max], fine = 2 × default,
+    naming every non-front segment; per wall condition (roller, fixed) and ``n_h`` ingrowths:
+    ``front-ends`` (initial_front (n, 2), slide_to_wall (2,), depth_at_wall a number; A on
+    x = 0, B on the wall at depth h), ``outline`` (a tuple of CellSegment; a closed chain —
+    else the first gap, named by its segments — and counter-clockwise — else its signed
+    area; roles, Free front named "AB" first, σx/σy as normal stresses on side/top),
+    ``front-nodes`` (the BEM nodes of the front are the front points given, one element per
+    plan count, also for a curved front), ``inside`` (no self-intersecting outline, and
+    ``clip_to_cell`` leaves the front where it is); ``s-max`` (shape (4,) for four pressures,
+    a number for scalars, (n,) for n ingrowths; non-negative, non-decreasing in P and h,
+    ValueError exactly for f ≥ ``max_coulomb_f``); with ``solve_once`` a solve at each
+    ingrowth in ``balance`` (resultant force of the boundary tractions below
+    :data:`BALANCE_TOL` of the load); with ``corners``, ``corners``: the range, plans, cell
+    (3 ingrowths) and s-max checks again at every combination of the lowest and highest value
+    of the parameters declared with **both** bounds (at most 6, in name order; an open bound
+    is approached to 1e-6 of the span; one-sided ranges and unbounded parameters keep their
+    defaults; a combination the model's validators refuse is skipped, and the check fails if
+    none can be built; the solve is not repeated there).
     """
     _check_protocol(model)
     _check_params(model)

@@ -328,8 +328,8 @@ def test_global_loads_not_linear():
 def test_global_motion_drags_the_interface():
     @attrs.frozen
     class Drag(_Axisym):
-        def moved(self, geometry, surface_node_displacements):
-            g2 = AxisymModel.moved(self, geometry, surface_node_displacements)
+        def moved(self, geometry, surface_node_displacements, node_displacements=None):
+            g2 = AxisymModel.moved(self, geometry, surface_node_displacements, node_displacements)
             nodes = g2.mesh.nodes.copy()
             nodes[geometry.interface.pairs.bone[3]] += 0.01
             return attrs.evolve(g2, mesh=g2.mesh.with_nodes(nodes))
@@ -376,3 +376,40 @@ def test_fixed_is_a_wall_condition():
     assert isinstance(wall_condition("fixed"), Fixed) and isinstance(wall_condition("free"), Free)
     with pytest.raises(ValueError, match="roller, fixed, free"):
         wall_condition("glued")
+
+
+# --- declared parameters and capabilities (issue 34) -----------------------------------------
+
+
+def test_global_parameter_without_a_range():
+    @attrs.frozen
+    class Unranged(AxisymModel):
+        bone_length: float = attrs.field(default=80.0, metadata={"unit": "mm", "doc": "bone length"})
+
+    with pytest.raises(AssertionError) as err:
+        check_global_model(Unranged())
+    assert str(err.value) == ("global_axisym: [params] parameter(s) bone_length = 80.0 declare no range: give "
+                              "param(..., gt=/ge=/lt=/le=) or param(..., unbounded=True)")
+
+
+def test_global_capabilities_disagree_with_the_members():
+    @attrs.frozen
+    class Undeclared(AxisymModel):
+        capabilities = frozenset({"remesh", "remesh_surface_size"})
+
+    with pytest.raises(AssertionError) as err:
+        check_global_model(Undeclared())
+    assert str(err.value) == ("global_axisym: [capabilities] has moved(..., node_displacements=None) but "
+                              "does not declare the capability 'slide_ends' (capabilities = "
+                              "frozenset({'slide_ends', ...}))")
+
+
+def test_global_3d_declared_for_a_2d_geometry():
+    @attrs.frozen
+    class Claims3D(AxisymModel):
+        capabilities = AxisymModel.capabilities | {"3d"}
+
+    with pytest.raises(AssertionError) as err:
+        check_global_model(Claims3D())
+    assert str(err.value) == ("global_axisym: [capabilities] build() gives a Mesh (2-D) but the model declares "
+                              "the capability '3d'")

@@ -16,7 +16,7 @@ def test_registered_through_the_entry_point():
 
 
 def test_conformance():
-    check_local_model(TrapezoidModel())      # incl. every corner of the declared ranges
+    check_local_model(TrapezoidModel())      # incl. the corners of the declared ranges
 
 
 @settings(max_examples=10, deadline=None)
