@@ -97,6 +97,27 @@ def create_plugin_manager(
     return pm
 
 
+def _results(hook, problems: dict[str, str] | None) -> list:
+    """The results of the collecting ``hook`` (no arguments). If it raises (a plugin's model
+    module that fails to import, say), each implementation is called alone: one that raises
+    raises :class:`PluginAPIError` naming its plugin, or with a ``problems`` dict is left out
+    and recorded there under the plugin's name."""
+    try:
+        return hook()
+    except Exception:  # noqa: BLE001 - find the plugin whose implementation fails
+        pass
+    out = []
+    for impl in reversed(hook.get_hookimpls()):   # pluggy's order: the last registered first
+        try:
+            out.append(impl.function())
+        except Exception as exc:  # noqa: BLE001 - any failure of a plugin is the plugin's
+            reason = f"{hook.name} failed: {_one_line(exc)}"
+            if problems is None:
+                raise PluginAPIError(f"plugin {impl.plugin_name!r}: {reason}") from exc
+            problems[impl.plugin_name] = reason
+    return out
+
+
 def _collect(results: list, what: str, problems: dict[str, str] | None) -> dict[str, Any]:
     """Name → class of the model classes in ``results``; a class that breaks the checks of
     :func:`hipstab.contract.model_problems` raises :class:`PluginAPIError`, or with a
@@ -136,12 +157,12 @@ class Registry:
         """The lookups of ``pm``'s plugins. A model class that breaks the registration checks
         (:func:`hipstab.contract.model_problems`) raises :class:`PluginAPIError`; with a
         ``problems`` dict it is left out and reported there (model name → one line)."""
-        stimuli: dict[str, Any] = {}
-        for d in pm.hook.hipstab_stimulus_functions():
-            stimuli.update(d or {})
         found = None if problems is None else dict(problems)
-        local_models = _collect(pm.hook.hipstab_local_models(), "local model", found)
-        global_models = _collect(pm.hook.hipstab_global_models(), "global model", found)
+        stimuli: dict[str, Any] = {}
+        for d in _results(pm.hook.hipstab_stimulus_functions, found):
+            stimuli.update(d or {})
+        local_models = _collect(_results(pm.hook.hipstab_local_models, found), "local model", found)
+        global_models = _collect(_results(pm.hook.hipstab_global_models, found), "global model", found)
         return cls(pm=pm, local_models=local_models, global_models=global_models, stimuli=stimuli,
                    problems=found or {})
 
@@ -197,7 +218,7 @@ def model_parameters(cls: type) -> list[dict[str, Any]]:
                 "default": default,
                 "unit": f.metadata.get("unit", ""),
                 "doc": f.metadata.get("doc", ""),
-                "range": _range_text(f.metadata.get("bounds")),
+                "range": "(-inf, inf)" if f.metadata.get("unbounded") else _range_text(f.metadata.get("bounds")),
             }
         )
     return rows

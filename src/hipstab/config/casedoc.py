@@ -22,7 +22,7 @@ from hipstab.config import case as C
 from hipstab.config.materials import Material
 from hipstab.config.units import TIME
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 EXAMPLE = ROOT / "cases" / "examples" / "mixed_coating.toml"
 
 TABLES = (("(top level)", C.Case, ("title",)), ("[global]", C.GlobalSection, None),

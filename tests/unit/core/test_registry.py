@@ -146,3 +146,19 @@ def test_global_capabilities_are_checked_against_the_members(monkeypatch):
         "(capabilities = frozenset({'remesh_surface_size', ...}))")
     assert reg.problems["misspelt"] == ("global model 'misspelt': unknown capability 'remsh' (known: remesh, "
                                         "remesh_surface_size, slide_ends, 3d)")
+
+
+def test_a_model_module_that_fails_to_import_is_left_out(monkeypatch):
+    """A collecting hook that raises (its model module fails to import) costs only its plugin."""
+    def broken():
+        raise ImportError("No module named 'scipy.spatial.qhull_typo'")
+
+    name = _fake_plugin(monkeypatch, "fake_broken_model", hipstab_local_models=broken)
+    pm = create_plugin_manager(builtins=BUILTIN_PLUGINS + (name,), entry_points=False)
+    with pytest.raises(PluginAPIError, match=r"plugin 'fake_broken_model': hipstab_local_models failed: "
+                                             r"ImportError: No module named"):
+        Registry.from_plugin_manager(pm)
+    reg = Registry.from_plugin_manager(pm, {})
+    assert reg.problems == {name: "hipstab_local_models failed: ImportError: No module named "
+                                  "'scipy.spatial.qhull_typo'"}
+    assert {"screw", "bead", "slot"} <= set(reg.local_models)
