@@ -32,7 +32,9 @@ def hipstab_local_models():
     Each class satisfies :class:`hipstab.protocols.LocalInterfaceModel` (the front as one
     Free "AB" segment per element; optional members in ``OPTIONAL_LOCAL_MEMBERS``): it has
     ``name`` and ``version`` class attributes and its parameters are attrs fields with
-    defaults and declared ranges; ``hipstab.testing.check_local_model`` checks it.
+    defaults and declared ranges (``hipstab.plugin.param``). Registration checks the members
+    and ranges (:func:`hipstab.contract.model_problems`); ``hipstab.testing.check_local_model``
+    checks the rest.
     """
 
 
@@ -41,7 +43,9 @@ def hipstab_global_models():
     """Return a list of global model classes (all results collected).
 
     Each class satisfies :class:`hipstab.globalmodel.protocol.GlobalModel`; its surfaces
-    carry roles (``SURFACE_ROLES``); ``hipstab.testing.check_global_model`` checks it.
+    carry roles (``SURFACE_ROLES``); its optional abilities are declared in ``capabilities``
+    (:data:`hipstab.contract.GLOBAL_CAPABILITIES`), which registration checks against its
+    members; ``hipstab.testing.check_global_model`` checks it.
     """
 
 

@@ -6,12 +6,20 @@ import pytest
 from hipstab.globalmodel import two_state_analysis
 from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_sideplate.model import SideplateModel
+from hipstab.testing import check_global_model
 
 
 @pytest.mark.parametrize("variant, expect", [("A", (11.78, 14.18, 4.202)), ("B", (11.78, 14.73, 9.204))])
 def test_table5_dimensions(variant, expect):
     d = SideplateModel(variant=variant).dimensions()
     assert (round(d["w_i"], 2), round(d["w_b"], 2), round(d["w_p"], 3)) == expect
+
+
+@pytest.mark.parametrize("variant", ["A", "B"])
+def test_passes_the_kit(variant):
+    """Declared ranges, capabilities (remesh, remesh_surface_size, slide_ends), mesh, interface,
+    surfaces, loads and motion."""
+    check_global_model(SideplateModel(variant=variant))
 
 
 def test_mesh_counts_and_sharing():

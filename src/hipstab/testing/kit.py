@@ -164,10 +164,13 @@ def _check_plans(model):
         for p, q in zip(plans, plans[1:]):
             if not np.isclose(p.h_hi, q.h_lo):
                 _fail(model, "plans", f"mesh plans not contiguous at {p.h_hi} / {q.h_lo}")
-        if any(MAIN not in dict(p.counts) for p in plans):
-            _fail(model, "plans", "every mesh plan needs an element count for the front 'AB'")
+        for p in plans:
+            if MAIN not in dict(p.counts):
+                _fail(model, "plans", f"every mesh plan needs an element count for the front 'AB'; the "
+                      f"plan for [{p.h_lo:.4g}, {p.h_hi:.4g}] counts {', '.join(dict(p.counts))}")
     if len(default) != len(fine) or any(q.counts != p.refined(2).counts for p, q in zip(default, fine)):
-        _fail(model, "plans", "the fine plan is not the default plan refined twice")
+        _fail(model, "plans", f"the fine plan is not the default plan refined twice: default "
+              f"{[dict(p.counts) for p in default]}, fine {[dict(q.counts) for q in fine]}")
 
 
 def _outline(model, front, wall, sx, sy, extras):
@@ -213,7 +216,8 @@ def _check_cell(model, h, wall):
         _fail(model, "outline", str(exc))
     loads = {c.role: c.bc for c in cell if c.role in ("side", "top")}
     if loads.get("side") != NormalStress(SIGMA_X) or loads.get("top") != NormalStress(SIGMA_Y):
-        _fail(model, "outline", "σx must load the side and σy the top as NormalStress")
+        _fail(model, "outline", f"σx must load the side and σy the top as NormalStress({SIGMA_X}) and "
+              f"NormalStress({SIGMA_Y}); found side {loads.get('side')!r}, top {loads.get('top')!r}")
     try:
         mesh = build_mesh(cell, plan)
     except ValueError as exc:
