@@ -6,16 +6,17 @@ Everything a case names is checked here, before any output is written; problems 
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
-import inspect
-
 import attrs
+import cattrs
 
-from hipstab.config.case import SMOOTH, Case, Loads
+from hipstab.config.case import SMOOTH, Case, Loads, _first_error, converter
 from hipstab.contract import capabilities
 from hipstab.support.errors import InputError, UnknownPluginError
 from hipstab.config.materials import BUILTIN_MATERIALS, Material
+from hipstab.local import supported_walls
 from hipstab.registry import Registry, get_registry
 from hipstab.science.remodeling import RemodelingLaw
 
@@ -95,9 +96,6 @@ def structure_params(cls, params: dict, file: str | None = "<case>", field: str 
     ...
     hipstab.support.errors.InputError: c.toml: interface.segments[0].params.depth_mm: expected float, got str '1'
     """
-    from hipstab.config.case import _first_error, converter
-    import cattrs
-
     known = {f.name for f in attrs.fields(cls) if f.init}
     unknown = sorted(set(params) - known)
     if unknown:
@@ -223,8 +221,6 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
                 raise InputError(exc.reason + " or 'smooth'", file=file, field=f"{field}.model") from None
             model = local_model_for(cls, case, file, field, spec.params)
             _check_ingrowth(model, spec, file, field)
-            from hipstab.local import supported_walls
-
             if spec.wall not in supported_walls(model):
                 raise InputError(f"{spec.model} takes wall {' | '.join(supported_walls(model))}, got "
                                  f"{spec.wall!r}", file=file, field=f"{field}.wall")

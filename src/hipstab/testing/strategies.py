@@ -18,7 +18,9 @@ from typing import Any
 from hypothesis import assume
 from hypothesis import strategies as st
 
+from hipstab.config.case import structure
 from hipstab.protocols import local_member
+from hipstab.registry import get_registry
 from hipstab.testing.kit import declared_corners
 
 __all__ = ["loads", "ingrowth_states", "cells", "cases", "st"]
@@ -63,9 +65,6 @@ def cases(draw, local_models: tuple[str, ...] = ("screw", "bead"), global_model:
     ``max_segments`` segments (side "both"), each a model of ``local_models`` or "smooth",
     with ``params`` drawn from the model's ranges, an initial ingrowth in its range and a
     Coulomb f its S_max accepts; every drawn case passes ``hipstab.config.resolve.resolve``."""
-    from hipstab.config.case import structure
-    from hipstab.registry import get_registry
-
     reg = get_registry()
     n = draw(st.integers(1, max_segments))
     cuts = sorted(draw(st.lists(st.integers(1, 99), min_size=n - 1, max_size=n - 1, unique=True)))
