@@ -4,6 +4,7 @@ naming the member, what it returned and what was expected."""
 
 from __future__ import annotations
 
+import doctest
 import sys
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from hipstab.testing import check_local_model
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
+import hipstab_groove.model as groove_module  # noqa: E402
 from hipstab_groove.model import GrooveModel  # noqa: E402
 
 QUICK = dict(n_h=2, solve_once=False, corners=False)
@@ -33,6 +35,7 @@ def _kit_says(model, **options) -> str:
 
 def test_the_groove_passes_the_kit():
     check_local_model(GrooveModel(), n_h=3, corners=False)
+    assert doctest.testmod(groove_module).failed == 0
 
 
 @pytest.fixture
@@ -123,6 +126,16 @@ def test_4_s_max_returning_a_float_is_reported():
     message = _kit_says(FloatSMax())
     assert message.startswith("groove: [s-max] s_max(h=0.008, pressure of shape (4,), f=0.3) returned a float (")
     assert message.endswith("), expected shape (4,)")
+
+
+def test_4_a_member_returning_nothing_is_named():
+    @attrs.frozen
+    class NoDepth(GrooveModel):
+        def depth_at_wall(self, point):
+            -float(point[1])                         # the return forgotten
+
+    assert _kit_says(NoDepth()) == ("groove: [front-ends] depth_at_wall(B) returned None, expected a number "
+                                    "(shape ())")
 
 
 # 5. a closed chain of the wrong orientation was reported as "not a closed chain"

@@ -107,6 +107,8 @@ def _check_params(model):
 
 def _described(value) -> str:
     """What a member returned, for a message: type and shape."""
+    if value is None:
+        return "None"
     if isinstance(value, np.ndarray):
         return f"an array of shape {value.shape} ({value.dtype})"
     if isinstance(value, (bool, int, float, np.number)):
@@ -121,7 +123,7 @@ def _shaped(model, check, call, value, shape) -> np.ndarray:
     """``value`` as a float array of ``shape``, or a failure naming ``call``, what it returned
     and the expected shape; ``shape`` () means a number."""
     try:
-        a = np.asarray(value, dtype=float)
+        a = None if value is None else np.asarray(value, dtype=float)   # None would become nan
     except (TypeError, ValueError):
         a = None
     if a is None or a.shape != tuple(shape):
