@@ -16,8 +16,9 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded, interface_from_sides,
-                            make_surface, mesh_plan, move_surfaces, param, remesh_bone, side_pairs, traction_load)
+from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded,
+                            interface_from_sides, make_surface, mesh_plan, move_surfaces, param, remesh_bone,
+                            side_pairs, traction_load)
 
 
 #: elements per level: bone radial, bone below stem, interface, stem radial, stem above bone

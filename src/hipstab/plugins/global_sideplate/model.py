@@ -27,8 +27,9 @@ from typing import Any, ClassVar
 import attrs
 import numpy as np
 
-from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded, interface_from_sides,
-                            make_surface, mesh_plan, move_surfaces, param, remesh_bone, side_pairs)
+from hipstab.plugin import (BONE, Chain, GlobalGeometry, Material, MeshBuilder, edge_chain, graded,
+                            interface_from_sides, make_surface, mesh_plan, move_surfaces, param, remesh_bone,
+                            side_pairs)
 
 from .dimensions import sideplate_dimensions
 
