@@ -22,6 +22,7 @@ import attrs
 import pluggy
 
 from hipstab import hookspecs
+from hipstab.contract import model_problems
 from hipstab.support.errors import PluginAPIError, UnknownPluginError
 
 BUILTIN_PLUGINS: tuple[str, ...] = (
@@ -96,7 +97,31 @@ def create_plugin_manager(
     return pm
 
 
-def _collect(results: list, what: str) -> dict[str, Any]:
+def _results(hook, problems: dict[str, str] | None) -> list:
+    """The results of the collecting ``hook`` (no arguments). If it raises (a plugin's model
+    module that fails to import, say), each implementation is called alone: one that raises
+    raises :class:`PluginAPIError` naming its plugin, or with a ``problems`` dict is left out
+    and recorded there under the plugin's name."""
+    try:
+        return hook()
+    except Exception:  # noqa: BLE001 - find the plugin whose implementation fails
+        pass
+    out = []
+    for impl in reversed(hook.get_hookimpls()):   # pluggy's order: the last registered first
+        try:
+            out.append(impl.function())
+        except Exception as exc:  # noqa: BLE001 - any failure of a plugin is the plugin's
+            reason = f"{hook.name} failed: {_one_line(exc)}"
+            if problems is None:
+                raise PluginAPIError(f"plugin {impl.plugin_name!r}: {reason}") from exc
+            problems[impl.plugin_name] = reason
+    return out
+
+
+def _collect(results: list, what: str, problems: dict[str, str] | None) -> dict[str, Any]:
+    """Name → class of the model classes in ``results``; a class that breaks the checks of
+    :func:`hipstab.contract.model_problems` raises :class:`PluginAPIError`, or with a
+    ``problems`` dict is left out and recorded there under its name."""
     found: dict[str, Any] = {}
     for result in results:
         for cls in result or ():
@@ -105,6 +130,13 @@ def _collect(results: list, what: str) -> dict[str, Any]:
                 raise PluginAPIError(f"{what} {cls!r} has no 'name'")
             if name in found and found[name] is not cls:
                 raise PluginAPIError(f"two plugins provide the {what} {name!r}")
+            wrong = model_problems(cls, what.split()[0])
+            if wrong:
+                reason = f"{what} {name!r}: " + "; ".join(wrong)
+                if problems is None:
+                    raise PluginAPIError(reason)
+                problems[name] = reason
+                continue
             found[name] = cls
     return found
 
@@ -122,16 +154,17 @@ class Registry:
 
     @classmethod
     def from_plugin_manager(cls, pm: pluggy.PluginManager, problems: dict[str, str] | None = None) -> Registry:
+        """The lookups of ``pm``'s plugins. A model class that breaks the registration checks
+        (:func:`hipstab.contract.model_problems`) raises :class:`PluginAPIError`; with a
+        ``problems`` dict it is left out and reported there (model name → one line)."""
+        found = None if problems is None else dict(problems)
         stimuli: dict[str, Any] = {}
-        for d in pm.hook.hipstab_stimulus_functions():
+        for d in _results(pm.hook.hipstab_stimulus_functions, found):
             stimuli.update(d or {})
-        return cls(
-            pm=pm,
-            local_models=_collect(pm.hook.hipstab_local_models(), "local model"),
-            global_models=_collect(pm.hook.hipstab_global_models(), "global model"),
-            stimuli=stimuli,
-            problems=dict(problems or {}),
-        )
+        local_models = _collect(_results(pm.hook.hipstab_local_models, found), "local model", found)
+        global_models = _collect(_results(pm.hook.hipstab_global_models, found), "global model", found)
+        return cls(pm=pm, local_models=local_models, global_models=global_models, stimuli=stimuli,
+                   problems=found or {})
 
     def local_model(self, name: str) -> type:
         """The local interface model class called ``name``."""
@@ -164,7 +197,7 @@ def get_registry() -> Registry:
     """
     problems: dict[str, str] = {}
     registry = Registry.from_plugin_manager(create_plugin_manager(problems=problems), problems)
-    for name, why in problems.items():
+    for name, why in registry.problems.items():
         print(f"hipstab: warning: plugin {name!r} not loaded: {why}", file=sys.stderr)
     return registry
 
@@ -185,7 +218,7 @@ def model_parameters(cls: type) -> list[dict[str, Any]]:
                 "default": default,
                 "unit": f.metadata.get("unit", ""),
                 "doc": f.metadata.get("doc", ""),
-                "range": _range_text(f.metadata.get("bounds")),
+                "range": "(-inf, inf)" if f.metadata.get("unbounded") else _range_text(f.metadata.get("bounds")),
             }
         )
     return rows
