@@ -16,13 +16,28 @@ def _modules() -> dict[str, Path]:
     return out
 
 
+def _is_type_checking(node) -> bool:
+    """An ``if TYPE_CHECKING:`` block."""
+    if not isinstance(node, ast.If):
+        return False
+    t = node.test
+    return (isinstance(t, ast.Name) and t.id == "TYPE_CHECKING") or (
+        isinstance(t, ast.Attribute) and t.attr == "TYPE_CHECKING")
+
+
 def import_graph(modules: dict[str, Path]) -> dict[str, set[str]]:
-    """module → the package modules it imports (relative imports resolved; ``from a import b``
-    names the submodule a.b where there is one)."""
+    """module → the package modules it imports at run time (relative imports resolved;
+    ``from a import b`` names the submodule a.b where there is one; imports under
+    ``if TYPE_CHECKING:`` left out)."""
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        typing_only = {id(n) for block in ast.walk(tree) if _is_type_checking(block)
+                       for n in ast.walk(block)}  # annotations only: no import at run time
+        for node in ast.walk(tree):
+            if id(node) in typing_only:
+                continue
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
