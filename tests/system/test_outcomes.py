@@ -96,29 +96,34 @@ def test_outcomes_at_adds_humps_and_friction_to_the_series(stiffness_runs):
         assert [run.at([t])[0] for t in (T_EQUAL, stop)] == [mid, end]
 
 
-def _half_detached_time(out):
+def _half_resorbed_time(out):
+    """The remodeling time at which half of the coated sites have resorbed to h_min (no
+    interlock left: S_max = f·P; with ``detachment = "gap"`` they would detach there)."""
     from hipstab.feedback.history import History
 
     h = History.open(out / "history.zarr")
-    frac = h.site("detached").astype(bool).mean(axis=1)
-    assert (frac >= 0.5).any(), "the interface never half detached"
+    coated = np.asarray(h.attrs["site_group"]) >= 0
+    h_min = np.asarray(h.attrs["h_min"])[coated]
+    frac = (h.site("h")[:, coated] <= h_min + 1e-6).mean(axis=1)
+    assert (frac >= 0.5).any(), "the interface never half resorbed to h_min"
     return float(h.scalar("time")[np.argmax(frac >= 0.5)])
 
 
 def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
     """Table 7 case 6 (titanium, beads): the interface resorbs to h_min under the moderate
-    mid-interface stresses and half of it has detached at t ≈ 870 — the same remodeling time
-    on the coarse (10 interface rows per side) and the fine (20 rows) mesh. Measured at
-    5 MPa: 866 (coarse) / 863 (default) / 864 (fine, before the end-zone fix); the nodal
-    end stresses, by contrast, differ by 2× between these meshes."""
+    mid-interface stresses and half of it has lost its interlock at t ≈ 870 — the same
+    remodeling time on the coarse (10 interface rows per side) and the fine (20 rows) mesh.
+    Measured at 5 MPa with the detachment rule: 866 (coarse) / 863 (default) / 864 (fine,
+    before the end-zone fix); the nodal end stresses, by contrast, differ by 2× between
+    these meshes."""
     times = {}
     for mesh in ("coarse", "fine"):
         case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200,
                        capacity_every=-1)                    # λ*: not what this test is about
         case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh, mesh_counts={}))
         run(case, tmp_path / mesh, quiet=True)
-        times[mesh] = _half_detached_time(tmp_path / mesh)
-    print("half detached at", times)
+        times[mesh] = _half_resorbed_time(tmp_path / mesh)
+    print("half resorbed to h_min at", times)
     assert 700.0 < times["coarse"] < 1000.0
     assert abs(times["fine"] / times["coarse"] - 1.0) < 0.03
 
@@ -147,3 +152,27 @@ def test_bone_top_resorption_converges_once_the_top_is_resolved(cache, tmp_path)
     for name in ("calcar_resorption_mm2", "lateral_corner_resorption_mm2"):
         assert abs(shipped[name] / finer[name] - 1.0) < 0.06, (name, shipped[name], finer[name])
     assert shipped["calcar_resorption_mm2"] > 2.0 * coarse["calcar_resorption_mm2"]
+
+
+def test_long_run_reaches_t3000_with_the_same_verdict_on_two_discretisations(cache, tmp_path):
+    """Table 7 case 1 on the coarse mesh to remodeling time 3000 (no stall of the step
+    control: tens of iterations, not a 2000-iteration cap), with the shipped movement limits
+    and with both halved: the same verdict (no failure) and the interface resorption (the
+    ingrowth lost, mm²) and the calcar resorption within 10 % (or 0.2 mm²) at t 1000 and 3000."""
+    res = {}
+    for name, scale in (("limits", 1.0), ("half", 0.5)):
+        case = _coarse("cases/table7/case1.toml", max_time=3000.0, max_iterations=600, capacity_every=-1,
+                       report_times=(1000.0, 3000.0))
+        r = case.remodeling
+        case = attrs.evolve(case, remodeling=attrs.evolve(
+            r, max_step_interface_mm=scale * r.max_step_interface_mm, max_step_free_mm=scale * r.max_step_free_mm))
+        summary = run(case, tmp_path / name, quiet=True)
+        res[name] = (summary, metrics_at(tmp_path / name, [1000.0, 3000.0]))
+        print(name, summary["status"], summary["iterations"], round(summary["time"]), res[name][1])
+    for name, (summary, rows) in res.items():
+        assert summary["status"] == "max_iterations" and summary["time"] == pytest.approx(3000.0), name
+        assert summary["iterations"] < (150 if name == "limits" else 300), name
+    for a, b in zip(res["limits"][1], res["half"][1]):
+        for key in ("interface_resorption_area_medial_mm2", "interface_resorption_area_lateral_mm2",
+                    "calcar_resorption_mm2"):
+            assert abs(a[key] - b[key]) <= max(0.1 * max(a[key], b[key]), 0.2), (key, a["time"], a[key], b[key])

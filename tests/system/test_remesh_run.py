@@ -24,6 +24,7 @@ mesh = "coarse"
 implant_material = "titanium"
 [interface]
 interference_mm = 0.01
+detachment = "{detach}"
 [[interface.segments]]
 model = "screw"
 initial_ingrowth_mm = 0.25
@@ -47,7 +48,8 @@ def _case_text(case_n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0
                ends="follow") -> str:
     counts = "[global.mesh_counts]\nband = 5\n" if surface else ""
     return CASE.format(n=case_n, remesh=remesh, every=every, jac=jac, below=below, surface=surface,
-                       counts=counts, offset=offset, ends=ends)
+                       counts=counts, offset=offset, ends=ends,
+                       detach="gap" if ends == "slide" else "none")  # ends slide where sites detached
 
 
 def make_case(n=4, remesh="true", every=2, jac=0.2, below=0.3, surface=0.0, offset="false",

@@ -291,7 +291,8 @@ class RemodelingSection:
                              "nodes stay | slide: as follow while a site of the side's end fifth is "
                              "attached; once all are detached it moves only along the interface "
                              "(the bone front slides down the stem, never past the built end), the "
-                             "end fifth's interface nodes re-spaced with it (docs/remeshing.md)",
+                             "end fifth's interface nodes re-spaced with it (docs/remeshing.md; needs "
+                             "[interface] detachment = \"gap\")",
                              _one_of(INTERFACE_ENDS))
     stimulus_length_mm: float = _f(0.0, "mm", "free surfaces sense their stimulus averaged over "
                                    "this length of surface on either side of each node (a hat "

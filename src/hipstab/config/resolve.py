@@ -188,6 +188,10 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
         raise InputError(exc.reason, file=file, field="global.model") from None
     gmodel = global_model_for(gcls, case, file)
     caps = capabilities(gcls)
+    if (case.remodeling.interface_ends == "slide" and case.interface.detachment != "gap"
+            and "3d" not in caps):  # (a 3-D model refuses sliding ends as 2-D only)
+        raise InputError('interface_ends = "slide" slides the ends of detached zones: it needs '
+                         '[interface] detachment = "gap"', file=file, field="remodeling.interface_ends")
     if case.run.remesh and "remesh" not in caps:
         raise InputError(f"global model {g.model!r} cannot remesh its bone (it does not declare the "
                          "capability 'remesh')", file=file, field="run.remesh")

@@ -19,7 +19,7 @@ def _v(calcar=1.0, corner=1.0, med=0.0, lat=0.0, hm=0.0, hl=0.0, f=1.0, detached
 def test_similar_is_relative_above_the_floor_and_absolute_below():
     assert rl.similar(1.0, 0.8, "calcar") and not rl.similar(1.0, 0.7, "calcar")
     assert rl.similar(0.05, 0.0, "calcar")            # below the 0.1 mm² floor
-    assert rl.similar(1.5, 0.0, "iface_med") and not rl.similar(25.0, 0.0, "iface_med")
+    assert rl.similar(0.15, 0.0, "iface_med") and not rl.similar(25.0, 0.0, "iface_med")  # 0.2 mm² floor
 
 
 @pytest.mark.parametrize("kind, a, b, holds", [
