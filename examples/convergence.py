@@ -8,8 +8,8 @@
 Every (case, mesh, step) combination, plus the case at ``--halved MESH:STEP`` with both
 movement limits halved, runs into ``OUT/<case>/<mesh>-<step>MPa[-half]`` (a finished run
 is read back, not recomputed). The table gives, per run: stop reason and iteration, the
-remodeling time of the stop, calcar and lateral-corner resorption, interface resorbed
-(medial / lateral), the load capacity λ* (first → last iteration), and the same
+remodeling time of the stop, calcar and lateral-corner resorption, interface resorption
+(the ingrowth lost, medial / lateral, mm²), the load capacity λ* (first → last iteration), and the same
 resorption metrics at the case's *common time* — the earliest stop time over its runs —
 so rows compare at equal remodeling time. ``--doc`` writes the tables as Markdown into a
 marked section of that file (``--label`` names the section, e.g. before / after a fix).
@@ -100,31 +100,42 @@ def start_capacity(path: str, mesh: str, out: str) -> dict:
 
 def _row(label: str, s: dict, at: dict, d: Path) -> str:
     m = s["metrics"]
-    irl = m.get("interface_resorbed_length_mm", {})
+    irl = m.get("interface_resorption_area_mm2", {})
     lam = m.get("load_capacity_factor", {})
     if lam.get("initial") is None and (d / "capacity.json").exists():  # convergence_checks capacity
         lam = json.loads((d / "capacity.json").read_text())
     f = lambda v: "–" if v is None else f"{v:.2f}"  # noqa: E731
     eq = (f"{at.get('calcar_resorption_mm2', float('nan')):.2f} | "
           f"{at.get('lateral_corner_resorption_mm2', float('nan')):.2f} | "
-          f"{at.get('interface_resorbed_medial_mm', float('nan')):.0f} / "
-          f"{at.get('interface_resorbed_lateral_mm', float('nan')):.0f}") if at.get("reached") else "– | – | –"
+          f"{at.get('interface_resorption_area_medial_mm2', float('nan')):.2f} / "
+          f"{at.get('interface_resorption_area_lateral_mm2', float('nan')):.2f}") if at.get("reached") else "– | – | –"
     return (f"| {label} | {s['status']} @ {s['iterations']} | {s['time']:.0f} | "
             f"{m.get('calcar_resorption_mm2', 0):.2f} | {m.get('lateral_corner_resorption_mm2', 0):.2f} | "
-            f"{irl.get('medial', 0):.0f} / {irl.get('lateral', 0):.0f} | {f(lam.get('initial'))} → "
+            f"{irl.get('medial', 0):.2f} / {irl.get('lateral', 0):.2f} | {f(lam.get('initial'))} → "
             f"{f(lam.get('last'))} | {eq} | {s.get('clamped_lookups', 0)} | {s.get('wall_s', 0):.0f} |")
 
 
 def _at_times(runs, times) -> list[str]:
-    """Calcar / lateral-corner resorption (mm²) of every run at each of ``times``."""
+    """Calcar / lateral-corner resorption and interface resorption (the ingrowth lost,
+    medial + lateral; mm²) of every run at each of ``times``, and λ* where a run computed it
+    at or before that time (its last value then)."""
     from hipstab.feedback.outputs.summary import metrics_at
 
     head = " | ".join(f"t {t:g}" for t in times)
-    lines = ["", f"Calcar / lateral corner mm² at equal remodeling time (– : the run stopped before):", "",
-             f"| mesh / step | {head} |", "|---|" + "---|" * len(times)]
-    for label, d, _ in runs:
-        cells = [f"{a['calcar_resorption_mm2']:.3f} / {a['lateral_corner_resorption_mm2']:.3f}"
-                 if a.get("reached") else "–" for a in metrics_at(d, times)]
+    lines = ["", "Calcar / lateral corner / interface resorption mm² (λ*) at equal remodeling time "
+             "(– : the run stopped before):", "", f"| mesh / step | {head} |", "|---|" + "---|" * len(times)]
+    for label, d, s in runs:
+        lam = s["metrics"].get("load_capacity_factor", {}).get("by_iteration", {})
+        cells = []
+        for t, a in zip(times, metrics_at(d, times)):
+            if not a.get("reached"):
+                cells.append("–")
+                continue
+            itf = a.get("interface_resorption_area_medial_mm2", float("nan")) + a.get(
+                "interface_resorption_area_lateral_mm2", float("nan"))
+            known = [v["factor"] for v in lam.values() if v["time"] <= t]
+            cells.append(f"{a['calcar_resorption_mm2']:.3f} / {a['lateral_corner_resorption_mm2']:.3f} / "
+                         f"{itf:.2f}" + (f" ({known[-1]:.1f})" if known else ""))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return lines
 
@@ -146,8 +157,8 @@ def table(out: Path, plan: list[tuple[str, str, float, bool]], times=()) -> str:
                 for m in dict.fromkeys(p[1] for p in plan) if (out / key / m / "capacity_start.json").exists()}
         lines += [f"### {key}: {CASES[key]} (common time {t_common:.0f})", "",
                   "| mesh / step | stop @ iteration | t stop | calcar mm² | lateral corner mm² | "
-                  "interface resorbed mm (med / lat) | λ* first → last | calcar mm² @ common t | "
-                  "corner mm² @ common t | resorbed mm @ common t | clamped lookups | run s |",
+                  "interface resorption mm² (med / lat) | λ* first → last | calcar mm² @ common t | "
+                  "corner mm² @ common t | interface resorption mm² @ common t | clamped lookups | run s |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for label, d, s in runs:
             lines.append(_row(label, s, metrics_at(d, [t_common])[0], d))
@@ -171,7 +182,7 @@ def main() -> None:
     ap.add_argument("--halved", default="default:1", help="MESH:STEP[,MESH:STEP] runs with halved limits ('' = none)")
     ap.add_argument("--max-iterations", type=int, default=300)
     ap.add_argument("--max-time", type=float, default=None)
-    ap.add_argument("--set", action="append", default=[], help="dotted case key=number, e.g. "
+    ap.add_argument("--set", action="append", default=[], help="dotted case key=value (a number, true, false or a word), e.g. "
                     "interface.end_zone_mm=5 (applied to every run)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--doc", type=Path, default=None, help="Markdown file to write the tables "
@@ -184,7 +195,7 @@ def main() -> None:
     ap.add_argument("--capacity", action="store_true", help="also λ* of each case's first "
                     "configuration per mesh (after the runs; Model A cases take minutes)")
     args = ap.parse_args()
-    sets = tuple((k, float(v)) for k, v in (s.split("=", 1) for s in args.set))
+    sets = tuple((k, _value(v)) for k, v in (s.split("=", 1) for s in args.set))
     plan = [(c, m, float(st), False) for c in args.cases.split(",")
             for m in args.meshes.split(",") for st in args.steps.split(",")]
     for item in filter(None, args.halved.split(",")):
@@ -211,6 +222,16 @@ def main() -> None:
     print(text)
     if args.doc:
         write_doc(args.doc, text, args.label)
+
+
+def _value(text: str):
+    """A ``--set`` value: true / false, a number, or a string."""
+    if text in ("true", "false"):
+        return text == "true"
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def write_doc(doc: Path, text: str, label: str) -> None:
