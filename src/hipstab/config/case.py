@@ -243,7 +243,7 @@ class InterfaceSection:
                          "with S_max = f·P (the dissertation) | gap: a site resorbing at h_min "
                          "detaches, opens a gap and carries nothing (an extension beyond the "
                          "dissertation; docs/feedback.md)", _one_of(DETACHMENT_RULES))
-    interlock_band_mm: float = _f(0.01, "mm", "S_max fades from eq. 7 at h_min + band to f·P at "
+    interlock_band_mm: float = _f(0.005, "mm", "S_max fades from eq. 7 at h_min + band to f·P at "
                                   "h_min, smoothly (0: the hard switch at h_min)",
                                   _within(0.0, 1.0))
 
