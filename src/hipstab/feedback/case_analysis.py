@@ -126,7 +126,7 @@ def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> Ca
     model = resolved.global_model
     geometry = build_geometry(resolved, file)
     t_build = time.perf_counter() - t0
-    if getattr(geometry.mesh, "dim", 2) == 3:  # a stimulus written for 2-D components: refused now
+    if geometry.mesh.dim == 3:  # a stimulus written for 2-D components: refused now
         from hipstab.support.errors import InputError
         from hipstab.globalmodel.stimulus3d import stimulus_3d
 

@@ -35,8 +35,8 @@ RELATIVE_FACTOR = 0.9
 
 
 def is_3d(geometry) -> bool:
-    """Whether ``geometry``'s mesh is a 3-D solid (a 2-D mesh has no ``dim``, or ``dim == 2``)."""
-    return getattr(geometry.mesh, "dim", 2) == 3
+    """Whether ``geometry``'s mesh is a 3-D solid (every mesh states its ``dim``)."""
+    return geometry.mesh.dim == 3
 
 
 def refuse_2d_options(case, file: str = "<case>") -> None:

@@ -114,7 +114,7 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         3-D only: a :class:`.analysis3d.WarmStart` the contact Newtons start from (the
         feedback loop's previous iteration); a 2-D geometry refuses one (``ValueError``).
     """
-    if getattr(geometry.mesh, "dim", 2) == 3:  # a 3-D geometry (quadratic tetrahedra)
+    if geometry.mesh.dim == 3:  # a 3-D geometry (quadratic tetrahedra)
         from .analysis3d import two_state_analysis_3d
 
         return two_state_analysis_3d(geometry, f_eff, interference, loads, max_slip=max_slip,

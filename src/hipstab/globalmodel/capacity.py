@@ -129,7 +129,7 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     state's: the same problem, a closer starting point. Returns ``{"factor": λ*,
     "analyses": n, "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
     """
-    if getattr(geometry.mesh, "dim", 2) == 3:
+    if geometry.mesh.dim == 3:
         return _load_capacity_factor_3d(geometry, f_eff, interference, loads, max_slip=max_slip,
                                         known_one=known_one, lam_max=lam_max, rtol=rtol, warm=warm,
                                         hint=hint)

@@ -32,7 +32,7 @@ def figure_data(result, geometry, title: str = "") -> dict:
     itf = geometry.interface
     mesh = geometry.mesh
     st = result.peak or result.rest
-    dim3 = getattr(mesh, "dim", 2) == 3
+    dim3 = mesh.dim == 3
     vert = 2 if dim3 else 1                   # the coordinate along the stem axis
     sides = list(dict.fromkeys(itf.side.tolist()))
     data = {"title": title, "sides": sides, "dim3": dim3, "axisymmetric": bool(geometry.axisymmetric),

@@ -106,7 +106,7 @@ def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | 
     import meshio
 
     mesh = geometry.mesh
-    if getattr(mesh, "dim", 2) == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
+    if mesh.dim == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
         data = {}
         for name, st in (("rest", result.rest), ("peak", result.peak)):
             if st is not None:

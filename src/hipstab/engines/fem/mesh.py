@@ -7,6 +7,8 @@ their geometry when the bone's nodes move, while still sharing the bone's displa
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from collections.abc import Sequence
 
 import attrs
@@ -20,6 +22,9 @@ def _arr(dtype):
 @attrs.frozen(eq=False)
 class Mesh:
     """Quad8 mesh (VTK quad8 node order, counter-clockwise)."""
+
+    dim: ClassVar[int] = 2
+    """Space dimension (a tet10 :class:`~hipstab.engines.fem.solid3d.Solid` has 3)."""
 
     nodes: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm", "doc": "(N, 2) DOF node coordinates"})
     elements: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(E, 8) node indices"})

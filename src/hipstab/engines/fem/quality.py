@@ -75,7 +75,7 @@ def check_quality(mesh: Mesh, region: str = "bone", threshold: float = 0.2) -> t
     A 3-D mesh (``mesh.dim == 3``, a :class:`~.solid3d.Solid` of tet10) is measured by
     :func:`~.quality3d.check_quality3d` (the tet10 scaled Jacobian, 1 for a regular
     tetrahedron); a quad8 mesh as before."""
-    if getattr(mesh, "dim", 2) == 3:
+    if mesh.dim == 3:
         from .quality3d import check_quality3d
 
         return check_quality3d(mesh, region, threshold)
