@@ -95,7 +95,8 @@ def _every(instance, attribute, value):
 
 def _times(instance, attribute, value):
     if any(not (math.isfinite(t) and t >= 0) for t in value):
-        raise ValueError(f"must be finite remodeling times >= 0, got {list(value)}")
+        what = "calendar times (months)" if attribute.name.endswith("months") else "remodeling times"
+        raise ValueError(f"must be finite {what} >= 0, got {list(value)}")
 
 
 def _one_of(choices):
@@ -291,6 +292,11 @@ class RemodelingSection:
                                    "where the nodal stresses are singular, then converge with "
                                    "the mesh; 0: each node's own stimulus",
                                    _within(0.0, 50.0))
+    months_per_T: float | None = _f(None, "months/time", "calendar months per remodeling time "
+                                    "unit T (a calibration, e.g. by hipstab calibrate; "
+                                    "docs/clinical.md): with it every output gives time_months "
+                                    "beside time; absent: time stays in T, and the outputs say so",
+                                    attrs.validators.optional(_within(0.0, 1000.0, lo_open=True)))
 
     @s0_plus.validator
     def _above(self, attribute, value):
@@ -317,6 +323,9 @@ class RunSection:
     vtu_every: int = _f(1, "", "write the vtu/ series every N iterations (and at the last)", _positive)
     report_times: tuple[float, ...] = _f((), "time", "remodeling times at which summary.json "
                                          "reports the metrics (metrics.at_times)", _times)
+    report_times_months: tuple[float, ...] = _f((), "months", "calendar times (months) at which "
+                                                "summary.json reports the metrics (at_months); "
+                                                "needs [remodeling] months_per_T", _times)
     capacity_every: int = _f(50, "", "load capacity (load-factor bisection) every N iterations, "
                              "besides the first and the last; 0 = first and last only; -1 = never",
                              _every)
@@ -369,6 +378,12 @@ class Case:
     remodeling: RemodelingSection = attrs.field(factory=RemodelingSection)
     run: RunSection = attrs.field(factory=RunSection)
     materials: dict[str, Material] = attrs.field(factory=dict)
+
+    @run.validator
+    def _months_need_calibration(self, attribute, value):
+        if value.report_times_months and self.remodeling.months_per_T is None:
+            raise FieldError("run.report_times_months", "needs [remodeling] months_per_T (calendar "
+                             "months per remodeling time unit T) to convert months to T")
 
 
 COVERAGE_TOL = 1e-9

@@ -22,7 +22,7 @@ from hipstab.config import case as C
 from hipstab.config.materials import Material
 from hipstab.config.units import TIME
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]  # the repository (src/hipstab/config/casedoc.py)
 EXAMPLE = ROOT / "cases" / "examples" / "mixed_coating.toml"
 
 TABLES = (("(top level)", C.Case, ("title",)), ("[global]", C.GlobalSection, None),
@@ -32,7 +32,7 @@ TABLES = (("(top level)", C.Case, ("title",)), ("[global]", C.GlobalSection, Non
           ("[materials.NAME]", Material, None))
 RENAMES = {"from_": "from", "global_": "global"}
 EXTRA_DOCS = {"title": "the case's name, shown on every figure and in the summary"}
-UNIT_TEXT = {"time": TIME, "mm/time": f"mm/{TIME}", "1": "–", "": ""}
+UNIT_TEXT = {"time": TIME, "mm/time": f"mm/{TIME}", "months/time": f"months/{TIME}", "1": "–", "": ""}
 
 
 def _closure(fn) -> dict:

@@ -9,8 +9,16 @@ a run's Δt and every time axis use the same T.
 
 >>> time_label()
 'remodeling time [T]'
+
+Calendar time is a calibration, not a unit conversion: ``[remodeling] months_per_T`` (fitted
+to a DEXA cohort by ``hipstab calibrate``, docs/clinical.md) states how many months one T
+is for that case; with it every output gives ``time_months`` = time × months_per_T beside
+``time``, without it every output says that time is in T only.
+
 >>> time_unit_note(1.0)
-'T = remodeling time unit defined by the rate constant K = 1 mm/T (U = K·(S − S0±))'
+'T = remodeling time unit defined by the rate constant K = 1 mm/T (U = K·(S − S0±)); no calendar time ([remodeling] months_per_T absent)'
+>>> time_unit_note(1.0, 0.05)
+'T = remodeling time unit defined by the rate constant K = 1 mm/T (U = K·(S − S0±)); 1 T = 0.05 months ([remodeling] months_per_T, a calibration)'
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ SURFACE_UNITS = {"position": "mm", "stimulus": "1", "U": f"mm/{TIME}", "displace
 """Unit of every per-surface-node history array."""
 
 SCALAR_UNITS = {
-    "time": TIME, "dt": TIME, "dt_scale": "1", "clamped": "count", "t_global_s": "s",
+    "time": TIME, "time_months": "months (time × [remodeling] months_per_T)", "dt": TIME, "dt_scale": "1", "clamped": "count", "t_global_s": "s",
     "t_local_s": "s", "worst_jacobian": "1", "contact_iterations": "count",
     "newton_rest": "count", "newton_peak": "count",
     "calcar_resorption_mm2": "mm^2", "lateral_corner_resorption_mm2": "mm^2",
@@ -82,7 +90,20 @@ def time_label(what: str = "remodeling time") -> str:
     return f"{what} [{TIME}]"
 
 
-def time_unit_note(rate_K: float = 1.0) -> str:
-    """The one sentence that defines T for a run with rate constant ``rate_K``."""
-    return (f"{TIME} = remodeling time unit defined by the rate constant K = {rate_K:g} mm/{TIME} "
+MONTHS = "months"
+"""Unit of calendar time (``time_months``)."""
+
+
+def months_label(what: str = "time") -> str:
+    """An axis label for a calendar-time quantity."""
+    return f"{what} [{MONTHS}]"
+
+
+def time_unit_note(rate_K: float = 1.0, months_per_T: float | None = None) -> str:
+    """The one sentence that defines T for a run with rate constant ``rate_K`` and says
+    whether (``months_per_T``) or not (None) it has a calendar time."""
+    base = (f"{TIME} = remodeling time unit defined by the rate constant K = {rate_K:g} mm/{TIME} "
             "(U = K·(S − S0±))")
+    if months_per_T is None:
+        return base + "; no calendar time ([remodeling] months_per_T absent)"
+    return base + f"; 1 {TIME} = {months_per_T:g} {MONTHS} ([remodeling] months_per_T, a calibration)"

@@ -113,6 +113,15 @@ def scalar_names(dim: int = 2) -> tuple[str, ...]:
     return SCALARS_3D if dim == 3 else SCALARS
 
 
+def months_per_T(attrs: dict[str, Any]) -> float | None:
+    """The case's ``[remodeling] months_per_T`` from a store's attributes (None: absent)."""
+    try:
+        v = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("months_per_T")
+    except (ValueError, AttributeError):
+        return None
+    return None if v is None else float(v)
+
+
 ROWS_PER_CHUNK = 10
 """Rows per chunk of a new store: also how many iterations a kill can cost at most."""
 
@@ -187,7 +196,8 @@ class History:
                            dtype="i4", fill_value=-1, config=ALL_CHUNKS)
             g.create_array("mesh_region", shape=(rows, width), chunks=(c, width), dtype="i1",
                            fill_value=-1, config=ALL_CHUNKS)
-        for name in scalar_names(dim):
+        calendar = ("time_months",) if months_per_T(attrs) is not None else ()
+        for name in scalar_names(dim) + calendar:
             g.create_array(f"scalars/{name}", shape=(rows,), chunks=(c,), dtype="f8", fill_value=np.nan,
                            config=ALL_CHUNKS)
         g.create_array("status", shape=(rows,), chunks=(c,), dtype="i1", fill_value=-1,
@@ -233,6 +243,7 @@ class History:
         if attrs.get("all_chunks_written"):
             stored = {f"sites/{k}" for k in site_fields(self.dim)}
             stored |= {f"scalars/{k}" for k in scalar_names(self.dim)}
+            stored |= {"scalars/time_months"} & set(self.array_names())
             stored |= {"mesh_nodes", "status", "committed"}
             stored |= {n for n in self.array_names() if n.startswith("warm/")}
             if "mesh_capacity" in attrs:
@@ -289,6 +300,8 @@ class History:
                     ("mesh_region", self._padded(mesh.region.astype(np.int8), -1))]
         # a series the record does not carry (an iteration run outside run()) is stored as NaN
         row += [(f"scalars/{name}", rec.scalars.get(name, np.nan)) for name in scalar_names(self.dim)]
+        if "scalars/time_months" in self.group:  # a case with [remodeling] months_per_T
+            row.append(("scalars/time_months", rec.scalars["time"] * months_per_T(self.group.attrs)))
         if self._pending and self._pending[-1][0] != i - 1:
             raise ValueError(f"history rows must be written in order: row {i} after "
                              f"{self._pending[-1][0]}")
@@ -344,6 +357,14 @@ class History:
         n = self.n_committed if n is None else n
         return np.asarray(self.group[f"scalars/{name}"][:n])
 
+    def time_months(self, n: int | None = None) -> np.ndarray | None:
+        """Calendar time (months) of the first ``n`` committed rows: the stored
+        ``scalars/time_months``, else time × the case's months_per_T; None without one."""
+        if "scalars/time_months" in self.group:
+            return self.scalar("time_months", n)
+        m = months_per_T(self.group.attrs)
+        return None if m is None else self.scalar("time", n) * m
+
     def statuses(self, n: int | None = None) -> list[str]:
         n = self.n_committed if n is None else n
         return [STATUSES[int(c)] for c in self.group["status"][:n]]
@@ -384,7 +405,7 @@ def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
     for sname in surfaces:
         for field in SURFACE_FIELDS:
             g[f"surfaces/{sname}/{field}"].attrs["unit"] = SURFACE_UNITS[field]
-    for name in scalar_names(dim):
+    for name in scalar_names(dim) + (("time_months",) if "scalars/time_months" in g else ()):
         g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
     g["mesh_nodes"].attrs["unit"] = "mm"
     if "mesh_elements" in g:
@@ -394,7 +415,7 @@ def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
         g[f"warm/{name}"].attrs["unit"] = "mm (rigid-mode amplitudes)" if name.endswith("rigid") else "N"
     g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
     g["committed"].attrs["unit"] = "bool"
-    g.attrs["time_unit"] = time_unit_note(rate_K)
+    g.attrs["time_unit"] = time_unit_note(rate_K, months_per_T(dict(g.attrs)))
 
 
 LOCK_FILE = "run.lock"

@@ -15,7 +15,8 @@ Definitions (x medial − → lateral +, y posterior − → anterior +, z dista
 - ``bone_volume_change_mm3_by_gruen_zone``: change of tet10 element volume (exact Gauss
   integration of det J) per Gruen zone of the element's initial centroid: lateral (x > 0) 1–3,
   medial (x < 0) 7–5 from proximal to distal in thirds of the bone's height above the stem
-  tip, zone 4 below the tip.
+  tip, zone 4 below the tip; ``bone_change_pct_by_gruen_zone`` is that change in per cent
+  of the zone's initial bone volume (:mod:`hipstab.feedback.gruen`).
 - ``periosteal_hump_mm``: per quadrant of a point's angle about the z axis, the largest
   outward move m_p of a ``periosteal`` surface point within ``metrics.TIP_WINDOW_MM`` of the
   stem tip's height.
@@ -29,6 +30,7 @@ import numpy as np
 from hipstab.engines.fem.quality3d import shape_derivatives
 from hipstab.globalmodel.surface3d import point_areas
 
+from .gruen import percent_change, zone_sums
 from .metrics import TIP_WINDOW_MM, resorbed_mask
 
 QUADRANTS = ("medial", "lateral", "anterior", "posterior")
@@ -145,12 +147,28 @@ def summary_metrics(geometry0, points0: np.ndarray, points1: np.ndarray, side, a
     surfs = geometry0.surfaces
     met["periosteal_hump_mm"] = periosteal_humps_3d(geometry0, {k: points0[s.points] for k, s in surfs.items()},
                                                     {k: points1[s.points] for k, s in surfs.items()})
+    ref = gruen_reference_3d(geometry0, points0)
+    change = gruen_volume_change(ref, points1)
+    met["bone_volume_change_mm3_by_gruen_zone"] = {str(z): v for z, v in change.items()}
+    met["bone_change_pct_by_gruen_zone"] = percent_change(ref[2], change)
+    return met
+
+
+def gruen_reference_3d(geometry0, points0: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[int, float], np.ndarray]:
+    """(bone tets, their Gruen zones, initial bone volume (mm³) per zone, initial element
+    volumes) of the mesh at ``points0`` (P, 3): zones by initial centroid, thirds of
+    [stem tip, bone top]."""
+    solid0 = geometry0.mesh
     z_tip = float(points0[solid0.region_nodes("stem"), 2].min())
-    bone = solid0.region_mask("bone")
-    tets = solid0.tets[bone]
+    tets = solid0.tets[solid0.region_mask("bone")]
     z_top = float(points0[solid0.region_nodes("bone"), 2].max())
     zones = gruen_zones_3d(points0[tets[:, :4]].mean(axis=1), z_tip, z_top)
-    change = element_volumes(points1, tets) - element_volumes(points0, tets)
-    met["bone_volume_change_mm3_by_gruen_zone"] = {str(z): float(change[zones == z].sum())
-                                                   for z in range(1, 8)}
-    return met
+    v0 = element_volumes(points0, tets)
+    return tets, zones, zone_sums(v0, zones), v0
+
+
+def gruen_volume_change(ref, points1: np.ndarray) -> dict[int, float]:
+    """Change of bone volume (mm³) per Gruen zone from :func:`gruen_reference_3d`'s mesh to
+    the same tets at ``points1``."""
+    tets, zones, _, v0 = ref
+    return zone_sums(element_volumes(points1, tets) - v0, zones)

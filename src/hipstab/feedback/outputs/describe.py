@@ -14,7 +14,7 @@ from hipstab.config.units import TIME
 
 WIDTH = 100
 
-PLOTS = ("outline.png", "smax.png", "ingrowth.png", "history.png")
+PLOTS = ("outline.png", "smax.png", "ingrowth.png", "history.png", "gruen.png")
 
 
 def _pair(d: dict, unit: str, fmt: str = ".3g") -> str:
@@ -26,7 +26,8 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
     m = summary.get("metrics", {})
     lines = [f"status      {summary['status']}: {summary.get('reason', '')}",
              f"iterations  {summary['iterations']}, remodeling time {summary.get('time', 0.0):.4g} "
-             f"{TIME}  ({summary.get('time_unit', '')})"]
+             f"{TIME}" + (f" = {summary['time_months']:.4g} months" if "time_months" in summary else "")
+             + f"  ({summary.get('time_unit', '')})"]
     if m:
         three_d = "resorbed_volume_mm3" in m
         u = "mm³" if three_d else "mm²"
@@ -52,6 +53,12 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
             lines.append(f"Gruen zones bone {'volume' if three_d else 'area'} change [{u}]: "
                          + "  ".join(f"{z}: {v:+.3g}" if three_d else f"{z}: {v:+.2g}"
                                      for z, v in zones.items()))
+        pct = m.get("bone_change_pct_by_gruen_zone", {})
+        if pct:
+            what = "volume" if three_d else "area"
+            lines.append(f"Gruen zones bone change [% of the zone's initial bone {what}, at constant "
+                         "tissue density the analogue of DEXA's BMD change]: "
+                         + "  ".join(f"{z}: {v:+.1f}" for z, v in pct.items()))
     c = summary.get("clamped_lookups_detail")
     if c and c.get("lookups"):
         lo, hi = c["grid_MPa"]

@@ -9,8 +9,12 @@
 - ``smax.png``: S_max and f_eff along the interface, initial and last, medial and lateral
   in distinct colours and markers.
 - ``history.png``: remodeling time, Δt, mean ingrowth and mean S_max over the iterations.
+- ``gruen.png``: per-cent bone change per Gruen zone at chosen times, bars around a stem
+  sketch (:mod:`.gruen_plot`): at ``run.report_times_months`` (calendar runs) or
+  ``run.report_times``, else at a quarter, half, three quarters and the end of the run.
 
-Every figure carries the case's title; remodeling time is in T (:mod:`hipstab.config.units`).
+Every figure carries the case's title; remodeling time is in T (:mod:`hipstab.config.units`);
+with ``[remodeling] months_per_T`` every time axis has a second scale in months.
 """
 
 from __future__ import annotations
@@ -20,10 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from hipstab.config.units import TIME, time_label
+from hipstab.config.units import MONTHS, TIME, months_label, time_label
 
-from hipstab.feedback.history import History
-from .summary import _final_nodes
+from hipstab.feedback import gruen as G
+from hipstab.feedback.history import History, months_per_T
+from .gruen_plot import draw_gruen
+from .summary import _final_nodes, gruen_series
 
 EDGES = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
 SIDE_STYLE = {"medial": {"color": "tab:blue", "marker": "o"},
@@ -70,6 +76,28 @@ def run_title(history: History) -> str:
 
 def _short(title: str, n: int = 110) -> str:
     return title if len(title) <= n else title[:n - 1] + "…"
+
+
+def _months(history: History) -> float | None:
+    return months_per_T(history.attrs)
+
+
+def _t_text(history: History, t: float) -> str:
+    """``t = 12.3 T`` (``= 4.5 months`` with months_per_T)."""
+    m = _months(history)
+    return f"t = {t:.4g} {TIME}" + (f" = {t * m:.3g} {MONTHS}" if m is not None else "")
+
+
+def months_axis(ax, history: History, axis: str = "x") -> None:
+    """A second scale in months along a remodeling-time ``axis`` of ``ax`` (calendar runs)."""
+    m = _months(history)
+    if m is None:
+        return
+    fwd, inv = (lambda t: t * m), (lambda mo: mo / m)
+    sec = ax.secondary_xaxis("top", functions=(fwd, inv)) if axis == "x" else \
+        ax.secondary_yaxis("right", functions=(fwd, inv))
+    (sec.set_xlabel if axis == "x" else sec.set_ylabel)(months_label(), fontsize=8)
+    sec.tick_params(labelsize=7)
 
 
 # --- outline -------------------------------------------------------------------------
@@ -252,7 +280,7 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
     n = history.n_committed
     t = float(history.scalar("time")[-1]) if n else 0.0
     fig.suptitle(f"{_short(run_title(history))}\nbone outline after {n} iterations, "
-                 f"t = {t:.4g} {TIME}; largest move {data['moved']:.3g} mm, drawn ×{mag:g}",
+                 f"{_t_text(history, t)}; largest move {data['moved']:.3g} mm, drawn ×{mag:g}",
                  fontsize=10)
     fig.legend(handles=_legend_handles(mag), loc="outside lower center", ncol=5, fontsize=8)
     fig.savefig(path, dpi=120)
@@ -320,7 +348,8 @@ def draw_ingrowth(path: Path, history: History) -> None:
             ax.legend(fontsize=7, loc="upper right")
     axes[0, 0].set_ylabel("ingrowth h [mm]")
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
-    fig.colorbar(sm, ax=axes[0].tolist(), label=time_label())
+    bar = fig.colorbar(sm, ax=axes[0].tolist(), label=time_label())
+    months_axis(bar.ax, history, "y")
     fig.suptitle(f"{_short(run_title(history))}\ningrowth along the interface; "
                  f"{len(rows)} of {len(h)} iterations, last with markers", fontsize=10)
     fig.savefig(path, dpi=120)
@@ -388,12 +417,17 @@ def draw_history(path: Path, history: History) -> None:
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
+        if xl == time_label():
+            months_axis(ax, history, "x")
+    months_axis(axes[0, 0], history, "y")
     dt = history.scalar("dt")
     ok = dt[np.isfinite(dt)]
     if ok.size and ok.min() > 0 and ok.max() > 20 * ok.min():
         axes[0, 1].set_yscale("log")
+    m = _months(history)
     fig.suptitle(f"{_short(run_title(history))}\nrun history ({TIME}: remodeling time unit, "
-                 "K = rate constant)", fontsize=10)
+                 "K = rate constant; " + (f"1 {TIME} = {m:g} {MONTHS}, [remodeling] months_per_T)"
+                                           if m is not None else "no calendar time)"), fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -410,3 +444,30 @@ def draw_all(out: Path, history: History, geometry0) -> None:
     draw_smax(out / "smax.png", history)
     draw_ingrowth(out / "ingrowth.png", history)
     draw_history(out / "history.png", history)
+    draw_gruen_run(out / "gruen.png", history, geometry0)
+
+
+def gruen_times(history: History) -> list[float]:
+    """The remodeling times (T) gruen.png shows: ``run.report_times_months`` / months_per_T
+    (calendar runs), else ``run.report_times``, those the run reached; if none, a quarter,
+    half, three quarters and the end of the run."""
+    case = json.loads(history.attrs.get("case_json", "{}")).get("run", {})
+    t_end = float(history.scalar("time")[-1])
+    m = _months(history)
+    wanted = [x / m for x in case.get("report_times_months", [])] if m is not None else []
+    wanted = wanted or list(case.get("report_times", []))
+    reached = sorted(t for t in wanted if 0 < t <= t_end)
+    return reached or [f * t_end for f in (0.25, 0.5, 0.75, 1.0)]
+
+
+def draw_gruen_run(path: Path, history: History, geometry0) -> None:
+    """gruen.png of a run (:func:`gruen_times`; :mod:`.gruen_plot`)."""
+    time, pct, _ = gruen_series(history, geometry0)
+    times = gruen_times(history)
+    rows = G.pct_at(time, pct, times)
+    panels = [(_t_text(history, t), G.as_dict(r)) for t, r in zip(times, rows)]
+    three_d = history.dim == 3
+    draw_gruen(path, panels, axisym=bool(getattr(geometry0, "axisymmetric", False)),
+               title=f"{_short(run_title(history))}\nbone {'volume' if three_d else 'area'} change per "
+               f"Gruen zone, % of the zone's initial bone (at constant tissue density the analogue "
+               f"of DEXA's BMD change)")

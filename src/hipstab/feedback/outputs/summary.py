@@ -8,11 +8,12 @@ from typing import Any
 
 import numpy as np
 
+from hipstab.feedback import gruen as G
 from hipstab.feedback import metrics as M
 from hipstab.config.units import time_unit_note
 
 from hipstab.feedback.clamping import clamped_detail
-from hipstab.feedback.history import History
+from hipstab.feedback.history import History, months_per_T
 from hipstab.feedback.iteration import surface_points
 
 
@@ -33,6 +34,9 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
     group = np.asarray(a["site_group"])
     out: dict[str, Any] = {"status": status, "reason": reason, "iterations": n,
                            "time": float(history.scalar("time")[-1]) if n else 0.0}
+    months = months_per_T(a)
+    if months is not None:
+        out["time_months"] = out["time"] * months
     met: dict[str, Any] = {}
     if n:
         last = n - 1
@@ -50,12 +54,16 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         met["interface_shear_capacity_N"] = {"initial": cap[0], "last": cap[1]}
         met["load_capacity_N"] = dict(met["interface_shear_capacity_N"])  # old name (SPEC §8)
         met["load_capacity_factor"] = _load_factors(history)
-        met["at_times"] = _at_times(history)
+        gruen = gruen_series(history, geometry0)
+        met["bone_change_pct_by_gruen_zone_series"] = _series_json(gruen, months)
+        met["at_times"] = _at_times(history, gruen)
+        if months is not None:
+            met["at_months"] = _at_months(history, gruen, months)
         met["clamped_lookups"] = int(np.nansum(history.scalar("clamped")))
     out["metrics"] = met
     out["clamped_lookups"] = met.get("clamped_lookups", 0)
     out["clamped_lookups_detail"] = clamped_detail(history)
-    out["time_unit"] = time_unit_note(_rate_K(a))
+    out["time_unit"] = time_unit_note(_rate_K(a), months)
     out["databases"] = list(a.get("databases", []))
     out["timings"] = {k: float(v) for k, v in timings.items()}
     return out
@@ -103,7 +111,9 @@ def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
     else:
         a1 = M.element_areas(_final_nodes(history, geometry0, last), el)
         change = {z: float(np.sum((a1 - a0)[zones == z])) for z in range(1, 8)}
+        z0 = G.zone_sums(a0, zones)
     met["bone_area_change_mm2_by_gruen_zone"] = {str(z): v for z, v in change.items()}
+    met["bone_change_pct_by_gruen_zone"] = G.percent_change(z0, change)
     if history.remeshing:
         met["remeshes"] = int(history.remeshed_rows().sum())
     return met
@@ -134,12 +144,105 @@ def _load_factors(history: History) -> dict[str, Any]:
     return {"initial": first, "last": final, "by_iteration": by}
 
 
-def _at_times(history: History) -> dict[str, Any]:
-    """Series metrics at the case's ``run.report_times`` (keyed by the time as text)."""
+def _at_times(history: History, gruen=None) -> dict[str, Any]:
+    """Series metrics at the case's ``run.report_times`` (keyed by the time as text); with
+    ``gruen`` (:func:`gruen_series`) each reached row also has ``bone_change_pct_by_gruen_zone``,
+    and with ``[remodeling] months_per_T`` ``time_months``."""
     case = json.loads(history.attrs["case_json"])
     times = case.get("run", {}).get("report_times", [])
-    rows = M.at_times(history.scalar("time"), _series(history), times)
+    rows = _rows_at(history, gruen, times, months_per_T(history.attrs))
     return {f"{r['time']:g}": {k: v for k, v in r.items() if k != "time"} for r in rows}
+
+
+def _at_months(history: History, gruen, months: float) -> dict[str, Any]:
+    """The rows of :func:`_at_times` at the case's ``run.report_times_months`` (calendar
+    months / months_per_T), keyed by the months as text, each with its ``time`` in T."""
+    case = json.loads(history.attrs["case_json"])
+    wanted = case.get("run", {}).get("report_times_months", [])
+    rows = _rows_at(history, gruen, [m / months for m in wanted], months)
+    return {f"{r['time_months']:g}": r for r in rows}
+
+
+def _rows_at(history: History, gruen, times, months: float | None) -> list[dict[str, Any]]:
+    rows = M.at_times(history.scalar("time"), _series(history), times)
+    if gruen is not None and rows:
+        pct = G.pct_at(gruen[0], gruen[1], [r["time"] for r in rows])
+        for r, p in zip(rows, pct):
+            if r["reached"]:
+                r["bone_change_pct_by_gruen_zone"] = G.as_dict(p)
+    if months is not None:
+        for r in rows:
+            r["time_months"] = r["time"] * months
+    return rows
+
+
+def gruen_series(history: History, geometry0, max_rows: int = 60) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time (n,) in T, per-cent bone change (n, 7) of Gruen zones 1–7, iteration numbers (n,))
+    after each committed row's move (:mod:`hipstab.feedback.gruen`; NaN: a zone with no
+    initial bone). The zones and the initial amounts are those of summary.json's metrics, so
+    the last row equals ``bone_change_pct_by_gruen_zone``. A remeshing run clips each row's
+    mesh to the zones: at most ``max_rows`` rows, evenly spaced, the last included."""
+    n = history.n_committed
+    if n == 0:
+        return np.zeros(0), np.zeros((0, 7)), np.zeros(0, int)
+    rows = np.arange(n)
+    if history.remeshing and n > max_rows:
+        rows = np.unique(np.linspace(0, n - 1, max_rows).round().astype(int))
+    statuses = history.statuses()
+    time = history.scalar("time")[rows]
+    mesh = geometry0.mesh
+    n0 = history.mesh_nodes(0)
+    if history.dim == 3:
+        from hipstab.feedback import metrics3d
+
+        ref = metrics3d.gruen_reference_3d(geometry0, n0)
+        disp = {k: history.surface(k, "displacement") for k in geometry0.surfaces}
+        changes = [metrics3d.gruen_volume_change(ref, _row_nodes(history, geometry0, i, statuses, disp))
+                   for i in rows]
+        return time, G.pct_rows(ref[2], changes), rows + 1
+    bone = mesh.region_mask("bone")
+    el = mesh.elements[bone]
+    y_tip = float(mesh.nodes[mesh.region_nodes("stem"), 1].min())
+    y_top = float(n0[mesh.region_nodes("bone"), 1].max())
+    axisym = geometry0.axisymmetric
+    if history.remeshing:
+        z0 = M.gruen_zone_areas(n0, el, y_tip, y_top, axisym)
+        changes = []
+        for i in rows:
+            n1, el1 = final_bone_mesh(history, geometry0, int(i))
+            z1 = M.gruen_zone_areas(n1, el1, y_tip, y_top, axisym)
+            changes.append({z: z1[z] - z0[z] for z in G.ZONES})
+        return time, G.pct_rows(z0, changes), rows + 1
+    zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, axisym)
+    a0 = M.element_areas(n0, el)
+    disp = {k: history.surface(k, "displacement") for k in geometry0.surfaces}
+    changes = [G.zone_sums(M.element_areas(_row_nodes(history, geometry0, i, statuses, disp), el) - a0, zones)
+               for i in rows]
+    return time, G.pct_rows(G.zone_sums(a0, zones), changes), rows + 1
+
+
+def _row_nodes(history: History, geometry0, i: int, statuses, disp) -> np.ndarray:
+    """Mesh nodes after row ``i``'s accepted move, as :func:`_final_nodes` (``disp``: each
+    surface's displacement rows, read once)."""
+    nodes = history.mesh_nodes(int(i)).copy()
+    if statuses[i] == "running":
+        base = nodes.copy()
+        for name, surf in geometry0.surfaces.items():
+            at = surface_points(surf)
+            nodes[at] = base[at] + disp[name][i]
+    return nodes
+
+
+def _series_json(gruen, months: float | None) -> dict[str, Any]:
+    """The per-iteration Gruen series of summary.json: ``iteration``, ``time`` (T),
+    ``time_months`` (with months_per_T) and zone → per cent (NaN zones left out)."""
+    time, pct, it = gruen
+    out: dict[str, Any] = {"iteration": it.tolist(), "time": time.tolist()}
+    if months is not None:
+        out["time_months"] = (time * months).tolist()
+    out.update({str(z): pct[:, z - 1].tolist() for z in G.ZONES if np.isfinite(pct[:, z - 1]).all()
+                and len(pct)})
+    return out
 
 
 def _series(history: History) -> dict[str, np.ndarray]:
