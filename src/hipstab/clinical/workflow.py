@@ -58,10 +58,11 @@ def model_series(run_dir: Path, case=None, file: str = "<case>"):
 
 
 def calibrate(case_path: Path, data_path: Path, out: Path, *, zones=None, run_dir: Path | None = None,
-              level: float = 0.95, quiet: bool = False) -> dict[str, Any]:
+              level: float = 0.95, quiet: bool = False, increment=None) -> dict[str, Any]:
     """Fit months_per_T of ``case_path`` to the cohort ``data_path`` (on ``zones``; None: all),
-    from ``run_dir`` or a run made into ``out``/run; writes ``out``/calibration.json and
-    ``out``/case.toml and returns calibration.json's content."""
+    from ``run_dir`` or a run made into ``out``/run (``increment``: as for
+    :func:`hipstab.feedback.run`); writes ``out``/calibration.json and ``out``/case.toml and
+    returns calibration.json's content."""
     case_path, data_path, out = Path(case_path), Path(data_path), Path(out)
     cohort = read_cohort(data_path)
     fitted = cohort.select(zones)
@@ -77,7 +78,7 @@ def calibrate(case_path: Path, data_path: Path, out: Path, *, zones=None, run_di
     if run_dir is None:
         run_dir = out / "run"
         if not (run_dir / "summary.json").exists():
-            run(case, run_dir, quiet=quiet, file=str(case_path))
+            run(case, run_dir, quiet=quiet, file=str(case_path), increment=increment)
     time, pct, _ = model_series(Path(run_dir), case, str(case_path))
     try:
         fit = fit_months_per_T(time, pct, fitted, level)

@@ -1,0 +1,278 @@
+"""docs/clinical.md: hipstab's per-zone bone change next to published DEXA cohorts.
+
+    python examples/clinical.py [--runs runs/clinical] [--jobs 2] [--iterations 150]
+                                [--calibrate-on cls_acta2010] [--zone 7] [--out docs/clinical.md]
+
+Runs (or reuses, when ``RUNS/<name>/summary.json`` exists) the Table 8 cases of :data:`CASES` —
+model B, a fully (100 %) and a proximally (38 %) coated screw-thread stem — at the settings of
+:func:`settings` (coarse mesh, 5 MPa databases, ``--iterations``), calibrates months_per_T on
+one cohort with the fully coated case (:mod:`hipstab.clinical.calibrate`, the fit of
+``hipstab calibrate``), predicts every case's per-cent change per Gruen zone at
+:data:`MONTHS` and writes the comparison with every shipped cohort (``cases/clinical/*.csv``)
+at DEXA precision into ``--out`` (with the figures in ``docs/clinical/``) and the numbers into
+``docs/clinical/clinical.json``. Every number of docs/clinical.md comes from these runs, so
+the page is regenerated, never edited, when the model changes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import attrs
+import numpy as np
+
+from hipstab.clinical.calibrate import fit_months_per_T, predict, residuals
+from hipstab.clinical.cohort import DEXA_PRECISION_PCT, read_cohort
+from hipstab.clinical.workflow import model_series
+from hipstab.config.case import load_case
+
+ROOT = Path(__file__).resolve().parents[1]
+CASES = {"t8c1": ("cases/table8/case1.toml", "fully coated (Table 8 case 1: screw threads, 100 %)"),
+         "t8c3": ("cases/table8/case3.toml", "proximally coated (Table 8 case 3: screw threads, 38 %)")}
+"""The cases compared: name → (case file, label). Table 8 cases 2, 4 and 5 are left out (time)."""
+MONTHS = (3.0, 12.0, 24.0, 60.0)
+"""Calendar times of the prediction table (months)."""
+CALIBRATION_CASE = "t8c1"
+
+
+def settings(case, iterations: int):
+    """The run settings of this study: coarse mesh (its own element counts), 5 MPa databases,
+    no load-capacity bisections, ``iterations`` iterations at most."""
+    return attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="coarse", mesh_counts={}),
+                        run=attrs.evolve(case.run, database_step_MPa=5.0, capacity_every=-1,
+                                         max_iterations=iterations))
+
+
+def _run_one(args) -> str:
+    from hipstab.feedback import run
+
+    name, path, out, iterations = args
+    if (out / "summary.json").exists():
+        return f"{name}: reused {out}"
+    case = settings(load_case(ROOT / path), iterations)
+    s = run(case, out, quiet=True, file=str(path))
+    return f"{name}: {s['status']} after {s['iterations']} iterations, t = {s['time']:.4g} T"
+
+
+def run_cases(runs: Path, jobs: int, iterations: int) -> dict[str, Path]:
+    """Each case of :data:`CASES` run into ``runs``/<name> (finished runs reused)."""
+    todo = [(k, p, runs / k, iterations) for k, (p, _) in CASES.items()]
+    with ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for line in pool.map(_run_one, todo):
+            print(line, flush=True)
+    return {k: runs / k for k in CASES}
+
+
+def cohorts() -> dict:
+    return {p.stem: read_cohort(p) for p in sorted((ROOT / "cases" / "clinical").glob("*.csv"))}
+
+
+def study(runs: dict[str, Path], calibrate_on: str, zones) -> dict:
+    """The numbers of docs/clinical.md: the fit, each case's predictions, each comparison."""
+    cos = cohorts()
+    series = {k: model_series(p)[:2] for k, p in runs.items()}
+    cal = cos[calibrate_on].select(zones)
+    time, pct = series[CALIBRATION_CASE]
+    fit = fit_months_per_T(time, pct, cal)
+    c = fit.value
+    out = {"calibration": {"case": CALIBRATION_CASE, "cohort": calibrate_on, "zones": sorted({p.zone for p in cal.points}),
+                           **fit.as_json(),
+                           "residuals": residuals(time, pct, c, cos[calibrate_on], {p.zone for p in cal.points})},
+           "cases": {}, "comparisons": []}
+    for k, (t, p) in series.items():
+        zones_all = np.arange(1, 8)
+        table = {}
+        for m in MONTHS:
+            pred = predict(t, p, c, zones_all, np.full(7, m))
+            table[f"{m:g}"] = {str(z): (None if not np.isfinite(v) else float(v)) for z, v in zip(zones_all, pred)}
+        out["cases"][k] = {"label": CASES[k][1], "run": str(runs[k]), "time_T": float(t[-1]),
+                           "time_months": float(t[-1] * c), "pct": table}
+        for name, co in cos.items():
+            for r in residuals(t, p, c, co):
+                out["comparisons"].append({"case": k, "cohort": name, **r})
+    return out
+
+
+def _fmt(v, signed=True) -> str:
+    return "–" if v is None else (f"{v:+.1f}" if signed else f"{v:.1f}")
+
+
+def render(data: dict, figures: dict[str, str]) -> str:
+    """docs/clinical.md from :func:`study`'s numbers (the fixed text is this function's)."""
+    cal = data["calibration"]
+    hi = "unbounded" if cal["ci_high"] is None else f"{cal['ci_high']:.3g}"
+    lo = f"{cal['ci_low']:.3g}" + (" (the search's lower bound)" if cal["ci_low_at_search_bound"] else "")
+    lines = ["# Clinical read-out: hipstab next to DEXA cohorts", "",
+             "Generated by `python examples/clinical.py` from runs of the shipped cases; do not edit "
+             "by hand (the numbers change with the model: rerun the script).", "",
+             "## What hipstab reports", "",
+             "- `bone_change_pct_by_gruen_zone` (summary.json `metrics`, every `at_times` / "
+             "`at_months` row, the per-iteration `bone_change_pct_by_gruen_zone_series`, the "
+             "figure `gruen.png`): per Gruen zone, the change of bone area over the zone's "
+             "initial bone area, in per cent. At constant tissue density this is the 2-D "
+             "analogue of the per-cent change of areal bone mineral density (BMD) that DEXA "
+             "studies report: a 2-D model moves the bone's outline (resorption, apposition), "
+             "it has no density inside the bone that could change. Zones: lateral 1-3 and "
+             "medial 7-5 from proximal to distal in thirds of the embedded stem, 4 below the "
+             "tip; the axisymmetric model has zones 1-4 (per cent of the r-z section's area), "
+             "the 3-D model per cent of the zone's bone volume.",
+             "- Calendar time: remodeling time is counted in T, a unit set by the rate constant "
+             "K, not in months. `[remodeling] months_per_T` states how many months one T is; "
+             "with it every output gives `time_months` beside `time` (history scalar, "
+             "`at_times` rows, summary, a months scale on every time axis) and "
+             "`[run] report_times_months` reports at calendar times. Without it every output "
+             "says that time is in T only.",
+             "- `hipstab calibrate CASE.toml --data COHORT.csv --out DIR [--zone Z] [--run RUNDIR]`: "
+             "runs the case once (or reuses a finished run), fits months_per_T by weighted least "
+             "squares of the model's per-zone change at the cohort's months against the cohort "
+             "(re-scaling time re-samples the one run's curve), prints the value with its "
+             "profile-likelihood interval (χ²_min + χ²₁ quantile × max(1, χ²_min/(N−1))) and the "
+             "residual per zone, and writes `DIR/calibration.json` and the calibrated "
+             "`DIR/case.toml`. It fits months_per_T only: fitting S0± or K is not implemented.", "",
+             "## Cohort files", "",
+             "CSV, `#` lines are comments (the source and how the numbers were encoded), header "
+             "`zone,months,pct,sd,n,source` and optionally `pct_low,pct_high`:", "",
+             "| column | meaning |", "|---|---|",
+             "| `zone` | Gruen zone 1-7 |", "| `months` | months after the operation (> 0) |",
+             "| `pct` | mean per-cent change of BMD from the immediate post-operative scan |",
+             "| `sd` | between-patient standard deviation (per cent), empty if not given |",
+             "| `n` | patients, empty if not given |", "| `source` | the publication |",
+             "| `pct_low`, `pct_high` | where a source gives a range: its ends (`pct` its middle) |", "",
+             "A point weighs in the fit by 1/σ² with σ = sd/√n (sd alone: sd), else half the "
+             "range, else the zone's DEXA precision (4 %, 9 % in zone 7). A bad row is one error "
+             "line naming file, row, field and reason. Shipped in `cases/clinical/` (only the "
+             "numbers hipstab issue 33 quotes; none gives an sd):", ""]
+    for name, co in cohorts().items():
+        pts = ", ".join(f"zone {p.zone} {p.pct:+g} % at {p.months:g} mo"
+                        + (f" (range {p.pct_range[0]:g} to {p.pct_range[1]:g})" if p.pct_range else "")
+                        for p in co.points)
+        lines.append(f"- `{name}.csv` — {'; '.join(co.sources)}: {pts}.")
+    lines += ["", "## Runs", "",
+              "Model B (side plate with trochanter and abductor), titanium stem, screw threads, at "
+              "this study's settings (coarse mesh, 5 MPa databases, at most the iterations "
+              "stated; `examples/clinical.py` `settings`), not the shipped ones: the numbers show "
+              "what these settings give. Table 8 cases 2, 4 and 5 are left out for time.", "",
+              "| case | run end [T] | run end [months] |", "|---|---|---|"]
+    for k, v in data["cases"].items():
+        lines.append(f"| {v['label']} | {v['time_T']:.4g} | {v['time_months']:.3g} |")
+    lines += ["", "## Calibration", "",
+              f"months_per_T fitted on `{cal['cohort']}` (zones {', '.join(map(str, cal['zones']))}) with "
+              f"the {data['cases'][cal['case']]['label']} run: **{cal['value']:.4g} months/T**, "
+              f"{100 * cal['level']:g} % interval [{lo}, {hi}] (χ²_min {cal['chi2']:.3g} on "
+              f"{cal['points']} points, misfit scale {cal['misfit_scale']:.3g}).", "",
+              "| zone | months | observed [%] | predicted [%] | residual [%] | σ | within DEXA precision |",
+              "|---|---|---|---|---|---|---|"]
+    for r in cal["residuals"]:
+        lines.append(f"| {r['zone']} | {r['months']:g} | {_fmt(r['observed_pct'])} | {_fmt(r['predicted_pct'])} | "
+                     f"{_fmt(r['residual_pct'])} | {r['sigma_pct']:.2g} ({r['sigma_basis']}) | "
+                     f"{'yes' if r['within_dexa_precision'] else 'no'} |")
+    if cal["ci_low_at_search_bound"]:
+        lines += ["", "The best fit lies at the search's lower bound: there the cohort's last time is "
+                  "the run's end. The model's losses grow with time and stay smaller than the "
+                  "observed ones, so the fit can only stretch the run over the whole cohort; the "
+                  "interval has no upper end when small predictions fit the data as well as any."]
+    lines += ["", "## Predicted per-zone change", "",
+              f"With months_per_T = {cal['value']:.4g}; – where the run ends earlier or the zone has no bone.", ""]
+    for k, v in data["cases"].items():
+        lines += [f"**{v['label']}**", "", "| months | " + " | ".join(f"zone {z}" for z in range(1, 8)) + " |",
+                  "|---" * 8 + "|"]
+        for m, row in v["pct"].items():
+            lines.append(f"| {m} | " + " | ".join(_fmt(row[str(z)]) for z in range(1, 8)) + " |")
+        if k in figures:
+            lines += ["", f"![{v['label']}]({figures[k]})"]
+        lines.append("")
+    lines += ["## Against every cohort", "",
+              "Residual = predicted − observed, percentage points; *agrees* when |residual| ≤ DEXA "
+              "precision (4 %, 9 % in zone 7), a smaller difference being no difference.", "",
+              "| case | cohort | zone | months | observed | predicted | residual | verdict |",
+              "|---|---|---|---|---|---|---|---|"]
+    agree = {}
+    for r in data["comparisons"]:
+        verdict = ("not reached" if r["residual_pct"] is None else
+                   "agrees" if r["within_dexa_precision"] else "differs")
+        agree.setdefault((r["case"], r["zone"]), []).append(verdict)
+        lines.append(f"| {r['case']} | {r['cohort']} | {r['zone']} | {r['months']:g} | {_fmt(r['observed_pct'])} | "
+                     f"{_fmt(r['predicted_pct'])} | {_fmt(r['residual_pct'])} | {verdict} |")
+    lines += ["", "Agreement per case and zone over all cohorts:", "",
+              "| case | " + " | ".join(f"zone {z}" for z in range(1, 8)) + " |", "|---" * 8 + "|"]
+    for k in data["cases"]:
+        cells = []
+        for z in range(1, 8):
+            v = agree.get((k, z), [])
+            cells.append(f"{v.count('agrees')}/{len(v)}" if v else "–")
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    lines += ["", "## What the model cannot match, and what would", "",
+              *LIMITS, ""]
+    return "\n".join(lines)
+
+
+LIMITS = [
+    "- **Magnitude.** Clinical losses of 10-28 % (zones 1 and 7 at 5 years, every zone at 3 "
+    "months for the CLS stem) are losses of *density* throughout the zone's bone. hipstab's 2-D "
+    "bone loses area only where its outline moves — the calcar and the lateral corner at the "
+    "bone top, the interface — so a zone's per-cent change is the resorbed area over the whole "
+    "cortex section of the zone. No months_per_T can scale that up: calendar time re-times the "
+    "curve, it does not change its height. Matching it needs internal (density) remodeling, "
+    "an apparent density per element driven by the same stimulus (the adaptive-elasticity "
+    "laws of the Huiskes/Weinans type), so that a zone's BMD can fall inside the cortex.",
+    "- **Zones 2 and 5 cortical thickening** (+11 % with the tapered rectangular stem). Distal "
+    "load transfer thickens the diaphyseal cortex. hipstab's periosteal surfaces can deposit "
+    "(humps near the stem tip), but the side-plate walls are idealised plates of constant "
+    "thickness with the deposition threshold S0+ of the law; the mid-stem zones see stimuli in "
+    "the lazy zone, so they do not change. A femur with its real cortical geometry and endosteal "
+    "surfaces that remodel (not only the periosteal ones), or a lower S0+, would let them.",
+    "- **The early (3-month) loss and its recovery** (CLS). The post-operative loss of every zone "
+    "is largely the biological response to surgery and unloading, not adaptation to the stem's "
+    "load transfer that the strain-rate law models; recovery follows return to full load. "
+    "Neither is in a law driven by the implanted state alone; a time-varying load (partial weight "
+    "bearing, then full) and a surgical-trauma term would be needed.",
+    "- **Stem design.** The cohorts' stems (tapered rectangular, ABG-I, Unique, CLS) are not the "
+    "dissertation's idealised side-plate stem; only the pattern (proximal medial loss largest, "
+    "zone 4 small) can be compared, not the numbers of a particular design.",
+    "- **DEXA is a projection** of a 3-D femur; the 2-D model is a frontal section, the "
+    "axisymmetric one a tube: per-cent area change equals per-cent areal BMD change only at "
+    "constant density and uniform thickness out of the plane.",
+]
+
+
+def figures(data: dict, runs: dict[str, Path], out_dir: Path) -> dict[str, str]:
+    """docs/clinical/gruen_<case>.png: predicted bars at :data:`MONTHS` with the 60-month
+    values of the cohorts that give per-zone numbers."""
+    from hipstab.feedback.outputs.gruen_plot import draw_gruen
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    co = [(f"{name} at {m:g} mo", vals) for name, c in cohorts().items() for m, vals in c.by_months().items()
+          if m == 60.0]
+    paths = {}
+    for k, v in data["cases"].items():
+        panels = [(f"{m} months", {z: x for z, x in row.items() if x is not None}) for m, row in v["pct"].items()]
+        path = out_dir / f"gruen_{k}.png"
+        draw_gruen(path, panels, cohorts=co, title=f"{v['label']}: predicted bone change per Gruen zone "
+                   f"(months_per_T = {data['calibration']['value']:.3g}) and DEXA cohorts at 5 years")
+        paths[k] = f"clinical/{path.name}"
+    return paths
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", type=Path, default=ROOT / "runs" / "clinical")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--iterations", type=int, default=150)
+    p.add_argument("--calibrate-on", default="cls_acta2010")
+    p.add_argument("--zone", type=int, action="append", help="fit on these zones only (default: 7)")
+    p.add_argument("--out", type=Path, default=ROOT / "docs" / "clinical.md")
+    a = p.parse_args(argv)
+    runs = run_cases(a.runs, a.jobs, a.iterations)
+    data = study(runs, a.calibrate_on, a.zone or [7])
+    fig = figures(data, runs, a.out.parent / "clinical")
+    (a.out.parent / "clinical" / "clinical.json").write_text(json.dumps(data, indent=2))
+    a.out.write_text(render(data, fig))
+    print(f"wrote {a.out}; months_per_T = {data['calibration']['value']:.4g}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
