@@ -88,7 +88,9 @@ def study(runs: dict[str, Path], calibrate_on: str, zones) -> dict:
         for m in MONTHS:
             pred = predict(t, p, c, zones_all, np.full(7, m))
             table[f"{m:g}"] = {str(z): (None if not np.isfinite(v) else float(v)) for z, v in zip(zones_all, pred)}
-        out["cases"][k] = {"label": CASES[k][1], "run": str(runs[k]), "time_T": float(t[-1]),
+        summary = json.loads((runs[k] / "summary.json").read_text())
+        out["cases"][k] = {"label": CASES[k][1], "case": CASES[k][0], "status": summary["status"],
+                           "iterations": summary["iterations"], "time_T": float(t[-1]),
                            "time_months": float(t[-1] * c), "pct": table}
         for name, co in cos.items():
             for r in residuals(t, p, c, co):
@@ -155,10 +157,14 @@ def render(data: dict, figures: dict[str, str]) -> str:
               "this study's settings (coarse mesh, 5 MPa databases, at most the iterations "
               "stated; `examples/clinical.py` `settings`), not the shipped ones: the numbers show "
               "what these settings give. Table 8 cases 2, 4 and 5 are left out for time.", "",
-              "| case | run end [T] | run end [months] |", "|---|---|---|"]
+              "| case | stop | iterations | run end [T] | run end [months] |", "|---|---|---|---|---|"]
     for k, v in data["cases"].items():
-        lines.append(f"| {v['label']} | {v['time_T']:.4g} | {v['time_months']:.3g} |")
+        lines.append(f"| {k}: {v['label']} | {v['status']} | {v['iterations']} | {v['time_T']:.4g} | "
+                     f"{v['time_months']:.3g} |")
     lines += ["", "## Calibration", "",
+              "One calibration of T for the model (same bone, same law): fitted with the fully coated "
+              "run and used for both cases. The default cohort is the CLS one, the only shipped "
+              "cohort with a time course (zone 7 at 3 and 60 months).", "",
               f"months_per_T fitted on `{cal['cohort']}` (zones {', '.join(map(str, cal['zones']))}) with "
               f"the {data['cases'][cal['case']]['label']} run: **{cal['value']:.4g} months/T**, "
               f"{100 * cal['level']:g} % interval [{lo}, {hi}] (χ²_min {cal['chi2']:.3g} on "
@@ -204,9 +210,41 @@ def render(data: dict, figures: dict[str, str]) -> str:
             v = agree.get((k, z), [])
             cells.append(f"{v.count('agrees')}/{len(v)}" if v else "–")
         lines.append(f"| {k} | " + " | ".join(cells) + " |")
-    lines += ["", "## What the model cannot match, and what would", "",
-              *LIMITS, ""]
+    lines += ["", "## What agrees, what does not", "", *findings(data), "",
+              "## What the model cannot match, and what would", "", *LIMITS, ""]
     return "\n".join(lines)
+
+
+def findings(data: dict) -> list[str]:
+    """Statements read off :func:`study`'s numbers (nothing here is typed in by hand)."""
+    out = []
+    comps = data["comparisons"]
+    for k, v in data["cases"].items():
+        mine = [r for r in comps if r["case"] == k and r["residual_pct"] is not None]
+        ok = [r for r in mine if r["within_dexa_precision"]]
+        at60 = v["pct"]["60"]
+        losses = {z: x for z, x in at60.items() if x is not None}
+        worst = min(losses, key=losses.get)
+        gain = max(losses, key=losses.get)
+        out.append(f"- {k} ({v['label']}): {len(ok)} of {len(mine)} cohort values agree within DEXA "
+                   f"precision (" + (", ".join(f"zone {r['zone']} of {r['cohort']}" for r in ok) or "none")
+                   + f"). At 60 months its largest loss is {losses[worst]:+.1f} % (zone {worst}), its "
+                   f"largest gain {losses[gain]:+.1f} % (zone {gain}); zones 2 and 5 change by "
+                   f"{_fmt(at60['2'])} and {_fmt(at60['5'])} %.")
+    obs = [r["observed_pct"] for r in comps if r["case"] == CALIBRATION_CASE]
+    pred = [r["predicted_pct"] for r in comps if r["case"] == CALIBRATION_CASE and r["predicted_pct"] is not None]
+    trivial = [r for r in comps if r["within_dexa_precision"] and abs(r["observed_pct"]) <= DEXA_PRECISION_PCT[r["zone"]]]
+    agreeing = [r for r in comps if r["within_dexa_precision"]]
+    out.append(f"- Of the {len(agreeing)} agreements, {len(trivial)} are of cohort values within DEXA "
+               "precision of zero: there the data say 'no measurable change', and a model that "
+               "barely changes the zone agrees without showing that it is right.")
+    proximal = all((v["pct"]["60"][z] or 0.0) < 0 for v in data["cases"].values() for z in ("1", "7"))
+    out.append(f"- Observed changes span {min(obs):+.1f} to {max(obs):+.1f} %, predicted ones "
+               f"{min(pred):+.1f} to {max(pred):+.1f} %. "
+               + ("Zones 1 and 7 lose bone at 60 months in every case, as in every cohort: the "
+                  "proximal pattern's sign agrees, its magnitude does not." if proximal else
+                  "Zones 1 and 7 do not both lose bone at 60 months in every case."))
+    return out
 
 
 LIMITS = [
@@ -221,8 +259,8 @@ LIMITS = [
     "- **Zones 2 and 5 cortical thickening** (+11 % with the tapered rectangular stem). Distal "
     "load transfer thickens the diaphyseal cortex. hipstab's periosteal surfaces can deposit "
     "(humps near the stem tip), but the side-plate walls are idealised plates of constant "
-    "thickness with the deposition threshold S0+ of the law; the mid-stem zones see stimuli in "
-    "the lazy zone, so they do not change. A femur with its real cortical geometry and endosteal "
+    "thickness with the deposition threshold S0+ of the law, and their mid-stem stretch changes "
+    "by a few per cent at most (the zones 2 and 5 numbers above). A femur with its real cortical geometry and endosteal "
     "surfaces that remodel (not only the periosteal ones), or a lower S0+, would let them.",
     "- **The early (3-month) loss and its recovery** (CLS). The post-operative loss of every zone "
     "is largely the biological response to surgery and unloading, not adaptation to the stem's "

@@ -7,6 +7,7 @@ zones 1–4). Drawn from plain numbers (:func:`draw_gruen`), so a run's plots an
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,8 @@ at the medial neck (zone 7); a smaller difference is no difference."""
 _PANEL = {1: (0.69, 0.63), 2: (0.69, 0.41), 3: (0.69, 0.19), 7: (0.06, 0.63), 6: (0.06, 0.41),
           5: (0.06, 0.19), 4: (0.375, 0.025)}
 _SIZE = (0.25, 0.15)
+HATCHES = ("", "//", "..", "xx", "\\\\", "++")
+"""Hatching of the cohort bars, one per cohort (cycled)."""
 
 
 def _sketch(fig, axisym: bool) -> None:
@@ -91,7 +94,7 @@ def draw_gruen(path: Path, panels: list[tuple[str, dict]], *, title: str, axisym
         for k, (label, d) in enumerate(cohorts):
             v = get(d, z)
             if v is not None and np.isfinite(v):
-                handles[label] = ax.bar(x, v, facecolor="none", edgecolor="k", hatch="//" if k % 2 else "",
+                handles[label] = ax.bar(x, v, facecolor="none", edgecolor="k", hatch=HATCHES[k % len(HATCHES)],
                                         lw=0.9, width=0.8, label=label)
                 ax.text(x, v + (0.03 * lim if v >= 0 else -0.03 * lim), _label(v), ha="center",
                         va="bottom" if v >= 0 else "top", fontsize=6)
@@ -103,7 +106,7 @@ def draw_gruen(path: Path, panels: list[tuple[str, dict]], *, title: str, axisym
         ax.set_title(f"zone {z}", fontsize=9)
         if z in (7, 1) or (axisym and z == 1):
             ax.set_ylabel(ylabel, fontsize=8)
-    fig.suptitle(title, fontsize=10, y=0.995)
+    fig.suptitle("\n".join(textwrap.wrap(title, 110)), fontsize=10, y=0.995)
     fig.legend(handles=list(handles.values()), loc="upper center", ncol=min(4, len(handles)), fontsize=7,
                bbox_to_anchor=(0.5, 0.935), frameon=False)
     fig.savefig(path, dpi=120)
