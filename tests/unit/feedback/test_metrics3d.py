@@ -60,3 +60,45 @@ def test_gruen_zones_and_quadrants():
     assert M3.gruen_zones_3d(c, 30.0, 100.0).tolist() == [1, 2, 3, 7, 5, 4]
     xy = np.array([[1.0, 0.1], [-1.0, 0.2], [0.1, 1.0], [0.1, -1.0]])
     assert M3.quadrant(xy).tolist() == ["lateral", "medial", "anterior", "posterior"]
+
+
+class _Renamed:
+    """The tube as a femur: region ``bone`` is the tube, ``stem`` the rod."""
+
+    def __init__(self, solid):
+        self._s = solid
+        self.tets = solid.tets
+        self._names = {"bone": "tube", "stem": "rod"}
+
+    def region_mask(self, name):
+        return self._s.region_mask(self._names[name])
+
+    def region_nodes(self, name):
+        return self._s.region_nodes(self._names[name])
+
+
+def test_gruen_percent_change_3d_of_a_uniformly_thickened_tube(tube):
+    """The tube's outer surface moved out by m: the zones' volume changes add up to the element
+    volumes' change, each zone's per cent is its change over its own initial volume, and
+    their volume-weighted mean is the annulus's exact 100·((B+m)² − B²)/(B² − A²) (the rod
+    spans the tube, so there is no zone 4)."""
+    solid, mask, surf = tube
+    geometry0 = type("G", (), {"mesh": _Renamed(solid)})()
+    m = 0.2
+    p1 = solid.points.copy()
+    p1[surf.points] += m * surf.normals
+    ref = M3.gruen_reference_3d(geometry0, solid.points)
+    change = M3.gruen_volume_change(ref, p1)
+    v0 = ref[2]
+    assert v0[4] == 0.0 and sum(v0.values()) == pytest.approx(solid.volume(mask), rel=1e-12)
+    total = M3.element_volumes(p1, solid.tets[mask]).sum() - M3.element_volumes(solid.points, solid.tets[mask]).sum()
+    assert sum(change.values()) == pytest.approx(total, rel=1e-12)
+    from hipstab.feedback.gruen import percent_change
+
+    pct = percent_change(v0, change)
+    assert set(pct) == {"1", "2", "3", "5", "6", "7"}
+    for z, v in pct.items():
+        assert v == pytest.approx(100 * change[int(z)] / v0[int(z)])
+    mean = sum(pct[z] * v0[int(z)] for z in pct) / sum(v0.values())
+    exact = 100 * ((B_OUT + m) ** 2 - B_OUT ** 2) / (B_OUT ** 2 - A_IN ** 2)
+    assert mean == pytest.approx(exact, rel=5e-3)
