@@ -21,6 +21,7 @@ import numpy as np
 
 from hipstab.support.errors import InputError
 from hipstab.config.units import time_label
+from hipstab.feedback.history import months_per_T
 
 from . import plots as P
 
@@ -124,6 +125,9 @@ def draw_compare_metrics(path: Path, runs) -> None:
         y = P._row_means(hh[:, coated]) if coated.any() else np.full(len(hh), np.nan)
         ax.plot(h.scalar("time"), y, "-", color=colors[i % 10], label=labels[i].split(":")[0])
     ax.set_xlabel(time_label())
+    calendars = {months_per_T(r["history"].attrs) for r in runs}
+    if len(calendars) == 1 and None not in calendars:  # one calendar for all: a months scale too
+        P.months_axis(ax, runs[0]["history"], "x")
     ax.set_ylabel("mean ingrowth, coated sites [mm]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")

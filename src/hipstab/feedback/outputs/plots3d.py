@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from hipstab.engines.fem import solid3d as S
-from hipstab.config.units import TIME
+from hipstab.config.units import MONTHS, TIME
+from hipstab.feedback.history import months_per_T
 
 _SUB = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]])
 """tri6 sub-triangles (corners 0-2, edge points 3 = 0-1, 4 = 1-2, 5 = 0-2)."""
@@ -91,7 +92,9 @@ def draw_outline_3d(path: Path, history, geometry0, title: str = "") -> None:
             ax.set_title("frontal section y = 0", fontsize=9)
     axes[0].legend(fontsize=8, loc="lower left")
     t = float(history.scalar("time")[-1]) if n else 0.0
-    fig.suptitle(f"{title}\nfrontal section after {n} iterations, t = {t:.4g} {TIME}; largest move "
+    m = months_per_T(history.attrs)
+    when = f"t = {t:.4g} {TIME}" + (f" = {t * m:.3g} {MONTHS}" if m is not None else "")
+    fig.suptitle(f"{title}\nfrontal section after {n} iterations, {when}; largest move "
                  f"{moved:.3g} mm, drawn ×{mag:g}", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
