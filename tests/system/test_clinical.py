@@ -99,6 +99,10 @@ def test_with_months_every_output_has_calendar_time(runs):
     assert m["at_months"]["100000"] == {"time": 1e5 / MONTHS_PER_T, "reached": False, "time_months": 1e5}
     assert m["bone_change_pct_by_gruen_zone_series"]["time_months"] == pytest.approx(
         np.array(m["bone_change_pct_by_gruen_zone_series"]["time"]) * MONTHS_PER_T)
+    from hipstab.feedback.outputs.describe import describe_summary
+
+    text = describe_summary(s)
+    assert f"= {s['time_months']:.4g} months" in text and "Gruen zones bone change [% of the zone's" in text
     # months_per_T changes no remodeling step
     plain = json.loads((runs / "plain" / "summary.json").read_text())["metrics"]
     assert m["bone_change_pct_by_gruen_zone"] == plain["bone_change_pct_by_gruen_zone"]

@@ -106,7 +106,8 @@ def draw_gruen(path: Path, panels: list[tuple[str, dict]], *, title: str, axisym
         ax.set_title(f"zone {z}", fontsize=9)
         if z in (7, 1) or (axisym and z == 1):
             ax.set_ylabel(ylabel, fontsize=8)
-    fig.suptitle("\n".join(textwrap.wrap(title, 110)), fontsize=10, y=0.995)
+    fig.suptitle("\n".join(w for line in title.splitlines() for w in textwrap.wrap(line, 110)),
+                 fontsize=10, y=0.995)
     fig.legend(handles=list(handles.values()), loc="upper center", ncol=min(4, len(handles)), fontsize=7,
                bbox_to_anchor=(0.5, 0.935), frameon=False)
     fig.savefig(path, dpi=120)

@@ -88,7 +88,7 @@ def _t_text(history: History, t: float) -> str:
     return f"t = {t:.4g} {TIME}" + (f" = {t * m:.3g} {MONTHS}" if m is not None else "")
 
 
-def months_axis(ax, history: History, axis: str = "x") -> None:
+def months_axis(ax, history: History, axis: str = "x", what: str = "time") -> None:
     """A second scale in months along a remodeling-time ``axis`` of ``ax`` (calendar runs)."""
     m = _months(history)
     if m is None:
@@ -96,7 +96,7 @@ def months_axis(ax, history: History, axis: str = "x") -> None:
     fwd, inv = (lambda t: t * m), (lambda mo: mo / m)
     sec = ax.secondary_xaxis("top", functions=(fwd, inv)) if axis == "x" else \
         ax.secondary_yaxis("right", functions=(fwd, inv))
-    (sec.set_xlabel if axis == "x" else sec.set_ylabel)(months_label(), fontsize=8)
+    (sec.set_xlabel if axis == "x" else sec.set_ylabel)(months_label(what), fontsize=8)
     sec.tick_params(labelsize=7)
 
 
@@ -420,6 +420,7 @@ def draw_history(path: Path, history: History) -> None:
         if xl == time_label():
             months_axis(ax, history, "x")
     months_axis(axes[0, 0], history, "y")
+    months_axis(axes[0, 1], history, "y", "Δt")
     dt = history.scalar("dt")
     ok = dt[np.isfinite(dt)]
     if ok.size and ok.min() > 0 and ok.max() > 20 * ok.min():
