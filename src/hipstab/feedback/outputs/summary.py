@@ -216,15 +216,16 @@ def gruen_series(history: History, geometry0, max_rows: int = 60) -> tuple[np.nd
     zones = M.gruen_zones(n0[el].mean(axis=1), y_tip, y_top, axisym)
     a0 = M.element_areas(n0, el)
     disp = {k: history.surface(k, "displacement") for k in geometry0.surfaces}
-    changes = [G.zone_sums(M.element_areas(_row_nodes(history, geometry0, i, statuses, disp), el) - a0, zones)
-               for i in rows]
+    every = np.asarray(history.group["mesh_nodes"][:n])  # one read (2-D rows are small)
+    changes = [G.zone_sums(M.element_areas(_row_nodes(history, geometry0, i, statuses, disp, every), el) - a0,
+                           zones) for i in rows]
     return time, G.pct_rows(G.zone_sums(a0, zones), changes), rows + 1
 
 
-def _row_nodes(history: History, geometry0, i: int, statuses, disp) -> np.ndarray:
+def _row_nodes(history: History, geometry0, i: int, statuses, disp, every=None) -> np.ndarray:
     """Mesh nodes after row ``i``'s accepted move, as :func:`_final_nodes` (``disp``: each
-    surface's displacement rows, read once)."""
-    nodes = history.mesh_nodes(int(i)).copy()
+    surface's displacement rows, read once; ``every``: all rows' mesh nodes, if read)."""
+    nodes = (history.mesh_nodes(int(i)) if every is None else every[int(i)]).copy()
     if statuses[i] == "running":
         base = nodes.copy()
         for name, surf in geometry0.surfaces.items():
