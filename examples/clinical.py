@@ -146,7 +146,8 @@ def render(data: dict, figures: dict[str, str]) -> str:
              "A point weighs in the fit by 1/σ² with σ = sd/√n (sd alone: sd), else half the "
              "range, else the zone's DEXA precision (4 %, 9 % in zone 7). A bad row is one error "
              "line naming file, row, field and reason. Shipped in `cases/clinical/` (only the "
-             "numbers hipstab issue 33 quotes; none gives an sd):", ""]
+             "numbers hipstab issue 33 quotes" + ("; none gives an sd" if all(
+                 p.sd is None for c in cohorts().values() for p in c.points) else "") + "):", ""]
     for name, co in cohorts().items():
         pts = ", ".join(f"zone {p.zone} {p.pct:+g} % at {p.months:g} mo"
                         + (f" (range {p.pct_range[0]:g} to {p.pct_range[1]:g})" if p.pct_range else "")
@@ -169,10 +170,11 @@ def render(data: dict, figures: dict[str, str]) -> str:
               f"the {data['cases'][cal['case']]['label']} run: **{cal['value']:.4g} months/T**, "
               f"{100 * cal['level']:g} % interval [{lo}, {hi}] (χ²_min {cal['chi2']:.3g} on "
               f"{cal['points']} points, misfit scale {cal['misfit_scale']:.3g}).", "",
-              "| zone | months | observed [%] | predicted [%] | residual [%] | σ | within DEXA precision |",
-              "|---|---|---|---|---|---|---|"]
+              "| zone | months | fitted | observed [%] | predicted [%] | residual [%] | σ | within DEXA precision |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in cal["residuals"]:
-        lines.append(f"| {r['zone']} | {r['months']:g} | {_fmt(r['observed_pct'])} | {_fmt(r['predicted_pct'])} | "
+        lines.append(f"| {r['zone']} | {r['months']:g} | {'yes' if r['fitted'] else 'no'} | "
+                     f"{_fmt(r['observed_pct'])} | {_fmt(r['predicted_pct'])} | "
                      f"{_fmt(r['residual_pct'])} | {r['sigma_pct']:.2g} ({r['sigma_basis']}) | "
                      f"{'yes' if r['within_dexa_precision'] else 'no'} |")
     if cal["ci_low_at_search_bound"]:
