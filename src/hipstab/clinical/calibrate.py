@@ -81,7 +81,7 @@ def fit_months_per_T(time: np.ndarray, pct: np.ndarray, cohort: Cohort, level: f
     lo = float(months.max() / time[-1])
     hi = lo * SPAN
     grid = np.geomspace(lo, hi, GRID)
-    f = lambda c: chi2(time, pct, c, zone, months, y, sigma)  # noqa: E731
+    f = lambda c: chi2(time, pct, c, zone, months, y, sigma)
     values = np.array([f(c) for c in grid])
     k = int(np.argmin(values))
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, GRID - 1)]
@@ -91,7 +91,7 @@ def fit_months_per_T(time: np.ndarray, pct: np.ndarray, cohort: Cohort, level: f
     n = len(y)
     scale = max(1.0, c2 / (n - 1)) if n > 1 else 1.0
     limit = c2 + float(stats.chi2.ppf(level, 1)) * scale
-    g = lambda c: f(c) - limit  # noqa: E731
+    g = lambda c: f(c) - limit
     below = values <= limit
     i = j = int(np.searchsorted(grid, best))
     i, j = min(i, GRID - 1), min(j, GRID - 1)

@@ -69,7 +69,7 @@ def draw_gruen(path: Path, panels: list[tuple[str, dict]], *, title: str, axisym
     fig = plt.figure(figsize=(10, 8.5))
     _sketch(fig, axisym)
     zones = (1, 2, 3, 4) if axisym else ZONES
-    get = lambda d, z: d.get(z, d.get(str(z)))  # noqa: E731
+    get = lambda d, z: d.get(z, d.get(str(z)))
     values = [v for _, d in (*panels, *cohorts) for z in zones if (v := get(d, z)) is not None
               and np.isfinite(v)]
     lim = max([abs(v) for v in values] + [DEXA_PRECISION_PCT[7]]) * 1.2
