@@ -14,6 +14,10 @@ The package is the folder ``src/hipstab/``, its subpackages named as they import
 
 __version__ = "0.1.0"
 
+from hipstab.support import numbacache as _numbacache
+
+_numbacache.configure()  # an installed copy's compiled kernels go to a user cache directory
+
 _API = ("RunData", "analyze", "load_case", "open_run", "override", "resume", "run")
 
 

@@ -114,9 +114,16 @@ def test_second_run_into_same_directory_is_refused(tmp_path):
 
 
 def test_existing_history_is_not_overwritten(tmp_path):
-    run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    """The same case again resumes (a finished run: its outputs written again, the history
+    untouched); another case is refused, naming resume."""
+    first = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    committed = (tmp_path / "r" / "history.zarr" / "committed" / "c" / "0").read_bytes()
+    again = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    assert {k: v for k, v in again.items() if k != "timings"} == {
+        k: v for k, v in first.items() if k != "timings"}
+    assert (tmp_path / "r" / "history.zarr" / "committed" / "c" / "0").read_bytes() == committed
     with pytest.raises(InputError, match="resume"):
-        run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+        run(make_case(n=2), tmp_path / "r", increment=grow_or_resorb, quiet=True)
 
 
 def test_no_interference_no_friction_fails_mechanically(tmp_path):

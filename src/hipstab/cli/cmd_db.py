@@ -124,7 +124,19 @@ def cmd_verify(args) -> int:
     if args.samples < 1:
         raise InputError(f"must be >= 1, got {args.samples}", field="--samples")
     report = verify_database(args.path, samples=args.samples, seed=args.seed)
+    if report["problems"] and args.repair:
+        from hipstab.database.verify import repair_database
+
+        result = repair_database(args.path, workers=args.workers)
+        report["repaired"] = {"chunks_computed": result.chunks_computed,
+                              "problems": list(report["problems"])}
+        report.update({k: v for k, v in verify_database(args.path, samples=args.samples,
+                                                        seed=args.seed).items()})
     print(json.dumps(report, indent=2))
+    if report["problems"]:
+        raise InputError(f"{len(report['problems'])} corrupt chunk(s), the first: "
+                         f"{report['problems'][0]}; recompute them with 'hipstab db verify "
+                         f"{args.path} --repair'", file=str(args.path), field="integrity")
     worst = max(report["max_abs_diff"].values())
     if worst > args.tolerance or report["status_mismatches"]:
         raise InputError(f"stored trajectories differ from this code's by up to {worst:.3g} "
@@ -231,14 +243,20 @@ def register(subparsers) -> None:
     p.add_argument("--micromotion", type=float, default=0.0, metavar="M", help="mm")
     p.set_defaults(func=cmd_query)
 
-    p = sub.add_parser("verify", help="re-simulate a sample of stored trajectories with this "
-                       "code; report the largest difference (exit 2 above the tolerance)")
+    p = sub.add_parser("verify", help="decode every chunk and re-simulate a sample of stored "
+                       "trajectories with this code; report corrupt chunks and the largest "
+                       "difference (exit 2 for either); --repair recomputes corrupt chunks")
     p.add_argument("path", type=Path, metavar="PATH")
     p.add_argument("--samples", type=int, default=8, metavar="N",
                    help="grid points to re-simulate, both starts each (default 8)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random sample")
     p.add_argument("--tolerance", type=float, default=1e-9, metavar="MM",
                    help="largest accepted difference (default 1e-9; a build is deterministic)")
+    p.add_argument("--repair", action="store_true",
+                   help="recompute the chunks found corrupt or missing (the store's own model, "
+                   "settings and grid), then verify again")
+    p.add_argument("--workers", type=int, default=0, metavar="N",
+                   help="with --repair: local worker processes (default 0 = in this process)")
     p.set_defaults(func=cmd_verify)
 
     p = sub.add_parser("plot", help="final ingrowth over the stress grid, per branch (PNG)")

@@ -12,6 +12,7 @@ import argparse
 import importlib
 import json
 import os
+import shlex
 import sys
 
 # Small dense solves (BEM cells) run several times slower with multi-threaded BLAS on a
@@ -22,6 +23,7 @@ from pathlib import Path
 
 from hipstab.support.errors import InputError
 from hipstab.support.outdir import DISK_FULL, disk_full_message
+from hipstab.support.stopping import StopRequested, raising
 
 EPILOG = """\
 The loop: a global FEM analysis (rest = interference fit, peak = fit + hip load) gives the
@@ -102,11 +104,24 @@ COMMAND_MODULES = ("hipstab.cli.cmd_local", "hipstab.cli.cmd_db", "hipstab.cli.c
 """Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 
+def _continue_command(args, argv: list[str]) -> str:
+    """The command that continues a stopped command: ``hipstab resume DIR`` for a run whose
+    directory holds its record, else the same command line."""
+    run_dir = getattr(args, "dir", None) if args.command == "resume" else (
+        getattr(args, "out", None) if args.command == "run" else None)
+    if run_dir is not None and ((Path(run_dir) / "run.json").is_file()
+                                or (Path(run_dir) / "history.zarr").exists()):
+        return shlex.join(["hipstab", "resume", str(run_dir)])
+    return shlex.join(["hipstab", *argv])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with raising():  # SIGTERM, like SIGINT, unwinds (locks released) and is reported
+            return int(args.func(args) or 0)
     except InputError as exc:
         print(f"hipstab: error: {exc}", file=sys.stderr)
         return 2
@@ -120,6 +135,9 @@ def main(argv: list[str] | None = None) -> int:
                  else "run the same command again")
         print(f"hipstab: error: {disk_full_message(exc, again)}", file=sys.stderr)
         return 1
+    except StopRequested as exc:
+        print(f"hipstab: {exc.line(_continue_command(args, argv))}", file=sys.stderr)
+        return 128 + exc.signum
     except KeyboardInterrupt:
         print("hipstab: interrupted (run the same command again to resume)", file=sys.stderr)
         return 130

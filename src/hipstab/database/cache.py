@@ -10,13 +10,21 @@ reused only if its stored attributes agree on every
 :data:`~hipstab.database.identity.REUSE_KEYS` key. A store built by other code is never
 used: it is rebuilt, or (``build=False``) refused with the first difference and the
 rebuild command.
+
+Many users of one cache: a build holds ``<name>.zarr.lock`` (:func:`build_lock`), so two
+processes that need the same missing database build it once and both use it; a store
+counts as there only when every chunk is done (:func:`is_complete`: a reader never takes a
+half-built one), and a complete store is opened read-only, so a read-only cache directory
+is used as it is.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shlex
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import attrs
@@ -26,6 +34,7 @@ from hipstab.database.grid import StressGrid, TimeGrid
 from hipstab.database.identity import IDENTITY_KEYS, REUSE_KEYS, build_identity, digest, first_difference
 from hipstab.database.store import open_store, read_done
 from hipstab.support.errors import InputError
+from hipstab.support.locking import LockFile, LockTimeout
 
 
 def cache_dir() -> Path:
@@ -156,14 +165,48 @@ def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.
         state = "unfinished" if path.exists() else "missing"
         raise InputError(f"ingrowth database {state}; build it with: {command}",
                          file=str(path), field="database")
-    path.parent.mkdir(parents=True, exist_ok=True)
     options = dict(wall=wall, settings=settings, step=step, workers=workers,
                    scheduler=scheduler, progress=progress, simulate=simulate)
-    try:
-        build_database(model, path, force=force, **options)
-    except InputError as exc:
-        if exc.field not in ("code_fingerprint", "simulate"):
-            raise
-        # an unfinished cache entry started by other code: ours to restart from scratch
-        build_database(model, path, force=True, **options)
+    with build_lock(path, progress):
+        if is_complete(path) and stored_difference(path, ident) is None:
+            return path  # built by another process while this one waited for the lock
+        try:
+            build_database(model, path, force=force, **options)
+        except InputError as exc:
+            if exc.field not in ("code_fingerprint", "simulate"):
+                raise
+            # an unfinished cache entry started by other code: ours to restart from scratch
+            build_database(model, path, force=True, **options)
     return path
+
+
+@contextlib.contextmanager
+def build_lock(path: Path, progress: bool = True) -> Iterator[None]:
+    """Hold ``<path>.lock`` (waiting for another process that builds ``path``): two runs,
+    processes or dask workers that need the same missing database build it once.
+
+    Raises
+    ------
+    InputError
+        The cache directory cannot be written (a read-only cache holds only complete
+        databases, which are used without this lock).
+    """
+    lock = LockFile(path.with_name(path.name + ".lock"), timeout=0)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            lock.acquire()
+        except LockTimeout:
+            if progress:
+                print(f"hipstab: {path.name}: another process is building it; waiting",
+                      file=sys.stderr)
+            lock.timeout = None
+            lock.acquire()
+    except OSError as exc:
+        raise InputError(f"cannot build the database here: {exc.strerror} (set HIPSTAB_CACHE "
+                         f"to a writable directory, or build it with 'hipstab db build')",
+                         file=str(path.parent), field="database") from None
+    try:
+        yield
+    finally:
+        lock.release()

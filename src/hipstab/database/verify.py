@@ -18,9 +18,10 @@ from typing import Any
 import cattrs
 import numpy as np
 
-from hipstab.database.build import default_simulate, time_grid_from_attrs
+from hipstab.database.build import build_database, default_simulate, time_grid_from_attrs
+from hipstab.database.grid import StressGrid
 from hipstab.database.identity import code_fingerprint
-from hipstab.database.store import STATUS_NAMES, open_store, read_array, read_done
+from hipstab.database.store import STATUS_NAMES, open_store, read_array, read_done, verify_done_data
 from hipstab.support.errors import InputError
 
 
@@ -62,14 +63,43 @@ def rebuild_inputs(path: Path, attributes: dict[str, Any]):
     return model, attributes.get("wall", "roller"), settings, simulate
 
 
+def integrity(root, path: Path) -> tuple[np.ndarray, list[str]]:
+    """(usable done mask, corrupt chunks) of a store, every chunk decoded: a ``done`` chunk
+    that does not decode, or a chunk marked done whose data are missing or do not decode,
+    is named (such points are left out of the mask; ``hipstab db verify --repair`` or
+    ``hipstab db build`` again recomputes them)."""
+    done, problems = read_done(root, path)
+    cy = root["done"].chunks[1]
+    for i, j0 in verify_done_data(root, path, done):
+        problems.append(f"chunk (row {i}, columns {j0}…) marked done but its data are missing "
+                        "or corrupt")
+        done[i, j0:j0 + cy] = False
+    return done, problems
+
+
+def repair_database(path: Path | str, workers: int = 0, progress: bool = False):
+    """Recompute the corrupt or missing chunks of the store at ``path`` with the inputs its
+    attributes name (the :func:`~hipstab.database.build.build_database` resume: chunks that
+    are whole are kept); the build result."""
+    path = Path(path)
+    attributes = open_store(path).attrs.asdict()
+    model, wall, settings, simulate = rebuild_inputs(path, attributes)
+    g = attributes["grid"]
+    grid = StressGrid(step=g["step_MPa"], sigma_min=g["sigma_min_MPa"], sigma_max=g["sigma_max_MPa"])
+    return build_database(model, path, wall=wall, settings=settings, grid=grid,
+                          times=time_grid_from_attrs(g), workers=workers, simulate=simulate,
+                          progress=progress, chunk_y=int(open_store(path)["done"].chunks[1]))
+
+
 def verify_database(path: Path | str, samples: int = 8, seed: int = 0) -> dict[str, Any]:
-    """Re-simulate ``samples`` done grid points (both starts); JSON-able report."""
+    """Decode every chunk (``problems``: the corrupt ones, see :func:`integrity`), then
+    re-simulate ``samples`` of the sound done grid points (both starts); JSON-able report."""
     path = Path(path)
     root = open_store(path)
     attributes = root.attrs.asdict()
     model, wall, settings, simulate = rebuild_inputs(path, attributes)
     times = time_grid_from_attrs(attributes["grid"])
-    done, problems = read_done(root, path)
+    done, problems = integrity(root, path)
     points = np.argwhere(done)
     if points.size == 0:
         raise InputError("no computed grid point to verify", file=str(path), field="done")

@@ -35,6 +35,7 @@ import zarr
 from zarr.core.sync import sync
 
 from hipstab.support.errors import InputError
+from hipstab.support.locking import LockFile, LockTimeout
 
 from .state import STATUSES, IterationRecord
 
@@ -400,15 +401,17 @@ def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
 LOCK_FILE = "run.lock"
 """The owner record of a run directory (JSON: host, pid, process start, heartbeat)."""
 OS_LOCK_FILE = ".run.lock.flock"
-"""The file the operating-system lock (``filelock``) is taken on."""
+"""The file the operating-system lock (:class:`~hipstab.support.locking.LockFile`) is taken on;
+removed on release."""
 
 
 class RunLock:
     """The exclusive lock of a run directory, and the rule that takes over a stale one.
 
-    Two layers. The operating-system lock (:class:`filelock.FileLock` on
+    Two layers. The operating-system lock (:class:`~hipstab.support.locking.LockFile` on
     :data:`OS_LOCK_FILE`) is held for the run's lifetime and released by the kernel when
-    the process dies, however it dies. The owner record :data:`LOCK_FILE` names the
+    the process dies, however it dies. Neither file is left behind by a run that ends or
+    stops (a killed one leaves them; the next run takes them over). The owner record :data:`LOCK_FILE` names the
     holder (host name, pid, the process's start time and boot id) and carries a
     heartbeat, rewritten every :attr:`HEARTBEAT_S` seconds, for file systems shared by
     several hosts where the OS lock of one host may not be seen by another.
@@ -439,13 +442,11 @@ class RunLock:
         self._record: dict[str, Any] = {}
 
     def __enter__(self) -> RunLock:
-        from filelock import FileLock, Timeout
-
         self.dir.mkdir(parents=True, exist_ok=True)
-        self._os_lock = FileLock(str(self.dir / OS_LOCK_FILE), thread_local=False)
+        self._os_lock = LockFile(self.dir / OS_LOCK_FILE, timeout=0)
         try:
-            self._os_lock.acquire(timeout=0)
-        except Timeout:
+            self._os_lock.acquire()
+        except LockTimeout:
             raise InputError(f"another run is using this directory ({_describe(_read(self.path))})",
                              file=str(self.dir)) from None
         try:
@@ -491,8 +492,10 @@ class RunLock:
             self._thread.join()
         try:
             self.path.unlink(missing_ok=True)
+            for tmp in self.dir.glob(f"{LOCK_FILE}.*.tmp"):  # a heartbeat cut short by a kill
+                tmp.unlink(missing_ok=True)
         finally:
-            self._os_lock.release()
+            self._os_lock.release()  # removes OS_LOCK_FILE too
 
 
 def _proc_start(pid: int) -> str | None:

@@ -10,10 +10,11 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from hipstab import __version__
-from hipstab.config.case import Case, structure, unstructure
+from hipstab.config.case import Case, structure
 from hipstab.feedback.case_analysis import build_geometry
 from hipstab.support.errors import InputError
 from hipstab.globalmodel.stimulus3d import stimulus_3d
+from hipstab.support import stopping
 from hipstab.support.outdir import check_writable
 from hipstab.hookspecs import hookimpl
 from hipstab.registry import get_registry
@@ -23,6 +24,7 @@ from .databases import database_records
 from hipstab.feedback import iteration3d as loop3d
 from .ends import end_zone_map, end_zone_map_3d
 from .history import History, RunLock, warm_start
+from .runrecord import RECORD, case_json, read_record, record_case, remove_record, write_record
 from hipstab.feedback.iteration import (Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed, surface_points)
 from .observers import RunObservers
 from hipstab.feedback.live import FeedbackProgress
@@ -128,21 +130,35 @@ def _state_from_row(history: History, n: int) -> LoopState:
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
           observers: RunObservers, t_start: float) -> dict[str, Any]:
+    """Iterate from ``state`` and write the outputs; a SIGINT/SIGTERM stops the loop after
+    the iteration under way (committed; :class:`~hipstab.support.stopping.StopRequested`
+    names it) and waits while the outputs are written."""
+    with stopping.deferred() as stop:
+        return _iterate(ctx, state, geometry, geometry0, case, out, history, observers, t_start,
+                        stop)
+
+
+def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
+             observers: RunObservers, t_start: float, stop) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
     timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
     hint = _last_load_factor(history)
     try:
         prior = history.statuses()
-        if prior and prior[-1] != "running":  # a finished run: nothing to iterate
+        final = history.group.attrs.get("final_status")
+        if final is not None:  # finished (stopped while writing its outputs): write them again
+            status, reason = final, history.group.attrs.get("final_reason", final)
+        elif prior and prior[-1] != "running":  # a finished run: nothing to iterate
             status = prior[-1]
             reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
-        else:
+        else:  # a SIGINT/SIGTERM stops the run at stop.check, between iterations
             while state.iteration < case.run.max_iterations:
+                stop.check(state.iteration)
                 rec, state, geometry = iterate(ctx, state, geometry)
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
-                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last,
-                                                   hint=hint))
+                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry,
+                                                   case.run.capacity_every, last, hint=hint))
                 if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
                     hint = rec.scalars["load_factor"]
                 timings["global"] += rec.scalars["t_global_s"]
@@ -233,48 +249,87 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
         observers: Sequence[Any] = ()) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
-    ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
-    holds a history is refused (use :func:`resume`); a directory in use by a live run is
-    refused (lock). ``observers``: objects with ``hipstab_iteration`` (and/or
-    ``hipstab_run_start``, ``hipstab_run_end``) hook implementations for this run only;
-    they get read-only records.
+    ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that holds a
+    run of the same case and mode (``run.json`` or ``history.zarr``: a run killed or stopped
+    at any moment, or finished) is resumed (:func:`resume`), one of another case refused; a
+    directory in use by a live run is refused (lock). ``observers``: objects with
+    ``hipstab_iteration`` (and/or ``hipstab_run_start``, ``hipstab_run_end``) hook
+    implementations for this run only; they get read-only records.
     """
     t0 = time.perf_counter()
     out = Path(out)
     resolved = resolve(case, file)
-    obs = RunObservers(observers, get_registry().pm)  # a bad observer: refused before writing
+    RunObservers(observers, get_registry().pm)  # a bad observer: refused before writing
     mode = local or case.run.local
-    if (out / HISTORY).exists():
-        raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'", file=str(out))
+    if out.exists() and not out.is_dir():
+        raise InputError("is a file, expected a run directory", file=str(out), field="--out")
+    previous = _previous_run(out)
+    if previous is not None:
+        if previous != (case_json(case), mode):
+            raise InputError(f"holds a run of another case or local mode: use 'hipstab resume "
+                             f"{out}' to continue it, or another directory", file=str(out),
+                             field="--out")
+        return resume(out, quiet=quiet, increment=increment, observers=observers)
     check_writable(out, "--out")
-    # the models and lookups (databases are built into the cache) before the run directory
-    # is made: a refusal here leaves no output behind
-    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment, file=file)
-    with RunLock(out):
-        if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
-            raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
-                             file=str(out))
-        attrs = {"case_json": json.dumps(unstructure(case)), "hipstab_version": __version__,
-                 "local_mode": mode, "case_file": file,
-                 "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
-                 "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
-                 "geometry_info": _jsonable(dict(geometry.info)),
-                 "slide_ends": ctx.slide_ends,
-                 "databases": database_records(resolved, mode)}
-        history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
-                                 n_sites=len(ctx.sites),
-                                 surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
-                                 n_nodes=geometry.mesh.n_nodes,
-                                 mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
-                                 dim=3 if loop3d.is_3d(geometry) else 2)
-        if ctx.remesh is not None:
-            history.group.attrs["region_names"] = list(geometry.mesh.region_names)
-        state = initial_state(ctx, case.interface.initial_f_eff)
-        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         FeedbackProgress(case.run.max_iterations, quiet=quiet)):
-            obs.add(observer)
-        obs.run_start(case, out)
-        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+    return _start(resolved, out, mode, build=build, quiet=quiet, file=file, increment=increment,
+                  observers=observers, t0=t0)
+
+
+def _previous_run(out: Path) -> tuple[str, str] | None:
+    """(case JSON, local mode) of the run ``out`` holds (history first, else run.json)."""
+    if (out / HISTORY).exists():
+        a = History.open(out / HISTORY).attrs
+        return a.get("case_json"), a.get("local_mode")
+    record = read_record(out)
+    return None if record is None else (record["case_json"], record["local_mode"])
+
+
+def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: bool, file: str,
+           increment: Callable | None, observers: Sequence[Any], t0: float) -> dict:
+    """A run from its first iteration: lock, ``run.json``, set-up (databases), history, loop.
+
+    A refusal of the set-up (a missing database with ``build=False``, ...) removes what was
+    written: the record, and the directory if this call made it."""
+    case = resolved.case
+    obs = RunObservers(observers, get_registry().pm)
+    made = not out.exists()
+    try:
+        with RunLock(out):
+            if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
+                raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
+                                 file=str(out))
+            write_record(out, case, mode, file)
+            try:
+                ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment,
+                                      file=file)
+            except InputError:
+                remove_record(out)
+                raise
+            attrs = {"case_json": case_json(case), "hipstab_version": __version__,
+                     "local_mode": mode, "case_file": file,
+                     "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
+                     "site_group": ctx.sites.group.tolist(), "h_min": ctx.sites.h_min.tolist(),
+                     "geometry_info": _jsonable(dict(geometry.info)),
+                     "slide_ends": ctx.slide_ends,
+                     "databases": database_records(resolved, mode)}
+            history = History.create(out / HISTORY, attrs=attrs, rows=case.run.max_iterations,
+                                     n_sites=len(ctx.sites),
+                                     surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
+                                     n_nodes=geometry.mesh.n_nodes,
+                                     mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
+                                     dim=3 if loop3d.is_3d(geometry) else 2)
+            if ctx.remesh is not None:
+                history.group.attrs["region_names"] = list(geometry.mesh.region_names)
+            state = initial_state(ctx, case.interface.initial_f_eff)
+            for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
+                             FeedbackProgress(case.run.max_iterations, quiet=quiet)):
+                obs.add(observer)
+            obs.run_start(case, out)
+            return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+    except InputError:
+        if made and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # refused before anything was written: leave no directory behind
+        raise
 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
@@ -286,13 +341,22 @@ def load_run_case(out: Path) -> tuple[Case, History]:
 
 def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
            observers: Sequence[Any] = ()) -> dict:
-    """Continue a killed run from its last committed iteration; same result as uninterrupted.
+    """Continue a killed or stopped run from its last committed iteration, or start it
+    from ``run.json`` if it was stopped before its history was made; the result is that of
+    an uninterrupted run. A finished run only has its outputs written again.
 
     ``observers`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if not (out / HISTORY).exists():
-        raise InputError(f"no {HISTORY} to resume", file=str(out))
+        record = read_record(out) if out.is_dir() else None
+        if record is None:
+            raise InputError(f"no {HISTORY} or {RECORD} to resume", file=str(out))
+        case = record_case(record, out)
+        check_writable(out)
+        return _start(resolve(case, record["case_file"]), out, record["local_mode"], build=True,
+                      quiet=quiet, file=record["case_file"], increment=increment,
+                      observers=observers, t0=t0)
     check_writable(out)
     obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
