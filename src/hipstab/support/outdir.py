@@ -8,9 +8,11 @@ one-line message of a disk that fills up during the work.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from hipstab.support.errors import InputError
@@ -43,3 +45,17 @@ def disk_full_message(exc: OSError, again: str = "run the same command again") -
     where = f"{exc.filename}: " if exc.filename else ""
     return (f"{where}disk full ({exc.strerror or os.strerror(exc.errno)}); free some space and "
             f"{again}: it resumes where it stopped")
+
+
+@contextlib.contextmanager
+def replacing(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` (same suffix, so writers that go by it still do)
+    renamed onto ``path`` when the block ends without an error: neither a reader nor a kill
+    ever sees a half-written file."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)

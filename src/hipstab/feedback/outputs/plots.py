@@ -24,6 +24,7 @@ from hipstab.config.units import TIME, time_label
 
 from hipstab.feedback.history import History
 from .summary import _final_nodes
+from hipstab.support.outdir import replacing
 
 EDGES = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
 SIDE_STYLE = {"medial": {"color": "tab:blue", "marker": "o"},
@@ -255,7 +256,8 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
                  f"t = {t:.4g} {TIME}; largest move {data['moved']:.3g} mm, drawn ×{mag:g}",
                  fontsize=10)
     fig.legend(handles=_legend_handles(mag), loc="outside lower center", ncol=5, fontsize=8)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -323,7 +325,8 @@ def draw_ingrowth(path: Path, history: History) -> None:
     fig.colorbar(sm, ax=axes[0].tolist(), label=time_label())
     fig.suptitle(f"{_short(run_title(history))}\ningrowth along the interface; "
                  f"{len(rows)} of {len(h)} iterations, last with markers", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -357,7 +360,8 @@ def draw_smax(path: Path, history: History) -> None:
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(f"{_short(run_title(history))}\ninterface strength S_max (eq. 7, capped at "
                  "τ_cap) and effective friction f_eff (eq. 8), initial and last", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -394,7 +398,8 @@ def draw_history(path: Path, history: History) -> None:
         axes[0, 1].set_yscale("log")
     fig.suptitle(f"{_short(run_title(history))}\nrun history ({TIME}: remodeling time unit, "
                  "K = rate constant)", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 

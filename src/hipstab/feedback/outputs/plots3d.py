@@ -13,6 +13,7 @@ import numpy as np
 
 from hipstab.engines.fem import solid3d as S
 from hipstab.config.units import TIME
+from hipstab.support.outdir import replacing
 
 _SUB = np.array([[0, 3, 5], [3, 1, 4], [5, 4, 2], [3, 4, 5]])
 """tri6 sub-triangles (corners 0-2, edge points 3 = 0-1, 4 = 1-2, 5 = 0-2)."""
@@ -93,5 +94,6 @@ def draw_outline_3d(path: Path, history, geometry0, title: str = "") -> None:
     t = float(history.scalar("time")[-1]) if n else 0.0
     fig.suptitle(f"{title}\nfrontal section after {n} iterations, t = {t:.4g} {TIME}; largest move "
                  f"{moved:.3g} mm, drawn ×{mag:g}", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)

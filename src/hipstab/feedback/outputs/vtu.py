@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from hipstab.hookspecs import hookimpl
+from hipstab.support.outdir import replacing
 
 from hipstab.feedback import iteration3d as loop3d
 from hipstab.feedback.iteration import surface_points
@@ -64,7 +65,8 @@ class VtuObserver:
         if state.iteration % self.every and state.status == "running":
             return
         name = f"iter_{state.iteration:04d}.vtu"
-        iteration_mesh(state).write(self.dir / name)
+        with replacing(self.dir / name) as tmp:  # a kill never leaves half a file
+            iteration_mesh(state).write(tmp)
         self.times[name] = float(state.time)
         self._write_pvd()
 
@@ -72,9 +74,9 @@ class VtuObserver:
         files = sorted(p.name for p in self.dir.glob("iter_*.vtu") if p.name in self.times)
         rows = "\n".join(f'    <DataSet timestep="{self.times[p]:.10g}" file="{p}"/>'
                          for p in files)
-        (self.dir / "run.pvd").write_text(
-            '<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n  <Collection>\n'
-            f"{rows}\n  </Collection>\n</VTKFile>\n")
+        with replacing(self.dir / "run.pvd") as tmp:
+            tmp.write_text('<?xml version="1.0"?>\n<VTKFile type="Collection" version="0.1">\n'
+                           f"  <Collection>\n{rows}\n  </Collection>\n</VTKFile>\n")
 
 
 def _pvd_times(pvd: Path) -> dict[str, float]:
