@@ -10,6 +10,11 @@ array, the timing scalars ``t_global_s``/``t_local_s`` aside), databases (every 
 ``created`` attribute aside), ``sweep.csv`` and ``sweep.json`` byte for byte. A process left
 behind in a killed group counts as an orphan.
 
+With ``--remeshed-kills N`` also a remeshed run (the coarse side-plate femur remeshed every
+2 iterations: a remesh is under way at many moments), killed N times, the first within its
+first second, resumed each time by ``hipstab resume`` (the run directory's ``run.json`` is
+written before any work, so also a run killed before its history exists resumes).
+
 Then, with ``--faults``: a disk that fills up mid-run (a 700 kB tmpfs, enlarged afterwards:
 needs root), a read-only output directory (a read-only tmpfs) for run, build and sweep,
 and a truncated history chunk and database chunk, each of which must be reported by name.
@@ -18,6 +23,7 @@ Usage (counts printed as a table, or JSON with ``--json``)::
 
     nice -n 10 python bench/soak.py --kills 10 --faults          # the soak
     python bench/soak.py --kills 2 --json                        # the CI version (a test)
+    nice -n 10 python bench/soak.py --only-remeshed --remeshed-kills 20   # issue 35
 """
 
 from __future__ import annotations
@@ -53,6 +59,28 @@ initial_ingrowth_mm = 0.25
 [run]
 max_iterations = {iterations}
 database_step_MPa = {step}
+"""
+
+REMESHED = """
+title = "soak: coarse side-plate femur, remeshed every 2 iterations"
+[global]
+model = "global_sideplate"
+mesh = "coarse"
+implant_material = "titanium"
+[interface]
+interference_mm = 0.01
+[[interface.segments]]
+model = "screw"
+initial_ingrowth_mm = 0.25
+[remodeling]
+max_step_free_mm = 0.5
+[run]
+max_iterations = {iterations}
+database_step_MPa = {step}
+capacity_every = -1
+remesh = true
+remesh_every = 2
+remesh_size_mm = 3.0
 """
 
 SWEEP = """
@@ -120,13 +148,14 @@ class Soak:
         return time.perf_counter() - t0
 
     def soak(self, name: str, first: list[str], again, kills: int, span: float, compare,
-             reset) -> dict:
+             reset, first_second: bool = False) -> dict:
         """Kill ``first`` (then ``again()``) at random moments in [0, span] s until ``kills``
         kills have landed, resuming after each; finish with ``again()`` and ``compare()``.
         An attempt that finishes before its kill is compared too, then ``reset()`` starts
-        a fresh chain (so every counted kill interrupts real work)."""
+        a fresh chain (so every counted kill interrupts real work). ``first_second``: the
+        first kill lands in the first second. The moments are reported (``moments_s``)."""
         counts = {"command": name, "kills": 0, "resumes": 0, "finished_before_kill": 0,
-                  "arrays_compared": 0, "mismatches": 0, "mismatched": []}
+                  "arrays_compared": 0, "mismatches": 0, "mismatched": [], "moments_s": []}
 
         def check():
             n, bad = compare()
@@ -137,8 +166,11 @@ class Soak:
         args, attempts = first, 0
         while counts["kills"] < kills and attempts < 4 * kills:
             attempts += 1
-            if self.killed(args, self.rng.uniform(0.0, span)):
+            early = first_second and not counts["moments_s"]
+            delay = self.rng.uniform(0.0, 1.0 if early else span)
+            if self.killed(args, delay):
                 counts["kills"] += 1
+                counts["moments_s"].append(round(delay, 2))
                 args = again()
                 counts["resumes"] += 1
             else:
@@ -203,6 +235,32 @@ def compare_sweep(a: Path, b: Path) -> tuple[int, list[str]]:
 
 # --- the soak --------------------------------------------------------------------------
 
+def continue_run(target: Path, first: list[str]) -> list[str]:
+    """``hipstab resume`` once the run directory holds its record (``run.json``, written
+    before any work) or a history, else ``first`` again (killed before it got that far)."""
+    if (target / "run.json").exists() or (target / "history.zarr").exists():
+        return ["resume", str(target), "--quiet"]
+    return first
+
+
+def remeshed_soak(soak: Soak, kills: int, iterations: int, step: float) -> dict:
+    """A remeshed run (coarse side-plate femur, remeshed every 2 iterations) killed at
+    ``kills`` random moments, the first within its first second, resumed after each."""
+    work = soak.work
+    (work / "remeshed.toml").write_text(REMESHED.format(iterations=iterations, step=step))
+    soak.run(["run", "remeshed.toml", "--out", "ref_remeshed_warm", "--quiet"])  # database built
+    span = soak.timed(["run", "remeshed.toml", "--out", "ref_remeshed", "--quiet"])
+    target = work / "soak_remeshed"
+    first = ["run", "remeshed.toml", "--out", str(target), "--quiet"]
+    out = soak.soak("hipstab run (remeshed)", first, lambda: continue_run(target, first), kills,
+                    span, lambda: compare_run(work / "ref_remeshed", target),
+                    lambda: shutil.rmtree(target), first_second=True)
+    out["span_s"] = round(span, 1)
+    out["remeshes"] = int(np.nansum(zarr.open_group(str(work / "ref_remeshed" / "history.zarr"),
+                                                    mode="r")["scalars/remeshed"][:]))
+    return out
+
+
 def kill_soak(soak: Soak, kills: int, iterations: int, step: float, sweep_workers: int,
               build_workers: int = 2) -> list[dict]:
     work = soak.work
@@ -233,9 +291,8 @@ def kill_soak(soak: Soak, kills: int, iterations: int, step: float, sweep_worker
     target = work / "soak_run"
     first = ["run", "case.toml", "--out", str(target), "--quiet"]
     results.append(soak.soak(
-        "hipstab run", first,
-        lambda: ["resume", str(target), "--quiet"] if (target / "history.zarr").exists() else first,
-        kills, span, lambda: compare_run(work / "ref_run", target), lambda: shutil.rmtree(target)))
+        "hipstab run", first, lambda: continue_run(target, first), kills, span,
+        lambda: compare_run(work / "ref_run", target), lambda: shutil.rmtree(target)))
 
     # sweep
     sweep = ["sweep", "sweep.toml", "--workers", str(sweep_workers), "--quiet", "--out"]
@@ -317,6 +374,12 @@ def main(argv=None) -> int:
     ap.add_argument("--sweep-workers", type=int, default=2, help="dask workers of the sweep")
     ap.add_argument("--build-workers", type=int, default=2, help="dask workers of the build")
     ap.add_argument("--faults", action="store_true", help="disk full, read-only, truncation (root)")
+    ap.add_argument("--remeshed-kills", type=int, default=0, metavar="N",
+                    help="also kill a remeshed run N times (the first in its first second; 20: "
+                    "the issue-35 soak)")
+    ap.add_argument("--remeshed-iterations", type=int, default=8)
+    ap.add_argument("--only-remeshed", action="store_true",
+                    help="skip the build, run and sweep soaks")
     ap.add_argument("--disk-kb", type=int, default=700, help="size of the disk that fills up")
     ap.add_argument("--work", type=Path, help="work directory (default: a temporary one)")
     ap.add_argument("--json", action="store_true")
@@ -327,18 +390,23 @@ def main(argv=None) -> int:
     soak = Soak(work, args.seed, env)
     t0 = time.perf_counter()
     report = {"kills_per_command": args.kills, "seed": args.seed,
-              "soak": kill_soak(soak, args.kills, args.iterations, args.step, args.sweep_workers,
-                                args.build_workers)}
+              "soak": [] if args.only_remeshed else kill_soak(
+                  soak, args.kills, args.iterations, args.step, args.sweep_workers,
+                  args.build_workers)}
+    if args.remeshed_kills:
+        report["soak"].append(remeshed_soak(soak, args.remeshed_kills, args.remeshed_iterations,
+                                            args.step))
     if args.faults:
         report["faults"] = fault_checks(soak, args.disk_kb)
     report["seconds"] = round(time.perf_counter() - t0, 1)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(f"{'command':18s} {'kills':>5s} {'resumes':>7s} {'early':>5s} {'arrays':>6s} {'mismatches':>10s}")
+        print(f"{'command':24s} {'kills':>5s} {'resumes':>7s} {'early':>5s} {'arrays':>6s} {'mismatches':>10s}")
         for r in report["soak"]:
-            print(f"{r['command']:18s} {r['kills']:5d} {r['resumes']:7d} {r['finished_before_kill']:5d} "
+            print(f"{r['command']:24s} {r['kills']:5d} {r['resumes']:7d} {r['finished_before_kill']:5d} "
                   f"{r['arrays_compared']:6d} {r['mismatches']:10d}  {' '.join(r['mismatched'])}")
+            print(f"{'':24s} kill moments (s): {' '.join(f'{m:g}' for m in r['moments_s'])}")
         for f in report.get("faults", []):
             print(json.dumps(f))
         print(f"{report['seconds']} s in {work}")

@@ -348,6 +348,8 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
     ``observers`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("is a file, expected a run directory", file=str(out))
     if not (out / HISTORY).exists():
         record = read_record(out) if out.is_dir() else None
         if record is None:

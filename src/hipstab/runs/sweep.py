@@ -136,6 +136,9 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
             raise InputError("must be a non-empty list of values", file=file,
                              field=f"parameters.{key}")
     base_path = (path.parent / raw["base"]).resolve()
+    if base_path.is_dir():
+        raise InputError(f"{base_path} is a directory, expected a case file", file=file,
+                         field="base")
     if not base_path.is_file():
         raise InputError(f"base case not found: {base_path}", file=file, field="base")
     base = unstructure(load_case(base_path))
