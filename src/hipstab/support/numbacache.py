@@ -27,8 +27,9 @@ def user_cache_dir() -> Path:
     return Path(xdg).expanduser() / "hipstab" / "numba"
 
 
-def installed(package: Path = PACKAGE) -> bool:
-    """Whether ``package`` is an installed copy (see the module docstring)."""
+def installed(package: Path | None = None) -> bool:
+    """Whether ``package`` (default: this one) is an installed copy (module docstring)."""
+    package = PACKAGE if package is None else package
     if any(part in ("site-packages", "dist-packages") for part in package.parts):
         return True
     return not os.access(package, os.W_OK)
