@@ -176,8 +176,7 @@ def test_a_signal_stops_after_the_iteration_under_way_with_one_line(reference, t
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, lines
     if in_setup:
-        assert lines[0] == (f"hipstab: stopped by {sig} before its first iteration; continue "
-                            f"with: hipstab resume {out}")
+        assert lines[0] == f"hipstab: stopped by {sig}; continue with: hipstab resume {out}"
         assert not (out / "history.zarr").exists()
     else:  # the iteration under way was finished and committed, and is the one named
         n = History.open(out / "history.zarr").n_committed

@@ -33,10 +33,10 @@ class StopRequested(KeyboardInterrupt):
 
     def line(self, again: str | None = None) -> str:
         """The one line the command line prints."""
-        where = ("before its first iteration" if not self.iteration
-                 else f"after iteration {self.iteration} (saved)")
+        where = ("" if self.iteration is None else " before its first iteration"
+                 if self.iteration == 0 else f" after iteration {self.iteration} (saved)")
         how = again or self.again or "run the same command again"
-        return f"stopped by {self.signame} {where}; continue with: {how}"
+        return f"stopped by {self.signame}{where}; continue with: {how}"
 
 
 def _raise(signum, frame):
