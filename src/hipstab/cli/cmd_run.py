@@ -65,7 +65,8 @@ def register(sub) -> None:
     p.add_argument("case", type=Path, metavar="CASE.toml",
                    help="the case file (every key: docs/case-file.md)")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
-                   help="run directory to create (one that holds a history: use resume)")
+                   help="run directory to create (one that holds a run of the same case is "
+                   "resumed, of another case refused)")
     p.add_argument("--local", choices=("database", "direct"), default=None,
                    help="interface increments from databases (default: the case's run.local) "
                    "or by running the local simulation per site")
@@ -74,7 +75,8 @@ def register(sub) -> None:
     _output_options(p)
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("resume", help="continue a killed run from its last whole iteration")
+    p = sub.add_parser("resume", help="continue a killed or stopped run from its last whole "
+                       "iteration (or start it, if it was stopped before its first)")
     p.add_argument("dir", type=Path, metavar="DIR")
     _output_options(p)
     p.set_defaults(func=_cmd_resume)
