@@ -7,7 +7,7 @@ iteration, and which arrays the history's bytes are in.
 Runs the case in this process with ``[run] remesh = true`` (size 4 mm, threshold 0.3,
 λ* first and last only) and an observer that reads the resident set size (VmRSS) after
 every iteration and the bytes of ``history.zarr`` on disk at every 10th (the rows of a
-chunk are written together, every 10). The shipped ``[global.mesh_counts]`` is dropped
+chunk are written together, every 10; the bytes per iteration count the written rows). The shipped ``[global.mesh_counts]`` is dropped
 unless ``--keep-mesh-counts`` (a remeshing run refused it when this was written). Prints
 and writes ``DIR/resources.json``: per 100 iterations the peak RSS (MiB) and the history's
 bytes per iteration so far, then the bytes per array group.
@@ -36,8 +36,8 @@ def du(path: Path) -> int:
 class Meter:
     """Per iteration: RSS; every 10th: the history's bytes on disk."""
 
-    def __init__(self, history: Path):
-        self.history = history
+    def __init__(self, history: Path, log: Path):
+        self.history, self.log = history, log
         self.rows: list[dict] = []
         self.t0 = time.perf_counter()
 
@@ -49,6 +49,8 @@ class Meter:
         if state.iteration % 10 == 0 and self.history.exists():
             row["history_bytes"] = du(self.history)  # rows up to iteration - 10 written
         self.rows.append(row)
+        with self.log.open("a") as f:  # kept when the run is stopped (Ctrl-C) before its end
+            f.write(json.dumps(row) + "\n")
 
 
 def windows(rows: list[dict], width: int = 100) -> list[dict]:
@@ -80,6 +82,8 @@ def groups(history: Path) -> dict[str, float]:
 
 
 def main(argv=None) -> int:
+    """Run and report (a SIGINT or SIGTERM stops the run after its iteration under way and
+    reports the iterations done; ``DIR/resources.jsonl`` has every row as it comes)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case")
     ap.add_argument("--out", required=True, type=Path)
@@ -102,14 +106,20 @@ def main(argv=None) -> int:
     if a.offset_corners:
         changes["remodeling.offset_corners"] = True
     case = hipstab.override(loads(text, a.case), changes)
-    meter = Meter(a.out / "history.zarr")
+    a.out.mkdir(parents=True, exist_ok=True)
+    meter = Meter(a.out / "history.zarr", a.out / "resources.jsonl")
     t0 = time.perf_counter()
-    summary = run(case, a.out, quiet=True, observers=[meter])
+    try:
+        summary = run(case, a.out, quiet=True, observers=[meter])
+    except KeyboardInterrupt as exc:  # stopped by a signal: report the iterations done
+        summary = {"status": "stopped", "reason": str(getattr(exc, "signame", "interrupt")),
+                   "iterations": len(meter.rows), "time": meter.rows[-1]["time"] if meter.rows else 0,
+                   "metrics": {}}
     rows = meter.rows
     report = {"case": a.case, "overrides": changes, "mesh_counts_dropped": not a.keep_mesh_counts,
               "status": summary["status"], "reason": summary["reason"],
               "iterations": summary["iterations"], "time": summary["time"],
-              "remeshes": summary["metrics"].get("remeshes", 0),
+              "remeshes": int(sum(r["remeshed"] for r in rows)),
               "wall_s": round(time.perf_counter() - t0, 1),
               "history_mib": round(du(a.out / "history.zarr") / 2**20, 2),
               "history_kib_per_iteration": round(du(a.out / "history.zarr") / max(1, len(rows)) / 1024, 1),
