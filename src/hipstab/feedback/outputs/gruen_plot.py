@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from hipstab.feedback.gruen import ZONES
+from hipstab.support.outdir import replacing
 
 DEXA_PRECISION_PCT = {z: (9.0 if z == 7 else 4.0) for z in ZONES}
 """DEXA's precision per Gruen zone (coefficient of variation, %): 3–5 % (mid value 4), ≥ 9 %
@@ -110,5 +111,6 @@ def draw_gruen(path: Path, panels: list[tuple[str, dict]], *, title: str, axisym
                  fontsize=10, y=0.995)
     fig.legend(handles=list(handles.values()), loc="upper center", ncol=min(4, len(handles)), fontsize=7,
                bbox_to_anchor=(0.5, 0.935), frameon=False)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)

@@ -33,6 +33,7 @@ from .gruen_plot import draw_gruen
 from .gruen_series import gruen_series
 from .mpl import pyplot as _pyplot
 from .plots3d import draw_outline_3d
+from hipstab.support.outdir import replacing
 
 EDGES = ((0, 4, 1), (1, 5, 2), (2, 6, 3), (3, 7, 0))
 SIDE_STYLE = {"medial": {"color": "tab:blue", "marker": "o"},
@@ -277,7 +278,8 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
                  f"{_t_text(history, t)}; largest move {data['moved']:.3g} mm, drawn ×{mag:g}",
                  fontsize=10)
     fig.legend(handles=_legend_handles(mag), loc="outside lower center", ncol=5, fontsize=8)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -346,7 +348,8 @@ def draw_ingrowth(path: Path, history: History) -> None:
     months_axis(bar.ax, history, "y")
     fig.suptitle(f"{_short(run_title(history))}\ningrowth along the interface; "
                  f"{len(rows)} of {len(h)} iterations, last with markers", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -380,7 +383,8 @@ def draw_smax(path: Path, history: History) -> None:
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(f"{_short(run_title(history))}\ninterface strength S_max (eq. 7, capped at "
                  "τ_cap) and effective friction f_eff (eq. 8), initial and last", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 
@@ -439,7 +443,8 @@ def draw_history(path: Path, history: History) -> None:
     fig.suptitle(f"{_short(run_title(history))}\nrun history ({TIME}: remodeling time unit, "
                  "K = rate constant; " + (f"1 {TIME} = {m:g} {MONTHS}, [remodeling] months_per_T)"
                                            if m is not None else "no calendar time)"), fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from hipstab.engines.fem import solid3d as S
 from hipstab.config.units import MONTHS, TIME
 from hipstab.feedback.history import months_per_T
+from hipstab.support.outdir import replacing
 
 from .final import final_nodes as _final_nodes
 from .mpl import pyplot as _pyplot
@@ -97,5 +98,6 @@ def draw_outline_3d(path: Path, history, geometry0, title: str = "") -> None:
     when = f"t = {t:.4g} {TIME}" + (f" = {t * m:.3g} {MONTHS}" if m is not None else "")
     fig.suptitle(f"{title}\nfrontal section after {n} iterations, {when}; largest move "
                  f"{moved:.3g} mm, drawn ×{mag:g}", fontsize=10)
-    fig.savefig(path, dpi=120)
+    with replacing(path) as tmp:  # a kill never leaves half a PNG
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
