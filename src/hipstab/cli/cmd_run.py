@@ -35,6 +35,18 @@ def _cmd_resume(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from hipstab.runs.ensemble import is_ensemble_dir
+
+    if is_ensemble_dir(args.dir):  # an ensemble's directory: its statistics and figures
+        from hipstab.cli.cmd_ensemble import print_ensemble
+        from hipstab.runs.ensemble import report_ensemble
+
+        result = report_ensemble(args.dir)
+        if args.json:
+            print(json.dumps(result, indent=2))
+        else:
+            print_ensemble(result, args.dir)
+        return 0
     from hipstab.feedback.outputs.report import report
 
     _print_summary(report(args.dir), args.dir, args.json)
@@ -82,7 +94,8 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="re-draw the plots and summary.json of a run from its "
                        "history; --compare draws runs side by side",
                        description="Re-draw summary.json, outline.png, smax.png, ingrowth.png "
-                       "and history.png of run DIR from its history.zarr. With --compare DIR2 "
+                       "and history.png of run DIR from its history.zarr (on an ensemble's DIR: "
+                       "ensemble.json, ensemble.zarr and its figures from its members). With --compare DIR2 "
                        "[DIR3 ...] also draw compare_outline.png (outlines with one common "
                        "magnification, close-ups of calcar and lateral corner) and "
                        "compare_metrics.png (summary metrics as bars, mean ingrowth over "

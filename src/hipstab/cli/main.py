@@ -98,7 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 COMMAND_MODULES = ("hipstab.cli.cmd_local", "hipstab.cli.cmd_db", "hipstab.cli.cmd_analyze",
-                   "hipstab.cli.cmd_run", "hipstab.cli.cmd_sweep")
+                   "hipstab.cli.cmd_run", "hipstab.cli.cmd_sweep", "hipstab.cli.cmd_ensemble")
 """Modules whose ``register(subparsers)`` adds their commands (imported when parsing)."""
 
 

@@ -127,7 +127,7 @@ def _state_from_row(history: History, n: int) -> LoopState:
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
-          observers: RunObservers, t_start: float) -> dict[str, Any]:
+          observers: RunObservers, t_start: float, figures: bool = True) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
     timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
     hint = _last_load_factor(history)
@@ -163,7 +163,8 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
     from hipstab.feedback.outputs.summary import write_outputs
 
     summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                            timings={**timings, "total": time.perf_counter() - t_start})
+                            timings={**timings, "total": time.perf_counter() - t_start},
+                            draw=figures)
     observers.run_end(summary)
     return summary
 
@@ -230,14 +231,15 @@ def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
         quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
-        observers: Sequence[Any] = ()) -> dict:
+        observers: Sequence[Any] = (), figures: bool = True) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
     ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that already
     holds a history is refused (use :func:`resume`); a directory in use by a live run is
     refused (lock). ``observers``: objects with ``hipstab_iteration`` (and/or
     ``hipstab_run_start``, ``hipstab_run_end``) hook implementations for this run only;
-    they get read-only records.
+    they get read-only records. ``figures=False``: no PNG plots and no vtu/ series (the
+    history and summary.json are the same; ``hipstab report`` draws the plots later).
     """
     t0 = time.perf_counter()
     out = Path(out)
@@ -270,11 +272,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
         if ctx.remesh is not None:
             history.group.attrs["region_names"] = list(geometry.mesh.region_names)
         state = initial_state(ctx, case.interface.initial_f_eff)
-        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         FeedbackProgress(case.run.max_iterations, quiet=quiet)):
+        for observer in _observers(history, out, case, figures, quiet, 0):
             obs.add(observer)
         obs.run_start(case, out)
-        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0, figures)
 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
@@ -284,11 +285,18 @@ def load_run_case(out: Path) -> tuple[Case, History]:
     return structure(json.loads(a["case_json"]), str(out / HISTORY)), history
 
 
+def _observers(history: History, out: Path, case: Case, figures: bool, quiet: bool, start: int):
+    """The run's own observers: history writer, VTU writer (with ``figures``), progress."""
+    vtu = (VtuObserver(out, case.run.vtu_every),) if figures else ()
+    return (_HistoryObserver(history), *vtu,
+            FeedbackProgress(case.run.max_iterations, start=start, quiet=quiet))
+
+
 def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
-           observers: Sequence[Any] = ()) -> dict:
+           observers: Sequence[Any] = (), figures: bool = True) -> dict:
     """Continue a killed run from its last committed iteration; same result as uninterrupted.
 
-    ``observers`` as for :func:`run`."""
+    ``observers`` and ``figures`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if not (out / HISTORY).exists():
@@ -306,10 +314,9 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)):
+        for observer in _observers(history, out, case, figures, quiet, n):
             obs.add(observer)
-        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0, figures)
 
 
 def _jsonable(x):

@@ -34,7 +34,6 @@ import csv
 import io
 import itertools
 import json
-import os
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -44,7 +43,8 @@ import attrs
 from hipstab.config.case import Case, _clip, load_case, read_text, structure, unstructure
 from hipstab.support.errors import InputError
 from hipstab.support.outdir import check_writable
-from hipstab.support.scaleout import dask_client, progress_bar
+
+from .tasks import atomic_write, build_databases, dispatch
 
 __all__ = ["SweepCase", "load_sweep", "run_sweep", "SWEEP_KEYS"]
 
@@ -154,55 +154,6 @@ def load_sweep(path: str | Path) -> tuple[dict, list[SweepCase]]:
     return settings, cases
 
 
-def _finished(run_dir: Path) -> dict | None:
-    """The summary of a finished run in ``run_dir`` (None when missing or unfinished)."""
-    from hipstab.feedback.history import History
-    from hipstab.feedback.run import HISTORY
-
-    summary = run_dir / "summary.json"
-    if not (summary.is_file() and (run_dir / HISTORY).exists()):
-        return None
-    status = History.open(run_dir / HISTORY, mode="r").group.attrs.get("final_status")
-    return json.loads(summary.read_text()) if status else None
-
-
-def run_case(case_json: str, run_dir: str, local: str | None, file: str) -> dict:
-    """Run (or resume, or just read) one sweep case into ``run_dir``; its summary (a task)."""
-    from hipstab.feedback import resume, run
-    from hipstab.feedback.run import HISTORY
-
-    out = Path(run_dir)
-    done = _finished(out)
-    if done is not None:
-        return done
-    if (out / HISTORY).exists():
-        return resume(out, quiet=True)
-    case = structure(json.loads(case_json), file)
-    return run(case, out, local=local, build=False, quiet=True, file=file)
-
-
-def _databases(cases: list[SweepCase], local: str | None, quiet: bool, build: bool) -> None:
-    """Build (into the cache) every ingrowth database the database-mode cases need; with
-    ``build=False`` a missing one is an InputError naming its build command."""
-    from hipstab.database import ensure_database
-    from hipstab.feedback.databases import case_databases
-
-    seen = set()
-    for sc in cases:
-        for db in case_databases(sc.resolved, local):
-            key = (repr(db["model"]), db["wall"], repr(db["settings"]), db["step_MPa"])
-            if key not in seen:
-                seen.add(key)
-                ensure_database(db["model"], db["wall"], db["settings"], db["step_MPa"],
-                                build=build, progress=not quiet)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _flat(prefix: str, value: Any, out: dict) -> None:
     if isinstance(value, dict):
         for k, v in value.items():
@@ -247,36 +198,19 @@ def run_sweep(path: str | Path, out: str | Path, *, workers: int = 2, scheduler:
         raise InputError("holds another sweep (sweep.json differs); use a new directory",
                          file=str(out))
     local = settings["local"]
-    _databases(cases, local, quiet, build)  # into the cache; a refusal leaves out untouched
+    # into the cache; a refusal leaves out untouched
+    build_databases((c.resolved for c in cases), local, quiet, build)
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(previous, json.dumps(table, indent=2))
+    atomic_write(previous, json.dumps(table, indent=2))
     args = [(json.dumps(unstructure(c.case)), str(out / c.name), local,
              f"{settings['file']} ({c.name})") for c in cases]
     summaries = _dispatch(args, workers, scheduler, quiet)
-    _atomic_write(out / "sweep.csv", sweep_table(settings, cases, summaries))
+    atomic_write(out / "sweep.csv", sweep_table(settings, cases, summaries))
     return summaries
 
 
 def _dispatch(args: list[tuple], workers: int, scheduler: str | None, quiet: bool) -> list[dict]:
     """Run the cases; the progress display counts finished cases and names the last one."""
-    def done(progress, task, a, summary):
-        name = Path(a[1]).name
-        progress.update(task, advance=1, description=f"sweep cases (last: {name} "
-                        f"{summary['status']}, {summary['iterations']} iterations)")
-
-    with progress_bar(not quiet) as progress:
-        task = progress.add_task("sweep cases", total=len(args))
-        if workers == 0 and scheduler is None:
-            results = []
-            for a in args:
-                results.append(run_case(*a))
-                done(progress, task, a, results[-1])
-            return results
-        from distributed import as_completed
-
-        with dask_client(scheduler, workers) as client:
-            futures = [client.submit(run_case, *a, pure=False) for a in args]
-            which = {f.key: a for f, a in zip(futures, args)}
-            for f in as_completed(futures):
-                done(progress, task, which[f.key], f.result())
-            return [f.result() for f in futures]
+    return dispatch(args, workers, scheduler, quiet, label="sweep cases",
+                    describe=lambda a, s: f"{Path(a[1]).name} {s['status']}, "
+                                          f"{s['iterations']} iterations")

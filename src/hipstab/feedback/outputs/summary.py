@@ -270,16 +270,17 @@ def final_bone_mesh(history: History, geometry0, last: int) -> tuple[np.ndarray,
 
 
 def write_outputs(out: Path, history: History, geometry0, *, status: str, reason: str,
-                  timings: dict[str, float]) -> dict[str, Any]:
-    """Write the PNG plots, then summary.json (atomically, last: it marks a finished run);
-    returns the summary.
+                  timings: dict[str, float], draw: bool = True) -> dict[str, Any]:
+    """Write the PNG plots (unless ``draw`` is false), then summary.json (atomically, last:
+    it marks a finished run); returns the summary.
 
     ``geometry0`` is the run's initial geometry (surfaces, regions, initial normals).
     """
-    from .plots import draw_all
-
     summary = compute_summary(history, geometry0, status, reason, timings)
-    draw_all(out, history, geometry0)
+    if draw:
+        from .plots import draw_all  # matplotlib: only when drawing
+
+        draw_all(out, history, geometry0)
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))
     tmp.replace(out / "summary.json")
