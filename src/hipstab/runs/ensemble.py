@@ -42,7 +42,7 @@ from hipstab.support.outdir import check_writable
 from . import statistics as S
 from .ensemble_file import Ensemble, load_ensemble, member_case_toml
 from .sampling import saltelli_problem
-from .tasks import atomic_write, build_databases, dispatch, finished
+from .tasks import atomic_write, build_databases, dispatch, finished, run_timed
 
 __all__ = ["run_ensemble", "collect", "report_ensemble", "is_ensemble_dir", "PLAN", "GRID_POINTS",
            "FINAL_METRICS"]
@@ -97,13 +97,12 @@ def run_ensemble(path: str | Path, out: str | Path, *, workers: int = 2,
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(previous, json.dumps(plan, indent=2))
     args = _task_args(ens, out)
-    summaries = dispatch(args, workers, scheduler, quiet, label="ensemble members",
-                         describe=lambda a, s: f"{Path(a[1]).parent.name}/{Path(a[1]).name} "
-                                               f"{s['status']}")
+    results = dispatch(args, workers, scheduler, quiet, label="ensemble members", task=run_timed,
+                       describe=lambda a, r: f"{Path(a[1]).parent.name}/{Path(a[1]).name} "
+                                             f"{r[0]['status']}")
     atomic_write(out / "timings.json", json.dumps(
-        {str(Path(a[1]).relative_to(out)): {"task_wall_s": s.get("task_wall_s"),
-                                            **s.get("timings", {})}
-         for a, s in zip(args, summaries)}, indent=2))
+        {str(Path(a[1]).relative_to(out)): {"task_wall_s": wall, **s.get("timings", {})}
+         for a, (s, wall) in zip(args, results)}, indent=2))
     return report_ensemble(out, quiet=quiet)
 
 

@@ -18,7 +18,7 @@ from typing import Any, Callable, Iterable
 from hipstab.config.case import structure
 from hipstab.support.scaleout import dask_client, progress_bar
 
-__all__ = ["run_case", "finished", "build_databases", "dispatch", "atomic_write"]
+__all__ = ["run_case", "run_timed", "finished", "build_databases", "dispatch", "atomic_write"]
 
 
 def finished(run_dir: Path) -> dict | None:
@@ -37,23 +37,28 @@ def run_case(case_json: str, run_dir: str, local: str | None, file: str,
              figures: bool = True) -> dict:
     """Run (or resume, or just read) one case into ``run_dir``; its summary (a task).
 
-    ``figures=False``: no PNG plots or vtu/ series (:func:`hipstab.feedback.run.run`). The
-    summary gets ``task_wall_s``, this call's wall time (0 for a run read back finished).
+    ``figures=False``: no PNG plots or vtu/ series (:func:`hipstab.feedback.run.run`).
     """
     from hipstab.feedback import resume, run
     from hipstab.feedback.run import HISTORY
 
-    t0 = time.perf_counter()
     out = Path(run_dir)
     done = finished(out)
     if done is not None:
-        return {**done, "task_wall_s": 0.0}
+        return done
     if (out / HISTORY).exists():
-        summary = resume(out, quiet=True, figures=figures)
-    else:
-        case = structure(json.loads(case_json), file)
-        summary = run(case, out, local=local, build=False, quiet=True, file=file, figures=figures)
-    return {**summary, "task_wall_s": time.perf_counter() - t0}
+        return resume(out, quiet=True, figures=figures)
+    case = structure(json.loads(case_json), file)
+    return run(case, out, local=local, build=False, quiet=True, file=file, figures=figures)
+
+
+def run_timed(*args) -> tuple[dict, float]:
+    """(:func:`run_case`'s summary, this task's wall time in s; 0 for a run read back
+    finished)."""
+    t0 = time.perf_counter()
+    fresh = finished(Path(args[1])) is None
+    summary = run_case(*args)
+    return summary, (time.perf_counter() - t0) if fresh else 0.0
 
 
 def build_databases(resolved_cases: Iterable[Any], local: str | None, quiet: bool,
