@@ -182,9 +182,10 @@ def test_kill_9_of_a_dask_worker_the_ensemble_finishes_the_same(files, remodel):
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _wait_for(lambda: any((out / "members" / n / "history.zarr").exists() for n in ("000", "001")),
               proc)
-    # a worker process is a grandchild (command → nanny → worker)
-    workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
-               if c.parent().pid != proc.pid]
+    # the workers are the command's children that multiprocessing spawned (their nannies
+    # live in the command's own process)
+    workers = [c for c in psutil.Process(proc.pid).children()
+               if "spawn_main" in " ".join(c.cmdline())]
     assert workers
     workers[0].kill()
     _, err = proc.communicate(timeout=600)
