@@ -129,7 +129,8 @@ def _state_from_row(history: History, n: int) -> LoopState:
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
           observers: RunObservers, t_start: float, figures: bool = True) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-    timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
+    # outputs: history, VTU, progress; capacity: the outcome metrics and λ* of each iteration
+    timings = {"global": 0.0, "local": 0.0, "capacity": 0.0, "outputs": 0.0}
     hint = _last_load_factor(history)
     try:
         prior = history.statuses()
@@ -141,8 +142,10 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
                 rec, state, geometry = iterate(ctx, state, geometry)
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
+                t_cap = time.perf_counter()
                 rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last,
                                                    hint=hint))
+                timings["capacity"] += time.perf_counter() - t_cap
                 if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
                     hint = rec.scalars["load_factor"]
                 timings["global"] += rec.scalars["t_global_s"]

@@ -8,6 +8,9 @@ paired comparison — read and turned into member cases, every one checked befor
     local = "database"                   # optional: database | direct (else the base's)
     times = [0, 500, 1000, 2000, 3000]   # optional: the common remodeling-time grid
 
+    [overrides]                          # optional: fixed dotted keys of every member
+    "run.max_time" = 3000.0
+
     [sample]
     method = "sobol"                     # sobol | lhs | random | saltelli
     n = 64
@@ -34,6 +37,8 @@ base value is an integer is rounded to the nearest integer.
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -50,7 +55,8 @@ from .sweep import set_dotted
 
 __all__ = ["Ensemble", "Member", "load_ensemble", "member_case_toml", "ENSEMBLE_KEYS"]
 
-ENSEMBLE_KEYS = ("title", "base", "local", "times", "sample", "distributions", "members", "compare")
+ENSEMBLE_KEYS = ("title", "base", "local", "times", "overrides", "sample", "distributions",
+                 "members", "compare")
 """Top-level keys of an ensemble file."""
 SAMPLE_KEYS = ("method", "n", "seed")
 MEMBERS_KEYS = ("figures", "capacity_every")
@@ -102,7 +108,15 @@ class Ensemble:
                 "times": list(self.times) if self.times is not None else None,
                 "max_time": _max_time(self.members[0].case),
                 "labels": list(self.labels) if self.labels else None,
+                "cases_sha256": self.cases_digest(),
                 "members": [{"name": m.name, "inputs": dict(m.inputs)} for m in self.members]}
+
+    def cases_digest(self) -> str:
+        """SHA-256 of every member's case (A and B): another base, override or comparison
+        is another ensemble, even with the same samples."""
+        cases = [[unstructure(m.case), unstructure(m.case_b) if m.case_b else None]
+                 for m in self.members]
+        return hashlib.sha256(json.dumps(cases, sort_keys=True).encode()).hexdigest()
 
 
 def _max_time(case: Case) -> float | None:
@@ -209,6 +223,12 @@ def load_ensemble(path: str | Path) -> Ensemble:
     if not isinstance(title, str):
         raise InputError("must be a string", file=file, field="title")
     base_path, base = _base(path, raw.get("base"), file, "base")
+    fixed = raw.get("overrides", {})
+    if not isinstance(fixed, dict):
+        raise InputError("must be a table of dotted case keys → values", file=file,
+                         field="overrides")
+    for key, value in fixed.items():
+        _apply(base, key, value, file, f"overrides.{key}")
     sample = _table(raw, "sample", SAMPLE_KEYS, file, required=True)
     method, n, seed = sample.get("method", "sobol"), sample.get("n"), sample.get("seed", 0)
     dist_table = raw.get("distributions")
@@ -225,7 +245,7 @@ def load_ensemble(path: str | Path) -> Ensemble:
         raise InputError("must be an integer ≥ -1 (0: first and last iteration; -1: never)",
                          file=file, field="members.capacity_every")
     compare = _table(raw, "compare", COMPARE_KEYS, file, required=False)
-    labels, base_b = _compare(path, compare, base, file)
+    labels, base_b = _compare(path, compare, base, file, fixed)
     for key in compare.get("overrides") or {}:
         if key in dist_table:
             raise InputError("is also sampled in [distributions]: B would not differ there",
@@ -262,8 +282,10 @@ def _member_case(base: dict, inputs, local: str | None, every: int, file: str, l
     return structure(data, label)
 
 
-def _compare(path: Path, compare: dict, base: dict, file: str):
-    """(labels, design B's base data) of a ``[compare]`` table; (None, None) without one."""
+def _compare(path: Path, compare: dict, base: dict, file: str, fixed: dict):
+    """(labels, design B's base data) of a ``[compare]`` table (B's own base with the
+    ensemble's ``fixed`` overrides, or A's base with ``compare.overrides``); (None, None)
+    without one."""
     if not compare:
         return None, None
     labels = compare.get("labels", list(DEFAULT_LABELS))
@@ -275,7 +297,10 @@ def _compare(path: Path, compare: dict, base: dict, file: str):
         raise InputError("give either base (B's case file) or overrides (dotted keys → values)",
                          file=file, field="compare")
     if has_base:
-        return tuple(labels), _base(path, compare["base"], file, "compare.base")[1]
+        data = _base(path, compare["base"], file, "compare.base")[1]
+        for key, value in fixed.items():
+            _apply(data, key, value, file, f"overrides.{key}")
+        return tuple(labels), data
     over = compare["overrides"]
     if not isinstance(over, dict) or not over:
         raise InputError("must be a non-empty table of dotted case keys → values", file=file,
