@@ -19,9 +19,10 @@ def test_all_26_cases_are_there():
 
 
 SWEEPS = sorted(CASES.rglob("sweep_*.toml"))
+ENSEMBLES = sorted(CASES.rglob("ensemble_*.toml"))
 
 
-@pytest.mark.parametrize("path", sorted(set(CASES.rglob("*.toml")) - set(SWEEPS)),
+@pytest.mark.parametrize("path", sorted(set(CASES.rglob("*.toml")) - set(SWEEPS) - set(ENSEMBLES)),
                          ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_case_is_valid_and_names_its_figure(path):
     resolve(load_case(path), str(path))
@@ -35,6 +36,16 @@ def test_shipped_sweep_is_valid(path):
 
     _, cases = load_sweep(path)
     assert cases
+
+
+@pytest.mark.parametrize("path", ENSEMBLES, ids=lambda p: p.name)
+def test_shipped_ensemble_is_valid(path):
+    from hipstab.runs.ensemble_file import load_ensemble
+
+    ens = load_ensemble(path)  # every member structured and resolved
+    assert ens.members and ens.title
+    if "[compare]" in path.read_text():
+        assert all(m.case_b is not None for m in ens.members)
 
 
 def test_table7_case13_has_no_periosteal_remodeling_and_case9_axial_100():
