@@ -8,7 +8,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -156,7 +155,7 @@ def _wait_for(predicate, proc, timeout=240.0):
 
 
 def test_kill_9_of_the_command_then_rerun_equals_an_uninterrupted_ensemble(files, remodel):
-    out_ref, result = remodel
+    _, result = remodel
     out = files / "killed"
     proc = subprocess.Popen(_cli(files / "remodel_ensemble.toml", "--out", out, "--workers", 0),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -176,7 +175,7 @@ def test_kill_9_of_the_command_then_rerun_equals_an_uninterrupted_ensemble(files
 def test_kill_9_of_a_dask_worker_the_ensemble_finishes_the_same(files, remodel):
     import psutil
 
-    out_ref, result = remodel
+    _, result = remodel
     out = files / "worker_killed"
     proc = subprocess.Popen(_cli(files / "remodel_ensemble.toml", "--out", out, "--workers", 2),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -191,3 +190,32 @@ def test_kill_9_of_a_dask_worker_the_ensemble_finishes_the_same(files, remodel):
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 0, err
     assert json.loads((out / "ensemble.json").read_text()) == result
+
+
+def test_paired_comparison_a_doubled_load_never_beats_the_base(files):
+    """B = the base under twice the axial load, on the same interferences: a pair where A
+    slips off has B slip off too, so B is never better on failure."""
+    (files / "paired.toml").write_text(TOY.replace("n = 16", "n = 8") + (
+        '[compare]\nlabels = ["3000 N", "6000 N"]\noverrides = { "loads.axial_N" = 6000.0 }\n'))
+    out = files / "paired_out"
+    result = run_ensemble(files / "paired.toml", out, workers=0, quiet=True)
+    comp = result["compare"]
+    a = [m["outcome"] == "failure" for m in result["members"]]
+    b = [m["outcome"] == "failure" for m in comp["members"]]
+    assert all(fb for fa, fb in zip(a, b) if fa) and sum(b) > sum(a)
+    assert comp["paired"]["failed"]["p_b_better"] == 0.0
+    assert comp["paired"]["failed"]["p_b_higher"] == (sum(b) - sum(a)) / 8
+    assert [m["inputs"] for m in comp["members"]] == [m["inputs"] for m in result["members"]]
+    assert (out / "compare" / "000" / "case.toml").is_file() and (out / "compare.png").is_file()
+
+
+def test_saltelli_ensemble_gives_sobol_indices(files):
+    text = TOY.replace('method = "sobol"\nn = 16', 'method = "saltelli"\nn = 4').replace(
+        "[members]", '"interface.coulomb_f" = { dist = "uniform", low = 0.2, high = 0.4 }\n[members]')
+    (files / "saltelli.toml").write_text(text)
+    result = run_ensemble(files / "saltelli.toml", files / "saltelli_out", workers=0, quiet=True)
+    assert result["n_members"] == 4 * (2 + 2)
+    failed = result["sobol"]["outputs"]["failed"]
+    assert failed["names"] == ["interface.interference_mm", "interface.coulomb_f"]
+    assert all(len(failed[k]) == 2 for k in ("S1", "S1_conf", "ST", "ST_conf"))
+    assert (files / "saltelli_out" / "sobol.png").is_file()
