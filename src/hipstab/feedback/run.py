@@ -131,19 +131,20 @@ def _state_from_row(history: History, n: int) -> LoopState:
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
-          observers: RunObservers, t_start: float) -> dict[str, Any]:
+          observers: RunObservers, t_start: float, figures: bool = True) -> dict[str, Any]:
     """Iterate from ``state`` and write the outputs; a SIGINT/SIGTERM stops the loop after
     the iteration under way (committed; :class:`~hipstab.support.stopping.StopRequested`
     names it) and waits while the outputs are written."""
     with stopping.deferred() as stop:
         return _iterate(ctx, state, geometry, geometry0, case, out, history, observers, t_start,
-                        stop)
+                        stop, figures)
 
 
 def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
-             observers: RunObservers, t_start: float, stop) -> dict[str, Any]:
+             observers: RunObservers, t_start: float, stop, figures: bool = True) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-    timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
+    # outputs: history, VTU, progress; capacity: the outcome metrics and λ* of each iteration
+    timings = {"global": 0.0, "local": 0.0, "capacity": 0.0, "outputs": 0.0}
     hint = _last_load_factor(history)
     try:
         prior = history.statuses()
@@ -159,8 +160,10 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
                 rec, state, geometry = iterate(ctx, state, geometry)
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
+                t_cap = time.perf_counter()
                 rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry,
                                                    case.run.capacity_every, last, hint=hint))
+                timings["capacity"] += time.perf_counter() - t_cap
                 if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
                     hint = rec.scalars["load_factor"]
                 timings["global"] += rec.scalars["t_global_s"]
@@ -181,7 +184,8 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
     from hipstab.feedback.outputs.summary import write_outputs
 
     summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                            timings={**timings, "total": time.perf_counter() - t_start})
+                            timings={**timings, "total": time.perf_counter() - t_start},
+                            draw=figures)
     observers.run_end(summary)
     return summary
 
@@ -248,7 +252,7 @@ def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
         quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
-        observers: Sequence[Any] = ()) -> dict:
+        observers: Sequence[Any] = (), figures: bool = True) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
     ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that holds a
@@ -256,7 +260,9 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     at any moment, or finished) is resumed (:func:`resume`), one of another case refused; a
     directory in use by a live run is refused (lock). ``observers``: objects with
     ``hipstab_iteration`` (and/or ``hipstab_run_start``, ``hipstab_run_end``) hook
-    implementations for this run only; they get read-only records.
+    implementations for this run only; they get read-only records. ``figures=False``: no PNG
+    plots and no vtu/ series (the history and summary.json are the same; ``hipstab report``
+    draws the plots later).
     """
     t0 = time.perf_counter()
     out = Path(out)
@@ -271,10 +277,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
             raise InputError(f"holds a run of another case or local mode: use 'hipstab resume "
                              f"{out}' to continue it, or another directory", file=str(out),
                              field="--out")
-        return resume(out, quiet=quiet, increment=increment, observers=observers)
+        return resume(out, quiet=quiet, increment=increment, observers=observers, figures=figures)
     check_writable(out, "--out")
     return _start(resolved, out, mode, build=build, quiet=quiet, file=file, increment=increment,
-                  observers=observers, t0=t0)
+                  observers=observers, t0=t0, figures=figures)
 
 
 def _previous_run(out: Path) -> tuple[str, str] | None:
@@ -287,7 +293,8 @@ def _previous_run(out: Path) -> tuple[str, str] | None:
 
 
 def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: bool, file: str,
-           increment: Callable | None, observers: Sequence[Any], t0: float) -> dict:
+           increment: Callable | None, observers: Sequence[Any], t0: float,
+           figures: bool = True) -> dict:
     """A run from its first iteration: lock, ``run.json``, set-up (databases), history, loop.
 
     A refusal of the set-up (a missing database with ``build=False``, ...) removes what was
@@ -324,24 +331,30 @@ def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: 
             if ctx.remesh is not None:
                 history.group.attrs["region_names"] = list(geometry.mesh.region_names)
             state = initial_state(ctx, case.interface.initial_f_eff)
-            for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                             FeedbackProgress(case.run.max_iterations, quiet=quiet)):
+            for observer in _observers(history, out, case, figures, quiet, 0):
                 obs.add(observer)
             obs.run_start(case, out)
-            return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+            return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0, figures)
     except InputError:
         if made and out.is_dir() and not any(out.iterdir()):
             out.rmdir()  # refused before anything was written: leave no directory behind
         raise
 
 
+def _observers(history: History, out: Path, case: Case, figures: bool, quiet: bool, start: int):
+    """The run's own observers: history writer, VTU writer (with ``figures``), progress."""
+    vtu = (VtuObserver(out, case.run.vtu_every),) if figures else ()
+    return (_HistoryObserver(history), *vtu,
+            FeedbackProgress(case.run.max_iterations, start=start, quiet=quiet))
+
+
 def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
-           observers: Sequence[Any] = ()) -> dict:
+           observers: Sequence[Any] = (), figures: bool = True) -> dict:
     """Continue a killed or stopped run from its last committed iteration, or start it
     from ``run.json`` if it was stopped before its history was made; the result is that of
     an uninterrupted run. A finished run only has its outputs written again.
 
-    ``observers`` as for :func:`run`."""
+    ``observers`` and ``figures`` as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -354,7 +367,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         check_writable(out)
         return _start(resolve(case, record["case_file"]), out, record["local_mode"], build=True,
                       quiet=quiet, file=record["case_file"], increment=increment,
-                      observers=observers, t0=t0)
+                      observers=observers, t0=t0, figures=figures)
     check_writable(out)
     obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):
@@ -368,10 +381,9 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
         else:
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
-        for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
-                         FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)):
+        for observer in _observers(history, out, case, figures, quiet, n):
             obs.add(observer)
-        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0, figures)
 
 
 def _jsonable(x):
