@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from hipstab.cli.cmd_sweep import add_many_runs_arguments
+
 
 def print_ensemble(result: dict, out: Path) -> None:
     """The end-of-ensemble lines: outcome shares, P(failure) at the grid's end, outputs."""
@@ -46,12 +48,5 @@ def register(sub) -> None:
         "same command again to finish a killed ensemble. Example: "
         "cases/examples/ensemble_quickstart.toml; docs/ensemble.md.")
     p.add_argument("ensemble", type=Path, metavar="ENSEMBLE.toml")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR")
-    p.add_argument("--scheduler", metavar="ADDR", help="a running dask scheduler, tcp://host:port")
-    p.add_argument("--workers", type=int, default=2, metavar="N",
-                   help="local cluster workers (default 2; 0 = one member after the other in "
-                   "this process)")
-    p.add_argument("--no-build", action="store_true",
-                   help="fail instead of building a missing database")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_many_runs_arguments(p, "member")
     p.set_defaults(func=_cmd_ensemble)

@@ -25,12 +25,18 @@ def register(sub) -> None:
         "DIR/sweep.csv. Every case is checked before anything runs. Run the same command again "
         "to finish a killed sweep. Example: cases/examples/sweep_stem_material.toml.")
     p.add_argument("sweep", type=Path, metavar="SWEEP.toml")
+    add_many_runs_arguments(p, "case")
+    p.set_defaults(func=_cmd_sweep)
+
+
+def add_many_runs_arguments(p, item: str) -> None:
+    """--out, --scheduler, --workers, --no-build, --quiet of a command that runs many cases
+    (``item``: what one of them is called in the help)."""
     p.add_argument("--out", type=Path, required=True, metavar="DIR")
     p.add_argument("--scheduler", metavar="ADDR", help="a running dask scheduler, tcp://host:port")
     p.add_argument("--workers", type=int, default=2, metavar="N",
-                   help="local cluster workers (default 2; 0 = one case after the other in this "
+                   help=f"local cluster workers (default 2; 0 = one {item} after the other in this "
                    "process)")
     p.add_argument("--no-build", action="store_true",
                    help="fail instead of building a missing database")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_sweep)

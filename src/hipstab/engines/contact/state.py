@@ -86,31 +86,10 @@ def newton_step(J: np.ndarray, C: np.ndarray) -> tuple[np.ndarray, bool]:
 
 
 @attrs.frozen(eq=False)
-class ConeState:
-    """A solved (or failed) 3-D contact state. Forces in N, lengths in mm, tractions in MPa."""
-
-    u: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(3P,) displacements"})
-    force_n: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m,) normal contact force ≥ 0"})
-    force_t: np.ndarray = attrs.field(metadata={"unit": "N", "doc": "(m, 2) friction force on the bone along t₁, t₂"})
-    gap: np.ndarray = attrs.field(metadata={"unit": "mm"})
-    slip: np.ndarray = attrs.field(metadata={"unit": "mm", "doc": "(m, 2) tangential relative displacement since u_ref"})
-    status_code: np.ndarray
-    area: np.ndarray = attrs.field(metadata={"unit": "mm^2"})
-    converged: bool
-    reason: str
-    iterations: int
-    timings: dict
-    rigid: np.ndarray = attrs.field(factory=lambda: np.zeros(0), metadata={"unit": "mm"})
-
-    @property
-    def status(self) -> np.ndarray:
-        """'open' | 'stick' | 'slip' per pair."""
-        return STATUS_NAMES[self.status_code]
-
-    @property
-    def pressure(self) -> np.ndarray:
-        """Contact pressure (MPa, ≥ 0): normal force over the tributary area."""
-        return self.force_n / self.area
+class ConeState(ContactState):
+    """A solved (or failed) 3-D contact state: :class:`ContactState` with (3P,) displacements
+    ``u`` and (m, 2) friction forces ``force_t`` and slips ``slip`` along the pair's two
+    tangents t₁, t₂. Forces in N, lengths in mm, tractions in MPa."""
 
     @property
     def shear(self) -> np.ndarray:
