@@ -15,6 +15,7 @@ from hipstab.config.case import load_case
 from hipstab.feedback import run
 from hipstab.feedback.history import History
 from hipstab.feedback.lookups import local_settings
+from hipstab.feedback.timings import PARTS
 
 CASE = Path(__file__).resolve().parents[2] / "cases" / "table6" / "case1.toml"
 pytestmark = pytest.mark.slow
@@ -49,8 +50,14 @@ def test_database_and_direct_modes_agree(case, database, tmp_path):
         h_new, info = lookup.increment(h, sx, sy, m, dt)
         return h_new, info.clamped
 
-    run(case, tmp_path / "db", increment=from_db, quiet=True)
-    run(case, tmp_path / "direct", local="direct", quiet=True)
+    summaries = [run(case, tmp_path / "db", increment=from_db, quiet=True),
+                 run(case, tmp_path / "direct", local="direct", quiet=True)]
+    for s in summaries:  # the time breakdown names every part and adds up to the total
+        t = s["timings"]
+        assert list(t) == [*PARTS, "total"]
+        assert sum(v for k, v in t.items() if k != "total") == pytest.approx(t["total"], rel=1e-9)
+        assert min(t.values()) >= -1e-6 and t["global"] > 0 and t["plots"] > 0
+    assert summaries[1]["timings"]["local"] > summaries[0]["timings"]["local"]  # simulations
     a = History.open(tmp_path / "db" / "history.zarr")
     b = History.open(tmp_path / "direct" / "history.zarr")
     h0 = load_case(CASE).interface.segments[0].initial_ingrowth_mm

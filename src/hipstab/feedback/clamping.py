@@ -7,21 +7,30 @@ screw and bead cells are fully grown or fully resorbed already, so the error is 
 where the clamp is slight, but a site far outside the grid (interface ends, stress spikes)
 is not modelled. ``clamped_lookups`` counts clamped site lookups over the whole run; the
 run warns when their share of all lookups exceeds :data:`CLAMPED_WARN_SHARE`.
+
+The stresses judged are those the lookups were given: interface-end sites take the stresses
+at ``[interface] end_zone_mm`` from the end (:mod:`hipstab.feedback.ends`), not their own
+singular nodal values, so the sites and distances reported agree with the count.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from hipstab.feedback.ends import apply_end_zone
+
 CLAMPED_WARN_SHARE = 0.05
 """Share of clamped site lookups above which a run's summary carries a warning."""
 
 
-def clamped_detail(history, sigma_min: float = -30.0, sigma_max: float = 30.0) -> dict:
-    """Count, share, sites and how far outside the grid the clamped lookups were.
+def clamped_detail(history, sigma_min: float = -30.0, sigma_max: float = 30.0,
+                   end_map=None) -> dict:
+    """Count, share, sites and how far outside the grid (MPa) the clamped lookups were.
 
     Lookups are made for coated, attached sites in every iteration that reached the
-    increment step (status running, equilibrium or distortion).
+    increment step (status running, equilibrium or distortion). ``end_map`` is the run's
+    end-zone map (:func:`hipstab.feedback.ends.end_zone_map`; None: nodal stresses), applied
+    to the stored stresses as the lookups applied it.
     """
     n = history.n_committed
     total = int(np.nansum(history.scalar("clamped"))) if n else 0
@@ -31,7 +40,8 @@ def clamped_detail(history, sigma_min: float = -30.0, sigma_max: float = 30.0) -
         return out
     group = np.asarray(history.attrs["site_group"])
     rows = np.array([s != "failure" for s in history.statuses()])
-    sx, sy = history.site("sigma_x")[rows], history.site("sigma_y")[rows]
+    sx, sy = (np.array([apply_end_zone(end_map, r) for r in history.site(name)[rows]]).reshape(
+        -1, len(group)) for name in ("sigma_x", "sigma_y"))
     looked = (group >= 0)[None, :] & (history.site("detached")[rows] == 0)
     excess = np.maximum.reduce([sx - sigma_max, sigma_min - sx, sy - sigma_max, sigma_min - sy,
                                 np.zeros_like(sx)])

@@ -3,7 +3,7 @@
 Shows iteration k of N, the remodeling time and Δt (unit T, :mod:`hipstab.config.units`), the
 iteration's status, how many interface sites still move, seconds per iteration and an upper
 bound of the time left (the run may stop earlier, at equilibrium). On a terminal it is a rich
-bar redrawn in place; otherwise one plain line every :data:`~hipstab.support.progress.PLAIN_INTERVAL_S`
+bar redrawn in place, in :data:`BAR_COLUMNS` columns (:meth:`FeedbackProgress.short`); otherwise one plain line every :data:`~hipstab.support.progress.PLAIN_INTERVAL_S`
 seconds (and for the first and the last iteration). It only reads the record it is given.
 
 >>> import io, types, numpy as np
@@ -30,6 +30,10 @@ from hipstab.config.units import TIME
 
 from hipstab.feedback.iteration import ACTIVE_MM
 
+BAR_COLUMNS = 80
+"""The terminal bar's line fits this many columns (up to 999 iterations and sites, t < 10⁵ T)."""
+BAR_WIDTH = 6
+
 
 class FeedbackProgress:
     """Progress observer of one run (or resume: ``start`` = iterations already done)."""
@@ -52,7 +56,7 @@ class FeedbackProgress:
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
             self._rich = Progress(TextColumn("[bold]iteration"), MofNCompleteColumn(),
-                                  BarColumn(bar_width=24), TextColumn("{task.fields[info]}"),
+                                  BarColumn(bar_width=BAR_WIDTH), TextColumn("{task.fields[info]}"),
                                   console=Console(file=self.stream), transient=False)
             self._task = self._rich.add_task("feedback", total=self.total,
                                              completed=self.start_iteration,
@@ -79,13 +83,26 @@ class FeedbackProgress:
             parts.append(f"≤ {format_duration(f['left_s'])} left")
         return "  ".join(parts)
 
+    def short(self, f: dict) -> str:
+        """The terminal bar's text (after "iteration k/N" and the bar): time, Δt, the status
+        once it is not running, moving sites, seconds per iteration, the bound of the time
+        left (≤)."""
+        t = f"{f['time']:.4g}" if abs(f["time"]) < 1e4 else f"{f['time']:.0f}"
+        parts = [f"t {t} {TIME}", f"Δt {f['dt']:.3g} {TIME}"]
+        if f["status"] != "running":
+            parts.append(f["status"])
+        parts += [f"{f['moving']}/{f['sites']} moving", f"{f['s_per_iteration']:.2g} s/it"]
+        if f["status"] == "running" and f["iteration"] < self.total:
+            parts.append(f"≤ {format_duration(f['left_s'])}")
+        return ", ".join(parts)
+
     @hookimpl
     def hipstab_iteration(self, state):
         if self.quiet:
             return
         f = self.fields(state)
         if self._rich is not None:
-            self._rich.update(self._task, completed=state.iteration, info=self.line(f, False))
+            self._rich.update(self._task, completed=state.iteration, info=self.short(f))
             return
         now = time.monotonic()
         first = state.iteration == self.start_iteration + 1

@@ -7,9 +7,11 @@ Each group is one (local model, wall) pair; its lookup object answers
 
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from hipstab.config.case import Case
+from hipstab.support.compiletime import CompileClock
 
 
 def local_settings(case: Case):
@@ -26,12 +28,16 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
     """The ``increment(group, h, sx, sy, M, dt, dt_max) -> (h_new, n_clamped)`` function of a run.
 
     ``dt_max`` is the largest Δt the loop may still ask for in this iteration (direct mode
-    simulates each site once, to it).
+    simulates each site once, to it). The function's attributes ``database_seconds`` (finding
+    or building the databases, s) and ``compile_seconds()`` (numba compilation inside its calls
+    so far, s) feed the run's time breakdown (:mod:`hipstab.feedback.timings`).
     """
     from hipstab import database
 
+    clock = CompileClock.installed()
     settings = local_settings(case)
     lookups = []
+    t_db = time.perf_counter()
     for model, wall in groups:
         if mode == "direct":
             lookups.append(database.DirectLookup(model, wall, settings))
@@ -42,13 +48,19 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
             # the cache path is keyed by a digest of the identity attributes; open() still
             # refuses an incomplete or damaged store
             lookups.append(database.DatabaseLookup.open(path))
+    database_seconds = time.perf_counter() - t_db
+    compiled = [0.0]
 
     def increment(g, h, sx, sy, m, dt, dt_max=None):
         lk = lookups[g]
+        c0 = clock.seconds()
         if isinstance(lk, database.DirectLookup):
             h_new, info = lk.increment(h, sx, sy, m, dt, dt_max=dt_max)
         else:
             h_new, info = lk.increment(h, sx, sy, m, dt)
+        compiled[0] += clock.seconds() - c0
         return h_new, int(info.clamped)
 
+    increment.database_seconds = database_seconds
+    increment.compile_seconds = lambda: compiled[0]
     return increment

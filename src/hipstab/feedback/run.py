@@ -28,6 +28,7 @@ from .observers import RunObservers
 from hipstab.feedback.live import FeedbackProgress
 from .sites import build_sites
 from .state import LoopState
+from .timings import RunTimings
 from hipstab.feedback.outputs.vtu import VtuObserver
 
 HISTORY = "history.zarr"
@@ -127,9 +128,8 @@ def _state_from_row(history: History, n: int) -> LoopState:
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
-          observers: RunObservers, t_start: float) -> dict[str, Any]:
+          observers: RunObservers, timings: RunTimings) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-    timings = {"global": 0.0, "local": 0.0, "outputs": 0.0}  # outputs: history, VTU, progress
     hint = _last_load_factor(history)
     try:
         prior = history.statuses()
@@ -138,18 +138,18 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
             reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
         else:
             while state.iteration < case.run.max_iterations:
+                timings.start_iteration(_local_compile_seconds(ctx))
                 rec, state, geometry = iterate(ctx, state, geometry)
+                timings.book_iteration(rec, _local_compile_seconds(ctx))
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
-                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry, case.run.capacity_every, last,
-                                                   hint=hint))
+                with timings.part("capacity"):
+                    rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry,
+                                                       case.run.capacity_every, last, hint=hint))
                 if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
                     hint = rec.scalars["load_factor"]
-                timings["global"] += rec.scalars["t_global_s"]
-                timings["local"] += rec.scalars["t_local_s"]
-                t_obs = time.perf_counter()
-                observers.iteration(rec)
-                timings["outputs"] += time.perf_counter() - t_obs
+                with timings.part("outputs"):  # history, VTU, progress
+                    observers.iteration(rec)
                 if rec.status != "running":
                     status, reason = rec.status, rec.reason
                     break
@@ -163,7 +163,7 @@ def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
     from hipstab.feedback.outputs.summary import write_outputs
 
     summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                            timings={**timings, "total": time.perf_counter() - t_start})
+                            timings=timings.as_dict())
     observers.run_end(summary)
     return summary
 
@@ -249,7 +249,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     check_writable(out, "--out")
     # the models and lookups (databases are built into the cache) before the run directory
     # is made: a refusal here leaves no output behind
-    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment, file=file)
+    timings = RunTimings(t0)
+    with timings.part("setup"):
+        ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment, file=file)
+    timings.move(getattr(ctx.increment, "database_seconds", 0.0), "setup", "database")
     with RunLock(out):
         if (out / HISTORY).exists():  # made by a run that held the lock meanwhile
             raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
@@ -274,7 +277,7 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
                          FeedbackProgress(case.run.max_iterations, quiet=quiet)):
             obs.add(observer)
         obs.run_start(case, out)
-        return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0)
+        return _loop(ctx, state, geometry, geometry, case, out, history, obs, timings)
 
 
 def load_run_case(out: Path) -> tuple[Case, History]:
@@ -299,8 +302,11 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         case, history = load_run_case(out)
         case_file = history.attrs.get("case_file", str(out))
         resolved = resolve(case, case_file)
-        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment,
-                               file=case_file)
+        timings = RunTimings(t0)
+        with timings.part("setup"):
+            ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet,
+                                   increment=increment, file=case_file)
+        timings.move(getattr(ctx.increment, "database_seconds", 0.0), "setup", "database")
         n = history.n_committed
         if n == 0:
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
@@ -309,7 +315,12 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         for observer in (_HistoryObserver(history), VtuObserver(out, case.run.vtu_every),
                          FeedbackProgress(case.run.max_iterations, start=n, quiet=quiet)):
             obs.add(observer)
-        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, timings)
+
+
+def _local_compile_seconds(ctx: Context) -> float:
+    """Compile seconds inside the run's increment function so far (0 for a test's own)."""
+    return getattr(ctx.increment, "compile_seconds", lambda: 0.0)()
 
 
 def _jsonable(x):

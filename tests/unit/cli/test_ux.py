@@ -2,6 +2,7 @@
 
 import io
 import json
+import re
 import types
 
 import numpy as np
@@ -89,6 +90,20 @@ def test_clamped_detail_counts_share_sites_and_distance_and_warns_above_the_shar
     assert quiet["warning"] == "" and quiet["share"] == 0.0
 
 
+def test_clamped_detail_judges_the_stresses_the_lookups_were_given():
+    # site 0 is an interface end: its nodal 35 MPa is singular and its lookups take site 1's
+    # 10 MPa (the end-zone map), so nothing was clamped and no site is reported outside
+    h = _FakeHistory([[35.0, 10.0, 0.0], [33.0, 12.0, 0.0]], clamped=[0, 0])
+    end_map = (np.array([0]), np.array([1]), np.array([1]), np.array([0.0]))
+    d = clamped_detail(h, end_map=end_map)
+    assert (d["count"], d["sites"], d["max_outside_MPa"]) == (0, 0, 0.0)
+    assert clamped_detail(h)["sites"] == 1  # the nodal values: the contradiction of before
+    text = describe_summary({"status": "equilibrium", "reason": "", "iterations": 2, "time": 1.0,
+                             "clamped_lookups_detail": d})
+    line = next(x for x in text.splitlines() if x.startswith("clamped"))
+    assert "none of the 4 ingrowth lookups" in line and "site" not in line
+
+
 def test_summary_text_names_status_metrics_clamping_outputs_and_databases(tmp_path):
     (tmp_path / "summary.json").write_text("{}")
     summary = {"status": "equilibrium", "reason": "every site in the lazy zone or stopped",
@@ -154,3 +169,43 @@ def test_db_list_shows_what_differs_from_the_defaults():
     assert _changed_settings(a) == {"s0_minus": 0.0005, "plan": "fine"}
     assert _changed_parameters("screw", {"tooth_height_mm": 0.5, "block_height_mm": 2.0}) == \
         {"block_height_mm": 2.0}
+
+
+def test_summary_text_keeps_each_gruen_zone_with_its_value_and_lists_the_time_parts():
+    zones = {str(z): v for z, v in zip(range(1, 8), (-4.1, -0.0018, -0.0011, -2.6e-05, -3.5e-08,
+                                                      -0.00044, -3.6))}
+    summary = {"status": "max_iterations", "reason": "", "iterations": 60, "time": 1903.0,
+               "metrics": {"bone_area_change_mm2_by_gruen_zone": zones},
+               "timings": {"setup": 1.0, "database": 30.0, "compilation": 20.0, "global": 5.0,
+                           "local": 0.1, "capacity": 2.0, "outputs": 1.0, "plots": 2.0,
+                           "other": 0.0, "total": 61.1}}
+    lines = describe_summary(summary).splitlines()
+    gruen = [x for x in lines if x.startswith("Gruen zones")]
+    assert gruen and not any(re.search(r"\b[1-7]:$", x.rstrip()) for x in lines)
+    text = " ".join(x.strip() for x in lines)
+    assert all(f"{z}: {v:+.2g}" in text for z, v in zones.items())
+    assert "\u00a0" not in text
+    assert "database 30 s, compilation 20 s" in text and "total 61.1 s" in text
+    assert "other" not in text  # a part under 1 ms is left out
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_terminal_progress_bar_fits_80_columns_uncut(monkeypatch):
+    monkeypatch.setenv("COLUMNS", "80")
+    monkeypatch.setenv("TERM", "xterm")
+    buf = _Tty()
+    obs = FeedbackProgress(total=200, stream=buf)
+    rec = _rec(1, moving=np.full(142, 0.01))
+    rec.time, rec.dt = 21.57, 21.57
+    obs.t0 -= 73.0  # 73 s for the first iteration: "≤ 4h02m" left
+    obs.hipstab_iteration(state=rec)
+    obs.close()
+    shown = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", buf.getvalue()).splitlines()
+    line = [x for x in shown if x.strip()][-1].rstrip()
+    assert len(line) <= 80 and "…" not in line
+    assert line.startswith("iteration   1/200")
+    assert re.search(r"t 21.57 T, Δt 21.6 T, 142/142 moving, 73 s/it, ≤ 4h0\dm$", line)

@@ -13,6 +13,8 @@ from pathlib import Path
 from hipstab.config.units import TIME
 
 WIDTH = 100
+KEEP = "\u00a0"
+"""Joins words that a wrapped line must not split (a Gruen zone and its value); printed as a space."""
 
 PLOTS = ("outline.png", "smax.png", "ingrowth.png", "history.png")
 
@@ -50,21 +52,27 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
         zones = m.get(f"bone_{'volume' if three_d else 'area'}_change_{k}_by_gruen_zone", {})
         if zones:
             lines.append(f"Gruen zones bone {'volume' if three_d else 'area'} change [{u}]: "
-                         + "  ".join(f"{z}: {v:+.3g}" if three_d else f"{z}: {v:+.2g}"
+                         + "  ".join(f"{z}:{KEEP}{v:+.3g}" if three_d else f"{z}:{KEEP}{v:+.2g}"
                                      for z, v in zones.items()))
     c = summary.get("clamped_lookups_detail")
     if c and c.get("lookups"):
         lo, hi = c["grid_MPa"]
-        text = (f"clamped     {c['count']} of {c['lookups']} ingrowth lookups "
-                f"({100 * c['share']:.1f}%) at {c['sites']} site{'s' * (c['sites'] != 1)} had stresses outside the "
-                f"database grid {lo:g}…{hi:g} MPa (up to {c['max_outside_MPa']:.3g} MPa beyond); "
-                "they were looked up at the grid edge")
+        if c["count"]:
+            text = (f"clamped     {c['count']} of {c['lookups']} ingrowth lookups "
+                    f"({100 * c['share']:.1f}%) at {c['sites']} site{'s' * (c['sites'] != 1)} had "
+                    f"stresses outside the database grid {lo:g}…{hi:g} MPa (up to "
+                    f"{c['max_outside_MPa']:.3g} MPa beyond); they were looked up at the grid edge")
+        else:
+            text = (f"clamped     none of the {c['lookups']} ingrowth lookups had stresses outside "
+                    f"the database grid {lo:g}…{hi:g} MPa")
         lines.append(text)
         if c.get("warning"):
             lines.append(f"warning     {c['warning']}")
     t = summary.get("timings", {})
     if t:
-        lines.append("wall time   " + ", ".join(f"{k} {v:.3g} s" for k, v in t.items()))
+        # the parts (hipstab.feedback.timings) add up to the total; parts under 1 ms left out
+        lines.append("wall time   " + ", ".join(f"{k} {v:.3g} s" for k, v in t.items()
+                                            if k == "total" or abs(v) >= 5e-4))
     if out is not None:
         out = Path(out)
         present = [p for p in ("summary.json", *PLOTS, "history.zarr", "vtu/run.pvd")
@@ -75,4 +83,4 @@ def describe_summary(summary: dict, out: str | Path | None = None) -> str:
                      f"segments {', '.join(map(str, db['segments']))}): {db['path']}")
     return "\n".join(textwrap.fill(line, WIDTH, subsequent_indent=" " * 12,
                                    break_on_hyphens=False, break_long_words=False)
-                     for line in lines)
+                     for line in lines).replace(KEEP, " ")

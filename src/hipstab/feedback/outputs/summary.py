@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any
 
+import attrs as _attrs
 import numpy as np
 
+from hipstab.config.case import InterfaceSection
 from hipstab.feedback import metrics as M
+from hipstab.feedback.ends import end_zone_map, end_zone_map_3d
 from hipstab.config.units import time_unit_note
 
 from hipstab.feedback.clamping import clamped_detail
@@ -54,11 +58,25 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         met["clamped_lookups"] = int(np.nansum(history.scalar("clamped")))
     out["metrics"] = met
     out["clamped_lookups"] = met.get("clamped_lookups", 0)
-    out["clamped_lookups_detail"] = clamped_detail(history)
+    out["clamped_lookups_detail"] = clamped_detail(history, end_map=_end_map(history, geometry0))
     out["time_unit"] = time_unit_note(_rate_K(a))
     out["databases"] = list(a.get("databases", []))
     out["timings"] = {k: float(v) for k, v in timings.items()}
     return out
+
+
+def _end_map(history: History, geometry0):
+    """The end-zone map the run's lookups used (``feedback.run.setup``'s), from the case and
+    the initial geometry."""
+    try:
+        zone = json.loads(history.attrs["case_json"]).get("interface", {}).get("end_zone_mm")
+    except (KeyError, ValueError, AttributeError):
+        zone = None
+    if zone is None:
+        zone = _attrs.fields(InterfaceSection).end_zone_mm.default
+    itf = geometry0.interface
+    make = end_zone_map_3d if history.dim == 3 else end_zone_map
+    return make(itf.side, itf.s, geometry0.mesh.nodes[itf.pairs.bone], float(zone))
 
 
 def _metrics_2d(history: History, geometry0, last: int, side, s, resorbed,
@@ -275,11 +293,18 @@ def write_outputs(out: Path, history: History, geometry0, *, status: str, reason
     returns the summary.
 
     ``geometry0`` is the run's initial geometry (surfaces, regions, initial normals).
+    ``timings`` of a run just finished (``plots`` 0, :mod:`hipstab.feedback.timings`) get the
+    seconds of this call as ``plots``, added to the total; others (a re-draw) are kept.
     """
     from .plots import draw_all
 
+    t0 = time.perf_counter()
     summary = compute_summary(history, geometry0, status, reason, timings)
     draw_all(out, history, geometry0)
+    if "total" in timings and timings.get("plots") == 0.0:
+        plots = time.perf_counter() - t0
+        summary["timings"]["plots"] += plots
+        summary["timings"]["total"] += plots
     tmp = out / "summary.json.tmp"
     tmp.write_text(json.dumps(summary, indent=2))
     tmp.replace(out / "summary.json")
