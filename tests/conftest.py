@@ -8,3 +8,16 @@ import os
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+from hipstab.warmup import compile_groups  # noqa: E402  (light: loads no compiled code)
+
+
+WARM_SESSION_TESTS = 200
+"""A session of at least this many tests compiles (nearly) every kernel: on a cold numba
+cache its workers compile the kernel groups first, side by side (:mod:`hipstab.warmup`),
+instead of each compiling every kernel it meets."""
+
+
+def pytest_collection_finish(session):
+    if len(session.items) >= WARM_SESSION_TESTS:
+        compile_groups()

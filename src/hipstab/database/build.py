@@ -35,6 +35,7 @@ from hipstab.support.errors import InputError
 from hipstab.support.outdir import check_writable
 from hipstab.protocols import local_member
 from hipstab.support.scaleout import dask_client, progress_bar
+from hipstab.warmup import compile_groups
 
 CHUNK_SIGMA_Y = 8
 """σy values per chunk (one σx row each): 61 × 8 = 488 tasks for the default grid."""
@@ -83,9 +84,13 @@ class ChunkReport:
 _POOL_SPEC: BuildSpec | None = None
 
 
-def _pool_init(spec: BuildSpec) -> None:
+def _pool_init(spec: BuildSpec, warm: tuple[str, ...] = ()) -> None:
+    """A pool worker's start: the spec, then the cold kernel groups ``warm`` compiled, the
+    workers sharing them out (:mod:`hipstab.warmup`)."""
     global _POOL_SPEC
     _POOL_SPEC = spec
+    if warm:
+        compile_groups(warm)
 
 
 def _pool_chunk(row: int, col0: int, col1: int) -> ChunkReport:
@@ -271,7 +276,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                    times: TimeGrid = TimeGrid(), workers: int = 2,
                    scheduler: str | None = None, client=None, simulate: Callable | None = None,
                    force: bool = False, progress: bool = True,
-                   chunk_y: int = CHUNK_SIGMA_Y) -> BuildResult:
+                   chunk_y: int = CHUNK_SIGMA_Y, warm: tuple[str, ...] = ("local",)) -> BuildResult:
     """Build (or finish building) the database of ``model`` at ``path``.
 
     Parameters
@@ -299,6 +304,10 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         The trajectory function (default ``hipstab.local.simulate``).
     force
         Overwrite a store built for something else, or a damaged one.
+    warm
+        Kernel groups of :data:`hipstab.warmup.GROUPS` the pool's workers compile first when
+        they are cold, side by side (a feedback run adds ``"global"``, the kernels its own
+        process needs after the build); ignored with an injected ``simulate``.
 
     Raises
     ------
@@ -358,8 +367,9 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             import concurrent.futures as cf
             import multiprocessing as mp
 
+            warm = () if injected else tuple(warm)
             with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_pool_init, initargs=(spec,)) as pool:
+                                        initializer=_pool_init, initargs=(spec, warm)) as pool:
                 running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
                 try:
                     while running:
