@@ -28,11 +28,31 @@ def analyze_case(case_path: Path, out: Path) -> dict:
         return compute(case, str(case_path)).write(out, figure_process=figure)
 
 
+def headline_lines(info: dict) -> list[str]:
+    """The lines ``hipstab analyze`` prints from analysis.json's content: equilibrium, peak
+    pressure and where, largest micromotion, slipping length per side."""
+    h = info.get("headline", {})
+    lines = ["equilibrium " + ("yes" if info["equilibrium"] else f"no: {info['reason']}")]
+    if h:
+        at = h.get("peak_pressure_at", {})
+        where = f" ({at['side']}, s = {at['s']:.2f})" if at else ""
+        lines.append(f"pressure    peak {h['peak_pressure_MPa']:.3g} MPa{where}")
+        lines.append(f"micromotion max {1000 * h['max_micromotion_mm']:.3g} µm")
+        if "slip_length_mm" in h:
+            lines.append("slipping    " + ", ".join(f"{k} {v:.3g} mm"
+                                                  for k, v in h["slip_length_mm"].items()))
+        else:
+            lines.append("slipping    " + ", ".join(f"{k} {v} points"
+                                                  for k, v in h.get("slipping_points", {}).items()))
+    return lines
+
+
 def _cmd_analyze(args) -> int:
     info = analyze_case(args.case, args.out)
-    state = "equilibrium" if info["equilibrium"] else f"no equilibrium: {info['reason']}"
-    print(f"{args.case}: {state}; wrote interface.csv, analysis.json, analysis.png, analysis.vtu "
-          f"to {args.out}")
+    print(f"{args.case}: {info.get('title') or info.get('model', '')}")
+    for line in headline_lines(info):
+        print(line)
+    print(f"wrote       interface.csv, analysis.json, analysis.png, analysis.vtu to {args.out}")
     return 0
 
 

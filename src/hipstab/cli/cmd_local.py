@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 
 from hipstab.support.errors import InputError
-from hipstab.local import SAMPLING_DEPTH_MM
+from hipstab.config.local_defaults import SAMPLING_DEPTH_MM
 
 
 def run_local(plugin: str, sigma_x: float, sigma_y: float, h0: float, out, *,

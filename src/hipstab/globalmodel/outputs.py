@@ -56,6 +56,34 @@ def interface_columns(result: GlobalResult, geometry: GlobalGeometry,
     }
 
 
+def headline(cols: dict[str, np.ndarray]) -> dict:
+    """The numbers a user looks for first, from :func:`interface_columns`' arrays: the peak
+    state's largest contact pressure (MPa) and where (side, s), the largest micromotion (mm),
+    and per side the interface length slipping at peak (mm: each slipping node's half of the
+    spans to its neighbours along the side; for a 3-D interface, the count of slipping
+    points instead, as ``slipping_points``)."""
+    p = np.nan_to_num(np.asarray(cols["pressure_peak"], float), nan=-np.inf)
+    i = int(np.argmax(p)) if p.size else -1
+    mm = np.asarray(cols["micromotion"], float)
+    out = {"peak_pressure_MPa": float(p[i]) if i >= 0 and np.isfinite(p[i]) else float("nan"),
+           "peak_pressure_at": {"side": str(cols["side"][i]), "s": float(cols["s"][i])} if i >= 0 else {},
+           "max_micromotion_mm": float(np.nanmax(mm)) if np.isfinite(mm).any() else float("nan")}
+    side, status = np.asarray(cols["side"]), np.asarray(cols["status"])
+    if "z" in cols:
+        out["slipping_points"] = {str(k): int(np.sum((side == k) & (status == "slip")))
+                                  for k in np.unique(side)}
+        return out
+    xy = np.column_stack([cols["x"], cols["y"]])
+    lengths = {}
+    for k in np.unique(side):
+        order = np.flatnonzero(side == k)[np.argsort(np.asarray(cols["s"])[side == k])]
+        span = np.linalg.norm(np.diff(xy[order], axis=0), axis=1)
+        share = 0.5 * (np.r_[0.0, span] + np.r_[span, 0.0])
+        lengths[str(k)] = float(share[status[order] == "slip"].sum())
+    out["slip_length_mm"] = lengths
+    return out
+
+
 def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extra: dict | None = None,
                    s_max: np.ndarray | None = None, plot: bool = True, vtu: bool = True,
                    figure_process=None) -> dict[str, Path]:
@@ -90,7 +118,8 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
                                          for k, (u, d) in INTERFACE_COLUMNS.items()},
                "geometry": _jsonable(dict(geometry.info)), "timings": _jsonable(dict(result.timings)),
                "sigma_x_amplitude": _jsonable(result.sigma_x), "sigma_y_amplitude": _jsonable(result.sigma_y),
-               "stimulus": _jsonable(dict(result.stimulus)), **_jsonable(extra or {})}
+               "stimulus": _jsonable(dict(result.stimulus)), "headline": _jsonable(headline(cols)),
+               **_jsonable(extra or {})}
     paths["json"].write_text(json.dumps(summary, indent=2, allow_nan=True))
     if vtu:
         paths["vtu"] = out / "analysis.vtu"

@@ -22,16 +22,12 @@ import numpy as np
 from attrs import validators as v
 
 from hipstab.config.materials import BONE, Material
+from hipstab.config.local_defaults import SAMPLING_DEPTH_MM
 from hipstab.science.remodeling import RemodelingLaw
 
 __all__ = ["LocalSettings", "LocalResult", "simulate", "STATUSES", "WALLS", "wall_condition", "supported_walls"]
 
 STATUSES = ("equilibrium", "full", "resorbed", "step_limit", "time_limit", "unmeshable")
-SAMPLING_DEPTH_MM = 0.0025
-"""Default d_s (mm), chosen by the study in docs/reproduction.md: from 10 to 5 to 2.5 to
-1.25 µm the slot's Table 1 rows without a corner cavity move by ≤ 16, ≤ 6, ≤ 3 µm, and the
-screw's final h_b at σy −20/−25 MPa by ≤ 1.6% between 2.5 and 1.25 µm (5 µm: Table 1
-X_i 0.01 stalls at X_b 0.010, the lazy zone reached at the sampling point)."""
 WALLS = ("roller", "fixed", "free")
 """Bone on the implant wall: frictionless contact (normal displacement 0, zero shear),
 bonded (zero displacement), or traction-free (the dissertation's "free surface", Fig. 8b)."""

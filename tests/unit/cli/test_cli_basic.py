@@ -62,3 +62,12 @@ def test_console_script_help_is_quick_and_explains():
     out = subprocess.run([sys.executable, "-m", "hipstab.cli.main", "--help"], capture_output=True,
                          text=True, check=True).stdout
     assert "validate" in out and "plugins" in out and "loop" in out
+
+
+def test_help_loads_no_numerical_or_heavy_library():
+    code = ("import sys\nfrom hipstab.cli.main import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'matplotlib', 'dask', 'zarr', "
+            "'gmsh') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"

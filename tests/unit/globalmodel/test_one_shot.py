@@ -68,3 +68,32 @@ def test_the_cli_figure_is_the_in_process_figure(tmp_path):
     cli = np.asarray(Image.open(tmp_path / "cli" / "analysis.png"))
     api = np.asarray(Image.open(tmp_path / "api" / "analysis.png"))
     assert cli.shape == api.shape and np.array_equal(cli, api)
+
+
+def test_headline_numbers_of_interface_columns():
+    from hipstab.globalmodel.outputs import headline
+
+    cols = {"side": np.array(["medial"] * 5 + ["lateral"] * 2), "s": np.r_[np.linspace(0, 1, 5), 0, 1],
+            "x": np.r_[np.zeros(5), 1.0, 1.0], "y": np.r_[-np.arange(5.0), 0.0, -2.0],
+            "status": np.array(["stick", "stick", "stick", "slip", "slip", "open", "slip"]),
+            "pressure_peak": np.array([1.0, 7.5, 2.0, 0.0, 0.0, np.nan, 3.0]),
+            "micromotion": np.array([0.0, 0.0, 0.0, 0.01, 0.02, 0.0, 0.005])}
+    h = headline(cols)
+    assert h["peak_pressure_MPa"] == 7.5 and h["peak_pressure_at"] == {"side": "medial", "s": 0.25}
+    assert h["max_micromotion_mm"] == 0.02
+    # medial: nodes 3 (half of two 1 mm spans) and 4 (half of one); lateral: half of 2 mm
+    assert h["slip_length_mm"] == {"lateral": 1.0, "medial": 1.5}
+
+
+def test_analyze_prints_equilibrium_pressure_micromotion_and_slip(tmp_path, capsys):
+    from hipstab.globalmodel.outputs import headline
+
+    path = CASES[0]
+    assert main(["analyze", str(path), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    h = headline(analyze_case(load_case(path), str(path)).interface)
+    assert "equilibrium yes" in out
+    assert any(x.startswith(f"pressure    peak {h['peak_pressure_MPa']:.3g} MPa") for x in out)
+    assert f"micromotion max {1000 * h['max_micromotion_mm']:.3g} µm" in out
+    assert "slipping    " + ", ".join(f"{k} {v:.3g} mm" for k, v in h["slip_length_mm"].items()) in out
+    assert 0 < sum(h["slip_length_mm"].values()) < 200
