@@ -12,6 +12,7 @@ names are resolved through the registry by :func:`check_case`.
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from pathlib import Path
@@ -503,9 +504,27 @@ def _first_error(exc: BaseException) -> tuple[str, str]:
     return field, reason
 
 
+_RENAMED = {"from_": "from", "global_": "global"}
+
+
+def _known_keys(cls) -> list[str]:
+    """The case-file keys of an attrs class (its fields, as renamed in the TOML)."""
+    return [_RENAMED.get(f.name, f.name) for f in attrs.fields(cls)] if attrs.has(cls) else []
+
+
+def _unknown_keys(exc: cattrs.ForbiddenExtraKeysError) -> str:
+    """"unknown key(s) …", each with the closest known key of its table when one is close."""
+    known = _known_keys(exc.cl)
+    words = []
+    for key in sorted(exc.extra_fields):
+        near = difflib.get_close_matches(key, known, n=1, cutoff=0.75)
+        words.append(f"{key} (did you mean {near[0]}?)" if near else key)
+    return f"unknown key(s) {', '.join(words)}"
+
+
 def _format(exc: BaseException, type_) -> str:
     if isinstance(exc, cattrs.ForbiddenExtraKeysError):
-        return f"unknown key(s) {', '.join(sorted(exc.extra_fields))}"
+        return _unknown_keys(exc)
     if isinstance(exc, FieldError):
         return f"{exc.field}\x00{exc.reason}"
     if isinstance(exc, KeyError):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import datetime
 import io
+import importlib
 import json
 import math
 import re
@@ -235,9 +236,8 @@ def _check_refusal(err: str, file: Path) -> None:
 
 @pytest.fixture
 def stop_at_first_iteration(monkeypatch):
-    import hipstab.feedback  # noqa: F401  (loads the module; the package exports run())
-
-    run_module = sys.modules["hipstab.feedback.run"]
+    # the module itself (the package's attribute ``run`` is the function)
+    run_module = importlib.import_module("hipstab.feedback.run")
 
     def iterate(*args, **kwargs):
         raise Started()

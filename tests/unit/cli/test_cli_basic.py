@@ -58,6 +58,23 @@ def test_validate_bad_exit_2_one_line(what, tmp_path, capsys):
     assert str(bad) in err and f": {field}:" in err, err
 
 
+@pytest.mark.parametrize("old, new, words", [
+    ("max_iterations = 60", "max_iteratons = 60", "run: unknown key(s) max_iteratons (did you mean max_iterations?)"),
+    ('model = "screw"', 'modle = "screw"', "interface.segments[0]: unknown key(s) modle (did you mean model?)"),
+    ("[loads]", "[lodas]", "unknown key(s) lodas (did you mean loads?)"),
+    ("coulomb_f = 0.3", "coulomb_f = 0.3\nzzz = 1", "interface: unknown key(s) zzz"),
+])
+def test_validate_suggests_the_key_meant(old, new, words, tmp_path, capsys):
+    text = (ROOT / "cases" / "examples" / "quickstart.toml").read_text()
+    assert old in text
+    bad = tmp_path / "typo.toml"
+    bad.write_text(text.replace(old, new, 1))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(words) and len(err.splitlines()) == 1
+    assert new.startswith("coulomb") is ("did you mean" not in err)
+
+
 def test_console_script_help_is_quick_and_explains():
     out = subprocess.run([sys.executable, "-m", "hipstab.cli.main", "--help"], capture_output=True,
                          text=True, check=True).stdout
