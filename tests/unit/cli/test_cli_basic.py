@@ -20,6 +20,9 @@ def test_plugins_lists_five(capsys):
     assert set(data["global"]) >= {"global_axisym", "global_sideplate"}
     assert any(p["name"] == "tooth_height_mm" and p["unit"] == "mm"
                for p in data["local"]["screw"]["parameters"])
+    axisym = {p["name"]: p for p in data["global"]["global_axisym"]["parameters"]}
+    assert all(p["range"] for p in axisym.values()), axisym
+    assert axisym["bone_length"]["unit"] == "mm"
 
 
 def test_validate_good(capsys):

@@ -38,8 +38,11 @@ beside the interface's proximal end)."""
 
 
 def _field(default, doc, validator=_pos):
+    """A length parameter (mm) with its range kept as ``param``'s are (``hipstab plugins``)."""
+    bounds = {"gt": None, "ge": None, "lt": None, "le": None}
+    bounds["ge" if validator is _nonneg else "gt"] = 0.0
     return attrs.field(default=default, converter=float, validator=validator,
-                       metadata={"unit": "mm", "doc": doc})
+                       metadata={"unit": "mm", "doc": doc, "bounds": bounds})
 
 
 @attrs.frozen
