@@ -63,3 +63,26 @@ def test_report_compare_draws_two_runs_side_by_side(runs, tmp_path, capsys):
     with pytest.raises(InputError, match="at least two"):
         compare([runs[0]])
     assert main(["report", str(runs[0]), "--compare", str(tmp_path / "nope")]) == 2
+
+
+def test_legends_list_only_what_the_figure_has(runs):
+    import types
+
+    from hipstab.feedback.history import History
+    from hipstab.feedback.outputs import plots as P
+
+    def labels(handles):
+        return [h.get_label() for h in handles]
+
+    only_resorbed = {"surfaces": {"a": {"d": np.array([-0.1, -0.2, 0.0])},
+                                  "b": {"d": np.zeros(4)}}}
+    assert labels(P.outline_legend(only_resorbed, 1.0)) == ["bone, initial", "bone, last",
+                                                            "resorbed", "stem"]
+    both = {"surfaces": {"a": {"d": np.array([-0.1, 0.0, 0.3, 0.3])}}}
+    assert "deposited" in labels(P.outline_legend(both, 9.0))
+    assert labels(P.outline_legend({"surfaces": {}}, 1.0)) == ["bone, initial", "bone, last", "stem"]
+    # the shipped run has a smooth segment; a case without one gets no "polished segment"
+    history = History.open(runs[0] / "history.zarr")
+    assert "polished segment" in labels(P.smax_legend(history))
+    coated = types.SimpleNamespace(n_committed=3, attrs={"site_group": [0, 0, 1]})
+    assert "polished segment" not in labels(P.smax_legend(coated))

@@ -82,7 +82,9 @@ def draw_compare_outline(path: Path, runs) -> None:
             a.set_title(f"{title}\nlargest move {P._largest_move_in(data, (x0, x1, y0, y1)):.2g} mm",
                         fontsize=8)
     fig.suptitle(f"bone outlines compared (every change drawn ×{mag:g})", fontsize=10)
-    fig.legend(handles=P._legend_handles(mag), loc="outside lower center", ncol=5, fontsize=8)
+    every = {"surfaces": {(k, name): sf for k, run in enumerate(runs)
+                          for name, sf in run["outline"]["surfaces"].items()}}
+    fig.legend(handles=P.outline_legend(every, mag), loc="outside lower center", ncol=5, fontsize=8)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -122,15 +122,24 @@ def _fill_changes(ax, data: dict, mag: float) -> None:
                                          linewidths=0.3, alpha=0.75, zorder=2))
 
 
-def _legend_handles(mag: float):
+def _changes(data: dict) -> tuple[bool, bool]:
+    """(any resorbed, any deposited) quad of :func:`_fill_changes`, by the same rule."""
+    dd = np.concatenate([0.5 * (s["d"][:-1] + s["d"][1:]) for s in data["surfaces"].values()]
+                        or [np.zeros(0)])
+    return bool((dd <= -1e-9).any()), bool((dd >= 1e-9).any())
+
+
+def outline_legend(data: dict, mag: float):
+    """The outline figure's legend handles: the fills only where the figure has them."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
+    resorbed, deposited = _changes(data)
     return [Line2D([], [], color="k", ls=":", lw=0.8, label="bone, initial"),
             Line2D([], [], color="k", lw=1.0,
                    label="bone, last" + (f" (change ×{mag:g})" if mag > 1 else "")),
-            Patch(color=RESORPTION, alpha=0.75, label="resorbed"),
-            Patch(color=DEPOSITION, alpha=0.75, label="deposited"),
+            *([Patch(color=RESORPTION, alpha=0.75, label="resorbed")] if resorbed else []),
+            *([Patch(color=DEPOSITION, alpha=0.75, label="deposited")] if deposited else []),
             Patch(color="0.85", label="stem")]
 
 
@@ -247,6 +256,7 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
                     f"drawn ×{mag:g}", fontsize=9)
         a.tick_params(labelsize=7)
         a.set_xlabel("x [mm]" if not geometry0.axisymmetric else "r [mm]", fontsize=8)
+        a.set_ylabel("y [mm]", fontsize=8)
         ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="0.4", lw=0.6,
                                    ls="-", zorder=5))
     n = history.n_committed
@@ -254,7 +264,7 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
     fig.suptitle(f"{_short(run_title(history))}\nbone outline after {n} iterations, "
                  f"t = {t:.4g} {TIME}; largest move {data['moved']:.3g} mm, drawn ×{mag:g}",
                  fontsize=10)
-    fig.legend(handles=_legend_handles(mag), loc="outside lower center", ncol=5, fontsize=8)
+    fig.legend(handles=outline_legend(data, mag), loc="outside lower center", ncol=5, fontsize=8)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -327,6 +337,18 @@ def draw_ingrowth(path: Path, history: History) -> None:
     plt.close(fig)
 
 
+def smax_legend(history: History):
+    """The S_max figure's legend handles: "polished segment" only for a case that has one."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    n = history.n_committed
+    polished = bool((np.asarray(history.attrs["site_group"]) < 0).any())
+    return [Line2D([], [], color="0.45", ls="--", marker="o", mfc="white", label="initial"),
+            Line2D([], [], color="k", ls="-", marker="o", label=f"iteration {n} (side colour)"),
+            *([Patch(color="0.9", label="polished segment")] if polished else [])]
+
+
 def draw_smax(path: Path, history: History) -> None:
     plt = _pyplot()
     smax = history.site("s_max")
@@ -348,13 +370,7 @@ def draw_smax(path: Path, history: History) -> None:
         axes[1, k].set_xlabel("s (fraction of the interface length from its proximal end)")
     axes[0, 0].set_ylabel("S_max [MPa]")
     axes[1, 0].set_ylabel("f_eff [-]  (S_max / P, P ≥ 1 MPa)")
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
-    handles = [Line2D([], [], color="0.45", ls="--", marker="o", mfc="white", label="initial"),
-               Line2D([], [], color="k", ls="-", marker="o", label=f"iteration {n} (side colour)"),
-               Patch(color="0.9", label="polished segment")]
-    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8)
+    fig.legend(handles=smax_legend(history), loc="outside lower center", ncol=3, fontsize=8)
     fig.suptitle(f"{_short(run_title(history))}\ninterface strength S_max (eq. 7, capped at "
                  "τ_cap) and effective friction f_eff (eq. 8), initial and last", fontsize=10)
     fig.savefig(path, dpi=120)
