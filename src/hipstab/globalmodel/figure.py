@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-END_NOTE = ("○ interface ends (bone top, stem tip): stress concentrations at the corners of the\n"
-            "model, mesh-dependent; compare meshes away from them")
+END_NOTE = ("○ interface ends (bone top, stem tip): mesh-dependent stress concentrations at the "
+            "model's corners, values printed; the axes are scaled to the rest")
 COLORS = {"stick": "tab:green", "slip": "tab:orange", "open": "tab:red"}
 # the quad8 element's edges as node triples (hipstab.engines.fem.element.EDGES, repeated here so
 # that this module imports no FEM code; a test keeps the two equal)
@@ -70,6 +70,21 @@ def figure_data(result, geometry, title: str = "") -> dict:
     return data
 
 
+def stress_limits(lines: dict) -> tuple[float, float]:
+    """x-limits (MPa) of a side's stress panel: the values between the interface ends (whose
+    singular values would stretch the axis; they are marked and printed), padded, with 0."""
+    vals = [np.asarray(v, float)[1:-1] for which in ("rest", "peak") if lines[which] is not None
+            for v in lines[which].values()]
+    vals = np.concatenate([v[np.isfinite(v)] for v in vals] + [np.zeros(1)])
+    lo, hi = float(vals.min()), float(vals.max())
+    pad = 0.08 * (hi - lo) + 0.5
+    return lo - pad, hi + pad
+
+
+def _title(title: str, width: int = 110) -> str:
+    return title if len(title) <= width else title[:width - 1].rstrip() + "…"
+
+
 def draw(path, data: dict) -> None:
     """Deformed mesh with contact status, and σ_tt, σ_nn, −pressure along each side of the
     interface (Figs. 22–23), the interface-end values marked as such; saved as PNG at ``path``."""
@@ -83,7 +98,7 @@ def draw(path, data: dict) -> None:
     fig = Figure(figsize=(width, 6.8))
     ax = fig.subplots(1, 1 + len(sides), gridspec_kw=dict(
         width_ratios=[0.8] + [1] * len(sides), left=0.55 / width, right=1 - 0.3 / width,
-        bottom=0.15, top=0.84, wspace=0.25))
+        bottom=0.2, top=0.86, wspace=0.25))
     if st is not None:
         if dim3:
             ax[0].set_title(f"{data['which']} state, frontal section (interface pairs)\n"
@@ -98,7 +113,8 @@ def draw(path, data: dict) -> None:
             xy = st["points"][sname]
             ax[0].scatter(xy[:, 0], xy[:, 1], s=8, color=color, zorder=3,
                           label=f"{sname} ({st['counts'][sname]}{' of all' if dim3 else ''})")
-        ax[0].legend(fontsize=7, title="contact (peak)", title_fontsize=7, loc="lower right")
+        ax[0].legend(fontsize=7, title="contact (peak)", title_fontsize=7, loc="upper center",
+                     bbox_to_anchor=(0.5, -0.1), ncol=len(COLORS), frameon=False)  # off the mesh
         ax[0].set_aspect("equal")
         ax[0].set_xlabel("x [mm]   medial ← → lateral" if dim3 or not axi else "r [mm]")
         ax[0].set_ylabel(("z" if axi or dim3 else "y") + " [mm]  (proximal ↑)")
@@ -107,6 +123,7 @@ def draw(path, data: dict) -> None:
         lines = data["lines"][side]
         y = lines["y"]
         ends = [0, len(y) - 1]
+        x_lo, x_hi = stress_limits(lines)
         for which, ls in (("rest", "--"), ("peak", "-")):
             if lines[which] is None:
                 continue
@@ -114,20 +131,24 @@ def draw(path, data: dict) -> None:
                 a.plot(v, y, ls, color=color, lw=0.8 if name == "−pressure" else 1.4,
                        label=f"{name}, {which}")
                 if which == "peak" or lines["peak"] is None:
-                    a.plot(v[ends], y[ends], "o", mfc="white", mec=color, ms=6, zorder=4)
+                    at = np.clip(v[ends], x_lo, x_hi)  # an end beyond the axis: at its edge
+                    a.plot(at, y[ends], "o", mfc="white", mec=color, ms=6, zorder=4, clip_on=False)
                     if name != "−pressure":
-                        for i in ends:
-                            a.annotate(f"{v[i]:.1f}", (v[i], y[i]), textcoords="offset points",
+                        for i, xi in zip(ends, at):
+                            a.annotate(f"{v[i]:.1f}", (xi, y[i]), textcoords="offset points",
                                        xytext=(6, -10 if i == ends[0] else 4), fontsize=7,
                                        color=color)
         a.axvline(0, color="0.6", lw=0.5)
+        a.set_xlim(x_lo, x_hi)
         a.set_title(f"{side} interface" + (" (meridian ± 10°)" if dim3 else ""), fontsize=10)
         a.set_xlabel("stress in the bone at the interface [MPa]  (compression < 0)")
         a.set_ylabel(("z" if axi or dim3 else "y") + " [mm]")
         a.grid(alpha=0.3)
     if len(ax) > 1:  # one legend for the stress panels, below them (no 'best': ~1 s a figure)
         handles, labels = ax[1].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8)
-    fig.suptitle((f"{data['title']}\n" if data["title"] else "") + "global analysis: rest = "
-                 f"interference fit, peak = fit + load\n{END_NOTE}", fontsize=9)
+        fig.legend(handles, labels, loc="lower center", ncol=6, fontsize=8,
+                   bbox_to_anchor=(0.5, 0.03), frameon=False)
+    fig.suptitle((f"{_title(data['title'])}\n" if data["title"] else "") + "global analysis: rest = "
+                 "interference fit, peak = fit + load", fontsize=9)
+    fig.text(0.5, 0.005, END_NOTE, ha="center", va="bottom", fontsize=7, color="0.3")
     fig.savefig(path, dpi=110)

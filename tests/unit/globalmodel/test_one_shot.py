@@ -97,3 +97,12 @@ def test_analyze_prints_equilibrium_pressure_micromotion_and_slip(tmp_path, caps
     assert f"micromotion max {1000 * h['max_micromotion_mm']:.3g} µm" in out
     assert "slipping    " + ", ".join(f"{k} {v:.3g} mm" for k, v in h["slip_length_mm"].items()) in out
     assert 0 < sum(h["slip_length_mm"].values()) < 200
+
+
+def test_stress_axis_is_scaled_to_the_values_between_the_interface_ends():
+    v = np.array([-141.0, -12.0, -8.0, 3.0, 40.0])  # singular values at both ends
+    lines = {"y": np.arange(5.0), "rest": None,
+             "peak": {"σ_tt": v, "σ_nn": 0.5 * v, "−pressure": np.array([-90.0, -5, -4, -3, -1])}}
+    lo, hi = analysis_figure.stress_limits(lines)
+    assert -141.0 < lo < -12.0 and 3.0 < hi < 40.0
+    assert lo <= -12.0 - 0.5 and hi >= 3.0 + 0.5  # padded around the interior values
