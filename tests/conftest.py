@@ -9,6 +9,8 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+from pathlib import Path  # noqa: E402
+
 from hipstab.warmup import compile_groups  # noqa: E402  (light: loads no compiled code)
 
 
@@ -20,4 +22,8 @@ instead of each compiling every kernel it meets."""
 
 def pytest_collection_finish(session):
     if len(session.items) >= WARM_SESSION_TESTS:
-        compile_groups()
+        from hipstab.config.case import load_case
+        from hipstab.registry import get_registry
+
+        case = Path(__file__).resolve().parents[1] / "cases" / "examples" / "quickstart.toml"
+        compile_groups(model=get_registry().local_model("screw")(), case=load_case(case))

@@ -28,38 +28,29 @@ __all__ = ["GROUPS", "cold_groups", "compile_groups"]
 # build and the test session do) loads no compiled code
 
 
-def _local_kernels() -> None:
-    """BEM, front and cell kernels: a short screw-cell simulation (both signs of σ)."""
+def _local_kernels(model=None, case=None) -> None:
+    """BEM, front and cell kernels: a short simulation of the local model's cell (both signs
+    of σ)."""
     from hipstab.local import simulate
-    from hipstab.registry import get_registry
 
-    model = get_registry().local_model("screw")()
     for sx, sy in ((-10.0, -20.0), (10.0, 5.0)):
         simulate(model, sx, sy, 0.5 * (model.h_min + model.h_max), t_end=40.0)
 
 
-_GLOBAL_CASE = {
-    "global": {"model": "global_sideplate", "mesh": "coarse", "implant_material": "titanium"},
-    "loads": {"moment_Nmm": 80000.0},
-    "interface": {"segments": [{"side": "both", "from": 0.0, "to": 1.0, "model": "screw",
-                                "initial_ingrowth_mm": 0.48}]},
-}
-
-
-def _global_kernels() -> None:
-    """FEM assembly and frontal condensation kernels: the two-state analysis of a coarse
-    2-D case, compiled."""
-    from hipstab.config.case import structure
+def _global_kernels(model=None, case=None) -> None:
+    """FEM assembly and frontal condensation kernels: the case's two-state analysis,
+    compiled."""
     from hipstab.feedback.case_analysis import analyze_case
 
-    analyze_case(structure(_GLOBAL_CASE, "<warm-up>"), "<warm-up>", compiled=True)
+    analyze_case(case, "<warm-up>", compiled=True)
 
 
 GROUPS = {
-    "local": (_local_kernels, ("hipstab.engines.bem.integration", "_regular_into")),
-    "global": (_global_kernels, ("hipstab.engines.contact.frontal", "_condense")),
+    "local": (_local_kernels, ("hipstab.engines.bem.integration", "_regular_into"), "model"),
+    "global": (_global_kernels, ("hipstab.engines.contact.frontal", "_condense"), "case"),
 }
-"""name → (what compiles it, (module, kernel) whose cache index marks the group compiled)."""
+"""name → (what compiles it, (module, kernel) whose cache index marks the group compiled,
+the argument it needs: a local model instance or a 2-D case)."""
 
 
 def _index_path(module: str, kernel: str) -> Path:
@@ -74,12 +65,15 @@ def cold_groups(names=None) -> list[str]:
             if not _index_path(*GROUPS[n][1]).exists()]
 
 
-def compile_groups(names=None) -> list[str]:
-    """Compile the cold groups among ``names`` (default: all), free ones first (see the module docstring);
-    returns the groups this process compiled (the others it waited for, or found warm)."""
+def compile_groups(names=None, *, model=None, case=None) -> list[str]:
+    """Compile the cold groups among ``names`` (default: all) whose argument is given (the
+    local group a local ``model`` instance, the global group a 2-D ``case``), free ones first
+    (see the module docstring); returns the groups this process compiled (the others it
+    waited for, or found warm)."""
     if os.environ.get("HIPSTAB_WARMUP", "1") == "0":
         return []
-    todo = cold_groups(names)
+    given = {"model": model, "case": case}
+    todo = [n for n in cold_groups(names) if given[GROUPS[n][2]] is not None]
     done: list[str] = []
     waiting = []
     for name in todo:
@@ -91,7 +85,7 @@ def compile_groups(names=None) -> list[str]:
             continue
         try:
             if name in cold_groups((name,)):
-                GROUPS[name][0]()
+                GROUPS[name][0](model=model, case=case)
                 done.append(name)
         finally:
             lock.release()

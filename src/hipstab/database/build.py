@@ -84,13 +84,14 @@ class ChunkReport:
 _POOL_SPEC: BuildSpec | None = None
 
 
-def _pool_init(spec: BuildSpec, warm: tuple[str, ...] = ()) -> None:
-    """A pool worker's start: the spec, then the cold kernel groups ``warm`` compiled, the
-    workers sharing them out (:mod:`hipstab.warmup`)."""
+def _pool_init(spec: BuildSpec, warm: bool = False, warm_case=None) -> None:
+    """A pool worker's start: the spec, then (``warm``) the cold kernel groups compiled, the
+    workers sharing them out (:mod:`hipstab.warmup`): the local group for the spec's model,
+    the global group for ``warm_case`` if given."""
     global _POOL_SPEC
     _POOL_SPEC = spec
     if warm:
-        compile_groups(warm)
+        compile_groups(model=spec.model, case=warm_case)
 
 
 def _pool_chunk(row: int, col0: int, col1: int) -> ChunkReport:
@@ -276,7 +277,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                    times: TimeGrid = TimeGrid(), workers: int = 2,
                    scheduler: str | None = None, client=None, simulate: Callable | None = None,
                    force: bool = False, progress: bool = True,
-                   chunk_y: int = CHUNK_SIGMA_Y, warm: tuple[str, ...] = ("local",)) -> BuildResult:
+                   chunk_y: int = CHUNK_SIGMA_Y, warm_case=None) -> BuildResult:
     """Build (or finish building) the database of ``model`` at ``path``.
 
     Parameters
@@ -304,10 +305,11 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         The trajectory function (default ``hipstab.local.simulate``).
     force
         Overwrite a store built for something else, or a damaged one.
-    warm
-        Kernel groups of :data:`hipstab.warmup.GROUPS` the pool's workers compile first when
-        they are cold, side by side (a feedback run adds ``"global"``, the kernels its own
-        process needs after the build); ignored with an injected ``simulate``.
+    warm_case
+        A feedback run's case: the pool's workers compile the cold kernel groups first, side
+        by side (:mod:`hipstab.warmup`): the local group for ``model`` and the global group,
+        the kernels the run's own process needs after the build, for this case (None: the
+        local group only); none with an injected ``simulate``.
 
     Raises
     ------
@@ -367,9 +369,9 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             import concurrent.futures as cf
             import multiprocessing as mp
 
-            warm = () if injected else tuple(warm)
             with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_pool_init, initargs=(spec, warm)) as pool:
+                                        initializer=_pool_init,
+                                        initargs=(spec, not injected, warm_case)) as pool:
                 running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
                 try:
                     while running:

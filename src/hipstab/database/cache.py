@@ -119,9 +119,9 @@ def is_complete(path: Path) -> bool:
 def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.0, *,
                     build: bool = True, root: Path | None = None, workers: int = 2,
                     scheduler: str | None = None, progress: bool = True, simulate=None,
-                    warm: tuple[str, ...] = ("local",)) -> Path:
+                    warm_case=None) -> Path:
     """Path of a complete database for the arguments, building it into the cache if needed
-    (``warm``: see :func:`~hipstab.database.build.build_database`).
+    (``warm_case``: see :func:`~hipstab.database.build.build_database`).
 
     Raises
     ------
@@ -160,7 +160,7 @@ def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.
                          file=str(path), field="database")
     path.parent.mkdir(parents=True, exist_ok=True)
     options = dict(wall=wall, settings=settings, step=step, workers=workers,
-                   scheduler=scheduler, progress=progress, simulate=simulate, warm=warm)
+                   scheduler=scheduler, progress=progress, simulate=simulate, warm_case=warm_case)
     try:
         build_database(model, path, force=force, **options)
     except InputError as exc:

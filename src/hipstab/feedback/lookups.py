@@ -45,7 +45,7 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
             step = case.run.database_step_MPa
             # a build's workers also compile the global kernels this process needs next
             path = database.ensure_database(model, wall, settings, step, build=build,
-                                            progress=not quiet, warm=("local", "global"))
+                                            progress=not quiet, warm_case=case)
             # the cache path is keyed by a digest of the identity attributes; open() still
             # refuses an incomplete or damaged store
             lookups.append(database.DatabaseLookup.open(path))

@@ -11,12 +11,13 @@ from hipstab import warmup
 def _fake_groups(monkeypatch, tmp_path, calls):
     """Two groups whose 'compilation' writes their index file (as numba's cache would)."""
     def compiler(name):
-        def run():
+        def run(model=None, case=None):
             calls.append(name)
             (tmp_path / f"{name}.nbi").write_text("index")
         return run
 
-    monkeypatch.setattr(warmup, "GROUPS", {n: (compiler(n), ("m", n)) for n in ("a", "b")})
+    monkeypatch.setattr(warmup, "GROUPS", {"a": (compiler("a"), ("m", "a"), "model"),
+                                           "b": (compiler("b"), ("m", "b"), "case")})
     monkeypatch.setattr(warmup, "_index_path", lambda module, kernel: tmp_path / f"{kernel}.nbi")
 
 
@@ -24,11 +25,12 @@ def test_cold_groups_are_compiled_once_and_warm_ones_skipped(monkeypatch, tmp_pa
     calls = []
     _fake_groups(monkeypatch, tmp_path, calls)
     assert warmup.cold_groups() == ["a", "b"]
-    assert warmup.compile_groups() == ["a", "b"] and calls == ["a", "b"]
-    assert warmup.cold_groups() == [] and warmup.compile_groups() == [] and calls == ["a", "b"]
+    assert warmup.compile_groups(model="m") == ["a"] and calls == ["a"]  # b needs a case
+    assert warmup.compile_groups(model="m", case="c") == ["b"] and calls == ["a", "b"]
+    assert warmup.cold_groups() == [] and warmup.compile_groups(model="m", case="c") == []
     monkeypatch.setenv("HIPSTAB_WARMUP", "0")
     (tmp_path / "a.nbi").unlink()
-    assert warmup.compile_groups() == [] and calls == ["a", "b"]
+    assert warmup.compile_groups(model="m", case="c") == [] and calls == ["a", "b"]
 
 
 def test_a_group_held_by_another_process_is_waited_for_after_the_free_ones(monkeypatch, tmp_path):
@@ -46,7 +48,7 @@ def test_a_group_held_by_another_process_is_waited_for_after_the_free_ones(monke
     t.start()
     held.wait()
     t0 = time.perf_counter()
-    assert warmup.compile_groups() == ["b"]  # took the free group, then waited for "a"
+    assert warmup.compile_groups(model="m", case="c") == ["b"]  # the free one, then waited for "a"
     t.join()
     assert calls == ["b"] and time.perf_counter() - t0 >= 0.25
     assert warmup.cold_groups() == []
