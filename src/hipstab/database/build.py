@@ -35,6 +35,7 @@ from hipstab.support.errors import InputError
 from hipstab.support.outdir import check_writable
 from hipstab.protocols import local_member
 from hipstab.support.scaleout import dask_client, progress_bar
+from hipstab.warmup import compile_groups
 
 CHUNK_SIGMA_Y = 8
 """σy values per chunk (one σx row each): 61 × 8 = 488 tasks for the default grid."""
@@ -83,9 +84,14 @@ class ChunkReport:
 _POOL_SPEC: BuildSpec | None = None
 
 
-def _pool_init(spec: BuildSpec) -> None:
+def _pool_init(spec: BuildSpec, warm: bool = False, warm_case=None) -> None:
+    """A pool worker's start: the spec, then (``warm``) the cold kernel groups compiled, the
+    workers sharing them out (:mod:`hipstab.warmup`): the local group for the spec's model,
+    the global group for ``warm_case`` if given."""
     global _POOL_SPEC
     _POOL_SPEC = spec
+    if warm:
+        compile_groups(model=spec.model, case=warm_case)
 
 
 def _pool_chunk(row: int, col0: int, col1: int) -> ChunkReport:
@@ -271,7 +277,7 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                    times: TimeGrid = TimeGrid(), workers: int = 2,
                    scheduler: str | None = None, client=None, simulate: Callable | None = None,
                    force: bool = False, progress: bool = True,
-                   chunk_y: int = CHUNK_SIGMA_Y) -> BuildResult:
+                   chunk_y: int = CHUNK_SIGMA_Y, warm_case=None) -> BuildResult:
     """Build (or finish building) the database of ``model`` at ``path``.
 
     Parameters
@@ -299,6 +305,11 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
         The trajectory function (default ``hipstab.local.simulate``).
     force
         Overwrite a store built for something else, or a damaged one.
+    warm_case
+        A feedback run's case: the pool's workers compile the cold kernel groups first, side
+        by side (:mod:`hipstab.warmup`): the local group for ``model`` and the global group,
+        the kernels the run's own process needs after the build, for this case (None: the
+        local group only); none with an injected ``simulate``.
 
     Raises
     ------
@@ -359,7 +370,8 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
             import multiprocessing as mp
 
             with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_pool_init, initargs=(spec,)) as pool:
+                                        initializer=_pool_init,
+                                        initargs=(spec, not injected, warm_case)) as pool:
                 running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
                 try:
                     while running:

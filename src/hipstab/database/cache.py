@@ -127,8 +127,10 @@ def is_complete(path: Path) -> bool:
 
 def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.0, *,
                     build: bool = True, root: Path | None = None, workers: int = 2,
-                    scheduler: str | None = None, progress: bool = True, simulate=None) -> Path:
-    """Path of a complete database for the arguments, building it into the cache if needed.
+                    scheduler: str | None = None, progress: bool = True, simulate=None,
+                    warm_case=None) -> Path:
+    """Path of a complete database for the arguments, building it into the cache if needed
+    (``warm_case``: see :func:`~hipstab.database.build.build_database`).
 
     Raises
     ------
@@ -166,7 +168,7 @@ def ensure_database(model, wall: str = "roller", settings=None, step: float = 1.
         raise InputError(f"ingrowth database {state}; build it with: {command}",
                          file=str(path), field="database")
     options = dict(wall=wall, settings=settings, step=step, workers=workers,
-                   scheduler=scheduler, progress=progress, simulate=simulate)
+                   scheduler=scheduler, progress=progress, simulate=simulate, warm_case=warm_case)
     with build_lock(path, progress):
         if is_complete(path) and stored_difference(path, ident) is None:
             return path  # built by another process while this one waited for the lock

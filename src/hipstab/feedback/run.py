@@ -31,6 +31,7 @@ from .observers import RunObservers
 from hipstab.feedback.live import FeedbackProgress
 from .sites import build_sites
 from .state import LoopState
+from .timings import RunTimings
 from hipstab.feedback.outputs.vtu import VtuObserver
 
 MESH_CAPACITY_FACTOR = 4
@@ -131,20 +132,18 @@ def _state_from_row(history: History, n: int) -> LoopState:
 
 
 def _loop(ctx, state, geometry, geometry0, case, out: Path, history: History,
-          observers: RunObservers, t_start: float, figures: bool = True) -> dict[str, Any]:
+          observers: RunObservers, timings: RunTimings, figures: bool = True) -> dict[str, Any]:
     """Iterate from ``state`` and write the outputs; a SIGINT/SIGTERM stops the loop after
     the iteration under way (committed; :class:`~hipstab.support.stopping.StopRequested`
     names it) and waits while the outputs are written."""
     with stopping.deferred() as stop:
-        return _iterate(ctx, state, geometry, geometry0, case, out, history, observers, t_start,
+        return _iterate(ctx, state, geometry, geometry0, case, out, history, observers, timings,
                         stop, figures)
 
 
 def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
-             observers: RunObservers, t_start: float, stop, figures: bool = True) -> dict[str, Any]:
+             observers: RunObservers, timings: RunTimings, stop, figures: bool = True) -> dict[str, Any]:
     status, reason = "max_iterations", f"reached max_iterations = {case.run.max_iterations}"
-    # outputs: history, VTU, progress; capacity: the outcome metrics and λ* of each iteration
-    timings = {"global": 0.0, "local": 0.0, "capacity": 0.0, "outputs": 0.0}
     hint = _last_load_factor(history)
     try:
         prior = history.statuses()
@@ -157,20 +156,18 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
         else:  # a SIGINT/SIGTERM stops the run at stop.check, between iterations
             while state.iteration < case.run.max_iterations:
                 stop.check(state.iteration)
+                timings.start_iteration(_local_compile_seconds(ctx))
                 rec, state, geometry = iterate(ctx, state, geometry)
+                timings.book_iteration(rec, _local_compile_seconds(ctx))
                 last = (rec.status != "running" or state.iteration >= case.run.max_iterations
                         or state.time >= ctx.max_time)
-                t_cap = time.perf_counter()
-                rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry,
-                                                   case.run.capacity_every, last, hint=hint))
-                timings["capacity"] += time.perf_counter() - t_cap
+                with timings.part("capacity"):
+                    rec.scalars.update(outcome_scalars(ctx, geometry0, rec, geometry,
+                                                       case.run.capacity_every, last, hint=hint))
                 if np.isfinite(rec.scalars["load_factor"]) and rec.scalars["load_factor"] > 0:
                     hint = rec.scalars["load_factor"]
-                timings["global"] += rec.scalars["t_global_s"]
-                timings["local"] += rec.scalars["t_local_s"]
-                t_obs = time.perf_counter()
-                observers.iteration(rec)
-                timings["outputs"] += time.perf_counter() - t_obs
+                with timings.part("outputs"):  # history, VTU, progress
+                    observers.iteration(rec)
                 if rec.status != "running":
                     status, reason = rec.status, rec.reason
                     break
@@ -184,8 +181,7 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
     from hipstab.feedback.outputs.summary import write_outputs
 
     summary = write_outputs(out, history, geometry0, status=status, reason=reason,
-                            timings={**timings, "total": time.perf_counter() - t_start},
-                            draw=figures)
+                            timings=timings.as_dict(), draw=figures)
     observers.run_end(summary)
     return summary
 
@@ -308,12 +304,15 @@ def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: 
                 raise InputError(f"{HISTORY} exists already: use 'hipstab resume {out}'",
                                  file=str(out))
             write_record(out, case, mode, file)
+            timings = RunTimings(t0)
             try:
-                ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment,
-                                      file=file)
+                with timings.part("setup"):
+                    ctx, geometry = setup(resolved, mode, build=build, quiet=quiet, increment=increment,
+                                          file=file)
             except InputError:
                 remove_record(out)
                 raise
+            timings.move(getattr(ctx.increment, "database_seconds", 0.0), "setup", "database")
             attrs = {"case_json": case_json(case), "hipstab_version": __version__,
                      "local_mode": mode, "case_file": file,
                      "site_side": [str(x) for x in ctx.sites.side], "site_s": ctx.sites.s.tolist(),
@@ -334,7 +333,7 @@ def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: 
             for observer in _observers(history, out, case, figures, quiet, 0):
                 obs.add(observer)
             obs.run_start(case, out)
-            return _loop(ctx, state, geometry, geometry, case, out, history, obs, t0, figures)
+            return _loop(ctx, state, geometry, geometry, case, out, history, obs, timings, figures)
     except InputError:
         if made and out.is_dir() and not any(out.iterdir()):
             out.rmdir()  # refused before anything was written: leave no directory behind
@@ -374,8 +373,11 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         case, history = load_run_case(out)
         case_file = history.attrs.get("case_file", str(out))
         resolved = resolve(case, case_file)
-        ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet, increment=increment,
-                               file=case_file)
+        timings = RunTimings(t0)
+        with timings.part("setup"):
+            ctx, geometry0 = setup(resolved, history.attrs["local_mode"], quiet=quiet,
+                                   increment=increment, file=case_file)
+        timings.move(getattr(ctx.increment, "database_seconds", 0.0), "setup", "database")
         n = history.n_committed
         if n == 0:
             state, geometry = initial_state(ctx, case.interface.initial_f_eff), geometry0
@@ -383,7 +385,12 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
             state, geometry = _state_from_row(history, n), _replay(ctx, geometry0, history, n)
         for observer in _observers(history, out, case, figures, quiet, n):
             obs.add(observer)
-        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, t0, figures)
+        return _loop(ctx, state, geometry, geometry0, case, out, history, obs, timings, figures)
+
+
+def _local_compile_seconds(ctx: Context) -> float:
+    """Compile seconds inside the run's increment function so far (0 for a test's own)."""
+    return getattr(ctx.increment, "compile_seconds", lambda: 0.0)()
 
 
 def _jsonable(x):

@@ -20,6 +20,9 @@ def test_plugins_lists_five(capsys):
     assert set(data["global"]) >= {"global_axisym", "global_sideplate"}
     assert any(p["name"] == "tooth_height_mm" and p["unit"] == "mm"
                for p in data["local"]["screw"]["parameters"])
+    axisym = {p["name"]: p for p in data["global"]["global_axisym"]["parameters"]}
+    assert all(p["range"] for p in axisym.values()), axisym
+    assert axisym["bone_length"]["unit"] == "mm"
 
 
 def test_validate_good(capsys):
@@ -58,7 +61,33 @@ def test_validate_bad_exit_2_one_line(what, tmp_path, capsys):
     assert str(bad) in err and f": {field}:" in err, err
 
 
+@pytest.mark.parametrize("old, new, words", [
+    ("max_iterations = 60", "max_iteratons = 60", "run: unknown key(s) max_iteratons (did you mean max_iterations?)"),
+    ('model = "screw"', 'modle = "screw"', "interface.segments[0]: unknown key(s) modle (did you mean model?)"),
+    ("[loads]", "[lodas]", "unknown key(s) lodas (did you mean loads?)"),
+    ("coulomb_f = 0.3", "coulomb_f = 0.3\nzzz = 1", "interface: unknown key(s) zzz"),
+])
+def test_validate_suggests_the_key_meant(old, new, words, tmp_path, capsys):
+    text = (ROOT / "cases" / "examples" / "quickstart.toml").read_text()
+    assert old in text
+    bad = tmp_path / "typo.toml"
+    bad.write_text(text.replace(old, new, 1))
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith(words) and len(err.splitlines()) == 1
+    assert new.startswith("coulomb") is ("did you mean" not in err)
+
+
 def test_console_script_help_is_quick_and_explains():
     out = subprocess.run([sys.executable, "-m", "hipstab.cli.main", "--help"], capture_output=True,
                          text=True, check=True).stdout
     assert "validate" in out and "plugins" in out and "loop" in out
+
+
+def test_help_loads_no_numerical_or_heavy_library():
+    code = ("import sys\nfrom hipstab.cli.main import main\ntry:\n    main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'matplotlib', 'dask', 'zarr', "
+            "'gmsh') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
