@@ -226,11 +226,14 @@ def findings(data: dict) -> list[str]:
         ok = [r for r in mine if r["within_dexa_precision"]]
         at60 = v["pct"]["60"]
         losses = {z: x for z, x in at60.items() if x is not None}
+        agree = (f"- {k} ({v['label']}): {len(ok)} of {len(mine)} cohort values agree within DEXA "
+                 f"precision (" + (", ".join(f"zone {r['zone']} of {r['cohort']}" for r in ok) or "none") + ")")
+        if not losses:  # the run stopped before 60 months of the calibrated calendar
+            out.append(agree + "; no prediction at 60 months: the run stopped before it.")
+            continue
         worst = min(losses, key=losses.get)
         gain = max(losses, key=losses.get)
-        out.append(f"- {k} ({v['label']}): {len(ok)} of {len(mine)} cohort values agree within DEXA "
-                   f"precision (" + (", ".join(f"zone {r['zone']} of {r['cohort']}" for r in ok) or "none")
-                   + f"). At 60 months its largest loss is {losses[worst]:+.1f} % (zone {worst}), its "
+        out.append(agree + f". At 60 months its largest loss is {losses[worst]:+.1f} % (zone {worst}), its "
                    f"largest gain {losses[gain]:+.1f} % (zone {gain}); zones 2 and 5 change by "
                    f"{_fmt(at60['2'])} and {_fmt(at60['5'])} %.")
     obs = [r["observed_pct"] for r in comps if r["case"] == CALIBRATION_CASE]
@@ -240,7 +243,8 @@ def findings(data: dict) -> list[str]:
     out.append(f"- Of the {len(agreeing)} agreements, {len(trivial)} are of cohort values within DEXA "
                "precision of zero: there the data say 'no measurable change', and a model that "
                "barely changes the zone agrees without showing that it is right.")
-    proximal = all((v["pct"]["60"][z] or 0.0) < 0 for v in data["cases"].values() for z in ("1", "7"))
+    proximal = all((v["pct"]["60"][z] or 0.0) < 0 for v in data["cases"].values() for z in ("1", "7")
+                   if v["pct"]["60"][z] is not None)
     out.append(f"- Observed changes span {min(obs):+.1f} to {max(obs):+.1f} %, predicted ones "
                f"{min(pred):+.1f} to {max(pred):+.1f} %. "
                + ("Zones 1 and 7 lose bone at 60 months in every case, as in every cohort: the "
