@@ -220,7 +220,7 @@ def test_remeshing_off_keeps_the_fixed_mesh_history(tmp_path):
 
 def test_a_model_that_cannot_remesh_is_refused_before_running(tmp_path):
     # the 3-D model has no ``remeshed`` (global_axisym and global_sideplate have)
-    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="",
+    case = loads(CASE.format(n=1, remesh="true", every=0, jac=0.2, below=0.3, surface=0.0, counts="", detach="none",
                              offset="false", ends="follow").replace("global_sideplate", "global_3d"))
     with pytest.raises(InputError, match="cannot remesh"):
         run(case, tmp_path / "r", increment=grow_or_resorb, quiet=True)
@@ -281,8 +281,9 @@ def test_sliding_ends_change_nothing_until_an_end_zone_detaches(tmp_path):
     a = _arrays(History.open(tmp_path / "follow" / "history.zarr"))
     b = _arrays(History.open(tmp_path / "slide" / "history.zarr"))
     assert not a["sites/detached"].any()
-    for name in a:  # the resorbed-length series also counts, with slide, the stem surface an
-        # end left by following its surface (metrics.interface_length): a metric, not a state
-        if name.startswith("scalars/interface_resorbed_"):
+    for name in a:  # the resorbed- and detached-length series also count, with slide, the stem
+        # surface an end left by following its surface (metrics.interface_length): a metric,
+        # not a state
+        if name.startswith(("scalars/interface_resorbed_", "scalars/interface_detached_")):
             continue
         assert a[name].tobytes() == b[name].tobytes(), name
