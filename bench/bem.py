@@ -1,7 +1,7 @@
 """Benchmark of the BEM engine: assemble + solve time on a screw-thread-like cell.
 
 Run ``python bench/bem.py [--reference]``.  Prints the median time of repeated runs
-(timeit) for the 20-, 26- and 52-element meshes of SPEC §3.3 (five segments: front, flank
+(timeit) for the 20-, 26- and 52-element meshes of docs/spec.md §3.3 (five segments: front, flank
 roller, side normal stress, top normal stress, symmetry roller) and the time of
 ``stress_at`` on 20 points along the front at 1 % of an element length; then the fast
 assembly against the naive entry-by-entry reference (:mod:`hipstab.engines.bem.reference`) on a

@@ -1,4 +1,4 @@
-"""Benchmarks of the ingrowth databases (SPEC §4): build time, lookup cost, database error.
+"""Benchmarks of the ingrowth databases (docs/spec.md §4): build time, lookup cost, database error.
 
 Usage (from the repository root)::
 

@@ -1,8 +1,8 @@
-"""Sampling-rule study (SPEC §2): stimulus convergence with the mesh at fixed d_s, and how
+"""Sampling-rule study (docs/spec.md §2): stimulus convergence with the mesh at fixed d_s, and how
 results move with d_s (2.5, 5, 10 µm). Screw cell, σx = 0, σy = −20 MPa.
 
 Run: ``python examples/local_convergence.py``. Prints (1) the front-averaged stimulus per
-MPa on the straight initial front (the SPEC §2 calibration numbers) and the largest
+MPa on the straight initial front (the docs/spec.md §2 calibration numbers) and the largest
 nodal change of S between the default, fine (×2) and ×4 plans, interpolated along the
 front; (2) final h_b, h_m of full trajectories for plan default/fine and d_s = 2.5/5/10 µm.
 """

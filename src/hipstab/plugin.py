@@ -1,4 +1,4 @@
-"""The one module a plugin imports (SPEC §9.1): the hook marker, the protocols, ``param``, the
+"""The one module a plugin imports (docs/spec.md §9.1): the hook marker, the protocols, ``param``, the
 value types, the base class of local models and the helpers the built-in plugins build with.
 
 Everything here is re-exported from the module that defines it (``hipstab.hookspecs.hookimpl``,

@@ -1,4 +1,4 @@
-"""Faults of the file system and of stored data, through the command line (SPEC §11).
+"""Faults of the file system and of stored data, through the command line (docs/spec.md §11).
 
 A disk that fills up mid-run gives one line and a run that resumes to the uninterrupted
 result; a read-only output directory is refused before any work; a truncated or missing

@@ -1,4 +1,4 @@
-"""Observers get read-only records and are registered per run (SPEC §6 step 7)."""
+"""Observers get read-only records and are registered per run (docs/spec.md §6 step 7)."""
 
 import operator
 import threading

@@ -18,7 +18,7 @@ from hipstab.feedback.outputs.summary import Outcomes, metrics_at, outcomes_at
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.slow
 T_EQUAL = 600.0
-"""Common remodeling time of the stiffness comparison (time units of SPEC §2)."""
+"""Common remodeling time of the stiffness comparison (time units of docs/spec.md §2)."""
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""``hipstab db``: build, describe, query and plot ingrowth databases (SPEC §4, §9).
+"""``hipstab db``: build, describe, query and plot ingrowth databases (docs/spec.md §4, §9).
 
 Exit codes follow :mod:`hipstab.cli.main`: bad input (unknown plugin, a store built for other
 attributes, a damaged store) raises :class:`InputError` → exit 2.

@@ -1,4 +1,4 @@
-"""``hipstab local run``: one local remodeling simulation (SPEC §9).
+"""``hipstab local run``: one local remodeling simulation (docs/spec.md §9).
 
 Writes ``trajectory.csv`` (t, h_b, h_m), ``summary.json`` (h_b, h_m, status, steps, ...)
 and ``shapes.png`` (initial, intermediate and final fronts) into ``--out`` and prints the
@@ -91,7 +91,7 @@ def _cmd_run(args) -> int:
     result = run_local(args.plugin, args.sigma_x, args.sigma_y, args.h0, args.out,
                        wall=args.wall, plan=args.plan, sampling_depth_mm=args.sampling_depth,
                        params=params, max_step_mm=args.max_step, max_steps=args.max_steps)
-    print(f"{result.h_b[-1]:.6f}")  # stdout: the final h_b alone (SPEC §9), for scripts
+    print(f"{result.h_b[-1]:.6f}")  # stdout: the final h_b alone (docs/spec.md §9), for scripts
     import sys
 
     print(f"hipstab: {args.plugin}: final h_b = {result.h_b[-1]:.6f} mm, h_m = "

@@ -1,4 +1,4 @@
-"""The ``hipstab`` command line (SPEC §9).
+"""The ``hipstab`` command line (docs/spec.md §9).
 
 Exit codes: 0 a completed command (a mechanical failure is a result), 2 bad input (one
 line naming file, field and reason), 1 an internal error, or a full disk (one line: free

@@ -1,4 +1,4 @@
-"""Isotropic linear-elastic materials (SPEC §1). E in MPa, ν dimensionless."""
+"""Isotropic linear-elastic materials (docs/spec.md §1). E in MPa, ν dimensionless."""
 
 from __future__ import annotations
 

@@ -44,7 +44,7 @@ class ResolvedCase:
 
 
 LEGACY_GLOBAL_KEYS = {"variant": "variant"}
-"""[global] keys SPEC §9.1 names that now set a parameter of the global model: key → parameter."""
+"""[global] keys docs/spec.md §9.1 names that now set a parameter of the global model: key → parameter."""
 LEGACY_INTERFACE_KEYS = {"k_MPa_per_mm": "k_MPa_per_mm"}
 """[interface] keys that set a parameter of every local model that has it: key → parameter."""
 OLD_DEFAULTS = {"global.variant": "A", "loads.abductor_axial_N": 0.0, "loads.abductor_moment_Nmm": 0.0}

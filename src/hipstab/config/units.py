@@ -1,4 +1,4 @@
-"""Units of hipstab's quantities, stated once (SPEC §1) and used by every output.
+"""Units of hipstab's quantities, stated once (docs/spec.md §1) and used by every output.
 
 Lengths mm, forces N, stresses MPa, moments N·mm; strains and the stimulus S are
 dimensionless. Remodeling time has no physical unit: it is counted in **T**, defined by the
@@ -65,7 +65,7 @@ DATABASE_UNITS = {
     "t_end": TIME, "status": "code: see the group attribute status_codes", "steps": "count",
     "done": "bool (0/1)",
 }
-"""Unit of every array of an ingrowth database (``unit`` attribute, SPEC §4 layout)."""
+"""Unit of every array of an ingrowth database (``unit`` attribute, docs/spec.md §4 layout)."""
 
 LOCAL_TRAJECTORY_UNITS = {"t": TIME, "h_b": "mm", "h_m": "mm"}
 """Units of the columns of ``hipstab local run``'s trajectory.csv."""
@@ -88,7 +88,7 @@ INTERFACE_COLUMNS = {
     "f_eff": ("1", "effective friction coefficient used in the analysis (eq. 8)"),
     "s_max": ("MPa", "interface shear strength S_max (eq. 7, capped by tau_cap)"),
 }
-"""(unit, meaning) of every column of ``interface.csv`` (SPEC §9 names)."""
+"""(unit, meaning) of every column of ``interface.csv`` (docs/spec.md §9 names)."""
 
 
 def time_label(what: str = "remodeling time") -> str:

@@ -1,4 +1,4 @@
-"""Ingrowth databases (SPEC §4): local trajectories over a stress grid, in zarr.
+"""Ingrowth databases (docs/spec.md §4): local trajectories over a stress grid, in zarr.
 
 Build one with :func:`build_database` (dask.distributed, resumable), look increments up
 with :class:`DatabaseLookup` (vectorised over sites) or :class:`DirectLookup` (runs the

@@ -1,10 +1,10 @@
 """The sampling grid of an ingrowth database: stresses (σx, σy), start ingrowths, time.
 
 Stress grid: ``sigma_min … sigma_max`` MPa in steps of ``step`` on both axes (default
-−30…30 MPa in 1 MPa steps, 61 × 61 points, SPEC §4).
+−30…30 MPa in 1 MPa steps, 61 × 61 points, docs/spec.md §4).
 
 Time grid: ``t = 0`` followed by ``n_geometric`` points spaced geometrically from
-``t_min`` to ``t_max`` (remodeling time units of SPEC §2). Geometric spacing gives equal
+``t_min`` to ``t_max`` (remodeling time units of docs/spec.md §2). Geometric spacing gives equal
 *relative* resolution: the fast start of a trajectory (|U| up to ~1e-2 mm per unit time
 at 30 MPa) and its slow approach to equilibrium (time constants of 10²–10⁴ units in the
 upper ingrowth range, where the stimulus changes slowly with h) are both resolved.

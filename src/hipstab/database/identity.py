@@ -69,7 +69,7 @@ def identity(model, wall: str, settings, grid: StressGrid, times: TimeGrid,
         "plugin_version": str(model.version),
         "parameters": attrs.asdict(model),
         "wall": wall,
-        # the settings the SPEC names, repeated at the top for readers of the attributes
+        # the settings docs/spec.md names, repeated at the top for readers of the attributes
         "material": settings.material,
         "law": settings.law,
         "mesh_plan": settings.plan,

@@ -3,7 +3,7 @@
 Both implement :class:`IngrowthLookup`: ``increment(h, sigma_x, sigma_y, micromotion, dt)``
 returns the new ingrowth h_b (mm) of every site and an :class:`IncrementInfo`.
 
-The database lookup (SPEC §4). At every one of the 4 grid points around (σx, σy):
+The database lookup (docs/spec.md §4). At every one of the 4 grid points around (σx, σy):
 
 * the branch from h_min (index 0) covers h if it grows and h is below its final value;
   the branch from h_max (index 1) covers h if it resorbs and h is above its final value;

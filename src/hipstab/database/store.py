@@ -1,4 +1,4 @@
-"""The zarr 3 layout of an ingrowth database (SPEC §4) and its integrity checks.
+"""The zarr 3 layout of an ingrowth database (docs/spec.md §4) and its integrity checks.
 
 Group attributes: the identity of :mod:`hipstab.database.identity` plus ``created``,
 ``status_codes`` and ``layout_complete``. Arrays (axes σx × σy × h_init × t):

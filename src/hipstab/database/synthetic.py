@@ -1,9 +1,9 @@
 """A closed-form stand-in for the local simulation, for testing the database machinery.
 
 Not physics of any cell: a one-dimensional front whose stimulus falls with ingrowth like
-the screw calibration of SPEC §2 (≈181 µε/MPa at h = 0.02 mm down to ≈44 at 0.48),
+the screw calibration of docs/spec.md §2 (≈181 µε/MPa at h = 0.02 mm down to ≈44 at 0.48),
 S(h) = λ·a·(A + B·exp(−(h − h_min)/w)), a = (|σy| + 0.5·|σx|)·1e-6 (×1.1 for a fixed
-wall), moved by the rate law of SPEC §2 with the micromotion factor on deposition. With
+wall), moved by the rate law of docs/spec.md §2 with the micromotion factor on deposition. With
 u = exp((h − h_min)/w) the rate law becomes linear in u, so every trajectory is exact:
 deposition or resorption runs monotonically to a threshold (asymptotically), to h_max
 (full), to h_min (resorbed), or stops when |dh/dt| falls below the tolerance.

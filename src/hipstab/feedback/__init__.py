@@ -1,4 +1,4 @@
-"""The local–global feedback scheduler (SPEC §6): ``run(case, out)`` and ``resume(out)``.
+"""The local–global feedback scheduler (docs/spec.md §6): ``run(case, out)`` and ``resume(out)``.
 
 Modules: :mod:`.sites` (segments → interface sites, S_max, f_eff), :mod:`.loop` (one
 iteration), :mod:`.state`, :mod:`.history` (zarr store, lock), :mod:`.lookups`

@@ -1,4 +1,4 @@
-"""The run's history store ``history.zarr`` (SPEC §6) and the run-directory lock.
+"""The run's history store ``history.zarr`` (docs/spec.md §6) and the run-directory lock.
 
 Layout: ``sites/<field>`` (R, m), ``surfaces/<name>/<field>`` (R, k[, 2]),
 ``mesh_nodes`` (R, N, 2), ``scalars/<name>`` (R,), ``status`` (R,) int8 and ``committed``

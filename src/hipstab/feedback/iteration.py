@@ -1,4 +1,4 @@
-"""One feedback iteration (SPEC §6): analysis, checks, Δt, increments, motion, friction.
+"""One feedback iteration (docs/spec.md §6): analysis, checks, Δt, increments, motion, friction.
 
 The iteration is a pure function of (context, state, geometry): the same inputs give the
 same record, which is what makes a resumed run equal an uninterrupted one.
@@ -178,7 +178,7 @@ def _increments(ctx: Context, state: LoopState, result, dt: float, dt_max: float
 
 
 def _choose_dt(ctx, state, result, u_free, detached_u):
-    """Δt from the movement limits, scaled by ``state.dt_scale`` (SPEC §2)."""
+    """Δt from the movement limits, scaled by ``state.dt_scale`` (docs/spec.md §2)."""
     lim_i = ctx.max_step_interface * state.dt_scale
     lim_f = ctx.max_step_free * state.dt_scale
     speeds = [np.abs(u).max(initial=0.0) for u in u_free.values()]

@@ -1,4 +1,4 @@
-"""The metrics of summary.json (SPEC §8), computed from the history alone.
+"""The metrics of summary.json (docs/spec.md §8), computed from the history alone.
 
 Definitions (plane coordinates x, y; axisymmetric r, z read as x, y):
 
@@ -33,7 +33,7 @@ Surfaces are found by the role the global model gives them
 - ``interface_shear_capacity_N``: Σ S_max·A over interface sites (A the tributary contact
   area), at the first and the last iteration: the rest-state shear capacities added up as
   if all sites reached them at once and in one direction. ``load_capacity_N`` is the same
-  number under its old name (SPEC §8 keeps the key); it is *not* the load the stem carries.
+  number under its old name (docs/spec.md §8 keeps the key); it is *not* the load the stem carries.
 - ``load_capacity_factor``: the largest multiple λ* of the case's peak load at which the
   two-state analysis still finds equilibrium (:mod:`hipstab.globalmodel.capacity`),
   for the configuration analysed in the first and the last iteration and every

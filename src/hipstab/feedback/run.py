@@ -1,4 +1,4 @@
-"""Driving a feedback run: set-up, the iteration loop, resume, observers (SPEC §6, §8)."""
+"""Driving a feedback run: set-up, the iteration loop, resume, observers (docs/spec.md §6, §8)."""
 
 from __future__ import annotations
 

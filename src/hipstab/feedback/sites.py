@@ -1,7 +1,7 @@
 """Interface sites: which segment, local model, bounds and parameters each node pair has.
 
 A *site* is one bone–stem node pair of the global interface. Its segment is found from
-its side and its arc-length fraction s from the proximal end (SPEC §6: segments by
+its side and its arc-length fraction s from the proximal end (docs/spec.md §6: segments by
 fraction of the interface length per side). Smooth sites have no local model: no
 ingrowth, constant f_eff = f.
 """

@@ -1,4 +1,4 @@
-"""Local remodeling simulation (SPEC §3.2): a bone front growing into or out of one cell.
+"""Local remodeling simulation (docs/spec.md §3.2): a bone front growing into or out of one cell.
 
 The public contract used by the database code: :class:`LocalSettings`,
 :class:`LocalResult` and :func:`simulate`. The pieces live in small modules:

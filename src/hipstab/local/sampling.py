@@ -1,4 +1,4 @@
-"""The stimulus at a remodeling surface by the sampling rule of SPEC §2.
+"""The stimulus at a remodeling surface by the sampling rule of docs/spec.md §2.
 
 Each front node takes the stimulus at a point a depth ``d_s`` inside the bone along its
 inward normal. An end node (a corner: the front meets the implant wall, the symmetry line

@@ -1,4 +1,4 @@
-"""The local remodeling loop (SPEC §3.2): solve the cell, sample S, move the fronts, repeat.
+"""The local remodeling loop (docs/spec.md §3.2): solve the cell, sample S, move the fronts, repeat.
 
 One step: build the BEM mesh of the cell for the current fronts (element counts from the
 mesh plan of the current ingrowth range), solve under σx on the cell side and σy on the

@@ -1,4 +1,4 @@
-"""Time-step control by a movement limit (SPEC §2): never a fixed Δt.
+"""Time-step control by a movement limit (docs/spec.md §2): never a fixed Δt.
 
 Δt is chosen so that the fastest front node moves ``max_step·scale``; ``scale`` halves
 whenever the ingrowth at B or at A reverses direction (the front oscillates about an

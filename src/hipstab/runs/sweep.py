@@ -1,4 +1,4 @@
-"""Parametric sweeps (SPEC §9, §10): a base case plus a parameter grid, run on dask.
+"""Parametric sweeps (docs/spec.md §9, §10): a base case plus a parameter grid, run on dask.
 
 A sweep file (TOML)::
 

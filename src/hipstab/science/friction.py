@@ -1,4 +1,4 @@
-"""Interlock shear capacity S_max and the effective friction f_eff (SPEC §3.6, eqs. 7–8).
+"""Interlock shear capacity S_max and the effective friction f_eff (docs/spec.md §3.6, eqs. 7–8).
 
 Stresses in MPa, ingrowth h in mm, k in MPa/mm, angles in radians.
 

@@ -1,4 +1,4 @@
-"""The surface remodeling law (SPEC §2): rate law with lazy zone, micromotion factor.
+"""The surface remodeling law (docs/spec.md §2): rate law with lazy zone, micromotion factor.
 
 All functions are vectorised over numpy arrays. Stimulus S is dimensionless (strain),
 velocities are in mm per unit remodeling time, micromotion in mm.

@@ -1,4 +1,4 @@
-"""Remodeling stimuli S(Δε, Δσ) (SPEC §2), registered as the core's own plugin.
+"""Remodeling stimuli S(Δε, Δσ) (docs/spec.md §2), registered as the core's own plugin.
 
 The default ``"volumetric"`` is S = λ·|tr Δε|; ``"strain_energy_density"`` is offered for
 comparison studies (S = λ·½ Δσ:Δε, in MPa, so its thresholds differ). Strain components are

@@ -1,4 +1,4 @@
-"""Scale-out plumbing shared by database builds and sweeps (SPEC §10): the dask client and
+"""Scale-out plumbing shared by database builds and sweeps (docs/spec.md §10): the dask client and
 the progress bar.
 
 Work runs on dask.distributed: a local cluster of ``workers`` single-threaded processes by

@@ -73,7 +73,7 @@ def foreign_imports(source: str, own: str, file: str = "<source>") -> list[str]:
 
 
 def test_plugins_import_only_hipstab_plugin():
-    """A plugin's modules import hipstab only through ``hipstab.plugin`` (SPEC §9.1)."""
+    """A plugin's modules import hipstab only through ``hipstab.plugin`` (docs/spec.md §9.1)."""
     assert len(PLUGIN_PACKAGES) >= 8 and all(p.is_dir() for p in PLUGIN_PACKAGES)
     hits = []
     for pkg in PLUGIN_PACKAGES:
@@ -122,7 +122,7 @@ def test_every_import_names_a_module_of_the_tree():
 
 # --- string coupling: core names no plugin and no plugin-specific surface ------------------
 
-ALLOWED = {("src/hipstab/config/case.py", "screw"): "SPEC §9.1: a segment's default model is \"screw\"",
+ALLOWED = {("src/hipstab/config/case.py", "screw"): "docs/spec.md §9.1: a segment's default model is \"screw\"",
            **{("src/hipstab/testing/strategies.py", name): "the cases() strategy's defaults draw built-in models"
               for name in ("screw", "bead", "global_axisym")}}
 """(file, string) pairs core may contain, each with the reason."""

@@ -1,4 +1,4 @@
-"""Case files: strict structuring, round trip, and bad-input messages (SPEC §9.1, §11)."""
+"""Case files: strict structuring, round trip, and bad-input messages (docs/spec.md §9.1, §11)."""
 
 import math
 

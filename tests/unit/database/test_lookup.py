@@ -1,4 +1,4 @@
-"""The increment lookup of SPEC §4 on a synthetic screw database (exact 1-D trajectories)."""
+"""The increment lookup of docs/spec.md §4 on a synthetic screw database (exact 1-D trajectories)."""
 
 from __future__ import annotations
 

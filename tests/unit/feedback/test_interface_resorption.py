@@ -1,5 +1,5 @@
 """The dissertation's interface resorption (lost ingrowth) and the smooth interlock blend:
-hand-computed interfaces and properties (SPEC §9.1 amendments of 2026-12-25)."""
+hand-computed interfaces and properties (docs/spec.md §9.1 amendments of 2026-12-25)."""
 
 import numpy as np
 import pytest

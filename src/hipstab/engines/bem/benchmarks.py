@@ -82,7 +82,7 @@ def heywood_gross_scf(d_over_w):
 
 
 def thread_cell(n=(4, 2, 6, 2, 6), h=0.2, H=0.5, theta=np.pi / 6, sx=0.0, sy=-10.0, bonded=False):
-    """Half cell of a screw thread (SPEC §3.3) with a straight front at depth ``h`` below the tips.
+    """Half cell of a screw thread (docs/spec.md §3.3) with a straight front at depth ``h`` below the tips.
 
     Segments AB front (free), BC flank (roller, or fixed if ``bonded``), CD cell side (σx),
     DE top (σy), EA symmetry (roller); element counts ``n``.  Lengths mm, stresses MPa.

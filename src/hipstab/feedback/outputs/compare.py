@@ -136,7 +136,7 @@ def draw_compare_metrics(path: Path, runs) -> None:
     legend_ax = axes[1, 3]
     legend_ax.axis("off")
     legend_ax.text(0.0, 1.0, "\n".join(labels), va="top", ha="left", fontsize=8, wrap=True)
-    fig.suptitle("summary metrics compared (SPEC §8 definitions, docs/feedback.md)", fontsize=10)
+    fig.suptitle("summary metrics compared (docs/spec.md §8 definitions, docs/feedback.md)", fontsize=10)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

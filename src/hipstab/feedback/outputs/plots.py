@@ -1,4 +1,4 @@
-"""The PNG plots of a run (SPEC §8), drawn from the history with matplotlib (Agg).
+"""The PNG plots of a run (docs/spec.md §8), drawn from the history with matplotlib (Agg).
 
 - ``outline.png``: the bone outline at the start and at the last iteration with the change
   magnified, resorbed regions filled red and deposited ones blue, the Gruen zones marked,

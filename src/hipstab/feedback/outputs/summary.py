@@ -1,4 +1,4 @@
-"""summary.json and the plots of a run, re-drawn from the history alone (SPEC §8)."""
+"""summary.json and the plots of a run, re-drawn from the history alone (docs/spec.md §8)."""
 
 from __future__ import annotations
 
@@ -64,7 +64,7 @@ def compute_summary(history: History, geometry0, status: str, reason: str,
         smax = history.site("s_max")
         cap = [float(np.nansum(smax[i] * area)) for i in (0, last)]
         met["interface_shear_capacity_N"] = {"initial": cap[0], "last": cap[1]}
-        met["load_capacity_N"] = dict(met["interface_shear_capacity_N"])  # old name (SPEC §8)
+        met["load_capacity_N"] = dict(met["interface_shear_capacity_N"])  # old name (docs/spec.md §8)
         met["load_capacity_factor"] = _load_factors(history)
         gruen = gruen_series(history, geometry0)
         met["bone_change_pct_by_gruen_zone_series"] = _series_json(gruen, months)

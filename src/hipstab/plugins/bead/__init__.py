@@ -1,4 +1,4 @@
-"""Plugin ``bead``: bone ingrowth into the cavity between two sintered beads (SPEC §3.4)."""
+"""Plugin ``bead``: bone ingrowth into the cavity between two sintered beads (docs/spec.md §3.4)."""
 
 from hipstab.plugin import hookimpl
 

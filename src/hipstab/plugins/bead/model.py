@@ -1,4 +1,4 @@
-"""The cavity between two sintered beads (dissertation §4.2b; SPEC §3.4).
+"""The cavity between two sintered beads (dissertation §4.2b; docs/spec.md §3.4).
 
 Cell coordinates (mm): x along the implant surface with x = 0 the cavity's mid line, y
 into the bone, bead tops on y = 0. The bead of radius r is centred at (d/2, -r); the

@@ -1,4 +1,4 @@
-"""Plugin ``screw``: bone ingrowth into one screw-thread half cell (SPEC §3.3)."""
+"""Plugin ``screw``: bone ingrowth into one screw-thread half cell (docs/spec.md §3.3)."""
 
 from hipstab.plugin import hookimpl
 

@@ -1,4 +1,4 @@
-"""The screw-thread half cell (dissertation §3.4, §4.2a; SPEC §3.3).
+"""The screw-thread half cell (dissertation §3.4, §4.2a; docs/spec.md §3.3).
 
 Cell coordinates (mm): x along the implant axis, y into the bone, tip line y = 0. The
 thread valley is at (0, -H), the flank runs to the tip (H·tanθ, 0); the bone fills the

@@ -1,4 +1,4 @@
-"""Plugin ``slot``: bone ingrowth into a rectangular slot (SPEC §3.5)."""
+"""Plugin ``slot``: bone ingrowth into a rectangular slot (docs/spec.md §3.5)."""
 
 from hipstab.plugin import hookimpl
 

@@ -1,4 +1,4 @@
-"""A rectangular slot in the implant surface (dissertation §3.2–3.3, Table 1; SPEC §3.5).
+"""A rectangular slot in the implant surface (dissertation §3.2–3.3, Table 1; docs/spec.md §3.5).
 
 Cell coordinates (mm): x along the implant surface with x = 0 the slot's mid line, y into
 the bone, the slot mouth on y = 0. The slot wall is x = width/2 for -depth ≤ y ≤ 0; the
