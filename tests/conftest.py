@@ -8,6 +8,10 @@ import os
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+# MKL (PARDISO, tests/unit/contact/test_pardiso.py) on its sequential layer: in a pytest-xdist
+# worker that had loaded other OpenMP code first, MKL's own threading layer aborted the
+# process ("Fatal Python error: Aborted", reproducible with -n 2 over tests/unit)
+os.environ.setdefault("MKL_THREADING_LAYER", "SEQUENTIAL")
 
 from pathlib import Path  # noqa: E402
 
