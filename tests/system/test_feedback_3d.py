@@ -87,9 +87,9 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
 
     # killed after the first row, as iteration 2's global analysis starts; resumed: the same
     # history bit for bit
-    import hipstab.globalmodel.analysis3d as analysis3d
+    import hipstab.globalmodel.analysis as analysis
 
-    real, analyses = analysis3d.two_state_analysis_3d, []
+    real, analyses = analysis.ANALYSES["tet10"], []
 
     def killed_second(*args, **kw):
         analyses.append(1)
@@ -97,10 +97,10 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
             raise Killed()
         return real(*args, **kw)
 
-    monkeypatch.setattr(analysis3d, "two_state_analysis_3d", killed_second)
+    monkeypatch.setitem(analysis.ANALYSES, "tet10", killed_second)
     with pytest.raises(Killed):
         run(case, tmp_path / "killed", increment=grow_or_resorb, quiet=True)
-    monkeypatch.setattr(analysis3d, "two_state_analysis_3d", real)
+    monkeypatch.setitem(analysis.ANALYSES, "tet10", real)
     part = History.open(tmp_path / "killed" / "history.zarr")
     assert part.n_committed == 1
     resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)

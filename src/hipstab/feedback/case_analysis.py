@@ -21,6 +21,7 @@ import numpy as np
 
 from hipstab.config.case import Case
 from hipstab.config.units import INTERFACE_COLUMNS
+from hipstab.support.errors import InputError
 
 
 @attrs.frozen(eq=False)
@@ -83,7 +84,6 @@ def build_geometry(resolved, file: str = "<case>"):
     and a quarter of it are tried (:data:`REMESH_HALVINGS`); the size taken is
     ``info["remesh_size_mm"]``, which the run's later remeshes use too.
     """
-    from hipstab.support.errors import InputError
     from hipstab.globalmodel.bone_remesh import RemeshError
 
     case = resolved.case
@@ -118,7 +118,7 @@ def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> Ca
     (unknown plugin, material, impossible parameter), naming ``file`` and the field.
     """
     from hipstab.feedback.sites import build_sites, site_s_max
-    from hipstab.globalmodel.analysis import two_state_analysis
+    from hipstab.globalmodel.analysis import check_stimulus, two_state_analysis
     from hipstab.config.resolve import resolve
 
     resolved = resolve(case, file)
@@ -126,14 +126,10 @@ def analyze_case(case: Case, file: str = "<case>", compiled: bool = False) -> Ca
     model = resolved.global_model
     geometry = build_geometry(resolved, file)
     t_build = time.perf_counter() - t0
-    if geometry.mesh.dim == 3:  # a stimulus written for 2-D components: refused now
-        from hipstab.support.errors import InputError
-        from hipstab.globalmodel.stimulus3d import stimulus_3d
-
-        try:
-            stimulus_3d(resolved.stimulus)
-        except ValueError as exc:
-            raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
+    try:  # a stimulus without a form for this dimension (2-D components in 3-D): refused now
+        check_stimulus(geometry, resolved.stimulus)
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     f_eff = sites.initial_f_eff(case.interface.initial_f_eff)

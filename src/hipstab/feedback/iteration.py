@@ -15,11 +15,10 @@ import numpy as np
 from hipstab.engines.fem.quality import check_quality, remesh_quality
 from hipstab.globalmodel import interface_ends
 from hipstab.globalmodel.bone_remesh import RemeshError
-from hipstab.globalmodel.analysis import stimulus_components, two_state_analysis
-from hipstab.globalmodel.analysis3d import WarmStart
+from hipstab.globalmodel.analysis import two_state_analysis
 from hipstab.science.remodeling import RemodelingLaw, rate
 
-from hipstab.feedback import iteration3d as loop3d
+from .dimension import LoopDimension
 from .ends import apply_end_zone
 from .sensing import sensed
 from .sites import Sites, interference_now, site_f_eff, site_s_max
@@ -63,7 +62,8 @@ class Context:
     slide_ends: bool = False  # [remodeling] interface_ends = "slide" (globalmodel.interface_ends)
     stimulus_length: float = 0.0  # [remodeling] stimulus_length_mm (sensing.sensed; 0: nodal)
     load_kwargs: Any = attrs.field(factory=dict)  # the model's load arguments (loads of a new mesh)
-    quality_reference: Any = None  # 3-D: initial bone scaled Jacobians (loop3d.relative_quality)
+    quality_reference: Any = None  # the dimension's initial_quality (3-D: the initial scaled Jacobians)
+    dimension: LoopDimension = attrs.field(default=None)  # the mesh's steps (dimension.of)
 
 
 RETRY_MARGIN = 0.02
@@ -150,16 +150,6 @@ def _surface_rates(ctx: Context, geometry, result) -> dict[str, np.ndarray]:
     return out
 
 
-def _interface_stimulus(ctx: Context, geometry, result) -> np.ndarray:
-    if loop3d.is_3d(geometry):
-        return loop3d.interface_stimulus(ctx.stimulus, ctx.law.stimulus_factor, geometry, result)
-    bone = geometry.interface.pairs.bone
-    de = result.peak.strain[bone] - result.rest.strain[bone]
-    ds = result.peak.stress[bone] - result.rest.stress[bone]
-    e, sg = stimulus_components(de, ds, geometry.axisymmetric)
-    return np.asarray(ctx.stimulus(e, sg, ctx.law.stimulus_factor), float)
-
-
 def _increments(ctx: Context, state: LoopState, result, dt: float, dt_max: float):
     """Ingrowth increments (mm) of attached coated sites over dt (≤ dt_max), and the clamp count."""
     s = ctx.sites
@@ -203,102 +193,6 @@ def _choose_dt(ctx, state, result, u_free, detached_u):
     return dt, dh, clamped
 
 
-def _smooth(values: np.ndarray) -> np.ndarray:
-    """Light 1-2-1 smoothing of a nodal quantity along a surface (end nodes kept)."""
-    if len(values) < 3:
-        return values
-    out = values.copy()
-    out[1:-1] = 0.25 * values[:-2] + 0.5 * values[1:-1] + 0.25 * values[2:]
-    return out
-
-
-KINK_COS = np.cos(np.radians(30.0))
-"""A surface corner node where the outline turns by more than 30° is a kink."""
-MAX_CORNER_FACTOR = 2.0
-"""Largest offset factor of a kink's move (a turn of 120°)."""
-
-
-def corner_factors(xy: np.ndarray, move: np.ndarray) -> np.ndarray:
-    """Factors (k,) on the normal moves ``move`` (k,; mm, > 0 outward) of a surface chain's
-    nodes ``xy`` (k, 2; corner, mid, …, corner, bone on the left): 1/cos(θ/2) (at most
-    :data:`MAX_CORNER_FACTOR`) at an inner kink of turn θ whose front stays sharp — a
-    convex corner moving in, a reflex one moving out — where the offset outline's corner
-    moves that much farther than its faces; 1 elsewhere.
-
-    >>> sq = np.array([[0., 0.], [1., 0.], [2., 0.], [2., 1.], [2., 2.]])  # a left (convex) turn
-    >>> corner_factors(sq, -np.ones(5)).round(4).tolist()
-    [1.0, 1.0, 1.4142, 1.0, 1.0]
-    """
-    out = np.ones(len(xy))
-    i = np.arange(2, len(xy) - 2, 2)
-    if not i.size:
-        return out
-    d_in, d_out = xy[i] - xy[i - 1], xy[i + 1] - xy[i]
-    cos = np.einsum("ij,ij->i", d_in, d_out) / np.maximum(
-        np.linalg.norm(d_in, axis=1) * np.linalg.norm(d_out, axis=1), 1e-300)
-    convex = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0] > 0
-    sharp = (cos < KINK_COS) & np.where(convex, move[i] < 0, move[i] > 0)
-    half = np.sqrt(np.clip(0.5 * (1.0 + cos), 0.0, 1.0))
-    out[i[sharp]] = np.minimum(1.0 / np.maximum(half[sharp], 1e-300), MAX_CORNER_FACTOR)
-    return out
-
-
-def _joint_move(t_in, t_out, n_in, n_out, m_in: float, m_out: float) -> np.ndarray | None:
-    """The move (2,) mm of the corner node where one surface ends (direction ``t_in``,
-    normal ``n_in``, normal move ``m_in``) and the next begins (``t_out``, ``n_out``,
-    ``m_out``) that keeps both faces' offsets meeting there: d · n_in = m_in,
-    d · n_out = m_out (its length at most :data:`MAX_CORNER_FACTOR` × the larger move);
-    None where the outline turns by less than 30° there, or the front rounds off (a convex
-    corner growing out on both faces, a reflex one resorbing on both)."""
-    cos = float(t_in @ t_out) / max(float(np.linalg.norm(t_in) * np.linalg.norm(t_out)), 1e-300)
-    convex = t_in[0] * t_out[1] - t_in[1] * t_out[0] > 0
-    rounds = (m_in > 0 and m_out > 0) if convex else (m_in < 0 and m_out < 0)
-    if cos >= KINK_COS or rounds:
-        return None
-    d = np.linalg.solve(np.array([n_in, n_out], float), np.array([m_in, m_out], float))
-    cap = MAX_CORNER_FACTOR * max(abs(m_in), abs(m_out))
-    length = float(np.linalg.norm(d))
-    return d if length <= cap else d * (cap / length)
-
-
-def _offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.ndarray]) -> None:
-    """Set the moves of the nodes where one moving surface ends and another begins (e.g. the
-    calcar and the periosteal surface at the bone's outer top corner) by :func:`_joint_move`,
-    in place."""
-    xy = geometry.mesh.nodes
-    sf = geometry.surfaces
-    starts = {int(s.nodes[0]): name for name, s in sf.items() if name in moves}
-    for a, s in sf.items():
-        b = starts.get(int(s.nodes[-1]))
-        if a not in moves or b is None or b == a or len(s.nodes) < 3 or len(sf[b].nodes) < 3:
-            continue
-        nb = sf[b].nodes
-        d = _joint_move(xy[s.nodes[-1]] - xy[s.nodes[-2]], xy[nb[1]] - xy[nb[0]], s.normals[-1],
-                        sf[b].normals[0], float(moves[a][-1]), float(moves[b][0]))
-        if d is not None:
-            disp[a][-1] = d
-            disp[b][0] = d
-
-
-def _free_moves(ctx: Context, geometry, u_free, dt) -> dict[str, np.ndarray]:
-    """Each surface's nodal moves (k, 2) mm: smoothed rate × Δt along the outward normal
-    (with ``ctx.offset_corners`` kinks by :func:`corner_factors` and the joints of two
-    surfaces by :func:`_offset_joints`); a 3-D geometry's (k, 3) moves by
-    :func:`.loop3d.free_moves`."""
-    if loop3d.is_3d(geometry):
-        return loop3d.free_moves(geometry, u_free, dt)
-    disp, moves = {}, {}
-    for name, surf in geometry.surfaces.items():
-        m = _smooth(u_free[name] * dt)
-        if ctx.offset_corners:
-            m = m * corner_factors(geometry.mesh.nodes[surf.nodes], m)
-        moves[name] = m
-        disp[name] = m[:, None] * surf.normals
-    if ctx.offset_corners:
-        _offset_joints(geometry, moves, disp)
-    return disp
-
-
 def moved(ctx: Context, geometry, disp: dict[str, np.ndarray], detached: np.ndarray):
     """``geometry`` with the surfaces moved by ``disp`` (with ``ctx.slide_ends``, the
     interface's detached end zones re-spaced for their end nodes' moves and the pair areas
@@ -336,7 +230,7 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
         return rec, state, geometry
 
     u_free = _surface_rates(ctx, geometry, result)
-    s_itf = _interface_stimulus(ctx, geometry, result)
+    s_itf = ctx.dimension.interface_stimulus(ctx.stimulus, ctx.law.stimulus_factor, geometry, result)
     u_det = np.where(state.detached, rate(s_itf, ctx.law), 0.0)
     t1 = _time.perf_counter()
     dt, dh, clamped = _choose_dt(ctx, state, result, u_free, u_det)
@@ -352,8 +246,43 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
                       t_global, t_local, pairs_xy, nodes_now)
         return rec, state, geometry
 
-    # interface: new ingrowth; with detachment "gap", detachment of sites that keep resorbing
-    # and re-contact (detachment "none": no site ever detaches, S_max falls to f·P instead)
+    h_new, detached, gap = _interface_update(ctx, state, dh, u_det, dt)
+
+    # free surfaces: move along the outward normal, smoothly
+    disp = ctx.dimension.free_moves(geometry, u_free, dt, ctx.offset_corners)
+    if ctx.slide_ends:
+        disp = interface_ends.slide_ends(geometry, disp, detached)
+    new_geometry = moved(ctx, geometry, disp, detached)
+    ok, worst, why_distorted = ctx.dimension.quality(new_geometry.mesh, ctx.quality_reference,
+                                                     ctx.quality_threshold)
+    new_geometry, ok, worst, did_remesh, attempt, remesh_reason = _remesh_when_due(
+        ctx, k, state, new_geometry, ok, worst)
+
+    smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
+    f_new = site_f_eff(s, smax, p_rest)
+    new_state = LoopState(iteration=k, time=state.time + dt, h=h_new, f_eff=f_new,
+                          detached=detached, gap=gap, dt_scale=_step_scale(ctx, state, dh), last_dh=dh,
+                          dt=dt, remesh_quality=attempt,
+                          warm=ctx.dimension.warm_start(result))
+    status, reason = "running", ""
+    if remesh_reason:
+        status, reason = "unmeshable", remesh_reason
+    elif not ok:
+        status, reason = "distortion", why_distorted
+    rec = _record(k, new_state, status, reason, result, geometry, s, h_new, f_new, smax, u_free,
+                  disp, dt, clamped, t_global, t_local, pairs_xy, nodes_now, worst=worst)
+    rec.scalars["remeshed"] = float(did_remesh and status == "running")
+    if status != "running":
+        return rec, new_state, geometry
+    return rec, new_state, new_geometry
+
+
+def _interface_update(ctx: Context, state: LoopState, dh: np.ndarray, u_det: np.ndarray,
+                      dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(h, detached, gap) per site after the step: new ingrowth; with detachment "gap",
+    detachment of sites that keep resorbing and re-contact (detachment "none": no site ever
+    detaches, S_max falls to f·P instead)."""
+    s = ctx.sites
     h_new = np.clip(state.h + dh, 0.0, np.where(s.coated, s.h_max, 0.0))
     detach = s.coated & ~state.detached & (h_new <= s.h_min) & (dh < 0) & (ctx.detachment == "gap")
     # a detaching site opens by what its bone resorbed past h_min (at least GAP_MIN_MM, so
@@ -363,62 +292,49 @@ def iterate(ctx: Context, state: LoopState, geometry) -> tuple[IterationRecord, 
     reattach = state.detached & (gap <= 0.0)
     detached = (state.detached & ~reattach) | detach
     gap = np.where(detached, np.maximum(gap, 0.0), 0.0)
-    h_new = np.where(reattach, s.h_min, h_new)
+    return np.where(reattach, s.h_min, h_new), detached, gap
 
-    # free surfaces: move along the outward normal, smoothly
-    disp = _free_moves(ctx, geometry, u_free, dt)
-    if ctx.slide_ends:
-        disp = interface_ends.slide_ends(geometry, disp, detached)
-    new_geometry = moved(ctx, geometry, disp, detached)
-    why_distorted = ""
-    if ctx.quality_reference is not None:  # 3-D: relative to each element's initial quality
-        ok, worst, why_distorted = loop3d.relative_quality(new_geometry.mesh, ctx.quality_reference,
-                                                           ctx.quality_threshold)
-    else:
-        ok, worst = check_quality(new_geometry.mesh, "bone", ctx.quality_threshold)
-    remesh_reason, did_remesh, attempt = "", False, state.remesh_quality
-    # remeshing decides by the scaled Jacobian and the edge ratio (a surface edge's mid node
-    # creeping toward a corner, which the scaled Jacobian only sees once it folds)
-    q = remesh_quality(new_geometry.mesh, worst_scaled=worst) if ctx.remesh is not None else worst
-    if ctx.remesh is not None and (not ok or ctx.remesh.due(k, q, state.remesh_quality)):
-        candidate, why = remeshed(ctx, new_geometry)
-        attempt = q  # no mesh: try again once the mesh is RETRY_MARGIN worse than now
-        if candidate is not None:
-            ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
-            attempt = q_new = remesh_quality(candidate.mesh, worst_scaled=worst_new)
-            # an analysable mesh (scaled Jacobian above the distortion threshold) before an
-            # unusable one; of two usable ones, the better remesh quality (RemeshPlan.accept)
-            if ok_new and (not ok or ctx.remesh.accept(q, q_new)):
-                new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
-            else:
-                why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f} (with the edge ratio {q_new:.3f})"
-        if not ok:  # neither the moved nor a new mesh can be used
-            remesh_reason = (f"the bone outline can no longer be meshed: worst scaled Jacobian "
-                             f"{worst:.3f} < {ctx.quality_threshold}" + (f"; {why}" if why else ""))
 
-    smax = site_s_max(s, h_new, p_rest, ctx.tau_cap)
-    f_new = site_f_eff(s, smax, p_rest)
+def _step_scale(ctx: Context, state: LoopState, dh: np.ndarray) -> float:
+    """The next step scale: halved when more than a fifth of the sites moving significantly
+    (both increments above :data:`FLIP_FRACTION` × the interface step limit) flip sign,
+    else grown by 1.25 up to 1; at least 1/64."""
     significant = FLIP_FRACTION * ctx.max_step_interface
     active = (np.abs(dh) > significant) & (np.abs(state.last_dh) > significant)
     flips = np.count_nonzero(active & (np.sign(dh) != np.sign(state.last_dh)))
     n_active = max(np.count_nonzero(active), 1)
     scale = state.dt_scale * 0.5 if flips > 0.2 * n_active else min(1.0, state.dt_scale * 1.25)
-    new_state = LoopState(iteration=k, time=state.time + dt, h=h_new, f_eff=f_new,
-                          detached=detached, gap=gap, dt_scale=max(scale, 1.0 / 64), last_dh=dh,
-                          dt=dt, remesh_quality=attempt,
-                          warm=WarmStart.of(result) if loop3d.is_3d(geometry) else None)
-    status, reason = "running", ""
-    if remesh_reason:
-        status, reason = "unmeshable", remesh_reason
-    elif not ok:
-        status, reason = "distortion", (why_distorted or f"worst scaled Jacobian of the bone mesh "
-                                                         f"{worst:.3f} < {ctx.quality_threshold}")
-    rec = _record(k, new_state, status, reason, result, geometry, s, h_new, f_new, smax, u_free,
-                  disp, dt, clamped, t_global, t_local, pairs_xy, nodes_now, worst=worst)
-    rec.scalars["remeshed"] = float(did_remesh and status == "running")
-    if status != "running":
-        return rec, new_state, geometry
-    return rec, new_state, new_geometry
+    return max(scale, 1.0 / 64)
+
+
+def _remesh_when_due(ctx: Context, k: int, state: LoopState, new_geometry, ok: bool, worst: float):
+    """(geometry, ok, worst, remeshed, remesh quality tried, unmeshable reason) after the
+    moved bone was remeshed where :class:`RemeshPlan` says it is due. Remeshing decides by
+    the scaled Jacobian and the edge ratio (a surface edge's mid node creeping toward a
+    corner, which the scaled Jacobian only sees once it folds)."""
+    attempt = state.remesh_quality
+    if ctx.remesh is None:
+        return new_geometry, ok, worst, False, attempt, ""
+    q = remesh_quality(new_geometry.mesh, worst_scaled=worst)
+    if ok and not ctx.remesh.due(k, q, state.remesh_quality):
+        return new_geometry, ok, worst, False, attempt, ""
+    did_remesh = False
+    candidate, why = remeshed(ctx, new_geometry)
+    attempt = q  # no mesh: try again once the mesh is RETRY_MARGIN worse than now
+    if candidate is not None:
+        ok_new, worst_new = check_quality(candidate.mesh, "bone", ctx.quality_threshold)
+        attempt = q_new = remesh_quality(candidate.mesh, worst_scaled=worst_new)
+        # an analysable mesh (scaled Jacobian above the distortion threshold) before an
+        # unusable one; of two usable ones, the better remesh quality (RemeshPlan.accept)
+        if ok_new and (not ok or ctx.remesh.accept(q, q_new)):
+            new_geometry, ok, worst, did_remesh = candidate, ok_new, worst_new, True
+        else:
+            why = f"remeshed, its worst scaled Jacobian is {worst_new:.3f} (with the edge ratio {q_new:.3f})"
+    reason = ""
+    if not ok:  # neither the moved nor a new mesh can be used
+        reason = (f"the bone outline can no longer be meshed: worst scaled Jacobian "
+                  f"{worst:.3f} < {ctx.quality_threshold}" + (f"; {why}" if why else ""))
+    return new_geometry, ok, worst, did_remesh, attempt, reason
 
 
 def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u_free, disp, dt,
@@ -437,11 +353,9 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
         "sigma_x": np.asarray(result.sigma_x, float), "sigma_y": np.asarray(result.sigma_y, float),
         "status": (np.asarray(peak.contact.status_code) if peak is not None else np.full(m, -1)).astype(np.int8),
         "detached": np.asarray(state.detached, np.int8), "gap": np.asarray(state.gap, float),
-        "x": pairs_xy[:, 0].copy(), "y": pairs_xy[:, 1].copy(),
     }
     dim = pairs_xy.shape[1]
-    if dim == 3:
-        site["z"] = pairs_xy[:, 2].copy()
+    site.update({axis: pairs_xy[:, i].copy() for i, axis in enumerate("xyz"[:dim])})   # x, y (, z)
     surf = {}
     for name, sf in geometry.surfaces.items():
         idx = surface_points(sf)
@@ -465,7 +379,5 @@ def _record(k, state, status, reason, result, geometry, sites, h, f_eff, smax, u
 
 
 def surface_points(surface) -> np.ndarray:
-    """The mesh point numbers of a remodeling surface: a 2-D chain's ``nodes``, a 3-D
-    ``Surface3D``'s ``points``."""
-    nodes = getattr(surface, "nodes", None)
-    return np.asarray(surface.points if nodes is None else nodes)
+    """The mesh point numbers of a remodeling surface (2-D chain or ``Surface3D``)."""
+    return np.asarray(surface.points)

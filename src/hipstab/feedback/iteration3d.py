@@ -1,4 +1,5 @@
-"""The 3-D branches of one feedback iteration (``loop.py`` dispatches here on ``mesh.dim == 3``).
+"""The 3-D (tet10) implementation of the feedback loop's dimension-specific steps
+(:class:`~.dimension.LoopDimension`; its 2-D sibling is :mod:`.iteration2d`).
 
 - Interface stimulus of detached sites: the registered stimulus' 3-D form
   (:func:`~hipstab.globalmodel.stimulus3d.stimulus_3d`) of the nodal amplitudes
@@ -17,7 +18,7 @@
   :data:`RELATIVE_FACTOR` × min(its initial value, threshold).
 
 The 2-D options that have no 3-D form are refused before a run starts
-(:func:`refuse_2d_options`).
+(:func:`check_options`).
 """
 
 from __future__ import annotations
@@ -25,18 +26,42 @@ from __future__ import annotations
 import numpy as np
 
 from hipstab.support.errors import InputError
-from hipstab.engines.fem.quality3d import scaled_jacobian3d
+from hipstab.globalmodel.analysis3d import WarmStart
 from hipstab.globalmodel.stimulus3d import components_3d, stimulus_3d
 from hipstab.globalmodel.surface3d import joint_moves, smooth_on_surface, surface_neighbours
+
+from .ends import end_zone_map_3d
+from .metrics3d import iteration_metrics_3d
 
 RELATIVE_FACTOR = 0.9
 """A 3-D bone element is distorted below this fraction of min(its initial scaled Jacobian,
 ``[run] min_scaled_jacobian``)."""
 
 
-def is_3d(geometry) -> bool:
-    """Whether ``geometry``'s mesh is a 3-D solid (every mesh states its ``dim``)."""
-    return geometry.mesh.dim == 3
+def check_options(case, stimulus, file: str = "<case>") -> None:
+    """Raise :class:`InputError` before anything runs for a case option or a stimulus the 3-D
+    loop does not have (:func:`refuse_2d_options`; a stimulus without a 3-D form)."""
+    refuse_2d_options(case, file)
+    try:
+        stimulus_3d(stimulus)
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
+
+
+def warm_start(result) -> WarmStart:
+    """The contact Newtons' start of the next iteration: this analysis' states."""
+    return WarmStart.of(result)
+
+
+def end_zones(side, s, xy, end_zone_mm: float):
+    """The interface end-zone map of the sites (:func:`~.ends.end_zone_map_3d`)."""
+    return end_zone_map_3d(side, s, xy, end_zone_mm)
+
+
+def iteration_metrics(ctx, geometry0, geometry_after, rec) -> dict:
+    """The per-iteration metrics (:func:`~.metrics3d.iteration_metrics_3d`) of ``rec``."""
+    return iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
+                                ctx.sites.h_min, geometry0.interface.side, ctx.sites.h_init)
 
 
 def refuse_2d_options(case, file: str = "<case>") -> None:
@@ -87,9 +112,11 @@ def normal_moves(geometry, u_free: dict[str, np.ndarray], dt: float) -> dict[str
     return out
 
 
-def free_moves(geometry, u_free: dict[str, np.ndarray], dt: float) -> dict[str, np.ndarray]:
+def free_moves(geometry, u_free: dict[str, np.ndarray], dt: float,
+               offset_corners: bool = False) -> dict[str, np.ndarray]:
     """Each surface's (k, 3) point displacements (mm): :func:`normal_moves` joined by
-    ``joint_moves`` (a shared point has the same row in every surface)."""
+    ``joint_moves`` (a shared point has the same row in every surface; the joints always
+    move so, hence ``offset_corners`` is refused before a run, :func:`refuse_2d_options`)."""
     moves = normal_moves(geometry, u_free, dt)
     d = joint_moves(geometry.surfaces, moves)
     return {name: np.array([d[p] for p in surf.points.tolist()]).reshape(len(surf.points), 3)
@@ -98,7 +125,13 @@ def free_moves(geometry, u_free: dict[str, np.ndarray], dt: float) -> dict[str, 
 
 def initial_quality(geometry, region: str = "bone") -> np.ndarray:
     """The scaled Jacobians (E_region,) of the initial mesh: the reference of :func:`relative_quality`."""
-    return scaled_jacobian3d(geometry.mesh, geometry.mesh.region_mask(region))
+    return geometry.mesh.scaled_jacobian(geometry.mesh.region_mask(region))
+
+
+def quality(mesh, reference: np.ndarray, threshold: float,
+            region: str = "bone") -> tuple[bool, float, str]:
+    """The dimension's quality gate: :func:`relative_quality`."""
+    return relative_quality(mesh, reference, threshold, region)
 
 
 def relative_quality(mesh, reference: np.ndarray, threshold: float,
@@ -107,7 +140,7 @@ def relative_quality(mesh, reference: np.ndarray, threshold: float,
     q ≥ :data:`RELATIVE_FACTOR` · min(q₀, ``threshold``), q₀ its value in ``reference``
     (:func:`initial_quality`; the connectivity never changes in 3-D); the reason names the
     element that fails most (relative to its bound)."""
-    q = scaled_jacobian3d(mesh, mesh.region_mask(region))
+    q = mesh.scaled_jacobian(mesh.region_mask(region))
     bound = RELATIVE_FACTOR * np.minimum(reference, threshold)
     ratio = q - bound
     worst = float(q.min())

@@ -14,7 +14,6 @@ from hipstab.config.case import Case
 from hipstab.feedback.case_analysis import build_geometry
 from hipstab.feedback.rundir import HISTORY, load_run_case
 from hipstab.support.errors import InputError
-from hipstab.globalmodel.stimulus3d import stimulus_3d
 from hipstab.support import stopping
 from hipstab.support.outdir import check_writable
 from hipstab.hookspecs import hookimpl
@@ -22,8 +21,7 @@ from hipstab.registry import get_registry
 from hipstab.config.resolve import ResolvedCase, remodeling_law, resolve
 
 from hipstab.database.for_case import database_records
-from hipstab.feedback import iteration3d as loop3d
-from .ends import end_zone_map, end_zone_map_3d
+from . import dimension
 from .history import History, RunLock, warm_start
 from .runrecord import RECORD, case_json, read_record, record_case, remove_record, write_record
 from hipstab.feedback.iteration import (Context, RemeshPlan, initial_state, iterate, loads_for, moved, remeshed, surface_points)
@@ -41,18 +39,13 @@ MESH_CAPACITY_FACTOR = 4
 def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool = False,
           increment: Callable | None = None, file: str = "<case>"):
     """(context, initial geometry) of a case; ``increment(g, h, sx, sy, M, dt, dt_max)`` overrides
-    the lookups (tests). A 3-D geometry's options are checked first (``loop3d.refuse_2d_options``,
-    a stimulus without a 3-D form), naming ``file``."""
+    the lookups (tests). The options the mesh's dimension does not have are refused first
+    (:meth:`~.dimension.LoopDimension.check_options`), naming ``file``."""
     case = resolved.case
     model = resolved.global_model
     geometry = build_geometry(resolved)
-    three_d = loop3d.is_3d(geometry)
-    if three_d:  # before any database is built or file written
-        loop3d.refuse_2d_options(case, file)
-        try:
-            stimulus_3d(resolved.stimulus)
-        except ValueError as exc:
-            raise InputError(str(exc), file=file, field="remodeling.stimulus") from None
+    dim = dimension.of(geometry)
+    dim.check_options(case, resolved.stimulus, file)   # before any database is built or file written
     itf = geometry.interface
     sites = build_sites(resolved, itf.side, itf.s)
     if increment is None:
@@ -75,12 +68,12 @@ def setup(resolved: ResolvedCase, mode: str, *, build: bool = True, quiet: bool 
                   max_slip=case.interface.max_slip_mm, max_step_interface=r.max_step_interface_mm,
                   max_step_free=r.max_step_free_mm, periosteal=r.periosteal,
                   max_time=case.run.max_time, quality_threshold=case.run.min_scaled_jacobian,
-                  end_map=(end_zone_map_3d if three_d else end_zone_map)(
-                      itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone], case.interface.end_zone_mm),
+                  end_map=dim.end_zones(itf.side, itf.s, geometry.mesh.nodes[itf.pairs.bone],
+                                        case.interface.end_zone_mm),
                   remesh=plan, offset_corners=r.offset_corners,
                   slide_ends=r.interface_ends == "slide", stimulus_length=r.stimulus_length_mm,
                   load_kwargs=dict(resolved.loads),
-                  quality_reference=loop3d.initial_quality(geometry) if three_d else None)
+                  quality_reference=dim.initial_quality(geometry), dimension=dim)
     return ctx, geometry
 
 
@@ -206,21 +199,8 @@ def outcome_scalars(ctx: Context, geometry0, rec, geometry_after, every: int, la
     multiple of ``every``; NaN otherwise (always with ``every = -1``). ``hint``: the run's
     previous λ*, where the bisection's bracket starts.
     """
-    from . import metrics as M
-
-    a = geometry0.interface
-    if loop3d.is_3d(geometry0):
-        from .metrics3d import iteration_metrics_3d
-
-        out = iteration_metrics_3d(geometry0, geometry_after.mesh.points, rec.sites, ctx.sites.group,
-                                   ctx.sites.h_min, a.side, ctx.sites.h_init)
-        return {**out, "load_factor": _load_factor(ctx, rec, every, last, hint)}
-    now = {name: geometry_after.mesh.nodes[sf.nodes] for name, sf in geometry_after.surfaces.items()}
-    out = M.iteration_metrics(geometry0, geometry0.mesh.nodes, now, rec.sites,
-                              ctx.sites.group, ctx.sites.h_min, a.side, a.s, ctx.sites.h_init,
-                              slide_ends=ctx.slide_ends)
-    out["load_factor"] = _load_factor(ctx, rec, every, last, hint)
-    return out
+    out = ctx.dimension.iteration_metrics(ctx, geometry0, geometry_after, rec)
+    return {**out, "load_factor": _load_factor(ctx, rec, every, last, hint)}
 
 
 def _load_factor(ctx: Context, rec, every: int, last: bool, hint: float | None) -> float:
@@ -326,7 +306,7 @@ def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: 
                                      surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
                                      n_nodes=geometry.mesh.n_nodes,
                                      mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
-                                     dim=3 if loop3d.is_3d(geometry) else 2)
+                                     dim=geometry.mesh.dim)
             if ctx.remesh is not None:
                 history.group.attrs["region_names"] = list(geometry.mesh.region_names)
             state = initial_state(ctx, case.interface.initial_f_eff)

@@ -1,7 +1,7 @@
 """Two-state analysis of a 3-D global geometry (mesh a :class:`~hipstab.engines.fem.solid3d.Solid`).
 
-The 3-D path of :func:`~.analysis.two_state_analysis` (which dispatches here on
-``geometry.mesh.dim == 3``): quadratic-tetrahedron stiffness, one condensation, the rest state
+The 3-D path of :func:`~.analysis.two_state_analysis` (which dispatches here for
+the ``tet10`` element): quadratic-tetrahedron stiffness, one condensation, the rest state
 (interference only) and the peak state (interference + load, warm-started from rest) by the
 isotropic-cone Newton (:func:`hipstab.engines.contact.cone.solve_cone`).
 
@@ -130,8 +130,9 @@ def condense_3d(geometry: GlobalGeometry, K) -> Condensation:
 def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                           max_slip: float = 1.0, stimulus_factor: float = 1.0,
                           stimulus: Callable[..., np.ndarray] = volumetric,
-                          n_increments: int = 1, warm: WarmStart | None = None):
-    """Rest and peak states of a 3-D geometry; returns a :class:`~.analysis.GlobalResult`.
+                          n_increments: int = 1, compiled: bool = True,
+                          warm: WarmStart | None = None):
+    """Rest and peak states of a 3-D geometry; returns a :class:`~.result.GlobalResult`.
 
     ``loads`` are (P, 3) nodal forces (N). The geometry's ``info["interface_facets"]`` are the
     bone-side facets of the interface (for the tractions).
@@ -144,6 +145,8 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     the 2-D analysis' :func:`~.analysis.stimulus_components`; ``result.stimulus`` maps each
     surface name to S (k,) in the order of its ``points`` (NaN when a state failed). A
     stimulus that cannot take 3-D components raises ``ValueError`` before anything is solved.
+
+    ``compiled`` has no 3-D meaning (scikit-fem assembles without compiled kernels of ours).
 
     ``warm`` (:class:`WarmStart`): the rest state's Newton, and the peak state's with one load
     increment, start from these forces without the elastic predictor; a warm solve that does

@@ -22,6 +22,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hipstab.engines.contact.condensed import Condensation
+from hipstab.engines.contact.driver import solve
+from hipstab.engines.contact.problem import Options, Problem, Start
+from hipstab.engines.fem import solid3d as S
+from hipstab.engines.fem.assembly import stiffness
+
+from .analysis2d import continue_load
+from .analysis3d import condense_3d
+
 LAMBDA_MAX = 64.0
 """Largest load factor tried; a configuration carrying more reports LAMBDA_MAX."""
 RTOL = 0.01
@@ -128,23 +137,27 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     iteration from the forces of the largest λ shown to carry so far instead of the rest
     state's: the same problem, a closer starting point. Returns ``{"factor": λ*,
     "analyses": n, "bracket_rtol": rtol}``; λ* is dimensionless (a multiple of ``loads``).
+    The trials of each mesh element are :data:`TRIALS`'.
     """
-    if geometry.mesh.dim == 3:
-        return _load_capacity_factor_3d(geometry, f_eff, interference, loads, max_slip=max_slip,
-                                        known_one=known_one, lam_max=lam_max, rtol=rtol, warm=warm,
-                                        hint=hint)
-    from hipstab.engines.contact.condensed import Condensation
-    from hipstab.engines.contact.solver import solve_contact
-    from hipstab.engines.fem.assembly import stiffness
-    from .analysis import continue_load
-
     mu, g0, f, (E, nu), pairs = _problem(geometry, f_eff, interference, loads)
-    system = Condensation(stiffness(geometry.mesh, E, nu, geometry.axisymmetric),
-                          geometry.fixed_dofs, pairs, geometry.mesh.nodes)
-    rest = solve_contact(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
+    problem = _CONDENSE[geometry.mesh.element](geometry, E, nu, pairs)
+    problem = Problem(problem, np.zeros_like(f), g0, mu, pairs.area)
+    rest = solve(problem, Start(), Options(max_slip=max_slip))
     if not rest.converged:
         return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
-    T = pairs.operators(len(f))[1]
+    ok = TRIALS[geometry.mesh.element](problem, f, rest, max_slip, warm)
+    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
+    return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
+
+
+def _trials_2d(problem: Problem, f: np.ndarray, rest, max_slip: float, warm: bool) -> Callable[[float], bool]:
+    """Whether λ·f is carried, in 2-D: from the rest state by the Newton with its reference
+    fallback; ``warm``: from the largest λ carried so far, without the fallback, then (a
+    failed trial) along :func:`~.analysis2d.continue_load` from that λ — where a state that
+    slips beyond ``max_slip`` decides (carrying is monotone in λ) — and only then with the
+    fallback."""
+    system, g0, mu, area = problem.system, problem.g0, problem.mu, problem.area
+    T = system.pairs.operators(len(f))[1]
     best = {"lam": 0.0, "state": rest}
 
     def slip(state) -> float:
@@ -157,13 +170,10 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
         return carried
 
     def ok(lam: float) -> bool:
-        start = best["state"] if warm else rest
-        kw = dict(u_ref=rest.u, lam0=start.force_n, z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip)
-        cur = solve_contact(system, lam * f, g0, mu, pairs.area, confirm=not warm, **kw)
+        start = Start.of(best["state"] if warm else rest, rest.u)
+        at = Problem(system, lam * f, g0, mu, area)
+        cur = solve(at, start, Options(max_slip=max_slip, fallback=not warm))
         if warm and not cur.converged and not cur.slipped:
-            # before the reference solver decides (seconds on a refined mesh): the path from
-            # the largest carried load; a state on it that slips beyond max_slip decides
-            # (ok is monotone in λ), one that fails hands over to the reference
             verdict = {}
 
             def seen(lam_c, state):
@@ -173,16 +183,15 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
                     carry(lam_c, state)
                 return "lam" in verdict
 
-            cur = continue_load(system, f, g0, mu, pairs.area, rest, start, best["lam"], lam,
+            cur = continue_load(system, f, g0, mu, area, rest, best["state"], best["lam"], lam,
                                 max_slip, False, seen)
             if "lam" in verdict:
                 return False
             if not cur.converged:
-                cur = solve_contact(system, lam * f, g0, mu, pairs.area, **kw)
+                cur = solve(at, start, Options(max_slip=max_slip))
         return bool(carry(lam, cur))
 
-    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
-    return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
+    return ok
 
 
 def _problem(geometry, f_eff, interference, loads):
@@ -194,35 +203,23 @@ def _problem(geometry, f_eff, interference, loads):
             geometry.interface.pairs)
 
 
-def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, known_one,
-                             lam_max, rtol, warm, hint) -> dict:
-    """λ* of a 3-D geometry: the same bracketing, each trial the peak state of the isotropic-cone
-    solver (:func:`~hipstab.engines.contact.cone.solve_cone`) from the rest state on one
-    condensation (:func:`~.analysis3d.condense_3d`); the slip is the tangent-plane magnitude.
-    ``warm`` starts a trial from the forces of the largest λ carried so far, without the elastic
-    predictor (a converged loaded state: the push-out test's λ* in 8.7 s instead of 16.4 s,
-    the same λ*). A trial the Newton
-    does not solve counts as not carried, without the augmented-Lagrangian fallback (a trial
-    above the capacity would run it to exhaustion: > 20 min for one λ* of the coarse femur at
-    f_eff up to 24), and there is no load continuation in 3-D; so at high friction λ* is a
-    lower bound."""
-    from hipstab.engines.contact.cone import solve_cone
-    from hipstab.engines.fem import solid3d as S
-    from .analysis3d import condense_3d
-
-    mu, g0, f, (E, nu), pairs = _problem(geometry, f_eff, interference, loads)
-    system = condense_3d(geometry, S.stiffness(geometry.mesh, E, nu))
-    rest = solve_cone(system, np.zeros_like(f), g0, mu, pairs.area, max_slip=max_slip)
-    if not rest.converged:
-        return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
-    _, T1, T2 = pairs.operators(len(f))
+def _trials_3d(problem: Problem, f: np.ndarray, rest, max_slip: float, warm: bool) -> Callable[[float], bool]:
+    """Whether λ·f is carried, in 3-D: each trial the peak state of the isotropic-cone Newton
+    from the rest state; the slip is the tangent-plane magnitude. ``warm`` starts a trial from
+    the forces of the largest λ carried so far, without the elastic predictor (a converged
+    loaded state: the push-out test's λ* in 8.7 s instead of 16.4 s, the same λ*). A trial the
+    Newton does not solve counts as not carried, without the augmented-Lagrangian fallback (a
+    trial above the capacity would run it to exhaustion: > 20 min for one λ* of the coarse
+    femur at f_eff up to 24), and there is no load continuation in 3-D; so at high friction λ*
+    is a lower bound."""
+    system, g0, mu, area = problem.system, problem.g0, problem.mu, problem.area
+    _, T1, T2 = system.pairs.operators(len(f))
     best = {"lam": 0.0, "state": rest}
 
     def ok(lam: float) -> bool:
         start = best["state"] if warm else rest
-        cur = solve_cone(system, lam * f, g0, mu, pairs.area, u_ref=rest.u, lam0=start.force_n,
-                         z0=-start.force_t, alpha0=start.rigid, max_slip=max_slip,
-                         fallback=False, predictor=start is rest)
+        cur = solve(Problem(system, lam * f, g0, mu, area), Start.of(start, rest.u, predictor=start is rest),
+                    Options(max_slip=max_slip, fallback=False))
         du = cur.u - rest.u
         slip = float(np.hypot(T1 @ du, T2 @ du).max(initial=0.0))
         carried = bool(cur.converged and slip <= max_slip)
@@ -230,5 +227,15 @@ def _load_capacity_factor_3d(geometry, f_eff, interference, loads, *, max_slip, 
             best.update(lam=lam, state=cur)
         return carried
 
-    lam, calls = bracket_and_bisect(ok, lam_max=lam_max, rtol=rtol, known_one=known_one, hint=hint)
-    return {"factor": float(lam), "analyses": calls, "bracket_rtol": rtol}
+    return ok
+
+
+_CONDENSE = {
+    "quad8": lambda g, E, nu, pairs: Condensation(stiffness(g.mesh, E, nu, g.axisymmetric), g.fixed_dofs,
+                                                  pairs, g.mesh.nodes),
+    "tet10": lambda g, E, nu, pairs: condense_3d(g, S.stiffness(g.mesh, E, nu)),
+}
+"""The condensed geometry of each mesh element (as its two-state analysis condenses it)."""
+
+TRIALS = {"quad8": _trials_2d, "tet10": _trials_3d}
+"""The trial (is λ carried?) of each mesh element."""

@@ -9,7 +9,6 @@ import numpy as np
 
 from hipstab.engines.contact.pairs import ContactPairs
 from hipstab.engines.fem.assembly import edge_weights
-from hipstab.engines.fem.motion import move_nodes
 from .protocol import GlobalGeometry, Interface, Surface
 
 
@@ -90,7 +89,7 @@ def move_surfaces(geometry: GlobalGeometry, displacements: Mapping[str, np.ndarr
         if name not in displacements:
             keep.append(surf.nodes)
     keep = np.setdiff1d(np.concatenate(keep), np.array(list(prescribed), dtype=np.int64))
-    mesh = move_nodes(geometry.mesh, prescribed, geometry.mesh.region_mask("bone"), held=keep)
+    mesh = geometry.mesh.moved(prescribed, geometry.mesh.region_mask("bone"), held=keep)
     surfaces = {k: attrs.evolve(s, normals=chain_normals(mesh.nodes[s.nodes]))
                 for k, s in geometry.surfaces.items()}
     return attrs.evolve(geometry, mesh=mesh, surfaces=surfaces)

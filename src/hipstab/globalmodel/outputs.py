@@ -130,34 +130,32 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
 
 
 def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
-    """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
-    ``extra`` point data; 3-D also ``stimulus``, S at the remodeling surfaces' points)."""
+    """meshio mesh of the geometry's own cells (quad8 or tetra10) with rest/peak displacement,
+    stress and ``stimulus`` (S at the remodeling surfaces' points) as point data, plus
+    ``extra`` point data."""
     import meshio
 
     mesh = geometry.mesh
-    if mesh.dim == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
-        data = {}
-        for name, st in (("rest", result.rest), ("peak", result.peak)):
-            if st is not None:
-                data[f"u_{name}"] = st.u.reshape(-1, 3)
-                data[f"stress_{name}"] = np.nan_to_num(st.stress).reshape(-1, 9)
-        if result.stimulus:  # S at the remodeling surfaces' points, NaN elsewhere
-            stim = np.full(mesh.n_points, np.nan)
-            for name, s in geometry.surfaces.items():
-                stim[s.points] = result.stimulus[name]
-            data["stimulus"] = stim
-        data.update(extra or {})
-        return meshio.Mesh(mesh.points, [("tetra10", mesh.tets)], point_data=data,
-                           cell_data={"region": [mesh.region.astype(np.int32)]})
-    pts = np.column_stack([mesh.nodes, np.zeros(mesh.n_nodes)])
+    n = mesh.n_nodes
     data = {}
     for name, st in (("rest", result.rest), ("peak", result.peak)):
         if st is not None:
-            data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(mesh.n_nodes)])
-            data[f"stress_{name}"] = np.nan_to_num(st.stress)
+            data[f"u_{name}"] = _xyz(st.u.reshape(n, mesh.dim))
+            data[f"stress_{name}"] = np.nan_to_num(st.stress).reshape(n, -1)
+    if result.stimulus:  # S at the remodeling surfaces' points, NaN elsewhere
+        stim = np.full(n, np.nan)
+        for name, s in geometry.surfaces.items():
+            stim[s.points] = result.stimulus[name]
+        data["stimulus"] = stim
     data.update(extra or {})
-    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
+    return meshio.Mesh(_xyz(mesh.nodes), [(mesh.vtk_cell, mesh.connectivity)], point_data=data,
                        cell_data={"region": [mesh.region.astype(np.int32)]})
+
+
+def _xyz(v: np.ndarray) -> np.ndarray:
+    """(N, 2 or 3) → (N, 3): plane vectors get z = 0 (VTK's points and vectors are 3-D)."""
+    return v if v.shape[1] == 3 else np.column_stack([v, np.zeros(len(v))])
+
 
 
 def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:

@@ -100,6 +100,11 @@ class Surface:
     role: str = attrs.field(default="free", validator=_role_ok)
     side: str = attrs.field(default="both", validator=attrs.validators.in_(SURFACE_SIDES))
 
+    @property
+    def points(self) -> np.ndarray:
+        """The surface's mesh point numbers, as a 3-D ``Surface3D`` names them: its ``nodes``."""
+        return self.nodes
+
 
 @attrs.frozen(eq=False)
 class GlobalGeometry:

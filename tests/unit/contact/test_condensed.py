@@ -139,12 +139,13 @@ def test_fallback_when_the_semismooth_stages_cycle(setup, monkeypatch):
     """With every semismooth stage exhausted the state comes from the augmented-Lagrangian
     solver on the full system: the same state as the condensed Newton's (reference
     tolerance), flagged in the timings, with its rigid-mode amplitudes recovered."""
+    import hipstab.engines.contact.newton as newton
     import hipstab.engines.contact.solver as solver
 
     _, g, K, system, f = setup
     mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
     rest, peak = _states(system, g, f, mu)
-    monkeypatch.setattr(solver, "RHO_STAGES", ())
+    monkeypatch.setattr(newton, "RHO_STAGES", ())
     pr = g.interface.pairs
     fb = solver.solve_contact(system, f, -0.01, mu, pr.area, u_ref=rest.u, lam0=rest.force_n,
                               z0=-rest.force_t, alpha0=rest.rigid)
@@ -222,6 +223,7 @@ def test_no_equilibrium_is_never_reported_as_converged(setup, monkeypatch):
     assert not iface.converged and "friction capacity exceeded" in iface.reason, iface.reason
     c = solve_contact(system, 50.0 * f, -0.001, mu, pr.area, alpha0=rest.rigid, **start)
     assert not c.converged and "friction capacity exceeded" in c.reason, c.reason
+    import hipstab.engines.contact.newton as newton
     import hipstab.engines.contact.solver as solver
 
     monkeypatch.setattr(solver, "INTERFACE_REFERENCE_FIRST", True)
@@ -245,6 +247,7 @@ def test_unrestrained_is_the_work_balance_of_a_rigid_slide():
 
 
 def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(setup, monkeypatch):
+    import hipstab.engines.contact.newton as newton
     import hipstab.engines.contact.solver as solver
     import hipstab.engines.contact.uzawa as uzawa
 
@@ -252,7 +255,7 @@ def test_fallback_goes_to_the_full_system_when_the_interface_iteration_stalls(se
     _, g, _, system, f = setup
     mu = np.where(np.arange(system.m) % 3 == 0, 50.0, 0.8)
     rest, peak = _states(system, g, f, mu)
-    monkeypatch.setattr(solver, "RHO_STAGES", ())
+    monkeypatch.setattr(newton, "RHO_STAGES", ())
     real = uzawa.solve_contact_uzawa_condensed
     monkeypatch.setattr(solver, "solve_contact_uzawa_condensed",  # the fallback solver calls
                         lambda *a, **k: real(*a, **{**k, "max_newton": 0}))
@@ -350,6 +353,7 @@ def test_the_stick_predictor_changes_the_path_not_the_state(setup, mu_kind, monk
     the one the Newton finds from the rest forces alone (same forces to the solver's
     tolerance), in no more Newton steps than from the rest forces (its own solve counted as
     one more), and the predictor's start lies in the Coulomb cone."""
+    import hipstab.engines.contact.newton as newton
     import hipstab.engines.contact.solver as solver
 
     _, g, _, system, f = setup

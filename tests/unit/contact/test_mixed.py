@@ -1,5 +1,5 @@
 """The mixed-precision Newton step of the 3-D cone solver (:mod:`hipstab.engines.contact.mixed`)
-against the double step it replaces (:func:`~hipstab.engines.contact.solver._reduced_step`): the
+against the double step it replaces (:func:`~hipstab.engines.contact.newton.reduced_step`): the
 same dx to round-off on dense systems with open pairs, and the double path's verdict on
 singular and all-slipping steps (the same contact states by both paths: ``test_cone.py``);
 the in-place mirror of :mod:`~hipstab.engines.contact.schur` against ``np.tril``."""
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hipstab.engines.contact.mixed import STATS_KEYS, mixed_step
-from hipstab.engines.contact.solver import _reduced_step
+from hipstab.engines.contact.newton import reduced_step as _reduced_step
 
 
 def _system(m, k, seed, cond=1e3):

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hipstab.feedback.iteration import corner_factors
+from hipstab.feedback.iteration2d import corner_factors
 from hipstab.globalmodel.geometry import chain_normals
 
 
@@ -47,7 +47,7 @@ def test_factors_only_at_kinks_whose_front_stays_sharp():
 
 
 def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_point():
-    from hipstab.feedback.iteration import _joint_move
+    from hipstab.feedback.iteration2d import joint_move as _joint_move
 
     # a surface along -x (bone below) ends at the outer top corner, the next runs down (bone
     # to its right, +x): a convex corner; both faces resorb 0.1 mm

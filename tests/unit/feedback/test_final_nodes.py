@@ -27,8 +27,8 @@ class _History:
 def test_a_node_two_surfaces_share_moves_once_by_the_last_surface():
     nodes = np.arange(12, dtype=float).reshape(6, 2)
     a, b = np.array([0, 1, 2]), np.array([2, 3, 4])  # node 2: a's end, b's start
-    geometry0 = types.SimpleNamespace(surfaces={"a": types.SimpleNamespace(nodes=a),
-                                                "b": types.SimpleNamespace(nodes=b)})
+    geometry0 = types.SimpleNamespace(surfaces={"a": types.SimpleNamespace(nodes=a, points=a),
+                                                "b": types.SimpleNamespace(nodes=b, points=b)})
     moves = {"a": np.full((3, 2), 0.5), "b": np.full((3, 2), -0.25)}
     out = _final_nodes(_History(nodes, moves), geometry0, 0)
     assert np.array_equal(out[[0, 1]], nodes[[0, 1]] + 0.5)

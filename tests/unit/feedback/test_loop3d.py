@@ -13,7 +13,7 @@ from hipstab.config.case import loads
 from hipstab.support.errors import InputError
 from hipstab.feedback import iteration3d as loop3d
 from hipstab.feedback.ends import apply_end_zone, end_zone_map_3d
-from hipstab.feedback.iteration import _free_moves, _interface_stimulus
+from hipstab.feedback import dimension
 from hipstab.globalmodel.surface3d import surface_neighbours
 from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.science.stimuli import volumetric
@@ -48,7 +48,7 @@ def test_moves_hold_interface_and_support_and_agree_at_shared_points(femur):
     g = femur
     rng = np.random.default_rng(1)
     rates = {k: rng.uniform(-1e-3, 1e-3, len(s.points)) for k, s in g.surfaces.items()}
-    d = _free_moves(types.SimpleNamespace(offset_corners=False), g, rates, 50.0)   # the loop's dispatch
+    d = dimension.of(g).free_moves(g, rates, 50.0)   # the loop's dispatch
     held = loop3d.held_points(g)
     at = {}
     for k, s in g.surfaces.items():
@@ -83,8 +83,8 @@ def test_interface_stimulus_is_the_trace_of_the_strain_amplitude(femur):
     de[:, 0, 0], de[:, 1, 1], de[:, 2, 2], de[:, 0, 1] = 1e-4, -3e-4, 5e-4, 7e-4
     state = lambda e: types.SimpleNamespace(strain=e, stress=np.zeros((P, 3, 3)))   # noqa: E731
     result = types.SimpleNamespace(rest=state(np.zeros((P, 3, 3))), peak=state(de))
-    ctx = types.SimpleNamespace(stimulus=volumetric, law=types.SimpleNamespace(stimulus_factor=2.0))
-    s = _interface_stimulus(ctx, g, result)
+    assert dimension.of(g) is loop3d                 # the loop's dispatch
+    s = dimension.of(g).interface_stimulus(volumetric, 2.0, g, result)
     assert s.shape == (len(g.interface),)
     assert np.allclose(s, 2.0 * 3e-4, rtol=1e-12)
 

@@ -77,23 +77,23 @@ def test_warm_trials_that_newton_fails_go_along_the_load_path_first(monkeypatch)
     largest carried load (analysis.continue_load) before the reference solver decides: a
     trial forced to fail once gives the same λ* as without, and no extra fallback (the
     reference still confirms the trials beyond the limit)."""
-    import hipstab.engines.contact.solver as solver
+    import hipstab.globalmodel.capacity as capacity
 
     model, geo, loads = _pushout("coarse", 0.28)
-    real = solver.solve_contact
+    real = capacity.solve
 
     def run(force: bool):
         seen = {"forced": 0, "fallback": 0}
 
-        def flaky(system, f, *args, confirm=True, **kw):
-            state = real(system, f, *args, confirm=confirm, **kw)
+        def flaky(problem, start, options):
+            state = real(problem, start, options)
             seen["fallback"] += int(state.timings.get("fallback", 0))
-            if force and not confirm and np.abs(f).max() > 0 and not seen["forced"]:
+            if force and not options.fallback and np.abs(problem.f).max() > 0 and not seen["forced"]:
                 seen["forced"] += 1
                 return attrs.evolve(state, converged=False, slipped=False, reason="forced failure")
             return state
 
-        monkeypatch.setattr(solver, "solve_contact", flaky)
+        monkeypatch.setattr(capacity, "solve", flaky)
         lam = load_capacity_factor(geo, MU, DELTA, loads, rtol=0.002, warm=True)["factor"]
         return lam, seen
 

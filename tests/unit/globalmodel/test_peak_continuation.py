@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import hipstab.globalmodel.analysis as A
+import hipstab.globalmodel.analysis2d as A2
 from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
@@ -18,7 +19,7 @@ def setup():
 
 def _failing(monkeypatch, fail):
     """solve_contact that reports a failure for the calls ``fail(k, f)`` picks (k: call number)."""
-    real, calls = A.solve_contact, []
+    real, calls = A2.solve_contact, []
 
     def fake(system, f, *a, **kw):
         st = real(system, f, *a, **kw)
@@ -27,7 +28,7 @@ def _failing(monkeypatch, fail):
             return attrs.evolve(st, converged=False, reason="synthetic failure")
         return st
 
-    monkeypatch.setattr(A, "solve_contact", fake)
+    monkeypatch.setattr(A2, "solve_contact", fake)
     return calls
 
 
@@ -38,7 +39,7 @@ def test_a_failed_peak_state_is_solved_by_continuation(setup, monkeypatch):
     res = A.two_state_analysis(g, 1.0, 0.01, loads)
     assert res.equilibrium and res.timings["peak_continuation"] == 1
     full = np.abs(loads).max()
-    assert np.allclose(calls[2:], [c * full for c in A.CONTINUATION])
+    assert np.allclose(calls[2:], [c * full for c in A2.CONTINUATION])
     # the same problem: the state agrees with the direct solve to the solver's tolerance
     assert np.abs(res.peak.pressure - ref.peak.pressure).max() < 1e-4 * np.abs(ref.peak.pressure).max()
     assert np.abs(res.micromotion - ref.micromotion).max() < 1e-6

@@ -101,36 +101,57 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
     z0 = −force_t), ``alpha0`` starting rigid amplitudes. Returns a :class:`.cone.ConeState`
     (``iterations``: outer steps; ``timings["newton_steps"]``: inner steps).
     """
-    t0 = time.perf_counter()
-    m, k = system.m, system.k
-    f, g0, mu = checked_problem(system, f, g0, mu, "solve_cone_al")
-    pairs = system.pairs
-    BR = system.BR
-    Kd = system.K.diagonal()
-    c = float(np.mean(np.abs(Kd[np.concatenate([3 * pairs.bone + j for j in range(3)])])))
-    rho = rho_factor * c
-    fscale = max(np.abs(np.delete(f, system.fixed)).max(initial=0.0),
-                 c * max(np.abs(g0).max(initial=0.0), 1e-6))
-    d0 = system.B @ system.particular(f)
-    sref = np.zeros((m, 2)) if u_ref is None else (system.B @ np.asarray(u_ref, float))[m:].reshape(2, m).T
-    Rf = system.R.T @ f
-    sgn, Dd, E_rows, locked = displacement_jacobian(system)   # ∂d/∂x, x = [λ, z₁, z₂, α]
-    Dg, D1, D2 = Dd[:m], Dd[m:2 * m], Dd[2 * m:]
-    eye = np.arange(m)
-    N = 3 * m + k
-    lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
-    z_bar = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2).copy()
-    z_bar = np.where(locked, 0.0, z_bar)
-    x = np.concatenate([lam_bar, z_bar[:, 0], z_bar[:, 1],
-                        np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
-    timings = {"factorisation_s": 0.0, "newton_steps": 0}
+    al = _ConeAL(system, f, g0, mu, area, u_ref, lam0, z0, alpha0, tol_gap, tol_force, rho_factor)
+    if _probe is not None:  # the inner equations themselves, for the finite-difference check
+        _probe.update(inner=al.inner, jacobian=al.jacobian, x=al.x, rho=al.rho)
+    return al.run(max_slip, max_outer, max_newton, predictor=lam0 is not None, restart=restart)
 
-    def inner(x, b, tied=None):
-        d = d0 + Dd @ x
-        g = g0 + d[:m]
-        s = np.where(locked, 0.0, np.column_stack([d[m:2 * m], d[2 * m:]]) - sref)
-        a = lam_bar - rho * g
-        w = np.where(locked, 0.0, z_bar + rho * s)
+
+def _slip_size(s: np.ndarray) -> float:
+    return np.linalg.norm(s, axis=1).max(initial=0.0)
+
+
+class _ConeAL:
+    """The augmented Lagrangian's state on one problem: the multipliers λ̄, z̄ of the outer
+    iteration, the inner (Tresca disc, penalised) equations in x = [λ, z₁, z₂, α] and their
+    Jacobian, and the reported state."""
+
+    def __init__(self, system, f, g0, mu, area, u_ref, lam0, z0, alpha0, tol_gap, tol_force, rho_factor):
+        self.t0 = time.perf_counter()
+        m, k = self.m, self.k = system.m, system.k
+        f, g0, mu = checked_problem(system, f, g0, mu, "solve_cone_al")
+        self.system, self.f, self.g0, self.mu, self.area = system, f, g0, mu, area
+        self.tol_gap, self.tol_force = tol_gap, tol_force
+        pairs = system.pairs
+        self.BR = system.BR
+        Kd = system.K.diagonal()
+        c = float(np.mean(np.abs(Kd[np.concatenate([3 * pairs.bone + j for j in range(3)])])))
+        self.rho = rho_factor * c
+        self.fscale = max(np.abs(np.delete(f, system.fixed)).max(initial=0.0),
+                          c * max(np.abs(g0).max(initial=0.0), 1e-6))
+        self.d0 = system.B @ system.particular(f)
+        self.sref = (np.zeros((m, 2)) if u_ref is None
+                     else (system.B @ np.asarray(u_ref, float))[m:].reshape(2, m).T)
+        self.Rf = system.R.T @ f
+        _, self.Dd, self.E_rows, self.locked = displacement_jacobian(system)   # ∂d/∂x, x = [λ, z₁, z₂, α]
+        self.Dg, self.D1, self.D2 = self.Dd[:m], self.Dd[m:2 * m], self.Dd[2 * m:]
+        self.eye = np.arange(m)
+        self.N = 3 * m + k
+        self.lam_bar = np.zeros(m) if lam0 is None else np.maximum(np.asarray(lam0, float), 0.0)
+        z_bar = np.zeros((m, 2)) if z0 is None else np.asarray(z0, float).reshape(m, 2).copy()
+        self.z_bar = np.where(self.locked, 0.0, z_bar)
+        self.x = np.concatenate([self.lam_bar, self.z_bar[:, 0], self.z_bar[:, 1],
+                                 np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
+        self.timings = {"factorisation_s": 0.0, "newton_steps": 0}
+        self.stats = {key: 0 for key in STATS_KEYS}
+
+    def inner(self, x, b, tied=None):
+        m, locked, rho = self.m, self.locked, self.rho
+        d = self.d0 + self.Dd @ x
+        g = self.g0 + d[:m]
+        s = np.where(locked, 0.0, np.column_stack([d[m:2 * m], d[2 * m:]]) - self.sref)
+        a = self.lam_bar - rho * g
+        w = np.where(locked, 0.0, self.z_bar + rho * s)
         wn = np.linalg.norm(w, axis=1)
         S = wn <= b                                           # inside the disc (b fixed)
         if tied is not None:
@@ -139,15 +160,16 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
         z = np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
         Ft = z - scale[:, None] * w
         F = np.concatenate([x[:m] - np.maximum(a, 0.0), Ft[:, 0], Ft[:, 1],
-                            Rf + E_rows[:, :3 * m] @ x[:3 * m]])
+                            self.Rf + self.E_rows[:, :3 * m] @ x[:3 * m]])
         return F, (g, s, a > 0, S, w, wn)
 
-    def jacobian(aux, b):
+    def jacobian(self, aux, b):
+        m, N, eye, rho = self.m, self.N, self.eye, self.rho
         g, s, A, S, w, wn = aux
         J = np.zeros((N, N))
-        J[:m] = np.where(A[:, None], rho * Dg, 0.0)
+        J[:m] = np.where(A[:, None], rho * self.Dg, 0.0)
         J[eye, eye] += 1.0
-        Ds = (D1, D2)
+        Ds = (self.D1, self.D2)
         st, sl = eye[S], eye[~S]
         what = w[sl] / np.where(wn[sl] > 0, wn[sl], 1.0)[:, None]
         ratio = b[sl] / np.where(wn[sl] > 0, wn[sl], 1.0)
@@ -161,68 +183,69 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
                     blk -= (cij * rho)[:, None] * Ds[j][sl]
                 J[rows + sl] = blk
             J[rows + eye, rows + eye] += 1.0
-            lk = rows + eye[locked[:, i]]
+            lk = rows + eye[self.locked[:, i]]
             J[lk] = 0.0
             J[lk, lk] = 1.0
-        J[3 * m:] = E_rows
+        J[3 * m:] = self.E_rows
         return J
 
-    if _probe is not None:  # the inner equations themselves, for the finite-difference check
-        _probe.update(inner=inner, jacobian=jacobian, x=x, rho=rho)
-
-    def result(reason, ok, it, x):
-        lam, z, al = lam_bar.copy(), np.where(locked, 0.0, z_bar), x[3 * m:].copy()
-        u = system.displacement(f, np.concatenate([lam, -z[:, 0], -z[:, 1]]), al)   # the forces reported
-        d = system.B @ u
-        gap = g0 + d[:m]
-        slip = np.column_stack([d[m:2 * m], d[2 * m:]]) - sref
+    def result(self, reason, ok, it, x):
+        m = self.m
+        lam, z, al = self.lam_bar.copy(), np.where(self.locked, 0.0, self.z_bar), x[3 * m:].copy()
+        u = self.system.displacement(self.f, np.concatenate([lam, -z[:, 0], -z[:, 1]]), al)   # the forces reported
+        d = self.system.B @ u
+        gap = self.g0 + d[:m]
+        slip = np.column_stack([d[m:2 * m], d[2 * m:]]) - self.sref
         sm = np.linalg.norm(slip, axis=1)
-        code = np.where(lam <= 0.0, OPEN, np.where(sm <= 10 * tol_gap, STICK, SLIP))
-        timings["contact_s"] = time.perf_counter() - t0
-        timings.update({f"steps_{key}": v for key, v in stats.items()})
+        code = np.where(lam <= 0.0, OPEN, np.where(sm <= 10 * self.tol_gap, STICK, SLIP))
+        self.timings["contact_s"] = time.perf_counter() - self.t0
+        self.timings.update({f"steps_{key}": v for key, v in self.stats.items()})
         return ConeState(u=u, force_n=lam, force_t=-z, gap=gap, slip=slip, status_code=code,
-                         area=np.broadcast_to(np.asarray(area, float), (m,)).copy(), converged=ok,
-                         reason=reason, iterations=it, timings=dict(timings), rigid=al)
+                         area=np.broadcast_to(np.asarray(self.area, float), (m,)).copy(), converged=ok,
+                         reason=reason, iterations=it, timings=dict(self.timings), rigid=al)
 
-    def slip_size(s):
-        return np.linalg.norm(s, axis=1).max(initial=0.0)
+    def _returned_multipliers(self, x, closed=None):
+        """λ̄, z̄ from the iterate x (only the ``closed`` pairs' where given), returned onto the
+        cone |z̄| ≤ μλ̄ (λ̄ ≥ 0; the return map of plasticity)."""
+        m = self.m
+        lam = np.maximum(x[:m], 0.0) if closed is None else np.where(closed, np.maximum(x[:m], 0.0), 0.0)
+        z = np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
+        z = np.where(self.locked, 0.0, z) if closed is None else np.where(closed[:, None], z, 0.0)
+        bound = self.mu * lam
+        zn = np.linalg.norm(z, axis=1)
+        over = zn > bound
+        z[over] *= (bound[over] / zn[over])[:, None]
+        return lam, z, bound
 
-    # the step: a single-precision LU refined to a double solve's backward error (.mixed), no
-    # pairs eliminated (the inner rows of open pairs are not identities: λ = max(0, λ̄ − ρg))
-    stats = {k: 0 for k in STATS_KEYS}
-    step_aux = (None, np.ones(m, bool), None, np.zeros(m, bool))
-    b = mu * lam_bar
-    slide = 10 * max_slip
-    for outer in range(1, max_outer + 1):
-        omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
-        b = (1.0 - omega) * b + omega * mu * lam_bar
-        F, aux = inner(x, b)
+    def _inner_solve(self, x, b, limit, slide, outer, max_newton, predictor, restart_now):
+        """The inner Newton iteration at the outer step's bound ``b``: (x, aux, b) when it
+        converged, or the reported state when it failed (a proven capacity verdict or a stall)."""
+        m, fscale, step_aux = self.m, self.fscale, (None, np.ones(self.m, bool), None, np.zeros(self.m, bool))
+        F, aux = self.inner(x, b)
         phi = 0.5 * F @ F
-        # a step may not slide the stem beyond 10 max_slip (or further, if the warm start
-        # already does: the pinned solve of an unbalanced load)
-        limit = max(slide, slip_size(aux[1]))
-        predictor = outer == 1 and lam0 is not None
-        restart_now = predictor and restart
         for _ in range(max_newton):
-            if np.abs(F).max(initial=0.0) <= tol_force * fscale:   # forces, N
-                break
+            if np.abs(F).max(initial=0.0) <= self.tol_force * fscale:   # forces, N
+                return x, aux, b
             if predictor:
                 # elastic predictor (as in .cone): a load applied to a warm start puts every
                 # pair outside its disc (the pinned solve of an unbalanced load), where the
                 # disc rows barely restrain the stem; the first step holds every pair with a
                 # disc (b > 0) inside it
-                Fj, aux_j = inner(x, b, tied=b > 0)
+                Fj, aux_j = self.inner(x, b, tied=b > 0)
                 predictor = False
             else:
                 Fj, aux_j = F, aux
-            dx, _ = mixed_step(jacobian(aux_j, b), Fj, step_aux, m, 3, stats)
-            timings["newton_steps"] += 1
+            # the step: a single-precision LU refined to a double solve's backward error
+            # (.mixed), no pairs eliminated (the inner rows of open pairs are not identities:
+            # λ = max(0, λ̄ − ρg))
+            dx, _ = mixed_step(self.jacobian(aux_j, b), Fj, step_aux, m, 3, self.stats)
+            self.timings["newton_steps"] += 1
             step = 1.0
             while True:
                 xt = x + step * dx
-                Ft, auxt = inner(xt, b)
+                Ft, auxt = self.inner(xt, b)
                 phit = 0.5 * Ft @ Ft
-                slid = slip_size(auxt[1]) > limit
+                slid = _slip_size(auxt[1]) > limit
                 if not slid and (phit <= (1.0 - 1e-4 * step) * phi or step < 1.0 / 64):
                     break
                 if slid and step < 1e-6:
@@ -231,20 +254,20 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
             if slid:
                 # the step slides the stem away at every length: a proof only if the inner
                 # problem is unbounded (the LP); otherwise a failed inner iteration
-                if _unrestrained_cone(BR, Rf, np.where(locked, 0.0, b[:, None]), m):
-                    lam_bar, z_bar = xt[:m].copy(), np.column_stack([xt[m:2 * m], xt[2 * m:3 * m]])
-                    return result(CAPACITY_SLIDE.format(slide), False, outer, xt)
-                return result(f"inner Newton iteration stalled (its steps slide beyond {slide:g} mm)",
-                              False, outer, x)
+                if _unrestrained_cone(self.BR, self.Rf, np.where(self.locked, 0.0, b[:, None]), m):
+                    self.lam_bar, self.z_bar = xt[:m].copy(), np.column_stack([xt[m:2 * m], xt[2 * m:3 * m]])
+                    return self.result(CAPACITY_SLIDE.format(slide), False, outer, xt)
+                return self.result(f"inner Newton iteration stalled (its steps slide beyond {slide:g} mm)",
+                                   False, outer, x)
             if phit >= phi:
                 if np.abs(F).max(initial=0.0) <= STALL_TOL * fscale:
-                    break          # round-off floor, as in the 2-D reference
+                    return x, aux, b   # round-off floor, as in the 2-D reference
                 xt = x + dx        # stalled at a kink of the merit: the full step
-                Ft, auxt = inner(xt, b)
+                Ft, auxt = self.inner(xt, b)
                 phit = 0.5 * Ft @ Ft
-                if slip_size(auxt[1]) > limit:
+                if _slip_size(auxt[1]) > limit:
                     xt = x + step * dx  # the full step slides: keep the searched one
-                    Ft, auxt = inner(xt, b)
+                    Ft, auxt = self.inner(xt, b)
                     phit = 0.5 * Ft @ Ft
             x, F, aux, phi = xt, Ft, auxt, phit
             if restart_now:
@@ -253,41 +276,47 @@ def solve_cone_al(system: Condensation, f: np.ndarray, g0, mu, area, u_ref: np.n
                 # carry a peak load that redistributes the pressure, and that first Tresca
                 # problem's solution would slide far although the Coulomb one does not
                 restart_now = False
-                lam_bar = np.maximum(x[:m], 0.0)
-                z_bar = np.where(locked, 0.0, np.column_stack([x[m:2 * m], x[2 * m:3 * m]]))
-                bound = mu * lam_bar
-                zn = np.linalg.norm(z_bar, axis=1)
-                over = zn > bound
-                z_bar[over] *= (bound[over] / zn[over])[:, None]
-                b = bound
-                x = np.concatenate([lam_bar, z_bar[:, 0], z_bar[:, 1], x[3 * m:]])
-                F, aux = inner(x, b)
+                self.lam_bar, self.z_bar, b = self._returned_multipliers(x)
+                x = np.concatenate([self.lam_bar, self.z_bar[:, 0], self.z_bar[:, 1], x[3 * m:]])
+                F, aux = self.inner(x, b)
                 phi = 0.5 * F @ F
-            limit = max(slide, slip_size(aux[1]))
-        else:
-            if _unrestrained_cone(BR, Rf, np.where(locked, 0.0, b[:, None]), m):
-                lam_bar, z_bar = x[:m].copy(), np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
-                return result(CAPACITY_CONE.format(slide), False, outer, x)
-            return result(f"inner Newton iteration did not converge in {max_newton} steps",
-                          False, outer, x)
-        lam, z = x[:m].copy(), np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
-        change = max(np.abs(lam - lam_bar).max(initial=0.0), np.abs(z - z_bar).max(initial=0.0))
-        bound_change = np.abs(mu * lam - b).max(initial=0.0)
-        lam_bar, z_bar = lam, z
-        if change <= rho * tol_gap and bound_change <= rho * tol_gap:
-            slip = slip_size(aux[1])
-            if slip > max_slip:
-                return result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer, x)
-            # exact on the converged sets: open pairs carry nothing, the rest lie in the cone
-            closed = aux[2]
-            lam_bar = np.where(closed, np.maximum(lam_bar, 0.0), 0.0)
-            z_bar = np.where(closed[:, None], z_bar, 0.0)
-            bound = mu * lam_bar
-            zn = np.linalg.norm(z_bar, axis=1)
-            over = zn > bound
-            z_bar[over] *= (bound[over] / zn[over])[:, None]
-            return result("converged", True, outer, x)
-    return result(f"contact iterations did not converge in {max_outer} steps", False, max_outer, x)
+            limit = max(slide, _slip_size(aux[1]))
+        if _unrestrained_cone(self.BR, self.Rf, np.where(self.locked, 0.0, b[:, None]), m):
+            self.lam_bar, self.z_bar = x[:m].copy(), np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
+            return self.result(CAPACITY_CONE.format(slide), False, outer, x)
+        return self.result(f"inner Newton iteration did not converge in {max_newton} steps",
+                           False, outer, x)
+
+    def run(self, max_slip, max_outer, max_newton, predictor: bool, restart: bool) -> ConeState:
+        """The outer iteration: the bound b relaxed toward μλ̄ (under-relaxed after 30 steps),
+        the inner problem solved, the multipliers updated, until they and the bound settle."""
+        m, mu, rho, x = self.m, self.mu, self.rho, self.x
+        b = mu * self.lam_bar
+        slide = 10 * max_slip
+        for outer in range(1, max_outer + 1):
+            omega = 1.0 if outer <= 30 else (0.5 if outer <= 100 else (0.25 if outer <= 200 else 0.1))
+            b = (1.0 - omega) * b + omega * mu * self.lam_bar
+            # a step may not slide the stem beyond 10 max_slip (or further, if the warm start
+            # already does: the pinned solve of an unbalanced load)
+            limit = max(slide, _slip_size(self.inner(x, b)[1][1]))
+            first = outer == 1 and predictor
+            done = self._inner_solve(x, b, limit, slide, outer, max_newton, first, first and restart)
+            if isinstance(done, ConeState):
+                return done
+            x, aux, b = done
+            lam, z = x[:m].copy(), np.column_stack([x[m:2 * m], x[2 * m:3 * m]])
+            change = max(np.abs(lam - self.lam_bar).max(initial=0.0), np.abs(z - self.z_bar).max(initial=0.0))
+            bound_change = np.abs(mu * lam - b).max(initial=0.0)
+            self.lam_bar, self.z_bar = lam, z
+            if change <= rho * self.tol_gap and bound_change <= rho * self.tol_gap:
+                slip = _slip_size(aux[1])
+                if slip > max_slip:
+                    return self.result(f"slip {slip:.3g} mm exceeds max_slip {max_slip} mm", False, outer, x)
+                # exact on the converged sets: open pairs carry nothing, the rest lie in the cone
+                self.lam_bar, self.z_bar, _ = self._returned_multipliers(
+                    np.concatenate([self.lam_bar, self.z_bar[:, 0], self.z_bar[:, 1]]), closed=aux[2])
+                return self.result("converged", True, outer, x)
+        return self.result(f"contact iterations did not converge in {max_outer} steps", False, max_outer, x)
 
 
 def _unrestrained_cone(BR: np.ndarray, Rf: np.ndarray, b: np.ndarray, m: int,

@@ -1,7 +1,7 @@
 """Newton steps of the 3-D cone Newton by a single-precision LU and refinement in double.
 
 The step J dx = −C of the condensed Newton (3m + k unknowns, dense, open pairs eliminated as
-in :func:`.solver._reduced_step`) costs one LU, ≈ (2/3) N³ flops: 6–9 s at 2 069 pairs on
+in :func:`.newton.reduced_step`) costs one LU, ≈ (2/3) N³ flops: 6–9 s at 2 069 pairs on
 this machine, most of a 3-D analysis. :func:`mixed_step` factorises J in single precision
 (sgetrf: 1.75× faster than dgetrf at N = 6 213 here, half the memory) and refines the solution
 with residuals in double precision (classical mixed-precision iterative refinement) until
@@ -9,7 +9,7 @@ its backward error |J dx + C|∞ / (|J|∞ |dx|∞ + |C|∞) is ≤ :data:`BACKW
 a double LU solve of this size (N·ε ≈ 1e-12): the step is the double one to round-off, not
 an inexact Newton step.
 
-It hands the step to the double path (the same LAPACK calls as ``_reduced_step``, with its
+It hands the step to the double path (the same LAPACK calls as ``reduced_step``, with its
 singularity test and least squares) when single precision cannot vouch for it: a pivot ratio
 below :data:`PIVOT_RATIO_32`, a refinement that does not reach the bound in
 :data:`MAX_REFINE` iterations, or a step in which every closed pair slips (where the driver
@@ -81,7 +81,7 @@ def _solve32(J: np.ndarray, act: np.ndarray, rhs: np.ndarray, stats: dict) -> np
 def mixed_step(J: np.ndarray, C: np.ndarray, aux: tuple, m: int, blocks: int,
                stats: dict | None = None) -> tuple[np.ndarray, bool]:
     """dx solving J dx = −C (open pairs eliminated) and whether J was singular, like
-    :func:`.solver._reduced_step`. ``aux``: the driver's (slip, closed, stick, slipping, …);
+    :func:`.newton.reduced_step`. ``aux``: the driver's (slip, closed, stick, slipping, …);
     ``stats`` (optional) counts ``single`` and ``double`` steps and ``refinements``."""
     stats = {k: 0 for k in STATS_KEYS} if stats is None else stats
     closed, slipping = aux[1], aux[3]

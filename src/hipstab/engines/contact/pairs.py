@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import attrs
 import numpy as np
 import scipy.sparse as sp
@@ -18,6 +20,9 @@ class ContactPairs:
     The gap of pair i is g = g0 + (u_bone − u_stem)·n, n the unit normal pointing from the stem
     into the bone; the tangential relative displacement is s = (u_bone − u_stem)·t.
     """
+
+    law: ClassVar[str] = "coulomb"
+    """The contact law of these pairs (:data:`~.driver.LAWS`)."""
 
     bone: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(m,) bone node"})
     stem: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(m,) stem node"})

@@ -48,36 +48,16 @@ import numpy as np
 
 from ..fem.solve import free_dofs
 from .condensed import Condensation
-from .state import CAPACITY, OPEN, SLIP, STICK, ContactState, coulomb_bound, newton_step, pair_arrays
+from .newton import reduced_step, staged_newton
+from .problem import ContactLaw, Options, Problem, Start
+from .state import OPEN, SLIP, STICK, ContactState, coulomb_bound, pair_arrays
 from .uzawa import solve_contact_uzawa, solve_contact_uzawa_condensed
 
-RHO_STAGES = (1.0, 3.0, 0.3, 10.0, 0.1, 30.0, 0.03)
-"""Augmentation factors tried in turn (× 1/W_ii per pair) when a Newton stage stops improving."""
-STAGE_PATIENCE = 8
-"""Newton steps without a new best merit after which a stage hands over to the next ρ."""
 INTERFACE_REFERENCE_FIRST = False
 """Whether the fallback tries the reference solver on the condensed interface before the full
 system (see ``_fallback``). Off: on Table 7 case 4's first load-capacity bisection its inner
 Newton stalled in 3 of 7 fallbacks and the bisection took 23–29 s against 14 s with the
 full system alone (which reuses its factorisation while the active sets do not change)."""
-
-
-def _reduced_step(J: np.ndarray, C: np.ndarray, closed: np.ndarray, m: int, blocks: int = 2):
-    """Newton step with the open pairs eliminated: their rows are e_λ, e_z (the step sets
-    λ = z = 0 there), so only closed pairs and the rigid modes form a coupled system.
-    ``blocks``: pair unknowns per pair ahead of the rigid amplitudes (2-D: λ, z; 3-D: 3)."""
-    o = np.flatnonzero(~closed)
-    if o.size == 0:
-        return newton_step(J, C)
-    opened = np.concatenate([o + b * m for b in range(blocks)])
-    act = np.setdiff1d(np.arange(len(C)), opened)
-    dx = np.empty_like(C)
-    dx[opened] = -C[opened]
-    if act.size:
-        rhs = C[act] + J[np.ix_(act, opened)] @ dx[opened]
-        dx[act], singular = newton_step(J[np.ix_(act, act)], rhs)
-        return dx, singular
-    return dx, False
 
 
 def _stick_predictor(x, residual, jacobian, rho, mu, m: int) -> tuple[np.ndarray, int]:
@@ -94,7 +74,7 @@ def _stick_predictor(x, residual, jacobian, rho, mu, m: int) -> tuple[np.ndarray
     stick = (s, closed, closed, np.zeros(m, bool), sg)
     Cs = C.copy()
     Cs[m:2 * m] = np.where(closed, -rho[1] * s, C[m:2 * m])
-    dx, singular = _reduced_step(jacobian(stick, *rho), Cs, closed, m, 2)
+    dx, singular = reduced_step(jacobian(stick, *rho), Cs, closed, m, 2)
     if singular:
         return x, 1
     xt = x + dx
@@ -111,24 +91,34 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                   alpha0: np.ndarray | None = None, max_slip: float = 1.0,
                   tol_gap: float = 1e-7, tol_force: float = 1e-9,
                   max_newton: int = 200, confirm: bool = True) -> ContactState:
-    """Solve the frictional contact problem for loads f (2N,) on a condensed geometry.
+    """Solve the 2-D frictional contact problem for loads f (2N,) on a condensed geometry:
+    :data:`COULOMB`'s solve of the :class:`~.problem.Problem` (system, f, g0, mu, area) from
+    the :class:`~.problem.Start` (u_ref, lam0, z0, alpha0) with the
+    :class:`~.problem.Options` (max_slip, tol_gap, tol_force, max_newton; ``confirm`` is
+    ``fallback``). The arguments' meanings and units are those classes'."""
+    return COULOMB.solve(Problem(system, f, g0, mu, area), Start(u_ref, lam0, z0, alpha0),
+                         Options(max_slip, tol_gap, tol_force, max_newton, fallback=confirm))
 
-    Parameters
-    ----------
-    system
-        The factorised, condensed geometry (reused by every state of that geometry).
-    g0
-        Initial gap per pair (mm); an interference δ is g0 = −δ.
-    mu
-        Coulomb coefficient per pair (≥ 0).
-    area
-        Tributary area per pair (mm²), for pressures.
-    u_ref
-        State from which slip is measured (the rest state for the peak solve); default 0.
-    lam0, z0, alpha0
-        Starting forces (N) and rigid amplitudes, e.g. the rest state's for the peak solve;
-        default zero.
-    """
+
+@attrs.frozen
+class CoulombLaw(ContactLaw):
+    """2-D Coulomb friction (module docstring); the fallback is :func:`_fallback`."""
+
+    name = "coulomb"
+
+    def fallback(self, problem: Problem, start: Start, options: Options, failed: ContactState):
+        return _fallback(problem.system, problem.f, problem.g0, problem.mu, start.u_ref, start.lam0,
+                         start.z0, options.max_slip, options.tol_gap, options.tol_force, failed)
+
+    def newton(self, problem: Problem, start: Start, options: Options, on_failure) -> ContactState:
+        return _newton(problem, start, options, on_failure)
+
+
+def _newton(problem: Problem, start: Start, options: Options, on_failure) -> ContactState:
+    """The semismooth Newton of :class:`CoulombLaw` (module docstring)."""
+    system, f, g0, mu, area = problem.system, problem.f, problem.g0, problem.mu, problem.area
+    u_ref, lam0, z0, alpha0 = start.u_ref, start.lam0, start.z0, start.alpha0
+    max_slip, tol_gap, tol_force = options.max_slip, options.tol_gap, options.tol_force
     t0 = time.perf_counter()
     m, k = system.m, system.k
     g0, mu, f = pair_arrays(m, g0, mu, f)
@@ -184,7 +174,7 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                         np.zeros(m) if z0 is None else np.asarray(z0, float),
                         np.zeros(k) if alpha0 is None else np.asarray(alpha0, float)])
     taken = 0
-    if lam0 is not None:  # a warm start (the peak from the rest state, a load step)
+    if lam0 is not None and start.predictor:  # a warm start (the peak from the rest state, a load step)
         x, taken = _stick_predictor(x, residual, jacobian, (1.0 / diag[:m], 1.0 / diag[m:]), mu, m)
 
     def result(x, reason, ok, it, rho):
@@ -204,78 +194,11 @@ def solve_contact(system: Condensation, f: np.ndarray, g0: np.ndarray, mu: np.nd
                              iterations=it, timings=timings, rigid=al)
         return _finish(state, max_slip) if ok else state
 
-    def decide(failed):
-        # the Newton's signs of a missing equilibrium (a stem sliding away, a singular step
-        # with every closed pair slipping) are not proofs: the reference solver decides
-        if not confirm:
-            return failed
-        return _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed)
-
-    return staged_newton(x, taken, residual, jacobian, converged, result, decide,
+    # the Newton's signs of a missing equilibrium (a stem sliding away, a singular step with
+    # every closed pair slipping) are not proofs: on_failure's reference solver decides
+    return staged_newton(x, taken, residual, jacobian, converged, result, on_failure,
                          lambda factor: (factor / diag[:m], factor / diag[m:]),
-                         lambda s: np.abs(s).max(initial=0.0), m, 2, max_newton, max_slip)
-
-
-def staged_newton(x, it, residual, jacobian, converged, result, fail, rho_of, slip_size,
-                  m: int, blocks: int, max_newton: int, max_slip: float, step=None):
-    """The globalised semismooth Newton of the 2-D and 3-D solvers, by stages of ρ.
-
-    The solution does not depend on ρ, the active-set path does: a stage that stops
-    improving (a cycle of open/stick/slip sets, possible with Coulomb friction) hands its
-    best iterate to the next factor of RHO_STAGES. ``residual(x, ρn, ρt)`` → (C, aux) with
-    aux = (slip, closed, stick, slipping, …); ``jacobian(aux, ρn, ρt)``; ``converged(C, ρn,
-    ρt)``; ``result(x, reason, ok, it, ρ)`` builds the state; ``fail(state)`` takes a failed
-    one (the 2-D solver hands it to the reference solver); ``rho_of(factor)`` → (ρn, ρt);
-    ``slip_size(slip)`` the largest slip (mm); ``it`` Newton steps already taken;
-    ``step(J, C, aux, m, blocks)`` → (dx, singular) solves a step (default, and always in
-    2-D: :func:`_reduced_step`; the 3-D solver passes :func:`.mixed.mixed_step`).
-    """
-    capacity = False
-    rho = rho_of(1.0)
-    for factor in RHO_STAGES:
-        rho = rho_of(factor)
-        C, aux = residual(x, *rho)
-        phi = best = 0.5 * C @ C
-        x_best, idle = x, 0
-        while it < max_newton:
-            if converged(C, *rho):
-                return result(x, "converged", True, it, rho)
-            it += 1
-            J = jacobian(aux, *rho)
-            dx, singular = (_reduced_step(J, C, aux[1], m, blocks) if step is None
-                            else step(J, C, aux, m, blocks))
-            del J
-            t = 1.0
-            while True:
-                xt = x + t * dx
-                Ct, auxt = residual(xt, *rho)
-                phit = 0.5 * Ct @ Ct
-                if phit <= (1.0 - 1e-4 * t) * phi or t < 1.0 / 64:
-                    break
-                t *= 0.5
-            if phit > phi:  # the search stalled at a kink of the merit: take the full step
-                xt = x + dx
-                Ct, auxt = residual(xt, *rho)
-                phit = 0.5 * Ct @ Ct
-            closed, slip = aux[1], aux[3]
-            capacity = singular and bool(slip[closed].all())
-            if capacity and phit >= phi * (1 - 1e-12):
-                break  # no step with every closed pair slipping: the next ρ, or the verdict
-            x, C, aux, phi = xt, Ct, auxt, phit
-            if slip_size(aux[0]) > 10 * max_slip:
-                return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
-            if phi < best * (1 - 1e-6):
-                best, x_best, idle = phi, x, 0
-            else:
-                idle += 1
-                if idle >= STAGE_PATIENCE:
-                    break
-        x = x_best
-        if it >= max_newton:
-            break
-    if capacity:
-        return fail(result(x, CAPACITY.format(10 * max_slip), False, it, rho))
-    return fail(result(x, f"contact Newton iteration did not converge in {it} steps", False, it, rho))
+                         lambda s: np.abs(s).max(initial=0.0), m, 2, options.max_newton, max_slip)
 
 
 def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, failed):
@@ -316,6 +239,10 @@ def _fallback(system, f, g0, mu, u_ref, lam0, z0, max_slip, tol_gap, tol_force, 
     return attrs.evolve(state, rigid=rigid, iterations=failed.iterations + state.iterations, timings=timings,
                         reason=state.reason if not state.converged else "converged (fallback: "
                         "augmented Lagrangian after the semismooth stages cycled)")
+
+
+COULOMB = CoulombLaw()
+"""The 2-D Coulomb law."""
 
 
 def _finish(state: ContactState, max_slip: float) -> ContactState:

@@ -7,13 +7,17 @@ in N, the same unit as plane-strain forces (which include the element thickness)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
 from .element import EDGES, gauss_1d, gauss_shape, line_shape, shape
 from .material import elasticity
-from .mesh import Mesh
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 
 def kinematics(geom: np.ndarray, dN: np.ndarray):

@@ -7,12 +7,13 @@ their geometry when the bone's nodes move, while still sharing the bone's displa
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import ClassVar
-
-from collections.abc import Sequence
 
 import attrs
 import numpy as np
+
+from . import motion, quality
 
 
 def _arr(dtype):
@@ -24,7 +25,10 @@ class Mesh:
     """Quad8 mesh (VTK quad8 node order, counter-clockwise)."""
 
     dim: ClassVar[int] = 2
-    """Space dimension (a tet10 :class:`~hipstab.engines.fem.solid3d.Solid` has 3)."""
+    """Space dimension (:class:`~.protocol.FEMesh`; a tet10 :class:`~.solid3d.Solid` has 3)."""
+    element: ClassVar[str] = "quad8"
+    """Element type: 8-node serendipity quadrilaterals (:class:`~.protocol.FEMesh`)."""
+    vtk_cell: ClassVar[str] = "quad8"
 
     nodes: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm", "doc": "(N, 2) DOF node coordinates"})
     elements: np.ndarray = attrs.field(converter=_arr(np.int64), metadata={"doc": "(E, 8) node indices"})
@@ -33,6 +37,10 @@ class Mesh:
     thickness: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm", "doc": "(E,) out-of-plane thickness (plane strain)"})
     geom: np.ndarray = attrs.field(converter=_arr(float), metadata={"unit": "mm", "doc": "(E, 8, 2) element geometry"})
     own_geometry: np.ndarray = attrs.field(converter=_arr(bool), metadata={"doc": "(E,) geometry independent of node motion"})
+
+    @property
+    def connectivity(self) -> np.ndarray:
+        return self.elements
 
     @property
     def n_nodes(self) -> int:
@@ -54,6 +62,16 @@ class Mesh:
 
     def count(self, name: str) -> int:
         return int(self.region_mask(name).sum())
+
+    def scaled_jacobian(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Minimum scaled Jacobian per element in ``mask`` (all by default; :mod:`.quality`)."""
+        return quality.scaled_jacobian(self, mask)
+
+    def moved(self, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,
+              held: np.ndarray | None = None) -> "Mesh":
+        """Copy where the ``prescribed`` nodes move by their (2,) displacements (mm) and the
+        other nodes of the region follow (:func:`.motion.move_nodes`)."""
+        return motion.move_nodes(self, prescribed, region_mask, held)
 
     def with_nodes(self, nodes: np.ndarray) -> "Mesh":
         """Copy with moved nodes; elements without own geometry follow their nodes."""

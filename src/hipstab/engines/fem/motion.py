@@ -7,13 +7,16 @@ modulus ∝ 1/element area so that small elements deform least), a standard smoo
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .assembly import kinematics, stiffness
 from .element import gauss_shape
-from .mesh import Mesh
 from .solve import solve_linear
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 
 def move_nodes(mesh: Mesh, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,

@@ -9,13 +9,17 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import attrs
 import numpy as np
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementTetP0
 
-from .solid3d import Solid, element_boundary_facets, facet_points, stiffness
+from .assembly3d import element_boundary_facets, facet_points, stiffness
+
+if TYPE_CHECKING:
+    from .solid3d import Solid
 
 MOTION_NU = 0.3
 """Poisson ratio of the pseudo-elastic mesh-motion problem."""

@@ -3,10 +3,15 @@ a mid node sliding along its edge (which the scaled Jacobian does not, until it 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .element import REF_NODES, gauss_quad, shape
-from .mesh import Mesh
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
+    from .protocol import FEMesh
 
 
 def scaled_jacobian(mesh: Mesh, mask: np.ndarray | None = None) -> np.ndarray:
@@ -69,16 +74,10 @@ def remesh_quality(mesh: Mesh, region: str = "bone", worst_scaled: float | None 
     return float(min(worst_scaled, edge_ratio_of(geom).min()))
 
 
-def check_quality(mesh: Mesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
-    """(ok, worst scaled Jacobian) of the elements of ``region``; ok when worst ≥ ``threshold``.
-
-    A 3-D mesh (``mesh.dim == 3``, a :class:`~.solid3d.Solid` of tet10) is measured by
-    :func:`~.quality3d.check_quality3d` (the tet10 scaled Jacobian, 1 for a regular
-    tetrahedron); a quad8 mesh as before."""
-    if mesh.dim == 3:
-        from .quality3d import check_quality3d
-
-        return check_quality3d(mesh, region, threshold)
-    sj = scaled_jacobian(mesh, mesh.region_mask(region))
+def check_quality(mesh: FEMesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
+    """(ok, worst scaled Jacobian) of the elements of ``region`` of any mesh (its own
+    :meth:`~.protocol.FEMesh.scaled_jacobian`: quad8 here, tet10 by :mod:`.quality3d`, 1 for a
+    rectangle or a regular tetrahedron); ok when worst ≥ ``threshold``."""
+    sj = mesh.scaled_jacobian(mesh.region_mask(region))
     worst = float(sj.min()) if len(sj) else 1.0
     return worst >= threshold, worst

@@ -19,9 +19,14 @@ corners must be positively oriented (as :func:`~.solid3d.solid_from_tet10` makes
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from .solid3d import Solid
+from .quality import check_quality
+
+if TYPE_CHECKING:
+    from .solid3d import Solid
 
 _REF_NODES = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1],
                        [.5, 0, 0], [.5, .5, 0], [0, .5, 0], [0, 0, .5], [.5, 0, .5], [0, .5, .5]], float)
@@ -103,6 +108,4 @@ def scaled_jacobian3d(solid: Solid, mask: np.ndarray | None = None) -> np.ndarra
 def check_quality3d(solid: Solid, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
     """(ok, worst scaled Jacobian) of the elements of ``region``; ok when worst ≥ ``threshold``
     (the 3-D :func:`~.quality.check_quality`)."""
-    sj = scaled_jacobian3d(solid, solid.region_mask(region))
-    worst = float(sj.min()) if len(sj) else 1.0
-    return worst >= threshold, worst
+    return check_quality(solid, region, threshold)

@@ -8,13 +8,17 @@ Voigt order [xx, yy, γxy, zz] (plane strain: ε_zz = 0, σ_zz = ν(σ_xx+σ_yy)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import attrs
 import numpy as np
 
 from .assembly import element_dofs, kinematics, strain_operator
 from .element import REF_NODES, shape
 from .material import elasticity
-from .mesh import Mesh
+
+if TYPE_CHECKING:
+    from .mesh import Mesh
 
 
 @attrs.frozen(eq=False)

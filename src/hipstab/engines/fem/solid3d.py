@@ -13,10 +13,20 @@ reproduces a quadratic displacement field exactly on a curved mesh).
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import attrs
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, ElementTetP0, ElementTetP2, ElementVector, MeshTet2
+
+from . import motion3d, quality3d
+from .assembly3d import boundary_facets, element_boundary_facets, facet_points, lame, stiffness
+
+__all__ = ["GMSH_TO_SKFEM", "Solid", "solid_from_tet10", "lame", "stiffness", "boundary_facets",
+           "element_boundary_facets", "facet_points", "facet_quadrature", "traction_load",
+           "facet_area_weights", "surface_mass", "nodal_strain_stress", "nodal_stress",
+           "patch_traction", "point_normals"]
 
 GMSH_TO_SKFEM = np.array([0, 1, 2, 3, 4, 5, 6, 7, 9, 8])
 """Column permutation taking gmsh's tet10 node order to scikit-fem's ElementTetP2 order."""
@@ -44,7 +54,12 @@ class Solid:
                                      metadata={"doc": "(P,) input node number of each point"})
 
     names: tuple = attrs.field(default=(), converter=tuple, metadata={"doc": "region names by number"})
-    dim = 3
+    dim: ClassVar[int] = 3
+    """Space dimension (:class:`~.protocol.FEMesh`)."""
+    element: ClassVar[str] = "tet10"
+    """Element type: quadratic tetrahedra (:class:`~.protocol.FEMesh`)."""
+    vtk_cell: ClassVar[str] = "tetra10"
+    """VTK's tetra10 node order is scikit-fem's."""
 
     @property
     def n_points(self) -> int:
@@ -54,6 +69,10 @@ class Solid:
     @property
     def nodes(self) -> np.ndarray:
         return self.points
+
+    @property
+    def connectivity(self) -> np.ndarray:
+        return self.tets
 
     @property
     def n_nodes(self) -> int:
@@ -92,6 +111,19 @@ class Solid:
         out = np.empty(len(self.perm))
         out[self.perm] = v
         return out
+
+    def scaled_jacobian(self, mask: np.ndarray | None = None) -> np.ndarray:
+        """Scaled Jacobian per element in ``mask`` (all by default; :mod:`.quality3d`)."""
+        return quality3d.scaled_jacobian3d(self, mask)
+
+    def with_nodes(self, nodes: np.ndarray) -> "Solid":
+        """Copy with the points at ``nodes`` (P, 3) (:func:`.motion3d.with_points`)."""
+        return motion3d.with_points(self, nodes)
+
+    def moved(self, prescribed, region_mask: np.ndarray, held: np.ndarray | None = None) -> "Solid":
+        """Copy where the ``prescribed`` points move by their (3,) displacements (mm) and the
+        other points of the region follow (:func:`.motion3d.move_points`)."""
+        return motion3d.move_points(self, prescribed, region_mask, held)
 
     def volume(self, mask: np.ndarray | None = None) -> float:
         """Volume (mm³) of the elements in ``mask`` (all by default)."""
@@ -137,38 +169,6 @@ def solid_from_tet10(nodes: np.ndarray, tets: np.ndarray, region: np.ndarray | N
     reg = np.zeros(mesh.nelements, np.int64) if region is None else np.asarray(region, np.int64)
     return Solid(mesh=mesh, points=points, tets=sb.element_dofs.T.copy(), region=reg,
                  perm=vec.ravel(), source=source)
-
-
-def lame(E, nu):
-    """Lamé parameters (λ, μ) in MPa."""
-    E, nu = np.asarray(E, float), np.asarray(nu, float)
-    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
-
-
-def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) -> sp.csr_matrix:
-    """Global stiffness (3P × 3P, N/mm, interleaved DOFs) from per-element E (MPa) and ν.
-
-    The scalar P2 basis gradients and quadrature weights come from scikit-fem; the element
-    matrices Kₑ[(a,i),(b,j)] = Σ_q w (λ ∂_i N_a ∂_j N_b + μ (∂_j N_a ∂_i N_b + δ_ij ∇N_a·∇N_b))
-    are formed as one batched product (several times faster than a generic form). With the
-    default ``intorder = 3`` the patch test is exact on curved elements too (∇N·det J is cubic).
-    """
-    ne = solid.mesh.nelements
-    basis = Basis(solid.mesh, ElementTetP2(), intorder=intorder)
-    G = np.stack([basis.basis[a][0].grad for a in range(10)])        # (10, 3, E, Q)
-    G = G.transpose(2, 3, 0, 1).reshape(ne, -1, 30)                 # (E, Q, 30): x = 3a + i
-    w = np.asarray(basis.dx)                                          # (E, Q)
-    M1 = np.matmul((G * w[..., None]).transpose(0, 2, 1), G).reshape(ne, 10, 3, 10, 3)
-    lam, mu = lame(np.broadcast_to(E, (ne,)), np.broadcast_to(nu, (ne,)))
-    tr = np.einsum("eakbk->eab", M1)
-    Ke = lam[:, None, None, None, None] * M1 + mu[:, None, None, None, None] * (
-        M1.transpose(0, 1, 4, 3, 2) + tr[:, :, None, :, None] * np.eye(3)[None, None, :, None, :])
-    dofs = (3 * solid.tets[:, :, None] + np.arange(3)).reshape(ne, 30)
-    rows = np.repeat(dofs, 30, axis=1).ravel()
-    cols = np.tile(dofs, (1, 30)).ravel()
-    n = solid.n_dofs
-    return sp.csr_matrix((Ke.reshape(-1), (rows, cols)), shape=(n, n))
-
 
 
 # Dunavant's 7-point rule on the reference triangle (degree 5), weights summing to 1/2
@@ -231,21 +231,6 @@ def _curved_facets(solid: Solid, facets: np.ndarray, xi: np.ndarray):
 
 _T6_NODES = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])
 """Reference coordinates of the quadratic triangle's nodes, in :func:`facet_points` order."""
-
-
-def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
-    """Boundary facets (indices into ``mesh.facets``) whose three vertices are all in ``points``."""
-    inset = np.zeros(solid.n_points, bool)
-    inset[np.asarray(points, np.int64)] = True
-    bf = solid.mesh.boundary_facets()
-    return bf[inset[solid.mesh.facets[:, bf]].all(axis=0)]
-
-
-def element_boundary_facets(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
-    """Boundary facets (indices into ``mesh.facets``) of the elements in ``mask`` (E,) bool,
-    all elements by default (e.g. a region's outer surface: ``solid.region_mask("bone")``)."""
-    bf = solid.mesh.boundary_facets()
-    return bf if mask is None else bf[np.asarray(mask, bool)[solid.mesh.f2t[0, bf]]]
 
 
 def traction_load(solid: Solid, facets: np.ndarray, traction) -> np.ndarray:
@@ -321,28 +306,6 @@ def nodal_stress(solid: Solid, u: np.ndarray, E: np.ndarray, nu: np.ndarray,
     """Stress (P, 3, 3) in MPa at the points, averaged over the elements in ``mask`` that
     share a point (NaN at points of no such element); :func:`nodal_strain_stress`'s stress."""
     return nodal_strain_stress(solid, u, E, nu, mask)[1]
-
-
-def facet_points(solid: Solid, facets: np.ndarray) -> np.ndarray:
-    """(F, 6) points of each quadratic facet: its 3 vertices, then the points on its edges
-    (vertex pairs 0-1, 1-2, 0-2)."""
-    from skfem.refdom import RefTet
-
-    v = solid.mesh.facets[:, np.asarray(facets)].T.astype(np.int64)   # (F, 3) vertices
-    P = solid.n_points
-    ed = np.asarray(RefTet.edges)
-    a = solid.tets[:, ed[:, 0]].ravel()
-    b = solid.tets[:, ed[:, 1]].ravel()
-    mid = solid.tets[:, 4:].ravel()
-    key = np.minimum(a, b) * P + np.maximum(a, b)
-    key, first = np.unique(key, return_index=True)
-    mid = mid[first]
-
-    def lookup(x, y):
-        kk = np.minimum(x, y) * P + np.maximum(x, y)
-        return mid[np.searchsorted(key, kk)]
-
-    return np.column_stack([v, lookup(v[:, 0], v[:, 1]), lookup(v[:, 1], v[:, 2]), lookup(v[:, 0], v[:, 2])])
 
 
 def patch_traction(solid: Solid, facets: np.ndarray, force: np.ndarray) -> np.ndarray:

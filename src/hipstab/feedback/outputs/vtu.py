@@ -10,13 +10,12 @@ import numpy as np
 from hipstab.hookspecs import hookimpl
 from hipstab.support.outdir import replacing
 
-from hipstab.feedback import iteration3d as loop3d
-from hipstab.feedback.iteration import surface_points
 
 
 def iteration_mesh(rec):
-    """A meshio mesh of one iteration: displacement, stress, stimulus, interface fields (3-D:
-    ``tetra10`` cells, also the iteration's ``surface_move`` and the cells' ``scaled_jacobian``)."""
+    """A meshio mesh of one iteration in the geometry's own cells (quad8 or tetra10):
+    displacement, stress, stimulus, U, the iteration's ``surface_move``, interface fields, and
+    the cells' ``scaled_jacobian``."""
     from hipstab.globalmodel.outputs import analysis_mesh
 
     g = rec.geometry
@@ -24,27 +23,23 @@ def iteration_mesh(rec):
     data = {}
     stim = np.full(n, np.nan)
     vel = np.full(n, np.nan)
-    three_d = loop3d.is_3d(g)
     move = np.full((n, 3), np.nan)
     for name, sf in g.surfaces.items():
-        idx = surface_points(sf)
+        idx = sf.points
         stim[idx] = rec.surfaces[name]["stimulus"]
         vel[idx] = rec.surfaces[name]["U"]
-        if three_d:
-            move[idx] = rec.surfaces[name]["displacement"]
+        d = np.asarray(rec.surfaces[name]["displacement"], float).reshape(len(idx), -1)
+        move[idx, :d.shape[1]] = d
     data["stimulus"], data["U"] = stim, vel
-    if three_d:  # this iteration's surface move (mm; the next mesh's points minus these)
-        data["surface_move"] = move
+    data["surface_move"] = move   # this iteration's surface move (mm; next mesh minus this)
     bone = g.interface.pairs.bone
     for key in ("h", "f_eff", "s_max", "pressure_rest", "micromotion"):
         arr = np.full(n, np.nan)
         arr[bone] = rec.sites[key]
         data[f"interface_{key}"] = arr
     mesh = analysis_mesh(rec.result, g, data)
-    if three_d:  # per element: the tet10 scaled Jacobian the distortion stop decides by
-        from hipstab.engines.fem.quality3d import scaled_jacobian3d
-
-        mesh.cell_data["scaled_jacobian"] = [scaled_jacobian3d(g.mesh)]
+    # per element: the scaled Jacobian the distortion stop decides by
+    mesh.cell_data["scaled_jacobian"] = [g.mesh.scaled_jacobian()]
     return mesh
 
 

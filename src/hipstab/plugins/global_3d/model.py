@@ -38,7 +38,7 @@ import numpy as np
 
 from hipstab.plugin import (BONE, ConePairs, GlobalGeometry, Interface, Material, Solid, Surface3D, boundary_facets,
                             element_boundary_facets, facet_area_weights, facet_points, gmsh_model, make_surface3d,
-                            mesh_plan, move_points, param, point_normals, read_tet10, renormalised,
+                            mesh_plan, param, point_normals, read_tet10, renormalised,
                             scaled_jacobian3d, traction_load3d)
 
 from .geometry import femur_volumes, trochanter_box
@@ -277,7 +277,7 @@ class Global3DModel:
         gives both surfaces the same row), ``node_displacements`` win over surface rows; the
         interface bone points, the ``bottom`` load set (the support) and the points of
         surfaces not in the mapping stay unless prescribed; every other bone point follows
-        by :func:`~hipstab.engines.fem.motion3d.move_points` (the stem is not moved). Connectivity
+        by the mesh's own ``moved`` (:func:`~hipstab.engines.fem.motion3d.move_points`; the stem is not moved). Connectivity
         and numbering are kept, so the facets of the surfaces, ``info["interface_facets"]``,
         the load sets and the fixed DOFs stay valid; the surfaces' normals are recomputed
         (:func:`~hipstab.globalmodel.surface3d.renormalised`); the interface pairs
@@ -296,7 +296,7 @@ class Global3DModel:
         keep = [geometry.interface.pairs.bone, geometry.load_sets["bottom"]]
         keep += [s.points for k, s in geometry.surfaces.items() if k not in surface_node_displacements]
         held = np.setdiff1d(np.concatenate(keep), np.fromiter(prescribed, np.int64, len(prescribed)))
-        solid = move_points(geometry.mesh, prescribed, geometry.mesh.region_mask("bone"), held=held)
+        solid = geometry.mesh.moved(prescribed, geometry.mesh.region_mask("bone"), held=held)
         surfaces = {k: renormalised(solid, s) for k, s in geometry.surfaces.items()}
         return attrs.evolve(geometry, mesh=solid, surfaces=surfaces)
 
