@@ -22,7 +22,7 @@ class LoopDimension(Protocol):
     def check_options(self, case, stimulus, file: str = "<case>") -> None:
         """Raise ``InputError`` for a case option or stimulus this dimension does not have."""
 
-    def initial_quality(self, geometry) -> Any:
+    def initial_quality(self, geometry, region: str = "bone") -> Any:
         """The reference :meth:`quality` compares against (None: an absolute gate)."""
 
     def quality(self, mesh, reference, threshold: float, region: str = "bone") -> tuple[bool, float, str]:

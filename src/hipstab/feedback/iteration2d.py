@@ -24,7 +24,7 @@ def check_options(case, stimulus, file: str = "<case>") -> None:
     """Every case option has a 2-D form: nothing to refuse."""
 
 
-def initial_quality(geometry):
+def initial_quality(geometry, region: str = "bone"):
     """No reference: the 2-D quality gate is absolute."""
     return None
 
