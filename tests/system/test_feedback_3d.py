@@ -87,9 +87,9 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
 
     # killed after the first row, as iteration 2's global analysis starts; resumed: the same
     # history bit for bit
-    import hipstab.globalmodel.analysis as analysis
+    import hipstab.feedback.iteration as iteration
 
-    real, analyses = analysis.ANALYSES["tet10"], []
+    real, analyses = iteration.two_state_analysis, []
 
     def killed_second(*args, **kw):
         analyses.append(1)
@@ -97,10 +97,10 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
             raise Killed()
         return real(*args, **kw)
 
-    monkeypatch.setitem(analysis.ANALYSES, "tet10", killed_second)
+    monkeypatch.setattr(iteration, "two_state_analysis", killed_second)
     with pytest.raises(Killed):
         run(case, tmp_path / "killed", increment=grow_or_resorb, quiet=True)
-    monkeypatch.setitem(analysis.ANALYSES, "tet10", real)
+    monkeypatch.setattr(iteration, "two_state_analysis", real)
     part = History.open(tmp_path / "killed" / "history.zarr")
     assert part.n_committed == 1
     resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)

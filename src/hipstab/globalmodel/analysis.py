@@ -1,6 +1,6 @@
-"""Two-state global analysis: rest (interference only) and peak (interference + load), for
-any global geometry — the quad8 implementation :mod:`.analysis2d` or the tet10 one
-:mod:`.analysis3d`, by the mesh's element (spec §2, §5.5).
+"""Two-state global analysis: rest (interference only) and peak (interference + load) of any
+global geometry (spec §2, §5.5) — :func:`~.two_state.two_state` with the pieces of the mesh's
+element: :data:`.analysis2d.PLANE` (quad8) or :data:`.analysis3d.SOLID` (tet10).
 """
 
 from __future__ import annotations
@@ -12,29 +12,28 @@ import numpy as np
 from hipstab.config.materials import Material
 from hipstab.science.stimuli import volumetric
 
-from .analysis2d import stimulus_components, two_state_analysis_2d
-from .analysis3d import two_state_analysis_3d
-from .stimulus3d import stimulus_3d
+from .analysis2d import PLANE, stimulus_components
+from .analysis3d import SOLID
 from .protocol import GlobalGeometry, GlobalModel
 from .result import GlobalResult, StateResult
+from .two_state import AnalysisKind, two_state
 
 __all__ = ["two_state_analysis", "analyze", "stimulus_components", "GlobalResult", "StateResult",
-           "ANALYSES", "check_stimulus"]
+           "KINDS", "kind_of", "check_stimulus"]
 
-ANALYSES: dict[str, Callable[..., GlobalResult]] = {"quad8": two_state_analysis_2d,
-                                                    "tet10": two_state_analysis_3d}
-"""The two-state analysis of each mesh element (both take the arguments of
-:func:`two_state_analysis`)."""
+KINDS: dict[str, AnalysisKind] = {"quad8": PLANE, "tet10": SOLID}
+"""What the two-state analysis (:func:`~.two_state.two_state`) takes of each mesh element."""
 
-STIMULUS_FORMS: dict[str, Callable] = {"quad8": lambda stimulus: stimulus, "tet10": stimulus_3d}
-"""The form of a registered stimulus each mesh element's analysis calls (3-D:
-:func:`~.stimulus3d.stimulus_3d`, ``ValueError`` for a stimulus with no 3-D form)."""
+
+def kind_of(geometry: GlobalGeometry) -> AnalysisKind:
+    """The analysis kind of ``geometry``'s mesh element."""
+    return KINDS[geometry.mesh.element]
 
 
 def check_stimulus(geometry: GlobalGeometry, stimulus: Callable) -> None:
     """``ValueError`` (its message naming the stimulus) when ``stimulus`` has no form for the
-    geometry's element, before anything is solved."""
-    STIMULUS_FORMS[geometry.mesh.element](stimulus)
+    geometry's element (3-D: :func:`~.stimulus3d.stimulus_3d`), before anything is solved."""
+    kind_of(geometry).stimulus_form(stimulus)
 
 
 def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
@@ -66,9 +65,8 @@ def two_state_analysis(geometry: GlobalGeometry, f_eff, interference, loads: np.
         :meth:`~hipstab.feedback.dimension.LoopDimension.warm_start` of the previous
         iteration (3-D: a :class:`.analysis3d.WarmStart`; 2-D: None).
     """
-    return ANALYSES[geometry.mesh.element](geometry, f_eff, interference, loads, max_slip=max_slip,
-                                           stimulus_factor=stimulus_factor, stimulus=stimulus,
-                                           n_increments=n_increments, compiled=compiled, warm=warm)
+    return two_state(kind_of(geometry), geometry, f_eff, interference, loads, max_slip, stimulus_factor,
+                     stimulus, n_increments, compiled, warm)
 
 
 def analyze(model: GlobalModel, mesh_level: str, implant: Material, loads: Mapping[str, float],

@@ -27,7 +27,6 @@ triangle's vertex is ≈ 0, so a node's force over its tributary area is no pres
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 
 import attrs
@@ -37,15 +36,15 @@ from hipstab.science.stimuli import volumetric
 
 from hipstab.engines.contact import pardiso
 from hipstab.engines.contact.condensed import Condensation
-from hipstab.engines.contact.cone import ConeState, solve_cone
+from hipstab.engines.contact.cone import ConeState
+from hipstab.engines.contact.problem import Start
 from hipstab.engines.fem import solid3d as S
 from .protocol import GlobalGeometry
 from .result import GlobalResult
 from .stimulus3d import stimulus_3d, surface_stimulus
+from .two_state import WARM_MAX_NEWTON, AnalysisKind, two_state
 
-
-WARM_MAX_NEWTON = 40
-"""Newton steps a warm-started state may take before the analysis solves it from scratch."""
+__all__ = ["SOLID", "two_state_analysis_3d", "WarmStart", "StateResult3D", "condense_3d", "WARM_MAX_NEWTON"]
 
 
 @attrs.frozen(eq=False)
@@ -74,6 +73,11 @@ class WarmStart:
         """``solve_cone``'s start arguments for the ``"rest"`` or ``"peak"`` state."""
         return {"lam0": getattr(self, f"{which}_force_n"), "z0": -getattr(self, f"{which}_force_t"),
                 "alpha0": getattr(self, f"{which}_rigid")}
+
+    def start(self, which: str) -> Start:
+        """The contact driver's start of the ``"rest"`` or ``"peak"`` state: these forces,
+        without the elastic predictor (a converged state of a nearby problem)."""
+        return Start(**self.state(which), predictor=False)
 
 
 @attrs.frozen(eq=False)
@@ -127,6 +131,30 @@ def condense_3d(geometry: GlobalGeometry, K) -> Condensation:
                         method="pardiso" if pardiso.available() else "substructure")
 
 
+def _recovery(geometry: GlobalGeometry, E, nu):
+    facets = np.asarray(geometry.info["interface_facets"])
+    return lambda contact: _state(geometry, contact, E, nu, facets)
+
+
+def _peak_slip(pairs, n: int, du: np.ndarray) -> np.ndarray:
+    _, T1, T2 = pairs.operators(n)
+    return np.column_stack([T1 @ du, T2 @ du])
+
+
+SOLID = AnalysisKind(
+    stimulus_form=stimulus_3d,
+    stiffness=lambda g, E, nu, compiled: S.stiffness(g.mesh, E, nu),
+    condense=lambda g, K, compiled: condense_3d(g, K),
+    recovery=_recovery,
+    stimuli=lambda g, rest, peak, form, factor: surface_stimulus(peak.strain - rest.strain,
+                                                                 peak.stress - rest.stress,
+                                                                 g.surfaces, form, factor),
+    micromotion=lambda slip: np.linalg.norm(slip, axis=1),
+    peak_slip=_peak_slip, continuation=False, warm_starts=True)
+"""The tet10 two-state analysis: warm starts from the previous iteration's forces; no load
+continuation (``compiled`` has no 3-D meaning: scikit-fem assembles without kernels of ours)."""
+
+
 def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: np.ndarray,
                           max_slip: float = 1.0, stimulus_factor: float = 1.0,
                           stimulus: Callable[..., np.ndarray] = volumetric,
@@ -154,76 +182,5 @@ def two_state_analysis_3d(geometry: GlobalGeometry, f_eff, interference, loads: 
     changes the path, never the verdict). Timings ``warm_rest`` / ``warm_peak`` say which
     warm solves were kept.
     """
-    stim3 = stimulus_3d(stimulus)
-    t0 = time.perf_counter()
-    solid = geometry.mesh
-    m = len(geometry.interface)
-    pairs = geometry.interface.pairs
-    f_eff = np.broadcast_to(np.asarray(f_eff, float), (m,)).copy()
-    delta = np.broadcast_to(np.asarray(interference, float), (m,)).copy()
-    E, nu = geometry.element_materials()
-    K = S.stiffness(solid, E, nu)
-    timings = {"assembly_s": time.perf_counter() - t0, "factorisation_s": 0.0, "contact_s": 0.0,
-               "contact_iterations": 0}
-    facets = np.asarray(geometry.info["interface_facets"])
-    nan = np.full(m, np.nan)
-
-    def finish(ok, reason, rest, peak):
-        if rest is not None and peak is not None:
-            mm = np.linalg.norm(peak.contact.slip, axis=1)
-            sx, sy = peak.sigma_t - rest.sigma_t, peak.sigma_n - rest.sigma_n
-            stim = surface_stimulus(peak.strain - rest.strain, peak.stress - rest.stress,
-                                    geometry.surfaces, stim3, stimulus_factor)
-        else:
-            mm, sx, sy = nan, nan, nan
-            stim = {k: np.full(len(s.points), np.nan) for k, s in geometry.surfaces.items()}
-        timings["total_s"] = time.perf_counter() - t0
-        return GlobalResult(equilibrium=ok, reason=reason, rest=rest, peak=peak, micromotion=mm,
-                            sigma_x=sx, sigma_y=sy, stimulus=stim, f_eff=f_eff, interference=delta,
-                            timings=dict(timings))
-
-    t1 = time.perf_counter()
-    system = condense_3d(geometry, K)
-    timings["factorisation_s"] = time.perf_counter() - t1
-    n = solid.n_dofs
-
-    def solve(which, f, **kw):
-        """solve_cone, from ``warm`` first where it applies; the Newton steps of both tries
-        are counted."""
-        steps, secs = 0, 0.0
-        if (warm is not None and len(warm.rest_force_n) == m
-                and (which == "rest" or n_increments == 1)):   # (a remeshed interface: cold)
-            state = solve_cone(system, f, -delta, f_eff, pairs.area, max_slip=max_slip,
-                               predictor=False, fallback=False, max_newton=WARM_MAX_NEWTON,
-                               **{**kw, **warm.state(which)})
-            timings[f"warm_{which}"] = int(state.converged)
-            if state.converged:
-                return state, state.iterations, state.timings["contact_s"]
-            steps, secs = state.iterations, state.timings["contact_s"]
-        state = solve_cone(system, f, -delta, f_eff, pairs.area, max_slip=max_slip, **kw)
-        return state, steps + state.iterations, secs + state.timings["contact_s"]
-
-    rest_c, steps, secs = solve("rest", np.zeros(n))
-    timings["contact_s"] += secs
-    timings["contact_iterations"] += steps
-    timings["newton_rest"] = steps
-    if not rest_c.converged:
-        return finish(False, "rest state: " + rest_c.reason, _state(geometry, rest_c, E, nu, facets), None)
-    rest = _state(geometry, rest_c, E, nu, facets)
-    f = np.asarray(loads, float).ravel()
-    cur = rest_c
-    for k in range(1, n_increments + 1):
-        cur, steps, secs = solve("peak", f * k / n_increments, u_ref=cur.u, lam0=cur.force_n,
-                                 z0=-cur.force_t, alpha0=cur.rigid)
-        timings["contact_s"] += secs
-        timings["contact_iterations"] += steps
-        timings["newton_peak"] = timings.get("newton_peak", 0) + steps
-        if not cur.converged:
-            return finish(False, "peak state: " + cur.reason, rest, _state(geometry, cur, E, nu, facets))
-    G, T1, T2 = pairs.operators(n)
-    du = cur.u - rest_c.u
-    peak_c = attrs.evolve(cur, slip=np.column_stack([T1 @ du, T2 @ du]))
-    if peak_c.slip_magnitude.max(initial=0.0) > max_slip:
-        return finish(False, f"peak state: slip exceeds max_slip {max_slip} mm", rest,
-                      _state(geometry, peak_c, E, nu, facets))
-    return finish(True, "equilibrium", rest, _state(geometry, peak_c, E, nu, facets))
+    return two_state(SOLID, geometry, f_eff, interference, loads, max_slip, stimulus_factor, stimulus,
+                     n_increments, compiled, warm)

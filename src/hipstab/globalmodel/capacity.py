@@ -22,14 +22,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hipstab.engines.contact.condensed import Condensation
 from hipstab.engines.contact.driver import solve
 from hipstab.engines.contact.problem import Options, Problem, Start
-from hipstab.engines.fem import solid3d as S
-from hipstab.engines.fem.assembly import stiffness
 
-from .analysis2d import continue_load
-from .analysis3d import condense_3d
+from .analysis import kind_of
+from .two_state import continue_load
 
 LAMBDA_MAX = 64.0
 """Largest load factor tried; a configuration carrying more reports LAMBDA_MAX."""
@@ -140,8 +137,9 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
     The trials of each mesh element are :data:`TRIALS`'.
     """
     mu, g0, f, (E, nu), pairs = _problem(geometry, f_eff, interference, loads)
-    problem = _CONDENSE[geometry.mesh.element](geometry, E, nu, pairs)
-    problem = Problem(problem, np.zeros_like(f), g0, mu, pairs.area)
+    kind = kind_of(geometry)
+    system = kind.condense(geometry, kind.stiffness(geometry, E, nu, True), True)
+    problem = Problem(system, np.zeros_like(f), g0, mu, pairs.area)
     rest = solve(problem, Start(), Options(max_slip=max_slip))
     if not rest.converged:
         return {"factor": 0.0, "analyses": 1, "bracket_rtol": rtol}
@@ -153,7 +151,7 @@ def load_capacity_factor(geometry, f_eff, interference, loads: np.ndarray, *,
 def _trials_2d(problem: Problem, f: np.ndarray, rest, max_slip: float, warm: bool) -> Callable[[float], bool]:
     """Whether λ·f is carried, in 2-D: from the rest state by the Newton with its reference
     fallback; ``warm``: from the largest λ carried so far, without the fallback, then (a
-    failed trial) along :func:`~.analysis2d.continue_load` from that λ — where a state that
+    failed trial) along :func:`~.two_state.continue_load` from that λ — where a state that
     slips beyond ``max_slip`` decides (carrying is monotone in λ) — and only then with the
     fallback."""
     system, g0, mu, area = problem.system, problem.g0, problem.mu, problem.area
@@ -229,13 +227,6 @@ def _trials_3d(problem: Problem, f: np.ndarray, rest, max_slip: float, warm: boo
 
     return ok
 
-
-_CONDENSE = {
-    "quad8": lambda g, E, nu, pairs: Condensation(stiffness(g.mesh, E, nu, g.axisymmetric), g.fixed_dofs,
-                                                  pairs, g.mesh.nodes),
-    "tet10": lambda g, E, nu, pairs: condense_3d(g, S.stiffness(g.mesh, E, nu)),
-}
-"""The condensed geometry of each mesh element (as its two-state analysis condenses it)."""
 
 TRIALS = {"quad8": _trials_2d, "tet10": _trials_3d}
 """The trial (is λ carried?) of each mesh element."""

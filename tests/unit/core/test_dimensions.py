@@ -132,8 +132,12 @@ def test_each_dimension_implements_the_loop_interface(plane):
     assert dimension.of(plane[0]) is iteration2d
 
 
-def test_the_analysis_of_each_element_takes_one_signature():
+def test_the_analysis_is_written_once_with_one_kind_per_element(plane):
+    from hipstab.globalmodel import analysis2d, analysis3d, two_state
+
+    assert analysis.KINDS == {"quad8": analysis2d.PLANE, "tet10": analysis3d.SOLID}
+    assert analysis.kind_of(plane[0]) is analysis2d.PLANE
     spec = list(inspect.signature(analysis.two_state_analysis).parameters)
-    assert set(analysis.ANALYSES) == {"quad8", "tet10"}
-    for impl in analysis.ANALYSES.values():
+    assert list(inspect.signature(two_state.two_state).parameters)[1:] == spec
+    for impl in (analysis2d.two_state_analysis_2d, analysis3d.two_state_analysis_3d):
         assert list(inspect.signature(impl).parameters) == spec, impl.__name__

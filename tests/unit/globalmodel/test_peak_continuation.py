@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import hipstab.globalmodel.analysis as A
-import hipstab.globalmodel.analysis2d as A2
+import hipstab.globalmodel.two_state as A2
 from hipstab.config.materials import BUILTIN_MATERIALS as M
 from hipstab.plugins.global_axisym.model import AxisymModel
 
@@ -18,17 +18,17 @@ def setup():
 
 
 def _failing(monkeypatch, fail):
-    """solve_contact that reports a failure for the calls ``fail(k, f)`` picks (k: call number)."""
-    real, calls = A2.solve_contact, []
+    """The contact solve that reports a failure for the calls ``fail(k, f)`` picks (k: call number)."""
+    real, calls = A2.solve, []
 
-    def fake(system, f, *a, **kw):
-        st = real(system, f, *a, **kw)
-        calls.append(float(np.abs(f).max()))
-        if fail(len(calls), f):
+    def fake(problem, start, options):
+        st = real(problem, start, options)
+        calls.append(float(np.abs(problem.f).max()))
+        if fail(len(calls), problem.f):
             return attrs.evolve(st, converged=False, reason="synthetic failure")
         return st
 
-    monkeypatch.setattr(A2, "solve_contact", fake)
+    monkeypatch.setattr(A2, "solve", fake)
     return calls
 
 
