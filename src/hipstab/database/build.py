@@ -359,50 +359,62 @@ def build_database(model, path: Path | str, *, wall: str = "roller", settings=No
                     return waiting.pop(grid.n - 1 - rep.row)
             return []
 
-        if pending and workers == 0 and scheduler is None and client is None:
+        if not pending:
+            pass
+        elif workers == 0 and scheduler is None and client is None:
             for chunk in ready + [c for row in sorted(waiting) for c in waiting[row]]:
                 record(compute_chunk(spec, *chunk))
                 bar.advance(task)
-        elif pending and scheduler is None and client is None:
-            # local workers: a process pool (see ``workers``); spawned, since the client's
-            # zarr event-loop thread must not be forked
-            import concurrent.futures as cf
-            import multiprocessing as mp
-
-            with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_pool_init,
-                                        initargs=(spec, not injected, warm_case)) as pool:
-                running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
-                try:
-                    while running:
-                        done, running = cf.wait(running, return_when=cf.FIRST_COMPLETED)
-                        for fut in done:
-                            running |= {pool.submit(_pool_chunk, *chunk) for chunk in finished(fut.result())}
-                finally:
-                    for fut in running:
-                        fut.cancel()
-        elif pending:
-            from distributed import as_completed
-
-            ctx = contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers)
-            with ctx as cl:
-                spec_future = cl.scatter(spec, broadcast=True)
-
-                def submit(chunk):
-                    return cl.submit(compute_chunk, spec_future, *chunk, pure=False,
-                                     key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
-
-                futures = [submit(chunk) for chunk in ready]
-                queue = as_completed(futures)
-                try:
-                    for fut in queue:
-                        for chunk in finished(fut.result()):
-                            futures.append(submit(chunk))
-                            queue.add(futures[-1])
-                finally:
-                    cl.cancel(futures)
+        elif scheduler is None and client is None:
+            _run_on_pool(spec, ready, finished, workers, (spec, not injected, warm_case))
+        else:
+            _run_on_dask(spec, ready, finished, client, scheduler, workers)
     return BuildResult(path, total, len(pending), repaired, time.perf_counter() - started,
                        task_seconds, statuses, tuple(problems), task_cpu_seconds)
+
+
+def _run_on_pool(spec: BuildSpec, ready: list, finished: Callable, workers: int, initargs) -> None:
+    """Compute the ``ready`` chunks, and those each finished one releases (``finished``), on
+    local worker processes: a process pool, spawned, since the client's zarr event-loop
+    thread must not be forked."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    with cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"),
+                                initializer=_pool_init, initargs=initargs) as pool:
+        running = {pool.submit(_pool_chunk, *chunk) for chunk in ready}
+        try:
+            while running:
+                done, running = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    running |= {pool.submit(_pool_chunk, *chunk) for chunk in finished(fut.result())}
+        finally:
+            for fut in running:
+                fut.cancel()
+
+
+def _run_on_dask(spec: BuildSpec, ready: list, finished: Callable, client, scheduler, workers: int) -> None:
+    """As :func:`_run_on_pool` on dask: ``client``, the scheduler at ``scheduler`` or a local
+    cluster of ``workers``."""
+    from distributed import as_completed
+
+    ctx = contextlib.nullcontext(client) if client is not None else dask_client(scheduler, workers)
+    with ctx as cl:
+        spec_future = cl.scatter(spec, broadcast=True)
+
+        def submit(chunk):
+            return cl.submit(compute_chunk, spec_future, *chunk, pure=False,
+                             key=f"hipstab-db-chunk-{chunk[0]}-{chunk[1]}-{time.time_ns()}")
+
+        futures = [submit(chunk) for chunk in ready]
+        queue = as_completed(futures)
+        try:
+            for fut in queue:
+                for chunk in finished(fut.result()):
+                    futures.append(submit(chunk))
+                    queue.add(futures[-1])
+        finally:
+            cl.cancel(futures)
 
 
 def time_grid_from_attrs(grid_attrs: dict) -> TimeGrid:
