@@ -13,19 +13,22 @@ geometry, DOFs shared with the bone, never connected to the stem).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol, Union, runtime_checkable
+from typing import Any, ClassVar, Protocol, Union, runtime_checkable
 
 import attrs
 import numpy as np
 
-from hipstab.engines.contact.pairs import ContactPairs
 from hipstab.config.materials import Material
+from hipstab.engines.contact.cone import ConePairs
+from hipstab.engines.contact.pairs import ContactPairs
 from hipstab.engines.fem.mesh import Mesh
 from hipstab.engines.fem.solid3d import Solid
 
-if TYPE_CHECKING:   # both import this module's value types (a cycle at run time)
-    from hipstab.engines.contact.cone import ConePairs
-    from hipstab.globalmodel.surface3d import Surface3D
+from .surface import SURFACE_ROLES, SURFACE_SIDES, Surface, _arr
+from .surface3d import Surface3D
+
+__all__ = ["GlobalModel", "GlobalGeometry", "Interface", "Surface", "Surface3D", "SURFACE_ROLES",
+           "SURFACE_SIDES", "MESH_LEVELS", "mesh_plan", "AnyMesh"]
 
 AnyMesh = Union[Mesh, Solid]
 """A global model's mesh: the 2-D quad8 Mesh or the 3-D tet10 Solid."""
@@ -53,10 +56,6 @@ def mesh_plan(plans: Mapping[str, Mapping[str, int]], mesh_level: str,
     return plan
 
 
-def _arr(dtype):
-    return lambda a: np.asarray(a, dtype=dtype)
-
-
 @attrs.frozen(eq=False)
 class Interface:
     """Bone–stem interface: node pairs plus where each pair sits."""
@@ -68,42 +67,6 @@ class Interface:
 
     def __len__(self) -> int:
         return len(self.side)
-
-
-SURFACE_ROLES = {
-    "periosteal": "outer bone surface; frozen when the case sets [remodeling] periosteal = false",
-    "endosteal": "inner (canal) bone surface below the stem",
-    "calcar": "proximal medial bone top: calcar_resorption_mm2",
-    "lateral_corner": "proximal lateral bone corner: lateral_corner_resorption_mm2",
-    "free": "any other free bone surface that remodels",
-}
-"""What a global model's remodeling surface is for core (metrics, case switches), by role;
-core never looks a surface up by its name."""
-
-SURFACE_SIDES = ("medial", "lateral", "both")
-
-
-def _role_ok(instance, attribute, value):
-    if value not in SURFACE_ROLES:
-        raise ValueError(f"surface {instance.name!r}: role must be one of "
-                         f"{', '.join(SURFACE_ROLES)}, got {value!r}")
-
-
-@attrs.frozen(eq=False)
-class Surface:
-    """A remodeling surface: ordered bone nodes (bone on the left), outward unit normals,
-    its role (:data:`SURFACE_ROLES`) and the side it lies on (medial | lateral | both)."""
-
-    name: str
-    nodes: np.ndarray = attrs.field(converter=_arr(np.int64))
-    normals: np.ndarray = attrs.field(converter=_arr(float))
-    role: str = attrs.field(default="free", validator=_role_ok)
-    side: str = attrs.field(default="both", validator=attrs.validators.in_(SURFACE_SIDES))
-
-    @property
-    def points(self) -> np.ndarray:
-        """The surface's mesh point numbers, as a 3-D ``Surface3D`` names them: its ``nodes``."""
-        return self.nodes
 
 
 @attrs.frozen(eq=False)

@@ -19,7 +19,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from hipstab.engines.fem import solid3d as S
-from .protocol import SURFACE_ROLES, SURFACE_SIDES, _arr, _role_ok
+from .surface import SURFACE_ROLES, SURFACE_SIDES, _arr, _role_ok
 
 
 @attrs.frozen(eq=False)

@@ -7,17 +7,14 @@ in N, the same unit as plane-strain forces (which include the element thickness)
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy.sparse as sp
 from numba import njit
 
 from .element import EDGES, gauss_1d, gauss_shape, line_shape, shape
 from .material import elasticity
+from .protocol import Quad8Mesh
 
-if TYPE_CHECKING:
-    from .mesh import Mesh
 
 
 def kinematics(geom: np.ndarray, dN: np.ndarray):
@@ -168,7 +165,7 @@ def _stiffness_csr(geom, D, N, dN, w, axisym, thickness, elements, n_nodes):
     return indptr, indices, data, True
 
 
-def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
+def stiffness(mesh: Quad8Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
               mask: np.ndarray | None = None, order: int = 3, compiled: bool = True) -> sp.csr_matrix:
     """Global stiffness (2N × 2N, N/mm) from per-element E (MPa) and ν.
 
@@ -193,7 +190,7 @@ def stiffness(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
     return sp.csr_matrix((data, indices, indptr), shape=(n, n))
 
 
-def stiffness_reference(mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
+def stiffness_reference(mesh: Quad8Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool,
               mask: np.ndarray | None = None, order: int = 3) -> sp.csr_matrix:
     """:func:`stiffness` by batched numpy products (COO → CSR): its test reference."""
     sel = np.ones(mesh.n_elements, bool) if mask is None else np.asarray(mask, bool)
@@ -236,7 +233,7 @@ def edge_weights(xy: np.ndarray, axisym: bool, thickness: np.ndarray | float = 1
     return np.einsum("pa,kp,p->ka", N, ds * fac, w)
 
 
-def traction_load(mesh: Mesh, edges: np.ndarray, traction, axisym: bool,
+def traction_load(mesh: Quad8Mesh, edges: np.ndarray, traction, axisym: bool,
                   thickness=1.0) -> np.ndarray:
     """Nodal forces (N, 2) of a uniform traction vector (MPa) on edges given as node triples."""
     edges = np.asarray(edges, dtype=np.int64)
@@ -248,7 +245,7 @@ def traction_load(mesh: Mesh, edges: np.ndarray, traction, axisym: bool,
     return f
 
 
-def pressure_load(mesh: Mesh, edges: np.ndarray, p: float, axisym: bool, thickness=1.0) -> np.ndarray:
+def pressure_load(mesh: Quad8Mesh, edges: np.ndarray, p: float, axisym: bool, thickness=1.0) -> np.ndarray:
     """Nodal forces (N, 2) of a normal pressure p (MPa, positive pushing into the body).
 
     Edges are node triples ordered counter-clockwise around the loaded body (body on the left).
@@ -268,7 +265,7 @@ def pressure_load(mesh: Mesh, edges: np.ndarray, p: float, axisym: bool, thickne
     return f
 
 
-def boundary_edges(mesh: Mesh, mask: np.ndarray | None = None) -> np.ndarray:
+def boundary_edges(mesh: Quad8Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     """Node triples of element edges used by one element only (within ``mask``)."""
     sel = np.ones(mesh.n_elements, bool) if mask is None else mask
     tri = mesh.elements[sel][:, EDGES].reshape(-1, 3)

@@ -3,15 +3,12 @@ matrix and the boundary facets with their points (what :mod:`.motion3d` builds o
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy.sparse as sp
 from skfem import Basis, ElementTetP2
 from skfem.refdom import RefTet
+from .protocol import Tet10Mesh
 
-if TYPE_CHECKING:
-    from .solid3d import Solid
 
 
 def lame(E, nu):
@@ -20,7 +17,7 @@ def lame(E, nu):
     return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
 
 
-def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) -> sp.csr_matrix:
+def stiffness(solid: Tet10Mesh, E: np.ndarray, nu: np.ndarray, intorder: int = 3) -> sp.csr_matrix:
     """Global stiffness (3P × 3P, N/mm, interleaved DOFs) from per-element E (MPa) and ν.
 
     The scalar P2 basis gradients and quadrature weights come from scikit-fem; the element
@@ -45,7 +42,7 @@ def stiffness(solid: Solid, E: np.ndarray, nu: np.ndarray, intorder: int = 3) ->
     return sp.csr_matrix((Ke.reshape(-1), (rows, cols)), shape=(n, n))
 
 
-def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
+def boundary_facets(solid: Tet10Mesh, points: np.ndarray) -> np.ndarray:
     """Boundary facets (indices into ``mesh.facets``) whose three vertices are all in ``points``."""
     inset = np.zeros(solid.n_points, bool)
     inset[np.asarray(points, np.int64)] = True
@@ -53,14 +50,14 @@ def boundary_facets(solid: Solid, points: np.ndarray) -> np.ndarray:
     return bf[inset[solid.mesh.facets[:, bf]].all(axis=0)]
 
 
-def element_boundary_facets(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
+def element_boundary_facets(solid: Tet10Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     """Boundary facets (indices into ``mesh.facets``) of the elements in ``mask`` (E,) bool,
     all elements by default (e.g. a region's outer surface: ``solid.region_mask("bone")``)."""
     bf = solid.mesh.boundary_facets()
     return bf if mask is None else bf[np.asarray(mask, bool)[solid.mesh.f2t[0, bf]]]
 
 
-def facet_points(solid: Solid, facets: np.ndarray) -> np.ndarray:
+def facet_points(solid: Tet10Mesh, facets: np.ndarray) -> np.ndarray:
     """(F, 6) points of each quadratic facet: its 3 vertices, then the points on its edges
     (vertex pairs 0-1, 1-2, 0-2)."""
     v = solid.mesh.facets[:, np.asarray(facets)].T.astype(np.int64)   # (F, 3) vertices

@@ -7,20 +7,17 @@ modulus ∝ 1/element area so that small elements deform least), a standard smoo
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .assembly import kinematics, stiffness
 from .element import gauss_shape
 from .solve import solve_linear
-
-if TYPE_CHECKING:
-    from .mesh import Mesh
+from .protocol import Quad8Mesh
 
 
-def move_nodes(mesh: Mesh, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,
-               held: np.ndarray | None = None) -> Mesh:
+
+def move_nodes(mesh: Quad8Mesh, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,
+               held: np.ndarray | None = None) -> Quad8Mesh:
     """New mesh where ``prescribed`` nodes move by the given (2,) displacements (mm).
 
     Nodes in ``held`` and nodes outside the region stay; other nodes of the region follow.

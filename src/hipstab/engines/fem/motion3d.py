@@ -9,28 +9,25 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
-
 import attrs
 import numpy as np
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementTetP0
 
 from .assembly3d import element_boundary_facets, facet_points, stiffness
+from .protocol import Tet10Mesh
 
-if TYPE_CHECKING:
-    from .solid3d import Solid
 
 MOTION_NU = 0.3
 """Poisson ratio of the pseudo-elastic mesh-motion problem."""
 
 
-def element_volumes(solid: Solid) -> np.ndarray:
+def element_volumes(solid: Tet10Mesh) -> np.ndarray:
     """(E,) element volumes (mm³) on the curved elements."""
     return np.asarray(Basis(solid.mesh, ElementTetP0(), intorder=3).dx).sum(axis=1)
 
 
-def with_points(solid: Solid, points: np.ndarray) -> Solid:
+def with_points(solid: Tet10Mesh, points: np.ndarray) -> Tet10Mesh:
     """``solid`` with its P2 points at ``points`` (P, 3), numbering and connectivity kept
     (the scikit-fem mesh gets the new coordinates: its DOF locations are the points)."""
     points = np.ascontiguousarray(points, dtype=float)
@@ -40,7 +37,7 @@ def with_points(solid: Solid, points: np.ndarray) -> Solid:
     return attrs.evolve(solid, mesh=mesh, points=points)
 
 
-def boundary_edge_points(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
+def boundary_edge_points(solid: Tet10Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     """(n, 3) (end, end, edge point) of the edges of the boundary facets of the elements in
     ``mask`` (all by default), each edge once."""
     fp = facet_points(solid, element_boundary_facets(solid, mask))
@@ -49,8 +46,8 @@ def boundary_edge_points(solid: Solid, mask: np.ndarray | None = None) -> np.nda
     return e[first]
 
 
-def move_points(solid: Solid, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,
-                held: np.ndarray | None = None) -> Solid:
+def move_points(solid: Tet10Mesh, prescribed: Mapping[int, np.ndarray], region_mask: np.ndarray,
+                held: np.ndarray | None = None) -> Tet10Mesh:
     """New solid where the ``prescribed`` points move by their (3,) displacements (mm) and the
     other points of the region's elements follow by the pseudo-elastic solve.
 

@@ -9,7 +9,7 @@ what differs by element lives in the sibling modules of each (``quality``/``qual
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -59,3 +59,42 @@ class FEMesh(Protocol):
         """Copy where ``prescribed`` nodes move by their (dim,) displacements (mm), ``held``
         nodes and nodes outside the region stay, and the region's other nodes follow by a
         pseudo-elastic solve."""
+
+
+class Quad8Mesh(FEMesh, Protocol):
+    """A quad8 mesh as its operators (:mod:`.assembly`, :mod:`.quality`, :mod:`.motion`,
+    :mod:`.recovery`) use it; :class:`~.mesh.Mesh` is one."""
+
+    elements: np.ndarray
+    """(E, 8) node indices, VTK quad8 order, counter-clockwise."""
+    geom: np.ndarray
+    """(E, 8, 2) element geometry (mm)."""
+    thickness: np.ndarray
+    """(E,) out-of-plane thickness (mm)."""
+    own_geometry: np.ndarray
+    """(E,) bool: geometry independent of node motion."""
+    region: np.ndarray
+    """(E,) region number."""
+
+
+class Tet10Mesh(FEMesh, Protocol):
+    """A tet10 mesh as its operators (:mod:`.assembly3d`, :mod:`.quality3d`, :mod:`.motion3d`)
+    use it; :class:`~.solid3d.Solid` is one."""
+
+    mesh: Any
+    """The scikit-fem ``MeshTet2``."""
+    points: np.ndarray
+    """(P, 3) P2 points (mm)."""
+    tets: np.ndarray
+    """(E, 10) point numbers, scikit-fem's local order."""
+    region: np.ndarray
+    """(E,) region number."""
+
+    @property
+    def n_points(self) -> int: ...
+
+    @property
+    def n_dofs(self) -> int: ...
+
+    def dofs(self, points: np.ndarray) -> np.ndarray:
+        """(k, 3) interleaved DOFs of the given points."""

@@ -3,18 +3,14 @@ a mid node sliding along its edge (which the scaled Jacobian does not, until it 
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .element import REF_NODES, gauss_quad, shape
-
-if TYPE_CHECKING:
-    from .mesh import Mesh
-    from .protocol import FEMesh
+from .protocol import FEMesh, Quad8Mesh
 
 
-def scaled_jacobian(mesh: Mesh, mask: np.ndarray | None = None) -> np.ndarray:
+
+def scaled_jacobian(mesh: Quad8Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     """Minimum scaled Jacobian det J / (|∂x/∂ξ| |∂x/∂η|) per element (1 = rectangle, ≤ 0 = invalid).
 
     Sampled at the 8 nodes and the 3×3 Gauss points.
@@ -62,7 +58,7 @@ def edge_ratio_of(geom: np.ndarray) -> np.ndarray:
     return out
 
 
-def remesh_quality(mesh: Mesh, region: str = "bone", worst_scaled: float | None = None) -> float:
+def remesh_quality(mesh: Quad8Mesh, region: str = "bone", worst_scaled: float | None = None) -> float:
     """The worst of the scaled Jacobian and the edge ratio over ``region``'s elements: what
     decides when a remeshing run remeshes (docs/remeshing.md). ``worst_scaled``: the worst
     scaled Jacobian when the caller has it (:func:`check_quality`'s), not computed again."""

@@ -19,14 +19,11 @@ corners must be positively oriented (as :func:`~.solid3d.solid_from_tet10` makes
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from .quality import check_quality
+from .protocol import Tet10Mesh
 
-if TYPE_CHECKING:
-    from .solid3d import Solid
 
 _REF_NODES = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1],
                        [.5, 0, 0], [.5, .5, 0], [0, .5, 0], [0, 0, .5], [.5, 0, .5], [0, .5, .5]], float)
@@ -99,13 +96,13 @@ def scaled_jacobian_of(geom: np.ndarray) -> np.ndarray:
     return sj.reshape(len(geom), -1).min(axis=1)
 
 
-def scaled_jacobian3d(solid: Solid, mask: np.ndarray | None = None) -> np.ndarray:
+def scaled_jacobian3d(solid: Tet10Mesh, mask: np.ndarray | None = None) -> np.ndarray:
     """:func:`scaled_jacobian_of` of the elements of ``solid`` in ``mask`` (all by default)."""
     sel = np.ones(solid.n_elements, bool) if mask is None else np.asarray(mask, bool)
     return scaled_jacobian_of(solid.points[solid.tets[sel]])
 
 
-def check_quality3d(solid: Solid, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
+def check_quality3d(solid: Tet10Mesh, region: str = "bone", threshold: float = 0.2) -> tuple[bool, float]:
     """(ok, worst scaled Jacobian) of the elements of ``region``; ok when worst ≥ ``threshold``
     (the 3-D :func:`~.quality.check_quality`)."""
     return check_quality(solid, region, threshold)

@@ -8,17 +8,14 @@ Voigt order [xx, yy, γxy, zz] (plane strain: ε_zz = 0, σ_zz = ν(σ_xx+σ_yy)
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import attrs
 import numpy as np
 
 from .assembly import element_dofs, kinematics, strain_operator
 from .element import REF_NODES, shape
 from .material import elasticity
+from .protocol import Quad8Mesh
 
-if TYPE_CHECKING:
-    from .mesh import Mesh
 
 
 @attrs.frozen(eq=False)
@@ -39,7 +36,7 @@ class NodalRecovery:
     its strain operator built once for any number of displacements (the rest and peak
     states of one geometry): ``NodalRecovery(...)(u)`` → :class:`NodalFields`."""
 
-    def __init__(self, mesh: Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool, mask: np.ndarray):
+    def __init__(self, mesh: Quad8Mesh, E: np.ndarray, nu: np.ndarray, axisym: bool, mask: np.ndarray):
         mask = np.asarray(mask, bool)
         geom = mesh.geom[mask]
         N, dN = shape(REF_NODES)
@@ -71,7 +68,7 @@ class NodalRecovery:
         return NodalFields(strain=strain, stress=stress)
 
 
-def nodal_fields(mesh: Mesh, u: np.ndarray, E: np.ndarray, nu: np.ndarray, axisym: bool,
+def nodal_fields(mesh: Quad8Mesh, u: np.ndarray, E: np.ndarray, nu: np.ndarray, axisym: bool,
                  mask: np.ndarray) -> NodalFields:
     """Recover nodal strain/stress from the displacement u (2N,) over elements in ``mask``."""
     return NodalRecovery(mesh, E, nu, axisym, mask)(u)
