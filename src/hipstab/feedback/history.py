@@ -16,6 +16,11 @@ only once ``committed[i]`` is set, which is done last; chunk files are replaced 
 so a killed run loses at most the rows not yet flushed and resumes after its last committed
 row (recomputing the rest bit for bit). Attributes hold the case (``case_json``), versions,
 the site layout and the stop reasons.
+
+An in-memory history (``History.create(..., in_memory=True)``, an ensemble member's) holds
+its rows in a :class:`~hipstab.feedback.rowstore.MemoryGroup` and is written once, whole, by
+:meth:`History.persist` when the run ends (its arrays chunked by up to all their rows); what
+the run reads back (summary, plots) comes from memory.
 """
 
 from __future__ import annotations
@@ -32,11 +37,15 @@ from typing import Any
 
 import numpy as np
 import zarr
+import zarr.api.asynchronous
+import zarr.storage
 from zarr.core.sync import sync
 
+from hipstab.config.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, time_unit_note
 from hipstab.support.errors import InputError
 from hipstab.support.locking import LockFile, LockTimeout
 
+from .rowstore import ArraySpec, MemoryGroup as _MemoryGroup
 from .state import STATUSES, IterationRecord
 
 SITE_FIELDS = {
@@ -140,6 +149,7 @@ class History:
         self.group, self.path = group, path
         self._arrays: dict[str, zarr.Array] = {}
         self._pending: list[tuple[int, list[tuple[str, Any]], str]] = []
+        self._persisted = False
 
     @property
     def dim(self) -> int:
@@ -160,7 +170,7 @@ class History:
     @classmethod
     def create(cls, path: Path, *, attrs: dict[str, Any], rows: int, n_sites: int,
                surfaces: dict[str, int], n_nodes: int, mesh_capacity: int | None = None,
-               dim: int = 2) -> History:
+               dim: int = 2, in_memory: bool = False) -> History:
         """Create the store; every chunk of a written row is stored, even one equal to the
         fill value, so a missing chunk file always means damage (:meth:`verify`).
 
@@ -168,53 +178,34 @@ class History:
         elements; ``mesh_nodes`` rows are padded with NaN and ``mesh_elements`` (R, C, 8),
         ``mesh_region`` (R, C) with -1, the row's sizes in ``scalars/n_nodes``, ``n_elements``.
         ``dim`` = 3: the 3-D layout (module docstring); 2 writes exactly the 2-D store.
+        ``in_memory``: nothing is written until :meth:`persist` writes the whole store at
+        ``path`` (the same layout) at once; the rows are held in memory meanwhile (a run whose
+        unit of resumption is the whole run: an ensemble member).
         """
-        # built under a temporary name and renamed into place: a kill while the arrays are
-        # being created leaves no half-made history (the caller holds the run lock)
-        tmp = path.with_name(path.name + ".partial")
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        g = zarr.open_group(str(tmp), mode="w-")
-        g.attrs.update({**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
-                        "all_chunks_written": True})
-        if dim == 3:
-            g.attrs["dim"] = 3
-        c = max(1, min(ROWS_PER_CHUNK, rows))
-        for name, dt in site_fields(dim).items():
-            fill = -1 if dt == "i1" else np.nan
-            g.create_array(f"sites/{name}", shape=(rows, n_sites), chunks=(c, n_sites), dtype=dt,
-                           fill_value=fill, config=ALL_CHUNKS)
-        for sname, k in surfaces.items():
-            for field, width in SURFACE_FIELDS.items():
-                width = dim if width else 0
-                shape = (rows, k, width) if width else (rows, k)
-                g.create_array(f"surfaces/{sname}/{field}", shape=shape, chunks=(c,) + shape[1:],
-                               dtype="f8", fill_value=np.nan, config=ALL_CHUNKS)
-        if dim == 3:
-            for name, row in warm_arrays(None, n_sites).items():
-                g.create_array(name, shape=(rows, *row.shape), chunks=(c, *row.shape), dtype="f8",
-                               fill_value=np.nan, config=ALL_CHUNKS)
-        width = n_nodes if mesh_capacity is None else int(mesh_capacity)
-        g.create_array("mesh_nodes", shape=(rows, width, dim), chunks=(c, width, dim), dtype="f8",
-                       fill_value=np.nan, config=ALL_CHUNKS)
-        if mesh_capacity is not None:
-            g.attrs["mesh_capacity"] = width
-            g.create_array("mesh_elements", shape=(rows, width, 8), chunks=(c, width, 8),
-                           dtype="i4", fill_value=-1, config=ALL_CHUNKS)
-            g.create_array("mesh_region", shape=(rows, width), chunks=(c, width), dtype="i1",
-                           fill_value=-1, config=ALL_CHUNKS)
-        calendar = ("time_months",) if months_per_T(attrs) is not None else ()
-        for name in scalar_names(dim) + calendar:
-            g.create_array(f"scalars/{name}", shape=(rows,), chunks=(c,), dtype="f8", fill_value=np.nan,
-                           config=ALL_CHUNKS)
-        g.create_array("status", shape=(rows,), chunks=(c,), dtype="i1", fill_value=-1,
-                       config=ALL_CHUNKS)
-        g.create_array("committed", shape=(rows,), chunks=(c,), dtype="bool", fill_value=False,
-                       config=ALL_CHUNKS)
-        rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
-        _write_units(g, surfaces, rate_K, dim)
-        os.rename(tmp, path)
+        specs, g_attrs = _layout(attrs, rows, n_sites, surfaces, n_nodes, mesh_capacity, dim)
+        if in_memory:
+            return cls(_MemoryGroup(specs, g_attrs), path)
+        _materialise(path, specs, g_attrs)
         return cls(zarr.open_group(str(path), mode="r+"), path)
+
+    @property
+    def in_memory(self) -> bool:
+        """Whether the rows are held in memory until :meth:`persist`."""
+        return isinstance(self.group, _MemoryGroup)
+
+    def persist(self) -> None:
+        """Write an in-memory history (:meth:`create` ``in_memory``) to its path at once:
+        the store built under a temporary name, every committed row and the attributes
+        written, then renamed into place. The history still reads from memory (what it wrote)
+        and takes no more rows."""
+        if not self.in_memory:
+            return
+        self.flush()
+        mem = self.group
+        n = mem.n_rows
+        data = {name: arr.block(0, n) for name, arr in mem.arrays_by_name.items()} if n else None
+        _materialise(self.path, _persist_chunks(mem.specs, n), dict(mem.attrs), data)
+        self._persisted = True
 
     @classmethod
     def open(cls, path: Path, mode: str = "r") -> History:
@@ -292,6 +283,8 @@ class History:
     def write(self, rec: IterationRecord) -> None:
         """Take one iteration's row; it is written and committed with its chunk's last row
         (or by :meth:`flush`)."""
+        if self._persisted:
+            raise ValueError(f"{self.path}: the history was persisted; it takes no more rows")
         i = rec.iteration - 1
         row = [(f"sites/{name}", np.asarray(rec.state.last_dh if name == "dh" else rec.sites[name]))
                for name in site_fields(self.dim)]
@@ -318,9 +311,10 @@ class History:
             self.flush()
 
     def _padded(self, a: np.ndarray, fill) -> np.ndarray:
-        """A mesh array filled up to the store's row capacity (remeshing runs)."""
+        """A mesh array filled up to the store's row capacity (remeshing runs; an in-memory
+        history pads when it reads or persists)."""
         cap = self.group.attrs.get("mesh_capacity")
-        if cap is None or len(a) == cap:
+        if cap is None or len(a) == cap or (self.in_memory and len(a) < cap):
             return a
         if len(a) > cap:
             raise ValueError(f"a mesh of {len(a)} nodes or elements exceeds the history's "
@@ -336,6 +330,21 @@ class History:
         issued together on zarr's event loop; the commit markers are written after them."""
         if not self._pending:
             return
+        if self.in_memory:
+            for _, row, _ in self._pending:
+                for name, value in row:
+                    self.group[name].append(value)
+                self.group["committed"].append(True)
+        else:
+            self._write_pending()
+        new = {str(i + 1): reason for i, _, reason in self._pending if reason}
+        if new:
+            self.group.attrs["reasons"] = {**dict(self.group.attrs.get("reasons", {})), **new}
+        if not self.in_memory:
+            self._array("committed")[self._pending[0][0]:self._pending[-1][0] + 1] = True
+        self._pending.clear()
+
+    def _write_pending(self) -> None:
         i0, i1 = self._pending[0][0], self._pending[-1][0] + 1
         names = [name for name, _ in self._pending[0][1]]
         blocks = [(self._array(name), np.stack([row[k][1] for _, row, _ in self._pending]))
@@ -346,11 +355,6 @@ class History:
                                    for arr, value in blocks))
 
         sync(write_all())
-        new = {str(i + 1): reason for i, _, reason in self._pending if reason}
-        if new:
-            self.group.attrs["reasons"] = {**dict(self.group.attrs.get("reasons", {})), **new}
-        self._array("committed")[i0:i1] = True
-        self._pending.clear()
 
     def site(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n
@@ -403,26 +407,91 @@ class History:
         return np.asarray(self.group["scalars/remeshed"][:n]) == 1.0
 
 
-def _write_units(g: zarr.Group, surfaces, rate_K: float, dim: int = 2) -> None:
-    """A ``unit`` attribute on every array (:mod:`hipstab.config.units`)."""
-    from hipstab.config.units import SCALAR_UNITS, SITE_UNITS, SURFACE_UNITS, time_unit_note
+def _layout(attrs: dict[str, Any], rows: int, n_sites: int, surfaces: dict[str, int],
+            n_nodes: int, mesh_capacity: int | None, dim: int) -> tuple[list[ArraySpec], dict]:
+    """The arrays (with their ``unit``, :mod:`hipstab.config.units`) and the group attributes
+    of a new store (:meth:`History.create`)."""
+    g_attrs = {**attrs, "rows": rows, "surfaces": surfaces, "reasons": {},
+               "all_chunks_written": True}
+    if dim == 3:
+        g_attrs["dim"] = 3
+    c = max(1, min(ROWS_PER_CHUNK, rows))
+    specs = []
 
-    for name in site_fields(dim):
-        g[f"sites/{name}"].attrs["unit"] = SITE_UNITS[name]
-    for sname in surfaces:
-        for field in SURFACE_FIELDS:
-            g[f"surfaces/{sname}/{field}"].attrs["unit"] = SURFACE_UNITS[field]
-    for name in scalar_names(dim) + (("time_months",) if "scalars/time_months" in g else ()):
-        g[f"scalars/{name}"].attrs["unit"] = SCALAR_UNITS[name]
-    g["mesh_nodes"].attrs["unit"] = "mm"
-    if "mesh_elements" in g:
-        g["mesh_elements"].attrs["unit"] = "node index (-1: padding)"
-        g["mesh_region"].attrs["unit"] = "index into region_names (-1: padding)"
-    for name in (g["warm"].array_keys() if "warm" in g else ()):
-        g[f"warm/{name}"].attrs["unit"] = "mm (rigid-mode amplitudes)" if name.endswith("rigid") else "N"
-    g["status"].attrs["unit"] = "code: index into " + ", ".join(STATUSES)
-    g["committed"].attrs["unit"] = "bool"
-    g.attrs["time_unit"] = time_unit_note(rate_K, months_per_T(dict(g.attrs)))
+    def add(name, shape, dtype, fill, unit):
+        specs.append(ArraySpec(name, tuple(shape), (c,) + tuple(shape[1:]), dtype, fill, unit))
+
+    for name, dt in site_fields(dim).items():
+        add(f"sites/{name}", (rows, n_sites), dt, -1 if dt == "i1" else np.nan, SITE_UNITS[name])
+    for sname, k in surfaces.items():
+        for field, width in SURFACE_FIELDS.items():
+            width = dim if width else 0
+            add(f"surfaces/{sname}/{field}", (rows, k, width) if width else (rows, k), "f8",
+                np.nan, SURFACE_UNITS[field])
+    if dim == 3:
+        for name, row in warm_arrays(None, n_sites).items():
+            add(name, (rows, *row.shape), "f8", np.nan,
+                "mm (rigid-mode amplitudes)" if name.endswith("rigid") else "N")
+    width = n_nodes if mesh_capacity is None else int(mesh_capacity)
+    add("mesh_nodes", (rows, width, dim), "f8", np.nan, "mm")
+    if mesh_capacity is not None:
+        g_attrs["mesh_capacity"] = width
+        add("mesh_elements", (rows, width, 8), "i4", -1, "node index (-1: padding)")
+        add("mesh_region", (rows, width), "i1", -1, "index into region_names (-1: padding)")
+    months = months_per_T(attrs)
+    for name in scalar_names(dim) + (("time_months",) if months is not None else ()):
+        add(f"scalars/{name}", (rows,), "f8", np.nan, SCALAR_UNITS[name])
+    add("status", (rows,), "i1", -1, "code: index into " + ", ".join(STATUSES))
+    add("committed", (rows,), "bool", False, "bool")
+    rate_K = json.loads(attrs.get("case_json", "{}")).get("remodeling", {}).get("rate_K", 1.0)
+    g_attrs["time_unit"] = time_unit_note(rate_K, months)
+    return specs, g_attrs
+
+
+def _materialise(path: Path, specs: list[ArraySpec], attrs: dict[str, Any],
+                 data: dict[str, np.ndarray] | None = None) -> None:
+    """Create the store of ``specs`` at ``path``, with ``data`` (name → its first rows; every
+    array has its rows, ``committed`` too): encoded in a zarr memory store (arrays side by
+    side on zarr's event loop, each with its ``unit``), its files written under
+    ``<path>.partial``, renamed into place — a kill meanwhile leaves no half-made history
+    (the caller holds the run lock). Writing files directly costs ~0.2 ms each against zarr's
+    1–2 ms per file on a busy machine."""
+    tmp = path.with_name(path.name + ".partial")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    files: dict[str, Any] = {}
+    store = zarr.storage.MemoryStore(store_dict=files)
+
+    async def make():
+        root = await zarr.api.asynchronous.open_group(store, mode="w-", attributes=attrs)
+        arrays = await asyncio.gather(*(root.create_array(
+            s.name, shape=s.shape, chunks=s.chunks, dtype=s.dtype, fill_value=s.fill,
+            attributes={"unit": s.unit}, config=ALL_CHUNKS) for s in specs))
+        if data:
+            await asyncio.gather(*(a.setitem(slice(0, len(data[s.name])), data[s.name])
+                                   for s, a in zip(specs, arrays)))
+
+    sync(make())
+    for key in sorted(files):
+        f = tmp / key
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_bytes(files[key].to_bytes())
+    os.rename(tmp, path)
+
+
+PERSIST_CHUNK_BYTES = 16 * 2 ** 20
+"""An in-memory history is written with chunks of all its rows, up to this size each."""
+
+
+def _persist_chunks(specs: list[ArraySpec], n: int) -> list[ArraySpec]:
+    """``specs`` with chunks of up to ``n`` rows (at least the usual :data:`ROWS_PER_CHUNK`,
+    at most :data:`PERSIST_CHUNK_BYTES`): a store written once needs no chunk per few rows."""
+    out = []
+    for s in specs:
+        row = int(np.prod(s.shape[1:], dtype=np.int64)) * np.dtype(s.dtype).itemsize
+        rows = max(s.chunks[0], min(n, PERSIST_CHUNK_BYTES // max(row, 1), s.shape[0]))
+        out.append(s._replace(chunks=(rows,) + s.chunks[1:]))
+    return out
 
 
 LOCK_FILE = "run.lock"

@@ -171,6 +171,7 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
         history.flush()    # rows held for their chunk: written, also when the run ends by an error
         observers.close()  # a live display stops even when the run ends by an error
     history.group.attrs.update({"final_status": status, "final_reason": reason})
+    history.persist()  # an in-memory history: written once, before summary.json marks the end
     from hipstab.feedback.outputs.summary import write_outputs
 
     summary = write_outputs(out, history, geometry0, status=status, reason=reason,
@@ -228,7 +229,8 @@ def capacity_of(ctx: Context, rec, hint: float | None = None) -> float:
 
 def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = True,
         quiet: bool = False, file: str = "<case>", increment: Callable | None = None,
-        observers: Sequence[Any] = (), figures: bool = True) -> dict:
+        observers: Sequence[Any] = (), figures: bool = True,
+        history_in_memory: bool = False) -> dict:
     """Run the feedback loop of ``case`` into directory ``out``; returns the summary dict.
 
     ``local`` overrides ``case.run.local`` ("database" | "direct"). A directory that holds a
@@ -238,7 +240,10 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
     ``hipstab_iteration`` (and/or ``hipstab_run_start``, ``hipstab_run_end``) hook
     implementations for this run only; they get read-only records. ``figures=False``: no PNG
     plots and no vtu/ series (the history and summary.json are the same; ``hipstab report``
-    draws the plots later).
+    draws the plots later). ``history_in_memory``: the history's rows are held in memory and
+    ``history.zarr`` written once when the run ends (the same store, without the per-chunk
+    writes; an ensemble member): a kill before then loses the run's iterations, and running
+    it again starts it from its first iteration (``run.json``).
     """
     t0 = time.perf_counter()
     out = Path(out)
@@ -253,10 +258,11 @@ def run(case: Case, out: str | Path, *, local: str | None = None, build: bool = 
             raise InputError(f"holds a run of another case or local mode: use 'hipstab resume "
                              f"{out}' to continue it, or another directory", file=str(out),
                              field="--out")
-        return resume(out, quiet=quiet, increment=increment, observers=observers, figures=figures)
+        return resume(out, quiet=quiet, increment=increment, observers=observers, figures=figures,
+                      history_in_memory=history_in_memory)
     check_writable(out, "--out")
     return _start(resolved, out, mode, build=build, quiet=quiet, file=file, increment=increment,
-                  observers=observers, t0=t0, figures=figures)
+                  observers=observers, t0=t0, figures=figures, in_memory=history_in_memory)
 
 
 def _previous_run(out: Path) -> tuple[str, str] | None:
@@ -270,7 +276,7 @@ def _previous_run(out: Path) -> tuple[str, str] | None:
 
 def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: bool, file: str,
            increment: Callable | None, observers: Sequence[Any], t0: float,
-           figures: bool = True) -> dict:
+           figures: bool = True, in_memory: bool = False) -> dict:
     """A run from its first iteration: lock, ``run.json``, set-up (databases), history, loop.
 
     A refusal of the set-up (a missing database with ``build=False``, ...) removes what was
@@ -306,7 +312,7 @@ def _start(resolved: ResolvedCase, out: Path, mode: str, *, build: bool, quiet: 
                                      surfaces={k: len(surface_points(s)) for k, s in geometry.surfaces.items()},
                                      n_nodes=geometry.mesh.n_nodes,
                                      mesh_capacity=None if ctx.remesh is None else ctx.remesh.max_nodes,
-                                     dim=geometry.mesh.dim)
+                                     dim=geometry.mesh.dim, in_memory=in_memory)
             if ctx.remesh is not None:
                 history.group.attrs["region_names"] = list(geometry.mesh.region_names)
             state = initial_state(ctx, case.interface.initial_f_eff)
@@ -328,12 +334,14 @@ def _observers(history: History, out: Path, case: Case, figures: bool, quiet: bo
 
 
 def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None = None,
-           observers: Sequence[Any] = (), figures: bool = True) -> dict:
+           observers: Sequence[Any] = (), figures: bool = True,
+           history_in_memory: bool = False) -> dict:
     """Continue a killed or stopped run from its last committed iteration, or start it
     from ``run.json`` if it was stopped before its history was made; the result is that of
     an uninterrupted run. A finished run only has its outputs written again.
 
-    ``observers`` and ``figures`` as for :func:`run`."""
+    ``observers``, ``figures`` and ``history_in_memory`` (for a run started from
+    ``run.json``) as for :func:`run`."""
     t0 = time.perf_counter()
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -346,7 +354,7 @@ def resume(out: str | Path, *, quiet: bool = False, increment: Callable | None =
         check_writable(out)
         return _start(resolve(case, record["case_file"]), out, record["local_mode"], build=True,
                       quiet=quiet, file=record["case_file"], increment=increment,
-                      observers=observers, t0=t0, figures=figures)
+                      observers=observers, t0=t0, figures=figures, in_memory=history_in_memory)
     check_writable(out)
     obs = RunObservers(observers, get_registry().pm)
     with RunLock(out):

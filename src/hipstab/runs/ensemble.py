@@ -119,7 +119,7 @@ def _task_args(ens: Ensemble, out: Path) -> list[tuple]:
             if not (d / "case.toml").is_file() or (d / "case.toml").read_text() != text:
                 atomic_write(d / "case.toml", text)
             args.append((json.dumps(unstructure(case)), str(d), None,
-                         str(d / "case.toml"), ens.figures))
+                         str(d / "case.toml"), ens.figures, True))
     return args
 
 

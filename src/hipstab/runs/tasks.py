@@ -34,10 +34,12 @@ def finished(run_dir: Path) -> dict | None:
 
 
 def run_case(case_json: str, run_dir: str, local: str | None, file: str,
-             figures: bool = True) -> dict:
+             figures: bool = True, whole: bool = False) -> dict:
     """Run (or resume, or just read) one case into ``run_dir``; its summary (a task).
 
     ``figures=False``: no PNG plots or vtu/ series (:func:`hipstab.feedback.run.run`).
+    ``whole``: the run is the unit of resumption (an ensemble member): its history is held in
+    memory and written once at its end (``history_in_memory``), and a killed one starts again.
     """
     from hipstab.feedback import resume, run
     from hipstab.feedback.run import HISTORY
@@ -49,7 +51,8 @@ def run_case(case_json: str, run_dir: str, local: str | None, file: str,
     if (out / HISTORY).exists():
         return resume(out, quiet=True, figures=figures)
     case = structure(json.loads(case_json), file)
-    return run(case, out, local=local, build=False, quiet=True, file=file, figures=figures)
+    return run(case, out, local=local, build=False, quiet=True, file=file, figures=figures,
+               history_in_memory=whole)
 
 
 def run_timed(*args) -> tuple[dict, float]:
