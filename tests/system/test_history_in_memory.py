@@ -3,14 +3,16 @@
 array for array; a killed one leaves no history and starts again from ``run.json``."""
 
 import json
+import sys
+from pathlib import Path
 
-import numpy as np
 import pytest
 
 from hipstab.feedback import resume, run
 from hipstab.feedback.history import History
 
-from test_remesh_run import Killed, _arrays, grow_or_resorb, make_case
+sys.path.insert(0, str(Path(__file__).parent))  # the remeshing case of test_remesh_run
+from test_remesh_run import Killed, _arrays, grow_or_resorb, make_case  # noqa: E402
 
 
 def _summary(d):

@@ -25,6 +25,7 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
     so far, s) feed the run's time breakdown (:mod:`hipstab.feedback.timings`).
     """
     from hipstab import database
+    from hipstab.database.opened import open_lookup, reopened
 
     clock = CompileClock.installed()
     settings = local_settings(case)
@@ -35,12 +36,16 @@ def make_increment(case: Case, groups, mode: str, *, build: bool = True,
             lookups.append(database.DirectLookup(model, wall, settings))
         else:
             step = case.run.database_step_MPa
-            # a build's workers also compile the global kernels this process needs next
-            path = database.ensure_database(model, wall, settings, step, build=build,
-                                            progress=not quiet, warm_case=case)
-            # the cache path is keyed by a digest of the identity attributes; open() still
-            # refuses an incomplete or damaged store
-            lookups.append(database.DatabaseLookup.open(path))
+            # one this process opened before and that has not changed since (ensemble members)
+            lookup = reopened(database.database_path(model, wall, settings, step))
+            if lookup is None:
+                # a build's workers also compile the global kernels this process needs next
+                path = database.ensure_database(model, wall, settings, step, build=build,
+                                                progress=not quiet, warm_case=case)
+                # the cache path is keyed by a digest of the identity attributes; open()
+                # still refuses an incomplete or damaged store
+                lookup = open_lookup(path)
+            lookups.append(lookup)
     database_seconds = time.perf_counter() - t_db
     compiled = [0.0]
 

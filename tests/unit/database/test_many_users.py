@@ -83,3 +83,62 @@ def test_verify_finds_a_corrupt_chunk_and_repair_restores_the_bytes(tmp_path, sc
     assert len(err) == 1 and "integrity" in err[0] and "row 3" in err[0] and "--repair" in err[0]
     assert main(["db", "verify", str(path), "--samples", "2", "--repair"]) == 0
     assert store_bytes(path) == intact
+
+
+def _build_in_worker(root: str, log: str, go: str) -> str:
+    """A dask task: wait for ``go``, then need the synthetic 10 MPa screw database (each
+    chunk computed is logged with the worker's pid, slowed so the two workers overlap)."""
+    import os
+    import time
+    from pathlib import Path
+
+    import hipstab.database.build as build
+    from hipstab.database.cache import ensure_database
+    from hipstab.database.synthetic import SyntheticSettings, simulate
+    from hipstab.registry import get_registry
+
+    real = build.compute_chunk
+
+    def counted(spec, row, col0, col1):
+        time.sleep(0.1)
+        with open(log, "a") as f:
+            f.write(f"{os.getpid()} {row} {col0}\n")
+        return real(spec, row, col0, col1)
+
+    build.compute_chunk = counted
+    try:
+        while not Path(go).exists():
+            time.sleep(0.005)
+        return str(ensure_database(get_registry().local_model("screw")(), "roller",
+                                   SyntheticSettings(), 10.0, root=Path(root), workers=0,
+                                   simulate=simulate, progress=False))
+    finally:
+        build.compute_chunk = real
+
+
+def test_two_dask_workers_needing_one_missing_database_build_it_once(tmp_path):
+    import cloudpickle
+    from distributed import Client
+
+    from hipstab.support.scaleout import local_cluster
+
+    root, log, go = tmp_path / "cache", tmp_path / "chunks.log", tmp_path / "go"
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the task, by value
+    try:
+        with local_cluster(2) as cluster, Client(cluster) as client:
+            workers = list(client.scheduler_info()["workers"])
+            assert len(workers) == 2
+            futures = [client.submit(_build_in_worker, str(root), str(log), str(go), pure=False,
+                                     workers=[w]) for w in workers]
+            time.sleep(0.5)
+            go.touch()
+            paths = set(client.gather(futures))
+    finally:
+        cloudpickle.unregister_pickle_by_value(sys.modules[__name__])
+    assert len(paths) == 1
+    lines = [line.split() for line in log.read_text().splitlines()]
+    chunks = [tuple(x[1:]) for x in lines]
+    assert len(chunks) == 7 and len(set(chunks)) == 7  # each chunk once, by one worker
+    path = paths.pop()
+    assert is_complete(__import__("pathlib").Path(path))
+    assert sorted(x.name for x in root.iterdir()) == [os.path.basename(path)]  # no lock left
