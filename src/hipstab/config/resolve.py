@@ -14,7 +14,7 @@ import cattrs
 
 from hipstab.config.case import SMOOTH, Case, Loads, _first_error, converter
 from hipstab.contract import capabilities
-from hipstab.support.errors import InputError, UnknownPluginError
+from hipstab.support.errors import InputError, UnknownPluginError, warn_input
 from hipstab.config.materials import BUILTIN_MATERIALS, Material
 from hipstab.local import supported_walls
 from hipstab.registry import Registry, get_registry
@@ -178,6 +178,24 @@ def _check_ingrowth(model, spec, file: str, field: str) -> None:
                          f"{model.name}", file=file, field=f"{field}.initial_ingrowth_mm")
 
 
+REMESH_KEYS = ("remesh_below_scaled_jacobian", "remesh_every", "remesh_size_mm",
+               "remesh_surface_size_mm")
+"""``[run]`` keys that only act with ``remesh = true``."""
+
+
+def _warn_unused_remesh_keys(case: Case, file: str) -> None:
+    """One warning line (once per process) naming the ``remesh_*`` keys set away from their
+    defaults while ``remesh`` is false: they are ignored. A warning, not a refusal: a sweep
+    or ensemble over ``run.remesh`` keeps its remesh settings in the base case."""
+    if case.run.remesh:
+        return
+    defaults = {f.name: f.default for f in attrs.fields(type(case.run))}
+    unused = [k for k in REMESH_KEYS if getattr(case.run, k) != defaults[k]]
+    if unused:
+        warn_input(f"{', '.join(unused)} set but remesh = false: ignored (set remesh = true to "
+                   f"remesh the bone)", file=file, field="run." + unused[0])
+
+
 def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) -> ResolvedCase:
     """Check every name and value the registry knows about; return the resolved models."""
     reg = registry or get_registry()
@@ -199,6 +217,7 @@ def resolve(case: Case, file: str = "<case>", registry: Registry | None = None) 
         raise InputError(f"global model {g.model!r} has no surface size control in remeshing (it does not "
                          "declare the capability 'remesh_surface_size')", file=file,
                          field="run.remesh_surface_size_mm")
+    _warn_unused_remesh_keys(case, file)
     if case.remodeling.interface_ends == "slide" and "slide_ends" not in caps:
         raise InputError(f"global model {g.model!r} cannot slide interface nodes (it does not declare the "
                          "capability 'slide_ends')", file=file, field="remodeling.interface_ends")

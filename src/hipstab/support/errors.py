@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 
 class HipstabError(Exception):
     """Base class of hipstab's own errors."""
@@ -25,3 +27,19 @@ class UnknownPluginError(InputError, LookupError):
 
 class PluginAPIError(HipstabError):
     """A plugin built for another hook API version, or with a misspelt hook."""
+
+
+_WARNED: set[str] = set()
+
+
+def warn_input(reason: str, *, file: str | None = None, field: str | None = None) -> bool:
+    """Print ``hipstab: warning: FILE: FIELD: reason`` on stderr, once per process for the
+    same line (a case resolved for every member of an ensemble warns once); whether it was
+    printed now."""
+    where = ": ".join(p for p in (file, field) if p)
+    line = f"hipstab: warning: {where}: {reason}" if where else f"hipstab: warning: {reason}"
+    if line in _WARNED:
+        return False
+    _WARNED.add(line)
+    print(line, file=sys.stderr)
+    return True
