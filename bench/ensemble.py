@@ -9,7 +9,7 @@ printed apart). It prints
   global analyses + local lookups (the run's ``timings``: ``global`` + ``local``), median, min
   and max, the first task of each worker (numba's compilation) shown apart, and the rest of
   the member's wall time split into λ* (load-capacity bisections), outputs (history writes)
-  and set-up;
+  and set-up; and the same ratio with λ* counted among the global analyses;
 - ``table7``: a 64-member Sobol' ensemble of Table 7 case 1 at its shipped settings, each member
   to remodeling time 3000 (the inputs of ``cases/examples/ensemble_table7_case1.toml``): the
   command's wall time, from the dask cluster's start to ensemble.json and the figures, and
@@ -66,6 +66,9 @@ def ratio(out: Path, workers: int) -> None:
     print(f"quick-start ensemble, {len(rows)} members on {workers} workers: {wall:.1f} s wall")
     print(f"member wall / (global + local), members after each worker's first: median "
           f"{statistics.median(r):.2f}, min {min(r):.2f}, max {max(r):.2f}")
+    r_cap = [w / (g + lo + cap) for _, w, g, lo, _, _, cap in rest]
+    print(f"member wall / (global + local + λ*, its trials being two-state analyses too): "
+          f"median {statistics.median(r_cap):.2f}, min {min(r_cap):.2f}, max {max(r_cap):.2f}")
     for name, w, g, lo, *_ in first:
         print(f"  first on its worker: {name}: wall {w:.1f} s, global {g:.1f} s, local {lo:.2f} s "
               f"(ratio {w / (g + lo):.2f})")
