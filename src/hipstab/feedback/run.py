@@ -148,7 +148,7 @@ def _iterate(ctx, state, geometry, geometry0, case, out: Path, history: History,
             reason = history.attrs.get("reasons", {}).get(str(len(prior)), status)
         else:  # a SIGINT/SIGTERM stops the run at stop.check, between iterations
             while state.iteration < case.run.max_iterations:
-                stop.check(state.iteration)
+                stop.check(None if history.in_memory else state.iteration)  # in memory: unsaved
                 timings.start_iteration(_local_compile_seconds(ctx))
                 rec, state, geometry = iterate(ctx, state, geometry)
                 timings.book_iteration(rec, _local_compile_seconds(ctx))

@@ -76,7 +76,7 @@ def gmsh_model(name: str) -> Iterator[None]:
 
     own = not gmsh.isInitialized()
     if own:
-        gmsh.initialize()
+        gmsh.initialize(interruptible=False)  # keeps SIGINT; works off the main thread (remesh.py)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.NumThreads", 1)

@@ -123,7 +123,11 @@ def _background(grading: Grading, size_max: float, lines) -> None:
 def _mesh_once(rings, size_max, algorithm, recombination, grading=None, focus=None):
     import gmsh
 
-    gmsh.initialize(readConfigFiles=False)
+    # not interruptible: gmsh would set SIGINT to SIG_DFL for good (its initialize keeps the
+    # previous handler in a local, so finalize never restores it), which in a thread other
+    # than the main one (a dask worker's task) raises, leaving gmsh initialised and every
+    # later mesh of the process failed
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
     try:
         _options(size_max, algorithm, recombination)
         gmsh.model.add("region")
