@@ -268,6 +268,8 @@ class History:
 
     @property
     def n_committed(self) -> int:
+        if self.in_memory:  # rows are appended committed, in order
+            return self.group.n_rows
         try:
             c = np.asarray(self.group["committed"][:])
         except Exception as exc:
@@ -363,6 +365,14 @@ class History:
     def surface(self, sname: str, field: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n
         return np.asarray(self.group[f"surfaces/{sname}/{field}"][:n])
+
+    def surface_row(self, sname: str, field: str, row: int) -> np.ndarray:
+        """Row ``row`` of a surface array (one chunk read, not the whole array)."""
+        return np.asarray(self.group[f"surfaces/{sname}/{field}"][row])
+
+    def status(self, row: int) -> str:
+        """The status of row ``row``."""
+        return STATUSES[int(self.group["status"][row])]
 
     def scalar(self, name: str, n: int | None = None) -> np.ndarray:
         n = self.n_committed if n is None else n

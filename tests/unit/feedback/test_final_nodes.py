@@ -13,15 +13,15 @@ class _History:
     def __init__(self, nodes, moves, dim=2):
         self._nodes, self._moves, self.dim = nodes, moves, dim
 
-    def statuses(self):
-        return ["running"]
+    def status(self, row):
+        return "running"
 
     def mesh_nodes(self, row):
         return self._nodes
 
-    def surface(self, name, field):
-        assert field == "displacement"
-        return self._moves[name][None]
+    def surface_row(self, name, field, row):
+        assert field == "displacement" and row == 0
+        return self._moves[name]
 
 
 def test_a_node_two_surfaces_share_moves_once_by_the_last_surface():

@@ -14,13 +14,13 @@ def final_nodes(history: History, geometry0, last: int) -> np.ndarray:
     A remeshing run's last mesh has other nodes: there, the initial mesh's nodes with every
     surface node at its final place (the outline is right; interior nodes are not moved).
     """
-    moved = history.statuses()[last] == "running"
+    moved = history.status(last) == "running"
     if history.remeshing:
         nodes = history.mesh_nodes(0).copy()
         for name, surf in geometry0.surfaces.items():
-            nodes[surf.nodes] = history.surface(name, "position")[last]
+            nodes[surf.nodes] = history.surface_row(name, "position", last)
             if moved:
-                nodes[surf.nodes] += history.surface(name, "displacement")[last]
+                nodes[surf.nodes] += history.surface_row(name, "displacement", last)
         return nodes
     nodes = history.mesh_nodes(last).copy()
     if moved:
@@ -29,7 +29,7 @@ def final_nodes(history: History, geometry0, last: int) -> np.ndarray:
         base = nodes.copy()
         for name, surf in geometry0.surfaces.items():
             at = surface_points(surf)
-            nodes[at] = base[at] + history.surface(name, "displacement")[last]
+            nodes[at] = base[at] + history.surface_row(name, "displacement", last)
     return nodes
 
 
@@ -41,11 +41,11 @@ def final_bone_mesh(history: History, geometry0, last: int) -> tuple[np.ndarray,
     nodes = nodes.copy()
     names = list(history.attrs.get("region_names", ["bone"]))
     el = elements[region == names.index("bone")]
-    if history.statuses()[last] == "running":
+    if history.status(last) == "running":
         at = {tuple(p): i for i, p in enumerate(nodes.tolist())}
         for name in geometry0.surfaces:
-            pos = history.surface(name, "position")[last]
-            d = history.surface(name, "displacement")[last]
+            pos = history.surface_row(name, "position", last)
+            d = history.surface_row(name, "displacement", last)
             idx = [at.get(tuple(p)) for p in pos.tolist()]
             if any(i is None for i in idx):
                 raise ValueError(f"surface {name}: positions of the last row not in its mesh")
