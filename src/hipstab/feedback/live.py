@@ -1,10 +1,13 @@
 """Live progress of a feedback run, as an observer of ``hipstab_iteration``.
 
 Shows iteration k of N, the remodeling time and Δt (unit T, :mod:`hipstab.config.units`), the
-iteration's status, how many interface sites still move, seconds per iteration and an upper
-bound of the time left (the run may stop earlier, at equilibrium). On a terminal it is a rich
-bar redrawn in place, in :data:`BAR_COLUMNS` columns (:meth:`FeedbackProgress.short`); otherwise one plain line every :data:`~hipstab.support.progress.PLAIN_INTERVAL_S`
-seconds (and for the first and the last iteration). It only reads the record it is given.
+iteration's status, how many interface sites still move, seconds per iteration and, from the
+second iteration on, an upper bound of the time left (the run may stop earlier, at
+equilibrium; the first iteration, which carries compilation and database builds, is left out
+of it). On a terminal it is a rich bar redrawn in place, in :data:`BAR_COLUMNS` columns
+(:meth:`FeedbackProgress.short`); otherwise one plain line every
+:data:`~hipstab.support.progress.PLAIN_INTERVAL_S` seconds (and for the first and the last
+iteration). It only reads the record it is given.
 
 >>> import io, types, numpy as np
 >>> buf = io.StringIO()
@@ -46,6 +49,7 @@ class FeedbackProgress:
         self.stream = sys.stderr if stream is None else stream
         self.interval = interval
         self.t0 = time.monotonic()
+        self._first: tuple[int, float] | None = None   # (iteration, time) of the first record
         self._last_print = -float("inf")
         self._rich = None
         self._task = None
@@ -64,12 +68,18 @@ class FeedbackProgress:
             self._rich.start()
 
     def fields(self, rec) -> dict:
-        """The displayed values of one iteration record."""
+        """The displayed values of one iteration record. ``left_s`` is NaN (not shown) until
+        a second iteration of this observer has been recorded: the first carries one-time work
+        (compilation, database builds), so the bound is the mean of the iterations after it
+        times those still to run."""
         dh = np.asarray(rec.state.last_dh)
         done = rec.iteration - self.start_iteration
-        elapsed = time.monotonic() - self.t0
-        per = elapsed / done if done > 0 else float("nan")
-        left = per * (self.total - rec.iteration) if rec.status == "running" else 0.0
+        now = time.monotonic()
+        per = (now - self.t0) / done if done > 0 else float("nan")
+        first_k, first_t = self._first or (rec.iteration, now)
+        later = rec.iteration - first_k
+        per_later = (now - first_t) / later if later > 0 else float("nan")
+        left = per_later * (self.total - rec.iteration) if rec.status == "running" else 0.0
         return {"iteration": rec.iteration, "time": rec.time, "dt": rec.dt, "status": rec.status,
                 "moving": int(np.count_nonzero(np.abs(dh) > ACTIVE_MM)), "sites": int(dh.size),
                 "s_per_iteration": per, "left_s": left}
@@ -79,7 +89,7 @@ class FeedbackProgress:
         parts = head + [f"t = {f['time']:.4g} {TIME}", f"Δt = {f['dt']:.3g} {TIME}", f["status"],
                         f"moving {f['moving']}/{f['sites']} sites",
                         f"{f['s_per_iteration']:.2g} s/iteration"]
-        if f["status"] == "running" and f["iteration"] < self.total:
+        if f["status"] == "running" and f["iteration"] < self.total and f["left_s"] == f["left_s"]:
             parts.append(f"≤ {format_duration(f['left_s'])} left")
         return "  ".join(parts)
 
@@ -92,7 +102,7 @@ class FeedbackProgress:
         if f["status"] != "running":
             parts.append(f["status"])
         parts += [f"{f['moving']}/{f['sites']} moving", f"{f['s_per_iteration']:.2g} s/it"]
-        if f["status"] == "running" and f["iteration"] < self.total:
+        if f["status"] == "running" and f["iteration"] < self.total and f["left_s"] == f["left_s"]:
             parts.append(f"≤ {format_duration(f['left_s'])}")
         return ", ".join(parts)
 
@@ -100,6 +110,8 @@ class FeedbackProgress:
     def hipstab_iteration(self, state):
         if self.quiet:
             return
+        if self._first is None:
+            self._first = (state.iteration, time.monotonic())
         f = self.fields(state)
         if self._rich is not None:
             self._rich.update(self._task, completed=state.iteration, info=self.short(f))

@@ -86,3 +86,14 @@ def test_legends_list_only_what_the_figure_has(runs):
     assert "polished segment" in labels(P.smax_legend(history))
     coated = types.SimpleNamespace(n_committed=3, attrs={"site_group": [0, 0, 1]})
     assert "polished segment" not in labels(P.smax_legend(coated))
+
+
+def test_a_closeup_where_nothing_moved_says_so():
+    """outline.png's close-ups: one whose largest move is below 1 % of the run's (or zero) is
+    labelled instead of looking empty; one where bone moved is not."""
+    from hipstab.feedback.outputs import plots as P
+
+    assert P.still_note(0.00011, 0.529) == "nothing moved here\n(largest move 0.00011 mm)"
+    assert P.still_note(0.0, 0.0) == "nothing moved here\n(largest move 0 mm)"
+    assert P.still_note(0.43, 0.529) is None
+    assert P.still_note(0.01 * 0.529 * 1.01, 0.529) is None

@@ -29,9 +29,44 @@ def test_plain_progress_prints_first_last_and_every_interval():
     lines = buf.getvalue().splitlines()
     assert len(lines) == 2  # the first iteration and the stop, nothing in between
     assert lines[0].startswith("iteration 1/50  t = 10 T  Δt = 10 T  running  moving 1/3 sites")
-    assert "left" in lines[0] and "s/iteration" in lines[0]
+    assert "s/iteration" in lines[0]
+    assert "left" not in lines[0]  # no bound from the first iteration alone (see below)
     assert lines[1].startswith("iteration 6/50  t = 60 T") and "equilibrium" in lines[1]
     assert "left" not in lines[1]
+
+
+class _Clock:
+    def __init__(self):
+        self.t = 1000.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_the_bound_of_the_time_left_leaves_out_the_first_iteration(monkeypatch):
+    """The first iteration carries compilation and database builds (58 s against ≈ 1 s, on
+    a fresh machine): no bound after it; from the second on, the mean of the iterations after
+    the first times those left."""
+    import hipstab.feedback.live as live
+
+    clock = _Clock()
+    monkeypatch.setattr(live.time, "monotonic", clock)
+    buf = io.StringIO()
+    obs = FeedbackProgress(total=60, stream=buf, interval=0.0)
+    clock.t += 58.0
+    obs.hipstab_iteration(state=_rec(1))
+    clock.t += 1.0
+    obs.hipstab_iteration(state=_rec(2))
+    clock.t += 3.0
+    obs.hipstab_iteration(state=_rec(3))
+    first, second, third = buf.getvalue().splitlines()
+    assert "left" not in first and "58 s/iteration" in first
+    assert second.endswith("≤ 58s left")                   # 1 s × 58 iterations, not 29.5 s × 58
+    assert third.endswith("≤ 1m54s left")                  # (1 + 3) / 2 s × 57
+    resumed = FeedbackProgress(total=60, start=10, stream=io.StringIO(), interval=0.0)
+    clock.t += 40.0
+    resumed.hipstab_iteration(state=_rec(11))              # a resume's first iteration, too
+    assert resumed.fields(_rec(11))["left_s"] != resumed.fields(_rec(11))["left_s"]  # NaN
 
 
 def test_quiet_progress_prints_nothing_and_resume_counts_from_the_start():
@@ -198,14 +233,19 @@ def test_terminal_progress_bar_fits_80_columns_uncut(monkeypatch):
     monkeypatch.setenv("COLUMNS", "80")
     monkeypatch.setenv("TERM", "xterm")
     buf = _Tty()
+    import hipstab.feedback.live as live
+
+    clock = _Clock()
+    monkeypatch.setattr(live.time, "monotonic", clock)
     obs = FeedbackProgress(total=200, stream=buf)
-    rec = _rec(1, moving=np.full(142, 0.01))
-    rec.time, rec.dt = 21.57, 21.57
-    obs.t0 -= 73.0  # 73 s for the first iteration: "≤ 4h02m" left
-    obs.hipstab_iteration(state=rec)
+    for k in (1, 2):   # 73 s per iteration: "≤ 4h01m" left after the second
+        rec = _rec(k, moving=np.full(142, 0.01))
+        rec.time, rec.dt = 21.57, 21.57
+        clock.t += 73.0
+        obs.hipstab_iteration(state=rec)
     obs.close()
     shown = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", buf.getvalue()).splitlines()
     line = [x for x in shown if x.strip()][-1].rstrip()
     assert len(line) <= 80 and "…" not in line
-    assert line.startswith("iteration   1/200")
+    assert line.startswith("iteration   2/200")
     assert re.search(r"t 21.57 T, Δt 21.6 T, 142/142 moving, 73 s/it, ≤ 4h0\dm$", line)

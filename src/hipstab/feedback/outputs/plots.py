@@ -176,6 +176,26 @@ def _largest_move_in(data: dict, window) -> float:
     return best
 
 
+STILL_FRACTION = 0.01
+"""A close-up whose largest move is below this fraction of the run's largest move (or zero)
+shows nothing that moved (drawn ×mag it stays within a line width): the panel says so."""
+
+
+def still_note(moved_here: float, moved: float) -> str | None:
+    """The note a close-up panel carries when nothing in it visibly moved (its largest move
+    ``moved_here`` mm below :data:`STILL_FRACTION` of the run's largest move ``moved`` mm, or
+    no move at all); None when something did.
+
+    >>> still_note(0.00011, 0.53)
+    'nothing moved here\\n(largest move 0.00011 mm)'
+    >>> still_note(0.2, 0.53) is None
+    True
+    """
+    if moved_here > STILL_FRACTION * moved and moved_here > 0:
+        return None
+    return f"nothing moved here\n(largest move {moved_here:.2g} mm)"
+
+
 def _draw_model(ax, geometry0, data: dict, mag: float, label: bool = False) -> None:
     mesh = geometry0.mesh
     n0, n1 = data["n0"], data["n1"]
@@ -275,8 +295,12 @@ def draw_outline(path: Path, history: History, geometry0) -> None:
         a.set_xlim(x0, x1)
         a.set_ylim(y0, y1)
         a.set_aspect("equal", adjustable="box")
-        a.set_title(f"{title}\nlargest move {_largest_move_in(data, (x0, x1, y0, y1)):.2g} mm, "
-                    f"drawn ×{mag:g}", fontsize=9)
+        here = _largest_move_in(data, (x0, x1, y0, y1))
+        a.set_title(f"{title}\nlargest move {here:.2g} mm, drawn ×{mag:g}", fontsize=9)
+        note = still_note(here, data["moved"])
+        if note:  # an unchanged close-up says so instead of looking empty
+            a.text(0.5, 0.5, note, transform=a.transAxes, ha="center", va="center", fontsize=9,
+                   color="0.25", zorder=6, bbox={"fc": "white", "ec": "0.6", "alpha": 0.9})
         a.tick_params(labelsize=7)
         a.set_xlabel("x [mm]" if not geometry0.axisymmetric else "r [mm]", fontsize=8)
         a.set_ylabel("y [mm]", fontsize=8)
