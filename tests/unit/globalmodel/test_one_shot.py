@@ -21,6 +21,24 @@ ROOT = Path(__file__).resolve().parents[3]
 CASES = [ROOT / "cases" / "table6" / "case1.toml", ROOT / "cases" / "table7" / "case1.toml"]
 
 
+def test_the_drawing_process_forks_before_the_solver_is_imported():
+    """``hipstab analyze`` imports hipstab.globalmodel.figure and forks its drawing process
+    before it loads the case: importing it (and so the package hipstab.globalmodel, whose
+    names load on first use) loads no solver, scipy or numba, so the child's matplotlib
+    import runs beside the parent's solver import."""
+    code = """
+import sys
+import hipstab.globalmodel.figure
+heavy = [m for m in ("hipstab.globalmodel.analysis", "hipstab.engines", "scipy", "numba",
+                     "matplotlib") if m in sys.modules]
+from hipstab.globalmodel import two_state_analysis, GlobalModel, interface_ends
+print(heavy, two_state_analysis.__module__, GlobalModel.__module__, interface_ends.__name__)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["[]", "hipstab.globalmodel.analysis", "hipstab.globalmodel.protocol",
+                                  "hipstab.globalmodel.interface_ends"], out.stdout
+
+
 def test_the_figure_module_edges_are_the_elements():
     assert np.array_equal(analysis_figure.EDGES, EDGES)
 
