@@ -11,14 +11,14 @@ def analyze_case(case_path: Path, out: Path) -> dict:
 
     The computation is :func:`hipstab.feedback.case_analysis.analyze_case`, which
     :func:`hipstab.analyze` also calls (loading no compiled kernel: their one-time load
-    costs more than they save in one analysis). The figure is drawn in a process forked
-    now, which imports matplotlib while this one imports the solver and solves
-    (docs/contact.md, "One analysis as a whole process").
+    costs more than they save in one analysis). The figure is drawn and the VTU written in a
+    process forked now, which imports matplotlib and meshio while this one imports the
+    solver and solves (docs/contact.md, "One analysis as a whole process").
     """
     from hipstab.globalmodel.figure import preload
     from hipstab.support.forked import Forked
 
-    with Forked(preload, "drawing analysis.png") as figure:
+    with Forked(preload, "drawing analysis.png and writing analysis.vtu") as figure:
         from hipstab.config.case import load_case
         from hipstab.feedback.case_analysis import analyze_case as compute
         from hipstab.support.outdir import check_writable

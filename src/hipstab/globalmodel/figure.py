@@ -2,9 +2,9 @@
 
 :func:`figure_data` reads what the figure shows off a result and its geometry into a dict of
 numpy arrays and strings; :func:`draw` draws and saves that dict. Importing this module loads
-neither the solver nor matplotlib (numpy only), so ``hipstab analyze`` can draw in a process
-forked at start-up that imports matplotlib (:func:`preload`) while the analysis runs
-(:mod:`hipstab.support.forked`).
+neither the solver nor matplotlib (numpy only), so ``hipstab analyze`` can draw (and write its
+VTU: :func:`draw_and_write_mesh`) in a process forked at start-up that imports matplotlib and
+meshio (:func:`preload`) while the analysis runs (:mod:`hipstab.support.forked`).
 """
 
 from __future__ import annotations
@@ -20,10 +20,24 @@ EDGES = np.array([[0, 4, 1], [1, 5, 2], [2, 6, 3], [3, 7, 0]])
 
 
 def preload() -> None:
-    """Import what :func:`draw` needs (≈ 0.5 s: matplotlib's figure, collections, Agg)."""
+    """Import what :func:`draw_and_write_mesh` needs (≈ 0.5 s: matplotlib's figure,
+    collections, Agg; meshio)."""
     import matplotlib.backends.backend_agg  # noqa: F401
     import matplotlib.collections  # noqa: F401
     import matplotlib.figure  # noqa: F401
+    import meshio  # noqa: F401
+
+
+def draw_and_write_mesh(png, data: dict, vtu=None, parts: tuple | None = None) -> None:
+    """:func:`draw` ``data`` into ``png``; then, given ``vtu``, write the mesh of ``parts``
+    (points, cells, point_data, cell_data: ``globalmodel.outputs.analysis_mesh_parts``)
+    there with meshio."""
+    draw(png, data)
+    if vtu is not None:
+        import meshio
+
+        points, cells, point_data, cell_data = parts
+        meshio.Mesh(points, cells, point_data=point_data, cell_data=cell_data).write(str(vtu))
 
 
 def figure_data(result, geometry, title: str = "") -> dict:

@@ -90,18 +90,21 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
     """Write the analysis files into ``out_dir``; returns their paths by kind.
 
     ``s_max`` (MPa, per interface pair) is supplied by the caller; NaN when absent. With
-    ``figure_process`` (a :class:`~hipstab.support.forked.Forked`) the figure is drawn there,
-    beside the other files, and is complete once the caller has joined it.
+    ``figure_process`` (a :class:`~hipstab.support.forked.Forked`) the figure is drawn and
+    the VTU written there, beside the other files, complete once the caller has joined it.
     """
-    from hipstab.globalmodel.figure import draw, figure_data
+    from hipstab.globalmodel.figure import draw, draw_and_write_mesh, figure_data
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    png = out / "analysis.png"
+    vtu_path = out / "analysis.vtu"
+    in_child = figure_process is not None and plot
     if plot:
-        png = out / "analysis.png"
         data = figure_data(result, geometry, title=str((extra or {}).get("title", "")))
-        if figure_process is not None:
-            figure_process.submit(draw, png, data)
+        if in_child:  # the child writes the VTU too: meshio is imported there, beforehand
+            parts = analysis_mesh_parts(result, geometry) if vtu else None
+            figure_process.submit(draw_and_write_mesh, png, data, vtu_path if vtu else None, parts)
         else:
             draw(png, data)
     cols = interface_columns(result, geometry, s_max)
@@ -122,18 +125,18 @@ def write_analysis(result: GlobalResult, geometry: GlobalGeometry, out_dir, extr
                **_jsonable(extra or {})}
     paths["json"].write_text(json.dumps(summary, indent=2, allow_nan=True))
     if vtu:
-        paths["vtu"] = out / "analysis.vtu"
-        write_vtu(paths["vtu"], result, geometry)
+        paths["vtu"] = vtu_path
+        if not in_child:
+            write_vtu(vtu_path, result, geometry)
     if plot:
         paths["png"] = png
     return paths
 
 
-def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
-    """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
-    ``extra`` point data; 3-D also ``stimulus``, S at the remodeling surfaces' points)."""
-    import meshio
-
+def analysis_mesh_parts(result: GlobalResult, geometry: GlobalGeometry,
+                        extra: dict | None = None) -> tuple:
+    """The arrays of :func:`analysis_mesh` (points, cells, point_data, cell_data) without
+    meshio, to build the mesh elsewhere (``hipstab analyze``'s drawing process)."""
     mesh = geometry.mesh
     if mesh.dim == 3:  # quadratic tetrahedra (VTK's tetra10 order is scikit-fem's)
         data = {}
@@ -147,8 +150,8 @@ def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | 
                 stim[s.points] = result.stimulus[name]
             data["stimulus"] = stim
         data.update(extra or {})
-        return meshio.Mesh(mesh.points, [("tetra10", mesh.tets)], point_data=data,
-                           cell_data={"region": [mesh.region.astype(np.int32)]})
+        return (mesh.points, [("tetra10", mesh.tets)], data,
+                {"region": [mesh.region.astype(np.int32)]})
     pts = np.column_stack([mesh.nodes, np.zeros(mesh.n_nodes)])
     data = {}
     for name, st in (("rest", result.rest), ("peak", result.peak)):
@@ -156,8 +159,16 @@ def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | 
             data[f"u_{name}"] = np.column_stack([st.u.reshape(-1, 2), np.zeros(mesh.n_nodes)])
             data[f"stress_{name}"] = np.nan_to_num(st.stress)
     data.update(extra or {})
-    return meshio.Mesh(pts, [("quad8", mesh.elements)], point_data=data,
-                       cell_data={"region": [mesh.region.astype(np.int32)]})
+    return pts, [("quad8", mesh.elements)], data, {"region": [mesh.region.astype(np.int32)]}
+
+
+def analysis_mesh(result: GlobalResult, geometry: GlobalGeometry, extra: dict | None = None):
+    """meshio quad8 (3-D: tetra10) mesh with rest/peak displacement and bone stress (plus
+    ``extra`` point data; 3-D also ``stimulus``, S at the remodeling surfaces' points)."""
+    import meshio
+
+    points, cells, point_data, cell_data = analysis_mesh_parts(result, geometry, extra)
+    return meshio.Mesh(points, cells, point_data=point_data, cell_data=cell_data)
 
 
 def write_vtu(path, result: GlobalResult, geometry: GlobalGeometry) -> None:

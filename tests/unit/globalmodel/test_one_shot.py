@@ -76,7 +76,7 @@ print(loaded)
     assert out.stdout.strip() == "[]", out.stdout
 
 
-def test_the_cli_figure_is_the_in_process_figure(tmp_path):
+def test_the_cli_figure_and_vtu_are_the_in_process_ones(tmp_path):
     from PIL import Image
 
     path = CASES[0]
@@ -86,6 +86,8 @@ def test_the_cli_figure_is_the_in_process_figure(tmp_path):
     cli = np.asarray(Image.open(tmp_path / "cli" / "analysis.png"))
     api = np.asarray(Image.open(tmp_path / "api" / "analysis.png"))
     assert cli.shape == api.shape and np.array_equal(cli, api)
+    # the VTU, written in the drawing process by the CLI, is the in-process one byte for byte
+    assert (tmp_path / "cli" / "analysis.vtu").read_bytes() == (tmp_path / "api" / "analysis.vtu").read_bytes()
 
 
 def test_headline_numbers_of_interface_columns():
