@@ -15,6 +15,8 @@ os.environ.setdefault("MKL_THREADING_LAYER", "SEQUENTIAL")
 
 from pathlib import Path  # noqa: E402
 
+import pytest  # noqa: E402
+
 from hipstab.warmup import compile_groups  # noqa: E402  (light: loads no compiled code)
 
 
@@ -31,3 +33,17 @@ def pytest_collection_finish(session):
 
         case = Path(__file__).resolve().parents[1] / "cases" / "examples" / "quickstart.toml"
         compile_groups(model=get_registry().local_model("screw")(), case=load_case(case))
+
+
+@pytest.fixture(scope="session")
+def shared_db_cache(tmp_path_factory):
+    """One database cache directory for the whole test session, shared by the pytest-xdist
+    workers (the session's base temporary directory; a worker's own is one level down): the
+    files that build the same database (the 10 MPa screw database of test_sweep.py and
+    test_outcomes.py) build it once. Concurrent builds of one database wait for each other
+    (:func:`hipstab.database.cache.build_lock`). Kept apart from the user's cache."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    path = root / "db-cache"
+    path.mkdir(exist_ok=True)
+    return path

@@ -4,7 +4,8 @@ its first committed row and resumed equals the uninterrupted one bit for bit (ki
 iteration 2's global analysis starts: fewer 3-D analyses than a kill in its increments); the shipped case cases/global_3d/coarse.toml
 runs two iterations with its database (slow: ≈ 10 s per 3-D two-state analysis here). λ* is
 off in both (``capacity_every = -1``): its 3-D bisection is tested in
-tests/unit/globalmodel/test_capacity.py."""
+tests/unit/globalmodel/test_capacity.py. Only the uninterrupted run draws its figures
+(``figures=False`` elsewhere: the history is the same)."""
 
 import json
 
@@ -99,11 +100,11 @@ def test_3d_run_layout_outputs_and_exact_resume(tmp_path, monkeypatch):
 
     monkeypatch.setattr(analysis3d, "two_state_analysis_3d", killed_second)
     with pytest.raises(Killed):
-        run(case, tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+        run(case, tmp_path / "killed", increment=grow_or_resorb, quiet=True, figures=False)
     monkeypatch.setattr(analysis3d, "two_state_analysis_3d", real)
     part = History.open(tmp_path / "killed" / "history.zarr")
     assert part.n_committed == 1
-    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True, figures=False)
     b = History.open(tmp_path / "killed" / "history.zarr")
     assert b.n_committed == 2
     for name in a.array_names():
@@ -126,7 +127,7 @@ def test_shipped_3d_case_runs_with_its_database(tmp_path):
     case = load_case(path)
     # λ* off: its bisection (≈ 13 two-state peaks) is tested in test_capacity.py
     case = attrs.evolve(case, run=attrs.evolve(case.run, max_iterations=2, capacity_every=-1))
-    s = run(case, tmp_path / "r", quiet=True, file=str(path))
+    s = run(case, tmp_path / "r", quiet=True, figures=False, file=str(path))
     assert s["status"] == "max_iterations" and s["iterations"] == 2, s["reason"]
     assert [d["plugin"] for d in s["databases"]] == ["screw"]
     h = History.open(tmp_path / "r" / "history.zarr")

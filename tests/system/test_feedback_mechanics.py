@@ -3,7 +3,8 @@
 The interface increments come from a simple analytic stand-in (growth under interface
 compression, resorption under tension) so these tests exercise the scheduler — history,
 resume, lock, stop statuses — fast; the real local models are used in
-``test_feedback_real.py``.
+``test_feedback_real.py``. The runs draw no figures (``figures=False``: the history and the
+summary are the same) except the one test that checks them.
 """
 
 import json
@@ -85,14 +86,14 @@ def test_resume_after_kill_equals_uninterrupted(tmp_path, monkeypatch, rows_per_
     # run reads back from the stored rows
     case = attrs.evolve(case, run=attrs.evolve(case.run, capacity_every=1))
     counter = killing_after(10**9)
-    run(case, tmp_path / "full", increment=counter, quiet=True)
+    run(case, tmp_path / "full", increment=counter, quiet=True, figures=False)
     total = counter.__closure__[0].cell_contents["n"]
     with pytest.raises(Killed):
-        run(case, tmp_path / "killed", increment=killing_after(total // 2), quiet=True)
+        run(case, tmp_path / "killed", increment=killing_after(total // 2), quiet=True, figures=False)
     part = History.open(tmp_path / "killed" / "history.zarr")
     assert 0 < part.n_committed < 4
     assert not (tmp_path / "killed" / "run.lock").exists()
-    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True)
+    resume(tmp_path / "killed", increment=grow_or_resorb, quiet=True, figures=False)
     a = History.open(tmp_path / "full" / "history.zarr")
     b = History.open(tmp_path / "killed" / "history.zarr")
     assert a.n_committed == b.n_committed == 4
@@ -116,9 +117,9 @@ def test_second_run_into_same_directory_is_refused(tmp_path):
 def test_existing_history_is_not_overwritten(tmp_path):
     """The same case again resumes (a finished run: its outputs written again, the history
     untouched); another case is refused, naming resume."""
-    first = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    first = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True, figures=False)
     committed = (tmp_path / "r" / "history.zarr" / "committed" / "c" / "0").read_bytes()
-    again = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    again = run(make_case(n=1), tmp_path / "r", increment=grow_or_resorb, quiet=True, figures=False)
     assert {k: v for k, v in again.items() if k != "timings"} == {
         k: v for k, v in first.items() if k != "timings"}
     assert (tmp_path / "r" / "history.zarr" / "committed" / "c" / "0").read_bytes() == committed
@@ -127,7 +128,8 @@ def test_existing_history_is_not_overwritten(tmp_path):
 
 
 def test_no_interference_no_friction_fails_mechanically(tmp_path):
-    s = run(make_case(delta=0.0, f=0.0, f0=0.0), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    s = run(make_case(delta=0.0, f=0.0, f0=0.0), tmp_path / "r", increment=grow_or_resorb,
+            quiet=True, figures=False)
     assert s["status"] == "failure" and s["iterations"] == 1
     assert s["reason"]
 
@@ -136,12 +138,12 @@ def test_everything_in_the_lazy_zone_stops_at_once(tmp_path):
     def still(g, h, sx, sy, m, dt, dt_max=None):
         return h.copy(), 0
 
-    s = run(make_case(s0m=0.0, s0p=1.0), tmp_path / "r", increment=still, quiet=True)
+    s = run(make_case(s0m=0.0, s0p=1.0), tmp_path / "r", increment=still, quiet=True, figures=False)
     assert s["status"] == "equilibrium" and s["iterations"] == 1
 
 
 def test_distortion_stop(tmp_path):
-    s = run(make_case(jac=1.0), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    s = run(make_case(jac=1.0), tmp_path / "r", increment=grow_or_resorb, quiet=True, figures=False)
     assert s["status"] == "distortion" and s["iterations"] == 1
 
 
@@ -161,7 +163,7 @@ def test_mixed_segments_screw_bead_smooth(tmp_path):
         seen.add(g)
         return grow_or_resorb(g, h, sx, sy, m, dt)
 
-    s = run(case, tmp_path / "r", increment=inc, quiet=True)
+    s = run(case, tmp_path / "r", increment=inc, quiet=True, figures=False)
     assert s["iterations"] >= 1
     h = History.open(tmp_path / "r" / "history.zarr")
     group = np.asarray(h.attrs["site_group"])
@@ -191,7 +193,7 @@ def test_a_plugin_observer_sees_every_iteration(tmp_path):
     obs = Observer()
     pm.register(obs)
     try:
-        s = run(make_case(n=3), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+        s = run(make_case(n=3), tmp_path / "r", increment=grow_or_resorb, quiet=True, figures=False)
     finally:
         pm.unregister(obs)
     assert [i for i, _ in seen] == [1, 2, 3] == list(range(1, s["iterations"] + 1))
@@ -200,7 +202,7 @@ def test_a_plugin_observer_sees_every_iteration(tmp_path):
 def test_history_rows_in_order_and_a_failed_write_stops_the_run(tmp_path, monkeypatch):
     """Every row is committed by the end of a run, in order; a failed write stops the run with
     that error, the rows before it committed."""
-    s = run(make_case(n=4), tmp_path / "ok", increment=grow_or_resorb, quiet=True)
+    s = run(make_case(n=4), tmp_path / "ok", increment=grow_or_resorb, quiet=True, figures=False)
     h = History.open(tmp_path / "ok" / "history.zarr")
     assert h.n_committed == s["iterations"] == 4
     assert np.all(np.diff(h.scalar("time")) > 0)
@@ -215,5 +217,5 @@ def test_history_rows_in_order_and_a_failed_write_stops_the_run(tmp_path, monkey
 
     monkeypatch.setattr(History, "write", failing)
     with pytest.raises(OSError, match="No space"):
-        run(make_case(n=6), tmp_path / "full", increment=grow_or_resorb, quiet=True)
+        run(make_case(n=6), tmp_path / "full", increment=grow_or_resorb, quiet=True, figures=False)
     assert History.open(tmp_path / "full" / "history.zarr").n_committed == 2

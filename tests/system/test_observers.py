@@ -75,10 +75,11 @@ def _rows(path):
 
 
 def test_an_observer_cannot_change_the_run(tmp_path):
-    reference = run(loads(CASE.format(n=3)), tmp_path / "ref", increment=grow_or_resorb, quiet=True)
+    reference = run(loads(CASE.format(n=3)), tmp_path / "ref", increment=grow_or_resorb, quiet=True,
+                    figures=False)
     vandal = Vandal()
     summary = run(loads(CASE.format(n=3)), tmp_path / "vandal", increment=grow_or_resorb,
-                  quiet=True, observers=[vandal])
+                  quiet=True, figures=False, observers=[vandal])
     assert vandal.attempts == 30 and vandal.refused == vandal.attempts
     assert summary["status"] == reference["status"] != "tampered"
     a, b = _rows(tmp_path / "ref"), _rows(tmp_path / "vandal")

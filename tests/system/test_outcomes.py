@@ -1,8 +1,10 @@
 """Loop outcomes that hold at equal remodeling time, and across discretisations.
 
-Runs use the coarse mesh and 10 MPa databases built into a temporary cache (the bead and
-screw databases over the full ±30 MPa grid, 7 × 7 points each), so the test measures what
-those settings show; docs/convergence.md has the study at the shipped settings.
+Runs use the coarse mesh and 10 MPa databases built into the test session's temporary cache
+(``shared_db_cache``, tests/conftest.py; the bead and screw databases over the full ±30 MPa
+grid, 7 × 7 points each), so the test measures what
+those settings show; docs/convergence.md has the study at the shipped settings. The runs draw
+no figures (``figures=False``: the history and the summary are the same).
 """
 
 from pathlib import Path
@@ -22,11 +24,10 @@ T_EQUAL = 600.0
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
+def cache(shared_db_cache):
     with pytest.MonkeyPatch.context() as mp:
-        path = tmp_path_factory.mktemp("cache")
-        mp.setenv("HIPSTAB_CACHE", str(path))
-        yield path
+        mp.setenv("HIPSTAB_CACHE", str(shared_db_cache))
+        yield shared_db_cache
 
 
 def _coarse(path, **run):
@@ -45,7 +46,7 @@ def stiffness_runs(cache, tmp_path_factory):
         case = _coarse(f"cases/table7/case{k}.toml", max_time=1.2 * T_EQUAL, max_iterations=200,
                        report_times=(T_EQUAL, 1e6))
         assert case.global_.implant_material == material
-        summary = run(case, out / material, quiet=True)
+        summary = run(case, out / material, quiet=True, figures=False)
         res[material] = (summary, metrics_at(out / material, [T_EQUAL])[0], out / material)
     return res
 
@@ -121,7 +122,7 @@ def test_bead_interface_resorbs_at_the_same_time_on_two_meshes(cache, tmp_path):
         case = _coarse("cases/table7/case6.toml", max_time=1000.0, max_iterations=200,
                        capacity_every=-1)                    # λ*: not what this test is about
         case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh=mesh, mesh_counts={}))
-        run(case, tmp_path / mesh, quiet=True)
+        run(case, tmp_path / mesh, quiet=True, figures=False)
         times[mesh] = _half_resorbed_time(tmp_path / mesh)
     print("half resorbed to h_min at", times)
     assert 700.0 < times["coarse"] < 1000.0
@@ -132,7 +133,7 @@ def _bone_top(counts, out):
     case = _coarse("cases/table7/case1.toml", max_time=260.0, max_iterations=40,
                    capacity_every=-1)                        # λ*: not what this test is about
     case = attrs.evolve(case, global_=attrs.evolve(case.global_, mesh="default", mesh_counts=counts))
-    run(case, out, quiet=True)
+    run(case, out, quiet=True, figures=False)
     return metrics_at(out, [250.0])[0]
 
 
@@ -166,7 +167,7 @@ def test_long_run_reaches_t3000_with_the_same_verdict_on_two_discretisations(cac
         r = case.remodeling
         case = attrs.evolve(case, remodeling=attrs.evolve(
             r, max_step_interface_mm=scale * r.max_step_interface_mm, max_step_free_mm=scale * r.max_step_free_mm))
-        summary = run(case, tmp_path / name, quiet=True)
+        summary = run(case, tmp_path / name, quiet=True, figures=False)
         res[name] = (summary, metrics_at(tmp_path / name, [1000.0, 3000.0]))
         print(name, summary["status"], summary["iterations"], round(summary["time"]), res[name][1])
     for name, (summary, rows) in res.items():

@@ -1,7 +1,9 @@
 """Feedback runs that remesh the bone (issue 17), on the coarse side-plate model.
 
 Interface increments come from an analytic stand-in (as in test_feedback_mechanics.py); the
-free surfaces move by the real stimulus, so the outline changes and is remeshed.
+free surfaces move by the real stimulus, so the outline changes and is remeshed. The runs draw
+no figures (``figures=False``: the history is the same) except the run whose VTU series is
+checked and the resume in a new process.
 """
 
 import attrs
@@ -109,15 +111,15 @@ def test_resume_across_a_remesh_is_bit_identical(tmp_path, surface, offset, ends
             raise Killed()
         return law(*args)
 
-    run(case, tmp_path / "full", increment=counted, quiet=True)
+    run(case, tmp_path / "full", increment=counted, quiet=True, figures=False)
     calls.update(limit=int(0.85 * calls["n"]), n=0)  # dies in iteration 4, after row 2's remesh
     killer = counted
 
     with pytest.raises(Killed):
-        run(case, tmp_path / "part", increment=killer, quiet=True)
+        run(case, tmp_path / "part", increment=killer, quiet=True, figures=False)
     part = History.open(tmp_path / "part" / "history.zarr")
     assert part.remeshed_rows()[:2].tolist() == [False, True] and 2 <= part.n_committed < 4
-    resume(tmp_path / "part", increment=law, quiet=True)
+    resume(tmp_path / "part", increment=law, quiet=True, figures=False)
     a = _arrays(History.open(tmp_path / "full" / "history.zarr"))
     b = _arrays(History.open(tmp_path / "part" / "history.zarr"))
     assert a.keys() == b.keys()
@@ -169,7 +171,7 @@ def test_a_run_killed_after_a_remesh_resumes_bit_identically_in_a_new_process(tm
         calls["n"] += 1
         return grow_or_resorb(*args)
 
-    run(make_case(n=4, every=2), tmp_path / "full", increment=counted, quiet=True)
+    run(make_case(n=4, every=2), tmp_path / "full", increment=counted, quiet=True, figures=False)
     here, part = os.path.dirname(os.path.abspath(__file__)), str(tmp_path / "part")
     killed = subprocess.run([sys.executable, "-c", _KILLED_RUN.format(
         here=here, limit=int(0.85 * calls["n"]), out=part)], capture_output=True, text=True)
@@ -210,7 +212,7 @@ def test_history_rows_hold_each_iterations_mesh(tmp_path):
 
 
 def test_remeshing_off_keeps_the_fixed_mesh_history(tmp_path):
-    run(make_case(n=2, remesh="false"), tmp_path / "r", increment=grow_or_resorb, quiet=True)
+    run(make_case(n=2, remesh="false"), tmp_path / "r", increment=grow_or_resorb, quiet=True, figures=False)
     h = History.open(tmp_path / "r" / "history.zarr")
     assert not h.remeshing and "mesh_elements" not in h.group
     assert not h.remeshed_rows().any()
@@ -277,7 +279,7 @@ def test_sliding_ends_change_nothing_until_an_end_zone_detaches(tmp_path):
     # grow_or_resorb detaches no site in these 3 iterations: slide must be follow, bit for bit
     for ends in ("follow", "slide"):
         run(make_case(n=3, every=2, offset="true", ends=ends), tmp_path / ends,
-            increment=grow_or_resorb, quiet=True)
+            increment=grow_or_resorb, quiet=True, figures=False)
     a = _arrays(History.open(tmp_path / "follow" / "history.zarr"))
     b = _arrays(History.open(tmp_path / "slide" / "history.zarr"))
     assert not a["sites/detached"].any()

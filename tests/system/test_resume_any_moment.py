@@ -90,7 +90,7 @@ def _kill(module: str, args: str, patch: str, out: Path) -> None:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "run"
-    run(make_case(n=5), out, increment=grow_or_resorb, quiet=True)
+    run(make_case(n=5), out, increment=grow_or_resorb, quiet=True, figures=False)
     return out
 
 
@@ -100,9 +100,9 @@ def test_a_run_killed_at_any_moment_resumes_to_the_uninterrupted_result(referenc
     _kill("test_feedback_mechanics", "n=5", MOMENTS[moment], out)
     assert (out / "run.json").is_file()
     if moment == "history made, nothing committed":  # the same command again, not resume
-        run(make_case(n=5), out, increment=grow_or_resorb, quiet=True)
+        run(make_case(n=5), out, increment=grow_or_resorb, quiet=True, figures=False)
     else:
-        resume(out, increment=grow_or_resorb, quiet=True)
+        resume(out, increment=grow_or_resorb, quiet=True, figures=False)
     _same_run(reference, out)
 
 
@@ -120,7 +120,7 @@ def test_a_remeshed_run_killed_inside_a_remesh_resumes_to_the_uninterrupted_resu
     with monkeypatch.context() as m:
         m.setattr(it, "remeshed", counted)
         run(remesh_cases.make_case(n=4, every=2), ref, increment=remesh_cases.grow_or_resorb,
-            quiet=True)
+            quiet=True, figures=False)
     assert History.open(ref / "history.zarr").remeshed_rows().sum() >= 2 and calls[0] >= 2
     out = tmp_path / "run"
     # killed inside the run's last remesh (that of row 4: rows 1-2 committed, 3 pending)
@@ -130,7 +130,7 @@ def test_a_remeshed_run_killed_inside_a_remesh_resumes_to_the_uninterrupted_resu
           f"    return die() if calls[0] == {calls[0]} else real(*a)\n"
           "it.remeshed = remeshed", out)
     assert History.open(out / "history.zarr").n_committed >= 1
-    resume(out, increment=remesh_cases.grow_or_resorb, quiet=True)
+    resume(out, increment=remesh_cases.grow_or_resorb, quiet=True, figures=False)
     _same_run(ref, out)
 
 
@@ -185,5 +185,5 @@ def test_a_signal_stops_after_the_iteration_under_way_with_one_line(reference, t
                             f"with: hipstab resume {out}")
     assert not (out / LOCK_FILE).exists() and not (out / OS_LOCK_FILE).exists()
     assert not list(out.rglob("*.partial")) and not list(out.rglob("*.tmp*"))
-    resume(out, increment=grow_or_resorb, quiet=True)
+    resume(out, increment=grow_or_resorb, quiet=True, figures=False)
     _same_run(reference, out)

@@ -1,7 +1,7 @@
 """``hipstab sweep``: the parameter grid, its checks, serial and dask runs, re-running.
 
 The cases are two iterations of the coarse axisymmetric model with a 10 MPa screw
-database (built once into a temporary cache), so a whole sweep takes seconds.
+database (built once into the test session's temporary cache), so a whole sweep takes seconds.
 """
 
 import csv
@@ -41,10 +41,11 @@ base = "base.toml"
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    """One database cache for the module (the 10 MPa screw database is built once)."""
+def cache(shared_db_cache):
+    """The test session's database cache (tests/conftest.py): the 10 MPa screw database is
+    built once."""
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("HIPSTAB_CACHE", str(tmp_path_factory.mktemp("cache")))
+        mp.setenv("HIPSTAB_CACHE", str(shared_db_cache))
         yield
 
 

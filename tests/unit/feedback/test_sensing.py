@@ -106,7 +106,7 @@ def test_a_run_moves_its_surfaces_by_the_sensed_stimulus(tmp_path):
     moves = {}
     for length in (0.0, 3.0):
         case = loads(CASE.format(length=length))
-        run(case, tmp_path / str(length), increment=_fixed_ingrowth, quiet=True)
+        run(case, tmp_path / str(length), increment=_fixed_ingrowth, quiet=True, figures=False)
         h = History.open(tmp_path / str(length) / "history.zarr")
         moves[length] = {s: h.surface(s, "displacement")[0] for s in h.attrs["surfaces"]}
     differ = [s for s in moves[0.0] if not np.allclose(moves[0.0][s], moves[3.0][s])]
