@@ -21,6 +21,24 @@ ROOT = Path(__file__).resolve().parents[3]
 CASES = [ROOT / "cases" / "table6" / "case1.toml", ROOT / "cases" / "table7" / "case1.toml"]
 
 
+def test_the_drawing_process_forks_before_the_solver_is_imported():
+    """``hipstab analyze`` imports hipstab.globalmodel.figure and forks its drawing process
+    before it loads the case: importing it (and so the package hipstab.globalmodel, whose
+    names load on first use) loads no solver, scipy or numba, so the child's matplotlib
+    import runs beside the parent's solver import."""
+    code = """
+import sys
+import hipstab.globalmodel.figure
+heavy = [m for m in ("hipstab.globalmodel.analysis", "hipstab.engines", "scipy", "numba",
+                     "matplotlib") if m in sys.modules]
+from hipstab.globalmodel import two_state_analysis, GlobalModel, interface_ends
+print(heavy, two_state_analysis.__module__, GlobalModel.__module__, interface_ends.__name__)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["[]", "hipstab.globalmodel.analysis", "hipstab.globalmodel.protocol",
+                                  "hipstab.globalmodel.interface_ends"], out.stdout
+
+
 def test_the_figure_module_edges_are_the_elements():
     assert np.array_equal(analysis_figure.EDGES, EDGES)
 
@@ -58,7 +76,7 @@ print(loaded)
     assert out.stdout.strip() == "[]", out.stdout
 
 
-def test_the_cli_figure_is_the_in_process_figure(tmp_path):
+def test_the_cli_figure_and_vtu_are_the_in_process_ones(tmp_path):
     from PIL import Image
 
     path = CASES[0]
@@ -68,6 +86,8 @@ def test_the_cli_figure_is_the_in_process_figure(tmp_path):
     cli = np.asarray(Image.open(tmp_path / "cli" / "analysis.png"))
     api = np.asarray(Image.open(tmp_path / "api" / "analysis.png"))
     assert cli.shape == api.shape and np.array_equal(cli, api)
+    # the VTU, written in the drawing process by the CLI, is the in-process one byte for byte
+    assert (tmp_path / "cli" / "analysis.vtu").read_bytes() == (tmp_path / "api" / "analysis.vtu").read_bytes()
 
 
 def test_headline_numbers_of_interface_columns():
