@@ -5,7 +5,8 @@
   peak − rest at the pairs' bone nodes (axisymmetric: with the hoop components).
 - Free-surface moves: each surface's rate × Δt along its outward normals, smoothed 1-2-1
   along the chain; with ``[remodeling] offset_corners`` the kinks of a chain move by
-  :func:`corner_factors` and the joints of two moving surfaces by :func:`joint_move`.
+  :func:`corner_factors` and the joints of two moving surfaces by :func:`joint_move`; a node
+  two surfaces share moves once (:func:`shared_once`).
 - Mesh quality: the absolute scaled-Jacobian threshold (:func:`~hipstab.engines.fem.quality.check_quality`).
 """
 
@@ -63,7 +64,36 @@ def free_moves(geometry, u_free: dict[str, np.ndarray], dt: float,
         disp[name] = m[:, None] * surf.normals
     if offset_corners:
         offset_joints(geometry, moves, disp)
+    shared_once(geometry, disp)
     return disp
+
+
+def shared_once(geometry, disp: dict[str, np.ndarray]) -> None:
+    """A node two surfaces share (a joint, e.g. the calcar's end on the periosteal surface)
+    moves once, in place, by the nodal-normal rule a chain's own nodes follow: along the unit
+    mean n̂ of the surfaces' outward normals there, by the mean of their normal moves m̄ (each
+    surface's row d = m n, so m = d·n), written into each surface's row. A joint whose rows
+    agree already (moved by :func:`offset_joints`) keeps them. Without it the mesh took the move
+    of the surface written last while the other surface's row recorded a move the node never
+    made (the ×9 outline's notch at such a joint)."""
+    where: dict[int, list[tuple[str, int]]] = {}
+    for name, surf in geometry.surfaces.items():
+        if name in disp:
+            for j, node in enumerate(surf.nodes.tolist()):
+                where.setdefault(node, []).append((name, j))
+    for rows in where.values():
+        if len(rows) < 2:
+            continue
+        d = np.array([disp[name][j] for name, j in rows])
+        if np.all(d == d[0]):
+            continue
+        n = np.array([geometry.surfaces[name].normals[j] for name, j in rows])
+        m = np.einsum("ij,ij->i", d, n).mean()
+        total = n.sum(axis=0)
+        length = float(np.linalg.norm(total))
+        joint = m * total / length if length > 1e-6 else d.mean(axis=0)   # (opposite normals: a spike)
+        for name, j in rows:
+            disp[name][j] = joint
 
 
 def end_zones(side, s, xy, end_zone_mm: float):

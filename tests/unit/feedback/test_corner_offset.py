@@ -1,5 +1,7 @@
 """Kinks of a moving free surface with [remodeling] offset_corners (src/hipstab/feedback/iteration.py)."""
 
+import types
+
 import numpy as np
 import pytest
 
@@ -58,3 +60,21 @@ def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_poin
     assert _joint_move(t_in, t_out, n_in, n_out, 0.1, 0.1) is None  # growing: rounds off
     assert _joint_move(t_in, t_in, n_in, n_in, -0.1, -0.1) is None  # straight on: no corner
     assert _joint_move(t_in, np.array([-1.0, -0.1]), n_in, n_in, -0.1, -0.1) is None  # 6° turn
+
+
+def test_a_node_two_surfaces_share_moves_once():
+    """The joint of two surfaces gets one move in both rows — the mean normal move along the
+    unit mean normal —: the mesh moves it as the history records it (no notch at the joint);
+    other nodes keep their own moves."""
+    from hipstab.feedback.iteration2d import free_moves
+
+    a, b = np.array([0, 1, 2]), np.array([2, 3, 4])
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0], [2.0, 2.0]])
+    surfaces = {"a": types.SimpleNamespace(nodes=a, normals=np.tile([0.0, -1.0], (3, 1))),
+                "b": types.SimpleNamespace(nodes=b, normals=np.tile([1.0, 0.0], (3, 1)))}
+    g = types.SimpleNamespace(surfaces=surfaces, mesh=types.SimpleNamespace(nodes=xy))
+    d = free_moves(g, {"a": np.full(3, 0.1), "b": np.full(3, -0.2)}, 1.0)
+    assert np.array_equal(d["a"][-1], d["b"][0])
+    bisector = np.array([1.0, -1.0]) / np.sqrt(2.0)            # of (0, -1) and (1, 0)
+    assert np.allclose(d["a"][-1], 0.5 * (0.1 - 0.2) * bisector)
+    assert np.allclose(d["a"][0], [0.0, -0.1]) and np.allclose(d["b"][-1], [-0.2, 0.0])
