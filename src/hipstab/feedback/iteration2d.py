@@ -179,7 +179,7 @@ def offset_joints(geometry, moves: dict[str, np.ndarray], disp: dict[str, np.nda
         if a not in moves or b is None or b == a or len(s.nodes) < 3 or len(sf[b].nodes) < 3:
             continue
         nb = sf[b].nodes
-        d = _joint_move(xy[s.nodes[-1]] - xy[s.nodes[-2]], xy[nb[1]] - xy[nb[0]], s.normals[-1],
+        d = joint_move(xy[s.nodes[-1]] - xy[s.nodes[-2]], xy[nb[1]] - xy[nb[0]], s.normals[-1],
                         sf[b].normals[0], float(moves[a][-1]), float(moves[b][0]))
         if d is not None:
             disp[a][-1] = d
