@@ -220,7 +220,109 @@ def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine
             raise RemeshError("the outline has an odd number of element edges and no chain to refine")
         spacing = [np.linalg.norm(np.diff(placed[i][1], axis=0), axis=1).max() for i in grown]
         placed = build(grown[int(np.argmax(spacing))])
+    placed = _rebuild_tips(placed, pinned, grading)
     return np.vstack([xy[:-1] for _, xy, _ in placed]), placed
+
+
+def _rebuild_tips(placed, pinned: np.ndarray, grading):
+    """The placed chains of a ring with every sharp tip at the joint of two resampled
+    chains rebuilt (:func:`rebuild_tip`; a joint held in place, e.g. a load node, stays) and
+    both chains resampled again with the new joint as their end."""
+    placed = list(placed)
+    for i in range(len(placed)):
+        j = (i + 1) % len(placed)
+        (c0, a, w0), (c1, b, w1) = placed[i], placed[j]
+        if i == j or not (c0.resample and c1.resample) or pinned[c0.nodes[-1]]:
+            continue
+        rebuilt = rebuild_tip(a, b)
+        if rebuilt is None:
+            continue
+        a, b = rebuilt
+        placed[i] = (c0, resample_chain(a, _pins(c0, w0, len(a), pinned), grading), w0)
+        placed[j] = (c1, resample_chain(b, _pins(c1, w1, len(b), pinned), grading), w1)
+    return placed
+
+
+def _pins(chain: Chain, where: np.ndarray, count: int, pinned: np.ndarray) -> np.ndarray:
+    """The pinned flags of a placed chain of ``count`` nodes (``where``: old → new position)."""
+    out = np.zeros(count, bool)
+    kept = where >= 0
+    out[where[kept]] = pinned[chain.nodes[kept]]
+    return out
+
+
+TIP_DEG = 45.0
+"""A joint of two resampled chains whose tip angle (:func:`tip_angle`) is below this is
+rebuilt (:func:`rebuild_tip`): a quadrilateral at a tip of angle θ has a scaled Jacobian of
+at most sin θ there (0.71 at 45°), whatever the mesher does inside."""
+MIN_FACE_DEG = 10.0
+"""Faces meeting at less than this (degrees) are taken as one straight line: no tip to rebuild."""
+
+
+def _tangents(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tangents at the joint of the last quadratic edge of ``before`` (into the joint) and
+    the first of ``after`` (out of it)."""
+    p0, pm, p1 = before[-3], before[-2], before[-1]
+    q0, qm, q1 = after[0], after[1], after[2]
+    return p0 - 4.0 * pm + 3.0 * p1, -3.0 * q0 + 4.0 * qm - q1
+
+
+def _turn(u: np.ndarray, v: np.ndarray) -> float:
+    """Signed angle (degrees, (-180, 180]) from direction u to direction v (+: left)."""
+    return float(np.degrees(np.arctan2(u[0] * v[1] - u[1] * v[0], u @ v)))
+
+
+def tip_angle(before: np.ndarray, after: np.ndarray) -> float:
+    """Angle (degrees; below 0 where the edges fold over) of the region at the joint of two outline chains
+    (``before`` ends where ``after`` starts; nodes corner, mid, …, corner; the region on the
+    left) between the tangents of their quadratic edges there: what the element at that
+    node sees (a straight-sided corner's angle, or less where curved edges bend into it).
+
+    >>> tip_angle(np.array([[0., 1.], [0., .5], [0., 0.]]), np.array([[0., 0.], [.5, 0.], [1., 0.]]))
+    90.0
+    """
+    a, b = np.asarray(before, float), np.asarray(after, float)
+    t_in, t_out = _tangents(a, b)
+    c_in, c_out = a[-1] - a[-3], b[2] - b[0]  # the edges' chords
+    # the turn of the chords plus each tangent's deviation from its chord: continuous where
+    # curved edges bend the tangents past each other (a folded tip: angle below 0)
+    turn = _turn(c_in, c_out) + _turn(c_out, t_out) - _turn(c_in, t_in)
+    return 180.0 - turn
+
+
+def rebuild_tip(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two chains (see :func:`tip_angle`, each of at least two quadratic edges) with a
+    sharp tip at their joint rebuilt: the joint moved to where the two chains' faces meet —
+    the lines through the corner nodes one and two edges from the joint — and the two edges
+    at the joint made straight; None when the tip is not sharper than :data:`TIP_DEG`, or
+    the faces do not meet in a convex corner within one edge length of the joint.
+
+    Remodeling moves a joint of two surfaces with one of them, so on a convex corner that
+    resorbs from both sides it lags behind both faces and turns into a spike thinner than an
+    element, which no mesh of the outline can hold (the element at the tip is no better
+    than sin of its angle). The faces' corner is where the joint of the two receding faces
+    lies; the change of outline is that spike, below the element size.
+    """
+    a, b = np.asarray(before, float), np.asarray(after, float)
+    if len(a) < 5 or len(b) < 5 or not tip_angle(a, b) < TIP_DEG:
+        return None
+    joint, pa, qa, pb, qb = a[-1], a[-3], a[-5], b[2], b[4]
+    da, db = pa - qa, qb - pb  # face directions, into the joint along before, out of it along after
+    cross = da[0] * db[1] - da[1] * db[0]
+    if abs(cross) < np.sin(np.radians(MIN_FACE_DEG)) * np.linalg.norm(da) * np.linalg.norm(db):
+        return None
+    # pa + s da = pb + u db  →  s, u
+    r = pb - pa
+    s = (r[0] * db[1] - r[1] * db[0]) / cross
+    u = (r[0] * da[1] - r[1] * da[0]) / cross
+    corner = pa + s * da
+    reach = max(np.linalg.norm(joint - pa), np.linalg.norm(joint - pb))
+    if not (s > 0 and u < 0) or np.linalg.norm(corner - joint) > reach or not _turn(da, db) > 0:
+        return None  # the faces meet behind the chains, far off, or in a reflex corner
+    a, b = a.copy(), b.copy()
+    a[-1] = b[0] = corner
+    a[-2], b[1] = 0.5 * (pa + corner), 0.5 * (corner + pb)
+    return a, b
 
 
 def _twins(mesh: Mesh) -> dict[int, int]:
