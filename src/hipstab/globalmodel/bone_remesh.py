@@ -226,20 +226,26 @@ def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine
 
 def _rebuild_tips(placed, pinned: np.ndarray, grading):
     """The placed chains of a ring with every sharp tip at the joint of two resampled
-    chains rebuilt (:func:`rebuild_tip`; a joint held in place, e.g. a load node, stays) and
-    both chains resampled again with the new joint as their end."""
+    chains rebuilt (:func:`rebuild_tip`) and every sharp tip at a joint that stays (an
+    interface end, a load node) straightened (:func:`straighten_tip`), the chains changed
+    resampled again."""
     placed = list(placed)
     for i in range(len(placed)):
         j = (i + 1) % len(placed)
         (c0, a, w0), (c1, b, w1) = placed[i], placed[j]
-        if i == j or not (c0.resample and c1.resample) or pinned[c0.nodes[-1]]:
+        if i == j or not (c0.resample or c1.resample):
             continue
-        rebuilt = rebuild_tip(a, b)
+        if c0.resample and c1.resample and not pinned[c0.nodes[-1]]:
+            rebuilt = rebuild_tip(a, b)
+        else:  # a held joint (an interface end, a load node): its free edges straightened
+            rebuilt = straighten_tip(a, b, c0.resample, c1.resample)
         if rebuilt is None:
             continue
         a, b = rebuilt
-        placed[i] = (c0, resample_chain(a, _pins(c0, w0, len(a), pinned), grading), w0)
-        placed[j] = (c1, resample_chain(b, _pins(c1, w1, len(b), pinned), grading), w1)
+        if c0.resample:
+            placed[i] = (c0, resample_chain(a, _pins(c0, w0, len(a), pinned), grading), w0)
+        if c1.resample:
+            placed[j] = (c1, resample_chain(b, _pins(c1, w1, len(b), pinned), grading), w1)
     return placed
 
 
@@ -288,6 +294,24 @@ def tip_angle(before: np.ndarray, after: np.ndarray) -> float:
     # curved edges bend the tangents past each other (a folded tip: angle below 0)
     turn = _turn(c_in, c_out) + _turn(c_out, t_out) - _turn(c_in, t_in)
     return 180.0 - turn
+
+
+def straighten_tip(before: np.ndarray, after: np.ndarray, free_before: bool = True,
+                   free_after: bool = True) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two chains (see :func:`tip_angle`) whose joint stays where it is (an interface end,
+    a load node) with a tip sharper than :data:`TIP_DEG`: the edges at the joint of the free
+    chains made straight (their mid nodes at their chords' middles), so the element there
+    sees the chords' angle instead of curved edges bending into it; None when the tip is
+    not that sharp or straightening leaves it no less sharp."""
+    a, b = np.asarray(before, float).copy(), np.asarray(after, float).copy()
+    if len(a) < 3 or len(b) < 3 or not tip_angle(a, b) < TIP_DEG:
+        return None
+    old = tip_angle(a, b)
+    if free_before:
+        a[-2] = 0.5 * (a[-3] + a[-1])
+    if free_after:
+        b[1] = 0.5 * (b[0] + b[2])
+    return (a, b) if tip_angle(a, b) > old else None
 
 
 def rebuild_tip(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:

@@ -7,7 +7,8 @@ from hypothesis import given, settings, strategies as st
 
 from hipstab.engines.fem.quality import scaled_jacobian_of
 from hipstab.engines.fem.remesh import mesh_rings
-from hipstab.globalmodel.bone_remesh import TIP_DEG, Chain, _ring, rebuild_tip, tip_angle
+from hipstab.globalmodel.bone_remesh import (TIP_DEG, Chain, _ring, rebuild_tip, straighten_tip,
+                                             tip_angle)
 
 GATE = 0.2  # the distortion threshold a remeshed bone must pass ([run] min_scaled_jacobian)
 
@@ -36,7 +37,7 @@ def _worst(ring_xy, size=1.0):
     return float(scaled_jacobian_of(xy[el]).min())
 
 
-def _placed_ring(chains, pin_joint=False):
+def _placed_ring(chains, pin_joint=False, held_left=False):
     """The ring `_ring` builds from the wall's chains as outline chains of one node array."""
     nodes, ids, start = [], [], 0
     total = sum(len(c) - 1 for c in chains)
@@ -47,7 +48,7 @@ def _placed_ring(chains, pin_joint=False):
     nodes = np.vstack(nodes)
     pinned = np.zeros(len(nodes), bool)
     pinned[ids[2][-1]] = pin_joint
-    outline = [Chain(i, resample=True, surface=f"s{k}") for k, i in enumerate(ids)]
+    outline = [Chain(i, resample=not (held_left and k == 3), surface=f"s{k}") for k, i in enumerate(ids)]
     xy, _ = _ring(outline, nodes, pinned, None)
     return xy
 
@@ -98,3 +99,21 @@ def test_the_remeshed_ragged_corner_passes_the_remesh_threshold(d, lag, ramp):
     rebuilt = rebuild_tip(chains[2], chains[3])
     if rebuilt is not None:
         assert tip_angle(*rebuilt) >= TIP_DEG
+
+
+def test_at_an_interface_end_the_free_edge_is_straightened_and_the_interface_kept():
+    """The joint stays (an interface end: the left chain is not resampled); the top
+    surface's last edge, resorbed 0.8 mm and curved down into the joint, is made straight."""
+    chains = _wall(0.8, 0.0)
+    chains[3] = _line([0, 10], [0, 0], 10)  # the interface, straight and kept
+    chains[2][-1] = [0.0, 10.0]
+    before = tip_angle(chains[2], chains[3])
+    a, b = straighten_tip(chains[2], chains[3], True, False)
+    assert before < TIP_DEG < tip_angle(a, b)
+    assert np.array_equal(b, chains[3]) and np.array_equal(a[-1], chains[2][-1])
+    assert a[-2] == pytest.approx(0.5 * (a[-3] + a[-1]))
+    raw = np.vstack([c[:-1] for c in chains])
+    xy = _placed_ring(chains, held_left=True)
+    n_left = len(chains[3]) - 1
+    assert np.array_equal(xy[-n_left:], chains[3][:-1])  # the interface nodes, exactly
+    assert _worst(raw) < 0.5 < 0.7 < _worst(xy)
