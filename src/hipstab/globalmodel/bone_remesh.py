@@ -265,6 +265,26 @@ MIN_FACE_DEG = 10.0
 """Faces meeting at less than this (degrees) are taken as one straight line: no tip to rebuild."""
 
 
+SPIKE_FRACTION = 0.75
+"""A joint is a spike when it stands out beyond a face's line (through the corner nodes one
+and two edges from it) by more than nothing and at most this fraction of its edge there:
+farther out it is the outline's own shape (a pit beside a corner), not a lagging joint."""
+
+
+def _protrusion(joint: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
+    """Distance (mm) by which ``joint`` lies outside (right of, the region being on the left)
+    the line through p and q, in the direction of travel from p to q; < 0 inside."""
+    d = q - p
+    return float(-(d[0] * (joint[1] - p[1]) - d[1] * (joint[0] - p[0])) / np.linalg.norm(d))
+
+
+def _spike(joint: np.ndarray, p: np.ndarray, q: np.ndarray, near: np.ndarray) -> bool:
+    """Whether ``joint`` stands out beyond the face line p→q as a spike (:data:`SPIKE_FRACTION`;
+    ``near`` the corner node next to the joint on that face)."""
+    out = _protrusion(joint, p, q)
+    return 0.0 < out <= SPIKE_FRACTION * float(np.linalg.norm(joint - near))
+
+
 def _tangents(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tangents at the joint of the last quadratic edge of ``before`` (into the joint) and
     the first of ``after`` (out of it)."""
@@ -302,10 +322,15 @@ def straighten_tip(before: np.ndarray, after: np.ndarray, free_before: bool = Tr
     a load node) with a tip sharper than :data:`TIP_DEG`: the edges at the joint of the free
     chains made straight (their mid nodes at their chords' middles), so the element there
     sees the chords' angle instead of curved edges bending into it; None when the tip is
-    not that sharp or straightening leaves it no less sharp."""
+    not that sharp, the joint does not stand out beyond each free face as a spike
+    (:data:`SPIKE_FRACTION`), or straightening leaves it no less sharp."""
     a, b = np.asarray(before, float).copy(), np.asarray(after, float).copy()
-    if len(a) < 3 or len(b) < 3 or not tip_angle(a, b) < TIP_DEG:
+    if len(a) < 5 or len(b) < 5 or not tip_angle(a, b) < TIP_DEG:
         return None
+    joint = a[-1]
+    if (free_before and not _spike(joint, a[-5], a[-3], a[-3])) or \
+            (free_after and not _spike(joint, b[2], b[4], b[2])):
+        return None  # the free faces run into the joint: the outline's own shape
     old = tip_angle(a, b)
     if free_before:
         a[-2] = 0.5 * (a[-3] + a[-1])
@@ -318,8 +343,9 @@ def rebuild_tip(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.n
     """Two chains (see :func:`tip_angle`, each of at least two quadratic edges) with a
     sharp tip at their joint rebuilt: the joint moved to where the two chains' faces meet —
     the lines through the corner nodes one and two edges from the joint — and the two edges
-    at the joint made straight; None when the tip is not sharper than :data:`TIP_DEG`, or
-    the faces do not meet in a convex corner within one edge length of the joint.
+    at the joint made straight; None when the tip is not sharper than :data:`TIP_DEG`, the
+    joint does not stand out beyond both faces as a spike (:data:`SPIKE_FRACTION`), or the
+    faces do not meet in a convex corner within one edge length of the joint.
 
     Remodeling moves a joint of two surfaces with one of them, so on a convex corner that
     resorbs from both sides it lags behind both faces and turns into a spike thinner than an
@@ -331,6 +357,8 @@ def rebuild_tip(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.n
     if len(a) < 5 or len(b) < 5 or not tip_angle(a, b) < TIP_DEG:
         return None
     joint, pa, qa, pb, qb = a[-1], a[-3], a[-5], b[2], b[4]
+    if not (_spike(joint, qa, pa, pa) and _spike(joint, pb, qb, pb)):
+        return None  # not a spike beyond both faces: the outline's own shape
     da, db = pa - qa, qb - pb  # face directions, into the joint along before, out of it along after
     cross = da[0] * db[1] - da[1] * db[0]
     if abs(cross) < np.sin(np.radians(MIN_FACE_DEG)) * np.linalg.norm(da) * np.linalg.norm(db):
