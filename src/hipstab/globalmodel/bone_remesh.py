@@ -220,7 +220,161 @@ def _ring(chains: Sequence[Chain], nodes: np.ndarray, pinned: np.ndarray, refine
             raise RemeshError("the outline has an odd number of element edges and no chain to refine")
         spacing = [np.linalg.norm(np.diff(placed[i][1], axis=0), axis=1).max() for i in grown]
         placed = build(grown[int(np.argmax(spacing))])
+    placed = _rebuild_tips(placed, pinned, grading)
     return np.vstack([xy[:-1] for _, xy, _ in placed]), placed
+
+
+def _rebuild_tips(placed, pinned: np.ndarray, grading):
+    """The placed chains of a ring with every sharp tip at the joint of two resampled
+    chains rebuilt (:func:`rebuild_tip`) and every sharp tip at a joint that stays (an
+    interface end, a load node) straightened (:func:`straighten_tip`), the chains changed
+    resampled again."""
+    placed = list(placed)
+    for i in range(len(placed)):
+        j = (i + 1) % len(placed)
+        (c0, a, w0), (c1, b, w1) = placed[i], placed[j]
+        if i == j or not (c0.resample or c1.resample):
+            continue
+        if c0.resample and c1.resample and not pinned[c0.nodes[-1]]:
+            rebuilt = rebuild_tip(a, b)
+        else:  # a held joint (an interface end, a load node): its free edges straightened
+            rebuilt = straighten_tip(a, b, c0.resample, c1.resample)
+        if rebuilt is None:
+            continue
+        a, b = rebuilt
+        if c0.resample:
+            placed[i] = (c0, resample_chain(a, _pins(c0, w0, len(a), pinned), grading), w0)
+        if c1.resample:
+            placed[j] = (c1, resample_chain(b, _pins(c1, w1, len(b), pinned), grading), w1)
+    return placed
+
+
+def _pins(chain: Chain, where: np.ndarray, count: int, pinned: np.ndarray) -> np.ndarray:
+    """The pinned flags of a placed chain of ``count`` nodes (``where``: old → new position)."""
+    out = np.zeros(count, bool)
+    kept = where >= 0
+    out[where[kept]] = pinned[chain.nodes[kept]]
+    return out
+
+
+TIP_DEG = 45.0
+"""A joint of two resampled chains whose tip angle (:func:`tip_angle`) is below this is
+rebuilt (:func:`rebuild_tip`): a quadrilateral at a tip of angle θ has a scaled Jacobian of
+at most sin θ there (0.71 at 45°), whatever the mesher does inside."""
+MIN_FACE_DEG = 10.0
+"""Faces meeting at less than this (degrees) are taken as one straight line: no tip to rebuild."""
+
+
+SPIKE_FRACTION = 0.75
+"""A joint is a spike when it stands out beyond a face's line (through the corner nodes one
+and two edges from it) by more than nothing and at most this fraction of its edge there:
+farther out it is the outline's own shape (a pit beside a corner), not a lagging joint."""
+
+
+def _protrusion(joint: np.ndarray, p: np.ndarray, q: np.ndarray) -> float:
+    """Distance (mm) by which ``joint`` lies outside (right of, the region being on the left)
+    the line through p and q, in the direction of travel from p to q; < 0 inside."""
+    d = q - p
+    return float(-(d[0] * (joint[1] - p[1]) - d[1] * (joint[0] - p[0])) / np.linalg.norm(d))
+
+
+def _spike(joint: np.ndarray, p: np.ndarray, q: np.ndarray, near: np.ndarray) -> bool:
+    """Whether ``joint`` stands out beyond the face line p→q as a spike (:data:`SPIKE_FRACTION`;
+    ``near`` the corner node next to the joint on that face)."""
+    out = _protrusion(joint, p, q)
+    return 0.0 < out <= SPIKE_FRACTION * float(np.linalg.norm(joint - near))
+
+
+def _tangents(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tangents at the joint of the last quadratic edge of ``before`` (into the joint) and
+    the first of ``after`` (out of it)."""
+    p0, pm, p1 = before[-3], before[-2], before[-1]
+    q0, qm, q1 = after[0], after[1], after[2]
+    return p0 - 4.0 * pm + 3.0 * p1, -3.0 * q0 + 4.0 * qm - q1
+
+
+def _turn(u: np.ndarray, v: np.ndarray) -> float:
+    """Signed angle (degrees, (-180, 180]) from direction u to direction v (+: left)."""
+    return float(np.degrees(np.arctan2(u[0] * v[1] - u[1] * v[0], u @ v)))
+
+
+def tip_angle(before: np.ndarray, after: np.ndarray) -> float:
+    """Angle (degrees; below 0 where the edges fold over) of the region at the joint of two outline chains
+    (``before`` ends where ``after`` starts; nodes corner, mid, …, corner; the region on the
+    left) between the tangents of their quadratic edges there: what the element at that
+    node sees (a straight-sided corner's angle, or less where curved edges bend into it).
+
+    >>> tip_angle(np.array([[0., 1.], [0., .5], [0., 0.]]), np.array([[0., 0.], [.5, 0.], [1., 0.]]))
+    90.0
+    """
+    a, b = np.asarray(before, float), np.asarray(after, float)
+    t_in, t_out = _tangents(a, b)
+    c_in, c_out = a[-1] - a[-3], b[2] - b[0]  # the edges' chords
+    # the turn of the chords plus each tangent's deviation from its chord: continuous where
+    # curved edges bend the tangents past each other (a folded tip: angle below 0)
+    turn = _turn(c_in, c_out) + _turn(c_out, t_out) - _turn(c_in, t_in)
+    return 180.0 - turn
+
+
+def straighten_tip(before: np.ndarray, after: np.ndarray, free_before: bool = True,
+                   free_after: bool = True) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two chains (see :func:`tip_angle`) whose joint stays where it is (an interface end,
+    a load node) with a tip sharper than :data:`TIP_DEG`: the edges at the joint of the free
+    chains made straight (their mid nodes at their chords' middles), so the element there
+    sees the chords' angle instead of curved edges bending into it; None when the tip is
+    not that sharp, the joint does not stand out beyond each free face as a spike
+    (:data:`SPIKE_FRACTION`), or straightening leaves it no less sharp."""
+    a, b = np.asarray(before, float).copy(), np.asarray(after, float).copy()
+    if len(a) < 5 or len(b) < 5 or not tip_angle(a, b) < TIP_DEG:
+        return None
+    joint = a[-1]
+    if (free_before and not _spike(joint, a[-5], a[-3], a[-3])) or \
+            (free_after and not _spike(joint, b[2], b[4], b[2])):
+        return None  # the free faces run into the joint: the outline's own shape
+    old = tip_angle(a, b)
+    if free_before:
+        a[-2] = 0.5 * (a[-3] + a[-1])
+    if free_after:
+        b[1] = 0.5 * (b[0] + b[2])
+    return (a, b) if tip_angle(a, b) > old else None
+
+
+def rebuild_tip(before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two chains (see :func:`tip_angle`, each of at least two quadratic edges) with a
+    sharp tip at their joint rebuilt: the joint moved to where the two chains' faces meet —
+    the lines through the corner nodes one and two edges from the joint — and the two edges
+    at the joint made straight; None when the tip is not sharper than :data:`TIP_DEG`, the
+    joint does not stand out beyond both faces as a spike (:data:`SPIKE_FRACTION`), or the
+    faces do not meet in a convex corner within one edge length of the joint.
+
+    Remodeling moves a joint of two surfaces with one of them, so on a convex corner that
+    resorbs from both sides it lags behind both faces and turns into a spike thinner than an
+    element, which no mesh of the outline can hold (the element at the tip is no better
+    than sin of its angle). The faces' corner is where the joint of the two receding faces
+    lies; the change of outline is that spike, below the element size.
+    """
+    a, b = np.asarray(before, float), np.asarray(after, float)
+    if len(a) < 5 or len(b) < 5 or not tip_angle(a, b) < TIP_DEG:
+        return None
+    joint, pa, qa, pb, qb = a[-1], a[-3], a[-5], b[2], b[4]
+    if not (_spike(joint, qa, pa, pa) and _spike(joint, pb, qb, pb)):
+        return None  # not a spike beyond both faces: the outline's own shape
+    da, db = pa - qa, qb - pb  # face directions, into the joint along before, out of it along after
+    cross = da[0] * db[1] - da[1] * db[0]
+    if abs(cross) < np.sin(np.radians(MIN_FACE_DEG)) * np.linalg.norm(da) * np.linalg.norm(db):
+        return None
+    # pa + s da = pb + u db  →  s, u
+    r = pb - pa
+    s = (r[0] * db[1] - r[1] * db[0]) / cross
+    u = (r[0] * da[1] - r[1] * da[0]) / cross
+    corner = pa + s * da
+    reach = max(np.linalg.norm(joint - pa), np.linalg.norm(joint - pb))
+    if not (s > 0 and u < 0) or np.linalg.norm(corner - joint) > reach or not _turn(da, db) > 0:
+        return None  # the faces meet behind the chains, far off, or in a reflex corner
+    a, b = a.copy(), b.copy()
+    a[-1] = b[0] = corner
+    a[-2], b[1] = 0.5 * (pa + corner), 0.5 * (corner + pb)
+    return a, b
 
 
 def _twins(mesh: Mesh) -> dict[int, int]:
