@@ -166,14 +166,18 @@ def _flat(prefix: str, value: Any, out: dict) -> None:
 
 
 def sweep_table(settings: dict, cases: list[SweepCase], summaries: list[dict]) -> str:
-    """The CSV text of ``sweep.csv``: one row per case."""
+    """The CSV text of ``sweep.csv``: one row per case, a column per summary metric (dotted
+    names: ``at_times.<t>.bone_change_pct_by_gruen_zone.<zone>`` is the per-cent bone change of
+    a zone at a report time); per-iteration series (lists) stay in summary.json."""
     rows = []
     for sc, summary in zip(cases, summaries):
         row: dict[str, Any] = {"case": sc.name}
         row.update({k: v for k, v in sc.values})
         row.update(status=summary["status"], reason=summary["reason"],
                    iterations=summary["iterations"], time=summary.get("time"))
-        _flat("", summary.get("metrics", {}), row)
+        flat: dict[str, Any] = {}
+        _flat("", summary.get("metrics", {}), flat)
+        row.update({k: v for k, v in flat.items() if not isinstance(v, list)})
         rows.append(row)
     columns = list(dict.fromkeys(k for row in rows for k in row))
     buf = io.StringIO()

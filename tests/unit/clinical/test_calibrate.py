@@ -30,7 +30,7 @@ def synthetic(time, pct, c, zones=(1, 7), months=MONTHS, sd=2.0, n=25):
 
 
 @settings(max_examples=25, deadline=None)
-@given(c=st.floats(0.04, 2.0), tau1=st.floats(100.0, 1500.0), tau7=st.floats(100.0, 1500.0))
+@given(c=st.floats(0.04, 0.5), tau1=st.floats(100.0, 1500.0), tau7=st.floats(100.0, 1500.0))
 def test_fit_recovers_a_known_months_per_T(c, tau1, tau7):
     time, pct = curve([5, 3, 1, 1, 1, 2, 20], [tau1, 500, 500, 500, 500, 500, tau7])
     fit = fit_months_per_T(time, pct, synthetic(time, pct, c))
@@ -39,7 +39,9 @@ def test_fit_recovers_a_known_months_per_T(c, tau1, tau7):
     # the interval holds c; it may be open upwards where the data are too small to tell
     # (early times of a slow curve: every prediction ≈ 0 within σ for any larger c)
     assert fit.ci_low < c and (fit.ci_high is None or c < fit.ci_high)
-    assert fit.bounds[0] == pytest.approx(60.0 / time[-1])
+    assert fit.bounds == pytest.approx((60.0 / time[-1], 3.0 / time[0]))
+    assert fit.at_bound is None and not fit.ci_low_at_bound
+    assert fit.identifiable == (fit.ci_high is not None) and (fit.reason is None) == fit.identifiable
 
 
 def test_interval_is_where_chi2_rises_by_the_quantile():
@@ -56,14 +58,38 @@ def test_interval_is_where_chi2_rises_by_the_quantile():
 
 def test_a_model_that_never_gets_there_is_bounded_by_the_run():
     """Observed losses larger than any the run reaches: the best fit maps the cohort's last
-    time onto the run's end, the interval reaches the search bound and has no upper end."""
+    time onto the run's end, the interval reaches the lower bound and has no upper end, and
+    the fit says it is not identifiable and why."""
     time, pct = curve([1] * 7, [500] * 7)
     cohort = Cohort("x", (CohortPoint(7, 60.0, -22.0, None, None, "x"),))
     fit = fit_months_per_T(time, pct, cohort)
     assert fit.value == pytest.approx(60.0 / time[-1]) and fit.ci_low_at_bound
-    assert fit.ci_high is None
+    assert fit.ci_high is None and fit.ci_high_at_bound
+    assert fit.at_bound == "lower" and not fit.identifiable
+    js = fit.as_json()
+    assert js["identifiable"] is False and js["at_bound"] == "lower"
+    assert "lower bound" in js["reason"] and "upper bound" in js["reason"]
+    assert "60 months" in js["bounds_basis"] and fit.verdict().startswith("not identifiable: ")
     (r,) = residuals(time, pct, fit.value, cohort)
     assert r["predicted_pct"] == pytest.approx(pct[-1, 6]) and r["within_dexa_precision"] is False
+
+
+def test_data_smaller_than_the_first_step_sit_at_the_upper_bound():
+    """A cohort that changes less than the run's first step: the best fit puts the cohort's
+    first time at the run's first step, the upper bound, and says so."""
+    time, pct = curve([10] * 7, [50] * 7)
+    cohort = Cohort("x", (CohortPoint(7, 3.0, -0.0001, 0.01, 1, "x"), CohortPoint(7, 4.0, -0.0001, 0.01, 1, "x")))
+    fit = fit_months_per_T(time, pct, cohort)
+    assert fit.at_bound == "upper" and fit.value == pytest.approx(3.0 / time[0])
+    assert not fit.identifiable and "upper bound" in fit.reason
+
+
+def test_a_run_too_coarse_for_the_cohort_span_is_refused():
+    time = np.array([250.0, 500.0, 1000.0, 2000.0])   # first step at 1/8 of the run: 3 … 60 months do not fit
+    pct = -(1 - np.exp(-time[:, None] / 500.0)) * np.ones((1, 7))
+    cohort = Cohort("x", (CohortPoint(7, 3.0, -2.0, None, None, "x"), CohortPoint(7, 60.0, -5.0, None, None, "x")))
+    with pytest.raises(ValueError, match=r"no months_per_T maps the cohort's months 3-60 into the run's"):
+        fit_months_per_T(time, pct, cohort)
 
 
 def test_zones_without_bone_are_refused():

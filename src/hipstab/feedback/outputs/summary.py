@@ -231,9 +231,20 @@ def _series(history: History) -> dict[str, np.ndarray]:
 
 def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
     """Series metrics of the run in directory ``out`` at remodeling ``times`` (any run,
-    whatever its ``report_times``): one dict per time, see :func:`metrics.at_times`."""
-    history = History.open(Path(out) / "history.zarr")
-    return M.at_times(history.scalar("time"), _series(history), times)
+    whatever its ``report_times``): one dict per time, see :func:`metrics.at_times`; each
+    reached row also has ``bone_change_pct_by_gruen_zone`` (zone → per cent, as in summary.json's
+    ``at_times`` rows: linear in time between the committed rows' values)."""
+    case, history = load_run_case(Path(out))
+    gruen = gruen_series(history, initial_geometry(case, Path(out)))
+    return _rows_at(history, gruen, times, None)
+
+
+def initial_geometry(case, out: Path):
+    """The initial global geometry of the run of ``case`` in ``out`` (built again from the case)."""
+    from hipstab.feedback.case_analysis import build_geometry
+    from hipstab.config.resolve import resolve
+
+    return build_geometry(resolve(case, str(out)))
 
 
 class Outcomes:
@@ -242,12 +253,10 @@ class Outcomes:
     for one call)."""
 
     def __init__(self, out: str | Path):
-        from hipstab.feedback.case_analysis import build_geometry
-        from hipstab.config.resolve import resolve
-
         self.out = Path(out)
         case, self.history = load_run_case(self.out)
-        self.geometry0 = build_geometry(resolve(case, str(self.out)))
+        self.geometry0 = initial_geometry(case, self.out)
+        self.gruen = gruen_series(self.history, self.geometry0)
         h = self.history
         self.series = _series(h)
         self.t = h.scalar("time")
@@ -272,7 +281,7 @@ class Outcomes:
 
     def at(self, times) -> list[dict[str, Any]]:
         """The rows of :func:`outcomes_at` at remodeling ``times``."""
-        rows = M.at_times(self.t, self.series, times)
+        rows = _rows_at(self.history, self.gruen, times, None)
         side, area = self.side, self.geometry0.interface.pairs.area
         for row in rows:
             if not row.get("reached"):
@@ -292,7 +301,7 @@ class Outcomes:
 
 
 def outcomes_at(out: str | Path, times) -> list[dict[str, Any]]:
-    """:func:`metrics_at` plus, at each remodeling time reached, the periosteal humps
+    """:func:`metrics_at` (per-cent bone change per Gruen zone included) plus, at each remodeling time reached, the periosteal humps
     (``periosteal_hump_mm``: side → mm, the surfaces interpolated linearly in time between
     committed rows like the series), the developed friction (``f_eff_mean``: side → the
     area-weighted mean f_eff of the attached sites) and ``sites_detached`` (side → count),
