@@ -163,3 +163,62 @@ def test_calibrate_runs_the_case_once_and_refuses_another_run(runs, tmp_path, ca
     assert main(["calibrate", str(runs / "plain.toml"), "--data", str(bad), "--out", str(tmp_path / "y"),
                  "--run", str(runs / "plain")]) == 2
     assert capsys.readouterr().err.strip().endswith(f"{bad}: row 2: zone: must lie in [1, 7], got 9")
+
+
+def test_metrics_at_and_sweep_csv_have_the_per_cent_change_per_zone(runs):
+    """metrics_at gives the per-zone per-cent change at any time, equal to summary.json's
+    at_times rows; sweep.csv has one column per zone at each report time and no list cells."""
+    import csv
+    import io
+
+    from hipstab.feedback.outputs.summary import metrics_at, outcomes_at
+    from hipstab.runs.sweep import SweepCase, sweep_table
+
+    s = json.loads((runs / "plain" / "summary.json").read_text())
+    m = s["metrics"]
+    row40, end = metrics_at(runs / "plain", [40.0, s["time"]])
+    assert row40["bone_change_pct_by_gruen_zone"] == pytest.approx(m["at_times"]["40"]["bone_change_pct_by_gruen_zone"])
+    assert end["bone_change_pct_by_gruen_zone"] == pytest.approx(m["bone_change_pct_by_gruen_zone"])
+    assert metrics_at(runs / "plain", [2 * s["time"]]) == [{"time": 2 * s["time"], "reached": False}]
+    assert outcomes_at(runs / "plain", [40.0])[0]["bone_change_pct_by_gruen_zone"] == row40["bone_change_pct_by_gruen_zone"]
+    text = sweep_table({}, [SweepCase("case000", (("interface.interference_mm", 0.01),), None, None)], [s])
+    (row,) = list(csv.DictReader(io.StringIO(text)))
+    for z, v in m["at_times"]["40"]["bone_change_pct_by_gruen_zone"].items():
+        assert float(row[f"at_times.40.bone_change_pct_by_gruen_zone.{z}"]) == pytest.approx(v)
+    assert set(m["at_times"]["40"]["bone_change_pct_by_gruen_zone"]) == set("1234567")
+    assert not any(k.startswith("bone_change_pct_by_gruen_zone_series") for k in row)
+    assert not any(v.startswith("[") for v in row.values())
+
+
+
+def test_calibrate_fits_K_with_months_per_T_from_the_models_own_data(tmp_path, capsys):
+    """--fit months_per_T,K: runs at K = 0.6, 1 and 2 recover the K = 1.4 and months_per_T of
+    data made by the model's own run at K = 1.4, each inside its interval. The closed-form
+    interface increments do not scale with K (they set the step), so here K changes how much
+    the outline moves per T and not only when: both are determined."""
+    k_true, c_true = 1.4, 0.3
+    text = CASE.format(remodeling="", run="").replace("max_iterations = 6", "max_iterations = 4")
+    case_path = tmp_path / "case.toml"
+    case_path.write_text(text)
+    truth = tmp_path / "truth"
+    run(loads(text + f"\n[remodeling]\nrate_K = {k_true}\n"), truth, quiet=True, increment=grow_or_resorb)
+    _synthetic_cohort(tmp_path / "cohort.csv", truth, c_true)
+    out = tmp_path / "cal"
+    res = calibrate(case_path, tmp_path / "cohort.csv", out, fit="months_per_T,K", grid=[0.6, 1.0, 2.0],
+                    increment=grow_or_resorb, quiet=True)
+    k, c = res["rate_K"], res["months_per_T"]
+    assert [p["value"] for p in k["profile"]] == [0.6, 1.0, 2.0] and len(res["grid_runs"]) == 3
+    assert k["ci_low"] < k_true < k["ci_high"] and k["value"] == pytest.approx(k_true, rel=0.1)
+    assert k["identifiable"] and c["value"] == pytest.approx(c_true, rel=0.1)
+    assert c["ci_low"] < c_true < c["ci_high"]
+    calibrated = load_case(out / "case.toml").remodeling
+    assert calibrated.rate_K == k["value"] and calibrated.months_per_T == c["value"]
+    # the command reads the same grid runs back (nothing re-run) and prints the profile
+    assert main(["calibrate", str(case_path), "--data", str(tmp_path / "cohort.csv"), "--out", str(out),
+                 "--fit", "months_per_T,K", "--grid", "0.6,1,2"]) == 0
+    printed = capsys.readouterr().out
+    assert f"rate_K = {k['value']:.4g}, 95 % interval" in printed and "profile (value: months_per_T, chi2)" in printed
+    assert json.loads((out / "calibration.json").read_text())["rate_K"] == k
+    assert main(["calibrate", str(case_path), "--data", str(tmp_path / "cohort.csv"), "--out", str(out),
+                 "--fit", "months_per_T,E"]) == 2
+    assert "--fit: cannot fit 'E'" in capsys.readouterr().err
