@@ -1,17 +1,19 @@
 """docs/clinical.md: hipstab's per-zone bone change next to published DEXA cohorts.
 
-    python examples/clinical.py [--runs runs/clinical] [--jobs 2] [--iterations 150]
+    python examples/clinical.py [--runs runs/clinical] [--jobs 2] [--iterations 120]
                                 [--calibrate-on cls_acta2010] [--zone 7] [--out docs/clinical.md]
 
 Runs (or reuses, when ``RUNS/<name>/summary.json`` exists) the Table 8 cases of :data:`CASES` —
-model B, a fully (100 %) and a proximally (38 %) coated screw-thread stem — at the settings of
-:func:`settings` (coarse mesh, 5 MPa databases, ``--iterations``), calibrates months_per_T on
-one cohort with the fully coated case (:mod:`hipstab.clinical.calibrate`, the fit of
-``hipstab calibrate``), predicts every case's per-cent change per Gruen zone at
+model B, fully (100 %) and proximally (38 %) coated stems with screw threads or beads — at the
+settings of :func:`settings` (coarse mesh, 5 MPa databases, ``--iterations``), calibrates
+months_per_T on one cohort with the fully coated case (:mod:`hipstab.clinical.calibrate`, the
+fit of ``hipstab calibrate``), predicts every case's per-cent change per Gruen zone at
 :data:`MONTHS` and writes the comparison with every shipped cohort (``cases/clinical/*.csv``)
-at DEXA precision into ``--out`` (with the figures in ``docs/clinical/``) and the numbers into
-``docs/clinical/clinical.json``. Every number of docs/clinical.md comes from these runs, so
-the page is regenerated, never edited, when the model changes.
+at DEXA precision; runs the ensemble :data:`ENSEMBLE` (reused when ``RUNS/ensemble`` holds it)
+and sets its members' 5-95 % and 25-75 % bands next to each cohort's points
+(:mod:`hipstab.clinical.bands`). Writes ``--out`` (figures in ``docs/clinical/``) and the
+numbers into ``docs/clinical/clinical.json``. Every number of docs/clinical.md comes from these
+runs, so the page is regenerated, never edited, when the model changes.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 import attrs
 import numpy as np
 
+from hipstab.clinical.bands import bands
 from hipstab.clinical.calibrate import fit_months_per_T, predict, residuals
 from hipstab.clinical.cohort import DEXA_PRECISION_PCT, read_cohort
 from hipstab.clinical.workflow import model_series
@@ -31,11 +34,16 @@ from hipstab.config.case import load_case
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"t8c1": ("cases/table8/case1.toml", "fully coated (Table 8 case 1: screw threads, 100 %)"),
-         "t8c3": ("cases/table8/case3.toml", "proximally coated (Table 8 case 3: screw threads, 38 %)")}
-"""The cases compared: name → (case file, label). Table 8 cases 2, 4 and 5 are left out (time)."""
+         "t8c2": ("cases/table8/case2.toml", "fully coated, no abductor moment (Table 8 case 2: screw threads, 100 %, M2 = 0)"),
+         "t8c3": ("cases/table8/case3.toml", "proximally coated (Table 8 case 3: screw threads, 38 %)"),
+         "t8c4": ("cases/table8/case4.toml", "fully coated with beads (Table 8 case 4: beads, 100 %)"),
+         "t8c5": ("cases/table8/case5.toml", "proximally coated with beads (Table 8 case 5: beads, 38 %)")}
+"""The cases compared: name → (case file, label); the shipped Table 8 (model B) cases."""
 MONTHS = (3.0, 12.0, 24.0, 60.0)
 """Calendar times of the prediction table (months)."""
 CALIBRATION_CASE = "t8c1"
+ENSEMBLE = "cases/clinical/ensemble_t8c1.toml"
+"""The ensemble of the bands: Table 8 case 1 over interference, initial ingrowth and friction."""
 
 
 def settings(case, iterations: int):
@@ -66,12 +74,26 @@ def run_cases(runs: Path, jobs: int, iterations: int) -> dict[str, Path]:
     return {k: runs / k for k in CASES}
 
 
+def run_ensemble_members(runs: Path, jobs: int) -> list[Path]:
+    """The members of :data:`ENSEMBLE` run into ``runs``/ensemble (``hipstab ensemble``;
+    finished members reused), their run directories in member order."""
+    from hipstab.runs.ensemble import run_ensemble
+
+    out = runs / "ensemble"
+    if not (out / "ensemble.json").exists():
+        run_ensemble(ROOT / ENSEMBLE, out, workers=max(1, jobs), quiet=True)
+    result = json.loads((out / "ensemble.json").read_text())
+    print(f"ensemble: {result['n_members']} members, outcomes {result['outcomes']['counts']}", flush=True)
+    return [out / "members" / m["name"] for m in result["members"]]
+
+
 def cohorts() -> dict:
     return {p.stem: read_cohort(p) for p in sorted((ROOT / "cases" / "clinical").glob("*.csv"))}
 
 
-def study(runs: dict[str, Path], calibrate_on: str, zones) -> dict:
-    """The numbers of docs/clinical.md: the fit, each case's predictions, each comparison."""
+def study(runs: dict[str, Path], calibrate_on: str, zones, members: list[Path], iterations: int) -> dict:
+    """The numbers of docs/clinical.md: the fit, each case's predictions, each comparison, the
+    ensemble's bands at every cohort's points."""
     cos = cohorts()
     series = {k: model_series(p)[:2] for k, p in runs.items()}
     cal = cos[calibrate_on].select(zones)
@@ -81,7 +103,7 @@ def study(runs: dict[str, Path], calibrate_on: str, zones) -> dict:
     out = {"calibration": {"case": CALIBRATION_CASE, "cohort": calibrate_on, "zones": sorted({p.zone for p in cal.points}),
                            **fit.as_json(),
                            "residuals": residuals(time, pct, c, cos[calibrate_on], {p.zone for p in cal.points})},
-           "cases": {}, "comparisons": []}
+           "cases": {}, "comparisons": [], "iterations": iterations}
     for k, (t, p) in series.items():
         zones_all = np.arange(1, 8)
         table = {}
@@ -95,6 +117,13 @@ def study(runs: dict[str, Path], calibrate_on: str, zones) -> dict:
         for name, co in cos.items():
             for r in residuals(t, p, c, co):
                 out["comparisons"].append({"case": k, "cohort": name, **r})
+    member_series = [model_series(d)[:2] for d in members]
+    out["_member_series"] = member_series
+    ens = json.loads((members[0].parent.parent / "ensemble.json").read_text()) if members else {}
+    out["ensemble"] = {"file": ENSEMBLE, "n_members": len(members),
+                       "outcomes": ens.get("outcomes", {}).get("counts", {}),
+                       "time_T": [float(t[-1]) for t, _ in member_series],
+                       "bands": {name: bands(member_series, c, co) for name, co in cos.items()}}
     return out
 
 
@@ -105,8 +134,8 @@ def _fmt(v, signed=True) -> str:
 def render(data: dict, figures: dict[str, str]) -> str:
     """docs/clinical.md from :func:`study`'s numbers (the fixed text is this function's)."""
     cal = data["calibration"]
-    hi = "unbounded" if cal["ci_high"] is None else f"{cal['ci_high']:.3g}"
-    lo = f"{cal['ci_low']:.3g}" + (" (the search's lower bound)" if cal["ci_low_at_search_bound"] else "")
+    hi = "unbounded (the upper bound)" if cal["ci_high"] is None else f"{cal['ci_high']:.3g}"
+    lo = f"{cal['ci_low']:.3g}" + (" (the lower bound)" if cal["ci_low_at_bound"] else "")
     lines = ["# Clinical read-out: hipstab next to DEXA cohorts", "",
              "Generated by `python examples/clinical.py` from runs of the shipped cases; do not edit "
              "by hand (the numbers change with the model: rerun the script).", "",
@@ -133,7 +162,27 @@ def render(data: dict, figures: dict[str, str]) -> str:
              "(re-scaling time re-samples the one run's curve), prints the value with its "
              "profile-likelihood interval (χ²_min + χ²₁ quantile × max(1, χ²_min/(N−1))) and the "
              "residual per zone, and writes `DIR/calibration.json` and the calibrated "
-             "`DIR/case.toml`. It fits months_per_T only: fitting S0± or K is not implemented.", "",
+             "`DIR/case.toml`. The fit is bounded by the run itself: the cohort's last time must "
+             "fall inside the run (months_per_T ≥ last months / run end) and its first time at or "
+             "after the run's first step (months_per_T ≤ first months / first step); "
+             "`calibration.json` states these bounds (`bounds`, `bounds_basis`) and whether the "
+             "data determine the value (`identifiable`; `at_bound` when the best fit is a bound, "
+             "`ci_low_at_bound` / `ci_high_at_bound` when the interval reaches one, `reason`), "
+             "and so does the printed line.",
+             "- `hipstab calibrate ... --fit months_per_T,K` (or `s0_minus`, `s0_plus`) "
+             "`[--grid V1,V2,...]`: fits that law parameter too. Each grid value (default 0.5, "
+             "1, 2 × the case's K, or 0.8, 1, 1.25 × its S0) is a real run of the case into "
+             "`DIR/grid/`; between them the per-zone curves are interpolated in the parameter "
+             "(monotone cubic in its logarithm, on each run's fraction of its end time, the end "
+             "interpolated too, so runs differing only in time scale interpolate exactly), and "
+             "the 1-D months_per_T fit at each value gives the profile χ²_min(θ). "
+             "`calibration.json` has the parameter's value, profile-likelihood interval, "
+             "profile at the runs and interpolated, and the same identifiability keys. K and "
+             "months_per_T are one parameter for a database-driven run: the law is linear in K "
+             "and every step limit is a length, so the run at K is the run at 1 on a time axis "
+             "divided by K and only months_per_T/K is determined; the fit then reports a flat "
+             "profile and `identifiable: false`. S0± change where and how much bone remodels, "
+             "not only when.", "",
              "## Cohort files", "",
              "CSV, `#` lines are comments (the source and how the numbers were encoded), header "
              "`zone,months,pct,sd,n,source` and optionally `pct_low,pct_high`:", "",
@@ -154,10 +203,13 @@ def render(data: dict, figures: dict[str, str]) -> str:
                         for p in co.points)
         lines.append(f"- `{name}.csv` — {'; '.join(co.sources)}: {pts}.")
     lines += ["", "## Runs", "",
-              "Model B (side plate with trochanter and abductor), titanium stem, screw threads, at "
-              "this study's settings (coarse mesh, 5 MPa databases, at most the iterations "
-              "stated; `examples/clinical.py` `settings`), not the shipped ones: the numbers show "
-              "what these settings give. Table 8 cases 2, 4 and 5 are left out for time.", "",
+              "The shipped Table 8 cases (model B: side plate with trochanter and abductor, "
+              "titanium stem) at this study's settings, not the shipped ones: the coarse mesh "
+              "(its own element counts, the cases' `[global.mesh_counts]` dropped), 5 MPa "
+              f"databases, at most {data['iterations']} iterations, no load-capacity bisections "
+              "(`examples/clinical.py` `settings`). The numbers show what these settings give; "
+              "the shipped settings (default mesh, 1 MPa databases, 300 iterations) would change "
+              "them.", "",
               "| case | stop | iterations | run end [T] | run end [months] |", "|---|---|---|---|---|"]
     for k, v in data["cases"].items():
         lines.append(f"| {k}: {v['label']} | {v['status']} | {v['iterations']} | {v['time_T']:.4g} | "
@@ -177,11 +229,17 @@ def render(data: dict, figures: dict[str, str]) -> str:
                      f"{_fmt(r['observed_pct'])} | {_fmt(r['predicted_pct'])} | "
                      f"{_fmt(r['residual_pct'])} | {r['sigma_pct']:.2g} ({r['sigma_basis']}) | "
                      f"{'yes' if r['within_dexa_precision'] else 'no'} |")
-    if cal["ci_low_at_search_bound"]:
-        lines += ["", "The best fit lies at the search's lower bound: there the cohort's last time is "
-                  "the run's end. The model's losses grow with time and stay smaller than the "
-                  "observed ones, so the fit can only stretch the run over the whole cohort; the "
-                  "interval has no upper end when small predictions fit the data as well as any."]
+    lines += ["", f"Bounds of the fit: [{cal['bounds'][0]:.4g}, {cal['bounds'][1]:.4g}] months/T "
+              f"({cal['bounds_basis']}). "
+              + ("**Identifiable**: the minimum and the interval lie inside them." if cal["identifiable"] else
+                 f"**Not identifiable**: {cal['reason']}."
+                 + (" The value above is that bound, not a measurement of T: every calendar time "
+                    "below rests on it." if cal["at_bound"] else ""))]
+    if cal["at_bound"] == "lower":
+        lines += ["", "The model's losses grow with time and stay smaller than the observed ones, so "
+                  "the fit can only stretch the run over the whole cohort (its last time at the "
+                  "run's end); smaller predictions fit the data almost as well, so the interval "
+                  "reaches the upper bound too."]
     lines += ["", "## Predicted per-zone change", "",
               f"With months_per_T = {cal['value']:.4g}; – where the run ends earlier or the zone has no bone.", ""]
     for k, v in data["cases"].items():
@@ -212,9 +270,54 @@ def render(data: dict, figures: dict[str, str]) -> str:
             v = agree.get((k, z), [])
             cells.append(f"{v.count('agrees')}/{len(v)}" if v else "–")
         lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    lines += ["", *ensemble_section(data, figures)]
     lines += ["", "## What agrees, what does not", "", *findings(data), "",
               "## What the model cannot match, and what would", "", *LIMITS, ""]
     return "\n".join(lines)
+
+
+def ensemble_section(data: dict, figures: dict[str, str]) -> list[str]:
+    """The bands: the ensemble's quantiles at every cohort point next to the cohort."""
+    e = data["ensemble"]
+    t = np.array(e["time_T"])
+    c = data["calibration"]["value"]
+    lines = ["## Ensemble bands", "",
+             f"`{e['file']}`: {e['n_members']} members of Table 8 case 1 (a Latin hypercube over "
+             "interference 0.005-0.025 mm, initial ingrowth 0.30-0.48 mm and Coulomb friction "
+             "0.2-0.5, at the settings above), each mapped to months by the one calibration "
+             f"above (months_per_T = {c:.4g}). Outcomes: "
+             + ", ".join(f"{k} {v}" for k, v in e["outcomes"].items() if v) +
+             f"; the runs end at {t.min():.4g}-{t.max():.4g} T ({t.min() * c:.3g}-{t.max() * c:.3g} "
+             "months). Per cohort point: the cohort's mean (± sd where the source gives one, "
+             "else ± DEXA precision) next to the members' 5-95 % and 25-75 % quantiles (n: "
+             "members whose run reaches the time). Verdict: *in 25-75* / *in 5-95* when the mean "
+             "lies inside that band, *overlaps* when only mean ± spread meets the 5-95 % band, "
+             "*outside* otherwise. The figure draws the bands over time where at least half the "
+             "members' runs reach.", "",
+             "| cohort | zone | months | observed | n | 5-95 % | 25-75 % | median | verdict |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    counts: dict[str, int] = {}
+    for name, rows in e["bands"].items():
+        for r in rows:
+            spread = f" ± {r['sd_pct']:.2g}" if r["sd_pct"] is not None else ""
+            if r["n"] == 0:
+                verdict, b1, b2, med = "not reached", "–", "–", "–"
+            else:
+                verdict = ("in 25-75" if r["inside_25_75"] else "in 5-95" if r["inside_5_95"] else
+                           "overlaps" if r["overlaps_5_95"] else "outside")
+                b1 = f"{r['q5']:+.1f} to {r['q95']:+.1f}"
+                b2 = f"{r['q25']:+.1f} to {r['q75']:+.1f}"
+                med = f"{r['q50']:+.1f}"
+            counts[verdict] = counts.get(verdict, 0) + 1
+            lines.append(f"| {name} | {r['zone']} | {r['months']:g} | {r['observed_pct']:+.1f}{spread} | "
+                         f"{r['n']} | {b1} | {b2} | {med} | {verdict} |")
+    lines += ["", "Of " + str(sum(counts.values())) + " cohort points: "
+              + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ". The bands' width is "
+              "what the unknown press fit, ingrowth and friction make of one stem; a cohort mean "
+              "outside them is a difference the inputs sampled here do not explain."]
+    if "bands" in figures:
+        lines += ["", f"![ensemble bands]({figures['bands']})"]
+    return lines
 
 
 def findings(data: dict) -> list[str]:
@@ -245,6 +348,22 @@ def findings(data: dict) -> list[str]:
                "barely changes the zone agrees without showing that it is right.")
     proximal = all((v["pct"]["60"][z] or 0.0) < 0 for v in data["cases"].values() for z in ("1", "7")
                    if v["pct"]["60"][z] is not None)
+    for full, prox in (("t8c1", "t8c3"), ("t8c4", "t8c5")):
+        if full not in data["cases"] or prox not in data["cases"]:
+            continue
+        a, b = data["cases"][full]["pct"], data["cases"][prox]["pct"]
+        common = [m for m in a if all(a[m][z] is not None and b[m][z] is not None for z in ("1", "7"))]
+        if not common:
+            out.append(f"- {full} vs {prox} (fully vs proximally coated): no calendar time both runs reach.")
+            continue
+        m = common[-1]
+        diff = {z: a[m][z] - b[m][z] for z in a[m] if a[m][z] is not None and b[m][z] is not None}
+        big = [z for z, d in diff.items() if abs(d) > DEXA_PRECISION_PCT[int(z)]]
+        out.append(f"- {full} vs {prox} (fully vs proximally coated) at {m} months, fully minus "
+                   "proximally coated: " + ", ".join(f"zone {z} {d:+.1f}" for z, d in diff.items())
+                   + " percentage points; " + (f"beyond DEXA precision in zone(s) {', '.join(big)}."
+                   if big else "no zone differs by more than DEXA precision: a DEXA study could "
+                   "not tell these two coatings apart."))
     out.append(f"- Observed changes span {min(obs):+.1f} to {max(obs):+.1f} %, predicted ones "
                f"{min(pred):+.1f} to {max(pred):+.1f} %. "
                + ("Zones 1 and 7 lose bone at 60 months in every case, as in every cohort: the "
@@ -300,18 +419,76 @@ def figures(data: dict, runs: dict[str, Path], out_dir: Path) -> dict[str, str]:
     return paths
 
 
+def band_figure(data: dict, out_dir: Path) -> str:
+    """docs/clinical/bands.png: per Gruen zone the ensemble's 5-95 % and 25-75 % bands and
+    median over calendar time, every cohort's points with ± sd (± DEXA precision without one)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hipstab.clinical.bands import QUANTILES
+
+    c = data["calibration"]["value"]
+    series = data["_member_series"]
+    months = np.linspace(0.5, 60.0, 60)
+    fig, axes = plt.subplots(2, 4, figsize=(13, 6.5), sharex=True)
+    markers = dict(zip(cohorts(), "osD^v"))
+    for z, ax in zip(range(1, 8), axes.flat):
+        pred = np.array([predict(t, p, c, np.full(len(months), z), months) for t, p in series])
+        ok = np.isfinite(pred).sum(axis=0) >= max(2, len(series) // 2)
+        if ok.any():
+            q = np.full((len(QUANTILES), len(months)), np.nan)
+            q[:, ok] = np.nanpercentile(pred[:, ok], QUANTILES, axis=0)
+            ax.fill_between(months, q[0], q[4], color="C0", alpha=0.2, lw=0, label="5-95 %")
+            ax.fill_between(months, q[1], q[3], color="C0", alpha=0.45, lw=0, label="25-75 %")
+            ax.plot(months, q[2], color="C0", lw=1.2, label="median")
+        p = DEXA_PRECISION_PCT[z]
+        ax.axhspan(-p, p, color="0.93", zorder=0)
+        for k, (name, co) in enumerate(cohorts().items()):
+            pts = [x for x in co.points if x.zone == z]
+            if pts:
+                ax.errorbar([x.months + 0.8 * k for x in pts], [x.pct for x in pts],
+                            yerr=[x.sd if x.sd is not None else DEXA_PRECISION_PCT[z] for x in pts],
+                            fmt=markers[name], color=f"C{k + 1}", ms=5, capsize=2, lw=0.8, label=name)
+        ax.axhline(0, color="0.3", lw=0.5)
+        ax.set_title(f"zone {z}", fontsize=10)
+        ax.grid(alpha=0.3)
+    axes.flat[7].axis("off")
+    handles = {}
+    for ax in axes.flat[:7]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    axes.flat[7].legend(handles.values(), handles.keys(), loc="center", fontsize=8, frameon=False)
+    for ax in axes[1]:
+        ax.set_xlabel("months")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("bone change [%]")
+    fig.suptitle(f"{data['ensemble']['n_members']} members of {data['ensemble']['file']} "
+                 f"(months_per_T = {c:.3g}) next to the DEXA cohorts (mean; bars: sd, or DEXA "
+                 "precision where none is given; grey: DEXA precision)", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_dir / "bands.png", dpi=110)
+    plt.close(fig)
+    return "clinical/bands.png"
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=Path, default=ROOT / "runs" / "clinical")
     p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--iterations", type=int, default=150)
+    p.add_argument("--iterations", type=int, default=120)
     p.add_argument("--calibrate-on", default="cls_acta2010")
     p.add_argument("--zone", type=int, action="append", help="fit on these zones only (default: 7)")
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "clinical.md")
     a = p.parse_args(argv)
     runs = run_cases(a.runs, a.jobs, a.iterations)
-    data = study(runs, a.calibrate_on, a.zone or [7])
+    members = run_ensemble_members(a.runs, a.jobs)
+    data = study(runs, a.calibrate_on, a.zone or [7], members, a.iterations)
     fig = figures(data, runs, a.out.parent / "clinical")
+    fig["bands"] = band_figure(data, a.out.parent / "clinical")
+    data.pop("_member_series")
     (a.out.parent / "clinical" / "clinical.json").write_text(json.dumps(data, indent=2))
     a.out.write_text(render(data, fig))
     print(f"wrote {a.out}; months_per_T = {data['calibration']['value']:.4g}")
