@@ -178,11 +178,17 @@ def render(data: dict, figures: dict[str, str]) -> str:
              "the 1-D months_per_T fit at each value gives the profile χ²_min(θ). "
              "`calibration.json` has the parameter's value, profile-likelihood interval, "
              "profile at the runs and interpolated, and the same identifiability keys. K and "
-             "months_per_T are one parameter for a database-driven run: the law is linear in K "
-             "and every step limit is a length, so the run at K is the run at 1 on a time axis "
-             "divided by K and only months_per_T/K is determined; the fit then reports a flat "
-             "profile and `identifiable: false`. S0± change where and how much bone remodels, "
-             "not only when.", "",
+             "months_per_T should be one parameter for a database-driven run: the law is linear "
+             "in K and every step limit is a length, so the run at K is the run at 1 on a time "
+             "axis divided by K and only months_per_T/K is determined; the fit then reports a flat "
+             "profile and `identifiable: false` (argued from the law's form and checked on a pure "
+             "time-scaling family in the unit tests; no pair of database runs at two K was made "
+             "here). With closed-form interface increments that do not scale with K (the system "
+             "test) both are determined. S0± change where and how much bone remodels, not only "
+             "when.",
+             "- `hipstab.feedback.outputs.summary.metrics_at(run_dir, times)` gives "
+             "`bone_change_pct_by_gruen_zone` in every reached row, and `sweep.csv` has one column "
+             "per zone at each report time (`at_times.<t>.bone_change_pct_by_gruen_zone.<zone>`).", "",
              "## Cohort files", "",
              "CSV, `#` lines are comments (the source and how the numbers were encoded), header "
              "`zone,months,pct,sd,n,source` and optionally `pct_low,pct_high`:", "",

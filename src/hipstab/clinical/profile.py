@@ -15,10 +15,11 @@ months_per_T at θ̂ is identifiable; the profile is reported at every grid run 
 interpolated grid.
 
 K and months_per_T: the law is linear in K and every step limit of a run is a length, so a
-run at K is the run at K = 1 on a time axis divided by K, p_K(t) = p_1(K t), and χ² depends on
-months_per_T / K only. With database increments (whose local simulations scale the same way)
-K's profile is flat and the fit says so; only a model with a rate that does not scale with K
-(e.g. closed-form interface increments) can tell them apart.
+run at K should be the run at K = 1 on a time axis divided by K, p_K(t) = p_1(K t), and χ²
+then depends on months_per_T / K only: with database increments (whose local simulations scale
+the same way) K's profile is flat and the fit says so (argued from the law's form, not measured
+with database runs); a model with a rate that does not scale with K (e.g. closed-form interface
+increments) tells them apart.
 """
 
 from __future__ import annotations

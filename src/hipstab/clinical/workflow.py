@@ -14,7 +14,8 @@ from hipstab.config.case import FieldError, loads, read_text, unstructure
 from hipstab.config.resolve import resolve
 from hipstab.feedback.case_analysis import build_geometry
 from hipstab.feedback.outputs.summary import gruen_series
-from hipstab.feedback.run import load_run_case, run
+from hipstab.feedback.rundir import read_run_case
+from hipstab.feedback.run import run
 from hipstab.support.errors import InputError
 from hipstab.support.outdir import check_writable
 
@@ -54,7 +55,7 @@ def model_series(run_dir: Path, case=None, file: str = "<case>"):
     if not (run_dir / "summary.json").exists():
         raise InputError("not a finished run (no summary.json): finish it with hipstab resume",
                          file=str(run_dir))
-    stored, history = load_run_case(run_dir)
+    stored, history = read_run_case(run_dir)
     if case is not None:
         diff = _first_difference(_comparable(unstructure(stored)), _comparable(unstructure(case)))
         if diff:

@@ -19,7 +19,7 @@ from hipstab.config.units import time_unit_note
 
 from hipstab.feedback.clamping import clamped_detail
 from hipstab.feedback.history import History, months_per_T
-from hipstab.feedback.rundir import load_run_case
+from hipstab.feedback.rundir import load_run_case, read_run_case
 
 from .final import final_bone_mesh, final_nodes as _final_nodes
 from .gruen_series import gruen_series
@@ -234,7 +234,7 @@ def metrics_at(out: str | Path, times) -> list[dict[str, Any]]:
     whatever its ``report_times``): one dict per time, see :func:`metrics.at_times`; each
     reached row also has ``bone_change_pct_by_gruen_zone`` (zone → per cent, as in summary.json's
     ``at_times`` rows: linear in time between the committed rows' values)."""
-    case, history = load_run_case(Path(out))
+    case, history = read_run_case(Path(out))
     gruen = gruen_series(history, initial_geometry(case, Path(out)))
     return _rows_at(history, gruen, times, None)
 
