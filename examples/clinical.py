@@ -222,7 +222,7 @@ def render(data: dict, figures: dict[str, str]) -> str:
                      f"{v['time_months']:.3g} |")
     lines += ["", "## Calibration", "",
               "One calibration of T for the model (same bone, same law): fitted with the fully coated "
-              "run and used for both cases. The default cohort is the CLS one, the only shipped "
+              "run and used for every case and ensemble member. The default cohort is the CLS one, the only shipped "
               "cohort with a time course (zone 7 at 3 and 60 months).", "",
               f"months_per_T fitted on `{cal['cohort']}` (zones {', '.join(map(str, cal['zones']))}) with "
               f"the {data['cases'][cal['case']]['label']} run: **{cal['value']:.4g} months/T**, "
@@ -296,7 +296,10 @@ def ensemble_section(data: dict, figures: dict[str, str]) -> list[str]:
              f"; the runs end at {t.min():.4g}-{t.max():.4g} T ({t.min() * c:.3g}-{t.max() * c:.3g} "
              "months). Per cohort point: the cohort's mean (± sd where the source gives one, "
              "else ± DEXA precision) next to the members' 5-95 % and 25-75 % quantiles (n: "
-             "members whose run reaches the time). Verdict: *in 25-75* / *in 5-95* when the mean "
+             "members whose run reaches the time: the members stop, mostly by mesh distortion, "
+             "before or after the calibration run's end, which the calibration put at the "
+             "cohort's last time). With a few dozen members the 5 % and 95 % quantiles lie close to the "
+             "least and largest value. Verdict: *in 25-75* / *in 5-95* when the mean "
              "lies inside that band, *overlaps* when only mean ± spread meets the 5-95 % band, "
              "*outside* otherwise. The figure draws the bands over time where at least half the "
              "members' runs reach.", "",
