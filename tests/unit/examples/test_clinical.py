@@ -18,6 +18,8 @@ def test_the_shipped_page_is_what_its_numbers_render():
     both with python examples/clinical.py)."""
     data = json.loads(DATA.read_text())
     figures = {k: f"clinical/gruen_{k}.png" for k in data["cases"]}
+    if "ensemble" in data:  # the study's ensemble: its bands figure
+        figures["bands"] = "clinical/bands.png"
     assert DOC.read_text() == cl.render(data, figures)
     assert all((DOC.parent / f).exists() for f in figures.values())
 
