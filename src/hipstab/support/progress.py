@@ -71,7 +71,7 @@ class LineProgress:
     def stop(self) -> None:
         for tid, task in self.tasks.items():
             if not task["final"]:
-                self._print(tid)
+                self._print(tid, time.monotonic())
 
     def add_task(self, description: str, total: float | None = None, completed: float = 0,
                  **fields) -> int:
@@ -97,23 +97,27 @@ class LineProgress:
             task["total"] = total
         task["fields"].update(fields)
         now = time.monotonic()
+        if "t1" not in task and task["completed"] > task["start"]:
+            task["t1"], task["n1"] = now, task["completed"]   # the first item: its pace is not the rest's
         done = task["total"] is not None and task["completed"] >= task["total"]
         if done or now - self._last >= self.interval:
-            self._print(task_id)
+            self._print(task_id, now)
             task["final"] = done
 
-    def _print(self, task_id: int) -> None:
+    def _print(self, task_id: int, now: float) -> None:
         task = self.tasks[task_id]
         n, total = task["completed"], task["total"]
         text = f"{task['description']}: {n:g}"
         if total:
             text += f"/{total:g} ({100 * n / total:.0f}%)"
-            rate_n = n - task["start"]
-            elapsed = time.monotonic() - task["t0"]
-            if 0 < rate_n < total - task["start"] and n < total:
+            # the pace of the items after the first one (which carries first-use compilation
+            # and start-up: a build's first chunk said "ETA 13m28s" for a 40 s build)
+            rate_n = n - task.get("n1", n)
+            elapsed = now - task.get("t1", now)
+            if rate_n > 0 and n < total:
                 text += f", ETA {format_duration(elapsed / rate_n * (total - n))}"
         print(text, file=self.stream, flush=True)
-        self._last = time.monotonic()
+        self._last = now
 
 
 def progress_bar(enabled: bool, stream: IO | None = None):

@@ -88,8 +88,24 @@ def test_line_progress_and_durations():
         for _ in range(4):
             p.advance(t)
     lines = buf.getvalue().splitlines()
-    assert lines[0].startswith("screw database: 1/4 (25%), ETA") and lines[-1] == "screw database: 4/4 (100%)"
+    # no estimate from the first item alone (it carries compilation and start-up)
+    assert lines[0] == "screw database: 1/4 (25%)" and lines[-1] == "screw database: 4/4 (100%)"
     assert len(lines) == 2
+    buf = io.StringIO()
+    clock = iter([0.0, 100.0, 110.0])   # start, a slow first item, then 10 s for the next
+    p = LineProgress(stream=buf, interval=0.0)
+    import hipstab.support.progress as progress
+    real = progress.time.monotonic
+    progress.time.monotonic = lambda: next(clock)
+    try:
+        t = p.add_task("screw database", total=4)
+        p.advance(t)
+        p.advance(t)
+    finally:
+        progress.time.monotonic = real
+    first, second = buf.getvalue().splitlines()
+    assert first == "screw database: 1/4 (25%)"
+    assert second == "screw database: 2/4 (50%), ETA 20s"    # 2 items left at the later pace
     assert format_duration(75) == "1m15s" and format_duration(3.21) == "3.2s"
     assert format_duration(float("nan")) == "?"
 
