@@ -6,7 +6,8 @@
 - Free-surface moves: each surface's rate × Δt along its outward normals, smoothed 1-2-1
   along the chain; with ``[remodeling] offset_corners`` the kinks of a chain move by
   :func:`corner_factors` and the joints of two moving surfaces by :func:`joint_move`; a node
-  two surfaces share moves once (:func:`shared_once`).
+  two surfaces share moves once, as the last of them moves it, and every surface records that
+  move (:func:`shared_once`).
 - Mesh quality: the absolute scaled-Jacobian threshold (:func:`~hipstab.engines.fem.quality.check_quality`).
 """
 
@@ -70,30 +71,27 @@ def free_moves(geometry, u_free: dict[str, np.ndarray], dt: float,
 
 def shared_once(geometry, disp: dict[str, np.ndarray]) -> None:
     """A node two surfaces share (a joint, e.g. the calcar's end on the periosteal surface)
-    moves once, in place, by the nodal-normal rule a chain's own nodes follow: along the unit
-    mean n̂ of the surfaces' outward normals there, by the mean of their normal moves m̄ (each
-    surface's row d = m n, so m = d·n), written into each surface's row. A joint whose rows
-    agree already (moved by :func:`offset_joints`) keeps them. Without it the mesh took the move
-    of the surface written last while the other surface's row recorded a move the node never
-    made (the ×9 outline's notch at such a joint)."""
-    where: dict[int, list[tuple[str, int]]] = {}
+    moves once: by the move of the surface that comes last in ``geometry.surfaces`` (the one
+    :func:`~hipstab.globalmodel.geometry.move_surfaces` applies last), which is written into
+    every sharing surface's row, in place, so that the history records the move the node made.
+    The rule itself is the loop's since the first remeshing runs; the remesher rebuilds a joint
+    that lags behind both faces (:mod:`~hipstab.globalmodel.bone_remesh`), and with
+    ``[remodeling] offset_corners`` :func:`offset_joints` moves sharp joints with both faces.
+    (The nodal-normal alternative — the mean normal move along the unit mean normal — was
+    tried: on the quick-start case it moved the lateral corner's resorption at t ≈ 1760 from
+    1.76 to 1.32 mm², and the remeshed Table 7 case 1 became unmeshable at t 3098 instead of
+    t ≈ 4350; not adopted.)"""
+    last: dict[int, tuple[str, int]] = {}
     for name, surf in geometry.surfaces.items():
         if name in disp:
             for j, node in enumerate(surf.nodes.tolist()):
-                where.setdefault(node, []).append((name, j))
-    for rows in where.values():
-        if len(rows) < 2:
-            continue
-        d = np.array([disp[name][j] for name, j in rows])
-        if np.all(d == d[0]):
-            continue
-        n = np.array([geometry.surfaces[name].normals[j] for name, j in rows])
-        m = np.einsum("ij,ij->i", d, n).mean()
-        total = n.sum(axis=0)
-        length = float(np.linalg.norm(total))
-        joint = m * total / length if length > 1e-6 else d.mean(axis=0)   # (opposite normals: a spike)
-        for name, j in rows:
-            disp[name][j] = joint
+                last[node] = (name, j)
+    for name, surf in geometry.surfaces.items():
+        if name in disp:
+            for j, node in enumerate(surf.nodes.tolist()):
+                winner = last[node]
+                if winner != (name, j):
+                    disp[name][j] = disp[winner[0]][winner[1]]
 
 
 def end_zones(side, s, xy, end_zone_mm: float):

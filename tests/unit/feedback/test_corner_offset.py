@@ -63,9 +63,9 @@ def test_the_joint_of_two_resorbing_surfaces_moves_to_their_offsets_meeting_poin
 
 
 def test_a_node_two_surfaces_share_moves_once():
-    """The joint of two surfaces gets one move in both rows — the mean normal move along the
-    unit mean normal —: the mesh moves it as the history records it (no notch at the joint);
-    other nodes keep their own moves."""
+    """The joint of two surfaces moves once, by the last surface's move (the one the mesh
+    motion applies last), and both rows record it: the history says what the node did; other
+    nodes keep their own moves."""
     from hipstab.feedback.iteration2d import free_moves
 
     a, b = np.array([0, 1, 2]), np.array([2, 3, 4])
@@ -75,6 +75,5 @@ def test_a_node_two_surfaces_share_moves_once():
     g = types.SimpleNamespace(surfaces=surfaces, mesh=types.SimpleNamespace(nodes=xy))
     d = free_moves(g, {"a": np.full(3, 0.1), "b": np.full(3, -0.2)}, 1.0)
     assert np.array_equal(d["a"][-1], d["b"][0])
-    bisector = np.array([1.0, -1.0]) / np.sqrt(2.0)            # of (0, -1) and (1, 0)
-    assert np.allclose(d["a"][-1], 0.5 * (0.1 - 0.2) * bisector)
+    assert np.allclose(d["a"][-1], [-0.2, 0.0])                  # b is the last surface
     assert np.allclose(d["a"][0], [0.0, -0.1]) and np.allclose(d["b"][-1], [-0.2, 0.0])
