@@ -69,15 +69,11 @@ class WarmStart:
         r, p = result.rest.contact, result.peak.contact
         return cls(r.force_n, r.force_t, r.rigid, p.force_n, p.force_t, p.rigid)
 
-    def state(self, which: str) -> dict:
-        """``solve_cone``'s start arguments for the ``"rest"`` or ``"peak"`` state."""
-        return {"lam0": getattr(self, f"{which}_force_n"), "z0": -getattr(self, f"{which}_force_t"),
-                "alpha0": getattr(self, f"{which}_rigid")}
-
     def start(self, which: str) -> Start:
         """The contact driver's start of the ``"rest"`` or ``"peak"`` state: these forces,
         without the elastic predictor (a converged state of a nearby problem)."""
-        return Start(**self.state(which), predictor=False)
+        return Start(lam0=getattr(self, f"{which}_force_n"), z0=-getattr(self, f"{which}_force_t"),
+                     alpha0=getattr(self, f"{which}_rigid"), predictor=False)
 
 
 @attrs.frozen(eq=False)

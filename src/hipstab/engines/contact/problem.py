@@ -8,6 +8,7 @@ picks the law from the problem's pairs.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import attrs
@@ -70,21 +71,21 @@ class Options:
     which decides it (off: the Newton's failed state is returned)."""
 
 
-class ContactLaw:
+class ContactLaw(ABC):
     """A frictional contact law on a condensation: its Newton and its fallback."""
 
     name: ClassVar[str]
     """The law's name, as the pairs name theirs (``ContactPairs.law``, ``ConePairs.law``)."""
 
+    @abstractmethod
     def newton(self, problem: Problem, start: Start, options: Options, on_failure):
         """The semismooth Newton's state; a state it does not solve goes to ``on_failure``
         (which returns the state to report)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def fallback(self, problem: Problem, start: Start, options: Options, failed):
         """The augmented Lagrangian's state for the Newton's ``failed`` one: its own when it
         converged or reached a verdict, else ``failed``."""
-        raise NotImplementedError
 
     def solve(self, problem: Problem, start: Start = Start(), options: Options = Options()):
         """The contact state: the Newton, and for a state it does not solve the fallback

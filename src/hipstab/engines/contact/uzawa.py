@@ -39,6 +39,7 @@ a failure. Non-convergence of either loop is also reported.
 from __future__ import annotations
 
 import time
+from abc import ABC, abstractmethod
 
 import numpy as np
 import scipy.sparse as sp
@@ -70,7 +71,7 @@ SLIDE = ("no equilibrium: friction capacity exceeded — the stem slides beyond 
 """The verdict when an inner iteration's steps slide the stem beyond 10 × ``max_slip``."""
 
 
-class _Uzawa:
+class _Uzawa(ABC):
     """The outer iteration both reference solvers share: the multipliers λ̄, z̄ updated from
     each inner solution, the Coulomb bound b = μλ̄ as a fixed point — under-relaxed once it has
     not converged quickly (with large μ, interlocked sites, the plain update can cycle) —
@@ -85,20 +86,21 @@ class _Uzawa:
         self.t0 = time.perf_counter()
         self.timings = {"factorisation_s": 0.0, "newton_steps": 0}
 
+    @abstractmethod
     def inner_solve(self, b, outer: int, max_newton: int) -> ContactState | None:
         """Solve the inner problem at bound ``b``; a failed one's reported state, else None."""
-        raise NotImplementedError
 
+    @abstractmethod
     def updated(self, b) -> tuple[np.ndarray, np.ndarray]:
         """The multipliers (λ, z) of the inner solution."""
-        raise NotImplementedError
 
+    @abstractmethod
     def slip(self) -> float:
         """The largest slip (mm) of the inner solution."""
-        raise NotImplementedError
 
+    @abstractmethod
     def result(self, reason: str, ok: bool, it: int) -> ContactState:
-        raise NotImplementedError
+        """The reported state of the current iterate."""
 
     def run(self, max_outer: int, max_newton: int) -> ContactState:
         mu, rho, tol_gap = self.mu, self.rho, self.tol_gap
